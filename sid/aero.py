@@ -1,0 +1,187 @@
+"""Aerodynamic models: the polynomial identification model and gridded truth tables.
+
+Both map the base variables of :mod:`sid.terms` (``alpha``, ``beta``, ``phat``, ... as arrays of
+any common shape) to the six body-axis coefficients ``CX CY CZ Cl Cm Cn``, so the simulator never
+needs to know which kind it flies.
+"""
+from __future__ import annotations
+
+import abc
+import dataclasses
+from collections.abc import Mapping
+
+import numpy as np
+
+from sid.errors import ModelError
+from sid.model import ModelSpec
+from sid.terms import regressor_matrix
+
+BODY_COEFFICIENTS: tuple[str, ...] = ("CX", "CY", "CZ", "Cl", "Cm", "Cn")
+
+MEASURED_PREFIX = "measured_"
+"""Variables named ``measured_CX`` etc. carry a coefficient taken from the record (for a
+coefficient the model does not declare), as SIDPAC's nonlinear output-error does."""
+
+
+class AeroModel(abc.ABC):
+    """Maps base variables to body-axis force and moment coefficients.
+
+    Attributes
+    ----------
+    uses_alphadot : bool
+        Whether the model reads ``alphadot_hat`` (the simulator then solves for alpha-dot).
+    V_ref : float
+        The speed ``vhat`` divides by, m/s.
+    """
+
+    uses_alphadot: bool = False
+    V_ref: float = 1.0
+
+    @abc.abstractmethod
+    def __call__(self, variables: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
+        """Return ``CX CY CZ Cl Cm Cn`` with the common shape of ``variables``' arrays."""
+
+
+def stability_to_body(cd: np.ndarray, cl: np.ndarray, alpha: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(CX, CZ)`` from drag (positive aft) and lift (positive up) in stability axes."""
+    ca, sa = np.cos(alpha), np.sin(alpha)
+    return -cd * ca + cl * sa, -cd * sa - cl * ca
+
+
+class PolynomialAero(AeroModel):
+    """The identification model: each coefficient a linear combination of its terms.
+
+    Parameters
+    ----------
+    spec : the model file's coefficients and terms.
+    theta : parameter values in the order of ``spec.parameter_names``, shape ``(p,)`` or
+        ``(batch, p)`` (one parameter set per trajectory, for batched sensitivities).
+    V_ref : the speed ``vhat`` divides by (m/s); required when a term uses ``vhat``.
+
+    A body coefficient the model does not declare is read from a ``measured_<C>`` variable when
+    one is given, else zero. ``CD``/``CL`` are converted to ``CX``/``CZ``.
+    """
+
+    def __init__(self, spec: ModelSpec, theta: np.ndarray | None = None, V_ref: float | None = None) -> None:
+        self.spec = spec
+        self.parameter_names = spec.parameter_names
+        self._slices: dict[str, slice] = {}
+        start = 0
+        for coef in spec.coefficients.values():
+            self._slices[coef.name] = slice(start, start + len(coef.terms))
+            start += len(coef.terms)
+        self.n_params = start
+        self.theta = np.zeros(start) if theta is None else np.asarray(theta, dtype=float)
+        if self.theta.shape[-1] != start:
+            raise ModelError(f"{spec.source}: {self.theta.shape[-1]} parameter values for {start} parameters")
+        used = {v for c in spec.coefficients.values() for t in c.terms for v in t.variables}
+        self.uses_alphadot = "alphadot_hat" in used
+        V_ref = V_ref if V_ref is not None else spec.reference_V
+        if "vhat" in used and V_ref is None:
+            raise ModelError(f"{spec.source}: the model uses 'vhat' but no reference speed is set ([model] reference = {{V = ...}})")
+        self.V_ref = 1.0 if V_ref is None else float(V_ref)
+
+    def with_parameters(self, theta: np.ndarray) -> PolynomialAero:
+        """The same model with other parameter values (``(p,)`` or ``(batch, p)``)."""
+        return PolynomialAero(self.spec, theta, self.V_ref)
+
+    def regressors(self, variables: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
+        """Per declared coefficient, its regressor matrix (variables' shape + ``(n_terms,)``)."""
+        return {name: regressor_matrix(c.terms, variables) for name, c in self.spec.coefficients.items()}
+
+    def __call__(self, variables: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
+        declared = {}
+        for name, x in self.regressors(variables).items():
+            th = self.theta[..., self._slices[name]]
+            if th.ndim == 2:  # one parameter set per trajectory: align batch with x's first axis
+                th = th.reshape(th.shape[:1] + (1,) * (x.ndim - 2) + th.shape[1:])
+            declared[name] = np.sum(x * th, axis=-1)
+        if "CD" in declared or "CL" in declared:
+            zero = np.zeros_like(variables["alpha"])
+            cx, cz = stability_to_body(declared.pop("CD", zero), declared.pop("CL", zero), variables["alpha"])
+            declared["CX"], declared["CZ"] = cx, cz
+        shape = np.shape(variables["alpha"])
+        return {
+            c: np.broadcast_to(declared[c], shape) if c in declared
+            else np.broadcast_to(variables.get(MEASURED_PREFIX + c, 0.0), shape)
+            for c in BODY_COEFFICIENTS
+        }
+
+
+@dataclasses.dataclass
+class TableAero(AeroModel):
+    """Gridded aerodynamic coefficients, interpolated linearly (the truth models' form).
+
+    ``C = static(alpha, beta) + sum_ctrl control[ctrl](alpha, ctrl) + sum_rate damping[rate](alpha) * rate``
+    for every body coefficient at once.
+
+    Attributes
+    ----------
+    alpha : grid of angle of attack, rad, increasing.
+    beta : grid of sideslip, rad, increasing.
+    static : ``(len(alpha), len(beta), 6)`` static coefficients.
+    controls : control name (``de``, ``da``, ``dr``) -> (deflection grid in rad, table of shape
+        ``(len(alpha), len(grid), 6)``): the coefficient increments of the deflection.
+    damping : rate name (``phat``, ``qhat``, ``rhat``) -> ``(len(alpha), 6)`` derivatives with
+        respect to the nondimensional rate.
+    name : str
+
+    Outside the grids the tables are extrapolated linearly; the simulator stops a trajectory whose
+    angle of attack or sideslip leaves the grid range (:attr:`alpha_range`, :attr:`beta_range`).
+    """
+
+    alpha: np.ndarray
+    beta: np.ndarray
+    static: np.ndarray
+    controls: Mapping[str, tuple[np.ndarray, np.ndarray]]
+    damping: Mapping[str, np.ndarray]
+    name: str = "table"
+
+    def __post_init__(self) -> None:
+        shape = (len(self.alpha), len(self.beta), len(BODY_COEFFICIENTS))
+        if self.static.shape != shape:
+            raise ModelError(f"table '{self.name}': static table has shape {self.static.shape}, expected {shape}")
+        for grid_name, grid in [("alpha", self.alpha), ("beta", self.beta)] + [(c, g) for c, (g, _) in self.controls.items()]:
+            if np.any(np.diff(grid) <= 0.0):
+                raise ModelError(f"table '{self.name}': the {grid_name} grid must increase")
+        self._rates = list(self.damping)
+        self._damping = np.stack([self.damping[r] for r in self._rates], axis=-1)  # (n_alpha, 6, n_rates)
+
+    @property
+    def alpha_range(self) -> tuple[float, float]:
+        return float(self.alpha[0]), float(self.alpha[-1])
+
+    @property
+    def beta_range(self) -> tuple[float, float]:
+        return float(self.beta[0]), float(self.beta[-1])
+
+    def __call__(self, variables: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
+        alpha = np.asarray(variables["alpha"], dtype=float)
+        shape = alpha.shape
+        ia, wa = _cell(self.alpha, alpha.reshape(-1))
+        total = _bilinear(self.static, ia, wa, *_cell(self.beta, _flat(variables["beta"], shape)))
+        for ctrl, (grid, table) in self.controls.items():
+            total += _bilinear(table, ia, wa, *_cell(grid, _flat(variables[ctrl], shape)))
+        wa1 = wa[:, None, None]
+        damping = (1.0 - wa1) * self._damping[ia] + wa1 * self._damping[ia + 1]
+        for k, rate in enumerate(self._rates):
+            total += damping[:, :, k] * _flat(variables[rate], shape)[:, None]
+        return {c: total[:, i].reshape(shape) for i, c in enumerate(BODY_COEFFICIENTS)}
+
+
+# Linear interpolation by hand: scipy's RegularGridInterpolator costs about 75 us a call in its
+# input checks, which made table lookups 80 % of a simulation's time (profiled); these take ~5 us.
+def _flat(values: np.ndarray, shape: tuple[int, ...]) -> np.ndarray:
+    return np.broadcast_to(np.asarray(values, dtype=float), shape).reshape(-1)
+
+
+def _cell(grid: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Lower grid index and weight of the upper one; outside the grid the end cells extrapolate."""
+    i = np.clip(np.searchsorted(grid, x) - 1, 0, len(grid) - 2)
+    return i, (x - grid[i]) / (grid[i + 1] - grid[i])
+
+
+def _bilinear(table: np.ndarray, i: np.ndarray, wi: np.ndarray, j: np.ndarray, wj: np.ndarray) -> np.ndarray:
+    wi, wj = wi[:, None], wj[:, None]
+    return ((1.0 - wi) * ((1.0 - wj) * table[i, j] + wj * table[i, j + 1])
+            + wi * ((1.0 - wj) * table[i + 1, j] + wj * table[i + 1, j + 1]))

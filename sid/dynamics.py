@@ -1,0 +1,393 @@
+"""Six-degree-of-freedom rigid-body equations over a flat Earth, batched; trim and linearisation.
+
+The state is the recorded one, :data:`sid.model.STATES`: ``V alpha beta`` (m/s, rad) of the
+velocity relative to the Earth, ``p q r`` (rad/s), ``phi theta psi`` (rad) and ``h`` (m). Every
+function takes arrays with any leading batch shape, so one call of :func:`simulate` steps a whole
+batch of trajectories (parameter perturbations, Monte Carlo draws) together.
+
+Integration is fixed-step RK4 at the record's rate with optional sub-steps; controls and the other
+time series are interpolated linearly between samples. States not integrated (a model file's
+``states`` leaves them out) are read from given time series at every stage, as SIDPAC's nonlinear
+output-error does.
+"""
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Mapping, Sequence
+
+import control
+import numpy as np
+from scipy.optimize import least_squares
+
+from sid.aero import AeroModel
+from sid.aircraft import G0, Aircraft, isa
+from sid.condition import Condition, TrimPoint
+from sid.errors import SimulationError
+from sid.model import STATES
+from sid.terms import aero_variables
+
+IDX = {name: i for i, name in enumerate(STATES)}
+N_STATES = len(STATES)
+
+INPUTS: tuple[str, ...] = ("de", "da", "dr", "thrust")
+"""Inputs of the equations: surfaces (rad, absolute) and thrust (N along the thrust line)."""
+
+MEASUREMENTS: tuple[str, ...] = STATES + ("ax", "ay", "az", "pdot", "qdot", "rdot")
+
+GUSTS = ("gust_u", "gust_v", "gust_w")
+"""Optional time series of body-axis wind velocity (m/s); the aerodynamics see the air-relative motion."""
+
+ALPHA_LIMIT = np.radians(89.0)
+SPEED_LIMIT = 5.0
+
+
+@dataclasses.dataclass(frozen=True)
+class Derivatives:
+    """What the equations give at one set of states: ``xdot`` and the measured quantities.
+
+    Attributes
+    ----------
+    xdot : state derivatives, shape ``(..., N_STATES)``.
+    specific_force : body-axis specific force ``(ax, ay, az)``, m/s^2, each ``(...)``.
+    air : air-relative ``(V, alpha, beta)`` (equal to the state's without wind).
+    coefficients : the six body-axis coefficients.
+    """
+
+    xdot: np.ndarray
+    specific_force: tuple[np.ndarray, np.ndarray, np.ndarray]
+    air: tuple[np.ndarray, np.ndarray, np.ndarray]
+    coefficients: Mapping[str, np.ndarray]
+
+
+def derivatives(
+    x: np.ndarray,
+    inputs: Mapping[str, np.ndarray],
+    aero: AeroModel,
+    aircraft: Aircraft,
+    rho: np.ndarray | float,
+    extra: Mapping[str, np.ndarray] | None = None,
+) -> Derivatives:
+    """The equations of motion at states ``x`` (shape ``(..., N_STATES)``).
+
+    Parameters
+    ----------
+    inputs : ``de da dr`` (rad) and ``thrust`` (N), each broadcastable to ``x[..., 0]``.
+    aero : the aerodynamic model.
+    aircraft : mass, inertia, geometry.
+    rho : air density, kg/m^3.
+    extra : further variables for the aerodynamic model (``measured_CX`` ...), ``alphadot``
+        (rad/s, used for ``alphadot_hat`` when alpha is not integrated) and :data:`GUSTS`.
+    """
+    extra = {} if extra is None else extra
+    V, alpha, beta = x[..., 0], x[..., 1], x[..., 2]
+    p, q, r = x[..., 3], x[..., 4], x[..., 5]
+    phi, theta = x[..., 6], x[..., 7]
+    ca, sa, cb, sb = np.cos(alpha), np.sin(alpha), np.cos(beta), np.sin(beta)
+    u, v, w = V * ca * cb, V * sb, V * sa * cb
+    if any(g in extra for g in GUSTS):
+        ua, va, wa = (u - extra.get("gust_u", 0.0), v - extra.get("gust_v", 0.0), w - extra.get("gust_w", 0.0))
+        V_air = np.sqrt(ua**2 + va**2 + wa**2)
+        alpha_air, beta_air = np.arctan2(wa, ua), np.arcsin(np.clip(va / V_air, -1.0, 1.0))
+    else:
+        V_air, alpha_air, beta_air = V, alpha, beta
+    m = aircraft.mass
+    qbar_s = 0.5 * rho * V_air**2 * aircraft.S
+    thrust = inputs.get("thrust", 0.0)
+    ct, st = np.cos(aircraft.thrust_angle), np.sin(aircraft.thrust_angle)
+    sphi, cphi, sth, cth = np.sin(phi), np.cos(phi), np.sin(theta), np.cos(theta)
+    gx, gy, gz = -G0 * sth, G0 * cth * sphi, G0 * cth * cphi
+
+    def evaluate(alphadot: np.ndarray | float):
+        variables = aero_variables(
+            alpha=alpha_air, beta=beta_air, p=p, q=q, r=r, V=V_air,
+            de=inputs["de"], da=inputs["da"], dr=inputs["dr"],
+            b=aircraft.b, cbar=aircraft.cbar, V_ref=aero.V_ref, alphadot=np.broadcast_to(alphadot, np.shape(V)),
+        )
+        variables.update({k: val for k, val in extra.items() if k.startswith("measured_")})
+        c = aero(variables)
+        fx = qbar_s * c["CX"] + thrust * ct
+        fy = qbar_s * c["CY"]
+        fz = qbar_s * c["CZ"] - thrust * st
+        udot = r * v - q * w + fx / m + gx
+        vdot = p * w - r * u + fy / m + gy
+        wdot = q * u - p * v + fz / m + gz
+        return c, (fx, fy, fz), (udot, vdot, wdot)
+
+    if aero.uses_alphadot and "alphadot" in extra:
+        c, force, vel_dot = evaluate(extra["alphadot"])
+    else:
+        c, force, vel_dot = evaluate(0.0)
+        if aero.uses_alphadot:
+            # alpha-dot enters the forces that determine it; one fixed-point pass is accurate to the
+            # square of the (small) alpha-dot derivative's share of the normal force.
+            udot, _, wdot = vel_dot
+            c, force, vel_dot = evaluate((u * wdot - w * udot) / (u**2 + w**2))
+    fx, fy, fz = force
+    udot, vdot, wdot = vel_dot
+
+    V_dot = (u * udot + v * vdot + w * wdot) / V
+    alpha_dot = (u * wdot - w * udot) / (u**2 + w**2)
+    beta_dot = (V * vdot - v * V_dot) / (V**2 * cb)
+
+    qbar_s_air = qbar_s
+    roll = qbar_s_air * aircraft.b * c["Cl"]
+    pitch = qbar_s_air * aircraft.cbar * c["Cm"] + thrust * ct * aircraft.thrust_z
+    yaw = qbar_s_air * aircraft.b * c["Cn"]
+    Ixx, Iyy, Izz, Ixz = aircraft.Ixx, aircraft.Iyy, aircraft.Izz, aircraft.Ixz
+    gamma = Ixx * Izz - Ixz**2
+    # Euler's equations with the Ixz product of inertia, solved for the angular accelerations.
+    l_total = roll + Ixz * p * q - (Izz - Iyy) * q * r
+    n_total = yaw - (Iyy - Ixx) * p * q - Ixz * q * r
+    p_dot = (Izz * l_total + Ixz * n_total) / gamma
+    q_dot = (pitch - (Ixx - Izz) * p * r - Ixz * (p**2 - r**2)) / Iyy
+    r_dot = (Ixz * l_total + Ixx * n_total) / gamma
+
+    tth = sth / cth
+    phi_dot = p + tth * (q * sphi + r * cphi)
+    theta_dot = q * cphi - r * sphi
+    psi_dot = (q * sphi + r * cphi) / cth
+    h_dot = u * sth - v * sphi * cth - w * cphi * cth
+
+    xdot = np.stack(np.broadcast_arrays(V_dot, alpha_dot, beta_dot, p_dot, q_dot, r_dot, phi_dot, theta_dot, psi_dot, h_dot), axis=-1)
+    return Derivatives(xdot, (fx / m, fy / m, fz / m), (V_air, alpha_air, beta_air), c)
+
+
+@dataclasses.dataclass(frozen=True)
+class Trajectory:
+    """A batch of simulated flights.
+
+    Attributes
+    ----------
+    t : sample times, s, shape ``(n,)``.
+    states : ``(batch, n, N_STATES)`` in the order of :data:`sid.model.STATES`.
+    outputs : channel -> ``(batch, n)`` for every channel of :data:`MEASUREMENTS` and the inputs:
+        the measured quantities (air data relative to the air when there is wind).
+    diverged : ``(batch,)``, True where the trajectory left the flight envelope (its samples from
+        then on are NaN).
+    """
+
+    t: np.ndarray
+    states: np.ndarray
+    outputs: Mapping[str, np.ndarray]
+    diverged: np.ndarray
+
+
+def _lerp(series: Mapping[str, np.ndarray], k: int, frac: float) -> dict[str, np.ndarray]:
+    """Linear interpolation of every series (last axis is time) at sample ``k + frac``."""
+    if frac == 0.0:
+        return {name: s[..., k] for name, s in series.items()}
+    return {name: s[..., k] + frac * (s[..., k + 1] - s[..., k]) for name, s in series.items()}
+
+
+def simulate(
+    aero: AeroModel,
+    aircraft: Aircraft,
+    x0: np.ndarray,
+    t: np.ndarray,
+    inputs: Mapping[str, np.ndarray],
+    *,
+    rho: np.ndarray | float,
+    forced: Mapping[str, np.ndarray] | None = None,
+    extra: Mapping[str, np.ndarray] | None = None,
+    substeps: int = 1,
+) -> Trajectory:
+    """Integrate the equations of motion for a batch of trajectories.
+
+    Parameters
+    ----------
+    aero : the aerodynamic model (a :class:`~sid.aero.PolynomialAero` with ``(batch, p)``
+        parameters flies one parameter set per trajectory).
+    aircraft : mass, inertia and geometry.
+    x0 : initial states, ``(batch, N_STATES)`` or ``(N_STATES,)``.
+    t : uniform sample times, s.
+    inputs : ``de da dr`` (rad, absolute) and ``thrust`` (N), each ``(n,)`` or ``(batch, n)``.
+    rho : air density, kg/m^3, a number or ``(n,)``.
+    forced : states that are not integrated but read from these time series (``(n,)`` or
+        ``(batch, n)``); their derivatives are ignored.
+    extra : further time series for :func:`derivatives` (``measured_CX``, ``alphadot``, gusts).
+    substeps : RK4 steps per sample interval.
+    """
+    t = np.asarray(t, dtype=float)
+    x = np.array(x0, dtype=float, ndmin=2)
+    batch, n = x.shape[0], len(t)
+    if x.shape[1] != N_STATES:
+        raise SimulationError(f"initial state has {x.shape[1]} components, expected {N_STATES} ({', '.join(STATES)})")
+    missing = [name for name in ("de", "da", "dr") if name not in inputs]
+    if missing:
+        raise SimulationError(f"the simulation needs the input(s) {', '.join(missing)}")
+    dt = (t[-1] - t[0]) / (n - 1)
+    series: dict[str, np.ndarray] = {f"u:{k}": np.asarray(v, dtype=float) for k, v in inputs.items()}
+    series.update({f"e:{k}": np.asarray(v, dtype=float) for k, v in (extra or {}).items()})
+    series["rho"] = np.broadcast_to(np.asarray(rho, dtype=float), (n,))
+    forced = dict(forced or {})
+    series.update({f"f:{k}": np.asarray(v, dtype=float) for k, v in forced.items()})
+    forced_idx = np.array([IDX[k] for k in forced], dtype=int)
+
+    def unpack(values: Mapping[str, np.ndarray]):
+        u = {k[2:]: v for k, v in values.items() if k.startswith("u:")}
+        e = {k[2:]: v for k, v in values.items() if k.startswith("e:")}
+        f = [values[f"f:{k}"] for k in forced]
+        return u, e, values["rho"], f
+
+    def rate(xs: np.ndarray, values: Mapping[str, np.ndarray]) -> np.ndarray:
+        u, e, rho_k, f = unpack(values)
+        if len(forced_idx):
+            xs = xs.copy()
+            xs[:, forced_idx] = np.stack(np.broadcast_arrays(*f, xs[:, 0])[:-1], axis=-1)
+        xdot = derivatives(xs, u, aero, aircraft, rho_k, e).xdot
+        if len(forced_idx):
+            xdot[:, forced_idx] = 0.0
+        return xdot
+
+    def enforce(xs: np.ndarray, values: Mapping[str, np.ndarray]) -> None:
+        if len(forced_idx):
+            f = unpack(values)[3]
+            xs[:, forced_idx] = np.stack(np.broadcast_arrays(*f, xs[:, 0])[:-1], axis=-1)
+
+    states = np.empty((batch, n, N_STATES))
+    enforce(x, _lerp(series, 0, 0.0))
+    states[:, 0] = x
+    diverged = ~_in_envelope(x)
+    h = dt / substeps
+    for k in range(n - 1):
+        for j in range(substeps):
+            f0, fm, f1 = j / substeps, (j + 0.5) / substeps, (j + 1) / substeps
+            v0, vm = _lerp(series, k, f0), _lerp(series, k, fm)
+            v1 = _lerp(series, k + 1, 0.0) if j == substeps - 1 else _lerp(series, k, f1)
+            k1 = rate(x, v0)
+            k2 = rate(x + 0.5 * h * k1, vm)
+            k3 = rate(x + 0.5 * h * k2, vm)
+            k4 = rate(x + h * k3, v1)
+            x = x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+            enforce(x, v1)
+        bad = ~_in_envelope(x)
+        if bad.any():
+            diverged |= bad
+            x[bad] = np.nan
+        states[:, k + 1] = x
+    outputs = measure(states, inputs, aero, aircraft, rho=series["rho"], extra=extra)
+    return Trajectory(t, states, outputs, diverged)
+
+
+def _in_envelope(x: np.ndarray) -> np.ndarray:
+    with np.errstate(invalid="ignore"):
+        return np.isfinite(x).all(axis=1) & (np.abs(x[:, 1]) < ALPHA_LIMIT) & (x[:, 0] > SPEED_LIMIT) & (np.abs(x[:, 7]) < np.radians(89.0))
+
+
+def measure(
+    states: np.ndarray,
+    inputs: Mapping[str, np.ndarray],
+    aero: AeroModel,
+    aircraft: Aircraft,
+    *,
+    rho: np.ndarray | float,
+    extra: Mapping[str, np.ndarray] | None = None,
+) -> dict[str, np.ndarray]:
+    """The measurement equations along trajectories ``states`` (``(batch, n, N_STATES)``).
+
+    Returns every channel of :data:`MEASUREMENTS` plus the inputs, each ``(batch, n)``: the states
+    (air data relative to the air), ``ax ay az`` as body-axis specific force at the CG (m/s^2) and
+    ``pdot qdot rdot`` (rad/s^2).
+    """
+    shape = states.shape[:2]
+    u = {k: np.broadcast_to(np.asarray(v, dtype=float), shape) for k, v in inputs.items()}
+    e = {k: np.broadcast_to(np.asarray(v, dtype=float), shape) for k, v in (extra or {}).items()}
+    d = derivatives(states, u, aero, aircraft, np.broadcast_to(rho, shape), e)
+    out = {name: states[..., i] for i, name in enumerate(STATES)}
+    out["V"], out["alpha"], out["beta"] = d.air
+    out["ax"], out["ay"], out["az"] = d.specific_force
+    out["pdot"], out["qdot"], out["rdot"] = d.xdot[..., 3], d.xdot[..., 4], d.xdot[..., 5]
+    out.update(u)
+    return out
+
+
+def level_state(V: float, alpha: float, altitude: float) -> np.ndarray:
+    """The state of wings-level flight along the horizon (theta = alpha, no rates)."""
+    x = np.zeros(N_STATES)
+    x[IDX["V"]], x[IDX["alpha"]], x[IDX["theta"]], x[IDX["h"]] = V, alpha, alpha, altitude
+    return x
+
+
+def trim(aero: AeroModel, aircraft: Aircraft, condition: Condition) -> TrimPoint:
+    """Trim for steady wings-level flight at ``condition`` (zero sideslip and bank).
+
+    Unknowns: angle of attack or airspeed (whichever the condition leaves free), elevator, thrust,
+    aileron and rudder; equations: zero ``udot``, ``wdot``, ``pdot``, ``qdot``, ``rdot``.
+    """
+    atm = isa(condition.altitude_m)
+    h = condition.altitude_m
+    if condition.mach is not None:
+        V_fixed = condition.mach * atm.speed_of_sound
+    else:
+        V_fixed = condition.airspeed_mps
+
+    def unpack(z):
+        if condition.alpha_rad is not None:
+            return z[0], condition.alpha_rad, z[1:]
+        return V_fixed, z[0], z[1:]
+
+    def residual(z):
+        V, alpha, (de, thrust, da, dr) = unpack(z)
+        x = level_state(V, alpha, h)
+        d = derivatives(x[None], {"de": de, "da": da, "dr": dr, "thrust": thrust}, aero, aircraft, atm.density)
+        xd = d.xdot[0]
+        udot = np.cos(alpha) * xd[0] - V * np.sin(alpha) * xd[1]
+        wdot = np.sin(alpha) * xd[0] + V * np.cos(alpha) * xd[1]
+        return np.array([udot / G0, wdot / G0, xd[3], xd[4], xd[5]])
+
+    if condition.alpha_rad is not None:
+        lift = aero(dict(_zero_variables(condition.alpha_rad), vhat=np.ones(1)))["CZ"][0]
+        guess_v = np.sqrt(2.0 * aircraft.mass * G0 / (atm.density * aircraft.S * max(abs(lift), 0.05)))
+        z0 = np.array([guess_v, 0.0, 0.05 * aircraft.mass * G0, 0.0, 0.0])
+    else:
+        z0 = np.array([0.05, 0.0, 0.05 * aircraft.mass * G0, 0.0, 0.0])
+    solution = least_squares(residual, z0, x_scale=np.maximum(np.abs(z0), [0.05, 0.05, 1000.0, 0.05, 0.05]), xtol=1e-14, ftol=1e-14, gtol=1e-14)
+    V, alpha, (de, thrust, da, dr) = unpack(solution.x)
+    worst = float(np.max(np.abs(solution.fun)))
+    if worst > 1e-6 or not np.isfinite(worst):
+        raise SimulationError(
+            f"cannot trim at {condition.describe()}: the best solution leaves accelerations of {worst:.3g} "
+            f"(g or rad/s^2) with alpha {np.degrees(alpha):.2f} deg, de {np.degrees(de):.2f} deg, thrust {thrust:.0f} N"
+        )
+    if thrust < 0.0:
+        raise SimulationError(f"cannot trim at {condition.describe()}: level flight there needs negative thrust ({thrust:.0f} N)")
+    state = dict(zip(STATES, level_state(V, alpha, h).tolist()))
+    return TrimPoint(condition, state, {"de": de, "da": da, "dr": dr, "thrust": thrust}, atm.density, V / atm.speed_of_sound)
+
+
+def _zero_variables(alpha: float) -> dict[str, np.ndarray]:
+    zero = np.zeros(1)
+    return {name: zero for name in ("beta", "phat", "qhat", "rhat", "de", "da", "dr", "alphadot_hat")} | {"alpha": np.full(1, alpha)}
+
+
+def linearize(
+    aero: AeroModel,
+    aircraft: Aircraft,
+    trim_point: TrimPoint,
+    *,
+    states: Sequence[str] = ("V", "alpha", "beta", "p", "q", "r", "phi", "theta"),
+    inputs: Sequence[str] = ("de", "da", "dr"),
+    step: float = 1e-6,
+) -> control.StateSpace:
+    """Linearise about ``trim_point`` by central differences: a python-control ``StateSpace``.
+
+    The outputs are the states. States and inputs are deviations from trim in SI units and rad;
+    states left out (by default ``psi`` and ``h``) are held at trim. All ``2 (n_x + n_u)``
+    perturbed evaluations are one batched call of :func:`derivatives`.
+    """
+    x_trim = np.array([trim_point.state[s] for s in STATES])
+    u_trim = dict(trim_point.controls)
+    nx, nu = len(states), len(inputs)
+    idx = [IDX[s] for s in states]
+    scale = np.array([max(abs(x_trim[i]), 1.0) for i in idx] + [1.0] * nu) * step
+    cols = nx + nu
+    perturb = np.concatenate([np.diag(scale), -np.diag(scale)])  # (2 cols, cols)
+    X = np.tile(x_trim, (2 * cols, 1))
+    X[:, idx] += perturb[:, :nx]
+    U = {k: np.full(2 * cols, float(v)) for k, v in u_trim.items()}
+    for j, name in enumerate(inputs):
+        U[name] = U[name] + perturb[:, nx + j]
+    xdot = derivatives(X, U, aero, aircraft, trim_point.rho).xdot[:, idx]
+    jac = (xdot[:cols] - xdot[cols:]) / (2.0 * scale)[:, None]
+    A, B = jac[:nx].T, jac[nx:].T
+    return control.ss(A, B, np.eye(nx), np.zeros((nx, nu)), states=list(states), inputs=list(inputs), outputs=list(states))

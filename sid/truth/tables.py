@@ -1,0 +1,149 @@
+"""The table truth aircraft: our own 6-DOF dynamics flying gridded aerodynamic tables.
+
+:func:`example_fighter` builds the shipped example, a fighter of F-16 size whose tables come from
+documented analytic functions (below) with the features that make high-alpha identification hard:
+
+- lift: a linear lift curve blended into flat-plate flow by a separation function centred at
+  ``ALPHA_STALL`` (28 deg), so the lift-curve slope breaks and CL peaks near 30 deg;
+- pitch: stable ``Cm_alpha`` at low alpha with a pitch-up bump (less stable, then unstable between
+  about 20 and 30 deg), elevator power falling as cos^2(alpha) and saturating in deflection;
+- directional: ``Cn_beta = 0.10 - 0.45 alpha^2`` which is lost above about 27 deg, dihedral
+  ``Cl_beta`` growing with alpha, side force with a cubic term in beta;
+- damping derivatives and control powers varying with alpha (aileron power fading, adverse yaw).
+
+These are tables, not the polynomials being fitted: interpolated linearly on a 1-deg alpha grid and
+a 2-deg beta grid, with shapes no low-order polynomial of the identification model reproduces
+exactly, so every simulated experiment on it carries model error, as the seed requires.
+"""
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+from sid import dynamics
+from sid.aero import TableAero
+from sid.aircraft import Aircraft
+from sid.condition import Condition, TrimPoint
+from sid.errors import SimulationError
+from sid.model import STATES
+from sid.truth.base import TruthSimulator, deviation_inputs
+
+ALPHA_STALL = np.radians(28.0)
+
+FIGHTER = Aircraft(
+    name="table-fighter", mass=9295.0, Ixx=12875.0, Iyy=75674.0, Izz=85552.0, Ixz=1331.0,
+    S=27.87, b=9.144, cbar=3.45,
+)
+"""Mass, inertia and geometry of the example (those of the F-16 in the contract's example)."""
+
+
+def _separation(alpha: np.ndarray) -> np.ndarray:
+    """0 for attached flow, 1 for fully separated, smooth around +-ALPHA_STALL."""
+    steep = 14.0
+    return 1.0 / (1.0 + np.exp(-steep * (np.abs(alpha) - ALPHA_STALL)))
+
+
+def example_fighter() -> TableAero:
+    """Tables of the example fighter (see the module docstring for the functions)."""
+    alpha = np.radians(np.arange(-20.0, 90.0 + 0.5, 1.0))
+    beta = np.radians(np.arange(-30.0, 30.0 + 0.5, 2.0))
+    a, b = np.meshgrid(alpha, beta, indexing="ij")
+    sigma = _separation(a)
+    cl_attached = 0.05 + 4.3 * a
+    cl_plate = 2.0 * np.sign(a) * np.sin(a) ** 2 * np.cos(a)
+    cl = (1.0 - sigma) * cl_attached + sigma * cl_plate
+    cd = 0.022 + 0.12 * cl_attached**2 * (1.0 - sigma) + sigma * 1.9 * np.sin(a) ** 2 + 0.4 * np.sin(b) ** 2
+    cx = -cd * np.cos(a) + cl * np.sin(a)
+    cz = -cd * np.sin(a) - cl * np.cos(a)
+    cm = (0.01 - 0.55 * a + 0.45 * np.exp(-(((a - np.radians(24.0)) / np.radians(6.0)) ** 2)) * np.radians(10.0)
+          - 0.3 * sigma * np.sin(a) - 0.2 * np.sin(b) ** 2)
+    cy_beta = -1.0 + 0.3 * a
+    cy = cy_beta * b + 0.9 * b**3
+    cl_beta = -0.06 - 0.20 * a + 0.15 * sigma
+    cll = cl_beta * b - 0.05 * b**3
+    cn_beta = 0.10 - 0.45 * a**2
+    cn = cn_beta * b - 0.02 * b**3
+    static = np.stack([cx, cy, cz, cll, cm, cn], axis=-1)
+
+    def control_table(grid: np.ndarray, per_unit: np.ndarray, saturation: float) -> np.ndarray:
+        # Control power per rad (len(alpha), 6), saturating smoothly in deflection.
+        effective = saturation * np.tanh(grid / saturation)
+        return per_unit[:, None, :] * effective[None, :, None]
+
+    z = np.zeros_like(alpha)
+    ca2 = np.cos(alpha) ** 2
+    de_grid = np.radians(np.arange(-25.0, 25.0 + 0.5, 1.0))
+    de_power = np.stack([-0.10 * np.sin(alpha), z, -0.60 * ca2, z, -0.95 * ca2, z], axis=-1)
+    da_grid = np.radians(np.arange(-21.5, 21.5 + 0.5, 0.5))
+    da_power = np.stack([z, 0.02 * ca2, z, 0.075 * ca2 * (1.0 - 0.6 * _separation(alpha)), z, -0.005 - 0.05 * alpha], axis=-1)
+    dr_grid = np.radians(np.arange(-30.0, 30.0 + 0.5, 1.0))
+    dr_power = np.stack([z, 0.09 * np.cos(alpha), z, 0.012 + 0.01 * alpha, z, -0.055 * np.cos(alpha)], axis=-1)
+    controls = {
+        "de": (de_grid, control_table(de_grid, de_power, np.radians(20.0))),
+        "da": (da_grid, control_table(da_grid, da_power, np.radians(18.0))),
+        "dr": (dr_grid, control_table(dr_grid, dr_power, np.radians(25.0))),
+    }
+    sep = _separation(alpha)
+    damping = {
+        "phat": np.stack([z, 0.1 - 0.4 * alpha, z, -0.40 + 0.25 * sep, z, -0.03 - 0.25 * alpha], axis=-1),
+        "qhat": np.stack([-0.5 + 1.0 * alpha, z, -6.0 + 2.0 * sep, z, -6.5 + 3.0 * sep, z], axis=-1),
+        "rhat": np.stack([z, 0.5 + z, z, 0.06 + 0.45 * alpha, z, -0.35 - 0.1 * alpha], axis=-1),
+    }
+    return TableAero(alpha=alpha, beta=beta, static=static, controls=controls, damping=damping, name="example fighter")
+
+
+class TableTruth(TruthSimulator):
+    """Our own dynamics (:mod:`sid.dynamics`) with a :class:`~sid.aero.TableAero`.
+
+    Parameters
+    ----------
+    tables : the aerodynamic tables; the example fighter by default.
+    aircraft : mass, inertia and geometry; the example fighter's by default.
+    max_step : longest RK4 step, s; each sample interval is split into enough equal steps.
+    """
+
+    name = "table"
+
+    def __init__(self, tables: TableAero | None = None, aircraft: Aircraft | None = None, *, max_step: float = 0.01) -> None:
+        self.tables = example_fighter() if tables is None else tables
+        self.aircraft = FIGHTER if aircraft is None else aircraft
+        self.max_step = max_step
+
+    def trim(self, condition: Condition) -> TrimPoint:
+        return dynamics.trim(self.tables, self.aircraft, condition)
+
+    def fly_clean(
+        self,
+        inputs: Mapping[str, np.ndarray],
+        trim: TrimPoint,
+        *,
+        turbulence: Any = None,
+        rng: np.random.Generator | None = None,
+    ) -> dict[str, np.ndarray]:
+        t, deviations = deviation_inputs(inputs)
+        controls = {ch: trim.controls[ch] + deviations[ch] for ch in deviations}
+        controls["thrust"] = np.full_like(t, trim.controls["thrust"])
+        extra = {}
+        if turbulence is not None:
+            gusts = turbulence.body_gusts(t, trim.state["V"], np.random.default_rng(rng))
+            extra = dict(zip(dynamics.GUSTS, gusts.T))
+        x0 = np.array([trim.state[s] for s in STATES])
+        traj = dynamics.simulate(self.tables, self.aircraft, x0, t, controls, rho=trim.rho, extra=extra,
+                                   substeps=max(1, int(np.ceil((t[1] - t[0]) / self.max_step - 1e-9))))
+        if traj.diverged[0]:
+            first = int(np.argmax(~np.isfinite(traj.states[0, :, 0])))
+            raise SimulationError(
+                f"the {self.name} aircraft departed at t = {t[first]:.2f} s (alpha, speed or pitch left the "
+                f"envelope); reduce the maneuver's amplitude or change the condition ({trim.condition.describe()})"
+            )
+        lo, hi = self.tables.alpha_range
+        alpha = traj.outputs["alpha"][0]
+        if alpha.min() < lo or alpha.max() > hi:
+            k = int(np.argmax((alpha < lo) | (alpha > hi)))
+            raise SimulationError(f"alpha left the table range {np.degrees(lo):.0f}..{np.degrees(hi):.0f} deg at t = {t[k]:.2f} s")
+        out = {"t": t}
+        out.update({name: values[0] for name, values in traj.outputs.items()})
+        out["rho"] = np.full_like(t, trim.rho)
+        return out

@@ -1,0 +1,69 @@
+"""The identification model file (TOML) of the contract."""
+import pytest
+
+from sid.errors import ModelError
+from sid.model import ModelSpec
+
+LATERAL = """
+[model]
+name = "lateral"
+states = ["beta", "p", "r", "phi"]
+outputs = ["beta", "p", "r", "phi", "ay"]
+
+[coefficients.CY]
+terms = ["beta", "dr"]
+candidates = ["alpha*beta", "beta^3", "phat", "rhat", "da"]
+
+[coefficients.Cl]
+terms = ["beta", "phat", "rhat", "da"]
+candidates = ["alpha*beta", "alpha^2*beta", "dr", "alpha*da"]
+"""
+
+
+def _spec(text, tmp_path):
+    path = tmp_path / "m.toml"
+    path.write_text(text)
+    return ModelSpec.read(path)
+
+
+def test_contract_example_reads(tmp_path):
+    spec = _spec(LATERAL, tmp_path)
+    assert spec.states == ("beta", "p", "r", "phi")
+    assert spec.parameter_names == ["CY: 1", "CY: beta", "CY: dr", "Cl: 1", "Cl: beta", "Cl: phat", "Cl: rhat", "Cl: da"]
+    assert [c.name for c in spec.coefficients["Cl"].candidates] == ["alpha*beta", "alpha^2*beta", "dr", "alpha*da"]
+    assert spec.reference_V is None and not spec.fit_initial_state
+
+
+def test_optional_keys(tmp_path):
+    text = LATERAL.replace('name = "lateral"', 'name = "lateral"\nreference = {V = 104.67}\nfit_initial_state = true\noutput_bias = ["ay"]')
+    spec = _spec(text, tmp_path)
+    assert spec.reference_V == 104.67 and spec.fit_initial_state and spec.output_bias == ("ay",)
+
+
+@pytest.mark.parametrize(
+    "change, message",
+    [(('"phi"]\noutputs', '"phy"]\noutputs'), "unknown state 'phy'"),
+     (('terms = ["beta", "dr"]', 'terms = ["beta", "dr", "beta"]'), "repeats"),
+     (('candidates = ["alpha*beta", "beta^3"', 'candidates = ["beta", "beta^3"'), "both as a term and as a candidate"),
+     (("[coefficients.Cl]", "[coefficients.Cll]"), "unknown coefficient 'Cll'"),
+     (('"alpha^2*beta"', '"alfa^2*beta"'), r"\[coefficients.Cl\] candidates.*did you mean 'alpha'")],
+)
+def test_errors_name_the_key(tmp_path, change, message):
+    with pytest.raises(ModelError, match=message):
+        _spec(LATERAL.replace(*change), tmp_path)
+
+
+def test_cd_cl_exclude_cx_cz(tmp_path):
+    text = LATERAL + '\n[coefficients.CD]\nterms = ["alpha"]\n[coefficients.CX]\nterms = ["alpha"]\n'
+    with pytest.raises(ModelError, match="either as CX/CZ"):
+        _spec(text, tmp_path)
+
+
+def test_with_terms_keeps_constant_first(tmp_path):
+    from sid.terms import parse_term, AeroEffect
+
+    spec = _spec(LATERAL, tmp_path)
+    more = spec.with_effect(AeroEffect("Cl", parse_term("alpha^2*beta")))
+    assert more.parameter_names[-1] == "Cl: alpha^2*beta"
+    assert [t.name for t in more.coefficients["Cl"].candidates] == ["alpha*beta", "dr", "alpha*da"]
+    assert more.with_effect(AeroEffect("Cl", parse_term("alpha^2*beta"))) is more

@@ -1,0 +1,58 @@
+"""The term grammar of the contract: parse, canonical order, evaluate, effects."""
+import numpy as np
+import pytest
+
+from sid.errors import ModelError
+from sid.terms import AeroEffect, SensorEffect, aero_variables, canonical, parse_effect, parse_term, regressor_matrix
+
+
+@pytest.mark.parametrize(
+    "given, expected",
+    [("beta", "beta"), ("beta*alpha^2", "alpha^2*beta"), ("alpha*alpha*beta", "alpha^2*beta"),
+     ("qhat*alpha", "alpha*qhat"), ("dr*beta", "beta*dr"), ("1", "1"), ("vhat*alphadot_hat", "alphadot_hat*vhat"),
+     (" alpha ^2 * beta ", "alpha^2*beta")],
+)
+def test_canonical_order(given, expected):
+    assert canonical(given) == expected
+
+
+def test_unknown_variable_suggests_the_nearest():
+    with pytest.raises(ModelError, match="unknown variable 'alfa'.*did you mean 'alpha'"):
+        parse_term("alfa^2*beta")
+    with pytest.raises(ModelError, match="did you mean 'qhat'"):
+        parse_term("qhta")
+
+
+@pytest.mark.parametrize("bad", ["", "alpha^0", "alpha^-1", "alpha+beta", "alpha^x"])
+def test_malformed_terms(bad):
+    with pytest.raises(ModelError):
+        parse_term(bad)
+
+
+def test_evaluate_and_regressor_matrix():
+    v = {"alpha": np.array([0.1, 0.2]), "beta": np.array([0.5, -1.0])}
+    np.testing.assert_allclose(parse_term("alpha^2*beta").evaluate(v), [0.005, -0.04])
+    X = regressor_matrix([parse_term("1"), parse_term("beta"), parse_term("alpha*beta")], v)
+    np.testing.assert_allclose(X, [[1.0, 0.5, 0.05], [1.0, -1.0, -0.2]])
+    assert X.shape == (2, 3)
+
+
+def test_nondimensional_rates():
+    v = aero_variables(alpha=0.1, beta=0.0, p=0.2, q=0.1, r=-0.1, V=100.0, de=0.0, da=0.0, dr=0.0,
+                       b=10.0, cbar=2.0, V_ref=50.0, alphadot=0.5)
+    assert v["phat"] == pytest.approx(0.2 * 10.0 / 200.0)
+    assert v["qhat"] == pytest.approx(0.1 * 2.0 / 200.0)
+    assert v["rhat"] == pytest.approx(-0.1 * 10.0 / 200.0)
+    assert v["alphadot_hat"] == pytest.approx(0.5 * 2.0 / 200.0)
+    assert v["vhat"] == pytest.approx(2.0)
+
+
+def test_effects():
+    assert parse_effect("Cl: alpha^2*beta") == AeroEffect("Cl", parse_term("alpha^2*beta"))
+    assert parse_effect("Cl:beta*alpha^2").name == "Cl: alpha^2*beta"
+    assert parse_effect("bias(alpha)") == SensorEffect("bias", "alpha")
+    assert parse_effect("delay( da )").name == "delay(da)"
+    with pytest.raises(ModelError, match="did you mean 'Cl'"):
+        parse_effect("Cll: beta")
+    with pytest.raises(ModelError, match="unknown kind 'offset'"):
+        parse_effect("offset(alpha)")
