@@ -141,11 +141,23 @@ class TableAero(AeroModel):
         shape = (len(self.alpha), len(self.beta), len(BODY_COEFFICIENTS))
         if self.static.shape != shape:
             raise ModelError(f"table '{self.name}': static table has shape {self.static.shape}, expected {shape}")
-        for grid_name, grid in [("alpha", self.alpha), ("beta", self.beta)] + [(c, g) for c, (g, _) in self.controls.items()]:
-            if np.any(np.diff(grid) <= 0.0):
-                raise ModelError(f"table '{self.name}': the {grid_name} grid must increase")
+        grids = [("alpha", self.alpha), ("beta", self.beta)] + [(c, g) for c, (g, _) in self.controls.items()]
+        for grid_name, grid in grids:
+            step = np.diff(grid)
+            if len(grid) < 2 or np.any(step <= 0.0) or np.ptp(step) > 1e-9 * step[0]:
+                raise ModelError(f"table '{self.name}': the {grid_name} grid must increase in equal steps")
         self._rates = list(self.damping)
         self._damping = np.stack([self.damping[r] for r in self._rates], axis=-1)  # (n_alpha, 6, n_rates)
+        # Every (alpha, x) table flattened into one array, so one gather serves all of them.
+        self._second = ["beta"] + list(self.controls)
+        tables = [self.static] + [t for _, t in self.controls.values()]
+        second_grids = [self.beta] + [g for g, _ in self.controls.values()]
+        widths = np.array([len(g) for g in second_grids])
+        self._widths = widths[:, None]
+        self._offsets = np.cumsum(np.r_[0, len(self.alpha) * widths[:-1]])[:, None]
+        self._stack = np.concatenate([t.reshape(-1, len(BODY_COEFFICIENTS)) for t in tables])
+        self._grid0 = np.array([g[0] for g in second_grids])[:, None]
+        self._step = np.array([g[1] - g[0] for g in second_grids])[:, None]
 
     @property
     def alpha_range(self) -> tuple[float, float]:
@@ -158,30 +170,29 @@ class TableAero(AeroModel):
     def __call__(self, variables: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
         alpha = np.asarray(variables["alpha"], dtype=float)
         shape = alpha.shape
-        ia, wa = _cell(self.alpha, alpha.reshape(-1))
-        total = _bilinear(self.static, ia, wa, *_cell(self.beta, _flat(variables["beta"], shape)))
-        for ctrl, (grid, table) in self.controls.items():
-            total += _bilinear(table, ia, wa, *_cell(grid, _flat(variables[ctrl], shape)))
+        ia, wa = _cell(alpha.reshape(-1), self.alpha[0], self.alpha[1] - self.alpha[0], len(self.alpha))
+        second = np.stack([_flat(variables[name], shape) for name in self._second])  # (n_tables, n)
+        j, wj = _cell(second, self._grid0, self._step, self._widths)
+        corner = self._offsets + ia * self._widths + j
+        index = np.stack([corner, corner + 1, corner + self._widths, corner + self._widths + 1])
+        weight = np.stack([(1.0 - wa) * (1.0 - wj), (1.0 - wa) * wj, wa * (1.0 - wj), wa * wj])
+        total = np.einsum("ctn,ctnk->nk", weight, self._stack[index])
         wa1 = wa[:, None, None]
         damping = (1.0 - wa1) * self._damping[ia] + wa1 * self._damping[ia + 1]
-        for k, rate in enumerate(self._rates):
-            total += damping[:, :, k] * _flat(variables[rate], shape)[:, None]
+        rates = np.stack([_flat(variables[rate], shape) for rate in self._rates], axis=-1)  # (n, n_rates)
+        total += np.einsum("nkr,nr->nk", damping, rates)
         return {c: total[:, i].reshape(shape) for i, c in enumerate(BODY_COEFFICIENTS)}
 
 
-# Linear interpolation by hand: scipy's RegularGridInterpolator costs about 75 us a call in its
-# input checks, which made table lookups 80 % of a simulation's time (profiled); these take ~5 us.
+# Linear interpolation by hand on equal-step grids: scipy's RegularGridInterpolator spends about
+# 75 us a call checking its input, which made table lookups 80 % of a simulation's time (profiled).
 def _flat(values: np.ndarray, shape: tuple[int, ...]) -> np.ndarray:
-    return np.broadcast_to(np.asarray(values, dtype=float), shape).reshape(-1)
+    values = np.asarray(values, dtype=float)
+    return values.reshape(-1) if values.shape == shape else np.broadcast_to(values, shape).reshape(-1)
 
 
-def _cell(grid: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _cell(x: np.ndarray, start, step, size) -> tuple[np.ndarray, np.ndarray]:
     """Lower grid index and weight of the upper one; outside the grid the end cells extrapolate."""
-    i = np.clip(np.searchsorted(grid, x) - 1, 0, len(grid) - 2)
-    return i, (x - grid[i]) / (grid[i + 1] - grid[i])
-
-
-def _bilinear(table: np.ndarray, i: np.ndarray, wi: np.ndarray, j: np.ndarray, wj: np.ndarray) -> np.ndarray:
-    wi, wj = wi[:, None], wj[:, None]
-    return ((1.0 - wi) * ((1.0 - wj) * table[i, j] + wj * table[i, j + 1])
-            + wi * ((1.0 - wj) * table[i + 1, j] + wj * table[i + 1, j + 1]))
+    position = (x - start) / step
+    i = np.minimum(np.maximum(position.astype(np.intp), 0), size - 2)
+    return i, position - i

@@ -129,10 +129,9 @@ def derivatives(
     alpha_dot = (u * wdot - w * udot) / (u**2 + w**2)
     beta_dot = (V * vdot - v * V_dot) / (V**2 * cb)
 
-    qbar_s_air = qbar_s
-    roll = qbar_s_air * aircraft.b * c["Cl"]
-    pitch = qbar_s_air * aircraft.cbar * c["Cm"] + thrust * ct * aircraft.thrust_z
-    yaw = qbar_s_air * aircraft.b * c["Cn"]
+    roll = qbar_s * aircraft.b * c["Cl"]
+    pitch = qbar_s * aircraft.cbar * c["Cm"] + thrust * ct * aircraft.thrust_z
+    yaw = qbar_s * aircraft.b * c["Cn"]
     Ixx, Iyy, Izz, Ixz = aircraft.Ixx, aircraft.Iyy, aircraft.Izz, aircraft.Ixz
     gamma = Ixx * Izz - Ixz**2
     # Euler's equations with the Ixz product of inertia, solved for the angular accelerations.
@@ -148,7 +147,9 @@ def derivatives(
     psi_dot = (q * sphi + r * cphi) / cth
     h_dot = u * sth - v * sphi * cth - w * cphi * cth
 
-    xdot = np.stack(np.broadcast_arrays(V_dot, alpha_dot, beta_dot, p_dot, q_dot, r_dot, phi_dot, theta_dot, psi_dot, h_dot), axis=-1)
+    xdot = np.empty(np.shape(V) + (N_STATES,))
+    for i, value in enumerate((V_dot, alpha_dot, beta_dot, p_dot, q_dot, r_dot, phi_dot, theta_dot, psi_dot, h_dot)):
+        xdot[..., i] = value
     return Derivatives(xdot, (fx / m, fy / m, fz / m), (V_air, alpha_air, beta_air), c)
 
 

@@ -4,9 +4,9 @@
 documented analytic functions (below) with the features that make high-alpha identification hard:
 
 - lift: a linear lift curve blended into flat-plate flow by a separation function centred at
-  ``ALPHA_STALL`` (28 deg), so the lift-curve slope breaks and CL peaks near 30 deg;
-- pitch: stable ``Cm_alpha`` at low alpha with a pitch-up bump (less stable, then unstable between
-  about 20 and 30 deg), elevator power falling as cos^2(alpha) and saturating in deflection;
+  ``ALPHA_STALL`` (30 deg), so the lift-curve slope breaks and CL peaks (1.56) near 28 deg;
+- pitch: stable ``Cm_alpha`` at low alpha with a pitch-up bump (unstable between about 17 and
+  24 deg), elevator power falling as cos^2(alpha) and saturating in deflection;
 - directional: ``Cn_beta = 0.10 - 0.45 alpha^2`` which is lost above about 27 deg, dihedral
   ``Cl_beta`` growing with alpha, side force with a cubic term in beta;
 - damping derivatives and control powers varying with alpha (aileron power fading, adverse yaw).
@@ -30,7 +30,7 @@ from sid.errors import SimulationError
 from sid.model import STATES
 from sid.truth.base import TruthSimulator, deviation_inputs
 
-ALPHA_STALL = np.radians(28.0)
+ALPHA_STALL = np.radians(30.0)
 
 FIGHTER = Aircraft(
     name="table-fighter", mass=9295.0, Ixx=12875.0, Iyy=75674.0, Izz=85552.0, Ixz=1331.0,
@@ -41,7 +41,7 @@ FIGHTER = Aircraft(
 
 def _separation(alpha: np.ndarray) -> np.ndarray:
     """0 for attached flow, 1 for fully separated, smooth around +-ALPHA_STALL."""
-    steep = 14.0
+    steep = 12.0
     return 1.0 / (1.0 + np.exp(-steep * (np.abs(alpha) - ALPHA_STALL)))
 
 
@@ -51,13 +51,13 @@ def example_fighter() -> TableAero:
     beta = np.radians(np.arange(-30.0, 30.0 + 0.5, 2.0))
     a, b = np.meshgrid(alpha, beta, indexing="ij")
     sigma = _separation(a)
-    cl_attached = 0.05 + 4.3 * a
-    cl_plate = 2.0 * np.sign(a) * np.sin(a) ** 2 * np.cos(a)
+    cl_attached = 0.05 + 3.8 * a
+    cl_plate = 2.8 * np.sin(a) * np.cos(a) ** 2
     cl = (1.0 - sigma) * cl_attached + sigma * cl_plate
     cd = 0.022 + 0.12 * cl_attached**2 * (1.0 - sigma) + sigma * 1.9 * np.sin(a) ** 2 + 0.4 * np.sin(b) ** 2
     cx = -cd * np.cos(a) + cl * np.sin(a)
     cz = -cd * np.sin(a) - cl * np.cos(a)
-    cm = (0.01 - 0.55 * a + 0.45 * np.exp(-(((a - np.radians(24.0)) / np.radians(6.0)) ** 2)) * np.radians(10.0)
+    cm = (0.01 - 0.55 * a + 0.12 * np.exp(-(((a - np.radians(24.0)) / np.radians(6.0)) ** 2))
           - 0.3 * sigma * np.sin(a) - 0.2 * np.sin(b) ** 2)
     cy_beta = -1.0 + 0.3 * a
     cy = cy_beta * b + 0.9 * b**3
@@ -106,7 +106,7 @@ class TableTruth(TruthSimulator):
 
     name = "table"
 
-    def __init__(self, tables: TableAero | None = None, aircraft: Aircraft | None = None, *, max_step: float = 0.01) -> None:
+    def __init__(self, tables: TableAero | None = None, aircraft: Aircraft | None = None, *, max_step: float = 0.02) -> None:
         self.tables = example_fighter() if tables is None else tables
         self.aircraft = FIGHTER if aircraft is None else aircraft
         self.max_step = max_step
@@ -138,11 +138,15 @@ class TableTruth(TruthSimulator):
                 f"the {self.name} aircraft departed at t = {t[first]:.2f} s (alpha, speed or pitch left the "
                 f"envelope); reduce the maneuver's amplitude or change the condition ({trim.condition.describe()})"
             )
-        lo, hi = self.tables.alpha_range
-        alpha = traj.outputs["alpha"][0]
-        if alpha.min() < lo or alpha.max() > hi:
-            k = int(np.argmax((alpha < lo) | (alpha > hi)))
-            raise SimulationError(f"alpha left the table range {np.degrees(lo):.0f}..{np.degrees(hi):.0f} deg at t = {t[k]:.2f} s")
+        for name, (lo, hi) in (("alpha", self.tables.alpha_range), ("beta", self.tables.beta_range)):
+            angle = traj.outputs[name][0]
+            outside = (angle < lo) | (angle > hi)
+            if outside.any():
+                k = int(np.argmax(outside))
+                raise SimulationError(
+                    f"{name} left the table range {np.degrees(lo):.0f}..{np.degrees(hi):.0f} deg at t = {t[k]:.2f} s "
+                    f"({np.degrees(angle[k]):.1f} deg); reduce the maneuver's amplitude"
+                )
         out = {"t": t}
         out.update({name: values[0] for name, values in traj.outputs.items()})
         out["rho"] = np.full_like(t, trim.rho)
