@@ -34,7 +34,7 @@ def main() -> None:
 
     def f(s, x):
         u = {k: np.interp(s, t, v) for k, v in controls.items()}
-        return dynamics.derivatives(x[None], u, truth.tables, truth.aircraft, trim.rho).xdot[0]
+        return dynamics.derivatives(x[None], u, truth.aero, truth.aircraft, trim.rho).xdot[0]
 
     fine = solve_ivp(f, (0.0, t[-1]), x0, t_eval=t, rtol=1e-11, atol=1e-13, max_step=0.005).y.T
     p_index = STATES.index("p")
@@ -53,10 +53,10 @@ def main() -> None:
     for batch in (1, 32, 256):
         xb = x0 + np.outer(np.linspace(-1.0, 1.0, batch), np.r_[1.0, 1e-3, 1e-3, np.zeros(7)])
         start = time.perf_counter()
-        dynamics.simulate(truth.tables, truth.aircraft, xb, t, controls, rho=trim.rho)
+        dynamics.simulate(truth.aero, truth.aircraft, xb, t, controls, rho=trim.rho)
         per_traj = (time.perf_counter() - start) / batch
         print(f"{batch:>6} {per_traj * 1e3:14.2f} {steps / per_traj:14.0f} {per_traj_ref / per_traj:8.1f}x")
-    single = dynamics.simulate(truth.tables, truth.aircraft, x0, t, controls, rho=trim.rho).states[0]
+    single = dynamics.simulate(truth.aero, truth.aircraft, x0, t, controls, rho=trim.rho).states[0]
     print(f"fixed-step RK4 at the 50 Hz sample rate: roll-rate error {p_error(single):.1e} rms "
           "(relative to a solve_ivp reference at rtol 1e-11)")
 

@@ -32,10 +32,14 @@ class AeroModel(abc.ABC):
         Whether the model reads ``alphadot_hat`` (the simulator then solves for alpha-dot).
     V_ref : float
         The speed ``vhat`` divides by, m/s.
+    alpha_range, beta_range : (low, high) in rad, or None
+        Where the model is valid (a table's grid); a simulation leaving it is stopped.
     """
 
     uses_alphadot: bool = False
     V_ref: float = 1.0
+    alpha_range: tuple[float, float] | None = None
+    beta_range: tuple[float, float] | None = None
 
     @abc.abstractmethod
     def __call__(self, variables: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
@@ -65,16 +69,19 @@ class PolynomialAero(AeroModel):
     def __init__(self, spec: ModelSpec, theta: np.ndarray | None = None, V_ref: float | None = None) -> None:
         self.spec = spec
         self.parameter_names = spec.parameter_names
-        self._slices: dict[str, slice] = {}
-        start = 0
-        for coef in spec.coefficients.values():
-            self._slices[coef.name] = slice(start, start + len(coef.terms))
-            start += len(coef.terms)
-        self.n_params = start
-        self.theta = np.zeros(start) if theta is None else np.asarray(theta, dtype=float)
-        if self.theta.shape[-1] != start:
-            raise ModelError(f"{spec.source}: {self.theta.shape[-1]} parameter values for {start} parameters")
-        used = {v for c in spec.coefficients.values() for t in c.terms for v in t.variables}
+        self.n_params = len(self.parameter_names)
+        self.theta = np.zeros(self.n_params) if theta is None else np.asarray(theta, dtype=float)
+        if self.theta.shape[-1] != self.n_params:
+            raise ModelError(f"{spec.source}: {self.theta.shape[-1]} parameter values for {self.n_params} parameters")
+        # Each distinct term is evaluated once; the parameters scatter into a (terms x coefficients)
+        # weight matrix built here, once per parameter set, not at every evaluation.
+        self._coefficients = list(spec.coefficients)
+        self._terms = list(dict.fromkeys(t for c in spec.coefficients.values() for t in c.terms))
+        rows = [self._terms.index(t) for c in spec.coefficients.values() for t in c.terms]
+        cols = [k for k, c in enumerate(spec.coefficients.values()) for _ in c.terms]
+        self._weights = np.zeros(self.theta.shape[:-1] + (len(self._terms), len(self._coefficients)))
+        self._weights[..., rows, cols] = self.theta
+        used = {v for t in self._terms for v in t.variables}
         self.uses_alphadot = "alphadot_hat" in used
         V_ref = V_ref if V_ref is not None else spec.reference_V
         if "vhat" in used and V_ref is None:
@@ -85,27 +92,19 @@ class PolynomialAero(AeroModel):
         """The same model with other parameter values (``(p,)`` or ``(batch, p)``)."""
         return PolynomialAero(self.spec, theta, self.V_ref)
 
-    def regressors(self, variables: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
-        """Per declared coefficient, its regressor matrix (variables' shape + ``(n_terms,)``)."""
-        return {name: regressor_matrix(c.terms, variables) for name, c in self.spec.coefficients.items()}
-
     def __call__(self, variables: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
-        declared = {}
-        for name, x in self.regressors(variables).items():
-            th = self.theta[..., self._slices[name]]
-            if th.ndim == 2:  # one parameter set per trajectory: align batch with x's first axis
-                th = th.reshape(th.shape[:1] + (1,) * (x.ndim - 2) + th.shape[1:])
-            declared[name] = np.sum(x * th, axis=-1)
+        X = regressor_matrix(self._terms, variables)
+        if self._weights.ndim == 3:  # one parameter set per trajectory, batch on X's first axis
+            values = np.einsum("b...u,buc->b...c", X, self._weights)
+        else:
+            values = X @ self._weights
+        declared = {name: values[..., k] for k, name in enumerate(self._coefficients)}
         if "CD" in declared or "CL" in declared:
-            zero = np.zeros_like(variables["alpha"])
+            zero = np.zeros_like(values[..., 0])
             cx, cz = stability_to_body(declared.pop("CD", zero), declared.pop("CL", zero), variables["alpha"])
             declared["CX"], declared["CZ"] = cx, cz
-        shape = np.shape(variables["alpha"])
-        return {
-            c: np.broadcast_to(declared[c], shape) if c in declared
-            else np.broadcast_to(variables.get(MEASURED_PREFIX + c, 0.0), shape)
-            for c in BODY_COEFFICIENTS
-        }
+        # Undeclared coefficients stay unbroadcast (a number or a measured series): the equations broadcast.
+        return {c: declared[c] if c in declared else np.asarray(variables.get(MEASURED_PREFIX + c, 0.0)) for c in BODY_COEFFICIENTS}
 
 
 @dataclasses.dataclass
@@ -158,14 +157,8 @@ class TableAero(AeroModel):
         self._stack = np.concatenate([t.reshape(-1, len(BODY_COEFFICIENTS)) for t in tables])
         self._grid0 = np.array([g[0] for g in second_grids])[:, None]
         self._step = np.array([g[1] - g[0] for g in second_grids])[:, None]
-
-    @property
-    def alpha_range(self) -> tuple[float, float]:
-        return float(self.alpha[0]), float(self.alpha[-1])
-
-    @property
-    def beta_range(self) -> tuple[float, float]:
-        return float(self.beta[0]), float(self.beta[-1])
+        self.alpha_range = (float(self.alpha[0]), float(self.alpha[-1]))
+        self.beta_range = (float(self.beta[0]), float(self.beta[-1]))
 
     def __call__(self, variables: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
         alpha = np.asarray(variables["alpha"], dtype=float)

@@ -230,23 +230,22 @@ def simulate(
         f = [values[f"f:{k}"] for k in forced]
         return u, e, values["rho"], f
 
+    def enforce(xs: np.ndarray, f: Sequence[np.ndarray]) -> None:
+        for i, value in zip(forced_idx, f):
+            xs[:, i] = value
+
     def rate(xs: np.ndarray, values: Mapping[str, np.ndarray]) -> np.ndarray:
         u, e, rho_k, f = unpack(values)
         if len(forced_idx):
             xs = xs.copy()
-            xs[:, forced_idx] = np.stack(np.broadcast_arrays(*f, xs[:, 0])[:-1], axis=-1)
+            enforce(xs, f)
         xdot = derivatives(xs, u, aero, aircraft, rho_k, e).xdot
         if len(forced_idx):
             xdot[:, forced_idx] = 0.0
         return xdot
 
-    def enforce(xs: np.ndarray, values: Mapping[str, np.ndarray]) -> None:
-        if len(forced_idx):
-            f = unpack(values)[3]
-            xs[:, forced_idx] = np.stack(np.broadcast_arrays(*f, xs[:, 0])[:-1], axis=-1)
-
     states = np.empty((batch, n, N_STATES))
-    enforce(x, _lerp(series, 0, 0.0))
+    enforce(x, unpack(_lerp(series, 0, 0.0))[3])
     states[:, 0] = x
     diverged = ~_in_envelope(x)
     h = dt / substeps
@@ -260,7 +259,7 @@ def simulate(
             k3 = rate(x + 0.5 * h * k2, vm)
             k4 = rate(x + h * k3, v1)
             x = x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-            enforce(x, v1)
+            enforce(x, unpack(v1)[3])
         bad = ~_in_envelope(x)
         if bad.any():
             diverged |= bad

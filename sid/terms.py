@@ -70,8 +70,7 @@ class Term:
     def evaluate(self, variables: Mapping[str, np.ndarray]) -> np.ndarray:
         """The term's value from arrays of base variables (any common shape)."""
         if not self.factors:
-            shape = np.shape(next(iter(variables.values()))) if variables else ()
-            return np.ones(shape)
+            return np.ones(np.broadcast_shapes(*(np.shape(v) for v in variables.values())))
         value = None
         for var, k in self.factors:
             try:
@@ -221,7 +220,9 @@ def aero_variables(
 
 def regressor_matrix(terms: Sequence[Term], variables: Mapping[str, np.ndarray]) -> np.ndarray:
     """Stack the terms' values on a new last axis: shape ``variables' shape + (len(terms),)``."""
-    if not terms:
-        shape = np.shape(next(iter(variables.values())))
-        return np.zeros(shape + (0,))
-    return np.stack([term.evaluate(variables) for term in terms], axis=-1)
+    used = {v for term in terms for v in term.variables} or set(variables)
+    shape = np.broadcast_shapes(*(np.shape(variables[v]) for v in used if v in variables))
+    X = np.empty(shape + (len(terms),))
+    for j, term in enumerate(terms):
+        X[..., j] = term.evaluate(variables) if term.factors else 1.0
+    return X

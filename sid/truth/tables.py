@@ -17,18 +17,11 @@ exactly, so every simulated experiment on it carries model error, as the seed re
 """
 from __future__ import annotations
 
-from collections.abc import Mapping
-from typing import Any
-
 import numpy as np
 
-from sid import dynamics
 from sid.aero import TableAero
 from sid.aircraft import Aircraft
-from sid.condition import Condition, TrimPoint
-from sid.errors import SimulationError
-from sid.model import STATES
-from sid.truth.base import TruthSimulator, deviation_inputs
+from sid.truth.own_dynamics import OwnDynamicsTruth
 
 ALPHA_STALL = np.radians(30.0)
 
@@ -94,60 +87,17 @@ def example_fighter() -> TableAero:
     return TableAero(alpha=alpha, beta=beta, static=static, controls=controls, damping=damping, name="example fighter")
 
 
-class TableTruth(TruthSimulator):
-    """Our own dynamics (:mod:`sid.dynamics`) with a :class:`~sid.aero.TableAero`.
+class TableTruth(OwnDynamicsTruth):
+    """Our own dynamics flying gridded tables; the example fighter by default.
 
     Parameters
     ----------
-    tables : the aerodynamic tables; the example fighter by default.
-    aircraft : mass, inertia and geometry; the example fighter's by default.
-    max_step : longest RK4 step, s; each sample interval is split into enough equal steps.
+    tables : the aerodynamic tables; :func:`example_fighter` by default.
+    aircraft : mass, inertia and geometry; :data:`FIGHTER` by default.
+    max_step : longest RK4 step, s.
     """
 
     name = "table"
 
     def __init__(self, tables: TableAero | None = None, aircraft: Aircraft | None = None, *, max_step: float = 0.02) -> None:
-        self.tables = example_fighter() if tables is None else tables
-        self.aircraft = FIGHTER if aircraft is None else aircraft
-        self.max_step = max_step
-
-    def trim(self, condition: Condition) -> TrimPoint:
-        return dynamics.trim(self.tables, self.aircraft, condition)
-
-    def fly_clean(
-        self,
-        inputs: Mapping[str, np.ndarray],
-        trim: TrimPoint,
-        *,
-        turbulence: Any = None,
-        rng: np.random.Generator | None = None,
-    ) -> dict[str, np.ndarray]:
-        t, deviations = deviation_inputs(inputs)
-        controls = {ch: trim.controls[ch] + deviations[ch] for ch in deviations}
-        controls["thrust"] = np.full_like(t, trim.controls["thrust"])
-        extra = {}
-        if turbulence is not None:
-            gusts = turbulence.body_gusts(t, trim.state["V"], np.random.default_rng(rng))
-            extra = dict(zip(dynamics.GUSTS, gusts.T))
-        x0 = np.array([trim.state[s] for s in STATES])
-        traj = dynamics.simulate(self.tables, self.aircraft, x0, t, controls, rho=trim.rho, extra=extra,
-                                   substeps=max(1, int(np.ceil((t[1] - t[0]) / self.max_step - 1e-9))))
-        if traj.diverged[0]:
-            first = int(np.argmax(~np.isfinite(traj.states[0, :, 0])))
-            raise SimulationError(
-                f"the {self.name} aircraft departed at t = {t[first]:.2f} s (alpha, speed or pitch left the "
-                f"envelope); reduce the maneuver's amplitude or change the condition ({trim.condition.describe()})"
-            )
-        for name, (lo, hi) in (("alpha", self.tables.alpha_range), ("beta", self.tables.beta_range)):
-            angle = traj.outputs[name][0]
-            outside = (angle < lo) | (angle > hi)
-            if outside.any():
-                k = int(np.argmax(outside))
-                raise SimulationError(
-                    f"{name} left the table range {np.degrees(lo):.0f}..{np.degrees(hi):.0f} deg at t = {t[k]:.2f} s "
-                    f"({np.degrees(angle[k]):.1f} deg); reduce the maneuver's amplitude"
-                )
-        out = {"t": t}
-        out.update({name: values[0] for name, values in traj.outputs.items()})
-        out["rho"] = np.full_like(t, trim.rho)
-        return out
+        super().__init__(example_fighter() if tables is None else tables, FIGHTER if aircraft is None else aircraft, max_step=max_step)

@@ -96,9 +96,9 @@ def test_batch_equals_single_runs(truth, trimmed):
     dev = _inputs(t)
     controls = {ch: trimmed.controls[ch] + dev[ch] for ch in ("de", "da", "dr")} | {"thrust": trimmed.controls["thrust"] + 0 * t}
     controls_b = {k: np.tile(v, (5, 1)) * (1.0 + 0.1 * np.arange(5))[:, None] for k, v in controls.items()}
-    batch = dynamics.simulate(truth.tables, truth.aircraft, batch_x0, t, controls_b, rho=trimmed.rho, substeps=2)
+    batch = dynamics.simulate(truth.aero, truth.aircraft, batch_x0, t, controls_b, rho=trimmed.rho, substeps=2)
     for i in range(5):
-        single = dynamics.simulate(truth.tables, truth.aircraft, batch_x0[i], t, {k: v[i] for k, v in controls_b.items()},
+        single = dynamics.simulate(truth.aero, truth.aircraft, batch_x0[i], t, {k: v[i] for k, v in controls_b.items()},
                                    rho=trimmed.rho, substeps=2)
         np.testing.assert_allclose(batch.states[i], single.states[0], rtol=1e-12, atol=1e-12)
         np.testing.assert_allclose(batch.outputs["az"][i], single.outputs["az"][0], rtol=1e-12, atol=1e-12)
@@ -109,11 +109,11 @@ def test_rk4_agrees_with_a_fine_reference(truth, trimmed):
     dev = _inputs(t)
     controls = {ch: trimmed.controls[ch] + dev[ch] for ch in ("de", "da", "dr")} | {"thrust": trimmed.controls["thrust"] + 0 * t}
     x0 = np.array([trimmed.state[s] for s in STATES])
-    ours = dynamics.simulate(truth.tables, truth.aircraft, x0, t, controls, rho=trimmed.rho, substeps=2).states[0]
+    ours = dynamics.simulate(truth.aero, truth.aircraft, x0, t, controls, rho=trimmed.rho, substeps=2).states[0]
 
     def f(s, x):
         u = {k: np.interp(s, t, v) for k, v in controls.items()}
-        return dynamics.derivatives(x[None], u, truth.tables, truth.aircraft, trimmed.rho).xdot[0]
+        return dynamics.derivatives(x[None], u, truth.aero, truth.aircraft, trimmed.rho).xdot[0]
 
     ref = solve_ivp(f, (0.0, t[-1]), x0, t_eval=t, rtol=1e-10, atol=1e-12, max_step=0.005).y.T
     for name in ("p", "q", "r", "beta"):
@@ -124,7 +124,7 @@ def test_rk4_agrees_with_a_fine_reference(truth, trimmed):
 
 
 def test_linear_model_predicts_small_responses(truth, trimmed):
-    sys = dynamics.linearize(truth.tables, truth.aircraft, trimmed)
+    sys = dynamics.linearize(truth.aero, truth.aircraft, trimmed)
     assert sys.nstates == 8 and sys.ninputs == 3
     poles = np.linalg.eigvals(sys.A)
     assert np.all(np.isfinite(poles))
@@ -144,9 +144,9 @@ def test_forced_states_follow_their_series(truth, trimmed):
     dev = _inputs(t)
     controls = {ch: trimmed.controls[ch] + dev[ch] for ch in ("de", "da", "dr")} | {"thrust": trimmed.controls["thrust"] + 0 * t}
     x0 = np.array([trimmed.state[s] for s in STATES])
-    full = dynamics.simulate(truth.tables, truth.aircraft, x0, t, controls, rho=trimmed.rho, substeps=2)
+    full = dynamics.simulate(truth.aero, truth.aircraft, x0, t, controls, rho=trimmed.rho, substeps=2)
     forced = {name: full.states[0, :, STATES.index(name)] for name in ("V", "alpha", "q", "theta", "h", "psi")}
-    part = dynamics.simulate(truth.tables, truth.aircraft, x0, t, controls, rho=trimmed.rho, substeps=2, forced=forced)
+    part = dynamics.simulate(truth.aero, truth.aircraft, x0, t, controls, rho=trimmed.rho, substeps=2, forced=forced)
     for name in forced:
         np.testing.assert_array_equal(part.states[0, :, STATES.index(name)], forced[name])
     # Linear interpolation of the forced series between samples is the only difference.

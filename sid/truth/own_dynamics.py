@@ -1,0 +1,77 @@
+"""Truth simulators on our own 6-DOF dynamics (:mod:`sid.dynamics`) with any aerodynamic model."""
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+from sid import dynamics
+from sid.aero import AeroModel
+from sid.aircraft import Aircraft
+from sid.condition import Condition, TrimPoint
+from sid.errors import SimulationError
+from sid.model import STATES
+from sid.truth.base import TruthSimulator, deviation_inputs
+
+
+class OwnDynamicsTruth(TruthSimulator):
+    """Our own dynamics with an :class:`~sid.aero.AeroModel`; thrust held at trim.
+
+    Parameters
+    ----------
+    aero : the aerodynamic model.
+    aircraft : mass, inertia and geometry.
+    max_step : longest RK4 step, s; each sample interval is split into enough equal steps.
+    """
+
+    name = "own-dynamics"
+
+    def __init__(self, aero: AeroModel, aircraft: Aircraft, *, max_step: float = 0.02) -> None:
+        self.aero = aero
+        self.aircraft = aircraft
+        self.max_step = max_step
+
+    def trim(self, condition: Condition) -> TrimPoint:
+        return dynamics.trim(self.aero, self.aircraft, condition)
+
+    def fly_clean(
+        self,
+        inputs: Mapping[str, np.ndarray],
+        trim: TrimPoint,
+        *,
+        turbulence: Any = None,
+        rng: np.random.Generator | None = None,
+    ) -> dict[str, np.ndarray]:
+        t, deviations = deviation_inputs(inputs)
+        controls = {ch: trim.controls[ch] + deviations[ch] for ch in deviations}
+        controls["thrust"] = np.full_like(t, trim.controls["thrust"])
+        extra = {}
+        if turbulence is not None:
+            gusts = turbulence.body_gusts(t, trim.state["V"], np.random.default_rng(rng))
+            extra = dict(zip(dynamics.GUSTS, gusts.T))
+        x0 = np.array([trim.state[s] for s in STATES])
+        substeps = max(1, int(np.ceil((t[1] - t[0]) / self.max_step - 1e-9)))
+        traj = dynamics.simulate(self.aero, self.aircraft, x0, t, controls, rho=trim.rho, extra=extra, substeps=substeps)
+        if traj.diverged[0]:
+            first = int(np.argmax(~np.isfinite(traj.states[0, :, 0])))
+            raise SimulationError(
+                f"the {self.name} aircraft departed at t = {t[first]:.2f} s (alpha, speed or pitch left the "
+                f"envelope); reduce the maneuver's amplitude or change the condition ({trim.condition.describe()})"
+            )
+        for name, valid in (("alpha", self.aero.alpha_range), ("beta", self.aero.beta_range)):
+            if valid is None:
+                continue
+            lo, hi = valid
+            angle = traj.outputs[name][0]
+            outside = (angle < lo) | (angle > hi)
+            if outside.any():
+                k = int(np.argmax(outside))
+                raise SimulationError(
+                    f"{name} left the table range {np.degrees(lo):.0f}..{np.degrees(hi):.0f} deg at t = {t[k]:.2f} s "
+                    f"({np.degrees(angle[k]):.1f} deg); reduce the maneuver's amplitude"
+                )
+        out = {"t": t}
+        out.update({name: values[0] for name, values in traj.outputs.items()})
+        out["rho"] = np.full_like(t, trim.rho)
+        return out
