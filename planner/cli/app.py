@@ -6,9 +6,14 @@ estimate (``shared/spec/interface.md`` section 3). Commands wrap their body in :
 from __future__ import annotations
 
 import contextlib
+import json
+import os
 import sys
+import tempfile
 import textwrap
 from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
 
 import typer
 
@@ -43,3 +48,19 @@ def user_errors() -> Iterator[None]:
     except KeyboardInterrupt:
         typer.echo("sidplan: interrupted", err=True)
         sys.exit(130)
+
+
+def write_json(path: Path | None, payload: Any) -> None:
+    """Write ``payload`` as JSON atomically: an existing file is replaced only by a complete one."""
+    if path is None:
+        return
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as handle:
+            json.dump(payload, handle, indent=2, allow_nan=False)
+            handle.write("\n")
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise

@@ -1,0 +1,87 @@
+"""``sidplan simulate``: fly a maneuver on a truth aircraft and write the flight record."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import typer
+
+from maneuvers import Tabulated, load_maneuver
+from planner.cli.app import app, user_errors
+from sid.condition import Condition
+from sid.errors import ConfigError
+from sid.sensors import DEFAULT_NOISE, SensorModel
+from sid.truth import make_truth
+from sid.turbulence import Dryden
+
+DEFAULT_ALTITUDE_M = 4572.0
+DEFAULT_AIRSPEED_MPS = 150.0
+DEFAULT_RATE_HZ = 50.0
+
+
+def _condition(altitude: float, airspeed: float | None, alpha_deg: float | None, mach: float | None) -> Condition:
+    given = [v for v in (airspeed, alpha_deg, mach) if v is not None]
+    if len(given) > 1:
+        raise ConfigError("give at most one of --airspeed, --alpha-deg and --mach")
+    if not given:
+        airspeed = DEFAULT_AIRSPEED_MPS
+    return Condition(altitude, alpha_rad=None if alpha_deg is None else np.radians(alpha_deg), airspeed_mps=airspeed, mach=mach)
+
+
+def _sensors(noise: list[str], noise_free: bool) -> SensorModel:
+    table = {} if noise_free else dict(DEFAULT_NOISE)
+    for item in noise:
+        channel, sep, value = item.partition("=")
+        if not sep:
+            raise ConfigError(f"--noise '{item}': write CHANNEL=STD in SI units, e.g. --noise alpha=0.001")
+        try:
+            table[channel.strip()] = float(value)
+        except ValueError:
+            raise ConfigError(f"--noise '{item}': '{value}' is not a number") from None
+    return SensorModel(noise=table)
+
+
+def _rate(maneuver, rate: float | None) -> float:
+    """The asked rate, else a tabulated (CSV) maneuver's own, else the default."""
+    if rate is not None:
+        return rate
+    signals = [s.signal for segments in maneuver.channels.values() for s in segments]
+    if signals and all(isinstance(s, Tabulated) for s in signals):
+        return float(1.0 / np.median(np.diff(signals[0].t)))
+    return DEFAULT_RATE_HZ
+
+
+@app.command("simulate")
+def simulate_command(
+    maneuver_path: Path = typer.Option(..., "--maneuver", help="Maneuver file (TOML) or CSV t,de,da,dr of deviations from trim (rad)."),
+    out: Path = typer.Option(..., "--out", help="Flight record to write (RUN.csv and RUN.json)."),
+    aircraft: str = typer.Option("f16", help="Truth aircraft: f16 (JSBSim), table, or any JSBSim aircraft name."),
+    altitude: float = typer.Option(DEFAULT_ALTITUDE_M, help="Trim altitude, m."),
+    airspeed: float | None = typer.Option(None, help=f"Trim true airspeed, m/s (default {DEFAULT_AIRSPEED_MPS:g} when no other is given)."),
+    alpha_deg: float | None = typer.Option(None, help="Trim angle of attack, deg."),
+    mach: float | None = typer.Option(None, help="Trim Mach number."),
+    rate: float | None = typer.Option(None, help=f"Sample rate, Hz (default: a CSV's own, else {DEFAULT_RATE_HZ:g})."),
+    noise: list[str] = typer.Option([], help="Sensor noise CHANNEL=STD (SI), repeatable; overrides the defaults."),
+    noise_free: bool = typer.Option(False, help="No sensor noise except what --noise adds."),
+    turbulence: str | None = typer.Option(None, help="Dryden turbulence: light, moderate, severe or an RMS in m/s."),
+    pitch_hold: bool = typer.Option(False, help="Alpha-tracking elevator loop (JSBSim aircraft); de records the surface flown."),
+    seed: int = typer.Option(0, help="Seed of the sensor-noise and turbulence draws."),
+) -> None:
+    """Fly a maneuver on a truth aircraft from trim and write a flight record of the contract."""
+    with user_errors():
+        maneuver = load_maneuver(maneuver_path)
+        samples = maneuver.sample(_rate(maneuver, rate))
+        truth = make_truth(aircraft if aircraft in ("table",) or ":" in aircraft else f"jsbsim:{aircraft}", pitch_hold=pitch_hold)
+        condition = _condition(altitude, airspeed, alpha_deg, mach)
+        trim = truth.trim(condition)
+        gusts = None
+        if turbulence is not None:
+            gusts = Dryden.from_intensity(float(turbulence) if turbulence.replace(".", "", 1).isdigit() else turbulence)
+        record = truth.fly({"t": samples.t, "de": samples.de, "da": samples.da, "dr": samples.dr}, trim,
+                           sensors=_sensors(noise, noise_free), turbulence=gusts, seed=seed)
+        record.write(out)
+        typer.echo(
+            f"{truth.name}: trimmed at {condition.describe()} (V {trim.state['V']:.1f} m/s, alpha "
+            f"{np.degrees(trim.state['alpha']):.2f} deg, Mach {trim.mach:.3f}); flew {record.duration:.2f} s at "
+            f"{1.0 / record.dt:.4g} Hz; wrote {out} and {out.with_suffix('.json')}"
+        )

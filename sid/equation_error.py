@@ -1,0 +1,100 @@
+"""Equation-error quantities: measured force and moment coefficients, and the regressors' variables.
+
+From a record and the aircraft's mass, inertia and geometry:
+
+- ``CX = (m ax - T cos(eps)) / (qbar S)``, ``CY = m ay / (qbar S)``, ``CZ = (m az + T sin(eps)) / (qbar S)``
+  (``ax ay az`` specific force at the CG, ``T`` thrust inclined ``eps`` above body x);
+- ``CD = -CX cos(alpha) - CZ sin(alpha)`` and ``CL = CX sin(alpha) - CZ cos(alpha)``;
+- ``Cl = (Ixx pdot - Ixz (rdot + p q) + (Izz - Iyy) q r) / (qbar S b)``,
+  ``Cm = (Iyy qdot + (Ixx - Izz) p r + Ixz (p^2 - r^2) - T cos(eps) z_T) / (qbar S cbar)``,
+  ``Cn = (Izz rdot - Ixz (pdot - q r) + (Iyy - Ixx) p q) / (qbar S b)``,
+
+with the angular accelerations measured (``pdot qdot rdot``) or, where the record lacks them,
+differentiated from the smoothed rates.
+"""
+from __future__ import annotations
+
+from collections.abc import Iterable
+
+import numpy as np
+
+from sid.differentiate import savgol
+from sid.errors import RecordError
+from sid.record import FlightRecord
+from sid.terms import aero_variables
+
+_FORCE_CHANNELS = {"CX": ("ax",), "CY": ("ay",), "CZ": ("az",), "CD": ("ax", "az", "alpha"), "CL": ("ax", "az", "alpha")}
+
+
+def dynamic_pressure(record: FlightRecord) -> np.ndarray:
+    """``qbar = rho V^2 / 2`` per sample, Pa."""
+    record.require(["V"], "the dynamic pressure")
+    return 0.5 * record.density() * record["V"] ** 2
+
+
+def angular_acceleration(record: FlightRecord, rate: str) -> np.ndarray:
+    """``pdot``, ``qdot`` or ``rdot`` (rad/s^2) for ``rate`` in ``p q r``: measured where recorded,
+    else differentiated from the rate (Savitzky-Golay)."""
+    name = f"{rate}dot"
+    if name in record:
+        return record[name]
+    record.require([rate], f"the angular acceleration {name}")
+    return savgol(record[rate], record.dt).derivative
+
+
+def measured_coefficients(record: FlightRecord, coefficients: Iterable[str]) -> dict[str, np.ndarray]:
+    """The coefficients the record implies, by the formulas of the module docstring."""
+    coefficients = list(coefficients)
+    ac = record.aircraft
+    qbar_s = dynamic_pressure(record) * ac.S
+    thrust = record["thrust"] if "thrust" in record else np.zeros(record.n)
+    ct, st = np.cos(ac.thrust_angle), np.sin(ac.thrust_angle)
+    out: dict[str, np.ndarray] = {}
+    for coef in coefficients:
+        if coef in _FORCE_CHANNELS:
+            record.require(_FORCE_CHANNELS[coef], f"the equation-error {coef}")
+    forces = {}
+    if any(c in coefficients for c in ("CX", "CD", "CL")):
+        forces["CX"] = (ac.mass * record["ax"] - thrust * ct) / qbar_s
+    if "CY" in coefficients:
+        forces["CY"] = ac.mass * record["ay"] / qbar_s
+    if any(c in coefficients for c in ("CZ", "CD", "CL")):
+        forces["CZ"] = (ac.mass * record["az"] + thrust * st) / qbar_s
+    if "CD" in coefficients or "CL" in coefficients:
+        ca, sa = np.cos(record["alpha"]), np.sin(record["alpha"])
+        forces["CD"] = -forces["CX"] * ca - forces["CZ"] * sa
+        forces["CL"] = forces["CX"] * sa - forces["CZ"] * ca
+    out.update({c: forces[c] for c in coefficients if c in forces})
+    zero = np.zeros(record.n)
+    p, q, r = (record[ch] if ch in record else zero for ch in ("p", "q", "r"))
+    Ixx, Iyy, Izz, Ixz = ac.Ixx, ac.Iyy, ac.Izz, ac.Ixz
+    if "Cl" in coefficients or "Cn" in coefficients:
+        pdot, rdot = angular_acceleration(record, "p"), angular_acceleration(record, "r")
+        if "Cl" in coefficients:
+            out["Cl"] = (Ixx * pdot - Ixz * (rdot + p * q) + (Izz - Iyy) * q * r) / (qbar_s * ac.b)
+        if "Cn" in coefficients:
+            out["Cn"] = (Izz * rdot - Ixz * (pdot - q * r) + (Iyy - Ixx) * p * q) / (qbar_s * ac.b)
+    if "Cm" in coefficients:
+        qdot = angular_acceleration(record, "q")
+        out["Cm"] = (Iyy * qdot + (Ixx - Izz) * p * r + Ixz * (p**2 - r**2) - thrust * ct * ac.thrust_z) / (qbar_s * ac.cbar)
+    return out
+
+
+def record_variables(record: FlightRecord, V_ref: float | None = None) -> dict[str, np.ndarray]:
+    """The grammar's base variables from a record (alpha-dot differentiated from alpha).
+
+    Channels the record lacks are zero, except ``V``, which every nondimensional rate needs.
+    ``V_ref`` defaults to the record's mean airspeed.
+    """
+    record.require(["V"], "the nondimensional rates")
+    zero = np.zeros(record.n)
+    get = lambda ch: record[ch] if ch in record else zero  # noqa: E731
+    V = record["V"]
+    if np.any(V <= 0.0):
+        raise RecordError(f"{record.source}: airspeed 'V' must be positive (row {int(np.argmax(V <= 0.0)) + 2})")
+    alphadot = savgol(record["alpha"], record.dt).derivative if "alpha" in record else zero
+    return aero_variables(
+        alpha=get("alpha"), beta=get("beta"), p=get("p"), q=get("q"), r=get("r"), V=V,
+        de=get("de"), da=get("da"), dr=get("dr"), b=record.aircraft.b, cbar=record.aircraft.cbar,
+        V_ref=float(np.mean(V)) if V_ref is None else V_ref, alphadot=alphadot,
+    )

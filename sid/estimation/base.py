@@ -1,0 +1,170 @@
+"""What every maximum-likelihood estimator takes and gives.
+
+An estimator is built with its model and options and fitted to one or more records
+(``OutputError(spec).fit(records, start)``); the fitted estimator keeps its
+:class:`EstimationResult` as ``result_``, which has a readable :meth:`~EstimationResult.summary`
+and the contract's JSON (:meth:`~EstimationResult.to_json`).
+"""
+from __future__ import annotations
+
+import abc
+import dataclasses
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+from sid.information import Information
+from sid.model import ModelSpec
+from sid.record import FlightRecord
+
+
+@dataclasses.dataclass(frozen=True)
+class OutputFit:
+    """How well one output is fitted: RMS of measured - model (the output's unit) and
+    ``nrmse = rms / std(measured)``."""
+
+    rms: float
+    nrmse: float
+
+
+@dataclasses.dataclass(frozen=True)
+class IterationLog:
+    """One Gauss-Newton iteration: cost ``det(R)``, the largest step in Cramér-Rao bounds, the
+    Levenberg-Marquardt damping and the parameters that moved most (by how much, in their units)."""
+
+    iteration: int
+    cost: float
+    step: float
+    damping: float
+    moved: tuple[tuple[str, float], ...]
+
+    def describe(self) -> str:
+        moved = ", ".join(f"{name} {change:+.3g}" for name, change in self.moved)
+        return f"iteration {self.iteration:2d}: det(R) = {self.cost:.4e}, step {self.step:.3g} bounds, LM {self.damping:.1e}; moved {moved}"
+
+
+@dataclasses.dataclass(frozen=True)
+class EstimationResult:
+    """A maximum-likelihood estimate.
+
+    Attributes
+    ----------
+    spec : the model fitted.
+    names : every estimated parameter: the aerodynamic ones (``"COEF: TERM"``), then initial states
+        (``"x0[beta]"``) and output biases (``"bias(ay)"``), suffixed ``#k`` per record when several.
+    values : estimates, same order.
+    information : Fisher information at the estimate (plain Cramér-Rao bounds in ``information.crb``).
+    crb_coloured : bounds corrected for coloured residuals (Morelli and Klein).
+    R : ``(n_outputs,)`` estimated measurement-noise variances.
+    converged : bool
+    iterations : list of :class:`IterationLog`.
+    fits : output name -> :class:`OutputFit` (over all records).
+    model_outputs : per record ``(n, n_outputs)`` model outputs at the estimate.
+    residuals : per record ``(n, n_outputs)`` measured minus model.
+    method : ``"output-error"`` or ``"filter-error"``.
+    message : why it stopped.
+    """
+
+    spec: ModelSpec
+    names: tuple[str, ...]
+    values: np.ndarray
+    information: Information
+    crb_coloured: np.ndarray
+    R: np.ndarray
+    converged: bool
+    iterations: Sequence[IterationLog]
+    fits: Mapping[str, OutputFit]
+    model_outputs: Sequence[np.ndarray]
+    residuals: Sequence[np.ndarray]
+    method: str
+    message: str
+    extras: Mapping[str, Any] = dataclasses.field(default_factory=dict)
+
+    @property
+    def crb(self) -> np.ndarray:
+        return self.information.crb
+
+    @property
+    def cost(self) -> float:
+        """``det(R)``, the likelihood cost at the estimate."""
+        return float(np.prod(self.R))
+
+    @property
+    def nrmse(self) -> float:
+        """Mean of the outputs' ``nrmse``."""
+        return float(np.mean([f.nrmse for f in self.fits.values()]))
+
+    @property
+    def n_aero(self) -> int:
+        return len(self.spec.parameter_names)
+
+    def value(self, name: str) -> float:
+        return float(self.values[self.names.index(name)])
+
+    def to_json(self) -> dict[str, Any]:
+        """The contract's ``identify`` output (plus the coloured bounds and the other parameters)."""
+        coefficients: dict[str, dict[str, dict[str, float]]] = {}
+        for i, name in enumerate(self.names[: self.n_aero]):
+            coef, term = name.split(": ", 1)
+            coefficients.setdefault(coef, {})[term] = {
+                "value": float(self.values[i]),
+                "std": float(self.crb_coloured[i]),
+                "std_plain": float(self.crb[i]),
+            }
+        others = {
+            name: {"value": float(self.values[i]), "std": float(self.crb_coloured[i])}
+            for i, name in enumerate(self.names) if i >= self.n_aero
+        }
+        return {
+            "converged": bool(self.converged),
+            "method": self.method,
+            "std_kind": "coloured-residual corrected Cramér-Rao bound (Morelli-Klein); std_plain is the plain bound",
+            "coefficients": coefficients,
+            "other_parameters": others,
+            "fit": {
+                "nrmse": self.nrmse,
+                "cost_det_R": self.cost,
+                "outputs": {name: {"rms": f.rms, "nrmse": f.nrmse} for name, f in self.fits.items()},
+            },
+            "iterations": len(self.iterations),
+            "message": self.message,
+        }
+
+    def summary(self) -> str:
+        """A table of estimates with both bounds, then the fit per output."""
+        width = max(len(n) for n in self.names)
+        lines = [
+            f"{self.method} estimate of model '{self.spec.name}': {'converged' if self.converged else 'NOT converged'} "
+            f"after {len(self.iterations)} iterations ({self.message})",
+            f"{'parameter':<{width}}  {'estimate':>12}  {'CRB':>10}  {'CRB col.':>10}  {'rel %':>7}",
+        ]
+        for name, value, crb, col in zip(self.names, self.values, self.crb, self.crb_coloured):
+            rel = 100.0 * col / abs(value) if value != 0.0 else np.inf
+            lines.append(f"{name:<{width}}  {value:>12.5g}  {crb:>10.3g}  {col:>10.3g}  {rel:>7.2f}")
+        lines.append(f"cost det(R) = {self.cost:.4e}; fit nrmse = {self.nrmse:.4f}")
+        for name, fit in self.fits.items():
+            lines.append(f"  {name:>6}: rms {fit.rms:.4g}, nrmse {fit.nrmse:.4f}")
+        return "\n".join(lines)
+
+
+class Estimator(abc.ABC):
+    """A maximum-likelihood estimator of a model's parameters from flight records."""
+
+    result_: EstimationResult
+
+    @abc.abstractmethod
+    def fit(self, records: FlightRecord | Sequence[FlightRecord], start: Mapping[str, float] | np.ndarray | None = None) -> Estimator:
+        """Estimate from ``records``, starting at ``start`` (by name, or in ``spec.parameter_names`` order)."""
+
+
+def output_fits(spec: ModelSpec, measured: Sequence[np.ndarray], residuals: Sequence[np.ndarray]) -> dict[str, OutputFit]:
+    """RMS and nrmse per output over all records."""
+    z = np.concatenate(list(measured))
+    v = np.concatenate(list(residuals))
+    rms = np.sqrt(np.mean(v**2, axis=0))
+    spread = np.std(z, axis=0)
+    return {
+        name: OutputFit(float(rms[i]), float(rms[i] / spread[i]) if spread[i] > 0.0 else float("inf"))
+        for i, name in enumerate(spec.outputs)
+    }

@@ -1,0 +1,122 @@
+"""The identification model flown along one flight record.
+
+Binds a :class:`~sid.model.ModelSpec` to a :class:`~sid.record.FlightRecord`: the states the model
+integrates start from the record's first sample, every other state, the controls and the thrust are
+read from the record (as SIDPAC's nonlinear output-error does), and body coefficients the model does
+not declare are taken from the record's accelerometers. :meth:`RecordModel.outputs` flies a whole
+batch of parameter sets at once, so a finite-difference sensitivity of p parameters is one
+simulation of 2p + 1 trajectories.
+"""
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from sid import dynamics
+from sid.aero import PolynomialAero
+from sid.differentiate import savgol
+from sid.equation_error import measured_coefficients
+from sid.errors import ModelError, RecordError
+from sid.model import STATES, ModelSpec
+from sid.record import FlightRecord
+
+MAX_STEP = 0.02
+"""Longest RK4 step, s; a record's sample interval is split into equal steps no longer than this."""
+
+_NEEDED_STATES = ("V", "alpha", "beta", "p", "q", "r", "phi", "theta")
+_MOMENT_OF = {"p": "Cl", "q": "Cm", "r": "Cn"}
+
+
+@dataclasses.dataclass(frozen=True)
+class Flight:
+    """A batch of model responses along a record.
+
+    Attributes
+    ----------
+    outputs : ``(batch, n, n_outputs)`` in the order of the model's outputs.
+    states : ``(batch, n, N_STATES)``.
+    diverged : ``(batch,)``.
+    """
+
+    outputs: np.ndarray
+    states: np.ndarray
+    diverged: np.ndarray
+
+
+class RecordModel:
+    """The model ``spec`` along ``record``.
+
+    Attributes
+    ----------
+    measured : ``(n, n_outputs)`` the record's values of the fitted outputs.
+    x0 : initial values of the integrated states (from the record's first sample).
+    V_ref : the reference speed of ``vhat``, m/s.
+    """
+
+    def __init__(self, record: FlightRecord, spec: ModelSpec, *, V_ref: float | None = None) -> None:
+        self.record, self.spec = record, spec
+        where = record.source
+        used = {v for c in spec.coefficients.values() for t in c.terms for v in t.variables}
+        for state in spec.states:
+            moment = _MOMENT_OF.get(state)
+            if moment and moment not in spec.coefficients:
+                raise ModelError(f"{spec.source}: the model integrates '{state}' but declares no {moment}")
+        record.require(list(spec.outputs), f"fitting the outputs of model {spec.name}")
+        record.require([s for s in spec.states if s not in ("psi", "h")], f"the initial state of model {spec.name}")
+        forced_names = [s for s in _NEEDED_STATES if s not in spec.states]
+        record.require(forced_names, f"model {spec.name} (states it does not integrate are read from the record)")
+        record.require(["V"], "the identification model")
+        n = record.n
+        self.t = record.t
+        self.forced = {s: record[s] for s in forced_names}
+        for s in ("psi", "h"):
+            if s not in spec.states:
+                self.forced[s] = record[s] if s in record else np.zeros(n)
+        controls = {}
+        for ch in ("de", "da", "dr"):
+            if ch in record:
+                controls[ch] = record[ch]
+            elif ch in used:
+                raise RecordError(f"{where}: the model's terms use '{ch}', which the record lacks")
+            else:
+                controls[ch] = np.zeros(n)
+        controls["thrust"] = record["thrust"] if "thrust" in record else np.zeros(n)
+        self.controls = controls
+        self.rho = record.density()
+        self.V_ref = float(V_ref if V_ref is not None else spec.reference_V if spec.reference_V is not None else np.mean(record["V"]))
+        declared = set(spec.coefficients)
+        declared |= {"CX"} if "CD" in declared else set()
+        declared |= {"CZ"} if "CL" in declared else set()
+        available = [c for c, ch in (("CX", "ax"), ("CY", "ay"), ("CZ", "az")) if c not in declared and ch in record]
+        self.extra = {f"measured_{c}": v for c, v in measured_coefficients(record, available).items()}
+        if "alphadot_hat" in used and "alpha" not in spec.states:
+            self.extra["alphadot"] = savgol(record["alpha"], record.dt).derivative
+        self.state_index = [STATES.index(s) for s in spec.states]
+        self.x0 = np.array([record[s][0] if s in record else 0.0 for s in spec.states])
+        self.measured = np.column_stack([record[o] for o in spec.outputs])
+        self.substeps = max(1, int(np.ceil(record.dt / MAX_STEP - 1e-9)))
+        self._aero = PolynomialAero(spec, V_ref=self.V_ref)
+
+    @property
+    def n(self) -> int:
+        return self.record.n
+
+    def initial_states(self, x0: np.ndarray) -> np.ndarray:
+        """Full state vectors ``(batch, N_STATES)`` from integrated-state values ``(batch, len(spec.states))``."""
+        x0 = np.atleast_2d(x0)
+        full = np.zeros((x0.shape[0], len(STATES)))
+        for name, series in self.forced.items():
+            full[:, STATES.index(name)] = series[0]
+        full[:, self.state_index] = x0
+        return full
+
+    def fly(self, theta: np.ndarray, x0: np.ndarray | None = None) -> Flight:
+        """Fly parameter sets ``theta`` (``(batch, p)``) from initial states ``x0`` (``(batch, n_states)``)."""
+        theta = np.atleast_2d(theta)
+        x0 = np.tile(self.x0, (theta.shape[0], 1)) if x0 is None else np.atleast_2d(x0)
+        aero = self._aero.with_parameters(theta)
+        traj = dynamics.simulate(aero, self.record.aircraft, self.initial_states(x0), self.t, self.controls,
+                                 rho=self.rho, forced=self.forced, extra=self.extra, substeps=self.substeps)
+        outputs = np.stack([traj.outputs[o] for o in self.spec.outputs], axis=-1)
+        return Flight(outputs, traj.states, traj.diverged)

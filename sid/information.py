@@ -1,0 +1,143 @@
+"""Fisher information, Cramér-Rao bounds and identifiability.
+
+For output sensitivities ``S_k = d y_k / d theta`` (``(n_samples, n_outputs, p)``) and a
+measurement-noise covariance ``R``, the information is ``M = sum_k S_k^T R^-1 S_k`` (one einsum)
+and the Cramér-Rao bounds are ``sqrt(diag(M^-1))``. With coloured residuals the plain bound is
+optimistic; :func:`coloured_covariance` gives Morelli and Klein's corrected covariance
+``M^-1 [sum_i sum_j S_i^T R^-1 Rvv(i - j) R^-1 S_j] M^-1`` from the residual autocorrelation,
+computed through FFTs instead of the double sum.
+"""
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Sequence
+
+import numpy as np
+
+UNIDENTIFIABLE = 1e-7
+"""Smallest eigenvalue of the normalised information (unit diagonal) below which a combination of
+parameters is taken as not separable by the data: sensitivities correlated to 1 - 5e-8."""
+
+
+def fisher_information(S: np.ndarray, R: np.ndarray) -> np.ndarray:
+    """``M = sum_k S_k^T R^-1 S_k`` for sensitivities ``S`` (``(n, n_out, p)``), ``R`` (``(n_out,)`` diagonal or full)."""
+    R = np.asarray(R, dtype=float)
+    if R.ndim == 1:
+        return np.einsum("kip,kiq->pq", S / R[None, :, None], S)
+    return np.einsum("kip,ij,kjq->pq", S, np.linalg.inv(R), S)
+
+
+def coloured_covariance(S: np.ndarray, residuals: np.ndarray, R: np.ndarray, M_inverse: np.ndarray) -> np.ndarray:
+    """Parameter covariance corrected for coloured residuals (Morelli and Klein).
+
+    Parameters
+    ----------
+    S : sensitivities, ``(n, n_out, p)``.
+    residuals : ``(n, n_out)`` measured minus model.
+    R : ``(n_out,)`` noise variances used in the fit (diagonal R).
+    M_inverse : the plain covariance ``M^-1``.
+
+    Cross-correlations between outputs are neglected (diagonal ``Rvv``), as in the method's usual
+    form. The double sum over samples is a product in the frequency domain: with the biased
+    autocorrelation estimate ``r(tau) = (1/n) sum_k v_k v_(k+tau)`` the sum equals
+    ``(1/L) sum_f |V(f)|^2/n  conj(A(f)) A(f)^T`` over an FFT of length ``L >= 2n``.
+    """
+    n = S.shape[0]
+    L = 1 << int(np.ceil(np.log2(2 * n)))
+    A = np.fft.rfft(S / np.asarray(R)[None, :, None], n=L, axis=0)  # (nf, n_out, p)
+    power = np.abs(np.fft.rfft(residuals, n=L, axis=0)) ** 2 / n  # (nf, n_out)
+    # rfft keeps half the spectrum: interior bins stand for two, DC and Nyquist for one.
+    weight = np.full(A.shape[0], 2.0)
+    weight[0] = 1.0
+    if L % 2 == 0:
+        weight[-1] = 1.0
+    middle = np.einsum("f,fi,fip,fiq->pq", weight, power, np.conj(A), A).real / L
+    return M_inverse @ middle @ M_inverse
+
+
+@dataclasses.dataclass(frozen=True)
+class WeakDirection:
+    """A combination of parameters the data determine poorly.
+
+    Attributes
+    ----------
+    eigenvalue : of the normalised information (1 for an independent, well-excited parameter; 0 for a
+        combination the data cannot separate).
+    combination : parameter name -> weight of the unit eigenvector (largest first; small ones dropped).
+    """
+
+    eigenvalue: float
+    combination: dict[str, float]
+
+    def describe(self) -> str:
+        terms = " ".join(f"{w:+.2f}*[{name}]" for name, w in self.combination.items())
+        return f"{terms} (eigenvalue {self.eigenvalue:.2e} of the normalised information)"
+
+
+@dataclasses.dataclass(frozen=True)
+class Information:
+    """Fisher information of a parameter set and what follows from it.
+
+    Attributes
+    ----------
+    names : parameter names.
+    matrix : the Fisher information ``M`` (``(p, p)``).
+    covariance : ``M^-1`` (pseudo-inverse where ``M`` is singular).
+    crb : Cramér-Rao bounds (standard deviations), ``sqrt(diag(M^-1))``.
+    correlation : parameter correlation matrix from ``M^-1``.
+    """
+
+    names: tuple[str, ...]
+    matrix: np.ndarray
+    covariance: np.ndarray
+    crb: np.ndarray
+    correlation: np.ndarray
+
+    @classmethod
+    def from_matrix(cls, M: np.ndarray, names: Sequence[str]) -> Information:
+        M = 0.5 * (M + M.T)
+        try:
+            cov = np.linalg.inv(M)
+            if not np.all(np.isfinite(cov)) or np.any(np.diag(cov) <= 0.0):
+                raise np.linalg.LinAlgError
+        except np.linalg.LinAlgError:
+            cov = np.linalg.pinv(M)
+        crb = np.sqrt(np.maximum(np.diag(cov), 0.0))
+        with np.errstate(invalid="ignore", divide="ignore"):
+            corr = cov / np.outer(crb, crb)
+        return cls(tuple(names), M, cov, crb, corr)
+
+    @classmethod
+    def from_sensitivities(cls, S: np.ndarray, R: np.ndarray, names: Sequence[str]) -> Information:
+        return cls.from_matrix(fisher_information(S, R), names)
+
+    def normalised(self) -> np.ndarray:
+        """``D M D`` with ``D = diag(M)^-1/2``: unit diagonal, off-diagonals the sensitivity correlations."""
+        d = np.sqrt(np.diag(self.matrix))
+        with np.errstate(invalid="ignore", divide="ignore"):
+            scale = np.where(d > 0.0, 1.0 / d, 0.0)
+        return self.matrix * np.outer(scale, scale)
+
+    def weak_directions(self, count: int = 3, threshold: float = 0.1) -> list[WeakDirection]:
+        """The ``count`` weakest directions, each named by the parameters with weight above ``threshold``."""
+        values, vectors = np.linalg.eigh(self.normalised())
+        unexcited = np.diag(self.matrix) <= 0.0
+        out = []
+        for k in range(min(count, len(values))):
+            vec = vectors[:, k]
+            vec = vec * np.sign(vec[np.argmax(np.abs(vec))])
+            order = np.argsort(-np.abs(vec))
+            combo = {self.names[i]: float(vec[i]) for i in order if abs(vec[i]) >= threshold}
+            out.append(WeakDirection(float(max(values[k], 0.0)), combo))
+        for i in np.flatnonzero(unexcited):
+            out.insert(0, WeakDirection(0.0, {self.names[i]: 1.0}))
+        return out[:count]
+
+    def unidentifiable(self, threshold: float = UNIDENTIFIABLE) -> list[WeakDirection]:
+        """Directions the data cannot separate: unexcited parameters and near-singular combinations."""
+        return [w for w in self.weak_directions(count=len(self.names)) if w.eigenvalue < threshold]
+
+    def relative(self, values: np.ndarray) -> np.ndarray:
+        """Bounds relative to ``|values|`` (inf where a value is zero)."""
+        with np.errstate(divide="ignore"):
+            return self.crb / np.abs(values)

@@ -1,0 +1,96 @@
+"""Model structure determination: stepwise regression of every coefficient of a model file.
+
+The seed's first step. For each declared coefficient, the equation-error dependent variable (the
+coefficient the record implies, :mod:`sid.equation_error`) is regressed by stepwise regression on
+the model's ``terms`` (forced in) and ``candidates`` (offered); the selected model and its
+least-squares estimates are the start of maximum likelihood.
+"""
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+from sid.equation_error import measured_coefficients, record_variables
+from sid.errors import ModelError
+from sid.model import ModelSpec
+from sid.record import FlightRecord
+from sid.regression import StepwiseResult, stepwise
+from sid.terms import regressor_matrix
+
+
+@dataclasses.dataclass(frozen=True)
+class StructureResult:
+    """Structure determination of a whole model.
+
+    Attributes
+    ----------
+    spec : the model with the selected terms (candidates not chosen stay candidates).
+    steps : coefficient -> :class:`~sid.regression.StepwiseResult`.
+    start : start values in the order of ``spec.parameter_names``.
+    std : equation-error standard errors, same order.
+    """
+
+    spec: ModelSpec
+    steps: Mapping[str, StepwiseResult]
+    start: np.ndarray
+    std: np.ndarray
+
+    def coefficients_json(self) -> dict[str, dict[str, dict[str, float]]]:
+        """``{coef: {term: {"value", "std"}}}`` as in the contract's ``identify`` output."""
+        out: dict[str, dict[str, dict[str, float]]] = {}
+        for name, value, std in zip(self.spec.parameter_names, self.start, self.std):
+            coef, term = name.split(": ", 1)
+            out.setdefault(coef, {})[term] = {"value": float(value), "std": float(std)}
+        return out
+
+    def history_json(self) -> dict[str, list[dict[str, Any]]]:
+        """Per coefficient, one entry per step: action, term, partial_f, total_f, r2 (and pse, n_params)."""
+        return {coef: [dict(h) for h in result.history] for coef, result in self.steps.items()}
+
+    def summary(self) -> str:
+        return "\n\n".join(f"== {coef} ==\n{result.summary()}" for coef, result in self.steps.items())
+
+
+def determine_structure(
+    record: FlightRecord,
+    spec: ModelSpec,
+    *,
+    confidence: float = 0.95,
+    criterion: str = "total_f",
+) -> StructureResult:
+    """Stepwise regression of every coefficient of ``spec`` on ``record``.
+
+    Parameters
+    ----------
+    record : the flight record (its sidecar's aircraft and air density are needed).
+    spec : the model; ``terms`` are forced in, ``candidates`` offered.
+    confidence : of the partial-F thresholds (F-in and F-out), e.g. 0.95 or 0.99.
+    criterion : ``"total_f"`` keeps the model at the global maximum of the total F-ratio (the
+        seed's rule), ``"pse"`` at the minimum predicted square error, ``"none"`` the final model.
+    """
+    variables = record_variables(record, spec.reference_V)
+    measured = measured_coefficients(record, spec.coefficients)
+    steps: dict[str, StepwiseResult] = {}
+    chosen = {}
+    for name, coef in spec.coefficients.items():
+        pool = coef.terms + coef.candidates
+        X = regressor_matrix(pool, variables)
+        try:
+            steps[name] = stepwise(X, measured[name], [t.name for t in pool], forced=[t.name for t in coef.terms],
+                                   confidence=confidence, criterion=criterion)
+        except ModelError as err:
+            raise ModelError(f"{record.source}, coefficient {name}: {err}") from None
+        selected = set(steps[name].selected)
+        chosen[name] = [t for t in pool if t.name in selected and t not in coef.terms[:1]]
+    selected_spec = spec.with_terms(chosen)
+    start, std = [], []
+    for name, coef in selected_spec.coefficients.items():
+        fit = steps[name].fit
+        index = {n: i for i, n in enumerate(fit.names)}
+        for term in coef.terms:
+            start.append(fit.theta[index[term.name]])
+            std.append(fit.std[index[term.name]])
+    return StructureResult(selected_spec, steps, np.array(start), np.array(std))

@@ -1,0 +1,89 @@
+"""Structure determination on simulated records: known truth, and the seed's Fig. 3 on the table aircraft."""
+import tomllib
+
+import numpy as np
+import pytest
+
+from sid.condition import Condition
+from sid.equation_error import measured_coefficients
+from sid.model import ModelSpec
+from sid.sensors import SensorModel
+from sid.structure import determine_structure
+from sid.truth.tables import TableTruth
+from tests.known_truth import VALUES, fly, maneuver
+
+LONGITUDINAL = """
+[model]
+states = ["V", "alpha", "q", "theta"]
+outputs = ["V", "alpha", "q", "theta", "az"]
+[coefficients.CZ]
+candidates = ["alpha", "alpha^2", "alpha^3", "qhat", "de", "alpha*de", "beta^2"]
+[coefficients.Cm]
+candidates = ["alpha", "alpha^2", "alpha^3", "qhat", "de", "alpha*de", "beta^2"]
+"""
+
+
+def _spec(text):
+    return ModelSpec.from_dict(tomllib.loads(text), source="<test>")
+
+
+def test_measured_coefficients_are_the_true_ones():
+    rec = fly(seed=0, sensors=SensorModel.noiseless())
+    measured = measured_coefficients(rec, ["CX", "CY", "CZ", "Cl", "Cm", "Cn"])
+    truth = fly(seed=0, sensors=SensorModel.noiseless())  # same flight: recompute the model's coefficients
+    from sid.aero import PolynomialAero
+    from sid.equation_error import record_variables
+    from tests.known_truth import truth_spec
+
+    spec = truth_spec()
+    aero = PolynomialAero(spec, np.array([VALUES.get(n, 0.0) for n in spec.parameter_names]))
+    model = aero(record_variables(truth))
+    for coef in ("CX", "CY", "CZ", "Cm"):
+        np.testing.assert_allclose(measured[coef], model[coef], atol=2e-6, err_msg=coef)
+    # Moments from the recorded angular accelerations agree exactly; the rolling/yawing moments too.
+    np.testing.assert_allclose(measured["Cl"], model["Cl"], atol=2e-6)
+    np.testing.assert_allclose(measured["Cn"], model["Cn"], atol=2e-6)
+
+
+@pytest.mark.parametrize("seed", [0, 3, 5])
+def test_known_truth_terms_are_recovered(seed):
+    sensors = SensorModel(noise={"ax": 0.02, "az": 0.05, "qdot": 0.002, "alpha": 0.0005, "q": 0.0005, "V": 0.05})
+    rec = fly(seed=seed, sensors=sensors)
+    result = determine_structure(rec, _spec(LONGITUDINAL), confidence=0.99)
+    chosen = {coef: [t.name for t in c.terms] for coef, c in result.spec.coefficients.items()}
+    assert set(chosen["Cm"]) == {"1", "alpha", "qhat", "de"}
+    assert set(chosen["CZ"]) == {"1", "alpha", "qhat", "de"}
+    for name, value, std in zip(result.spec.parameter_names, result.start, result.std):
+        if name in ("Cm: alpha", "Cm: de", "CZ: alpha"):
+            assert abs(value - VALUES[name]) < 4 * std + 0.02 * abs(VALUES[name]), name
+
+
+def test_table_aircraft_history_has_an_f_maximum_while_r2_rises():
+    truth = TableTruth()
+    trim = truth.trim(Condition(4572.0, alpha_rad=np.radians(12.0)))
+    t = np.arange(0.0, 10.0 + 1e-9, 0.05)
+    rec = truth.fly(maneuver(t, scale=1.5), trim, seed=2)
+    spec = _spec(LONGITUDINAL.replace('"beta^2"]', '"beta^2", "alpha^4", "alpha^2*de", "alpha*qhat"]'))
+    result = determine_structure(rec, spec, confidence=0.95, criterion="none")
+    history = result.steps["Cm"].history
+    r2 = [h["r2"] for h in history]
+    total_f = [h["total_f"] for h in history]
+    entered = [h for h in history if h["action"] == "enter"]
+    assert len(entered) >= 4
+    assert all(b >= a - 1e-12 for a, b in zip(r2, r2[1:])) or any(h["action"] == "remove" for h in history)
+    best = int(np.argmax(total_f))
+    assert 0 < best < len(total_f) - 1  # an interior maximum, as in the seed's Fig. 3
+    kept = determine_structure(rec, spec, confidence=0.95).steps["Cm"]
+    assert kept.best_step == best + 1
+
+
+def test_history_json_is_the_contract_shape():
+    rec = fly(seed=1)
+    result = determine_structure(rec, _spec(LONGITUDINAL))
+    history = result.history_json()
+    assert set(history) == {"CZ", "Cm"}
+    for entry in history["Cm"]:
+        assert entry["action"] in ("enter", "remove")
+        assert {"term", "partial_f", "total_f", "r2"} <= set(entry)
+    coefficients = result.coefficients_json()
+    assert coefficients["Cm"]["1"]["std"] > 0.0
