@@ -82,6 +82,7 @@ class PolynomialAero(AeroModel):
         self._weights = np.zeros(self.theta.shape[:-1] + (len(self._terms), len(self._coefficients)))
         self._weights[..., rows, cols] = self.theta
         used = {v for t in self._terms for v in t.variables}
+        self._used = sorted(used) or ["alpha"]
         self.uses_alphadot = "alphadot_hat" in used
         V_ref = V_ref if V_ref is not None else spec.reference_V
         if "vhat" in used and V_ref is None:
@@ -93,7 +94,8 @@ class PolynomialAero(AeroModel):
         return PolynomialAero(self.spec, theta, self.V_ref)
 
     def __call__(self, variables: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
-        X = regressor_matrix(self._terms, variables)
+        shape = np.broadcast_shapes(np.shape(variables["alpha"]), *(np.shape(variables[v]) for v in self._used))
+        X = regressor_matrix(self._terms, variables, shape)
         if self._weights.ndim == 3:  # one parameter set per trajectory, batch on X's first axis
             values = np.einsum("b...u,buc->b...c", X, self._weights)
         else:

@@ -38,6 +38,8 @@ GUSTS = ("gust_u", "gust_v", "gust_w")
 """Optional time series of body-axis wind velocity (m/s); the aerodynamics see the air-relative motion."""
 
 ALPHA_LIMIT = np.radians(89.0)
+"""Largest |alpha|, |beta| and |theta| (rad) a trajectory may reach before it counts as departed
+(the wind-axis and Euler equations are singular at 90 deg)."""
 SPEED_LIMIT = 5.0
 
 
@@ -101,7 +103,7 @@ def derivatives(
         variables = aero_variables(
             alpha=alpha_air, beta=beta_air, p=p, q=q, r=r, V=V_air,
             de=inputs["de"], da=inputs["da"], dr=inputs["dr"],
-            b=aircraft.b, cbar=aircraft.cbar, V_ref=aero.V_ref, alphadot=np.broadcast_to(alphadot, np.shape(V)),
+            b=aircraft.b, cbar=aircraft.cbar, V_ref=aero.V_ref, alphadot=alphadot,
         )
         variables.update({k: val for k, val in extra.items() if k.startswith("measured_")})
         c = aero(variables)
@@ -173,13 +175,6 @@ class Trajectory:
     diverged: np.ndarray
 
 
-def _lerp(series: Mapping[str, np.ndarray], k: int, frac: float) -> dict[str, np.ndarray]:
-    """Linear interpolation of every series (last axis is time) at sample ``k + frac``."""
-    if frac == 0.0:
-        return {name: s[..., k] for name, s in series.items()}
-    return {name: s[..., k] + frac * (s[..., k + 1] - s[..., k]) for name, s in series.items()}
-
-
 def simulate(
     aero: AeroModel,
     aircraft: Aircraft,
@@ -217,61 +212,63 @@ def simulate(
     if missing:
         raise SimulationError(f"the simulation needs the input(s) {', '.join(missing)}")
     dt = (t[-1] - t[0]) / (n - 1)
-    series: dict[str, np.ndarray] = {f"u:{k}": np.asarray(v, dtype=float) for k, v in inputs.items()}
-    series.update({f"e:{k}": np.asarray(v, dtype=float) for k, v in (extra or {}).items()})
-    series["rho"] = np.broadcast_to(np.asarray(rho, dtype=float), (n,))
     forced = dict(forced or {})
-    series.update({f"f:{k}": np.asarray(v, dtype=float) for k, v in forced.items()})
+    extra = dict(extra or {})
+    rho_series = np.broadcast_to(np.asarray(rho, dtype=float), (n,))
+    # Every time series in one (n_series, batch, n) table, so the values at all RK4 stage times of
+    # all samples are a few whole-array operations before the loop instead of dict work inside it.
+    groups = [list(inputs), list(extra), list(forced)]
+    table = np.stack([np.broadcast_to(np.asarray(v, dtype=float), (batch, n))
+                      for v in (*inputs.values(), *extra.values(), *forced.values(), rho_series)])
+    cuts = np.cumsum([len(g) for g in groups])
     forced_idx = np.array([IDX[k] for k in forced], dtype=int)
+    step_change = np.diff(table, axis=-1)
+    fractions = sorted({(j + d) / substeps for j in range(substeps) for d in (0.0, 0.5, 1.0)})
+    stage = {f: table[..., 1:] if f == 1.0 else table[..., :-1] + f * step_change for f in fractions}
 
-    def unpack(values: Mapping[str, np.ndarray]):
-        u = {k[2:]: v for k, v in values.items() if k.startswith("u:")}
-        e = {k[2:]: v for k, v in values.items() if k.startswith("e:")}
-        f = [values[f"f:{k}"] for k in forced]
-        return u, e, values["rho"], f
+    def unpack(values: np.ndarray):
+        u_rows, e_rows, f_rows, rho_k = values[: cuts[0]], values[cuts[0]: cuts[1]], values[cuts[1]: cuts[2]], values[-1]
+        return dict(zip(groups[0], u_rows)), dict(zip(groups[1], e_rows)), f_rows, rho_k
 
-    def enforce(xs: np.ndarray, f: Sequence[np.ndarray]) -> None:
-        for i, value in zip(forced_idx, f):
-            xs[:, i] = value
-
-    def rate(xs: np.ndarray, values: Mapping[str, np.ndarray]) -> np.ndarray:
-        u, e, rho_k, f = unpack(values)
+    def rate(xs: np.ndarray, values: np.ndarray) -> np.ndarray:
+        u, e, f, rho_k = unpack(values)
         if len(forced_idx):
             xs = xs.copy()
-            enforce(xs, f)
+            xs[:, forced_idx] = f.T
         xdot = derivatives(xs, u, aero, aircraft, rho_k, e).xdot
         if len(forced_idx):
             xdot[:, forced_idx] = 0.0
         return xdot
 
     states = np.empty((batch, n, N_STATES))
-    enforce(x, unpack(_lerp(series, 0, 0.0))[3])
+    if len(forced_idx):
+        x[:, forced_idx] = table[cuts[1]: cuts[2], :, 0].T
     states[:, 0] = x
     diverged = ~_in_envelope(x)
     h = dt / substeps
     for k in range(n - 1):
         for j in range(substeps):
-            f0, fm, f1 = j / substeps, (j + 0.5) / substeps, (j + 1) / substeps
-            v0, vm = _lerp(series, k, f0), _lerp(series, k, fm)
-            v1 = _lerp(series, k + 1, 0.0) if j == substeps - 1 else _lerp(series, k, f1)
+            v0, vm, v1 = (stage[(j + d) / substeps][..., k] for d in (0.0, 0.5, 1.0))
             k1 = rate(x, v0)
             k2 = rate(x + 0.5 * h * k1, vm)
             k3 = rate(x + 0.5 * h * k2, vm)
             k4 = rate(x + h * k3, v1)
             x = x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-            enforce(x, unpack(v1)[3])
+            if len(forced_idx):
+                x[:, forced_idx] = v1[cuts[1]: cuts[2]].T
         bad = ~_in_envelope(x)
         if bad.any():
             diverged |= bad
             x[bad] = np.nan
         states[:, k + 1] = x
-    outputs = measure(states, inputs, aero, aircraft, rho=series["rho"], extra=extra)
+    outputs = measure(states, inputs, aero, aircraft, rho=rho_series, extra=extra)
     return Trajectory(t, states, outputs, diverged)
 
 
 def _in_envelope(x: np.ndarray) -> np.ndarray:
     with np.errstate(invalid="ignore"):
-        return np.isfinite(x).all(axis=1) & (np.abs(x[:, 1]) < ALPHA_LIMIT) & (x[:, 0] > SPEED_LIMIT) & (np.abs(x[:, 7]) < np.radians(89.0))
+        return (np.isfinite(x).all(axis=1) & (np.abs(x[:, 1]) < ALPHA_LIMIT) & (np.abs(x[:, 2]) < ALPHA_LIMIT)
+                & (x[:, 0] > SPEED_LIMIT) & (np.abs(x[:, 7]) < ALPHA_LIMIT))
 
 
 def measure(

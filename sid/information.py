@@ -14,9 +14,12 @@ from collections.abc import Sequence
 
 import numpy as np
 
-UNIDENTIFIABLE = 1e-7
+UNEXCITED = 1e3
+"""A parameter whose bound alone is this many times its magnitude (or 0.01) is taken as not excited."""
+
+UNIDENTIFIABLE = 1e-10
 """Smallest eigenvalue of the normalised information (unit diagonal) below which a combination of
-parameters is taken as not separable by the data: sensitivities correlated to 1 - 5e-8."""
+parameters is taken as not separable by the data: sensitivities correlated to 1 - 5e-11."""
 
 
 def fisher_information(S: np.ndarray, R: np.ndarray) -> np.ndarray:
@@ -133,9 +136,22 @@ class Information:
             out.insert(0, WeakDirection(0.0, {self.names[i]: 1.0}))
         return out[:count]
 
-    def unidentifiable(self, threshold: float = UNIDENTIFIABLE) -> list[WeakDirection]:
-        """Directions the data cannot separate: unexcited parameters and near-singular combinations."""
-        return [w for w in self.weak_directions(count=len(self.names)) if w.eigenvalue < threshold]
+    def unidentifiable(self, values: np.ndarray | None = None, threshold: float = UNIDENTIFIABLE) -> list[WeakDirection]:
+        """Directions the data cannot separate: unexcited parameters and near-singular combinations.
+
+        With ``values``, a parameter is also unexcited when even alone (all others known) its bound
+        ``1/sqrt(M_ii)`` exceeds :data:`UNEXCITED` times ``max(|value|, 0.01)``: the normalised
+        information cannot see that, as it scales every parameter's sensitivity to one.
+        """
+        weak = [w for w in self.weak_directions(count=len(self.names)) if w.eigenvalue < threshold]
+        if values is not None:
+            with np.errstate(divide="ignore"):
+                alone = 1.0 / np.sqrt(np.diag(self.matrix))
+            named = {n for w in weak if len(w.combination) == 1 for n in w.combination}
+            for i in np.flatnonzero(alone > UNEXCITED * np.maximum(np.abs(values), 0.01)):
+                if self.names[i] not in named:
+                    weak.insert(0, WeakDirection(0.0, {self.names[i]: 1.0}))
+        return weak
 
     def relative(self, values: np.ndarray) -> np.ndarray:
         """Bounds relative to ``|values|`` (inf where a value is zero)."""

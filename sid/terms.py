@@ -213,15 +213,19 @@ def aero_variables(
         "de": de,
         "da": da,
         "dr": dr,
-        "alphadot_hat": (np.zeros_like(alpha) if alphadot is None else alphadot) * cbar * half_over_v,
+        "alphadot_hat": (0.0 if alphadot is None else alphadot) * cbar * half_over_v,
         "vhat": V / V_ref,
     }
 
 
-def regressor_matrix(terms: Sequence[Term], variables: Mapping[str, np.ndarray]) -> np.ndarray:
-    """Stack the terms' values on a new last axis: shape ``variables' shape + (len(terms),)``."""
-    used = {v for term in terms for v in term.variables} or set(variables)
-    shape = np.broadcast_shapes(*(np.shape(variables[v]) for v in used if v in variables))
+def regressor_matrix(terms: Sequence[Term], variables: Mapping[str, np.ndarray], shape: tuple[int, ...] | None = None) -> np.ndarray:
+    """Stack the terms' values on a new last axis: shape ``variables' shape + (len(terms),)``.
+
+    ``shape`` is the common shape of the variables when the caller knows it (saves the look-up).
+    """
+    if shape is None:
+        used = {v for term in terms for v in term.variables} or set(variables)
+        shape = np.broadcast_shapes(*(np.shape(variables[v]) for v in used if v in variables))
     X = np.empty(shape + (len(terms),))
     for j, term in enumerate(terms):
         X[..., j] = term.evaluate(variables) if term.factors else 1.0

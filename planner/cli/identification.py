@@ -1,11 +1,14 @@
-"""``sidplan regress`` (and the other commands that analyse a flight record against a model)."""
+"""``sidplan regress`` and ``sidplan identify``: a flight record analysed against a model."""
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 import typer
+from tqdm import tqdm
 
 from planner.cli.app import app, user_errors, write_json
+from sid.errors import ConfigError, EstimationError
 from sid.model import ModelSpec
 from sid.record import FlightRecord
 from sid.structure import determine_structure
@@ -34,3 +37,45 @@ def regress_command(
             "confidence": confidence,
             "criterion": criterion,
         })
+
+
+METHODS = ("output-error", "filter-error")
+
+
+def estimate(record: FlightRecord, spec: ModelSpec, *, method: str, confidence: float, max_iter: int, quiet: bool = False):
+    """Structure determination, then maximum likelihood from its start values; returns the estimator's result."""
+    if method not in METHODS:
+        raise ConfigError(f"--method '{method}' is unknown (methods: {', '.join(METHODS)})")
+    structure = determine_structure(record, spec, confidence=confidence)
+    start = dict(zip(structure.spec.parameter_names, structure.start))
+    if method == "output-error":
+        from sid.estimation.output_error import OutputError as Method
+    else:
+        from sid.estimation.filter_error import FilterError as Method
+    with tqdm(total=max_iter, desc=f"{method}", unit="it", file=sys.stderr, disable=quiet, leave=False) as bar:
+        def log(line: str) -> None:
+            bar.write(line, file=sys.stderr)
+            bar.update(1)
+
+        estimator = Method(structure.spec, max_iter=max_iter, log=log).fit(record, start)
+    return structure, estimator.result_
+
+
+@app.command("identify")
+def identify_command(
+    record_path: Path = RECORD,
+    model: Path = MODEL,
+    json_out: Path | None = JSON_OUT,
+    method: str = typer.Option("output-error", help="output-error, or filter-error (with process noise)."),
+    confidence: float = typer.Option(0.95, help="Confidence of structure determination's partial-F thresholds."),
+    max_iter: int = typer.Option(40, help="Gauss-Newton iterations at most."),
+) -> None:
+    """Structure determination over the candidates, then maximum likelihood with Cramér-Rao bounds."""
+    with user_errors():
+        record = FlightRecord.read(record_path)
+        _, result = estimate(record, ModelSpec.read(model), method=method, confidence=confidence, max_iter=max_iter)
+        typer.echo(result.summary())
+        if not result.converged:
+            raise EstimationError(f"{record_path}: the estimate did not converge in {max_iter} iterations ({result.message}); "
+                                  "raise --max-iter or check the model")
+        write_json(json_out, result.to_json())

@@ -31,7 +31,8 @@ class OutputError(Estimator):
     spec : the model (its ``fit_initial_state`` and ``output_bias`` are honoured).
     max_iter : Gauss-Newton iterations at most.
     tol : convergence when the relative change of ``det(R)`` falls below it and no parameter moves
-        by more than ``sqrt(tol)`` of its Cramér-Rao bound (the statistically meaningful scale).
+        by more than ``step_tol`` of its Cramér-Rao bound (the statistically meaningful scale).
+    step_tol : see ``tol``; 0.05 bound is far inside what the data can tell.
     bounds : parameter name -> (low, high); steps are projected into the box.
     log : called with one line per iteration (the CLI prints them with a progress bar).
     check_identifiable : refuse, with the combination named, a model the data cannot separate.
@@ -45,6 +46,7 @@ class OutputError(Estimator):
         *,
         max_iter: int = 40,
         tol: float = 1e-5,
+        step_tol: float = 0.05,
         bounds: Mapping[str, tuple[float, float]] | None = None,
         log: Callable[[str], None] | None = None,
         check_identifiable: bool = True,
@@ -52,6 +54,7 @@ class OutputError(Estimator):
         self.spec = spec
         self.max_iter = max_iter
         self.tol = tol
+        self.step_tol = step_tol
         self.bounds = dict(bounds or {})
         self.log = log
         self.check_identifiable = check_identifiable
@@ -104,12 +107,28 @@ class OutputError(Estimator):
         return result
 
     # -- fitting --------------------------------------------------------------------------------
-    def fit(self, records: FlightRecord | Sequence[FlightRecord], start: Mapping[str, float] | np.ndarray | None = None) -> OutputError:
+    def fit(
+        self,
+        records: FlightRecord | Sequence[FlightRecord],
+        start: Mapping[str, float] | np.ndarray | None = None,
+        *,
+        initial_states: Sequence[Mapping[str, float]] | None = None,
+    ) -> OutputError:
+        """Estimate from ``records`` starting at ``start``.
+
+        ``initial_states`` gives, per record, values of integrated states to start from instead of
+        the record's first sample (held there unless the model fits the initial state).
+        """
         records = [records] if isinstance(records, FlightRecord) else list(records)
         if not records:
             raise EstimationError("no flight record to fit")
         V_ref = self.spec.reference_V or float(np.mean(np.concatenate([r["V"] for r in records if "V" in r])))
         models = [RecordModel(r, self.spec, V_ref=V_ref) for r in records]
+        for m, given in zip(models, initial_states or []):
+            unknown = set(given) - set(self.spec.states)
+            if unknown:
+                raise EstimationError(f"initial values given for {', '.join(sorted(unknown))}, which the model does not integrate")
+            m.x0 = np.array([given.get(s, x) for s, x in zip(self.spec.states, m.x0)])
         names, scales = self._layout(models)
         theta = self._start(names, start, models)
         low, high = self._box(names)
@@ -130,7 +149,7 @@ class OutputError(Estimator):
             M = np.einsum("kip,kiq->pq", S / R[None, :, None], S)
             g = np.einsum("kip,ki->p", S / R[None, :, None], v)
             if iteration == 1 and self.check_identifiable:
-                self._require_identifiable(M, names, models)
+                self._require_identifiable(M, names, models, theta)
             J0 = 0.5 * float(np.sum(v**2 / R))
             while True:
                 direction = _solve(M, g, damping)
@@ -167,7 +186,7 @@ class OutputError(Estimator):
             change = abs(cost - cost_new) / max(cost, 1e-300)
             R, cost = R_new, cost_new
             damping = max(damping / 10.0, 1e-8)
-            if change < self.tol and relative_step < np.sqrt(self.tol):
+            if change < self.tol and relative_step < self.step_tol:
                 converged, message = True, f"det(R) changed by {change:.1e}, parameters by {relative_step:.1e} bounds"
                 break
 
@@ -182,7 +201,8 @@ class OutputError(Estimator):
             spec=self.spec, names=tuple(names), values=theta, information=info, crb_coloured=crb_coloured, R=R,
             converged=converged, iterations=log, fits=output_fits(self.spec, measured, residuals),
             model_outputs=model_outputs, residuals=residuals, method=self.method, message=message,
-            extras={"V_ref": V_ref, "records": [r.source for r in records]},
+            extras={"V_ref": V_ref, "records": [r.source for r in records],
+                    "assumed_zero": sorted({s for m in models for s in m.assumed_zero})},
         )
         return self
 
@@ -231,8 +251,8 @@ class OutputError(Estimator):
         high = np.array([self.bounds.get(n, (-np.inf, np.inf))[1] for n in names])
         return low, high
 
-    def _require_identifiable(self, M, names, models) -> None:
-        weak = Information.from_matrix(M, names).unidentifiable()
+    def _require_identifiable(self, M, names, models, theta) -> None:
+        weak = Information.from_matrix(M, names).unidentifiable(theta)
         if weak:
             where = ", ".join(m.record.source for m in models)
             raise EstimationError(

@@ -21,8 +21,9 @@ from sid.errors import ModelError, RecordError
 from sid.model import STATES, ModelSpec
 from sid.record import FlightRecord
 
-MAX_STEP = 0.02
-"""Longest RK4 step, s; a record's sample interval is split into equal steps no longer than this."""
+MAX_STEP = 0.1
+"""Longest RK4 step, s: records up to 10 Hz are integrated at their own rate (RK4 error ~(w dt)^5/120
+for the fastest mode w), coarser ones with equal sub-steps."""
 
 _NEEDED_STATES = ("V", "alpha", "beta", "p", "q", "r", "phi", "theta")
 _MOMENT_OF = {"p": "Cl", "q": "Cm", "r": "Cn"}
@@ -51,6 +52,7 @@ class RecordModel:
     ----------
     measured : ``(n, n_outputs)`` the record's values of the fitted outputs.
     x0 : initial values of the integrated states (from the record's first sample).
+    assumed_zero : states neither integrated nor recorded, taken as zero.
     V_ref : the reference speed of ``vhat``, m/s.
     """
 
@@ -65,11 +67,13 @@ class RecordModel:
         record.require(list(spec.outputs), f"fitting the outputs of model {spec.name}")
         record.require([s for s in spec.states if s not in ("psi", "h")], f"the initial state of model {spec.name}")
         forced_names = [s for s in _NEEDED_STATES if s not in spec.states]
-        record.require(forced_names, f"model {spec.name} (states it does not integrate are read from the record)")
         record.require(["V"], "the identification model")
         n = record.n
         self.t = record.t
-        self.forced = {s: record[s] for s in forced_names}
+        # A state neither integrated nor recorded is taken as zero (a longitudinal record has no
+        # sideslip or bank channel); the assumption is kept for the report.
+        self.assumed_zero = [s for s in forced_names if s not in record]
+        self.forced = {s: record[s] if s in record else np.zeros(n) for s in forced_names}
         for s in ("psi", "h"):
             if s not in spec.states:
                 self.forced[s] = record[s] if s in record else np.zeros(n)

@@ -1,0 +1,768 @@
+"""Least squares and stepwise (subset) regression for model-structure determination.
+
+Equation-error regression of a measured force or moment coefficient (or an acceleration) on
+candidate regressors, ``y = X theta + eps`` (seed, Appendix, Eq. A1), and the stepwise regression
+that picks which candidates belong in the model (seed, "Model Structure Determination"): terms enter
+on their partial F-ratio, leave when their F-ratio falls below F-out, and the model kept is the one at
+the global maximum of the total F-ratio over the whole history.
+
+Everything works on plain arrays: ``X`` is ``(m, n)`` (m samples, n regressors), ``y`` is ``(m,)``,
+and ``names`` names the columns of ``X``. A column named ``"1"`` is the constant (bias) term; its
+presence changes what R^2 and the total F-ratio are measured against (see :func:`least_squares`).
+
+Statistics, with m samples, p parameters (constant included) and SSE the residual sum of squares:
+
+* residual variance ``s^2 = SSE / (m - p)``;
+* standard errors ``s_i = s sqrt([(X^T X)^-1]_ii)`` (seed, Eq. A5), ``t_i = theta_i / s_i``;
+* partial F-ratio of a term in the model ``F_i = theta_i^2 / s_i^2 = t_i^2`` (Eq. A7);
+* partial F-ratio of a candidate j not in the model
+  ``F_j = r_j^2 (m - p) / (1 - r_j^2)`` (Eq. A9), p counted with j in and ``r_j`` the partial
+  correlation of x_j with y, both adjusted for the terms already in; ``F_j`` equals the ``t_j^2``
+  that the refit with j would give;
+* total F-ratio ``(SSR / (p - 1)) / (SSE / (m - p))``, SSR the regression sum of squares about the
+  mean of y, the constant not counted as a regressor;
+* predicted square error ``PSE = SSE / m + sigma_max^2 p / m`` (Barron; Klein & Morelli, *Aircraft
+  System Identification*, 2006, sec. 5.4), a fit-error term plus a penalty growing with p.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg
+import scipy.stats
+
+from sid.errors import ModelError
+
+__all__ = [
+    "RegressionResult",
+    "StepwiseResult",
+    "f_threshold",
+    "least_squares",
+    "stepwise",
+]
+
+CONSTANT = "1"
+"""Name of the constant (bias) regressor, a column of equal values."""
+
+_COLLINEAR_TOL = 1e-10
+"""Relative size below which a column's part orthogonal to the others counts as zero.
+
+A column whose component orthogonal to the other columns is smaller than this fraction of its own
+norm carries no information of its own in double precision: its estimate would be fixed by rounding
+error. :func:`least_squares` refuses such a design and :func:`stepwise` never enters such a candidate.
+"""
+
+_CRITERIA = ("total_f", "pse", "none")
+
+
+@dataclass(frozen=True)
+class RegressionResult:
+    """Ordinary (or weighted) least-squares fit of ``y = X theta + eps`` with its statistics.
+
+    Attributes
+    ----------
+    names : tuple of str
+        Regressor names, in the column order of ``X``.
+    theta : ndarray, shape (p,)
+        Estimates, in the units of y per unit of each regressor.
+    std : ndarray, shape (p,)
+        Standard errors ``s sqrt([(X^T W X)^-1]_ii)``.
+    cov : ndarray, shape (p, p)
+        Estimated covariance of ``theta``, ``s^2 (X^T W X)^-1``.
+    s2 : float
+        Residual variance ``SSE / (m - p)`` (units of y squared).
+    sse : float
+        Residual sum of squares ``sum_k w_k e_k^2``.
+    r2 : float
+        Coefficient of determination. With a constant ``"1"`` among the regressors it is measured
+        about the (weighted) mean of y, ``1 - SSE / sum w (y - ybar)^2``; without one it is the
+        uncentred ``1 - SSE / sum w y^2`` (the convention of statsmodels), because a model without a
+        constant cannot be credited with fitting the mean.
+    t : ndarray, shape (p,)
+        t-statistics ``theta / std``.
+    partial_f : ndarray, shape (p,)
+        Partial F-ratios ``t^2``: the significance of each term given all the others.
+    total_f : float
+        Total F-ratio: regression mean square over residual mean square. With a constant,
+        ``((SST - SSE) / (p - 1)) / s^2`` with SST about the mean; without one,
+        ``((sum w y^2 - SSE) / p) / s^2``. NaN when the model has no regressor besides the constant.
+    pse : float
+        Predicted square error ``SSE / m + sigma2_max p / m`` (units of y squared).
+    sigma2_max : float
+        The ``sigma_max^2`` used in ``pse``.
+    residual : ndarray, shape (m,)
+        ``y - X theta`` (not weighted).
+    m, p : int
+        Number of samples and of parameters (constant included).
+    """
+
+    names: tuple[str, ...]
+    theta: np.ndarray
+    std: np.ndarray
+    cov: np.ndarray
+    s2: float
+    sse: float
+    r2: float
+    t: np.ndarray
+    partial_f: np.ndarray
+    total_f: float
+    pse: float
+    sigma2_max: float
+    residual: np.ndarray
+    m: int
+    p: int
+
+    @property
+    def s(self) -> float:
+        """Residual standard deviation ``sqrt(s2)``, in the units of y."""
+        return float(np.sqrt(self.s2))
+
+    def summary(self) -> str:
+        """A table of the estimates and their statistics, followed by the fit statistics."""
+        width = max([4, *map(len, self.names)])
+        lines = [
+            f"Least-squares fit: m = {self.m} samples, p = {self.p} parameters",
+            f"{'term':<{width}}  {'estimate':>12}  {'std err':>10}  {'t':>10}  {'partial F':>10}",
+        ]
+        for row in zip(self.names, self.theta, self.std, self.t, self.partial_f):
+            name, est, se, t, f = row
+            lines.append(f"{name:<{width}}  {est:>12.5g}  {se:>10.4g}  {t:>10.4g}  {f:>10.4g}")
+        lines.append(
+            f"R^2 = {self.r2:.6f}   s = {self.s:.5g}   total F = {self.total_f:.5g}   "
+            f"PSE = {self.pse:.5g}   m = {self.m}   p = {self.p}"
+        )
+        return "\n".join(lines)
+
+
+@dataclass(frozen=True)
+class StepwiseResult:
+    """Outcome of :func:`stepwise`: the selected model, its fit and the whole history.
+
+    Attributes
+    ----------
+    selected : tuple of str
+        Names of the selected terms, in model order (forced terms first, then in order of entry).
+    fit : RegressionResult
+        Least-squares fit of the selected model, its PSE with the same ``sigma2_max``.
+    history : list of dict
+        One entry per step: ``{"action": "enter" | "remove", "term", "partial_f", "total_f", "r2",
+        "pse", "n_params"}``, ``partial_f`` being the term's F-ratio when it entered or left, and the
+        other statistics those of the model after the step. Plain floats and ints (``total_f`` is
+        None for a model with no regressor besides the constant), ready for ``json.dumps``.
+    start : dict
+        The same statistics (``total_f``, ``r2``, ``pse``, ``n_params``) for the starting model of
+        forced terms only, so a plot of the history (the seed's Fig. 3) can begin there.
+    best_step : int
+        How many steps of ``history`` the selected model keeps: it is the model after
+        ``history[best_step - 1]``; 0 is the starting model.
+    pruned : list of dict
+        With ``prune=True``, the deletions made from that model afterwards, in the format of
+        ``history``; empty otherwise. ``selected`` is the model after them.
+    f_in, f_out : float
+        Entry and removal thresholds. When they were derived from ``confidence`` they were recomputed
+        at every step's degrees of freedom; the values here are those at the selected model's
+        ``m - p``.
+    criterion : str
+        The rule that chose ``best_step``: ``"total_f"``, ``"pse"`` or ``"none"``.
+    sigma2_max : float
+        The ``sigma_max^2`` of every PSE: by default the residual variance of the fit of the whole
+        candidate pool.
+    """
+
+    selected: tuple[str, ...]
+    fit: RegressionResult
+    history: list[dict]
+    start: dict
+    best_step: int
+    pruned: list[dict]
+    f_in: float
+    f_out: float
+    criterion: str
+    sigma2_max: float
+
+    def summary(self) -> str:
+        """The step-by-step history (the best step starred) and the fit of the selected model."""
+        width = max([4, *(len(h["term"]) for h in self.history + self.pruned)])
+        lines = [
+            f"Stepwise regression: m = {self.fit.m}, criterion = {self.criterion}, "
+            f"F-in = {self.f_in:.4g}, F-out = {self.f_out:.4g}",
+            f"{'step':>5}  {'action':<6}  {'term':<{width}}  {'partial F':>10}  {'total F':>10}  "
+            f"{'R^2':>8}  {'PSE':>10}  {'p':>3}",
+        ]
+        def row(label, h):
+            return (
+                f"{label:>5}  {h['action']:<6}  {h['term']:<{width}}  {_fmt(h['partial_f']):>10}  "
+                f"{_fmt(h['total_f']):>10}  {h['r2']:>8.5f}  {h['pse']:>10.4g}  {h['n_params']:>3}"
+            )
+
+        rows = [{"action": "start", "term": "-", "partial_f": None, **self.start}, *self.history]
+        for step, h in enumerate(rows):
+            lines.append(row(f"{'*' if step == self.best_step else ''}{step}", h))
+        lines.extend(row("", {**h, "action": "prune"}) for h in self.pruned)
+        pruned = f", then {len(self.pruned)} pruned" if self.pruned else ""
+        lines.append(f"selected (step {self.best_step}{pruned}): {', '.join(self.selected)}")
+        lines.append("")
+        lines.append(self.fit.summary())
+        return "\n".join(lines)
+
+
+def f_threshold(confidence: float, dof: int) -> float:
+    """F-ratio a single term must exceed to be significant: ``F_(1, dof)`` quantile at ``confidence``.
+
+    Parameters
+    ----------
+    confidence : float
+        Confidence level in (0, 1), for example 0.95 or 0.99.
+    dof : int
+        Residual degrees of freedom ``m - p`` of the model with the term in.
+    """
+    _check_confidence(confidence)
+    if dof < 1:
+        raise ModelError(
+            f"An F threshold needs at least one residual degree of freedom (m - p >= 1); got {dof}: "
+            "the model has as many parameters as there are samples."
+        )
+    return float(scipy.stats.f.ppf(confidence, 1, dof))
+
+
+def _check_confidence(confidence) -> None:
+    if not 0.0 < confidence < 1.0:
+        raise ModelError(
+            f"The confidence level must lie strictly between 0 and 1 (for example 0.95 or 0.99); "
+            f"got {confidence!r}."
+        )
+
+
+def least_squares(X, y, names, *, weights=None, sigma2_max=None) -> RegressionResult:
+    """Fit ``y = X theta + eps`` by (weighted) least squares, with full statistics.
+
+    The solve uses a column-pivoted QR factorisation of X with its columns scaled to unit norm, not
+    the normal equations, so the conditioning is that of X, not of X^T X.
+
+    Parameters
+    ----------
+    X : array_like, shape (m, p)
+        Regressors, one column per term. A column named ``"1"`` must be constant (the bias).
+    y : array_like, shape (m,)
+        Dependent variable.
+    names : sequence of str, length p
+        Distinct names of the columns of X.
+    weights : array_like, shape (m,), optional
+        Positive weights ``w_k``: minimises ``sum w_k e_k^2`` (for example ``1 / variance_k``). All
+        sums of squares and R^2 are then weighted; ``residual`` is not.
+    sigma2_max : float, optional
+        The ``sigma_max^2`` of ``PSE = SSE / m + sigma_max^2 p / m``: the residual variance of the fit
+        of the whole candidate pool (what :func:`stepwise` passes), an estimate of the noise variance
+        that does not depend on the model being scored. Klein & Morelli use instead the variance of y
+        about its mean, a more conservative bound. Default: this fit's own ``s2``.
+
+    Returns
+    -------
+    RegressionResult
+
+    Raises
+    ------
+    ModelError
+        On mismatched shapes, non-finite values, bad weights, ``m <= p``, or linearly dependent
+        columns (the message names them and the combination found).
+    """
+    X, y, names = _check_design(X, y, names)
+    m, p = X.shape
+    if m <= p:
+        raise ModelError(
+            f"A least-squares fit of {p} parameters needs more than {p} samples to leave a residual "
+            f"degree of freedom; got m = {m}."
+        )
+    if weights is None:
+        sqrt_w = np.ones(m)
+    else:
+        w = np.asarray(weights, dtype=float)
+        if w.shape != (m,) or not np.all(np.isfinite(w)) or np.any(w <= 0):
+            raise ModelError(
+                f"The weights must be {m} finite positive numbers, one per sample; got an array of "
+                f"shape {w.shape} with {np.count_nonzero(~np.isfinite(w) | (w <= 0))} non-positive "
+                "or non-finite entries."
+            )
+        sqrt_w = np.sqrt(w)
+    Xw = X * sqrt_w[:, None]
+    yw = y * sqrt_w
+
+    norms = np.linalg.norm(Xw, axis=0)
+    Q, R, perm = _pivoted_qr(Xw / norms, names, norms)
+    Rinv = scipy.linalg.solve_triangular(R, np.eye(p))
+    theta = np.empty(p)
+    theta[perm] = Rinv @ (Q.T @ yw)
+    theta /= norms
+    ew = yw - Xw @ theta
+    sse = float(ew @ ew)
+    s2 = sse / (m - p)
+    cov = np.empty((p, p))
+    cov[np.ix_(perm, perm)] = Rinv @ Rinv.T
+    cov *= s2 / np.outer(norms, norms)
+    std = np.sqrt(np.diag(cov))
+
+    has_constant = CONSTANT in names
+    tss = _total_sum_of_squares(yw, sqrt_w, has_constant)
+    n_regressors = p - 1 if has_constant else p
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = theta / std
+        total_f = ((tss - sse) / n_regressors) / s2 if n_regressors else np.nan
+    if sigma2_max is None:
+        sigma2_max = s2
+    return RegressionResult(
+        names=tuple(names),
+        theta=theta,
+        std=std,
+        cov=cov,
+        s2=s2,
+        sse=sse,
+        r2=1.0 - sse / tss,
+        t=t,
+        partial_f=t**2,
+        total_f=float(total_f),
+        pse=sse / m + float(sigma2_max) * p / m,
+        sigma2_max=float(sigma2_max),
+        residual=y - X @ theta,
+        m=m,
+        p=p,
+    )
+
+
+def stepwise(
+    X,
+    y,
+    names,
+    *,
+    forced=(CONSTANT,),
+    confidence=0.95,
+    f_in=None,
+    f_out=None,
+    criterion="total_f",
+    max_steps=None,
+    prune=False,
+    sigma2_max=None,
+) -> StepwiseResult:
+    """Stepwise (subset) regression: choose which candidate regressors belong in the model.
+
+    Starting from the ``forced`` terms, every step (seed, Fig. 2 and Appendix):
+
+    1. computes for every candidate j not in the model its partial F-ratio
+       ``F_j = r_j^2 (m - p) / (1 - r_j^2)``, with p the parameter count once j is in and r_j the
+       partial correlation of x_j with the residual, both orthogonalised against the model;
+    2. enters the candidate with the largest F_j if ``F_j > F-in``;
+    3. removes the term in the model (forced terms excepted) with the smallest partial F-ratio
+       ``theta_i^2 / s_i^2`` if it is below ``F-out``;
+
+    until no term enters or leaves, a step would return to a model already visited (cycling), or
+    ``max_steps`` steps were taken. Then the model kept is, by ``criterion``:
+
+    * ``"total_f"`` (the seed's rule): the model at the global maximum of the total F-ratio over the
+      history; terms entered after it are deleted (the seed's Fig. 3: R^2 keeps rising, the total F
+      peaks at the right size);
+    * ``"pse"``: the model at the minimum predicted square error;
+    * ``"none"``: the final model of the stepwise procedure.
+
+    With ``prune=True`` (not in the seed), the chosen model is then searched backwards on the same
+    criterion: the term with the smallest partial F is deleted while that raises the total F-ratio
+    (lowers the PSE). A weak term that entered before a later removal put the maximum after it
+    survives the seed's rule; pruning deletes it. For the total F-ratio a term goes when its partial
+    F is below roughly ``(m - p) / (p - 2)``, so pruning keeps only effects that each explain a
+    sizeable share of the residual: the dominant terms, not every term that is significant.
+
+    The model is held as an orthonormal basis (Gram-Schmidt with re-orthogonalisation) of its
+    columns, updated when a term enters and downdated by Givens rotations when one leaves, with every
+    column of X and y kept orthogonalised against it. One matrix-vector product then gives the partial
+    correlations of all candidates at once, and a step costs O(m n), not a refit per candidate.
+    Candidates whose part orthogonal to the model is below 1e-10 of their norm (numerically collinear
+    with the model), or that are zero throughout, are never entered.
+
+    Parameters
+    ----------
+    X : array_like, shape (m, n)
+        The candidate pool, forced terms included.
+    y : array_like, shape (m,)
+        Dependent variable (for example a moment coefficient).
+    names : sequence of str, length n
+        Distinct column names.
+    forced : sequence of str
+        Terms always in the model, never removed. The default forces the constant ``"1"``, which must
+        then be a column of X; pass ``()`` for a model without forced terms.
+    confidence : float
+        Confidence level for the F thresholds not given: ``f_threshold(confidence, m - p)`` at each
+        step, p counted with the term in.
+    f_in, f_out : float, optional
+        Fixed entry and removal thresholds. ``f_out`` must not exceed ``f_in``, or a term could enter
+        and leave forever.
+    criterion : {"total_f", "pse", "none"}
+        Which model of the history to keep (see above).
+    max_steps : int, optional
+        Upper bound on the number of steps (entries plus removals).
+    prune : bool
+        Prune the chosen model backwards on ``criterion`` (above); needs ``"total_f"`` or ``"pse"``.
+    sigma2_max : float, optional
+        The ``sigma_max^2`` of every PSE. A term lowers the PSE when its partial F exceeds about
+        ``sigma_max^2 / s^2``. Default: the residual variance of the fit of the whole candidate
+        pool, an estimate of the noise variance, so the bar is an F of about 1 and
+        ``criterion="pse"`` keeps nearly every term that entered. Klein & Morelli's choice,
+        ``np.var(y)``, raises the bar to about the signal-to-noise power ratio.
+
+    Returns
+    -------
+    StepwiseResult
+
+    Raises
+    ------
+    ModelError
+        On bad shapes or values, unknown forced terms, collinear forced terms, or bad options.
+    """
+    # A candidate that is zero throughout (a control never moved) is simply never entered.
+    X, y, names = _check_design(X, y, names, allow_zero=True)
+    m, n = X.shape
+    index = {name: j for j, name in enumerate(names)}
+    unknown = [name for name in forced if name not in index]
+    if unknown:
+        raise ModelError(
+            f"Forced term(s) {', '.join(map(repr, unknown))} are not among the regressors "
+            f"({', '.join(names)}); add the column(s) (a column of ones named '1' for the constant) "
+            "or leave them out of `forced`."
+        )
+    if criterion not in _CRITERIA:
+        raise ModelError(
+            f"Unknown stepwise criterion {criterion!r}; choose one of {', '.join(_CRITERIA)}."
+        )
+    if prune and criterion == "none":
+        raise ModelError("prune=True needs a criterion to prune by: 'total_f' or 'pse', not 'none'.")
+    if f_in is not None and f_out is not None and f_out > f_in:
+        raise ModelError(
+            f"f_out ({f_out}) must not exceed f_in ({f_in}): a term could then enter and leave the "
+            "model in turn."
+        )
+    for label, value in (("f_in", f_in), ("f_out", f_out)):
+        if value is not None and not (np.isfinite(value) and value >= 0):
+            raise ModelError(f"{label} must be a finite non-negative F-ratio; got {value!r}.")
+    _check_confidence(confidence)
+    if max_steps is not None and (int(max_steps) != max_steps or max_steps < 0):
+        raise ModelError(f"max_steps must be a non-negative integer; got {max_steps!r}.")
+
+    forced_idx = list(dict.fromkeys(index[name] for name in forced))
+    if len(forced_idx) >= m:
+        raise ModelError(
+            f"{len(forced_idx)} forced terms leave no residual degree of freedom with m = {m} samples."
+        )
+    norms = np.linalg.norm(X, axis=0)
+    norms[norms == 0.0] = 1.0
+    _pivoted_qr(X[:, forced_idx] / norms[forced_idx], [names[j] for j in forced_idx],
+                norms[forced_idx])  # raises on collinear or zero forced terms
+    if sigma2_max is None:
+        sigma2_max = _pool_residual_variance(X / norms, y)
+    elif not (np.isfinite(sigma2_max) and sigma2_max > 0):
+        raise ModelError(f"sigma2_max must be a positive variance; got {sigma2_max!r}.")
+    sigma2_max = float(sigma2_max)
+    basis = _Basis(X / norms, y, forced_idx)
+    const_idx = index.get(CONSTANT)
+    tss_c = float(np.sum((y - y.mean()) ** 2))
+    tss_u = float(y @ y)
+
+    def stats(model, sse):
+        k = len(model)
+        has_constant = const_idx in model
+        tss = tss_c if has_constant else tss_u
+        n_regressors = k - 1 if has_constant else k
+        if n_regressors == 0:
+            total_f = None
+        elif sse == 0.0:
+            total_f = float("inf")
+        else:
+            total_f = float(((tss - sse) / n_regressors) / (sse / (m - k)))
+        # A least-squares R^2 is never negative; clipping removes round-off at the constant-only model.
+        return {"total_f": total_f, "r2": max(0.0, 1.0 - sse / tss),
+                "pse": sse / m + sigma2_max * k / m, "n_params": k}
+
+    def threshold(given, p):
+        return float(given) if given is not None else f_threshold(confidence, m - p)
+
+    start = stats(basis.model, basis.sse())
+    history = []
+    visited = {frozenset(basis.model)}
+    forced_set = set(forced_idx)
+    while max_steps is None or len(history) < max_steps:
+        changed = False
+        k = len(basis.model)
+        if k + 1 < m:
+            f_cand = basis.candidate_f()
+            j = int(np.argmax(np.where(np.isnan(f_cand), -np.inf, f_cand)))
+            state = frozenset([*basis.model, j])
+            if f_cand[j] > threshold(f_in, k + 1) and state not in visited:
+                basis.enter(j)
+                visited.add(state)
+                history.append({"action": "enter", "term": names[j], "partial_f": float(f_cand[j]),
+                                **stats(basis.model, basis.sse())})
+                changed = True
+        if max_steps is not None and len(history) >= max_steps:
+            break
+        removable = [pos for pos, j in enumerate(basis.model) if j not in forced_set]
+        if removable:
+            f_model = basis.model_f()[removable]
+            pos = removable[int(np.argmin(f_model))]
+            j = basis.model[pos]
+            state = frozenset(basis.model) - {j}
+            if f_model.min() < threshold(f_out, len(basis.model)) and state not in visited:
+                basis.remove(pos)
+                visited.add(state)
+                history.append({"action": "remove", "term": names[j],
+                                "partial_f": float(f_model.min()), **stats(basis.model, basis.sse())})
+                changed = True
+        if not changed:
+            break
+
+    best_step = _best_step(start, history, criterion)
+    selected = [names[j] for j in forced_idx]
+    for h in history[:best_step]:
+        if h["action"] == "enter":
+            selected.append(h["term"])
+        else:
+            selected.remove(h["term"])
+    pruned = []
+    if prune:
+        # Deleting term i adds theta_i^2 / [(X^T X)^-1]_ii = F_i s^2 to the SSE, so the deletion that
+        # helps a criterion most is always that of the smallest partial F.
+        basis = _Basis(X / norms, y, [index[name] for name in selected])
+        state = [start, *history][best_step]
+        while True:
+            removable = [pos for pos, j in enumerate(basis.model) if j not in forced_set]
+            if not removable:
+                break
+            f_model = basis.model_f()[removable]
+            pos = removable[int(np.argmin(f_model))]
+            j = basis.model[pos]
+            k = len(basis.model)
+            sse = basis.sse() * (1.0 + f_model.min() / (m - k))
+            trial = stats([i for i in basis.model if i != j], sse)
+            if not _improves(trial, state, criterion):
+                break
+            basis.remove(pos)
+            selected.remove(names[j])
+            state = stats(basis.model, basis.sse())
+            pruned.append({"action": "remove", "term": names[j], "partial_f": float(f_model.min()),
+                           **state})
+    cols = [index[name] for name in selected]
+    fit = least_squares(X[:, cols], y, selected, sigma2_max=sigma2_max)
+    return StepwiseResult(
+        selected=tuple(selected),
+        fit=fit,
+        history=history,
+        start=start,
+        best_step=best_step,
+        pruned=pruned,
+        f_in=threshold(f_in, fit.p),
+        f_out=threshold(f_out, fit.p),
+        criterion=criterion,
+        sigma2_max=sigma2_max,
+    )
+
+
+class _Basis:
+    """Orthonormal basis ``Q`` (``X_model = Q R``) of the model's columns, with every column of X and
+    y kept orthogonalised against it, so the partial statistics of all candidates are one product.
+
+    X's columns are given scaled to unit norm, so a residual norm is directly the collinearity
+    measure and R is well scaled.
+    """
+
+    def __init__(self, X: np.ndarray, y: np.ndarray, initial: list[int]):
+        m = X.shape[0]
+        self.X = X
+        self.y = y
+        self.Q = np.empty((m, 0))
+        self.R = np.empty((0, 0))
+        self.model: list[int] = []
+        self.Xt = X.copy()  # (I - Q Q^T) X
+        self.e = y.copy()  # (I - Q Q^T) y: the residual of the current model
+        for j in initial:
+            self.enter(j)
+
+    def sse(self) -> float:
+        return float(self.e @ self.e)
+
+    def candidate_f(self) -> np.ndarray:
+        """Partial F of every column if it entered next; NaN for terms in the model or collinear."""
+        m = self.X.shape[0]
+        p = len(self.model) + 1
+        xx = np.einsum("ij,ij->j", self.Xt, self.Xt)
+        xe = self.Xt.T @ self.e
+        ee = self.sse()
+        with np.errstate(divide="ignore", invalid="ignore"):
+            r2 = xe**2 / (xx * ee)
+            f = r2 * (m - p) / (1.0 - r2)
+        # sqrt(xx) is the part of a unit-norm column orthogonal to the model.
+        f[xx < _COLLINEAR_TOL**2] = np.nan
+        f[self.model] = np.nan
+        return f
+
+    def model_f(self) -> np.ndarray:
+        """Partial F ``theta_i^2 / s_i^2`` of the terms in the model, in model order."""
+        m = self.X.shape[0]
+        k = len(self.model)
+        Rinv = scipy.linalg.solve_triangular(self.R, np.eye(k))
+        theta = Rinv @ (self.Q.T @ self.y)
+        s2 = self.sse() / (m - k)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return theta**2 / (s2 * np.einsum("ij,ij->i", Rinv, Rinv))
+
+    def enter(self, j: int) -> None:
+        x = self.X[:, j]
+        # Classical Gram-Schmidt applied twice keeps q orthogonal to Q to rounding error.
+        r = self.Q.T @ x
+        v = x - self.Q @ r
+        dr = self.Q.T @ v
+        v -= self.Q @ dr
+        r += dr
+        norm = np.linalg.norm(v)
+        q = v / norm
+        k = len(self.model)
+        R = np.zeros((k + 1, k + 1))
+        R[:k, :k] = self.R
+        R[:k, k] = r
+        R[k, k] = norm
+        self.R = R
+        self.Q = np.column_stack([self.Q, q])
+        self.model.append(j)
+        self.Xt -= np.outer(q, q @ self.Xt)
+        self.Xt[:, j] = 0.0
+        self.e -= q * (q @ self.e)
+
+    def remove(self, pos: int) -> None:
+        """Delete the model's column ``pos``: Givens rotations restore R to triangular form and
+        rotate the direction leaving the span into the last column of Q, which is added back."""
+        R = np.delete(self.R, pos, axis=1)
+        Q = self.Q.copy()
+        for c in range(pos, R.shape[1]):
+            a, b = R[c, c], R[c + 1, c]
+            h = np.hypot(a, b)
+            G = np.array([[a, b], [-b, a]]) / h
+            R[[c, c + 1], c:] = G @ R[[c, c + 1], c:]
+            Q[:, [c, c + 1]] = Q[:, [c, c + 1]] @ G.T
+        q_out = Q[:, -1]
+        self.Q = Q[:, :-1]
+        self.R = np.triu(R[:-1])
+        del self.model[pos]
+        self.Xt += np.outer(q_out, q_out @ self.X)
+        self.Xt[:, self.model] = 0.0
+        self.e += q_out * (q_out @ self.y)
+
+
+def _improves(new: dict, old: dict, criterion: str) -> bool:
+    if criterion == "pse":
+        return new["pse"] < old["pse"]
+    return new["total_f"] is not None and (old["total_f"] is None or new["total_f"] > old["total_f"])
+
+
+def _best_step(start: dict, history: list[dict], criterion: str) -> int:
+    """Number of history steps kept by ``criterion`` (ties go to the smaller model, the earlier step)."""
+    if criterion == "none":
+        return len(history)
+    states = [start, *history]
+    if criterion == "pse":
+        return int(np.argmin([s["pse"] for s in states]))
+    total_f = [-np.inf if s["total_f"] is None else s["total_f"] for s in states]
+    return int(np.argmax(total_f))
+
+
+def _pool_residual_variance(X: np.ndarray, y: np.ndarray) -> float:
+    """Residual variance of y fitted on the whole candidate pool (unit-norm columns; a pivoted QR
+    reveals the rank, so a collinear pool is fine); ``var(y)`` when the pool leaves no residual
+    degree of freedom."""
+    m = X.shape[0]
+    Q, R, _ = scipy.linalg.qr(X, mode="economic", pivoting=True)
+    rank = int(np.count_nonzero(np.abs(np.diag(R)) > _COLLINEAR_TOL))
+    if m - rank < 1:
+        return float(np.var(y))
+    e = y - Q[:, :rank] @ (Q[:, :rank].T @ y)
+    return float(e @ e) / (m - rank)
+
+
+def _total_sum_of_squares(yw: np.ndarray, sqrt_w: np.ndarray, has_constant: bool) -> float:
+    if not has_constant:
+        return float(yw @ yw)
+    w = sqrt_w**2
+    ybar = float(w @ (yw / sqrt_w)) / float(w.sum())
+    d = yw - sqrt_w * ybar
+    return float(d @ d)
+
+
+def _pivoted_qr(Xs: np.ndarray, names, norms):
+    """Economic QR with column pivoting of unit-norm columns ``Xs``; raises ModelError naming the
+    columns that are (numerically) linear combinations of the others. ``norms`` are the original
+    column norms, to state the combination in the original units."""
+    Q, R, perm = scipy.linalg.qr(Xs, mode="economic", pivoting=True)
+    diag = np.abs(np.diag(R))
+    rank = int(np.count_nonzero(diag > _COLLINEAR_TOL))
+    if rank == Xs.shape[1]:
+        return Q, R, perm
+    R11 = R[:rank, :rank]
+    relations = []
+    for col in range(rank, Xs.shape[1]):
+        d = perm[col]
+        z = scipy.linalg.solve_triangular(R11, R[:rank, col]) if rank else np.zeros(0)
+        coef = z * norms[d] / norms[perm[:rank]]
+        keep = np.flatnonzero(np.abs(z) > 1e-6 * max(1.0, np.abs(z).max(initial=0.0)))
+        if keep.size == 0:
+            relations.append(f"'{names[d]}' is numerically zero")
+            continue
+        order = keep[np.argsort(-np.abs(z[keep]))]
+        terms = " + ".join(f"{coef[i]:.4g}*'{names[perm[i]]}'" for i in order[:5])
+        more = f" + ({order.size - 5} more)" if order.size > 5 else ""
+        relations.append(f"'{names[d]}' = {terms}{more}")
+    dependent = sorted({names[perm[c]] for c in range(rank, Xs.shape[1])})
+    raise ModelError(
+        f"The regressors are linearly dependent (rank {rank} of {Xs.shape[1]} columns): "
+        f"{'; '.join(relations)}. Remove {', '.join(map(repr, dependent))} or the columns they "
+        "duplicate; their coefficients cannot be told apart from these data."
+    )
+
+
+def _check_design(X, y, names, *, allow_zero=False):
+    X = np.asarray(X, dtype=float)
+    y = np.asarray(y, dtype=float)
+    names = [str(name) for name in names]
+    if X.ndim != 2:
+        raise ModelError(f"X must be a 2-D array (samples x regressors); got shape {X.shape}.")
+    m, n = X.shape
+    if y.shape != (m,):
+        raise ModelError(
+            f"y must be a 1-D array with one value per row of X ({m}); got shape {y.shape}."
+        )
+    if len(names) != n:
+        raise ModelError(f"{len(names)} names were given for the {n} columns of X.")
+    duplicates = sorted({name for name in names if names.count(name) > 1})
+    if duplicates:
+        raise ModelError(f"Regressor names must be distinct; repeated: {', '.join(duplicates)}.")
+    bad_cols = np.flatnonzero(~np.all(np.isfinite(X), axis=0))
+    if bad_cols.size:
+        j = bad_cols[0]
+        k = int(np.flatnonzero(~np.isfinite(X[:, j]))[0])
+        raise ModelError(
+            f"Regressor '{names[j]}' has {np.count_nonzero(~np.isfinite(X[:, j]))} non-finite "
+            f"values (the first at sample {k})."
+        )
+    if not np.all(np.isfinite(y)):
+        k = int(np.flatnonzero(~np.isfinite(y))[0])
+        raise ModelError(
+            f"y has {np.count_nonzero(~np.isfinite(y))} non-finite values (the first at sample {k})."
+        )
+    zero = [names[j] for j in np.flatnonzero(~np.any(X != 0.0, axis=0))]
+    if zero and not allow_zero:
+        raise ModelError(f"Regressor(s) {', '.join(map(repr, zero))} are zero at every sample.")
+    if CONSTANT in names:
+        c = X[:, names.index(CONSTANT)]
+        if np.ptp(c) > 1e-12 * np.abs(c).max():
+            raise ModelError(
+                f"The column named '{CONSTANT}' is the constant term but varies from {c.min():.6g} "
+                f"to {c.max():.6g}; name it otherwise or make it a column of ones."
+            )
+    return X, y, names
+
+
+def _fmt(value) -> str:
+    return "-" if value is None else f"{value:.4g}"

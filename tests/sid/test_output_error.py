@@ -1,0 +1,129 @@
+"""Output-error maximum likelihood: known truth, noise covariance, start values, model error, failures."""
+import json
+import tomllib
+
+import numpy as np
+import pytest
+
+from sid.condition import Condition
+from sid.errors import EstimationError
+from sid.estimation.output_error import OutputError
+from sid.model import ModelSpec
+from sid.sensors import DEFAULT_NOISE, SensorModel
+from sid.truth.tables import TableTruth
+from tests.known_truth import VALUES, fly, maneuver
+
+LATERAL = """
+[model]
+name = "lateral-truth"
+states = ["beta", "p", "r", "phi"]
+outputs = ["beta", "p", "r", "phi", "ay"]
+fit_initial_state = true
+[coefficients.CY]
+terms = ["beta", "rhat", "da", "dr"]
+[coefficients.Cl]
+terms = ["beta", "alpha*beta", "phat", "rhat", "da", "dr"]
+[coefficients.Cn]
+terms = ["beta", "phat", "rhat", "da", "dr"]
+"""
+
+
+def _spec(text=LATERAL):
+    return ModelSpec.from_dict(tomllib.loads(text), source="<test>")
+
+
+def _truth(spec, scale=1.0):
+    return {n: scale * VALUES.get(n, 0.0) for n in spec.parameter_names}
+
+
+@pytest.fixture(scope="module")
+def record():
+    return fly(seed=11, rate_hz=25.0)
+
+
+@pytest.fixture(scope="module")
+def fitted(record):
+    spec = _spec()
+    return OutputError(spec).fit(record, _truth(spec, 0.5)).result_
+
+
+def test_known_truth_is_recovered_within_three_bounds(fitted):
+    assert fitted.converged
+    for name in fitted.spec.parameter_names:
+        i = fitted.names.index(name)
+        assert abs(fitted.values[i] - VALUES.get(name, 0.0)) < 3.0 * fitted.crb[i], name
+
+
+def test_noise_covariance_is_estimated_within_ten_percent():
+    # 1500 samples: the sampling scatter of a variance is sqrt(2/1500) = 3.7 %, so 10 % is 2.7 sigma.
+    # Only the fitted outputs are noisy here: noise on the states read from the record (alpha, V)
+    # would rightly add to the residuals.
+    outputs = ["beta", "p", "r", "phi", "ay"]
+    record = fly(seed=13, rate_hz=50.0, duration=30.0, sensors=SensorModel(noise={k: DEFAULT_NOISE[k] for k in outputs}))
+    spec = _spec()
+    fitted = OutputError(spec).fit(record, _truth(spec)).result_
+    for name, variance in zip(fitted.spec.outputs, fitted.R):
+        assert variance == pytest.approx(DEFAULT_NOISE[name] ** 2, rel=0.10), name
+
+
+def test_same_fit_from_start_values_fifty_percent_off(record, fitted):
+    spec = _spec()
+    other = OutputError(spec).fit(record, _truth(spec, 1.5)).result_
+    np.testing.assert_allclose(other.values, fitted.values, atol=0.05 * fitted.crb.max())
+    assert np.all(np.abs(other.values - fitted.values) < 0.05 * fitted.crb)
+
+
+def test_two_maneuvers_each_with_its_own_initial_state(record):
+    spec = _spec()
+    second = fly(seed=12, rate_hz=25.0)
+    both = OutputError(spec).fit([record, second], _truth(spec)).result_
+    assert "x0[beta] #2" in both.names
+    single = OutputError(spec).fit(record, _truth(spec)).result_
+    i = both.names.index("Cn: beta")
+    assert both.crb[i] < single.crb[single.names.index("Cn: beta")] * 0.85  # twice the data
+    assert abs(both.values[i] - VALUES["Cn: beta"]) < 3 * both.crb[i]
+
+
+def test_model_error_converges_and_coloured_bounds_exceed_plain():
+    truth = TableTruth()
+    # At 16 deg the tables' curvature in alpha and beta is well beyond the linear model's reach.
+    trim = truth.trim(Condition(4572.0, alpha_rad=np.radians(16.0)))
+    t = np.arange(0.0, 12.0 + 1e-9, 0.04)
+    record = truth.fly(maneuver(t, 1.5), trim, seed=5)
+    spec = _spec()
+    result = OutputError(spec).fit(record, _truth(spec)).result_
+    assert result.converged
+    ratio = result.crb_coloured[: result.n_aero] / result.crb[: result.n_aero]
+    assert np.all(ratio >= 1.0) and np.median(ratio) > 1.3
+
+
+def test_unexcited_parameter_gives_a_clear_message():
+    t = np.arange(0.0, 8.0 + 1e-9, 0.04)
+    inputs = maneuver(t)
+    inputs["da"] = np.zeros_like(t)
+    from tests.known_truth import polynomial_truth
+
+    truth = polynomial_truth()
+    record = truth.fly(inputs, truth.trim(Condition(4572.0, alpha_rad=np.radians(6.0))), seed=1)
+    spec = _spec()
+    with pytest.raises(EstimationError, match=r"cannot separate.*\[CY: da\]"):
+        OutputError(spec).fit(record, _truth(spec))
+
+
+def test_diverging_start_gives_a_clear_message(record):
+    spec = _spec()
+    start = _truth(spec) | {"Cn: beta": -3.0, "Cn: rhat": 2.0}
+    with pytest.raises(EstimationError, match="diverges .* at the start values"):
+        OutputError(spec).fit(record, start)
+
+
+def test_json_is_the_contract_shape(fitted):
+    out = json.loads(json.dumps(fitted.to_json()))
+    assert out["converged"] is True
+    assert set(out["coefficients"]) == {"CY", "Cl", "Cn"}
+    beta = out["coefficients"]["Cl"]["beta"]
+    assert set(beta) >= {"value", "std"} and beta["std"] > 0
+    assert "1" in out["coefficients"]["Cl"]
+    assert out["fit"]["nrmse"] == pytest.approx(np.mean([o["nrmse"] for o in out["fit"]["outputs"].values()]))
+    assert set(out["fit"]["outputs"]) == {"beta", "p", "r", "phi", "ay"}
+    assert "std_kind" in out
