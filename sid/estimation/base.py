@@ -64,6 +64,8 @@ class EstimationResult:
     residuals : per record ``(n, n_outputs)`` measured minus model.
     method : ``"output-error"`` or ``"filter-error"``.
     message : why it stopped.
+    sensitivities : per record ``(n, n_outputs, n_parameters)`` output sensitivities at the estimate.
+    extras : method-specific facts (reference speed, states assumed zero, ...).
     """
 
     spec: ModelSpec
@@ -79,6 +81,7 @@ class EstimationResult:
     residuals: Sequence[np.ndarray]
     method: str
     message: str
+    sensitivities: Sequence[np.ndarray] = ()
     extras: Mapping[str, Any] = dataclasses.field(default_factory=dict)
 
     @property

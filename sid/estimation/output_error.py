@@ -20,7 +20,8 @@ from sid.model import ModelSpec
 from sid.record import FlightRecord
 
 LINE_SEARCH = (1.0, 0.5, 0.25, 0.1)
-"""Step lengths tried together (one batch) along each Gauss-Newton direction."""
+"""Step lengths along a Gauss-Newton direction: the full one first, the shorter ones together (one
+batch) when it fails."""
 
 
 class OutputError(Estimator):
@@ -96,12 +97,15 @@ class OutputError(Estimator):
             out.append((theta[:, :p], x0, bias))
         return out
 
-    def _outputs(self, theta: np.ndarray, models: Sequence[RecordModel]) -> list[np.ndarray]:
-        """Model outputs ``(B, n, n_out)`` per record for parameter sets ``theta`` (``(B, P)``)."""
+    def _outputs(self, theta: np.ndarray, models: Sequence[RecordModel], *, departures: bool = False) -> list[np.ndarray]:
+        """Model outputs ``(B, n, n_out)`` per record for parameter sets ``theta`` (``(B, P)``).
+
+        A departed trajectory raises :class:`_Diverged`, or with ``departures`` is left as NaN.
+        """
         result = []
         for m, (aero, x0, bias) in zip(models, self._split(theta, models)):
             flight = m.fly(aero, x0)
-            if flight.diverged.any():
+            if flight.diverged.any() and not departures:
                 raise _Diverged(np.flatnonzero(flight.diverged), m)
             result.append(flight.outputs + bias[:, None, :])
         return result
@@ -136,45 +140,48 @@ class OutputError(Estimator):
         log: list[IterationLog] = []
 
         try:
-            y = self._outputs(theta[None], models)
+            self._outputs(theta[None], models)
         except _Diverged as err:
             raise EstimationError(f"the model diverges along {err.model.record.source} already at the start values; "
                                   "check the start values (run 'sidplan regress') and the model's states") from None
-        R = _noise(measured, [yy[0] for yy in y])
+        S, v = self._sensitivities(theta, scales, models, measured)
+        R = _noise_of(v)
         cost = float(np.prod(R))
         damping = 1e-4
         converged, message = False, "iteration limit reached"
         for iteration in range(1, self.max_iter + 1):
-            S, v = self._sensitivities(theta, scales, models, measured)
             M = np.einsum("kip,kiq->pq", S / R[None, :, None], S)
             g = np.einsum("kip,ki->p", S / R[None, :, None], v)
             if iteration == 1 and self.check_identifiable:
                 self._require_identifiable(M, names, models, theta)
             J0 = 0.5 * float(np.sum(v**2 / R))
+            # The full step is tried with its sensitivities in one batch: when it lowers the cost, as
+            # it mostly does, the iteration costs one simulation. Otherwise shorter steps are flown
+            # together, then more damping.
             while True:
                 direction = _solve(M, g, damping)
-                candidates = np.clip(theta[None] + np.outer(LINE_SEARCH, direction), low, high)
+                trial = np.clip(theta + direction, low, high)
                 try:
-                    y = self._outputs(candidates, models)
-                except _Diverged as err:
-                    keep = np.setdiff1d(np.arange(len(LINE_SEARCH)), err.rows)
-                    if len(keep) == 0:
-                        damping *= 10.0
-                        if damping > 1e8:
-                            raise EstimationError(f"the estimate diverges: every step from iteration {iteration} makes the "
-                                                  f"model depart along {err.model.record.source}") from None
-                        continue
-                    candidates = candidates[keep]
-                    y = self._outputs(candidates, models)
-                J = np.array([0.5 * sum(float(np.sum((z - yy[b]) ** 2 / R)) for z, yy in zip(measured, y))
-                              for b in range(len(candidates))])
-                best = int(np.argmin(J))
-                if J[best] <= J0 or damping > 1e8:
+                    S_new, v_new = self._sensitivities(trial, scales, models, measured)
+                    J_new = 0.5 * float(np.sum(v_new**2 / R))
+                except EstimationError:
+                    J_new = np.inf
+                if J_new <= J0:
+                    break
+                shorter = np.clip(theta[None] + np.outer(LINE_SEARCH[1:], direction), low, high)
+                J = self._costs(shorter, models, measured, R)
+                if np.min(J) <= J0:
+                    trial = shorter[int(np.argmin(J))]
+                    S_new, v_new = self._sensitivities(trial, scales, models, measured)
                     break
                 damping *= 10.0
-            step = candidates[best] - theta
-            theta = candidates[best]
-            R_new = _noise(measured, [yy[best] for yy in y])
+                if damping > 1e8:
+                    raise EstimationError(f"the estimate cannot lower its cost from iteration {iteration} on "
+                                          f"({', '.join(m.record.source for m in models)}): every step makes the fit worse "
+                                          "or the model depart; check the model structure and start values")
+            step = trial - theta
+            theta, S, v = trial, S_new, v_new
+            R_new = _noise_of(v)
             cost_new = float(np.prod(R_new))
             in_bounds = np.abs(step) / np.sqrt(np.maximum(np.diag(np.linalg.pinv(M)), 1e-300))
             relative_step = float(np.max(in_bounds))
@@ -190,7 +197,6 @@ class OutputError(Estimator):
                 converged, message = True, f"det(R) changed by {change:.1e}, parameters by {relative_step:.1e} bounds"
                 break
 
-        S, v = self._sensitivities(theta, scales, models, measured)
         info = Information.from_sensitivities(S, R, names)
         residuals = np.split(v, np.cumsum([m.n for m in models])[:-1])
         S_parts = np.split(S, np.cumsum([m.n for m in models])[:-1])
@@ -200,11 +206,17 @@ class OutputError(Estimator):
         self.result_ = EstimationResult(
             spec=self.spec, names=tuple(names), values=theta, information=info, crb_coloured=crb_coloured, R=R,
             converged=converged, iterations=log, fits=output_fits(self.spec, measured, residuals),
-            model_outputs=model_outputs, residuals=residuals, method=self.method, message=message,
+            model_outputs=model_outputs, residuals=residuals, method=self.method, message=message, sensitivities=S_parts,
             extras={"V_ref": V_ref, "records": [r.source for r in records],
                     "assumed_zero": sorted({s for m in models for s in m.assumed_zero})},
         )
         return self
+
+    def _costs(self, candidates, models, measured, R) -> np.ndarray:
+        """``J = 1/2 sum v^T R^-1 v`` of each candidate parameter set (inf where the model departs)."""
+        y = self._outputs(candidates, models, departures=True)
+        J = sum(0.5 * np.sum((z[None] - yy) ** 2 / R, axis=(1, 2)) for z, yy in zip(measured, y))
+        return np.where(np.isfinite(J), J, np.inf)
 
     def _sensitivities(self, theta, scales, models, measured):
         """Central-difference sensitivities ``(n_total, n_out, P)`` and residuals ``(n_total, n_out)``."""
@@ -266,11 +278,10 @@ class _Diverged(Exception):
         self.rows, self.model = rows, model
 
 
-def _noise(measured: Sequence[np.ndarray], outputs: Sequence[np.ndarray]) -> np.ndarray:
-    """Diagonal residual covariance over all records (the maximum-likelihood R for given parameters)."""
-    v = np.concatenate([z - y for z, y in zip(measured, outputs)])
-    R = np.mean(v**2, axis=0)
-    return np.maximum(R, 1e-30)
+def _noise_of(v: np.ndarray) -> np.ndarray:
+    """Diagonal covariance of residuals ``v`` (``(n, n_out)``, all records): the maximum-likelihood R
+    for given parameters."""
+    return np.maximum(np.mean(v**2, axis=0), 1e-30)
 
 
 def _solve(M: np.ndarray, g: np.ndarray, damping: float) -> np.ndarray:

@@ -1,0 +1,226 @@
+"""The experiment file (TOML) that ``sidplan design`` and ``sidplan evaluate`` read.
+
+Core keys are fixed by the contract (``[truth] [condition] [model] [limits] [targets]`` and an
+optional ``[noise]``); sidplan adds ``[design]``::
+
+    [truth]
+    aircraft = "jsbsim:f16"     # or "table", or another JSBSim aircraft
+    # pitch_hold = true         # default: on when the design may not use de
+    [condition]                 # altitude_m and one of alpha_deg, mach, airspeed_mps
+    alpha_deg = 12.0
+    altitude_m = 4572.0
+    [model]
+    file = "lateral.toml"       # relative to the experiment file
+    [limits]                    # the design may use only the channels given here
+    duration = 10.0             # s
+    da = 0.122                  # rad, largest deflection from trim
+    dr = 0.175
+    # da_rate = 1.0             # rad/s
+    # alpha = 0.09, beta = 0.09 # rad, largest excursion from trim
+    # p = 1.0, q = 0.5, r = 0.5 # rad/s
+    [targets]
+    rel_crb = 0.10              # or a table {"Cn: beta" = 0.05, ...}; for every parameter but the
+                                # constants "C: 1" (zero at trim by symmetry), which need their own
+    [noise]                     # sensor noise standard deviations, SI; defaults: sid.sensors.DEFAULT_NOISE
+    [design]
+    rate_hz = 50.0              # sample rate of the record, Hz
+    iterations = 6              # budget of the loop
+    seed = 0
+    monte_carlo = 50            # noise draws confirming the final plan (0: none)
+"""
+from __future__ import annotations
+
+import dataclasses
+import os
+import tomllib
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from sid.condition import Condition
+from sid.errors import ConfigError, ModelError
+from sid.model import ModelSpec
+from sid.sensors import DEFAULT_NOISE, SensorModel
+from sid.terms import parse_effect
+
+CONTROLS = ("de", "da", "dr")
+EXCURSIONS = ("alpha", "beta", "p", "q", "r", "phi")
+_SECTIONS = {"truth", "condition", "model", "limits", "targets", "noise", "design"}
+
+
+@dataclasses.dataclass(frozen=True)
+class Limits:
+    """What the maneuver may do.
+
+    Attributes
+    ----------
+    duration : longest maneuver, s.
+    amplitude : control -> largest deflection from trim, rad (only these channels may be used).
+    rate : control -> largest surface rate, rad/s.
+    excursion : response channel -> largest excursion from trim (rad or rad/s).
+    """
+
+    duration: float
+    amplitude: Mapping[str, float]
+    rate: Mapping[str, float] = dataclasses.field(default_factory=dict)
+    excursion: Mapping[str, float] = dataclasses.field(default_factory=dict)
+
+    @property
+    def channels(self) -> tuple[str, ...]:
+        return tuple(c for c in CONTROLS if c in self.amplitude)
+
+
+@dataclasses.dataclass(frozen=True)
+class Experiment:
+    """A parsed experiment file (see the module docstring).
+
+    Attributes
+    ----------
+    source : the file, for messages.
+    truth : truth aircraft name (``jsbsim:f16``, ``table``).
+    pitch_hold : fly with the alpha-tracking elevator loop.
+    condition : the trim condition.
+    model : the identification model.
+    limits : :class:`Limits` (``None`` when the file has none: ``evaluate`` does not need them).
+    targets : parameter name -> largest relative Cramér-Rao bound; ``"*"`` for every parameter.
+    sensors : the sensor model of the simulated records.
+    rate_hz, iterations, seed, monte_carlo : the ``[design]`` settings.
+    """
+
+    source: str
+    truth: str
+    pitch_hold: bool
+    condition: Condition
+    model: ModelSpec
+    limits: Limits | None
+    targets: Mapping[str, float]
+    sensors: SensorModel
+    rate_hz: float = 50.0
+    iterations: int = 6
+    seed: int = 0
+    monte_carlo: int = 50
+
+    def target(self, parameter: str) -> float | None:
+        """The relative bound asked of ``parameter`` (None when none is asked)."""
+        return self.targets.get(parameter, self.targets.get("*"))
+
+    @classmethod
+    def read(cls, path: str | os.PathLike[str]) -> Experiment:
+        path = Path(path)
+        if not path.is_file():
+            raise ConfigError(f"{path}: no such experiment file")
+        try:
+            data = tomllib.loads(path.read_text(encoding="utf-8"))
+        except tomllib.TOMLDecodeError as err:
+            raise ConfigError(f"{path}: not valid TOML ({err})") from None
+        return cls.from_dict(data, source=str(path), base=path.parent)
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any], *, source: str = "<experiment>", base: Path = Path(".")) -> Experiment:
+        unknown = set(data) - _SECTIONS
+        if unknown:
+            raise ConfigError(f"{source}: unknown section(s) {', '.join(sorted(unknown))} (sections: {', '.join(sorted(_SECTIONS))})")
+        for section in ("truth", "condition", "model"):
+            if not isinstance(data.get(section), Mapping):
+                raise ConfigError(f"{source}: the [{section}] table is missing")
+        truth = data["truth"]
+        aircraft = truth.get("aircraft", "jsbsim:f16")
+        if not isinstance(aircraft, str):
+            raise ConfigError(f"{source}: [truth] aircraft must be a name such as \"jsbsim:f16\" or \"table\"")
+        condition = _condition(data["condition"], source)
+        model_table = data["model"]
+        if "file" not in model_table:
+            raise ConfigError(f"{source}: [model] file is missing (the identification model, relative to this file)")
+        model_path = base / str(model_table["file"])
+        try:
+            model = ModelSpec.read(model_path)
+        except ModelError as err:
+            raise ConfigError(f"{source}: [model] file: {err}") from None
+        limits = _limits(data["limits"], source) if "limits" in data else None
+        default_hold = limits is not None and "de" not in limits.amplitude
+        pitch_hold = truth.get("pitch_hold", default_hold and aircraft != "table")
+        if not isinstance(pitch_hold, bool):
+            raise ConfigError(f"{source}: [truth] pitch_hold must be true or false")
+        targets = _targets(data.get("targets", {}), model, source)
+        noise = dict(DEFAULT_NOISE)
+        for channel, value in data.get("noise", {}).items():
+            noise[channel] = _number(value, f"[noise] {channel}", source, positive=False)
+        design = data.get("design", {})
+        unknown = set(design) - {"rate_hz", "iterations", "seed", "monte_carlo"}
+        if unknown:
+            raise ConfigError(f"{source}: [design] has unknown key(s) {', '.join(sorted(unknown))}")
+        return cls(
+            source=source, truth=aircraft, pitch_hold=pitch_hold, condition=condition, model=model, limits=limits,
+            targets=targets, sensors=SensorModel(noise=noise),
+            rate_hz=_number(design.get("rate_hz", 50.0), "[design] rate_hz", source),
+            iterations=int(_number(design.get("iterations", 6), "[design] iterations", source)),
+            seed=int(design.get("seed", 0)),
+            monte_carlo=int(_number(design.get("monte_carlo", 50), "[design] monte_carlo", source, positive=False)),
+        )
+
+
+def _number(value: Any, key: str, source: str, *, positive: bool = True) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not np.isfinite(value):
+        raise ConfigError(f"{source}: {key} must be a number, got {value!r}")
+    if positive and value <= 0.0 or value < 0.0:
+        raise ConfigError(f"{source}: {key} must be {'positive' if positive else 'non-negative'}, got {value!r}")
+    return float(value)
+
+
+def _condition(table: Mapping[str, Any], source: str) -> Condition:
+    unknown = set(table) - {"alpha_deg", "altitude_m", "mach", "airspeed_mps"}
+    if unknown:
+        raise ConfigError(f"{source}: [condition] has unknown key(s) {', '.join(sorted(unknown))}")
+    if "altitude_m" not in table:
+        raise ConfigError(f"{source}: [condition] altitude_m is missing")
+    given = [k for k in ("alpha_deg", "mach", "airspeed_mps") if k in table]
+    if len(given) != 1:
+        raise ConfigError(f"{source}: [condition] needs exactly one of alpha_deg, mach, airspeed_mps (got {', '.join(given) or 'none'})")
+    altitude = _number(table["altitude_m"], "[condition] altitude_m", source, positive=False)
+    key = given[0]
+    value = table[key]
+    if key == "alpha_deg":
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ConfigError(f"{source}: [condition] alpha_deg must be a number, got {value!r}")
+        return Condition(altitude, alpha_rad=float(np.radians(value)))
+    number = _number(value, f"[condition] {key}", source)
+    return Condition(altitude, mach=number) if key == "mach" else Condition(altitude, airspeed_mps=number)
+
+
+def _limits(table: Mapping[str, Any], source: str) -> Limits:
+    if "duration" not in table:
+        raise ConfigError(f"{source}: [limits] duration is missing (s, the longest maneuver allowed)")
+    known = {"duration", *CONTROLS, *(f"{c}_rate" for c in CONTROLS), *EXCURSIONS}
+    unknown = set(table) - known
+    if unknown:
+        raise ConfigError(f"{source}: [limits] has unknown key(s) {', '.join(sorted(unknown))} (keys: {', '.join(sorted(known))})")
+    amplitude = {c: _number(table[c], f"[limits] {c}", source) for c in CONTROLS if c in table}
+    if not amplitude:
+        raise ConfigError(f"{source}: [limits] names no control channel; give at least one of de, da, dr (rad)")
+    for c in amplitude:
+        if amplitude[c] > 0.6:
+            raise ConfigError(f"{source}: [limits] {c} = {amplitude[c]} rad is over 34 deg; limits are in radians")
+    rate = {c: _number(table[f"{c}_rate"], f"[limits] {c}_rate", source) for c in CONTROLS if f"{c}_rate" in table}
+    excursion = {c: _number(table[c], f"[limits] {c}", source) for c in EXCURSIONS if c in table}
+    return Limits(_number(table["duration"], "[limits] duration", source), amplitude, rate, excursion)
+
+
+def _targets(table: Any, model: ModelSpec, source: str) -> dict[str, float]:
+    if not isinstance(table, Mapping):
+        raise ConfigError(f"{source}: [targets] must be a table")
+    out: dict[str, float] = {}
+    for key, value in table.items():
+        if key == "rel_crb":
+            if isinstance(value, Mapping):
+                out.update(_targets(value, model, source))
+            else:
+                out["*"] = _number(value, "[targets] rel_crb", source)
+            continue
+        try:
+            name = parse_effect(key).name
+        except ModelError as err:
+            raise ConfigError(f"{source}: [targets] '{key}': {err}") from None
+        out[name] = _number(value, f"[targets] '{key}'", source)
+    return out

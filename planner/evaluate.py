@@ -1,0 +1,162 @@
+"""Evaluate a maneuver before it is flown: the Cramér-Rao bounds it will give.
+
+The maneuver is flown on the experiment's truth aircraft (tables or JSBSim, never the polynomials
+being fitted) at its condition with its sensor noise; structure determination chooses the model's
+terms from that record, maximum likelihood estimates them, and the Fisher information along the
+flight with the experiment's sensor-noise covariance gives the predicted bounds.
+"""
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+from maneuvers import Maneuver
+from planner.config import Experiment
+from sid.condition import TrimPoint
+from sid.errors import EstimationError
+from sid.estimation.base import EstimationResult
+from sid.estimation.output_error import OutputError
+from sid.information import Information, WeakDirection
+from sid.record import FlightRecord
+from sid.structure import StructureResult, determine_structure
+from sid.truth import make_truth
+from sid.truth.base import TruthSimulator
+
+IDENTIFIABLE_REL = 0.5
+"""Where no target is asked, a parameter counts as identifiable when its bound is below half its value."""
+
+
+def is_constant(name: str) -> bool:
+    """A coefficient's constant term (``"Cl: 1"``): its value at trim is often zero by symmetry, so a
+    bound relative to it means nothing; a target for every parameter (``rel_crb = 0.1``) leaves it
+    out, and it counts as identifiable when the data can separate it."""
+    return name.endswith(": 1")
+
+
+@dataclasses.dataclass(frozen=True)
+class ParameterBound:
+    """One parameter's predicted accuracy.
+
+    Attributes
+    ----------
+    value : the estimate from the simulated flight (units of the coefficient per unit of the term).
+    crb : predicted Cramér-Rao bound (standard deviation), same unit.
+    rel : ``crb / |value|``.
+    target : the relative bound asked, or None.
+    identifiable : ``rel <= target`` (or :data:`IDENTIFIABLE_REL` without a target), and not in a
+        direction the data cannot separate.
+    """
+
+    value: float
+    crb: float
+    rel: float
+    target: float | None
+    identifiable: bool
+
+    def to_json(self) -> dict[str, Any]:
+        return {"value": self.value, "crb": self.crb, "rel": self.rel, "identifiable": self.identifiable, "target": self.target}
+
+
+@dataclasses.dataclass(frozen=True)
+class Evaluation:
+    """What a maneuver will identify.
+
+    Attributes
+    ----------
+    maneuver : the maneuver evaluated.
+    record : the simulated (noisy) record.
+    trim : the trim it was flown from.
+    structure : structure determination on the record.
+    estimate : maximum likelihood on the record.
+    information : Fisher information with the experiment's sensor noise.
+    parameters : aerodynamic parameter name -> :class:`ParameterBound`.
+    weak : the weakest directions of the information, named by parameter.
+    """
+
+    maneuver: Maneuver
+    record: FlightRecord
+    trim: TrimPoint
+    structure: StructureResult
+    estimate: EstimationResult
+    information: Information
+    parameters: Mapping[str, ParameterBound]
+    weak: list[WeakDirection]
+
+    @property
+    def duration(self) -> float:
+        return float(self.maneuver.duration)
+
+    @property
+    def worst(self) -> tuple[str, float]:
+        """The parameter furthest from its target: (name, rel / target); constants without a target left out."""
+        ratios = {n: b.rel / (b.target or IDENTIFIABLE_REL) for n, b in self.parameters.items()
+                  if b.target is not None or not is_constant(n)}
+        name = max(ratios, key=ratios.get)
+        return name, ratios[name]
+
+    @property
+    def met(self) -> bool:
+        return all(b.identifiable for b in self.parameters.values())
+
+    def to_json(self) -> dict[str, Any]:
+        """The contract's ``evaluate`` output."""
+        return {
+            "parameters": {n: b.to_json() for n, b in self.parameters.items()},
+            "duration": self.duration,
+            "weak_directions": [w.describe() for w in self.weak],
+        }
+
+
+def fly(experiment: Experiment, maneuver: Maneuver, *, truth: TruthSimulator | None = None,
+        trim: TrimPoint | None = None, seed: int | None = None) -> tuple[FlightRecord, TrimPoint]:
+    """Fly ``maneuver`` on the experiment's truth with its sensors; returns the record and the trim."""
+    truth = make_truth(experiment.truth, pitch_hold=experiment.pitch_hold) if truth is None else truth
+    trim = truth.trim(experiment.condition) if trim is None else trim
+    samples = maneuver.sample(experiment.rate_hz)
+    inputs = {"t": samples.t, "de": samples.de, "da": samples.da, "dr": samples.dr}
+    record = truth.fly(inputs, trim, sensors=experiment.sensors, seed=experiment.seed if seed is None else seed)
+    return record, trim
+
+
+def evaluate(
+    maneuver: Maneuver,
+    experiment: Experiment,
+    *,
+    truth: TruthSimulator | None = None,
+    trim: TrimPoint | None = None,
+    seed: int | None = None,
+) -> Evaluation:
+    """Predict the bounds ``maneuver`` gives on ``experiment`` (see the module docstring)."""
+    record, trim = fly(experiment, maneuver, truth=truth, trim=trim, seed=seed)
+    structure = determine_structure(record, experiment.model)
+    start = dict(zip(structure.spec.parameter_names, structure.start))
+    try:
+        estimate = OutputError(structure.spec, max_iter=25).fit(record, start).result_
+    except EstimationError as err:
+        raise EstimationError(f"maneuver '{maneuver.name or 'unnamed'}' on {experiment.truth}: {err}") from None
+    noise = np.array([experiment.sensors.noise.get(o, 0.0) ** 2 for o in structure.spec.outputs])
+    if np.any(noise <= 0.0):
+        silent = [o for o, v in zip(structure.spec.outputs, noise) if v <= 0.0]
+        raise EstimationError(f"{experiment.source}: the fitted output(s) {', '.join(silent)} have no sensor noise in [noise]; "
+                              "the bounds would be zero")
+    # Predicted, not fitted: the sensors' noise covariance weights the estimate's sensitivities, so the
+    # bound is what the instruments allow, whatever a given draw's residuals happened to be.
+    info = Information.from_sensitivities(np.concatenate(estimate.sensitivities), noise, estimate.names)
+    names = structure.spec.parameter_names
+    weak = info.weak_directions(count=3)
+    unseparable = {n for w in info.unidentifiable(estimate.values) for n in w.combination}
+    parameters = {}
+    for i, name in enumerate(names):
+        value, crb = float(estimate.values[i]), float(info.crb[i])
+        rel = crb / abs(value) if value != 0.0 else float("inf")
+        target = experiment.targets.get(name) if is_constant(name) else experiment.target(name)
+        if target is None and is_constant(name):
+            ok = name not in unseparable
+        else:
+            ok = rel <= (target if target is not None else IDENTIFIABLE_REL) and name not in unseparable
+        parameters[name] = ParameterBound(value, crb, rel, target, bool(ok))
+    return Evaluation(maneuver, record, trim, structure, estimate, info, parameters, weak)
+

@@ -1,0 +1,30 @@
+"""Small experiments on the table aircraft (no JSBSim), shared by the planner tests."""
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+@pytest.fixture
+def experiment_file(tmp_path):
+    """Write an experiment file on the table aircraft; keyword overrides replace whole lines."""
+    def write(targets="rel_crb = 0.15", limits="duration = 8.0\nda = 0.1\ndr = 0.1\nbeta = 0.12", design="rate_hz = 25.0\niterations = 3\nmonte_carlo = 0"):
+        path = tmp_path / "experiment.toml"
+        path.write_text(f"""
+[truth]
+aircraft = "table"
+[condition]
+alpha_deg = 10.0
+altitude_m = 4572.0
+[model]
+file = "{ROOT / 'examples/models/lateral.toml'}"
+[limits]
+{limits}
+[targets]
+{targets}
+[design]
+{design}
+""")
+        return path
+    return write

@@ -1,0 +1,33 @@
+"""The experiment file: every error names its key."""
+import numpy as np
+import pytest
+
+from planner.config import Experiment
+from sid.errors import ConfigError
+
+
+def test_reads_the_contract_keys(experiment_file):
+    exp = Experiment.read(experiment_file())
+    assert exp.truth == "table" and not exp.pitch_hold
+    assert exp.condition.alpha_rad == pytest.approx(np.radians(10.0))
+    assert exp.limits.channels == ("da", "dr") and exp.limits.excursion == {"beta": 0.12}
+    assert exp.target("Cl: beta") == 0.15
+    assert exp.model.name == "lateral"
+
+
+def test_target_table(experiment_file):
+    exp = Experiment.read(experiment_file(targets='"Cn: beta" = 0.05\n"Cl:da" = 0.2'))
+    assert exp.target("Cn: beta") == 0.05 and exp.target("Cl: da") == 0.2 and exp.target("Cl: beta") is None
+
+
+@pytest.mark.parametrize("change, message", [
+    (dict(limits="da = 0.1"), r"\[limits\] duration is missing"),
+    (dict(limits="duration = 8.0\nda = 7.0"), r"\[limits\] da = 7.0 rad is over 34 deg"),
+    (dict(limits="duration = 8.0\nde_max = 0.1"), r"\[limits\] has unknown key\(s\) de_max"),
+    (dict(targets="rel_crb = -1"), r"\[targets\] rel_crb must be positive"),
+    (dict(targets='"Cl: alfa" = 0.1'), r"\[targets\] 'Cl: alfa'.*did you mean 'alpha'"),
+    (dict(design="iterations = 'many'"), r"\[design\] iterations must be a number"),
+])
+def test_errors_name_the_key(experiment_file, change, message):
+    with pytest.raises(ConfigError, match=message):
+        Experiment.read(experiment_file(**change))

@@ -1,0 +1,79 @@
+"""The design loop on the table aircraft: reachable and unreachable targets, excursion limits,
+and predicted bounds against the Monte Carlo scatter of maximum likelihood."""
+import numpy as np
+import pytest
+
+from planner.config import Experiment
+from planner.loop import design, peak_excursions
+from planner.parallel import monte_carlo
+
+
+@pytest.fixture(scope="module")
+def reachable(tmp_path_factory):
+    from tests.planner.conftest import ROOT
+
+    path = tmp_path_factory.mktemp("loop") / "exp.toml"
+    path.write_text(f"""
+[truth]
+aircraft = "table"
+[condition]
+alpha_deg = 10.0
+altitude_m = 4572.0
+[model]
+file = "{ROOT / 'examples/models/lateral.toml'}"
+[limits]
+duration = 8.0
+da = 0.1
+dr = 0.1
+beta = 0.12
+[targets]
+rel_crb = 0.15
+[design]
+rate_hz = 25.0
+iterations = 3
+monte_carlo = 0
+""")
+    experiment = Experiment.read(path)
+    return experiment, design(experiment)
+
+
+def test_reachable_targets_are_met(reachable):
+    experiment, plan = reachable
+    assert plan.met, plan.message
+    for name, bound in plan.final.evaluation.parameters.items():
+        if not name.endswith(": 1"):
+            assert bound.rel <= 0.15, name
+    assert "every target is met" in plan.message
+    assert plan.to_json()["iterations"][0]["change"].startswith("baseline")
+
+
+def test_excursion_limits_hold_on_the_nonlinear_flight(reachable):
+    experiment, plan = reachable
+    trim = plan.final.evaluation.trim
+    peaks = peak_excursions(plan.final.evaluation, trim, experiment.limits.excursion)
+    assert peaks["beta"] <= experiment.limits.excursion["beta"]
+    for channel, limit in experiment.limits.amplitude.items():
+        assert np.max(np.abs(plan.final.maneuver.sample(25.0).__getattribute__(channel))) <= limit * (1 + 1e-9)
+
+
+def test_unreachable_target_ends_with_the_best_plan_and_the_binding_limit(experiment_file):
+    experiment = Experiment.read(experiment_file(targets="rel_crb = 0.002", design="rate_hz = 25.0\niterations = 2\nmonte_carlo = 0"))
+    plan = design(experiment)
+    assert not plan.met
+    assert "cannot be met within the limits" in plan.message
+    assert "binding: " in plan.message and ("amplitude" in plan.message or "excursion" in plan.message)
+    worst = min(it.evaluation.worst[1] for it in plan.iterations)
+    assert plan.final.evaluation.worst[1] == worst
+    missing = [n for n, b in plan.final.evaluation.parameters.items() if not b.identifiable]
+    assert missing and all(n in plan.message for n in missing)
+
+
+@pytest.mark.slow
+def test_predicted_bounds_agree_with_the_monte_carlo_scatter(reachable):
+    experiment, plan = reachable
+    mc = monte_carlo(experiment, plan.final.evaluation, 24)
+    main = [i for i, n in enumerate(mc.names) if not n.endswith(": 1")]
+    ratio = mc.ratio[main]
+    # 24 draws: the scatter of a standard deviation is about 15 %; the bound is the true-noise one.
+    assert 0.7 < np.median(ratio) < 1.3, dict(zip(mc.names, np.round(mc.ratio, 2)))
+    assert np.all((ratio > 0.4) & (ratio < 2.0))
