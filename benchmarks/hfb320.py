@@ -17,8 +17,6 @@ import tempfile
 import time
 from pathlib import Path
 
-import numpy as np
-
 from sid.estimation.output_error import OutputError
 from sid.model import ModelSpec
 from sid.record import FlightRecord

@@ -33,7 +33,7 @@ from sid.aero import BODY_COEFFICIENTS, MEASURED_PREFIX, AeroModel, PolynomialAe
 from sid.aircraft import G0, Aircraft
 from sid.condition import Condition, TrimPoint
 from sid.errors import ConfigError
-from sid.model import STATES, ModelSpec
+from sid.model import ModelSpec
 from sid.truth.base import TruthSimulator
 
 RIGID_BODY_STATES: tuple[str, ...] = ("V", "alpha", "beta", "p", "q", "r", "phi", "theta")
@@ -42,7 +42,6 @@ RIGID_BODY_STATES: tuple[str, ...] = ("V", "alpha", "beta", "p", "q", "r", "phi"
 LONGITUDINAL: tuple[str, ...] = ("V", "alpha", "q", "theta")
 LATERAL: tuple[str, ...] = ("beta", "p", "r", "phi")
 
-MEASUREMENT_OUTPUTS: tuple[str, ...] = ("ax", "ay", "az", "pdot", "qdot", "rdot")
 """Outputs besides the states that a linearised identification model gives (specific force, m/s^2;
 angular accelerations, rad/s^2)."""
 
@@ -139,13 +138,13 @@ def linearize_model(
 
     The states are the model's integrated ones (:func:`model_states`); every other state stays at
     trim, as the model reads it from the record. ``outputs`` (default ``spec.outputs``) may be any
-    of those states and :data:`MEASUREMENT_OUTPUTS`. Central differences of step ``step`` (relative
+    of those states and :data:`sid.dynamics.LINEAR_MEASUREMENTS`. Central differences of step ``step`` (relative
     to ``max(|x|, 1)``), the scheme of :func:`sid.dynamics.linearize`, all in one batched call of
     :func:`sid.dynamics.derivatives`.
     """
     states = model_states(spec)
     outputs = tuple(spec.outputs if outputs is None else outputs)
-    A, B, C, D = _linear_arrays(identification_aero(spec, theta, aircraft, trim), aircraft, trim, states, inputs, outputs, step)
+    A, B, C, D = dynamics.linear_arrays(identification_aero(spec, theta, aircraft, trim), aircraft, trim, states, inputs, outputs, step)
     return control.ss(A, B, C, D, states=list(states), inputs=list(inputs), outputs=list(outputs))
 
 
@@ -174,48 +173,6 @@ def linearize_truth(
         )
     spec, theta = model
     return linearize_model(spec, theta, truth.aircraft, trim, outputs=model_states(spec), inputs=inputs)
-
-
-def _linear_arrays(
-    aero: AeroModel,
-    aircraft: Aircraft,
-    trim: TrimPoint,
-    states: Sequence[str],
-    inputs: Sequence[str],
-    outputs: Sequence[str],
-    step: float,
-    batch: tuple[int, ...] = (),
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """``A, B, C, D`` by central differences, batched over the aerodynamic model's parameter sets.
-
-    For a model with ``(batch, p)`` parameters give ``batch``: the arrays then carry that leading
-    axis, and all ``batch * 2 (n_x + n_u)`` evaluations are one call of :func:`sid.dynamics.derivatives`.
-    """
-    idx = [dynamics.IDX[s] for s in states]
-    missing = [y for y in outputs if y not in states and y not in MEASUREMENT_OUTPUTS]
-    if missing:
-        raise ConfigError(
-            f"output(s) {', '.join(missing)} are neither integrated states ({', '.join(states)}) nor "
-            f"measurements ({', '.join(MEASUREMENT_OUTPUTS)}) of the linearised model"
-        )
-    x_trim = np.array([trim.state[s] for s in STATES])
-    nx, nu = len(states), len(inputs)
-    cols = nx + nu
-    scale = np.array([max(abs(x_trim[i]), 1.0) for i in idx] + [1.0] * nu) * step
-    perturb = np.concatenate([np.diag(scale), -np.diag(scale)])  # (2 cols, cols)
-    X = np.tile(x_trim, batch + (2 * cols, 1))
-    X[..., idx] += perturb[:, :nx]
-    U = {k: np.full(batch + (2 * cols,), float(v)) for k, v in trim.controls.items()}
-    for j, name in enumerate(inputs):
-        U[name] = U[name] + perturb[:, nx + j]
-    d = dynamics.derivatives(X, U, aero, aircraft, trim.rho)
-    measured = {"ax": d.specific_force[0], "ay": d.specific_force[1], "az": d.specific_force[2],
-                "pdot": d.xdot[..., 3], "qdot": d.xdot[..., 4], "rdot": d.xdot[..., 5]}
-    y = np.stack([X[..., dynamics.IDX[o]] if o in states else measured[o] for o in outputs], axis=-1)
-    f = np.concatenate([d.xdot[..., idx], y], axis=-1)  # (..., 2 cols, nx + ny)
-    jac = (f[..., :cols, :] - f[..., cols:, :]) / (2.0 * scale)[:, None]  # (..., cols, nx + ny)
-    jac = np.swapaxes(jac, -1, -2)  # (..., nx + ny, cols)
-    return jac[..., :nx, :nx], jac[..., :nx, nx:], jac[..., nx:, :nx], jac[..., nx:, nx:]
 
 
 # --- frequency responses and sensitivities ---------------------------------------------------
@@ -337,7 +294,7 @@ def linearize_perturbed(
     stacked[1 + np.arange(q), which] += h
     stacked[1 + q + np.arange(q), which] -= h
     states = model_states(spec)
-    arrays = _linear_arrays(identification_aero(spec, stacked, aircraft, trim), aircraft, trim, states,
+    arrays = dynamics.linear_arrays(identification_aero(spec, stacked, aircraft, trim), aircraft, trim, states,
                             tuple(inputs), tuple(outputs), 1e-6, (1 + 2 * q,))
     return PerturbedLinearization(*arrays, h, states, tuple(inputs), tuple(outputs), chosen)
 
@@ -357,7 +314,7 @@ def parameter_sensitivities(
     """``dG(jw)/d theta`` of the linearised identification model: shape ``(n_freq, n_outputs, n_inputs, n_params)``.
 
     ``G`` is the frequency response of :func:`linearize_model` at the prior ``theta`` for
-    ``outputs`` (states and :data:`MEASUREMENT_OUTPUTS`, e.g. ``ay``) and ``inputs``, at
+    ``outputs`` (states and :data:`sid.dynamics.LINEAR_MEASUREMENTS`, e.g. ``ay``) and ``inputs``, at
     ``freqs_hz`` (Hz). For an input ``U(jw)`` (rad s) the output sensitivity is
     ``dY/dtheta_i = dG/dtheta_i U``, in the output's unit per unit parameter per rad of input.
     Central differences over the parameters, batched (:func:`linearize_perturbed`). A constant

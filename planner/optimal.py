@@ -89,7 +89,7 @@ class DesignProblem:
     dt : sample interval of the record, s.
     noise : output -> noise standard deviation per sample (SI units), for every output.
     excursion : output -> largest response from trim (rad, rad/s, m/s^2); any output of the
-        linearised model (:data:`planner.linear.MEASUREMENT_OUTPUTS` or an integrated state).
+        linearised model (:data:`sid.dynamics.LINEAR_MEASUREMENTS` or an integrated state).
     parameters : the parameters to design for; default every term except the constants, which
         a linearisation does not see (their information comes from the trim, not the maneuver).
     prior : information already held about ``parameters`` (``(q, q)``), e.g. from earlier flights.

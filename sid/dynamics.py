@@ -22,7 +22,7 @@ from scipy.optimize import least_squares
 from sid.aero import AeroModel
 from sid.aircraft import G0, Aircraft, isa
 from sid.condition import Condition, TrimPoint
-from sid.errors import SimulationError
+from sid.errors import ConfigError, SimulationError
 from sid.model import STATES
 from sid.terms import aero_variables
 
@@ -32,7 +32,10 @@ N_STATES = len(STATES)
 INPUTS: tuple[str, ...] = ("de", "da", "dr", "thrust")
 """Inputs of the equations: surfaces (rad, absolute) and thrust (N along the thrust line)."""
 
-MEASUREMENTS: tuple[str, ...] = STATES + ("ax", "ay", "az", "pdot", "qdot", "rdot")
+LINEAR_MEASUREMENTS: tuple[str, ...] = ("ax", "ay", "az", "pdot", "qdot", "rdot")
+"""Measured quantities besides the states: specific force (m/s^2) and angular accelerations (rad/s^2)."""
+
+MEASUREMENTS: tuple[str, ...] = STATES + LINEAR_MEASUREMENTS
 
 GUSTS = ("gust_u", "gust_v", "gust_w")
 """Optional time series of body-axis wind velocity (m/s); the aerodynamics see the air-relative motion."""
@@ -357,6 +360,49 @@ def _zero_variables(alpha: float) -> dict[str, np.ndarray]:
     return {name: zero for name in ("beta", "phat", "qhat", "rhat", "de", "da", "dr", "alphadot_hat")} | {"alpha": np.full(1, alpha)}
 
 
+def linear_arrays(
+    aero: AeroModel,
+    aircraft: Aircraft,
+    trim: TrimPoint,
+    states: Sequence[str],
+    inputs: Sequence[str],
+    outputs: Sequence[str],
+    step: float,
+    batch: tuple[int, ...] = (),
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """``A, B, C, D`` by central differences, batched over the aerodynamic model's parameter sets.
+
+    For a model with ``(batch, p)`` parameters give ``batch``: the arrays then carry that leading
+    axis, and all ``batch * 2 (n_x + n_u)`` evaluations are one call of :func:`sid.derivatives`.
+    """
+    idx = [IDX[s] for s in states]
+    missing = [y for y in outputs if y not in states and y not in LINEAR_MEASUREMENTS]
+    if missing:
+        raise ConfigError(
+            f"output(s) {', '.join(missing)} are neither integrated states ({', '.join(states)}) nor "
+            f"measurements ({', '.join(LINEAR_MEASUREMENTS)}) of the linearised model"
+        )
+    x_trim = np.array([trim.state[s] for s in STATES])
+    nx, nu = len(states), len(inputs)
+    cols = nx + nu
+    scale = np.array([max(abs(x_trim[i]), 1.0) for i in idx] + [1.0] * nu) * step
+    perturb = np.concatenate([np.diag(scale), -np.diag(scale)])  # (2 cols, cols)
+    X = np.tile(x_trim, batch + (2 * cols, 1))
+    X[..., idx] += perturb[:, :nx]
+    U = {k: np.full(batch + (2 * cols,), float(v)) for k, v in trim.controls.items()}
+    for j, name in enumerate(inputs):
+        U[name] = U[name] + perturb[:, nx + j]
+    d = derivatives(X, U, aero, aircraft, trim.rho)
+    measured = {"ax": d.specific_force[0], "ay": d.specific_force[1], "az": d.specific_force[2],
+                "pdot": d.xdot[..., 3], "qdot": d.xdot[..., 4], "rdot": d.xdot[..., 5]}
+    ys = [X[..., IDX[o]] if o in states else measured[o] for o in outputs]
+    y = np.stack(ys, axis=-1) if ys else np.zeros(X.shape[:-1] + (0,))
+    f = np.concatenate([d.xdot[..., idx], y], axis=-1)  # (..., 2 cols, nx + ny)
+    jac = (f[..., :cols, :] - f[..., cols:, :]) / (2.0 * scale)[:, None]  # (..., cols, nx + ny)
+    jac = np.swapaxes(jac, -1, -2)  # (..., nx + ny, cols)
+    return jac[..., :nx, :nx], jac[..., :nx, nx:], jac[..., nx:, :nx], jac[..., nx:, nx:]
+
+
 def linearize(
     aero: AeroModel,
     aircraft: Aircraft,
@@ -372,19 +418,6 @@ def linearize(
     states left out (by default ``psi`` and ``h``) are held at trim. All ``2 (n_x + n_u)``
     perturbed evaluations are one batched call of :func:`derivatives`.
     """
-    x_trim = np.array([trim_point.state[s] for s in STATES])
-    u_trim = dict(trim_point.controls)
+    A, B, _, _ = linear_arrays(aero, aircraft, trim_point, states, inputs, (), step)
     nx, nu = len(states), len(inputs)
-    idx = [IDX[s] for s in states]
-    scale = np.array([max(abs(x_trim[i]), 1.0) for i in idx] + [1.0] * nu) * step
-    cols = nx + nu
-    perturb = np.concatenate([np.diag(scale), -np.diag(scale)])  # (2 cols, cols)
-    X = np.tile(x_trim, (2 * cols, 1))
-    X[:, idx] += perturb[:, :nx]
-    U = {k: np.full(2 * cols, float(v)) for k, v in u_trim.items()}
-    for j, name in enumerate(inputs):
-        U[name] = U[name] + perturb[:, nx + j]
-    xdot = derivatives(X, U, aero, aircraft, trim_point.rho).xdot[:, idx]
-    jac = (xdot[:cols] - xdot[cols:]) / (2.0 * scale)[:, None]
-    A, B = jac[:nx].T, jac[nx:].T
     return control.ss(A, B, np.eye(nx), np.zeros((nx, nu)), states=list(states), inputs=list(inputs), outputs=list(states))

@@ -16,7 +16,6 @@ import numpy as np
 from sid.aircraft import Aircraft
 from sid.errors import ConfigError
 from sid.condition import Condition, TrimPoint
-from sid.model import STATES as STATE_CHANNELS
 from sid.record import FlightRecord
 from sid.sensors import SensorModel
 

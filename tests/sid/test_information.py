@@ -1,6 +1,5 @@
 """Fisher information, Cramér-Rao bounds, coloured-residual correction, weak directions."""
 import numpy as np
-import pytest
 
 from sid.information import Information, coloured_covariance, fisher_information
 

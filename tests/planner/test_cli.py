@@ -1,0 +1,77 @@
+"""The four contract commands through the CLI: exit codes, one-paragraph errors, JSON shapes."""
+import json
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from planner.cli import app
+from tests.known_truth import fly
+from tests.planner.conftest import ROOT
+
+runner = CliRunner()
+
+
+@pytest.fixture(scope="module")
+def record(tmp_path_factory):
+    path = tmp_path_factory.mktemp("cli") / "run.csv"
+    fly(seed=7, rate_hz=25.0).write(path)
+    return path
+
+
+def test_regress_json(record, tmp_path):
+    out = tmp_path / "regress.json"
+    result = runner.invoke(app, ["regress", str(record), "--model", str(ROOT / "examples/models/lateral.toml"), "--json", str(out)])
+    assert result.exit_code == 0, result.output
+    data = json.loads(out.read_text())
+    assert {"coefficients", "history"} <= set(data)
+    assert {"value", "std"} == set(data["coefficients"]["Cl"]["beta"])
+    step = data["history"]["Cl"][0]
+    assert step["action"] in ("enter", "remove") and {"term", "partial_f", "total_f", "r2"} <= set(step)
+
+
+def test_identify_json(record, tmp_path):
+    out = tmp_path / "identify.json"
+    result = runner.invoke(app, ["identify", str(record), "--model", str(ROOT / "examples/models/lateral.toml"), "--json", str(out)])
+    assert result.exit_code == 0, result.output
+    data = json.loads(out.read_text())
+    assert data["converged"] is True
+    assert data["coefficients"]["Cn"]["beta"]["std"] > 0
+    assert data["fit"]["nrmse"] < 0.2 and set(data["fit"]["outputs"]["p"]) >= {"rms", "nrmse"}
+    assert "std_kind" in data
+
+
+def test_bad_input_is_one_paragraph_and_writes_nothing(record, tmp_path):
+    out = tmp_path / "identify.json"
+    out.write_text("earlier result")
+    bad = tmp_path / "bad.toml"
+    bad.write_text('[model]\nstates = ["beta"]\noutputs = ["beta"]\n[coefficients.CY]\nterms = ["bta"]\n')
+    result = runner.invoke(app, ["identify", str(record), "--model", str(bad), "--json", str(out)])
+    assert result.exit_code == 1
+    assert "did you mean 'beta'" in result.output and "Traceback" not in result.output
+    assert out.read_text() == "earlier result"
+    result = runner.invoke(app, ["regress", str(tmp_path / "missing.csv"), "--model", str(bad)])
+    assert result.exit_code == 1 and "no such flight record" in " ".join(result.output.split())
+
+
+def test_evaluate_json(experiment_file, tmp_path):
+    out = tmp_path / "evaluate.json"
+    result = runner.invoke(app, ["evaluate", str(ROOT / "examples/lateral-baseline.toml"), "--config", str(experiment_file()), "--json", str(out)])
+    assert result.exit_code == 0, result.output
+    data = json.loads(out.read_text())
+    assert data["duration"] == pytest.approx(10.0)
+    bound = data["parameters"]["Cl: beta"]
+    assert set(bound) >= {"value", "crb", "rel", "identifiable"}
+    assert bound["rel"] == pytest.approx(bound["crb"] / abs(bound["value"]))
+
+
+def test_design_writes_the_plan(experiment_file, tmp_path):
+    out = tmp_path / "plan"
+    result = runner.invoke(app, ["design", str(experiment_file(design="rate_hz = 25.0\niterations = 2\nmonte_carlo = 0")),
+                                 "--out", str(out), "--report", ""])
+    assert result.exit_code == 0, result.output
+    plan = json.loads((out / "plan.json").read_text())
+    assert {"maneuver", "parameters", "iterations"} <= set(plan)
+    table = np.loadtxt(out / "maneuver.csv", delimiter=",", skiprows=1)
+    assert (out / "maneuver.csv").read_text().splitlines()[0] == "t,de,da,dr"
+    assert table.shape[1] == 4 and np.max(np.abs(table[:, 2])) <= 0.1 + 1e-12
