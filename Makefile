@@ -3,7 +3,7 @@ PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 
-.PHONY: demo test test-fast bench clean
+.PHONY: demo test test-fast clean
 
 $(BIN)/sidplan: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -11,15 +11,16 @@ $(BIN)/sidplan: pyproject.toml
 	$(BIN)/python -m pip install --quiet -e '.[test]'
 	touch $@
 
-# The main job: the default design example (until `sidplan design` exists, a simulated F-16 maneuver).
+# The main job: plan the default example's maneuver (F-16 lateral at 17.5 deg alpha) into demo/.
 demo: $(BIN)/sidplan
-	$(BIN)/sidplan simulate --aircraft f16 --maneuver examples/lateral-baseline.toml --out demo/f16-lateral.csv
+	$(BIN)/sidplan design examples/f16-lateral.toml --out demo
 
+# One BLAS thread: the suite's matrices are small, and threads made LAPACK calls 10x slower here.
 test: $(BIN)/sidplan
-	$(BIN)/python -m pytest -q
+	OPENBLAS_NUM_THREADS=1 $(BIN)/python -m pytest -q
 
 test-fast: $(BIN)/sidplan
-	$(BIN)/python -m pytest -q -m "not slow"
+	OPENBLAS_NUM_THREADS=1 $(BIN)/python -m pytest -q -m "not slow"
 
 clean:
 	rm -rf $(VENV) demo *.egg-info

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import concurrent.futures
 import os
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 
@@ -56,14 +56,31 @@ def monte_carlo(
     spec = evaluation.structure.spec
     start = evaluation.estimate.values  # initial states too: every draw flies the same clean flight
     seeds = [experiment.seed + 1000 + k for k in range(draws)]
-    args = [(spec, clean, dict(experiment.sensors.noise), s, start) for s in seeds]
-    estimates = np.array(_run(args, scheduler, workers))
+    estimates = fit_draws(spec, clean, experiment.sensors.noise, seeds, start, scheduler=scheduler, workers=workers)
     good = np.all(np.isfinite(estimates), axis=1)
     if good.sum() < 2:
         raise EstimationError(f"the Monte Carlo fits failed for {draws - good.sum()} of {draws} draws")
     names = tuple(spec.parameter_names)
     crb = np.array([evaluation.parameters[n].crb for n in names])
     return MonteCarlo(int(good.sum()), names, estimates[good].mean(axis=0), estimates[good].std(axis=0, ddof=1), crb)
+
+
+def fit_draws(
+    spec: ModelSpec,
+    clean: FlightRecord,
+    noise: Mapping[str, float],
+    seeds: Sequence[int],
+    start: np.ndarray,
+    *,
+    scheduler: str | None = None,
+    workers: int | None = None,
+) -> np.ndarray:
+    """Output-error estimates ``(len(seeds), p)`` of ``spec`` on noisy copies of ``clean`` (NaN rows where a fit failed).
+
+    ``noise`` is channel -> standard deviation (SI); each seed draws one copy.
+    """
+    args = [(spec, clean, dict(noise), s, start) for s in seeds]
+    return np.array(_run(args, scheduler, workers))
 
 
 def _run(args: Sequence[tuple], scheduler: str | None, workers: int | None) -> list[np.ndarray]:

@@ -233,26 +233,25 @@ class OutputError(Estimator):
         return S, v
 
     def _start(self, names, start, models) -> np.ndarray:
+        """The start vector: given values, else zero for parameters and the record's first sample for
+        initial states (so a start that names only the aerodynamic parameters starts from the data)."""
         p = len(self.spec.parameter_names)
         theta = np.zeros(len(names))
+        if self.spec.fit_initial_state:
+            theta[p:p + sum(len(m.x0) for m in models)] = np.concatenate([m.x0 for m in models])
         if start is None:
-            pass
-        elif isinstance(start, Mapping):
+            return theta
+        if isinstance(start, Mapping):
             unknown = set(start) - set(names)
             if unknown:
                 raise EstimationError(f"start values for unknown parameters: {', '.join(sorted(unknown))}")
             for i, name in enumerate(names):
-                theta[i] = start.get(name, 0.0)
-        else:
-            start = np.asarray(start, dtype=float)
-            if start.shape not in ((p,), (len(names),)):
-                raise EstimationError(f"{start.shape[0]} start values for {p} aerodynamic parameters")
-            theta[: len(start)] = start
-        if self.spec.fit_initial_state and (start is None or not isinstance(start, Mapping) and len(start) == p):
-            pos = p
-            for m in models:
-                theta[pos:pos + len(m.x0)] = m.x0
-                pos += len(m.x0)
+                theta[i] = start.get(name, theta[i])
+            return theta
+        start = np.asarray(start, dtype=float)
+        if start.shape not in ((p,), (len(names),)):
+            raise EstimationError(f"{start.shape[0]} start values for {p} aerodynamic parameters")
+        theta[: len(start)] = start
         return theta
 
     def _box(self, names) -> tuple[np.ndarray, np.ndarray]:
