@@ -32,7 +32,6 @@ from __future__ import annotations
 
 import dataclasses
 import os
-import tomllib
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -41,6 +40,7 @@ import numpy as np
 
 from sid.condition import Condition
 from sid.errors import ConfigError, ModelError
+from sid.files import read_toml
 from sid.model import ModelSpec
 from sid.sensors import DEFAULT_NOISE, SensorModel
 from sid.terms import parse_effect
@@ -109,13 +109,7 @@ class Experiment:
     @classmethod
     def read(cls, path: str | os.PathLike[str]) -> Experiment:
         path = Path(path)
-        if not path.is_file():
-            raise ConfigError(f"{path}: no such experiment file")
-        try:
-            data = tomllib.loads(path.read_text(encoding="utf-8"))
-        except tomllib.TOMLDecodeError as err:
-            raise ConfigError(f"{path}: not valid TOML ({err})") from None
-        return cls.from_dict(data, source=str(path), base=path.parent)
+        return cls.from_dict(read_toml(path, "experiment file", ConfigError), source=str(path), base=path.parent)
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any], *, source: str = "<experiment>", base: Path = Path(".")) -> Experiment:

@@ -32,7 +32,6 @@ from __future__ import annotations
 
 import dataclasses
 import os
-import tomllib
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -41,6 +40,7 @@ import numpy as np
 
 from sid.aircraft import Aircraft
 from sid.errors import RecordError
+from sid.files import read_toml
 from sid.record import FlightRecord
 
 
@@ -61,12 +61,7 @@ class ColumnMap:
     @classmethod
     def read(cls, path: str | os.PathLike[str]) -> ColumnMap:
         path = Path(path)
-        if not path.is_file():
-            raise RecordError(f"{path}: no such column map")
-        try:
-            data = tomllib.loads(path.read_text(encoding="utf-8"))
-        except tomllib.TOMLDecodeError as err:
-            raise RecordError(f"{path}: not valid TOML ({err})") from None
+        data = read_toml(path, "column map", RecordError)
         source = data.get("source", {})
         fmt = source.get("format", "ascii")
         if fmt not in ("ascii", "mat"):

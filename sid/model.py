@@ -8,12 +8,12 @@ from __future__ import annotations
 
 import dataclasses
 import os
-import tomllib
 from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Any
 
 from sid.errors import ModelError
+from sid.files import read_toml
 from sid.terms import CONSTANT, AeroEffect, Term, parse_coefficient, parse_term
 
 STATES: tuple[str, ...] = ("V", "alpha", "beta", "p", "q", "r", "phi", "theta", "psi", "h")
@@ -74,14 +74,7 @@ class ModelSpec:
     # -- construction ---------------------------------------------------------------------
     @classmethod
     def read(cls, path: str | os.PathLike[str]) -> ModelSpec:
-        path = Path(path)
-        if not path.is_file():
-            raise ModelError(f"{path}: no such model file")
-        try:
-            data = tomllib.loads(path.read_text(encoding="utf-8"))
-        except tomllib.TOMLDecodeError as err:
-            raise ModelError(f"{path}: not valid TOML ({err})") from None
-        return cls.from_dict(data, source=str(path))
+        return cls.from_dict(read_toml(path, "model file", ModelError), source=str(path))
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any], *, source: str = "<model>") -> ModelSpec:

@@ -12,7 +12,6 @@ import io
 import json
 import math
 import os
-import tempfile
 from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Any
@@ -21,6 +20,7 @@ import numpy as np
 
 from sid.aircraft import Aircraft
 from sid.errors import RecordError
+from sid.files import atomic_write
 
 CHANNELS: dict[str, str] = {
     "t": "s", "V": "m/s", "alpha": "rad", "beta": "rad",
@@ -192,23 +192,12 @@ class FlightRecord:
             sidecar["aircraft"] = self.aircraft_data.to_dict()
         if self.rho is not None:
             sidecar["rho"] = self.rho
-        _atomic_write(path, buffer.getvalue())
-        _atomic_write(path.with_suffix(".json"), json.dumps(sidecar, indent=2) + "\n")
+        atomic_write(path, buffer.getvalue())
+        atomic_write(path.with_suffix(".json"), json.dumps(sidecar, indent=2) + "\n")
 
 
 def _sidecar_path(source: str) -> str:
     return str(Path(source).with_suffix(".json")) if source != "<memory>" else "RUN.json"
-
-
-def _atomic_write(path: Path, text: str) -> None:
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as handle:
-            handle.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 def _read_csv(path: Path) -> dict[str, np.ndarray]:

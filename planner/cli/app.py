@@ -7,9 +7,7 @@ from __future__ import annotations
 
 import contextlib
 import json
-import os
 import sys
-import tempfile
 import textwrap
 from collections.abc import Iterator
 from pathlib import Path
@@ -19,6 +17,7 @@ import typer
 
 from maneuvers.errors import ManeuverError
 from sid.errors import SidplanError
+from sid.files import atomic_write
 
 app = typer.Typer(
     name="sidplan",
@@ -52,15 +51,5 @@ def user_errors() -> Iterator[None]:
 
 def write_json(path: Path | None, payload: Any) -> None:
     """Write ``payload`` as JSON atomically: an existing file is replaced only by a complete one."""
-    if path is None:
-        return
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as handle:
-            json.dump(payload, handle, indent=2, allow_nan=False)
-            handle.write("\n")
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    if path is not None:
+        atomic_write(path, json.dumps(payload, indent=2, allow_nan=False) + "\n")

@@ -6,12 +6,10 @@ import pytest
 ROOT = Path(__file__).resolve().parents[2]
 
 
-@pytest.fixture
-def experiment_file(tmp_path):
-    """Write an experiment file on the table aircraft; keyword overrides replace whole lines."""
-    def write(targets="rel_crb = 0.15", limits="duration = 8.0\nda = 0.1\ndr = 0.1\nbeta = 0.12", design="rate_hz = 25.0\niterations = 3\nmonte_carlo = 0"):
-        path = tmp_path / "experiment.toml"
-        path.write_text(f"""
+def write_experiment(path: Path, targets="rel_crb = 0.15", limits="duration = 8.0\nda = 0.1\ndr = 0.1\nbeta = 0.12",
+                     design="rate_hz = 25.0\niterations = 3\nmonte_carlo = 0") -> Path:
+    """An experiment file on the table aircraft at 10 deg alpha; keyword arguments replace whole sections."""
+    path.write_text(f"""
 [truth]
 aircraft = "table"
 [condition]
@@ -26,5 +24,9 @@ file = "{ROOT / 'examples/models/lateral.toml'}"
 [design]
 {design}
 """)
-        return path
-    return write
+    return path
+
+
+@pytest.fixture
+def experiment_file(tmp_path):
+    return lambda **sections: write_experiment(tmp_path / "experiment.toml", **sections)

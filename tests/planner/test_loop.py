@@ -6,34 +6,12 @@ import pytest
 from planner.config import Experiment
 from planner.loop import design, peak_excursions
 from planner.parallel import monte_carlo
+from tests.planner.conftest import write_experiment
 
 
 @pytest.fixture(scope="module")
 def reachable(tmp_path_factory):
-    from tests.planner.conftest import ROOT
-
-    path = tmp_path_factory.mktemp("loop") / "exp.toml"
-    path.write_text(f"""
-[truth]
-aircraft = "table"
-[condition]
-alpha_deg = 10.0
-altitude_m = 4572.0
-[model]
-file = "{ROOT / 'examples/models/lateral.toml'}"
-[limits]
-duration = 8.0
-da = 0.1
-dr = 0.1
-beta = 0.12
-[targets]
-rel_crb = 0.15
-[design]
-rate_hz = 25.0
-iterations = 3
-monte_carlo = 0
-""")
-    experiment = Experiment.read(path)
+    experiment = Experiment.read(write_experiment(tmp_path_factory.mktemp("loop") / "exp.toml"))
     return experiment, design(experiment)
 
 

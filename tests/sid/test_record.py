@@ -133,7 +133,7 @@ def test_write_failure_leaves_existing_file(tmp_path, monkeypatch):
     def boom(*args, **kwargs):
         raise OSError("disk full")
 
-    monkeypatch.setattr("sid.record.os.replace", boom)
+    monkeypatch.setattr("sid.files.os.replace", boom)
     with pytest.raises(OSError):
         _record(n=60).write(tmp_path / "run.csv")
     assert (tmp_path / "run.csv").read_text() == before
