@@ -67,3 +67,18 @@ def test_with_terms_keeps_constant_first(tmp_path):
     assert more.parameter_names[-1] == "Cl: alpha^2*beta"
     assert [t.name for t in more.coefficients["Cl"].candidates] == ["alpha*beta", "dr", "alpha*da"]
     assert more.with_effect(AeroEffect("Cl", parse_term("alpha^2*beta"))) is more
+
+
+def test_candidate_pool_of_the_seed(tmp_path):
+    from sid.candidates import polynomial_pool
+
+    pool = [t.name for t in polynomial_pool(alpha=9, beta=2, cross=3, controls=["de"], rates=["qhat"], alpha_times=1)]
+    assert pool[:3] == ["alpha", "alpha^2", "alpha^3"] and "alpha^9" in pool and "alpha^10" not in pool
+    assert {"alpha*beta", "alpha^2*beta", "alpha*beta^2", "de", "alpha*de", "qhat", "alpha*qhat"} <= set(pool)
+    assert len(pool) == len(set(pool)) == 9 + 2 + 3 + 4
+    text = LATERAL + '\n[coefficients.Cn]\nterms = ["beta"]\npool = {beta = 5, cross = 2, controls = ["dr"]}\n'
+    spec = _spec(text, tmp_path)
+    names = [t.name for t in spec.coefficients["Cn"].candidates]
+    assert names == ["beta^2", "beta^3", "beta^4", "beta^5", "alpha*beta", "dr"]
+    with pytest.raises(ModelError, match=r"\[coefficients.Cn\].*pool has unknown key"):
+        _spec(LATERAL + '\n[coefficients.Cn]\npool = {gamma = 2}\n', tmp_path)
