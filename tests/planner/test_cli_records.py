@@ -1,0 +1,59 @@
+"""sidplan simulate and convert: the records a new user makes first."""
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from planner.cli import app
+from sid.record import FlightRecord
+from tests.planner.conftest import ROOT
+
+runner = CliRunner()
+
+
+def test_simulate_f16_writes_a_contract_record(tmp_path):
+    out = tmp_path / "f16.csv"
+    result = runner.invoke(app, ["simulate", "--aircraft", "f16", "--maneuver", str(ROOT / "examples/lateral-baseline.toml"),
+                                 "--out", str(out), "--seed", "3"])
+    assert result.exit_code == 0, result.output
+    rec = FlightRecord.read(out)
+    for channel in ("t", "V", "alpha", "beta", "p", "q", "r", "phi", "theta", "psi", "ax", "ay", "az", "de", "da", "dr"):
+        assert channel in rec
+    assert rec.aircraft.name and rec.rho > 0 and rec.dt == pytest.approx(0.02)
+    assert abs(np.mean(rec["az"][:5]) + 9.8) < 0.3  # level 1-g flight: az about -9.81
+    assert np.max(rec["dr"]) - np.min(rec["dr"]) > np.radians(9.0)  # the 10 deg rudder pulse was flown
+
+
+def test_simulate_a_csv_maneuver_at_its_own_rate(tmp_path):
+    csv = tmp_path / "m.csv"
+    t = np.arange(0.0, 3.0, 0.1)
+    np.savetxt(csv, np.column_stack([t, 0 * t, 0.02 * np.sin(t), 0 * t]), delimiter=",", header="t,de,da,dr", comments="")
+    out = tmp_path / "table.csv"
+    result = runner.invoke(app, ["simulate", "--aircraft", "table", "--maneuver", str(csv), "--out", str(out), "--noise-free"])
+    assert result.exit_code == 0, result.output
+    rec = FlightRecord.read(out)
+    assert rec.dt == pytest.approx(0.1) and rec.n == len(t)
+
+
+def test_simulate_bad_maneuver_is_one_paragraph(tmp_path):
+    csv = tmp_path / "bad.csv"
+    csv.write_text("t,de,da,dr\n0,0,0,0\n0.1,0,abc,0\n")
+    result = runner.invoke(app, ["simulate", "--aircraft", "table", "--maneuver", str(csv), "--out", str(tmp_path / "r.csv")])
+    assert result.exit_code == 1 and "line 3" in result.output and "Traceback" not in result.output
+    assert not (tmp_path / "r.csv").exists()
+
+
+def test_convert_with_the_hfb320_map(tmp_path):
+    rng = np.random.default_rng(0)
+    n = 50
+    table = np.column_stack([np.arange(n) * 0.1] + [0.01 * rng.normal(size=n) for _ in range(19)])
+    table[:, 4] = 106.0 + table[:, 4]  # TASCG, m/s
+    table[:, 10] = -9.8 + table[:, 10]  # AZCG
+    src = tmp_path / "hfb.asc"
+    np.savetxt(src, table, fmt="%.6f")
+    out = tmp_path / "hfb.csv"
+    result = runner.invoke(app, ["convert", str(src), "--map", str(ROOT / "examples/hfb320-map.toml"), "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    rec = FlightRecord.read(out)
+    assert rec.aircraft.mass == 7472.0 and rec.aircraft.thrust_z == -0.641 and rec.rho == 0.792
+    np.testing.assert_allclose(rec["V"], table[:, 4])
+    assert "qbar" in rec  # extra columns are kept
