@@ -247,7 +247,7 @@ def simulate(
     if len(forced_idx):
         x[:, forced_idx] = table[cuts[1]: cuts[2], :, 0].T
     states[:, 0] = x
-    diverged = ~_in_envelope(x)
+    diverged = ~in_envelope(x)
     h = dt / substeps
     for k in range(n - 1):
         for j in range(substeps):
@@ -259,7 +259,7 @@ def simulate(
             x = x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
             if len(forced_idx):
                 x[:, forced_idx] = v1[cuts[1]: cuts[2]].T
-        bad = ~_in_envelope(x)
+        bad = ~in_envelope(x)
         if bad.any():
             diverged |= bad
             x[bad] = np.nan
@@ -268,7 +268,11 @@ def simulate(
     return Trajectory(t, states, outputs, diverged)
 
 
-def _in_envelope(x: np.ndarray) -> np.ndarray:
+def in_envelope(x: np.ndarray) -> np.ndarray:
+    """Per state ``x`` (``(B, N_STATES)``), whether it is finite with ``V`` above
+    :data:`SPEED_LIMIT` (m/s) and ``|alpha|``, ``|beta|``, ``|theta|`` below :data:`ALPHA_LIMIT`
+    (rad): outside, the wind-axis and Euler equations are singular, so a trajectory there (a
+    simulated one, or a filter's estimate) has departed."""
     with np.errstate(invalid="ignore"):
         return (np.isfinite(x).all(axis=1) & (np.abs(x[:, 1]) < ALPHA_LIMIT) & (np.abs(x[:, 2]) < ALPHA_LIMIT)
                 & (x[:, 0] > SPEED_LIMIT) & (np.abs(x[:, 7]) < ALPHA_LIMIT))

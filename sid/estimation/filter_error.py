@@ -50,10 +50,10 @@ import numpy as np
 
 from sid import dynamics
 from sid.aero import PolynomialAero
-from sid.dynamics import ALPHA_LIMIT, IDX, _in_envelope
+from sid.dynamics import ALPHA_LIMIT, IDX, in_envelope
 from sid.errors import EstimationError
 from sid.estimation.base import EstimationResult, Estimator, IterationLog, output_fits
-from sid.estimation.output_error import LINE_SEARCH, OutputError, _solve
+from sid.estimation.parameters import LINE_SEARCH, ParameterLayout, levenberg_marquardt_step
 from sid.estimation.record_model import RecordModel
 from sid.information import Information
 from sid.model import STATES, ModelSpec
@@ -112,7 +112,8 @@ class FilterError(Estimator):
         :data:`DYNAMIC_STATES`, started at :data:`START_GAIN` of the record's noise level.
 
     The fitted ``result_`` names the aerodynamic parameters first (``spec.parameter_names`` order),
-    then output-error's initial states and biases when the model asks for them, then
+    then the initial states and biases when the model asks for them (the
+    :class:`~sid.estimation.parameters.ParameterLayout` output-error shares), then
     ``"process_noise[<state>]"`` (``F_i``, one per state shared by all records). ``R`` holds the
     measurement-noise variances (``extras["R_crb"]`` their bounds), ``residuals`` the innovations and
     ``model_outputs`` the filter's one-step predictions; ``extras["innovation_covariance"]`` is the
@@ -157,16 +158,13 @@ class FilterError(Estimator):
             self.process_noise = {s: float(process_noise[s]) for s in spec.states if s in process_noise}
         if not self.process_noise:
             raise EstimationError(f"model {spec.name} has no state with process noise; use OutputError for a fit without it")
-        # Output-error's parameter layout (aerodynamic, initial states, biases), start values, box and
-        # identifiability check.
-        self._layout = OutputError(spec, bounds=bounds, check_identifiable=check_identifiable)
         self._n_log = len(self.process_noise) + len(spec.outputs)
 
     # -- fitting --------------------------------------------------------------------------------
     def fit(
         self, records: FlightRecord | Sequence[FlightRecord], start: Mapping[str, float] | np.ndarray | None = None
     ) -> FilterError:
-        """Estimate from ``records`` starting at ``start`` (by name, or in output-error's order; the
+        """Estimate from ``records`` starting at ``start`` (by name, or in the layout's order; the
         usual start is output-error's estimate). Process noise not in ``start`` starts as the
         constructor says; the measurement noise at the outputs' white-noise levels."""
         records = [records] if isinstance(records, FlightRecord) else list(records)
@@ -196,7 +194,8 @@ class FilterError(Estimator):
             M, g, J0 = _scoring(nu, cov, delta)
             if iteration == 1 and self.check_identifiable:
                 per_unit = self._per_unit(theta)
-                self._layout._require_identifiable(M * np.outer(per_unit, per_unit), names, models, self._physical(theta))
+                ParameterLayout(self.spec, models).require_identifiable(
+                    M * np.outer(per_unit, per_unit), self._physical(theta), extra=names[n_other:])
             change = 2.0 * abs(J_prev - J0) / n_total
             if change < self.tol and relative_step < self.step_tol:
                 converged, message = True, f"-ln L per sample changed by {change:.1e}, parameters by {relative_step:.1e} bounds"
@@ -208,7 +207,7 @@ class FilterError(Estimator):
             free = ~((theta <= low) & (g < 0.0) | (theta >= high) & (g > 0.0))
             while True:
                 direction = np.zeros_like(theta)
-                direction[free] = _solve(M[np.ix_(free, free)], g[free], damping)
+                direction[free] = levenberg_marquardt_step(M[np.ix_(free, free)], g[free], damping)
                 direction[n_other:] = np.clip(direction[n_other:], -MAX_LOG_STEP, MAX_LOG_STEP)
                 candidates = np.clip(theta[None] + np.outer(LINE_SEARCH, direction), low, high)
                 trial_nu, trial_cov, lost, where = self._innovations(candidates, filters)
@@ -261,19 +260,20 @@ class FilterError(Estimator):
     def _parameters(self, models: Sequence[RecordModel], start: Mapping[str, float] | np.ndarray | None):
         """Names, internal start values, box and difference steps of every estimated quantity.
 
-        Internally ``theta = [aerodynamic, x0, biases, ln F, ln R]`` (output-error's layout, then the
+        Internally ``theta = [aerodynamic, x0, biases, ln F, ln R]`` (the shared
+        :class:`~sid.estimation.parameters.ParameterLayout`, then the
         noise statistics in logarithms: relative steps, and ``F = 0``, output-error, where the
         likelihood is stationary in ``F``, out of reach). ``R`` starts at the outputs' white-noise
         levels, ``F`` at :data:`START_GAIN` of the states' unless ``process_noise`` or ``start`` says.
         """
-        names, scales = self._layout._layout(models)
-        n_other = len(names)
+        layout = ParameterLayout(self.spec, models, self.bounds)
+        n_other = len(layout.names)
         noise_names = [f"process_noise[{s}]" for s in self.process_noise]
-        names += noise_names
+        names = layout.names + noise_names
         # The F that spreads a state's white-noise level over one sample: the scale of its F.
         sigma_F = self._white_noise(models, list(self.process_noise)) / np.sqrt(np.mean([m.record.dt for m in models]))
         R0 = self._white_noise(models, list(self.spec.outputs)) ** 2
-        theta = self._layout._start(names, start, models)
+        theta = layout.start(start, extra=noise_names)
         if isinstance(start, Mapping):
             from_start = np.array([name in start for name in noise_names])
         else:
@@ -282,13 +282,14 @@ class FilterError(Estimator):
         F = np.where(from_start, theta[n_other:], F_default)
         if not np.all(F > 0.0):
             raise EstimationError("process-noise start values must be positive (F = 0 is a stationary point of the likelihood)")
-        low, high = self._layout._box(names)
+        low, high = layout.box(extra=noise_names)
         with np.errstate(divide="ignore"):
             low = np.concatenate([low[:n_other], np.log(np.maximum(low[n_other:], NEGLIGIBLE * sigma_F)),
                                   np.log(NOISE_FLOOR * R0)])
             high = np.concatenate([high[:n_other], np.log(np.maximum(high[n_other:], 0.0)), np.full(len(R0), np.inf)])
         theta = np.clip(np.concatenate([theta[:n_other], np.log(F), np.log(R0)]), low, high)
-        delta = np.concatenate([1e-5 * np.maximum(np.abs(theta[:n_other]), 0.1 * scales), np.full(self._n_log, LOG_STEP)])
+        delta = np.concatenate([1e-5 * np.maximum(np.abs(theta[:n_other]), 0.1 * layout.scales),
+                                np.full(self._n_log, LOG_STEP)])
         return names + [f"noise_variance[{o}]" for o in self.spec.outputs], theta, low, high, delta
 
     def _physical(self, theta: np.ndarray) -> np.ndarray:
@@ -320,7 +321,7 @@ class FilterError(Estimator):
         nf = len(self.process_noise)
         models = [f.model for f in filters]
         runs = [filt.run(aero, x0, bias, noise[:, :nf], noise[:, nf:])
-                for filt, (aero, x0, bias) in zip(filters, self._layout._split(theta, models))]
+                for filt, (aero, x0, bias) in zip(filters, ParameterLayout(self.spec, models).split(theta))]
         where = next((m.record.source for m, run in zip(models, runs) if run[2].any()), None)
         return (np.concatenate([run[0] for run in runs], axis=1), np.concatenate([run[1] for run in runs], axis=1),
                 np.any([run[2] for run in runs], axis=0), where)
@@ -432,7 +433,7 @@ class _RecordFilter:
         with np.errstate(invalid="ignore"):
             wild = (np.abs(x[:, self._bounded]) > self._limits).any(axis=1)
             lost = ~(np.diagonal(P, axis1=1, axis2=2) <= self.span**2).all(axis=1)
-        return ~_in_envelope(x) | wild | lost
+        return ~in_envelope(x) | wild | lost
 
     def run(self, aero_theta: np.ndarray, x0: np.ndarray, bias: np.ndarray, F: np.ndarray, R: np.ndarray):
         """Filter the record for parameter sets: aerodynamic ``(B, p)``, initial states ``(B, ns)``,

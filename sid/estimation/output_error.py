@@ -14,14 +14,11 @@ import numpy as np
 
 from sid.errors import EstimationError
 from sid.estimation.base import EstimationResult, Estimator, IterationLog, output_fits
+from sid.estimation.parameters import LINE_SEARCH, ParameterLayout, levenberg_marquardt_step
 from sid.estimation.record_model import RecordModel
 from sid.information import Information, coloured_covariance
 from sid.model import ModelSpec
 from sid.record import FlightRecord
-
-LINE_SEARCH = (1.0, 0.5, 0.25, 0.1)
-"""Step lengths along a Gauss-Newton direction: the full one first, the shorter ones together (one
-batch) when it fails."""
 
 
 class OutputError(Estimator):
@@ -60,50 +57,13 @@ class OutputError(Estimator):
         self.log = log
         self.check_identifiable = check_identifiable
 
-    # -- parameter layout -------------------------------------------------------------------
-    def _layout(self, models: Sequence[RecordModel]) -> tuple[list[str], np.ndarray]:
-        names = list(self.spec.parameter_names)
-        suffix = (lambda k: f" #{k + 1}") if len(models) > 1 else (lambda k: "")
-        scales = [1.0] * len(names)
-        if self.spec.fit_initial_state:
-            for k, m in enumerate(models):
-                names += [f"x0[{s}]{suffix(k)}" for s in self.spec.states]
-                scales += [max(abs(v), 0.01) for v in m.x0]
-        for k, m in enumerate(models):
-            for out in self.spec.output_bias:
-                names.append(f"bias({out}){suffix(k)}")
-                scales.append(max(float(np.std(m.measured[:, self.spec.outputs.index(out)])), 1e-3))
-        return names, np.array(scales)
-
-    def _split(self, theta: np.ndarray, models: Sequence[RecordModel]) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
-        """Per record: aerodynamic parameters ``(B, p)``, initial states ``(B, n_s)``, output biases ``(B, n_out)``."""
-        theta = np.atleast_2d(theta)
-        p = len(self.spec.parameter_names)
-        ns, nb = len(self.spec.states), len(self.spec.output_bias)
-        pos = p
-        x0s = []
-        for m in models:
-            if self.spec.fit_initial_state:
-                x0s.append(theta[:, pos:pos + ns])
-                pos += ns
-            else:
-                x0s.append(np.tile(m.x0, (theta.shape[0], 1)))
-        out = []
-        bias_idx = [self.spec.outputs.index(o) for o in self.spec.output_bias]
-        for m, x0 in zip(models, x0s):
-            bias = np.zeros((theta.shape[0], len(self.spec.outputs)))
-            bias[:, bias_idx] = theta[:, pos:pos + nb]
-            pos += nb
-            out.append((theta[:, :p], x0, bias))
-        return out
-
-    def _outputs(self, theta: np.ndarray, models: Sequence[RecordModel], *, departures: bool = False) -> list[np.ndarray]:
-        """Model outputs ``(B, n, n_out)`` per record for parameter sets ``theta`` (``(B, P)``).
+    def _outputs(self, theta: np.ndarray, layout: ParameterLayout, *, departures: bool = False) -> list[np.ndarray]:
+        """Model outputs ``(B, n, n_out)`` per record of ``layout`` for parameter sets ``theta`` (``(B, P)``).
 
         A departed trajectory raises :class:`_Diverged`, or with ``departures`` is left as NaN.
         """
         result = []
-        for m, (aero, x0, bias) in zip(models, self._split(theta, models)):
+        for m, (aero, x0, bias) in zip(layout.models, layout.split(theta)):
             flight = m.fly(aero, x0)
             if flight.diverged.any() and not departures:
                 raise _Diverged(np.flatnonzero(flight.diverged), m)
@@ -133,18 +93,19 @@ class OutputError(Estimator):
             if unknown:
                 raise EstimationError(f"initial values given for {', '.join(sorted(unknown))}, which the model does not integrate")
             m.x0 = np.array([given.get(s, x) for s, x in zip(self.spec.states, m.x0)])
-        names, scales = self._layout(models)
-        theta = self._start(names, start, models)
-        low, high = self._box(names)
+        layout = ParameterLayout(self.spec, models, self.bounds)
+        names = layout.names
+        theta = layout.start(start)
+        low, high = layout.box()
         measured = [m.measured for m in models]
         log: list[IterationLog] = []
 
         try:
-            self._outputs(theta[None], models)
+            self._outputs(theta[None], layout)
         except _Diverged as err:
             raise EstimationError(f"the model diverges along {err.model.record.source} already at the start values; "
                                   "check the start values (run 'sidplan regress') and the model's states") from None
-        S, v = self._sensitivities(theta, scales, models, measured)
+        S, v = self._sensitivities(theta, layout, measured)
         R = _noise_of(v)
         cost = float(np.prod(R))
         damping = 1e-4
@@ -153,26 +114,26 @@ class OutputError(Estimator):
             M = np.einsum("kip,kiq->pq", S / R[None, :, None], S)
             g = np.einsum("kip,ki->p", S / R[None, :, None], v)
             if iteration == 1 and self.check_identifiable:
-                self._require_identifiable(M, names, models, theta)
+                layout.require_identifiable(M, theta)
             J0 = 0.5 * float(np.sum(v**2 / R))
             # The full step is tried with its sensitivities in one batch: when it lowers the cost, as
             # it mostly does, the iteration costs one simulation. Otherwise shorter steps are flown
             # together, then more damping.
             while True:
-                direction = _solve(M, g, damping)
+                direction = levenberg_marquardt_step(M, g, damping)
                 trial = np.clip(theta + direction, low, high)
                 try:
-                    S_new, v_new = self._sensitivities(trial, scales, models, measured)
+                    S_new, v_new = self._sensitivities(trial, layout, measured)
                     J_new = 0.5 * float(np.sum(v_new**2 / R))
                 except EstimationError:
                     J_new = np.inf
                 if J_new <= J0:
                     break
                 shorter = np.clip(theta[None] + np.outer(LINE_SEARCH[1:], direction), low, high)
-                J = self._costs(shorter, models, measured, R)
+                J = self._costs(shorter, layout, measured, R)
                 if np.min(J) <= J0:
                     trial = shorter[int(np.argmin(J))]
-                    S_new, v_new = self._sensitivities(trial, scales, models, measured)
+                    S_new, v_new = self._sensitivities(trial, layout, measured)
                     break
                 damping *= 10.0
                 if damping > 1e8:
@@ -212,64 +173,25 @@ class OutputError(Estimator):
         )
         return self
 
-    def _costs(self, candidates, models, measured, R) -> np.ndarray:
+    def _costs(self, candidates, layout, measured, R) -> np.ndarray:
         """``J = 1/2 sum v^T R^-1 v`` of each candidate parameter set (inf where the model departs)."""
-        y = self._outputs(candidates, models, departures=True)
+        y = self._outputs(candidates, layout, departures=True)
         J = sum(0.5 * np.sum((z[None] - yy) ** 2 / R, axis=(1, 2)) for z, yy in zip(measured, y))
         return np.where(np.isfinite(J), J, np.inf)
 
-    def _sensitivities(self, theta, scales, models, measured):
+    def _sensitivities(self, theta, layout, measured):
         """Central-difference sensitivities ``(n_total, n_out, P)`` and residuals ``(n_total, n_out)``."""
         P = len(theta)
-        delta = 1e-5 * np.maximum(np.abs(theta), 0.1 * scales)
+        delta = 1e-5 * np.maximum(np.abs(theta), 0.1 * layout.scales)
         batch = np.vstack([theta[None], theta + np.diag(delta), theta - np.diag(delta)])
         try:
-            y = self._outputs(batch, models)
+            y = self._outputs(batch, layout)
         except _Diverged as err:
             raise EstimationError(f"the model departs along {err.model.record.source} for a small perturbation of the "
                                   "parameters; the estimate is at the edge of stability") from None
         S = np.concatenate([(yy[1:P + 1] - yy[P + 1:]).transpose(1, 2, 0) / (2.0 * delta) for yy in y])
         v = np.concatenate([z - yy[0] for z, yy in zip(measured, y)])
         return S, v
-
-    def _start(self, names, start, models) -> np.ndarray:
-        """The start vector: given values, else zero for parameters and the record's first sample for
-        initial states (so a start that names only the aerodynamic parameters starts from the data)."""
-        p = len(self.spec.parameter_names)
-        theta = np.zeros(len(names))
-        if self.spec.fit_initial_state:
-            theta[p:p + sum(len(m.x0) for m in models)] = np.concatenate([m.x0 for m in models])
-        if start is None:
-            return theta
-        if isinstance(start, Mapping):
-            unknown = set(start) - set(names)
-            if unknown:
-                raise EstimationError(f"start values for unknown parameters: {', '.join(sorted(unknown))}")
-            for i, name in enumerate(names):
-                theta[i] = start.get(name, theta[i])
-            return theta
-        start = np.asarray(start, dtype=float)
-        if start.shape not in ((p,), (len(names),)):
-            raise EstimationError(f"{start.shape[0]} start values for {p} aerodynamic parameters")
-        theta[: len(start)] = start
-        return theta
-
-    def _box(self, names) -> tuple[np.ndarray, np.ndarray]:
-        unknown = set(self.bounds) - set(names)
-        if unknown:
-            raise EstimationError(f"bounds given for unknown parameters: {', '.join(sorted(unknown))}")
-        low = np.array([self.bounds.get(n, (-np.inf, np.inf))[0] for n in names])
-        high = np.array([self.bounds.get(n, (-np.inf, np.inf))[1] for n in names])
-        return low, high
-
-    def _require_identifiable(self, M, names, models, theta) -> None:
-        weak = Information.from_matrix(M, names).unidentifiable(theta)
-        if weak:
-            where = ", ".join(m.record.source for m in models)
-            raise EstimationError(
-                f"the data of {where} cannot separate " + "; nor ".join(w.describe() for w in weak)
-                + ". Remove one of these parameters, fix it at a known value, or fly an input that excites it"
-            )
 
 
 class _Diverged(Exception):
@@ -281,10 +203,3 @@ def _noise_of(v: np.ndarray) -> np.ndarray:
     """Diagonal covariance of residuals ``v`` (``(n, n_out)``, all records): the maximum-likelihood R
     for given parameters."""
     return np.maximum(np.mean(v**2, axis=0), 1e-30)
-
-
-def _solve(M: np.ndarray, g: np.ndarray, damping: float) -> np.ndarray:
-    """Levenberg-Marquardt step ``(M + damping diag(M)) d = g``, scaled for conditioning."""
-    d = np.sqrt(np.maximum(np.diag(M), 1e-300))
-    A = M / np.outer(d, d) + damping * np.eye(len(g))
-    return np.linalg.lstsq(A, g / d, rcond=1e-12)[0] / d

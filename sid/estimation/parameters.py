@@ -1,0 +1,173 @@
+"""The parameter vector the maximum-likelihood estimators share, and their damped Gauss-Newton step.
+
+Output-error (:class:`~sid.estimation.output_error.OutputError`) and filter-error
+(:class:`~sid.estimation.filter_error.FilterError`) estimate the same model quantities across one or
+more records, in one order (:class:`ParameterLayout`):
+
+1. the aerodynamic parameters, in ``spec.parameter_names`` order (each in its coefficient's unit
+   per unit of its term);
+2. with ``spec.fit_initial_state``, each record's initial integrated states ``x0[<state>]`` (the
+   state's unit: m/s, rad, rad/s, m);
+3. each record's output biases ``bias(<output>)`` (the output's unit).
+
+Per-record names carry `` #k`` (k from 1) when there are several records. Filter-error appends its
+noise statistics after these, so the layout's methods take such trailing names as ``extra``.
+"""
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+
+import numpy as np
+
+from sid.errors import EstimationError
+from sid.estimation.record_model import RecordModel
+from sid.information import Information
+from sid.model import ModelSpec
+
+LINE_SEARCH = (1.0, 0.5, 0.25, 0.1)
+"""Fractions of a Gauss-Newton step a line search tries, the full step first: far from the optimum
+the quadratic model overshoots, and the shorter steps are flown together as one batch."""
+
+
+class ParameterLayout:
+    """Where each estimated quantity of ``spec`` sits in the parameter vector over ``models``.
+
+    Parameters
+    ----------
+    spec : the model (its ``fit_initial_state`` and ``output_bias`` decide what is estimated).
+    models : the model along each record; their ``x0`` (read when a vector is split or started)
+        hold the initial states that are not estimated and start those that are.
+    bounds : parameter name -> (low, high), in the parameter's unit.
+
+    Attributes
+    ----------
+    names : every parameter's name, in the vector's order.
+    scales : per parameter, its typical size (its unit), the floor of a relative difference step:
+        1 for the aerodynamic parameters, ``max(|x0|, 0.01)`` for an initial state, and for a bias
+        ``max(std(output), 1e-3)`` over the record (a parameter near zero still gets a step the
+        outputs notice).
+
+    Estimators that estimate more than the layout (filter-error's process noise and noise
+    variances) put those after it in their vector; ``extra`` names them to :meth:`start`,
+    :meth:`box` and :meth:`require_identifiable`, and :meth:`split` ignores them.
+    """
+
+    def __init__(
+        self, spec: ModelSpec, models: Sequence[RecordModel], bounds: Mapping[str, tuple[float, float]] | None = None
+    ) -> None:
+        self.spec = spec
+        self.models = list(models)
+        self.bounds = dict(bounds or {})
+        names = list(spec.parameter_names)
+        suffix = (lambda k: f" #{k + 1}") if len(self.models) > 1 else (lambda k: "")
+        scales = [1.0] * len(names)
+        if spec.fit_initial_state:
+            for k, m in enumerate(self.models):
+                names += [f"x0[{s}]{suffix(k)}" for s in spec.states]
+                scales += [max(abs(v), 0.01) for v in m.x0]
+        for k, m in enumerate(self.models):
+            for out in spec.output_bias:
+                names.append(f"bias({out}){suffix(k)}")
+                scales.append(max(float(np.std(m.measured[:, spec.outputs.index(out)])), 1e-3))
+        self.names = names
+        self.scales = np.array(scales)
+
+    def split(self, theta: np.ndarray) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+        """Per record, for parameter vectors ``theta`` (``(P,)`` or ``(B, P)``, columns past the
+        layout's ignored): aerodynamic parameters ``(B, p)``, initial states ``(B, n_s)`` (the
+        record's ``x0`` when not estimated) and output biases ``(B, n_out)`` (zero on outputs
+        without a bias), the arguments of a simulation or filter run along the record."""
+        theta = np.atleast_2d(theta)
+        p = len(self.spec.parameter_names)
+        ns, nb = len(self.spec.states), len(self.spec.output_bias)
+        pos = p
+        x0s = []
+        for m in self.models:
+            if self.spec.fit_initial_state:
+                x0s.append(theta[:, pos:pos + ns])
+                pos += ns
+            else:
+                x0s.append(np.tile(m.x0, (theta.shape[0], 1)))
+        out = []
+        bias_idx = [self.spec.outputs.index(o) for o in self.spec.output_bias]
+        for x0 in x0s:
+            bias = np.zeros((theta.shape[0], len(self.spec.outputs)))
+            bias[:, bias_idx] = theta[:, pos:pos + nb]
+            pos += nb
+            out.append((theta[:, :p], x0, bias))
+        return out
+
+    def start(self, start: Mapping[str, float] | np.ndarray | None, extra: Sequence[str] = ()) -> np.ndarray:
+        """The start vector (``len(names) + len(extra)``): the values ``start`` gives, by name or as an
+        array of the aerodynamic parameters or of every parameter; else zero, and each record's
+        first sample for the initial states (so a start that names only the aerodynamic
+        parameters, such as a regression's, starts from the data).
+
+        Raises :class:`~sid.errors.EstimationError` for a name not in the vector or an array of
+        another length.
+        """
+        names = self.names + list(extra)
+        p = len(self.spec.parameter_names)
+        theta = np.zeros(len(names))
+        if self.spec.fit_initial_state:
+            theta[p:p + sum(len(m.x0) for m in self.models)] = np.concatenate([m.x0 for m in self.models])
+        if start is None:
+            return theta
+        if isinstance(start, Mapping):
+            unknown = set(start) - set(names)
+            if unknown:
+                raise EstimationError(f"start values for unknown parameters: {', '.join(sorted(unknown))}")
+            for i, name in enumerate(names):
+                theta[i] = start.get(name, theta[i])
+            return theta
+        start = np.asarray(start, dtype=float)
+        if start.shape not in ((p,), (len(names),)):
+            raise EstimationError(f"{start.shape[0]} start values for {p} aerodynamic parameters")
+        theta[: len(start)] = start
+        return theta
+
+    def box(self, extra: Sequence[str] = ()) -> tuple[np.ndarray, np.ndarray]:
+        """Lower and upper bounds (each ``len(names) + len(extra)``, the parameters' units, infinite
+        where ``bounds`` is silent) that the estimators project their steps into.
+
+        Raises :class:`~sid.errors.EstimationError` for bounds on a name not in the vector, which is
+        a misspelling that would otherwise leave the parameter free.
+        """
+        names = self.names + list(extra)
+        unknown = set(self.bounds) - set(names)
+        if unknown:
+            raise EstimationError(f"bounds given for unknown parameters: {', '.join(sorted(unknown))}")
+        low = np.array([self.bounds.get(n, (-np.inf, np.inf))[0] for n in names])
+        high = np.array([self.bounds.get(n, (-np.inf, np.inf))[1] for n in names])
+        return low, high
+
+    def require_identifiable(self, M: np.ndarray, theta: np.ndarray, extra: Sequence[str] = ()) -> None:
+        """Refuse a fit whose Fisher information ``M`` (``names + extra`` order, ``M_ij`` in
+        1 / (unit_i unit_j)) cannot separate some parameters: the Gauss-Newton step along such a
+        combination, and its Cramér-Rao bounds, would be set by noise. ``theta`` (the parameters'
+        units) tells an unexcited parameter by its bound against its size
+        (:meth:`~sid.information.Information.unidentifiable`).
+
+        Raises :class:`~sid.errors.EstimationError` naming every weak combination and the records.
+        """
+        weak = Information.from_matrix(M, self.names + list(extra)).unidentifiable(theta)
+        if weak:
+            where = ", ".join(m.record.source for m in self.models)
+            raise EstimationError(
+                f"the data of {where} cannot separate " + "; nor ".join(w.describe() for w in weak)
+                + ". Remove one of these parameters, fix it at a known value, or fly an input that excites it"
+            )
+
+
+def levenberg_marquardt_step(M: np.ndarray, g: np.ndarray, damping: float) -> np.ndarray:
+    """The Levenberg-Marquardt step ``d`` of ``(M + damping diag(M)) d = g`` (``d`` in the parameters'
+    units), for information ``M`` and gradient ``g = -dJ/dtheta``.
+
+    ``M`` is scaled to a unit diagonal first, so the conditioning, and the meaning of the
+    dimensionless ``damping`` (0: Gauss-Newton; large: a short steepest-descent step), do not depend
+    on the parameters' units; a least-squares solve gives the minimum-norm step when ``M`` is
+    singular.
+    """
+    d = np.sqrt(np.maximum(np.diag(M), 1e-300))
+    A = M / np.outer(d, d) + damping * np.eye(len(g))
+    return np.linalg.lstsq(A, g / d, rcond=1e-12)[0] / d
