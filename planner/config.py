@@ -123,7 +123,7 @@ class Experiment:
         aircraft = truth.get("aircraft", "jsbsim:f16")
         if not isinstance(aircraft, str):
             raise ConfigError(f"{source}: [truth] aircraft must be a name such as \"jsbsim:f16\" or \"table\"")
-        condition = _condition(data["condition"], source)
+        condition = parse_condition(data["condition"], source)
         model_table = data["model"]
         if "file" not in model_table:
             raise ConfigError(f"{source}: [model] file is missing (the identification model, relative to this file)")
@@ -137,7 +137,7 @@ class Experiment:
         pitch_hold = truth.get("pitch_hold", default_hold and aircraft != "table")
         if not isinstance(pitch_hold, bool):
             raise ConfigError(f"{source}: [truth] pitch_hold must be true or false")
-        targets = _targets(data.get("targets", {}), model, source)
+        targets = parse_targets(data.get("targets", {}), model, source)
         noise = dict(DEFAULT_NOISE)
         for channel, value in data.get("noise", {}).items():
             noise[channel] = _number(value, f"[noise] {channel}", source, positive=False)
@@ -163,7 +163,8 @@ def _number(value: Any, key: str, source: str, *, positive: bool = True) -> floa
     return float(value)
 
 
-def _condition(table: Mapping[str, Any], source: str) -> Condition:
+def parse_condition(table: Mapping[str, Any], source: str) -> Condition:
+    """A ``[condition]`` table (``altitude_m`` and one of ``alpha_deg``, ``mach``, ``airspeed_mps``); errors name ``source``."""
     unknown = set(table) - {"alpha_deg", "altitude_m", "mach", "airspeed_mps"}
     if unknown:
         raise ConfigError(f"{source}: [condition] has unknown key(s) {', '.join(sorted(unknown))}")
@@ -201,14 +202,15 @@ def _limits(table: Mapping[str, Any], source: str) -> Limits:
     return Limits(_number(table["duration"], "[limits] duration", source), amplitude, rate, excursion)
 
 
-def _targets(table: Any, model: ModelSpec, source: str) -> dict[str, float]:
+def parse_targets(table: Any, model: ModelSpec, source: str) -> dict[str, float]:
+    """A ``[targets]`` table: ``"*"`` for ``rel_crb`` as a number, else parameter name -> relative bound."""
     if not isinstance(table, Mapping):
         raise ConfigError(f"{source}: [targets] must be a table")
     out: dict[str, float] = {}
     for key, value in table.items():
         if key == "rel_crb":
             if isinstance(value, Mapping):
-                out.update(_targets(value, model, source))
+                out.update(parse_targets(value, model, source))
             else:
                 out["*"] = _number(value, "[targets] rel_crb", source)
             continue

@@ -99,7 +99,7 @@ class RecordModel:
         self.state_index = [STATES.index(s) for s in spec.states]
         self.x0 = np.array([record[s][0] if s in record else 0.0 for s in spec.states])
         self.measured = np.column_stack([record[o] for o in spec.outputs])
-        self.substeps = max(1, int(np.ceil(record.dt / MAX_STEP - 1e-9)))
+        self.substeps = max(1, int(np.ceil(record.dt / MAX_STEP - 1e-6)))  # 1e-6: a 10 Hz record's dt is 0.1 give or take round-off
         self._aero = PolynomialAero(spec, V_ref=self.V_ref)
 
     @property

@@ -51,7 +51,7 @@ class OwnDynamicsTruth(TruthSimulator):
             gusts = turbulence.body_gusts(t, trim.state["V"], np.random.default_rng(rng))
             extra = dict(zip(dynamics.GUSTS, gusts.T))
         x0 = np.array([trim.state[s] for s in STATES])
-        substeps = max(1, int(np.ceil((t[1] - t[0]) / self.max_step - 1e-9)))
+        substeps = max(1, int(np.ceil((t[1] - t[0]) / self.max_step - 1e-6)))
         traj = dynamics.simulate(self.aero, self.aircraft, x0, t, controls, rho=trim.rho, extra=extra, substeps=substeps)
         if traj.diverged[0]:
             first = int(np.argmax(~np.isfinite(traj.states[0, :, 0])))

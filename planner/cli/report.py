@@ -1,0 +1,26 @@
+"""``sidplan report RUN_DIR``: render a run's report again from the ``report.json`` it wrote."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+
+from planner.cli.app import app, user_errors
+
+
+@app.command("report")
+def report_command(
+    run_dir: Path = typer.Argument(..., help="Directory a run wrote its report.json into (sidplan design --out DIR)."),
+    formats: str = typer.Option("html,pdf", "--format", help="Formats to write, comma-separated: html, pdf."),
+    out: Path | None = typer.Option(None, "--out", help="Directory to write into (default: RUN_DIR)."),
+) -> None:
+    """Render report.html and report.pdf from RUN_DIR/report.json (the report's content as plain data)."""
+    from reports import parse_formats, read_report, write_report
+
+    with user_errors():
+        chosen = parse_formats(formats)
+        if not run_dir.is_dir():
+            raise FileNotFoundError(2, "no such run directory", str(run_dir))
+        report = read_report(run_dir / "report.json")
+        written = write_report(report, out or run_dir, chosen)
+        typer.echo(f"{report.title}: wrote " + ", ".join(str(written[f]) for f in chosen))
