@@ -16,6 +16,7 @@ from sid.structure import determine_structure
 RECORD = typer.Argument(..., help="Flight record RUN.csv (with its RUN.json sidecar).")
 MODEL = typer.Option(..., "--model", help="Identification model file (TOML).")
 JSON_OUT = typer.Option(None, "--json", help="Write the result as JSON (only on success).")
+REPORT_DIR = typer.Option(None, "--report", help="Write report.html, report.pdf and report.json into this directory.")
 
 
 @app.command("regress")
@@ -69,13 +70,18 @@ def identify_command(
     method: str = typer.Option("output-error", help="output-error, or filter-error (with process noise)."),
     confidence: float = typer.Option(0.95, help="Confidence of structure determination's partial-F thresholds."),
     max_iter: int = typer.Option(40, help="Gauss-Newton iterations at most."),
+    report: Path | None = REPORT_DIR,
 ) -> None:
     """Structure determination over the candidates, then maximum likelihood with Cramér-Rao bounds."""
     with user_errors():
         record = FlightRecord.read(record_path)
-        _, result = estimate(record, ModelSpec.read(model), method=method, confidence=confidence, max_iter=max_iter)
+        structure, result = estimate(record, ModelSpec.read(model), method=method, confidence=confidence, max_iter=max_iter)
         typer.echo(result.summary())
         if not result.converged:
             raise EstimationError(f"{record_path}: the estimate did not converge in {max_iter} iterations ({result.message}); "
                                   "raise --max-iter or check the model")
         write_json(json_out, result.to_json())
+        if report is not None:
+            from reports import identification_report, write_report
+
+            write_report(identification_report(record, result, structure), report)
