@@ -6,6 +6,7 @@ import numpy as np
 from sid.condition import Condition
 from sid.model import ModelSpec
 from sid.sensors import SensorModel
+from sid.terms import parse_effect
 from sid.truth.polynomial import PolynomialTruth
 from sid.truth.tables import FIGHTER
 
@@ -38,6 +39,44 @@ VALUES = {
 }
 
 
+LATERAL_MODEL = """
+[model]
+name = "lateral"
+states = ["beta", "p", "r", "phi"]
+outputs = ["beta", "p", "r", "phi", "ay"]
+fit_initial_state = true
+[coefficients.CY]
+terms = ["beta", "rhat", "da", "dr"]
+[coefficients.Cl]
+terms = ["beta", "alpha*beta", "phat", "rhat", "da", "dr"]
+[coefficients.Cn]
+terms = ["beta", "phat", "rhat", "da", "dr"]
+"""
+"""The truth's lateral-directional terms, with the other states read from the record."""
+
+LONGITUDINAL_MODEL = """
+[model]
+name = "longitudinal"
+states = ["V", "alpha", "q", "theta"]
+outputs = ["V", "alpha", "q", "theta", "ax", "az"]
+fit_initial_state = true
+[coefficients.CX]
+terms = ["alpha", "alpha^2", "de"]
+[coefficients.CZ]
+terms = ["alpha", "qhat", "de"]
+[coefficients.Cm]
+terms = ["alpha", "qhat", "de"]
+"""
+"""The truth's longitudinal terms, with the other states read from the record."""
+
+
+def model_spec(text: str) -> ModelSpec:
+    """A model file's text as a :class:`ModelSpec`."""
+    import tomllib
+
+    return ModelSpec.from_dict(tomllib.loads(text), source="<test>")
+
+
 def truth_spec() -> ModelSpec:
     import tomllib
 
@@ -48,22 +87,58 @@ def polynomial_truth() -> PolynomialTruth:
     return PolynomialTruth(truth_spec(), VALUES, FIGHTER)
 
 
+def multistep(t: np.ndarray, pattern, start: float, unit: float, amplitude: float) -> np.ndarray:
+    """Alternating steps of widths ``pattern`` times ``unit`` s from ``start`` s, ``amplitude`` rad, first positive."""
+    u = np.zeros_like(t)
+    for k, width in enumerate(pattern):
+        u[(t >= start) & (t < start + width * unit)] = (-1.0) ** k * amplitude
+        start += width * unit
+    return u
+
+
 def maneuver(t: np.ndarray, scale: float = 1.0) -> dict[str, np.ndarray]:
     """A coupled input: elevator 3-2-1-1, aileron doublet, rudder doublet (rad, deviations)."""
-    def steps(pattern, t0, dt, amp):
-        u = np.zeros_like(t)
-        start = t0
-        for k, width in enumerate(pattern):
-            sign = 1.0 if k % 2 == 0 else -1.0
-            u[(t >= start) & (t < start + width * dt)] = sign * amp
-            start += width * dt
-        return u
     return {
         "t": t,
-        "de": steps([3, 2, 1, 1], 0.5, 0.5, np.radians(2.0) * scale),
-        "da": steps([1, 1], 4.5, 0.8, np.radians(5.0) * scale),
-        "dr": steps([1, 1], 7.0, 0.9, np.radians(4.0) * scale),
+        "de": multistep(t, [3, 2, 1, 1], 0.5, 0.5, np.radians(2.0) * scale),
+        "da": multistep(t, [1, 1], 4.5, 0.8, np.radians(5.0) * scale),
+        "dr": multistep(t, [1, 1], 7.0, 0.9, np.radians(4.0) * scale),
     }
+
+
+# Maneuvers of the diagnosis tests, each making its missing effect observable (tests/sid/test_diagnosis.py).
+DT = 0.04
+T = np.arange(0.0, 10.0 + 1e-9, DT)
+
+
+def lateral_inputs(de: float = 0.0, dr: float = 6.0, da: float = 5.0, t: np.ndarray = T) -> dict[str, np.ndarray]:
+    """Elevator 3-2-1-1 during a long rudder doublet, then an aileron doublet (amplitudes in deg)."""
+    return {"t": t, "de": multistep(t, [3, 2, 1, 1], 0.5, 0.7, np.radians(de)), "dr": multistep(t, [1, 1], 1.0, 2.0, np.radians(dr)),
+            "da": multistep(t, [1, 1], 6.0, 0.8, np.radians(da))}
+
+
+def longitudinal_inputs(de: float = 3.0, t: np.ndarray = T) -> dict[str, np.ndarray]:
+    """An elevator 3-2-1-1 of ``de`` deg."""
+    return {"t": t, "de": multistep(t, [3, 2, 1, 1], 1.0, 0.6, np.radians(de))}
+
+
+def banked_pitch_inputs() -> dict[str, np.ndarray]:
+    """A roll to about 50 deg of bank held while the elevator pulses."""
+    t = np.arange(0.0, 12.0 + 1e-9, DT)
+    return {"t": t, "da": multistep(t, [1, 1, 1], 0.5, 1.5, np.radians(8.0)), "de": multistep(t, [1] * 6, 4.0, 1.0, np.radians(3.0))}
+
+
+def fly_inputs(inputs: dict[str, np.ndarray], alpha_deg: float, *, extra: dict[str, float] | None = None,
+               sensors: SensorModel | None = None, seed: int = 1):
+    """A record of ``inputs`` flown on the known truth trimmed at ``alpha_deg`` at 4572 m, with ``extra``
+    terms the truth has and the models lack (``{"COEF: TERM": value}``)."""
+    truth_model, values = truth_spec(), dict(VALUES)
+    for name, value in (extra or {}).items():
+        truth_model = truth_model.with_effect(parse_effect(name))
+        values[name] = value
+    truth = PolynomialTruth(truth_model, values, FIGHTER)
+    trim = truth.trim(Condition(4572.0, alpha_rad=np.radians(alpha_deg)))
+    return truth.fly(inputs, trim, sensors=sensors, seed=seed)
 
 
 def fly(seed: int = 0, duration: float = 12.0, rate_hz: float = 50.0, sensors: SensorModel | None = None,

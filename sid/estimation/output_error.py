@@ -64,7 +64,9 @@ class OutputError(Estimator):
         """
         result = []
         for m, (aero, x0, bias) in zip(layout.models, layout.split(theta)):
-            flight = m.fly(aero, x0)
+            # A trial step may make a trajectory depart; its overflow is detected and handled here.
+            with np.errstate(over="ignore", invalid="ignore"):
+                flight = m.fly(aero, x0)
             if flight.diverged.any() and not departures:
                 raise _Diverged(np.flatnonzero(flight.diverged), m)
             result.append(flight.outputs + bias[:, None, :])

@@ -1,6 +1,5 @@
 """Output-error maximum likelihood: known truth, noise covariance, start values, model error, failures."""
 import json
-import tomllib
 
 import numpy as np
 import pytest
@@ -8,28 +7,14 @@ import pytest
 from sid.condition import Condition
 from sid.errors import EstimationError
 from sid.estimation.output_error import OutputError
-from sid.model import ModelSpec
 from sid.sensors import DEFAULT_NOISE, SensorModel
 from sid.truth.tables import TableTruth
-from tests.known_truth import VALUES, fly, maneuver
-
-LATERAL = """
-[model]
-name = "lateral-truth"
-states = ["beta", "p", "r", "phi"]
-outputs = ["beta", "p", "r", "phi", "ay"]
-fit_initial_state = true
-[coefficients.CY]
-terms = ["beta", "rhat", "da", "dr"]
-[coefficients.Cl]
-terms = ["beta", "alpha*beta", "phat", "rhat", "da", "dr"]
-[coefficients.Cn]
-terms = ["beta", "phat", "rhat", "da", "dr"]
-"""
+from tests.known_truth import LATERAL_MODEL, VALUES, fly, maneuver, model_spec
 
 
-def _spec(text=LATERAL):
-    return ModelSpec.from_dict(tomllib.loads(text), source="<test>")
+
+def _spec(text=LATERAL_MODEL):
+    return model_spec(text)
 
 
 def _truth(spec, scale=1.0):

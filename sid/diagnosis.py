@@ -1,0 +1,376 @@
+"""Tracing the residuals of a fit to the effects the model lacks, and adding them.
+
+One round, from the current output-error fit (:class:`~sid.estimation.output_error.OutputError`):
+
+1. analyse its residuals (:func:`sid.residuals.analyse`);
+2. every detector of :mod:`sid.effects` proposes candidates with a predicted likelihood gain;
+3. the ``quick`` most promising output-error candidates get a quick fit, a few Gauss-Newton
+   iterations of the augmented model from the current estimate, and with it the likelihood-ratio
+   statistic ``LR = N (ln det R0 - ln det R1)`` (``N`` samples; minus the Jacobian term of a
+   rescaled output, :meth:`~sid.effects.base.Candidate.data_term`), divided by the factor by which
+   the quick fit's coloured residuals inflate it (:func:`~sid.effects.base.dispersion`: states read
+   from the noisy record carry their noise into the residuals, filtered, and the plain ratio would
+   take that colour for evidence). Data-compatibility candidates keep the Wald statistic of their
+   flight-path reconstruction, where their evidence lies;
+4. the best is added when it is significant, ``LR > chi2_dof^-1(1 - alpha / K)`` with
+   ``alpha = 1 - confidence`` and ``K`` the number of candidates the detectors examined (Bonferroni:
+   the best of K is tested, not one named beforehand), and it passes the over-fitting guard:
+
+   - with held-out records (a segment or a second maneuver): the augmented model must predict them
+     better (``LR`` on them above 0), or for a data correction, whose evidence is kinematic, not
+     significantly worse;
+   - otherwise the predicted square error ``PSE = mean_j(R_j / s_j^2) + p / N`` (Klein and Morelli,
+     sec. 5.4, per output normalised by the first fit's variances ``s_j^2``; ``p`` parameters) must fall;
+
+5. the augmented model is fitted to convergence and the round repeats, until nothing significant
+   remains or ``max_effects`` are in.
+
+A sensor error found again (its first estimate is one linearised step) is refined, not listed twice:
+the corrections are kept as totals and applied once to the records as given.
+"""
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable, Mapping, Sequence
+from typing import Any
+
+import numpy as np
+import scipy.stats
+
+from sid.effects import default_detectors
+from sid.effects.base import RECONSTRUCTION, Candidate, Detector, FitContext, dispersion
+from sid.effects.sensors import corrected, describe_value
+from sid.errors import ConfigError, EstimationError
+from sid.estimation.base import EstimationResult
+from sid.estimation.output_error import OutputError
+from sid.estimation.record_model import RecordModel
+from sid.model import ModelSpec
+from sid.record import FlightRecord
+from sid.residuals import ResidualAnalysis, analyse
+from sid.structure import determine_structure
+from sid.terms import SensorEffect, parse_effect
+
+QUICK_FRACTION = 0.25
+"""Candidates predicted to gain less than this fraction of the significance threshold get no quick
+fit: the prediction is the first Gauss-Newton step's gain, and a fourfold nonlinear surprise is rare."""
+
+
+@dataclasses.dataclass(frozen=True)
+class Added:
+    """An effect added to the model.
+
+    Attributes
+    ----------
+    effect : its name (``"Cl: alpha^2*beta"``, ``"delay(de)"``).
+    evidence : what pointed at it.
+    gain : ``1 - nrmse_after / nrmse_before`` of ``fit.nrmse`` across its addition (and refinements).
+    value : the term's estimate in the final fit, or the total correction (SI; scale a fraction; delay s).
+    statistic : the likelihood-ratio (or reconstruction Wald) statistic it was added on.
+    likelihood : which likelihood that statistic is of.
+    """
+
+    effect: str
+    evidence: str
+    gain: float
+    value: float
+    statistic: float
+    likelihood: str
+
+    def to_json(self) -> dict[str, Any]:
+        return {"effect": self.effect, "evidence": self.evidence, "gain": self.gain, "value": self.value,
+                "statistic": self.statistic, "likelihood": self.likelihood}
+
+
+@dataclasses.dataclass(frozen=True)
+class Trial:
+    """One candidate's fate in a round: its predicted gain, the statistic it was judged on, the verdict,
+    and for an output-error candidate the factor its likelihood ratio was divided by for coloured
+    residuals (:func:`~sid.effects.base.dispersion`, at least 1)."""
+
+    effect: str
+    detector: str
+    predicted: float
+    statistic: float | None
+    verdict: str
+    dispersion: float | None = None
+
+    def to_json(self) -> dict[str, Any]:
+        return dataclasses.asdict(self)
+
+
+@dataclasses.dataclass(frozen=True)
+class Round:
+    """One round of tracing: how many candidates were examined, the threshold, what was tried."""
+
+    examined: int
+    threshold: float
+    trials: tuple[Trial, ...]
+    chosen: str | None
+
+    def to_json(self) -> dict[str, Any]:
+        return {"examined": self.examined, "threshold": self.threshold, "chosen": self.chosen,
+                "trials": [t.to_json() for t in self.trials]}
+
+
+@dataclasses.dataclass(frozen=True)
+class Diagnosis:
+    """The declared model's fit, the effects traced and added, and the fit with them.
+
+    Attributes
+    ----------
+    before, after : the fits without and with the added effects.
+    added : in the order found.
+    analysis_before, analysis_after : their residual analyses.
+    corrections : sensor error -> total correction applied to the records.
+    rounds : the trace, one :class:`Round` per round.
+    confidence : of the tests.
+    message : the verdict in one sentence.
+    """
+
+    before: EstimationResult
+    after: EstimationResult
+    added: tuple[Added, ...]
+    analysis_before: ResidualAnalysis
+    analysis_after: ResidualAnalysis
+    corrections: Mapping[str, float]
+    rounds: tuple[Round, ...]
+    confidence: float
+    message: str
+
+    @property
+    def improvement(self) -> float:
+        """``1 - after.fit.nrmse / before.fit.nrmse``."""
+        return 1.0 - self.after.nrmse / self.before.nrmse
+
+    def summary(self) -> str:
+        lines = [f"diagnosis of model '{self.before.spec.name}' at {100.0 * self.confidence:g} % confidence",
+                 f"before: fit nrmse {self.before.nrmse:.4f}; {self.analysis_before.verdict()}"]
+        for k, a in enumerate(self.added, start=1):
+            lines.append(f"  {k}. {a.effect}: gain {100.0 * a.gain:.1f} %, statistic {a.statistic:.1f} ({a.likelihood})")
+            lines.append(f"     {a.evidence}")
+        lines.append(f"after: fit nrmse {self.after.nrmse:.4f} (improvement {100.0 * self.improvement:.1f} %); "
+                     f"{self.analysis_after.verdict()}")
+        lines.append(self.message)
+        return "\n".join(lines)
+
+    def to_json(self) -> dict[str, Any]:
+        """The contract's ``diagnose`` output, with the residual analyses and the trace."""
+        return {
+            "before": self.before.to_json(),
+            "after": self.after.to_json(),
+            "added": [a.to_json() for a in self.added],
+            "improvement": self.improvement,
+            "message": self.message,
+            "confidence": self.confidence,
+            "corrections": dict(self.corrections),
+            "residuals": {"before": self.analysis_before.to_json(), "after": self.analysis_after.to_json()},
+            "trace": [r.to_json() for r in self.rounds],
+        }
+
+
+def diagnose(
+    records: FlightRecord | Sequence[FlightRecord],
+    spec: ModelSpec,
+    *,
+    confidence: float = 0.99,
+    start: Mapping[str, float] | np.ndarray | None = None,
+    holdout: FlightRecord | Sequence[FlightRecord] = (),
+    detectors: Sequence[Detector] | None = None,
+    max_effects: int = 3,
+    quick: int = 3,
+    quick_iterations: int = 2,
+    max_iter: int = 40,
+    log: Callable[[str], None] | None = None,
+) -> Diagnosis:
+    """Fit ``spec``, trace its residuals to missing effects, add them, fit again (module docstring).
+
+    Parameters
+    ----------
+    records : the records to fit.
+    spec : the declared model.
+    confidence : of the significance tests (and of structure determination when ``start`` is None).
+    start : start values of the first fit (by name, or in ``spec.parameter_names`` order); None runs
+        structure determination on the first record for them and for the candidates' selection.
+    holdout : records kept out of the fit that judge each addition (else PSE does).
+    detectors : default :func:`sid.effects.default_detectors`.
+    max_effects : most effects added.
+    quick : output-error candidates quick-fitted per round.
+    quick_iterations : Gauss-Newton iterations of a quick fit.
+    max_iter : of the full fits.
+    log : called with a line per step.
+    """
+    if not 0.0 < confidence < 1.0:
+        raise ConfigError(f"confidence must be between 0 and 1 (e.g. 0.99), got {confidence}")
+    originals = [records] if isinstance(records, FlightRecord) else list(records)
+    held = [holdout] if isinstance(holdout, FlightRecord) else list(holdout)
+    say = log or (lambda line: None)
+    detectors = default_detectors() if detectors is None else list(detectors)
+    if start is None:
+        structure = determine_structure(originals[0], spec, confidence=confidence)
+        spec, start = structure.spec, structure.start
+    before = OutputError(spec, max_iter=max_iter).fit(originals, start).result_
+    analysis_before = analysis = analyse(before, originals, confidence=confidence)
+    say(f"declared model: fit nrmse {before.nrmse:.4f}; {analysis.verdict()}")
+    n = sum(r.n for r in originals)
+    current, current_spec, current_records = before, spec, originals
+    corrections: dict[SensorEffect, float] = {}
+    added: list[Added] = []
+    rounds: list[Round] = []
+    for _ in range(2 * max_effects):
+        if len({a.effect for a in added}) >= max_effects:
+            break
+        context = FitContext(current_spec, current_records, current, analysis, confidence)
+        step = _round(context, detectors, quick, quick_iterations, confidence, say)
+        chosen = None
+        trials = list(step.trials)
+        for i, (statistic, candidate, detector, quick_fit) in enumerate(step.ranked):
+            if statistic < scipy.stats.chi2.isf((1.0 - confidence) / step.examined, candidate.dof):
+                break
+            new_spec, _, new_start = candidate.augment(current_spec, current_records)
+            totals = _merge(corrections, candidate)
+            new_records = _apply(originals, totals)
+            if quick_fit is not None:
+                new_start = dict(zip(quick_fit.names, quick_fit.values))
+            try:
+                full = OutputError(new_spec, max_iter=max_iter).fit(new_records, new_start).result_
+            except EstimationError as err:
+                trials[step.index[candidate.name]] = dataclasses.replace(trials[step.index[candidate.name]], verdict=f"full fit failed: {err}")
+                continue
+            verdict = _guard(candidate, current, full, held, corrections, totals, before.R, n, confidence)
+            if verdict:
+                trials[step.index[candidate.name]] = dataclasses.replace(trials[step.index[candidate.name]], verdict=verdict)
+                continue
+            chosen = (candidate, statistic, new_spec, new_records, full, totals)
+            break
+        rounds.append(Round(step.examined, step.threshold, tuple(trials), chosen[0].name if chosen else None))
+        if chosen is None:
+            break
+        candidate, statistic, current_spec, current_records, full, corrections = chosen
+        gain = 1.0 - full.nrmse / current.nrmse
+        previous = next((a for a in added if a.effect == candidate.name), None)
+        if previous is None:
+            added.append(Added(candidate.name, candidate.evidence, gain, candidate.estimate, statistic, candidate.likelihood))
+        else:
+            added[added.index(previous)] = dataclasses.replace(previous, gain=1.0 - (1.0 - previous.gain) * (1.0 - gain))
+        verb = "refined" if previous else "added"
+        trials[step.index[candidate.name]] = dataclasses.replace(trials[step.index[candidate.name]], verdict=verb)
+        rounds[-1] = dataclasses.replace(rounds[-1], trials=tuple(trials))
+        say(f"{verb} {candidate.name} (statistic {statistic:.1f} > {step.threshold:.1f}): fit nrmse {current.nrmse:.4f} -> {full.nrmse:.4f}")
+        current = full
+        analysis = analyse(current, current_records, confidence=confidence)
+    totals = {effect.name: value for effect, value in corrections.items()}
+    added = [dataclasses.replace(a, value=totals[a.effect] if a.effect in totals else current.value(a.effect)) for a in added]
+    message = _message(added, analysis, rounds)
+    say(message)
+    return Diagnosis(before, current, tuple(added), analysis_before, analysis, totals, tuple(rounds), confidence, message)
+
+
+@dataclasses.dataclass(frozen=True)
+class _Step:
+    examined: int
+    threshold: float
+    ranked: list[tuple[float, Candidate, str, EstimationResult | None]]
+    trials: list[Trial]
+    index: dict[str, int]
+
+
+def _round(context: FitContext, detectors: Sequence[Detector], quick: int, quick_iterations: int, confidence: float,
+           say: Callable[[str], None]) -> _Step:
+    """Collect the candidates, quick-fit the most promising, rank them by the statistic they are judged on."""
+    examined = max(1, sum(d.pool_size(context) for d in detectors))
+    threshold = float(scipy.stats.chi2.isf((1.0 - confidence) / examined, 1))
+    found = sorted(((d.name, c) for d in detectors for c in d.candidates(context)), key=lambda dc: -dc[1].statistic)
+    best: dict[str, tuple[str, Candidate]] = {}
+    for detector, candidate in found:
+        best.setdefault(candidate.name, (detector, candidate))
+    ranked, trials = [], []
+    n, R0 = context.n_samples, context.result.R
+    fitted = 0
+    for detector, candidate in best.values():
+        if candidate.likelihood == RECONSTRUCTION:
+            ranked.append((candidate.statistic, candidate, detector, None))
+            trials.append(Trial(candidate.name, detector, candidate.statistic, candidate.statistic, "not significant"))
+            continue
+        if fitted >= quick or candidate.statistic < QUICK_FRACTION * threshold:
+            trials.append(Trial(candidate.name, detector, candidate.statistic, None, "not tried: predicted gain too small"))
+            continue
+        fitted += 1
+        spec, records, start = candidate.augment(context.spec, context.records)
+        try:
+            fit = OutputError(spec, max_iter=quick_iterations, check_identifiable=False).fit(records, start).result_
+        except EstimationError as err:
+            trials.append(Trial(candidate.name, detector, candidate.statistic, None, f"quick fit failed: {err}"))
+            continue
+        lr = n * float(np.sum(np.log(R0)) - np.sum(np.log(fit.R))) - candidate.data_term(context.spec, n)
+        inflation = max(candidate.inflation, dispersion(candidate.direction, fit.residuals, fit.R)) if candidate.direction is not None else 1.0
+        ranked.append((lr / inflation, candidate, detector, fit))
+        trials.append(Trial(candidate.name, detector, candidate.statistic, lr / inflation, "not significant", inflation))
+        say(f"  quick fit of {candidate.name}: LR {lr:.1f} / {inflation:.2f} for coloured residuals "
+            f"(predicted {candidate.statistic:.1f}, threshold {threshold:.1f})")
+    ranked.sort(key=lambda r: -r[0])
+    return _Step(examined, threshold, ranked, trials, {t.effect: i for i, t in enumerate(trials)})
+
+
+def _merge(corrections: Mapping[SensorEffect, float], candidate: Candidate) -> dict[SensorEffect, float]:
+    """The total corrections once ``candidate`` is in (its estimate is relative to those already made)."""
+    totals = dict(corrections)
+    effect = candidate.effect
+    if isinstance(effect, SensorEffect):
+        old = totals.get(effect, 0.0)
+        totals[effect] = (1.0 + old) * (1.0 + candidate.estimate) - 1.0 if effect.kind == "scale" else old + candidate.estimate
+    return totals
+
+
+def _apply(records: Sequence[FlightRecord], corrections: Mapping[SensorEffect, float]) -> list[FlightRecord]:
+    fixed = []
+    for record in records:
+        for effect, value in corrections.items():
+            record = corrected(record, effect, value)
+        fixed.append(record)
+    return fixed
+
+
+def _guard(candidate: Candidate, current: EstimationResult, full: EstimationResult, held: Sequence[FlightRecord],
+           corrections: Mapping[SensorEffect, float], totals: Mapping[SensorEffect, float], first_R: np.ndarray,
+           n: int, confidence: float) -> str:
+    """Why the over-fitting guard rejects the addition, or '' when it passes (module docstring)."""
+    if held:
+        n_held = sum(r.n for r in held)
+        lr = n_held * float(np.sum(np.log(_prediction_variance(current, _apply(held, corrections))))
+                            - np.sum(np.log(_prediction_variance(full, _apply(held, totals))))) - candidate.data_term(current.spec, n_held)
+        floor = 0.0 if candidate.likelihood != RECONSTRUCTION else -float(scipy.stats.chi2.isf(1.0 - confidence, candidate.dof))
+        return "" if lr > floor else f"rejected by the held-out data (LR {lr:.1f} there)"
+    if candidate.likelihood == RECONSTRUCTION:
+        return ""
+    pse = lambda fit: float(np.mean(fit.R / first_R)) + len(fit.names) / n  # noqa: E731
+    return "" if pse(full) < pse(current) else f"rejected by PSE ({pse(full):.4f} against {pse(current):.4f})"
+
+
+def _prediction_variance(result: EstimationResult, records: Sequence[FlightRecord]) -> np.ndarray:
+    """Residual variances of ``result``'s model predicting ``records`` (each from its first sample)."""
+    V_ref = float(result.extras["V_ref"])
+    aero = result.values[: result.n_aero]
+    bias = np.array([result.value(f"bias({o})") if f"bias({o})" in result.names else 0.0 for o in result.spec.outputs])
+    residuals = []
+    for record in records:
+        model = RecordModel(record, result.spec, V_ref=V_ref)
+        residuals.append(model.measured - model.fly(aero).outputs[0] - bias)
+    return np.maximum(np.mean(np.concatenate(residuals) ** 2, axis=0), 1e-30)
+
+
+def _message(added: Sequence[Added], analysis: ResidualAnalysis, rounds: Sequence[Round]) -> str:
+    last = rounds[-1] if rounds else None
+    judged = [t for t in last.trials if t.statistic is not None] if last else []
+    best = max(judged, key=lambda t: t.statistic, default=None)
+    remaining = (f"best remaining candidate {best.effect}: {best.statistic:.1f} against {last.threshold:.1f}" if best
+                 else "no candidate came near significance")
+    if not added:
+        if analysis.white:
+            return f"nothing is missing: {analysis.verdict()}; no candidate effect is significant ({remaining})"
+        return (f"no candidate effect is significant ({remaining}), but {analysis.verdict()}: "
+                "the model may lack an effect outside the library")
+    names = []
+    for a in added:
+        effect = parse_effect(a.effect)
+        names.append(f"{a.effect} = {describe_value(effect, a.value)}" if isinstance(effect, SensorEffect) else a.effect)
+    return f"added {', '.join(names)}; now {analysis.verdict()} ({remaining})"

@@ -1,0 +1,147 @@
+"""Missing aerodynamic terms: any term of the grammar up to a given order, and unsteady ``alphadot_hat``.
+
+The pool of each declared coefficient is every product of the base variables up to ``order``
+(``alpha^k beta^m`` cross terms, alpha times a control or a rate, ...) that the model does not hold.
+By default it keeps the symmetric aircraft's parity: the lateral coefficients ``CY Cl Cn`` are odd in
+the lateral variables ``beta phat rhat da dr``, the longitudinal ones even (a term of the wrong
+parity would make a symmetric aircraft roll in symmetric flight).
+
+Screening is equation-error and costs no simulation: the coefficient residual ``dC`` of
+:mod:`sid.residuals` (what the fit leaves of the record's coefficient along the fitted trajectory)
+is regressed on each candidate ``x_c`` (evaluated along the same trajectory) after both are adjusted
+for the coefficient's terms ``X``, and the partial F-ratio
+
+    F = r^2 (m - p - 1) / (1 - r^2),   r = x_c_perp^T dC_perp / (|x_c_perp| |dC_perp|)
+
+(``m`` samples, ``p`` terms held, ``_perp`` orthogonal to the columns of ``X``) ranks them. The best
+``shortlist`` of each coefficient then get the output-error score test
+(:meth:`sid.effects.base.FitContext.score`) from their sensitivities, flown in one batch.
+"""
+from __future__ import annotations
+
+import dataclasses
+import itertools
+from collections.abc import Mapping, Sequence
+
+import numpy as np
+
+from sid.effects.base import OUTPUT_ERROR, Candidate, Detector, FitContext
+from sid.model import ModelSpec
+from sid.record import FlightRecord
+from sid.terms import AeroEffect, Term, parse_term, regressor_matrix
+
+LATERAL_VARIABLES = ("beta", "phat", "rhat", "da", "dr")
+LATERAL_COEFFICIENTS = ("CY", "Cl", "Cn")
+STEADY_VARIABLES = ("alpha", "beta", "phat", "qhat", "rhat", "de", "da", "dr")
+CONTROLS = ("de", "da", "dr")
+
+COLLINEAR = 1e-10
+"""A candidate whose part orthogonal to the coefficient's terms is below this fraction of its norm
+duplicates them (as in :mod:`sid.regression`)."""
+
+
+def term_pool(variables: Sequence[str], order: int) -> list[Term]:
+    """Every product of ``variables`` of degree 1 to ``order``, in canonical spelling."""
+    return list(dict.fromkeys(parse_term("*".join(combo)) for degree in range(1, order + 1)
+                              for combo in itertools.combinations_with_replacement(variables, degree)))
+
+
+def symmetric(coefficient: str, term: Term) -> bool:
+    """Whether ``term`` has the parity a symmetric aircraft's ``coefficient`` allows (see the module docstring)."""
+    odd = sum(term.power(v) for v in LATERAL_VARIABLES) % 2 == 1
+    return odd == (coefficient in LATERAL_COEFFICIENTS)
+
+
+def partial_f(y: np.ndarray, X: np.ndarray, candidates: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Partial F-ratio and partial correlation of each column of ``candidates`` (``(m, k)``) with ``y``
+    given the columns of ``X`` (``(m, p)``); NaN for a candidate collinear with ``X``."""
+    Q, _ = np.linalg.qr(X)
+    e = y - Q @ (Q.T @ y)
+    C = candidates - Q @ (Q.T @ candidates)
+    cc = np.einsum("ij,ij->j", C, C)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        r = (C.T @ e) / np.sqrt(cc * float(e @ e))
+        F = r**2 * (len(y) - X.shape[1] - 1) / (1.0 - r**2)
+    bad = cc <= COLLINEAR**2 * np.einsum("ij,ij->j", candidates, candidates)
+    F[bad], r[bad] = np.nan, np.nan
+    return F, r
+
+
+@dataclasses.dataclass(frozen=True)
+class TermCandidate(Candidate):
+    """A missing aerodynamic term; ``start`` is the estimate it was found at (by name)."""
+
+    start: Mapping[str, float] = dataclasses.field(default_factory=dict)
+
+    def augment(self, spec: ModelSpec, records: Sequence[FlightRecord]) -> tuple[ModelSpec, list[FlightRecord], dict[str, float]]:
+        # From the current estimate with the term at zero, the first Gauss-Newton step is the joint
+        # step the score test predicted, under the line search's guard; moving the term alone to its
+        # estimate would leave behind the other parameters that must move with it.
+        return spec.with_effect(self.effect), list(records), {**self.start, self.effect.name: 0.0}
+
+
+class AeroTerms(Detector):
+    """Missing terms of the declared coefficients.
+
+    Parameters
+    ----------
+    order : highest degree of a candidate term.
+    variables : base variables the terms are built of.
+    shortlist : candidates per coefficient that get the score test.
+    symmetric : keep a symmetric aircraft's parity (see :func:`symmetric`).
+    """
+
+    name = "aero terms"
+
+    def __init__(self, order: int = 3, variables: Sequence[str] = STEADY_VARIABLES, shortlist: int = 2, symmetric: bool = True) -> None:
+        self.order, self.variables, self.shortlist, self.symmetric = order, tuple(variables), shortlist, symmetric
+
+    def _pool(self, context: FitContext) -> dict[str, list[Term]]:
+        # A term of a control the records lack cannot be flown.
+        usable = [v for v in self.variables if v not in CONTROLS or all(v in r for r in context.records)]
+        terms = term_pool(usable, self.order)
+        return {coef: [t for t in terms if t not in context.spec.coefficients[coef].terms
+                       and (not self.symmetric or symmetric(coef, t))]
+                for coef in context.analysis.coefficients}
+
+    def pool_size(self, context: FitContext) -> int:
+        return sum(len(terms) for terms in self._pool(context).values())
+
+    def candidates(self, context: FitContext) -> list[Candidate]:
+        trajectories = context.analysis.trajectories
+        chosen: list[tuple[AeroEffect, float, float, float]] = []
+        for coef, pool in self._pool(context).items():
+            if not pool:
+                continue
+            y = np.concatenate(context.analysis.coefficients[coef].residual)
+            X = np.concatenate([regressor_matrix(context.spec.coefficients[coef].terms, t.variables) for t in trajectories])
+            Xc = np.concatenate([regressor_matrix(pool, t.variables) for t in trajectories])
+            F, r = partial_f(y, X, Xc)
+            order = [j for j in np.argsort(-np.nan_to_num(F, nan=-1.0)) if np.isfinite(F[j])][: self.shortlist]
+            chosen += [(AeroEffect(coef, pool[j]), float(F[j]), float(r[j]), float(np.sqrt(np.mean(Xc[:, j] ** 2)))) for j in order]
+        if not chosen:
+            return []
+        # A step of 1e-4 in the coefficient's own units keeps the flight linear in it.
+        sensitivities = context.term_sensitivities([c[0] for c in chosen], [1e-4 / size for *_, size in chosen])
+        out = []
+        for (effect, F, r, _), dv in zip(chosen, sensitivities):
+            score = context.score(dv)
+            if score.statistic <= 0.0:
+                continue
+            out.append(TermCandidate(
+                effect=effect, score=F, statistic=score.statistic, estimate=score.estimate,
+                evidence=(f"residual of {score.output} correlates {score.correlation:+.2f} with the response to "
+                          f"{effect.term.name}; the {effect.coefficient} residual correlates {r:+.2f} with it "
+                          f"(partial F {F:.1f}); {effect.name} estimated {score.estimate:.4g}"),
+                likelihood=OUTPUT_ERROR, inflation=score.inflation, direction=score.direction,
+                start=context.start()))
+        return sorted(out, key=lambda c: -c.statistic)
+
+
+class UnsteadyTerms(AeroTerms):
+    """Unsteady aerodynamics: an ``alphadot_hat`` term in the longitudinal coefficients."""
+
+    name = "unsteady"
+
+    def __init__(self, shortlist: int = 1) -> None:
+        super().__init__(order=1, variables=("alphadot_hat",), shortlist=shortlist)

@@ -1,0 +1,222 @@
+"""Diagnosis: each kind of missing effect is traced to its name and added; clean records get nothing.
+
+Every record is flown on the known polynomial truth (:mod:`tests.known_truth`) with one effect the
+declared model lacks. Maneuvers and conditions are chosen so the effect is observable:
+
+- ``Cl: alpha^2*beta``: 10 deg trim, an elevator 3-2-1-1 *during* a long rudder doublet, so alpha
+  sweeps 3..18 deg while beta is large (with alpha nearly constant the term is ``alpha0^2 beta`` and
+  hides in ``Cl: beta`` and ``Cl: alpha*beta``);
+- ``CY: beta^3``: an 8-deg rudder doublet, sideslip to about 9 deg;
+- ``Cm: alpha*de``: an elevator 3-2-1-1 that moves alpha and de together (the part ``alpha0 de``
+  hides in ``Cm: de``);
+- ``Cm: alphadot_hat``: a roll held to 50 deg of bank with elevator pulses. In wings-level pitching
+  ``alphadot_hat`` is a linear combination of ``qhat``, alpha and de (the short-period equations),
+  so it is absorbed whole; banking, sideslip and roll rate make ``alphadot`` differ from ``q``;
+- sensor errors on the standard maneuvers.
+
+The lateral and longitudinal models estimate their initial states: a noisy first sample as the
+initial state leaves a decaying transient of the noise's size, coloured, in every residual.
+Fits start from the truth values, to keep the run short; the CLI test runs structure determination.
+"""
+import json
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+import planner.cli.diagnose  # noqa: F401  (registers the command)
+from planner.cli.app import app
+from sid.diagnosis import diagnose
+from sid.effects.aero_terms import partial_f, symmetric, term_pool
+from sid.effects.compatibility import reconstruct
+from sid.effects.base import noise_level
+from sid.effects.sensors import advance, corrected
+from sid.sensors import SensorModel
+from sid.terms import SensorEffect, parse_term
+from tests.known_truth import LATERAL_MODEL as LATERAL
+from tests.known_truth import LONGITUDINAL_MODEL as LONGITUDINAL
+from tests.known_truth import (DT, VALUES, banked_pitch_inputs, lateral_inputs, longitudinal_inputs, model_spec)
+from tests.known_truth import fly_inputs as record
+
+
+
+def run(model_text, rec, **kwargs):
+    model = model_spec(model_text)
+    return diagnose(rec, model, start=np.array([VALUES.get(n, 0.0) for n in model.parameter_names]), **kwargs)
+
+
+def assert_found(result, name):
+    assert result.added, result.summary()
+    assert result.added[0].effect == name, result.summary()
+    assert result.after.nrmse < result.before.nrmse
+    assert result.added[0].gain > 0.0
+    assert result.improvement == pytest.approx(1.0 - result.after.nrmse / result.before.nrmse)
+
+
+# -- the library's pieces ------------------------------------------------------------------------
+
+
+def test_term_pool_keeps_a_symmetric_aircraft_parity():
+    pool = term_pool(("alpha", "beta", "de"), 3)
+    assert len(pool) == 3 + 6 + 10
+    assert parse_term("alpha^2*beta") in pool and parse_term("beta*alpha*alpha") in pool
+    assert symmetric("Cl", parse_term("alpha^2*beta")) and not symmetric("Cl", parse_term("alpha^2"))
+    assert symmetric("Cm", parse_term("alpha*de")) and not symmetric("Cm", parse_term("beta*de"))
+    assert symmetric("CD", parse_term("beta^2"))
+
+
+def test_partial_f_is_the_f_of_entering_the_term():
+    rng = np.random.default_rng(3)
+    m = 400
+    X = np.column_stack([np.ones(m), rng.standard_normal(m)])
+    x = rng.standard_normal(m)
+    y = X @ [1.0, 2.0] + 0.3 * x + 0.5 * rng.standard_normal(m)
+    F, r = partial_f(y, X, np.column_stack([x, 2.0 * X[:, 1]]))
+    full = np.column_stack([X, x])
+    theta, sse = np.linalg.lstsq(full, y, rcond=None)[:2]
+    s2 = sse[0] / (m - 3)
+    t2 = theta[2] ** 2 / (s2 * np.linalg.inv(full.T @ full)[2, 2])
+    assert F[0] == pytest.approx(t2, rel=1e-9) and r[0] > 0
+    assert np.isnan(F[1])  # a multiple of a term already in
+
+
+def test_band_limited_shift_keeps_noise_variance_and_shifts_signals():
+    rng = np.random.default_rng(0)
+    noise = rng.standard_normal(2000)
+    assert np.var(advance(noise, 0.5)) == pytest.approx(np.var(noise), rel=0.01)
+    t = np.arange(300) * DT
+    shifted = advance(np.sin(2.0 * np.pi * 0.5 * t), 0.3)
+    np.testing.assert_allclose(shifted[20:-20], np.sin(2.0 * np.pi * 0.5 * (t[20:-20] + 0.3 * DT)), atol=1e-4)
+    assert noise_level(np.sin(t) + 0.01 * rng.standard_normal(len(t))) == pytest.approx(0.01, rel=0.2)
+
+
+def test_a_delayed_control_is_re_read_later():
+    rec = record(longitudinal_inputs(), 8.0, sensors=SensorModel(delay={"de": 0.08}))
+    fixed = corrected(rec, SensorEffect("delay", "de"), 0.08)
+    clean = record(longitudinal_inputs(), 8.0)
+    np.testing.assert_allclose(fixed["de"][:-2], clean["de"][:-2], atol=1e-12)
+
+
+def test_reconstruction_finds_a_vane_bias_the_altitude_contradicts():
+    rec = record(longitudinal_inputs(), 8.0, sensors=SensorModel(bias={"alpha": np.radians(1.0)}))
+    base = reconstruct(rec)
+    fit = reconstruct(rec, [SensorEffect("bias", "alpha")])
+    value, std = fit.error(SensorEffect("bias", "alpha"))
+    assert base.rms["h"] > 4.0 and fit.rms["h"] < 1.5  # 1 m altitude noise
+    assert abs(value - np.radians(1.0)) < 4.0 * std and std < np.radians(0.05)
+
+
+# -- each kind of missing effect -------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def beta_cubed():
+    rec = record(lateral_inputs(dr=8.0), 6.0, extra={"CY: beta^3": -8.0})
+    return run(LATERAL, rec)
+
+
+def test_missing_cubic_side_force(beta_cubed):
+    assert_found(beta_cubed, "CY: beta^3")
+    assert beta_cubed.added[0].value == pytest.approx(-8.0, rel=0.1)
+    assert "ay" in beta_cubed.added[0].evidence
+
+
+@pytest.mark.slow
+def test_missing_dihedral_growing_with_alpha_squared():
+    rec = record(lateral_inputs(de=3.0), 10.0, extra={"Cl: alpha^2*beta": -2.0})
+    result = run(LATERAL, rec)
+    assert_found(result, "Cl: alpha^2*beta")
+    assert result.added[0].value == pytest.approx(-2.0, rel=0.1)
+
+
+def test_alpha_dependent_elevator_power():
+    rec = record(longitudinal_inputs(), 8.0, extra={"Cm: alpha*de": -2.0})
+    result = run(LONGITUDINAL, rec)
+    assert_found(result, "Cm: alpha*de")
+    assert result.added[0].value == pytest.approx(-2.0, rel=0.1)
+
+
+@pytest.mark.slow
+def test_missing_alphadot_term():
+    rec = record(banked_pitch_inputs(), 8.0, extra={"Cm: alphadot_hat": -5.0})
+    result = run(LONGITUDINAL, rec)
+    assert_found(result, "Cm: alphadot_hat")
+    assert result.added[0].value == pytest.approx(-5.0, rel=0.15)
+
+
+@pytest.mark.slow
+def test_control_delay_checked_on_a_second_maneuver():
+    late = SensorModel(delay={"da": 0.12})
+    rec = record(lateral_inputs(), 6.0, sensors=late, seed=1)
+    second = record(lateral_inputs(dr=-5.0, da=-6.0), 6.0, sensors=late, seed=2)
+    result = run(LATERAL, rec, holdout=second)
+    assert_found(result, "delay(da)")
+    assert result.added[0].value == pytest.approx(0.12, abs=0.01)  # a quarter of a 40-ms sample
+    assert result.corrections == {"delay(da)": result.added[0].value}
+
+
+def test_vane_bias_is_found_by_compatibility():
+    bias = np.radians(1.0)
+    rec = record(longitudinal_inputs(), 8.0, sensors=SensorModel(bias={"alpha": bias}))
+    result = run(LONGITUDINAL, rec)
+    assert_found(result, "bias(alpha)")
+    assert result.added[0].likelihood == "flight-path reconstruction"
+    assert result.added[0].value == pytest.approx(bias, abs=np.radians(0.1))
+    # The output-error fit had absorbed the bias in the constants; corrected, they return to the truth.
+    assert abs(result.after.value("CZ: 1") - VALUES["CZ: 1"]) < 0.3 * abs(result.before.value("CZ: 1") - VALUES["CZ: 1"])
+
+
+def test_rate_gyro_scale_error():
+    rec = record(lateral_inputs(), 6.0, sensors=SensorModel(scale={"p": 0.03}))
+    result = run(LATERAL, rec)
+    assert_found(result, "scale(p)")
+    assert result.added[0].value == pytest.approx(0.03, abs=0.003)
+
+
+@pytest.mark.parametrize("model, inputs, alpha_deg, seed", [
+    (LATERAL, lateral_inputs(), 6.0, 21), (LATERAL, lateral_inputs(de=3.0), 10.0, 22),
+    (LONGITUDINAL, longitudinal_inputs(), 8.0, 23), (LONGITUDINAL, banked_pitch_inputs(), 8.0, 24),
+])
+def test_clean_records_get_nothing(model, inputs, alpha_deg, seed):
+    result = run(model, record(inputs, alpha_deg, seed=seed))
+    assert result.added == (), result.summary()
+    assert result.after is result.before
+    assert "consistent with noise" in result.message
+
+
+def test_json_is_the_contract_shape(beta_cubed):
+    out = json.loads(json.dumps(beta_cubed.to_json(), allow_nan=False))
+    assert set(out) >= {"before", "after", "added", "improvement"}
+    for fit in ("before", "after"):
+        assert set(out[fit]) >= {"converged", "coefficients", "fit"}
+        assert set(out[fit]["fit"]["outputs"]) == {"beta", "p", "r", "phi", "ay"}
+    assert "beta^3" in out["after"]["coefficients"]["CY"] and "beta^3" not in out["before"]["coefficients"]["CY"]
+    (entry,) = out["added"]
+    assert entry["effect"] == "CY: beta^3" and entry["evidence"] and entry["gain"] > 0
+    assert out["improvement"] == pytest.approx(1.0 - out["after"]["fit"]["nrmse"] / out["before"]["fit"]["nrmse"])
+
+
+def test_cli_writes_the_diagnosis(tmp_path):
+    rec = record(longitudinal_inputs(), 8.0, extra={"Cm: alpha*de": -2.0})
+    rec.write(tmp_path / "run.csv")
+    (tmp_path / "model.toml").write_text(LONGITUDINAL)
+    out = tmp_path / "out.json"
+    result = CliRunner().invoke(app, ["diagnose", str(tmp_path / "run.csv"), "--model", str(tmp_path / "model.toml"),
+                                      "--json", str(out), "--confidence", "0.99", "--report", str(tmp_path / "report")])
+    assert result.exit_code == 0, result.output
+    data = json.loads(out.read_text())
+    assert data["added"][0]["effect"] == "Cm: alpha*de"
+    assert 0.0 < data["improvement"] < 1.0
+    report = json.loads((tmp_path / "report" / "report.json").read_text())
+    sections = [s["id"] for s in report["sections"]]
+    assert sections[:2] == ["diagnosis", "structure"] and "estimates" in sections
+    assert "Cm: alpha*de" in json.dumps(report["sections"][0])
+    assert (tmp_path / "report" / "report.html").stat().st_size > 0
+
+
+def test_cli_refuses_bad_input_without_writing(tmp_path):
+    out = tmp_path / "out.json"
+    result = CliRunner().invoke(app, ["diagnose", str(tmp_path / "none.csv"), "--model", str(tmp_path / "m.toml"), "--json", str(out)])
+    assert result.exit_code == 1
+    assert "no such flight record" in " ".join(result.output.split()) and "Traceback" not in result.output
+    assert not out.exists()
