@@ -71,6 +71,8 @@ a doublet's pulse width, a 3-2-1-1's unit step, and for a pulse half a period.""
 _SOLVERS = ("CLARABEL", "SCS")
 _BINDING = 1e-3  # relative slack below which a constraint counts as binding
 _NEGLIGIBLE = 1e-3  # power (of the channel's largest) below which a harmonic is left out
+PEAK_FACTOR_ROUNDS = 3  # designs with the peak factor the phases reach; the second mostly settles it
+_PEAK_FACTOR_SLACK = 0.02  # a peak factor this much above the one assumed is accepted
 _UNEXCITED = 1e-12  # relative information (of the best excited parameter's) that is round-off
 _SUPPORT = 1e-3  # share of the duration below which the rounding ignores a candidate
 
@@ -370,10 +372,8 @@ class MultisineDesign:
         amplitude limit, that channel is scaled down to the limit (losing power as the square of the
         ratio); the design's ``information`` does not include that loss.
         """
-        rng = np.random.default_rng(seed)
         channels = {}
-        for channel, k in self.harmonics.items():
-            (signal,) = design_multisines(self.period, k, self.amplitudes[channel], seed=rng)
+        for channel, (signal, _) in _phased(self.period, self.harmonics, self.amplitudes, seed).items():
             peak = _peak(signal)
             limit = self.amplitude_limits[channel]
             if peak > limit:
@@ -398,16 +398,20 @@ def design_multisine(
     ----------
     criterion : one of :data:`CRITERIA`; ``targets`` names the parameters of ``A`` and ``worst``
         (default all of the design's).
-    rpf : design relative peak factor of the inputs: the power budget of channel ``c`` is
-        ``(A_c / rpf)^2 / 2`` rad^2.
+    rpf : design peak factor of the inputs, ``max |u| / (sqrt(2) rms)``: the power budget of channel
+        ``c`` is ``(A_c / rpf)^2 / 2`` rad^2. Where the phases reach only a larger one on the
+        harmonics the solution keeps, the design is solved again with that (up to
+        :data:`PEAK_FACTOR_ROUNDS` times), so that the maneuver keeps the predicted information.
     response_rpf : peak factor assumed of the responses: the excursion limit ``L`` of an output
         bounds its response power by ``(L / response_rpf)^2 / 2``.
     assignment : how harmonics go to channels, each to one. ``interleave``: harmonic ``k`` to
         channel ``k mod n_channels`` (:func:`maneuvers.interleave`), fixed before solving.
         ``solver``: solve with every channel on every harmonic, give each harmonic to the channel
         that used the larger share of its budget there (the other channel moving to the nearest
-        free harmonic, :func:`_assign`), and solve again on that assignment. On the table aircraft
-        the two land within about 2 in ``log det`` of each other, either side.
+        free harmonic, :func:`_assign`), and solve again on that assignment. On the table aircraft's
+        lateral case (20 s, 7 harmonics in the band) interleaving reaches ``log det`` 242.0 and
+        the solver's assignment 237.0: its channels keep fewer, less even sines, whose peak factors
+        (1.49 and 1.32) cost power.
 
     Harmonics at or above the Nyquist frequency ``1/(2 dt)`` are left out; so are harmonics whose
     optimal power is below 1e-3 of the channel's largest (the bounds barely notice).
@@ -424,9 +428,9 @@ def design_multisine(
     n_ch = len(problem.channels)
     info = _harmonic_information(problem, k / T)  # (n_k, n_ch, q, q) per unit power
     gain = np.abs(problem.linear.response(k / T)[:, problem.excursion_index()]) ** 2  # (n_k, n_exc, n_ch)
-    budget = np.array([(problem.amplitude[c] / rpf) ** 2 / 2.0 for c in problem.channels])
+    limit = np.array([problem.amplitude[c] for c in problem.channels])
 
-    def solve(allowed: np.ndarray) -> tuple[np.ndarray, _Allocation]:
+    def solve(allowed: np.ndarray, budget: np.ndarray) -> tuple[np.ndarray, _Allocation]:
         pairs = np.argwhere(allowed)  # (n, 2): harmonic index, channel index
         power = budget[pairs[:, 1]]
         limits = {f"amplitude {c}": (pairs[:, 1] == j).astype(float) for j, c in enumerate(problem.channels)}
@@ -442,26 +446,48 @@ def design_multisine(
             raise ConfigError(f"channels {', '.join(problem.channels)}: {err}") from None
         allowed = np.stack([np.isin(k, s) for s in sets], axis=1)
     else:
-        pairs, relaxed = solve(np.ones((len(k), n_ch), dtype=bool))
+        pairs, relaxed = solve(np.ones((len(k), n_ch), dtype=bool), (limit / rpf) ** 2 / 2.0)
         share = np.zeros((len(k), n_ch))
         share[pairs[:, 0], pairs[:, 1]] = relaxed.weights
         allowed = _assign(share)
-    pairs, allocation = solve(allowed)
-    power = allocation.weights * budget[pairs[:, 1]]
-    harmonics, amplitudes = {}, {}
-    for j, channel in enumerate(problem.channels):
-        mine = pairs[:, 1] == j
-        if not np.any(power[mine] > 0.0):
-            continue
-        keep = mine & (power >= _NEGLIGIBLE * power[mine].max())
-        harmonics[channel] = tuple(int(i) for i in k[pairs[keep, 0]])
-        amplitudes[channel] = tuple(float(a) for a in np.sqrt(2.0 * power[keep]))
+    # The budget assumes a peak factor that the phases may not reach on the harmonics the solver
+    # keeps (an optimum is often sparse, and two or three sines cannot reach 1.1); the maneuver would
+    # then be scaled down and lose the power. So the peak factor the phases reach is fed back.
+    peak_factor = np.full(n_ch, float(rpf))
+    for _ in range(PEAK_FACTOR_ROUNDS):
+        pairs, allocation = solve(allowed, (limit / peak_factor) ** 2 / 2.0)
+        power = allocation.weights * ((limit / peak_factor) ** 2 / 2.0)[pairs[:, 1]]
+        harmonics, amplitudes = {}, {}
+        for j, channel in enumerate(problem.channels):
+            mine = pairs[:, 1] == j
+            if not np.any(power[mine] > 0.0):
+                continue
+            keep = mine & (power >= _NEGLIGIBLE * power[mine].max())
+            harmonics[channel] = tuple(int(i) for i in k[pairs[keep, 0]])
+            amplitudes[channel] = tuple(float(a) for a in np.sqrt(2.0 * power[keep]))
+        reached = np.array([_phased(T, harmonics, amplitudes)[c][1] if c in harmonics else 0.0 for c in problem.channels])
+        if np.all(reached <= peak_factor * (1.0 + _PEAK_FACTOR_SLACK)):
+            break
+        peak_factor = np.maximum(peak_factor, reached)
     M = multisine_information(problem, T, harmonics, amplitudes)
     return MultisineDesign(
         period=T, harmonics=harmonics, amplitudes=amplitudes, parameters=problem.parameters, information=M,
         crb=Information.from_matrix(M, problem.parameters).crb, binding=allocation.binding, criterion=criterion,
         amplitude_limits={c: problem.amplitude[c] for c in harmonics}, program=allocation.program,
     )
+
+
+def _phased(period: float, harmonics: Mapping[str, tuple[int, ...]], amplitudes: Mapping[str, tuple[float, ...]],
+            seed: int = 0) -> dict[str, tuple[Multisine, float]]:
+    """Per channel the multisine with phases for a low peak factor (:func:`maneuvers.design_multisines`,
+    deterministic for ``seed``) and its amplitude peak factor ``max |u| / (sqrt(2) rms)``."""
+    rng = np.random.default_rng(seed)
+    out = {}
+    for channel, k in harmonics.items():
+        (signal,) = design_multisines(period, k, amplitudes[channel], seed=rng)
+        rms = np.sqrt(np.sum(np.square(amplitudes[channel])) / 2.0)
+        out[channel] = (signal, _peak(signal) / (np.sqrt(2.0) * rms))
+    return out
 
 
 def _peak(signal: Multisine) -> float:

@@ -6,7 +6,6 @@ maneuver's 2 deg): the mildest category already biases output-error by many boun
 does not rest on an extreme case.
 """
 import json
-import tomllib
 
 import numpy as np
 import pytest
@@ -15,18 +14,16 @@ from sid.errors import EstimationError
 from sid.estimation.filter_error import FilterError, _neg_log_likelihood, _RecordFilter, _scoring
 from sid.estimation.output_error import OutputError
 from sid.estimation.record_model import RecordModel
-from sid.model import ModelSpec
 from sid.sensors import DEFAULT_NOISE
 from sid.turbulence import Dryden
-from tests.known_truth import VALUES, fly
-from tests.sid.test_output_error import LATERAL
+from tests.known_truth import LATERAL_MODEL, VALUES, fly, model_spec
 
 MAIN = ("Cl: beta", "Cl: phat", "Cl: da", "Cn: beta", "Cn: rhat", "Cn: dr")
 TURBULENCE = Dryden.from_intensity("light")
 
 
 def _spec():
-    return ModelSpec.from_dict(tomllib.loads(LATERAL), source="<test>")
+    return model_spec(LATERAL_MODEL)
 
 
 def _truth(spec):
