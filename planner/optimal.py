@@ -71,8 +71,8 @@ a doublet's pulse width, a 3-2-1-1's unit step, and for a pulse half a period.""
 _SOLVERS = ("CLARABEL", "SCS")
 _BINDING = 1e-3  # relative slack below which a constraint counts as binding
 _NEGLIGIBLE = 1e-3  # power (of the channel's largest) below which a harmonic is left out
-PEAK_FACTOR_ROUNDS = 3  # designs with the peak factor the phases reach; the second mostly settles it
-_PEAK_FACTOR_SLACK = 0.02  # a peak factor this much above the one assumed is accepted
+PEAK_FACTOR_ROUNDS = 3  # designs with the peak factor the phases reach; the best is kept
+_PEAK_FACTOR_SLACK = 0.02  # a peak factor this close to the one assumed ends the rounds
 _UNEXCITED = 1e-12  # relative information (of the best excited parameter's) that is round-off
 _SUPPORT = 1e-3  # share of the duration below which the rounding ignores a candidate
 
@@ -399,9 +399,11 @@ def design_multisine(
     criterion : one of :data:`CRITERIA`; ``targets`` names the parameters of ``A`` and ``worst``
         (default all of the design's).
     rpf : design peak factor of the inputs, ``max |u| / (sqrt(2) rms)``: the power budget of channel
-        ``c`` is ``(A_c / rpf)^2 / 2`` rad^2. Where the phases reach only a larger one on the
-        harmonics the solution keeps, the design is solved again with that (up to
-        :data:`PEAK_FACTOR_ROUNDS` times), so that the maneuver keeps the predicted information.
+        ``c`` is ``(A_c / rpf)^2 / 2`` rad^2. Where the phases reach another one on the
+        harmonics the solution keeps, the design is solved again with the one reached (up to
+        :data:`PEAK_FACTOR_ROUNDS` rounds); a channel whose phases overshoot its limit is scaled down
+        to it, and the round whose scaled design scores best is returned, its information that of
+        the maneuver :meth:`MultisineDesign.maneuver` gives.
     response_rpf : peak factor assumed of the responses: the excursion limit ``L`` of an output
         bounds its response power by ``(L / response_rpf)^2 / 2``.
     assignment : how harmonics go to channels, each to one. ``interleave``: harmonic ``k`` to
@@ -451,9 +453,12 @@ def design_multisine(
         share[pairs[:, 0], pairs[:, 1]] = relaxed.weights
         allowed = _assign(share)
     # The budget assumes a peak factor that the phases may not reach on the harmonics the solver
-    # keeps (an optimum is often sparse, and two or three sines cannot reach 1.1); the maneuver would
-    # then be scaled down and lose the power. So the peak factor the phases reach is fed back.
+    # keeps (an optimum is often sparse, and two or three sines cannot reach 1.1): such a channel is
+    # scaled down to its limit and loses power. The design is solved again with the peak factors
+    # reached, and of the rounds the one whose maneuver, so scaled, scores best is kept.
+    index = _target_index(problem, targets) if criterion != "D" else []
     peak_factor = np.full(n_ch, float(rpf))
+    best = None
     for _ in range(PEAK_FACTOR_ROUNDS):
         pairs, allocation = solve(allowed, (limit / peak_factor) ** 2 / 2.0)
         power = allocation.weights * ((limit / peak_factor) ** 2 / 2.0)[pairs[:, 1]]
@@ -465,11 +470,19 @@ def design_multisine(
             keep = mine & (power >= _NEGLIGIBLE * power[mine].max())
             harmonics[channel] = tuple(int(i) for i in k[pairs[keep, 0]])
             amplitudes[channel] = tuple(float(a) for a in np.sqrt(2.0 * power[keep]))
-        reached = np.array([_phased(T, harmonics, amplitudes)[c][1] if c in harmonics else 0.0 for c in problem.channels])
-        if np.all(reached <= peak_factor * (1.0 + _PEAK_FACTOR_SLACK)):
+        phased = _phased(T, harmonics, amplitudes)
+        for channel, (signal, _) in phased.items():
+            shrink = min(1.0, problem.amplitude[channel] / _peak(signal))
+            amplitudes[channel] = tuple(a * shrink for a in amplitudes[channel])
+        M = multisine_information(problem, T, harmonics, amplitudes)
+        score = float(_score(problem, M, criterion, index))
+        if best is None or score > best[0]:
+            best = (score, harmonics, amplitudes, M, allocation)
+        reached = np.array([phased[c][1] if c in phased else peak_factor[j] for j, c in enumerate(problem.channels)])
+        if np.all(np.abs(reached / peak_factor - 1.0) <= _PEAK_FACTOR_SLACK):
             break
-        peak_factor = np.maximum(peak_factor, reached)
-    M = multisine_information(problem, T, harmonics, amplitudes)
+        peak_factor = np.maximum(reached, 1.0)
+    _, harmonics, amplitudes, M, allocation = best
     return MultisineDesign(
         period=T, harmonics=harmonics, amplitudes=amplitudes, parameters=problem.parameters, information=M,
         crb=Information.from_matrix(M, problem.parameters).crb, binding=allocation.binding, criterion=criterion,
