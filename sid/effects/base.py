@@ -162,13 +162,10 @@ class FitContext:
     def score(self, dv: Sequence[np.ndarray]) -> Score:
         """Score test of a parameter whose residual sensitivity is ``dv`` (per record, ``(n_k, n_out)``)."""
         v, W, A = self._weighted
-        s = np.concatenate(list(dv))
-        b = np.einsum("kip,ki->p", A, s * W)
-        s_perp = s - np.einsum("kip,p->ki", A, self.result.information.covariance @ b)
-        den = float(np.sum(s_perp * W * s_perp))
-        full = float(np.sum(s * W * s))
-        if not full > 0.0 or den < COLLINEAR * full:
+        s_perp = project_out(np.concatenate(list(dv)), A, W, self.result.information.covariance)
+        if s_perp is None:
             return Score(0.0, 0.0, self.spec.outputs[0], 0.0)
+        den = float(np.sum(s_perp * W * s_perp))
         num = float(np.sum(s_perp * W * v))
         share = np.sum(s_perp * W * v, axis=0)
         j = int(np.argmax(np.abs(share)))
@@ -251,6 +248,15 @@ class FitContext:
                                  forced=stack(lambda m: m.forced), extra=stack(lambda m: m.extra), substeps=first.substeps)
         outputs = np.stack([traj.outputs[o] for o in self.spec.outputs], axis=-1) + trajectory.bias
         return np.stack([m.measured for m in models]) - outputs
+
+
+def project_out(s: np.ndarray, A: np.ndarray, W: np.ndarray, covariance: np.ndarray) -> np.ndarray | None:
+    """``s_perp = s - A M^-1 A^T W s``: the sensitivity ``s`` (``(N, n_out)``) of a new parameter with
+    those of the estimated ones (``A``, ``(N, n_out, P)``, ``M^-1 = covariance``) projected out, in the
+    weights ``W`` (``(n_out,)``); None when it keeps less than :data:`COLLINEAR` of its weighted norm."""
+    s_perp = s - np.einsum("kip,p->ki", A, covariance @ np.einsum("kip,ki->p", A, s * W))
+    full = float(np.sum(s * W * s))
+    return s_perp if full > 0.0 and float(np.sum(s_perp * W * s_perp)) >= COLLINEAR * full else None
 
 
 def dispersion(direction: np.ndarray, residuals: Sequence[np.ndarray], R: np.ndarray) -> float:

@@ -28,12 +28,12 @@ import hashlib
 from collections.abc import Sequence
 
 import numpy as np
-import scipy.linalg
 
 from sid.aircraft import G0
-from sid.effects.base import RECONSTRUCTION, Candidate, Detector, FitContext, noise_level
+from sid.effects.base import RECONSTRUCTION, Candidate, Detector, FitContext, noise_level, project_out
 from sid.effects.sensors import CorrectionCandidate, describe_value, excited
 from sid.errors import RecordError
+from sid.estimation.parameters import levenberg_marquardt_step
 from sid.information import coloured_covariance
 from sid.record import FlightRecord
 from sid.terms import SensorEffect
@@ -199,7 +199,8 @@ def reconstruct(record: FlightRecord, errors: Sequence[SensorEffect] = ()) -> Re
         v, S = model.sensitivities(theta, errors)
         R = np.maximum(np.mean(v**2, axis=0), 1e-30)
         M = np.einsum("kip,kiq->pq", S / R[None, :, None], S)
-        theta = theta + _solve(M, np.einsum("kip,ki->p", S / R[None, :, None], v))
+        # Scaled to a unit diagonal: initial speeds and angles differ by 1e4 in size.
+        theta = theta + levenberg_marquardt_step(M, np.einsum("kip,ki->p", S / R[None, :, None], v), 0.0)
     v, S = model.sensitivities(theta, errors)
     R = np.maximum(np.mean(v**2, axis=0), 1e-30)
     covariance = np.linalg.pinv(np.einsum("kip,kiq->pq", S / R[None, :, None], S))
@@ -227,12 +228,6 @@ def _input_noise_covariance(model: _Model, theta: np.ndarray, errors: Sequence[S
     return moves.T @ moves / INPUT_DRAWS
 
 
-def _solve(M: np.ndarray, g: np.ndarray) -> np.ndarray:
-    """Gauss-Newton step ``M d = g`` scaled to a unit diagonal (initial speeds and angles differ by 1e4)."""
-    d = np.sqrt(np.maximum(np.diag(M), 1e-300))
-    return scipy.linalg.lstsq(M / np.outer(d, d), g / d, cond=1e-12)[0] / d
-
-
 def screen(record: FlightRecord, fit: Reconstruction, errors: Sequence[SensorEffect]) -> np.ndarray:
     """Plain score statistic of each of ``errors`` at the reconstruction ``fit`` (0 where not separable)."""
     model = _Model(record)
@@ -242,16 +237,11 @@ def screen(record: FlightRecord, fit: Reconstruction, errors: Sequence[SensorEff
     rows[1:, len(fit.values):] += np.diag(d)
     y = model.fly(rows, errors)
     W = 1.0 / fit.R
-    S = fit.sensitivities
-    M_inv = fit.covariance
     out = np.zeros(len(errors))
     for i in range(len(errors)):
-        s = (y[i + 1] - y[0]) / d[i]
-        b = np.einsum("kip,ki->p", S, s * W)
-        s_perp = s - np.einsum("kip,p->ki", S, M_inv @ b)
-        den, full = float(np.sum(s_perp * W * s_perp)), float(np.sum(s * W * s))
-        if full > 0.0 and den > 1e-6 * full:
-            out[i] = float(np.sum(s_perp * W * fit.residuals)) ** 2 / den
+        s_perp = project_out((y[i + 1] - y[0]) / d[i], fit.sensitivities, W, fit.covariance)
+        if s_perp is not None:
+            out[i] = float(np.sum(s_perp * W * fit.residuals)) ** 2 / float(np.sum(s_perp * W * s_perp))
     return out
 
 
