@@ -11,13 +11,16 @@ then our fit time against the number of samples (500 to 4000) and of parameters 
 """
 from __future__ import annotations
 
+import sys
 import time
 import tomllib
+from pathlib import Path
 
 import numpy as np
 from scipy.optimize import least_squares
 
-from benchmarks.efficiency import LATERAL, TRUTH_MODEL, VALUES
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # run as a script: the project root, for benchmarks.*
+from benchmarks.efficiency import LATERAL, TRUTH_MODEL, VALUES  # noqa: E402
 from maneuvers import HalfSinePulse, Maneuver, SineDoublet
 from sid.condition import Condition
 from sid.estimation.output_error import OutputError
