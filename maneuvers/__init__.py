@@ -16,6 +16,7 @@ from maneuvers.errors import ManeuverError
 from maneuvers.multisine import (
     band_harmonics,
     design_multisines,
+    dyadic,
     interleave,
     optimise_phases,
     rpf,
@@ -44,6 +45,6 @@ from maneuvers.summary import ChannelSummary, summarise
 __all__ = [
     "CHANNELS", "SIGNAL_KINDS", "ChannelSummary", "Doublet", "HalfSinePulse", "Maneuver", "ManeuverError",
     "ManeuverSamples", "Multisine", "Multistep", "Pulse", "Segment", "Signal", "Sine", "SineDoublet", "Step",
-    "Sweep", "Tabulated", "band_harmonics", "design_multisines", "energy_band", "interleave", "load_maneuver",
+    "Sweep", "Tabulated", "band_harmonics", "design_multisines", "dyadic", "energy_band", "interleave", "load_maneuver",
     "optimise_phases", "rpf", "schroeder_phases", "signal_from_dict", "start_at_zero", "summarise",
 ]

@@ -83,6 +83,23 @@ def interleave(harmonics: ArrayLike, n_channels: int,
     return sets
 
 
+def dyadic(harmonics: ArrayLike, n_channels: int) -> list[int]:
+    """An :func:`interleave` assignment by the power of two in ``k``: channel ``c < n_channels - 1``
+    gets the ``k`` that are ``2^c`` times an odd number, the last channel the multiples of
+    ``2^(n_channels - 1)``.
+
+    Every channel's harmonics are then ``g`` times the odd numbers or ``g`` times all of them, sets
+    whose phases reach a peak factor near 1.0. The residues ``k mod n`` of the default cannot for
+    ``n = 3`` (see :func:`optimise_phases`). The price is uneven shares: of ``1..N``, half the
+    harmonics go to the first channel, a quarter to the second, and so on, and the later channels
+    start higher in frequency. For two channels the two assignments are the same.
+    """
+    k = np.asarray(check.integers("dyadic", "harmonics", np.asarray(harmonics).ravel().tolist(), minimum=1))
+    n_channels = check.integer("dyadic", "n_channels", n_channels)
+    lowest_bit = np.bitwise_and(k, -k)  # 2^(power of two in k)
+    return np.minimum(np.round(np.log2(lowest_bit)).astype(int), n_channels - 1).tolist()
+
+
 def schroeder_phases(amplitudes: ArrayLike) -> NDArray[np.float64]:
     """Schroeder's phases (rad) for cosines of ``amplitudes`` (rad), in the order of their harmonics.
 
@@ -136,7 +153,8 @@ def optimise_phases(harmonics: ArrayLike, amplitudes: ArrayLike, *,
     1 and 2 of three interleaved ones) does not get as low as a contiguous set: its signal is
     ``Re(exp(2 pi j c t/T) y(n t/T))``, whose copies shifted by ``T/n`` are rotations of one
     another. Expect about 1.09 to 1.15 there (hundreds of random starts and a minimax LP polish find
-    no lower optimum) against 0.97 to 1.0 for contiguous or odd harmonics.
+    no lower optimum) against 0.97 to 1.0 for contiguous or odd harmonics, which the
+    :func:`dyadic` assignment gives every channel.
     """
     k, a = _harmonic_set("optimise phases", harmonics, amplitudes)
     starts = check.integer("optimise phases", "starts", starts)

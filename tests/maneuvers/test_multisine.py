@@ -8,6 +8,7 @@ from maneuvers.errors import ManeuverError
 from maneuvers.multisine import (
     band_harmonics,
     design_multisines,
+    dyadic,
     interleave,
     optimise_phases,
     rpf,
@@ -40,6 +41,17 @@ def test_interleave_deals_harmonics_by_residue_or_assignment():
         interleave([1, 3, 4], 3)
     with pytest.raises(ManeuverError, match="names channel 2, but there are only 2 channels"):
         interleave([1, 2], 2, assignment=[0, 2])
+
+
+def test_dyadic_assignment_reaches_a_low_peak_factor_on_three_channels():
+    assert dyadic(range(1, 13), 3) == [0, 1, 0, 2, 0, 1, 0, 2, 0, 1, 0, 2]
+    assert dyadic(range(1, 9), 2) == [k % 2 == 0 for k in range(1, 9)]  # the same as k mod 2
+    k = np.arange(1, 31)
+    by_residue = design_multisines(10.0, k, 0.01, n_channels=3)
+    by_twos = design_multisines(10.0, k, 0.01, n_channels=3, assignment=dyadic(k, 3))
+    peaks = lambda signals: [rpf(s.sample(np.arange(8192) * 10.0 / 8192)) for s in signals]  # noqa: E731
+    assert max(peaks(by_twos)) <= 1.05 < max(peaks(by_residue))
+    assert sorted(h for s in by_twos for h in s.harmonics) == k.tolist()
 
 
 def test_interleaved_channels_are_orthogonal_over_the_period():
