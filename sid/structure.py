@@ -60,6 +60,7 @@ def determine_structure(
     *,
     confidence: float = 0.95,
     criterion: str = "total_f",
+    prune: bool = False,
 ) -> StructureResult:
     """Stepwise regression of every coefficient of ``spec`` on ``record``.
 
@@ -70,6 +71,13 @@ def determine_structure(
     confidence : of the partial-F thresholds (F-in and F-out), e.g. 0.95 or 0.99.
     criterion : ``"total_f"`` keeps the model at the global maximum of the total F-ratio (the
         seed's rule), ``"pse"`` at the minimum predicted square error, ``"none"`` the final model.
+    prune : then search backwards on the same criterion (:func:`sid.regression.stepwise`'s
+        ``prune``; ignored with ``"none"``). The forward path can pass a higher maximum of the total
+        F-ratio: a weak candidate that entered before a later term put the maximum after it stays
+        in. Pruning finds that maximum; it never removes the model's declared terms. On 200
+        randomised known truths it raises F1 from 0.978 to 0.992 (``benchmarks/structure.py``),
+        but with model error (the table aircraft at 16 deg) it also removes terms such as
+        ``alpha*de`` that may be real, so the seed's rule stays the default.
     """
     variables = record_variables(record, spec.reference_V)
     measured = measured_coefficients(record, spec.coefficients)
@@ -80,7 +88,7 @@ def determine_structure(
         X = regressor_matrix(pool, variables)
         try:
             steps[name] = stepwise(X, measured[name], [t.name for t in pool], forced=[t.name for t in coef.terms],
-                                   confidence=confidence, criterion=criterion)
+                                   confidence=confidence, criterion=criterion, prune=prune and criterion != "none")
         except ModelError as err:
             raise ModelError(f"{record.source}, coefficient {name}: {err}") from None
         selected = set(steps[name].selected)

@@ -26,17 +26,20 @@ def regress_command(
     json_out: Path | None = JSON_OUT,
     confidence: float = typer.Option(0.95, help="Confidence of the partial-F thresholds (e.g. 0.95, 0.99)."),
     criterion: str = typer.Option("total_f", help="Model kept: total_f (seed: maximum total F), pse, or none."),
+    prune: bool = typer.Option(False, help="Then search backwards on the criterion for a higher maximum (keeps fewer, stronger terms)."),
 ) -> None:
     """Structure determination alone: stepwise regression of every coefficient (equation error)."""
     with user_errors():
         record = FlightRecord.read(record_path)
-        result = determine_structure(record, ModelSpec.read(model), confidence=confidence, criterion=criterion)
+        result = determine_structure(record, ModelSpec.read(model), confidence=confidence, criterion=criterion, prune=prune)
         typer.echo(result.summary())
         write_json(json_out, {
             "coefficients": result.coefficients_json(),
             "history": result.history_json(),
+            "pruned": {coef: [dict(h) for h in step.pruned] for coef, step in result.steps.items()},
             "confidence": confidence,
             "criterion": criterion,
+            "prune": prune,
         })
 
 

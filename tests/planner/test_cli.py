@@ -28,6 +28,14 @@ def test_regress_json(record, tmp_path):
     assert {"value", "std"} == set(data["coefficients"]["Cl"]["beta"])
     step = data["history"]["Cl"][0]
     assert step["action"] in ("enter", "remove") and {"term", "partial_f", "total_f", "r2"} <= set(step)
+    assert data["prune"] is False and all(steps == [] for steps in data["pruned"].values())
+    pruned = tmp_path / "pruned.json"
+    result = runner.invoke(app, ["regress", str(record), "--model", str(ROOT / "examples/models/lateral.toml"), "--json", str(pruned), "--prune"])
+    assert result.exit_code == 0, result.output
+    again = json.loads(pruned.read_text())
+    assert again["prune"] is True and again["history"] == data["history"]  # the forward path is the same
+    for coef, removed in again["pruned"].items():
+        assert set(again["coefficients"][coef]) == set(data["coefficients"][coef]) - {h["term"] for h in removed}
 
 
 def test_identify_json(record, tmp_path):

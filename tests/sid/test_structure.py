@@ -87,3 +87,28 @@ def test_history_json_is_the_contract_shape():
         assert {"term", "partial_f", "total_f", "r2"} <= set(entry)
     coefficients = result.coefficients_json()
     assert coefficients["Cm"]["1"]["std"] > 0.0
+
+
+def test_pruning_reaches_a_higher_total_f_and_keeps_the_declared_terms():
+    truth = TableTruth()
+    trim = truth.trim(Condition(4572.0, alpha_rad=np.radians(8.0)))
+    t = np.arange(0.0, 10.0 + 1e-9, 0.05)
+    rec = truth.fly(maneuver(t, scale=1.5), trim, seed=0)
+    pool = '"alpha", "alpha^2", "alpha^3", "de", "alpha*de", "beta^2", "alpha^4", "alpha^2*de", "alpha*qhat"'
+    spec = _spec(LONGITUDINAL.split("[coefficients.CZ]")[0] + f"""
+[coefficients.CZ]
+candidates = [{pool}, "qhat"]
+[coefficients.Cm]
+terms = ["qhat"]
+candidates = [{pool}]
+""")
+    seed_rule = determine_structure(rec, spec, confidence=0.95)
+    pruned = determine_structure(rec, spec, confidence=0.95, prune=True)
+    for coef in ("CZ", "Cm"):
+        before, after = seed_rule.steps[coef], pruned.steps[coef]
+        assert seed_rule.steps[coef].pruned == []
+        assert after.fit.total_f >= before.fit.total_f
+        assert set(after.selected) <= set(before.selected)
+        assert len(after.selected) == len(before.selected) - len(after.pruned)
+    assert "qhat" in pruned.steps["Cm"].selected  # declared, so never pruned
+    assert any(pruned.steps[c].pruned for c in ("CZ", "Cm")), "this record has a weak term for pruning to remove"
