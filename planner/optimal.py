@@ -370,11 +370,11 @@ class MultisineDesign:
         Phases come from :func:`maneuvers.design_multisines` (optimised, deterministic for ``seed``).
         Where the achieved peak factor exceeds the design's, so that a channel would pass its
         amplitude limit, that channel is scaled down to the limit (losing power as the square of the
-        ratio); the design's ``information`` does not include that loss.
+        ratio). :func:`design_multisine` has already scaled the design for ``seed=0``'s phases, so only
+        another seed can lose power the design's ``information`` does not show.
         """
         channels = {}
-        for channel, (signal, _) in _phased(self.period, self.harmonics, self.amplitudes, seed).items():
-            peak = _peak(signal)
+        for channel, (signal, peak) in _phased(self.period, self.harmonics, self.amplitudes, seed).items():
             limit = self.amplitude_limits[channel]
             if peak > limit:
                 signal = dataclasses.replace(signal, amplitudes=tuple(a * limit / peak for a in signal.amplitudes))
@@ -470,15 +470,16 @@ def design_multisine(
             keep = mine & (power >= _NEGLIGIBLE * power[mine].max())
             harmonics[channel] = tuple(int(i) for i in k[pairs[keep, 0]])
             amplitudes[channel] = tuple(float(a) for a in np.sqrt(2.0 * power[keep]))
-        phased = _phased(T, harmonics, amplitudes)
-        for channel, (signal, _) in phased.items():
-            shrink = min(1.0, problem.amplitude[channel] / _peak(signal))
+        reached = peak_factor.copy()
+        for channel, (_, peak) in _phased(T, harmonics, amplitudes).items():
+            j = problem.channels.index(channel)
+            reached[j] = peak / np.sqrt(np.sum(np.square(amplitudes[channel])))  # max |u| / (sqrt(2) rms)
+            shrink = min(1.0, limit[j] / peak)
             amplitudes[channel] = tuple(a * shrink for a in amplitudes[channel])
         M = multisine_information(problem, T, harmonics, amplitudes)
         score = float(_score(problem, M, criterion, index))
         if best is None or score > best[0]:
             best = (score, harmonics, amplitudes, M, allocation)
-        reached = np.array([phased[c][1] if c in phased else peak_factor[j] for j, c in enumerate(problem.channels)])
         if np.all(np.abs(reached / peak_factor - 1.0) <= _PEAK_FACTOR_SLACK):
             break
         peak_factor = np.maximum(reached, 1.0)
@@ -493,13 +494,12 @@ def design_multisine(
 def _phased(period: float, harmonics: Mapping[str, tuple[int, ...]], amplitudes: Mapping[str, tuple[float, ...]],
             seed: int = 0) -> dict[str, tuple[Multisine, float]]:
     """Per channel the multisine with phases for a low peak factor (:func:`maneuvers.design_multisines`,
-    deterministic for ``seed``) and its amplitude peak factor ``max |u| / (sqrt(2) rms)``."""
+    deterministic for ``seed``) and its largest ``|u|`` (rad, :func:`_peak`)."""
     rng = np.random.default_rng(seed)
     out = {}
     for channel, k in harmonics.items():
         (signal,) = design_multisines(period, k, amplitudes[channel], seed=rng)
-        rms = np.sqrt(np.sum(np.square(amplitudes[channel])) / 2.0)
-        out[channel] = (signal, _peak(signal) / (np.sqrt(2.0) * rms))
+        out[channel] = (signal, _peak(signal))
     return out
 
 
