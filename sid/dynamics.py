@@ -211,61 +211,94 @@ def simulate(
     batch, n = x.shape[0], len(t)
     if x.shape[1] != N_STATES:
         raise SimulationError(f"initial state has {x.shape[1]} components, expected {N_STATES} ({', '.join(STATES)})")
-    missing = [name for name in ("de", "da", "dr") if name not in inputs]
-    if missing:
-        raise SimulationError(f"the simulation needs the input(s) {', '.join(missing)}")
-    dt = (t[-1] - t[0]) / (n - 1)
-    forced = dict(forced or {})
-    extra = dict(extra or {})
-    rho_series = np.broadcast_to(np.asarray(rho, dtype=float), (n,))
-    # Every time series in one (n_series, batch, n) table, so the values at all RK4 stage times of
-    # all samples are a few whole-array operations before the loop instead of dict work inside it.
-    groups = [list(inputs), list(extra), list(forced)]
-    table = np.stack([np.broadcast_to(np.asarray(v, dtype=float), (batch, n))
-                      for v in (*inputs.values(), *extra.values(), *forced.values(), rho_series)])
-    cuts = np.cumsum([len(g) for g in groups])
-    forced_idx = np.array([IDX[k] for k in forced], dtype=int)
-    step_change = np.diff(table, axis=-1)
-    fractions = sorted({(j + d) / substeps for j in range(substeps) for d in (0.0, 0.5, 1.0)})
-    stage = {f: table[..., 1:] if f == 1.0 else table[..., :-1] + f * step_change for f in fractions}
-
-    def unpack(values: np.ndarray):
-        u_rows, e_rows, f_rows, rho_k = values[: cuts[0]], values[cuts[0]: cuts[1]], values[cuts[1]: cuts[2]], values[-1]
-        return dict(zip(groups[0], u_rows)), dict(zip(groups[1], e_rows)), f_rows, rho_k
-
-    def rate(xs: np.ndarray, values: np.ndarray) -> np.ndarray:
-        u, e, f, rho_k = unpack(values)
-        if len(forced_idx):
-            xs = xs.copy()
-            xs[:, forced_idx] = f.T
-        xdot = derivatives(xs, u, aero, aircraft, rho_k, e).xdot
-        if len(forced_idx):
-            xdot[:, forced_idx] = 0.0
-        return xdot
-
+    series = StageSeries(t, inputs, rho=rho, forced=forced, extra=extra, substeps=substeps, batch=batch)
+    forced_idx = series.forced_idx
     states = np.empty((batch, n, N_STATES))
     if len(forced_idx):
-        x[:, forced_idx] = table[cuts[1]: cuts[2], :, 0].T
+        x[:, forced_idx] = series.forced_start.T
     states[:, 0] = x
     diverged = ~in_envelope(x)
-    h = dt / substeps
+    h = series.h
+    v0s, vms, v1s = (series.stages[d] for d in (0.0, 0.5, 1.0))
     for k in range(n - 1):
-        for j in range(substeps):
-            v0, vm, v1 = (stage[(j + d) / substeps][..., k] for d in (0.0, 0.5, 1.0))
-            k1 = rate(x, v0)
-            k2 = rate(x + 0.5 * h * k1, vm)
-            k3 = rate(x + 0.5 * h * k2, vm)
-            k4 = rate(x + h * k3, v1)
+        for s in range(k * substeps, (k + 1) * substeps):
+            v0, vm, v1 = v0s[..., s], vms[..., s], v1s[..., s]
+            k1 = series.rate(aero, aircraft, x, v0)
+            k2 = series.rate(aero, aircraft, x + 0.5 * h * k1, vm)
+            k3 = series.rate(aero, aircraft, x + 0.5 * h * k2, vm)
+            k4 = series.rate(aero, aircraft, x + h * k3, v1)
             x = x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
             if len(forced_idx):
-                x[:, forced_idx] = v1[cuts[1]: cuts[2]].T
+                x[:, forced_idx] = series.forced(v1).T
         bad = ~in_envelope(x)
         if bad.any():
             diverged |= bad
             x[bad] = np.nan
         states[:, k + 1] = x
-    outputs = measure(states, inputs, aero, aircraft, rho=rho_series, extra=extra)
+    outputs = measure(states, inputs, aero, aircraft, rho=series.rho, extra=extra)
     return Trajectory(t, states, outputs, diverged)
+
+
+class StageSeries:
+    """The time series a fixed-step RK4 integration reads, at every stage time of every step.
+
+    Inputs, extra series, forced states and the density sit in one ``(n_series, batch, n)`` table,
+    so their values at all stage times are a few whole-array operations up front instead of dict
+    work inside the time loop; series are linear between samples.
+
+    Attributes
+    ----------
+    h : the RK4 step, s (the sample interval over ``substeps``).
+    n_steps : steps over the record, ``(n - 1) * substeps``.
+    stages : stage offset ``d`` (0, 0.5 or 1 of a step) -> ``(n_series, batch, n_steps)`` values at
+        ``t_s + d h`` of every step ``s``.
+    forced_idx : indices in :data:`sid.model.STATES` of the states read, not integrated.
+    forced_start : their values at the first sample, ``(n_forced, batch)``.
+    rho : the density per sample, kg/m^3, ``(n,)``.
+    """
+
+    def __init__(self, t: np.ndarray, inputs: Mapping[str, np.ndarray], *, rho: np.ndarray | float,
+                 forced: Mapping[str, np.ndarray] | None, extra: Mapping[str, np.ndarray] | None,
+                 substeps: int, batch: int) -> None:
+        n = len(t)
+        missing = [name for name in ("de", "da", "dr") if name not in inputs]
+        if missing:
+            raise SimulationError(f"the simulation needs the input(s) {', '.join(missing)}")
+        forced, extra = dict(forced or {}), dict(extra or {})
+        self.h = (t[-1] - t[0]) / (n - 1) / substeps
+        self.n_steps = (n - 1) * substeps
+        self.rho = np.broadcast_to(np.asarray(rho, dtype=float), (n,))
+        self._groups = [list(inputs), list(extra), list(forced)]
+        table = np.stack([np.broadcast_to(np.asarray(v, dtype=float), (batch, n))
+                          for v in (*inputs.values(), *extra.values(), *forced.values(), self.rho)])
+        self._cuts = np.cumsum([len(g) for g in self._groups])
+        self.forced_idx = np.array([IDX[k] for k in forced], dtype=int)
+        self.forced_start = self.forced(table[..., 0])
+        step = np.arange(self.n_steps)
+        sample, within = step // substeps, step % substeps
+        change = np.diff(table, axis=-1)[..., sample]
+        self.stages = {d: table[..., sample] + ((within + d) / substeps) * change for d in (0.0, 0.5, 1.0)}
+        # a step that ends on a sample reads the sample itself, not the sum with its round-off
+        last = within == substeps - 1
+        self.stages[1.0][..., last] = table[..., sample[last] + 1]
+
+    def forced(self, values: np.ndarray) -> np.ndarray:
+        """The forced states' rows of stage ``values`` (``(n_series, ...)``)."""
+        return values[self._cuts[1]: self._cuts[2]]
+
+    def rate(self, aero: AeroModel, aircraft: Aircraft, xs: np.ndarray, values: np.ndarray) -> np.ndarray:
+        """``xdot`` at states ``xs`` (``(..., N_STATES)``) and stage ``values`` (``(n_series, ...)``):
+        forced states replaced by their series, their derivatives zero."""
+        cuts = self._cuts
+        u = dict(zip(self._groups[0], values[: cuts[0]]))
+        e = dict(zip(self._groups[1], values[cuts[0]: cuts[1]]))
+        if len(self.forced_idx):
+            xs = xs.copy()
+            xs[..., self.forced_idx] = np.moveaxis(self.forced(values), 0, -1)
+        xdot = derivatives(xs, u, aero, aircraft, values[-1], e).xdot
+        if len(self.forced_idx):
+            xdot[..., self.forced_idx] = 0.0
+        return xdot
 
 
 def in_envelope(x: np.ndarray) -> np.ndarray:

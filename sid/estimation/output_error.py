@@ -3,8 +3,11 @@
 The cost is ``det(R)`` with ``R`` the diagonal covariance of the residuals ``v = z - y(theta)``;
 it is minimised by relaxation: with ``R`` fixed at the current residuals' covariance, a
 Gauss-Newton step on ``J = 1/2 sum v^T R^-1 v`` with Levenberg-Marquardt damping, then ``R``
-again. Sensitivities are central differences from ONE batched simulation of the 2p + 1 perturbed
-parameter sets per record; the line search flies its candidate step lengths as one batch too.
+again. The outputs and their sensitivities come from Newton's method on the RK4 recursion over the
+whole record (:mod:`sid.tangent`), started from the last iterate's trajectory moved along its
+sensitivities, so an iteration needs no time loop over the equations; where that does not converge,
+central differences from ONE batched simulation of the 2p + 1 perturbed parameter sets per record
+take over. The line search flies its candidate step lengths as one batch.
 """
 from __future__ import annotations
 
@@ -19,6 +22,7 @@ from sid.estimation.record_model import RecordModel
 from sid.information import Information, coloured_covariance
 from sid.model import ModelSpec
 from sid.record import FlightRecord
+from sid.tangent import NotConverged
 
 
 class OutputError(Estimator):
@@ -102,12 +106,7 @@ class OutputError(Estimator):
         measured = [m.measured for m in models]
         log: list[IterationLog] = []
 
-        try:
-            self._outputs(theta[None], layout)
-        except _Diverged as err:
-            raise EstimationError(f"the model diverges along {err.model.record.source} already at the start values; "
-                                  "check the start values (run 'sidplan regress') and the model's states") from None
-        S, v = self._sensitivities(theta, layout, measured)
+        S, v, point = self._sensitivities(theta, layout, measured, start=True)
         R = _noise_of(v)
         cost = float(np.prod(R))
         damping = 1e-4
@@ -125,7 +124,7 @@ class OutputError(Estimator):
                 direction = levenberg_marquardt_step(M, g, damping)
                 trial = np.clip(theta + direction, low, high)
                 try:
-                    S_new, v_new = self._sensitivities(trial, layout, measured)
+                    S_new, v_new, point_new = self._sensitivities(trial, layout, measured, point)
                     J_new = 0.5 * float(np.sum(v_new**2 / R))
                 except EstimationError:
                     J_new = np.inf
@@ -135,7 +134,7 @@ class OutputError(Estimator):
                 J = self._costs(shorter, layout, measured, R)
                 if np.min(J) <= J0:
                     trial = shorter[int(np.argmin(J))]
-                    S_new, v_new = self._sensitivities(trial, layout, measured)
+                    S_new, v_new, point_new = self._sensitivities(trial, layout, measured, point)
                     break
                 damping *= 10.0
                 if damping > 1e8:
@@ -143,7 +142,7 @@ class OutputError(Estimator):
                                           f"({', '.join(m.record.source for m in models)}): every step makes the fit worse "
                                           "or the model depart; check the model structure and start values")
             step = trial - theta
-            theta, S, v = trial, S_new, v_new
+            theta, S, v, point = trial, S_new, v_new, point_new
             R_new = _noise_of(v)
             cost_new = float(np.prod(R_new))
             in_bounds = np.abs(step) / np.sqrt(np.maximum(np.diag(np.linalg.pinv(M)), 1e-300))
@@ -181,8 +180,50 @@ class OutputError(Estimator):
         J = sum(0.5 * np.sum((z[None] - yy) ** 2 / R, axis=(1, 2)) for z, yy in zip(measured, y))
         return np.where(np.isfinite(J), J, np.inf)
 
-    def _sensitivities(self, theta, layout, measured):
-        """Central-difference sensitivities ``(n_total, n_out, P)`` and residuals ``(n_total, n_out)``."""
+    def _sensitivities(self, theta, layout, measured, around=None, *, start=False):
+        """Sensitivities ``(n_total, n_out, P)`` and residuals ``(n_total, n_out)`` at ``theta``, and
+        the point they were taken at, from which the next call (``around``) predicts its guess.
+
+        Newton's method on the RK4 recursion (:meth:`RecordModel.linearise`) gives them without
+        the time loop; where it does not converge (the model departs, or the step went far), the
+        loop flies the 2P + 1 perturbed parameter sets as one batch and tells the departure.
+        """
+        try:
+            return self._linearised(theta, layout, measured, around)
+        except NotConverged:
+            pass
+        if start:
+            try:
+                self._outputs(theta[None], layout)
+            except _Diverged as err:
+                raise EstimationError(f"the model diverges along {err.model.record.source} already at the start values; "
+                                      "check the start values (run 'sidplan regress') and the model's states") from None
+        return (*self._differences(theta, layout, measured), None)
+
+    def _linearised(self, theta, layout, measured, around):
+        p = len(self.spec.parameter_names)
+        bias_of = [self.spec.outputs.index(o) for o in self.spec.output_bias]
+        parts = layout.split(theta)
+        before = None if around is None else layout.split(around[0])
+        S, v, tangents = [], [], []
+        for k, (m, (aero, x0, bias), (x0_cols, bias_cols)) in enumerate(zip(layout.models, parts, layout.columns())):
+            if before is None:
+                lin = m.linearise(aero[0], x0[0])
+            else:
+                change = np.concatenate([aero[0] - before[k][0][0], x0[0] - before[k][1][0]])
+                lin = m.linearise(aero[0], x0[0], around[1][k], change)
+            Sk = np.zeros(lin.outputs.shape + (len(theta),))
+            Sk[..., :p] = lin.sensitivities[..., :p]
+            if len(x0_cols):
+                Sk[..., x0_cols] = lin.sensitivities[..., p:]
+            Sk[:, bias_of, bias_cols] = 1.0
+            S.append(Sk)
+            v.append(measured[k] - lin.outputs - bias[0])
+            tangents.append(lin.tangent)
+        return np.concatenate(S), np.concatenate(v), (theta, tangents)
+
+    def _differences(self, theta, layout, measured):
+        """Central-difference sensitivities from ONE batched simulation of the 2P + 1 perturbed sets."""
         P = len(theta)
         delta = 1e-5 * np.maximum(np.abs(theta), 0.1 * layout.scales)
         batch = np.vstack([theta[None], theta + np.diag(delta), theta - np.diag(delta)])

@@ -79,23 +79,25 @@ class ParameterLayout:
         without a bias), the arguments of a simulation or filter run along the record."""
         theta = np.atleast_2d(theta)
         p = len(self.spec.parameter_names)
-        ns, nb = len(self.spec.states), len(self.spec.output_bias)
-        pos = p
-        x0s = []
-        for m in self.models:
-            if self.spec.fit_initial_state:
-                x0s.append(theta[:, pos:pos + ns])
-                pos += ns
-            else:
-                x0s.append(np.tile(m.x0, (theta.shape[0], 1)))
-        out = []
         bias_idx = [self.spec.outputs.index(o) for o in self.spec.output_bias]
-        for x0 in x0s:
+        out = []
+        for m, (x0_cols, bias_cols) in zip(self.models, self.columns()):
+            x0 = theta[:, x0_cols] if len(x0_cols) else np.tile(m.x0, (theta.shape[0], 1))
             bias = np.zeros((theta.shape[0], len(self.spec.outputs)))
-            bias[:, bias_idx] = theta[:, pos:pos + nb]
-            pos += nb
+            bias[:, bias_idx] = theta[:, bias_cols]
             out.append((theta[:, :p], x0, bias))
         return out
+
+    def columns(self) -> list[tuple[np.ndarray, np.ndarray]]:
+        """Per record, where its own quantities sit in the vector: the indices of its initial states
+        (empty unless ``spec.fit_initial_state``) and of its output biases (``spec.output_bias``
+        order); the aerodynamic parameters are the first ``len(spec.parameter_names)`` of every record."""
+        p = len(self.spec.parameter_names)
+        ns = len(self.spec.states) if self.spec.fit_initial_state else 0
+        nb = len(self.spec.output_bias)
+        biases = p + ns * len(self.models)
+        return [(np.arange(p + k * ns, p + (k + 1) * ns), np.arange(biases + k * nb, biases + (k + 1) * nb))
+                for k in range(len(self.models))]
 
     def start(self, start: Mapping[str, float] | np.ndarray | None, extra: Sequence[str] = ()) -> np.ndarray:
         """The start vector (``len(names) + len(extra)``): the values ``start`` gives, by name or as an

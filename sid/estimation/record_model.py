@@ -13,7 +13,7 @@ import dataclasses
 
 import numpy as np
 
-from sid import dynamics
+from sid import dynamics, tangent
 from sid.aero import PolynomialAero
 from sid.differentiate import savgol
 from sid.equation_error import measured_coefficients
@@ -43,6 +43,23 @@ class Flight:
     outputs: np.ndarray
     states: np.ndarray
     diverged: np.ndarray
+
+
+@dataclasses.dataclass(frozen=True)
+class Linearised:
+    """One parameter set's response along a record and its sensitivities.
+
+    Attributes
+    ----------
+    outputs : ``(n, n_outputs)`` in the order of the model's outputs.
+    sensitivities : ``(n, n_outputs, p + n_states)``: derivatives with respect to the aerodynamic
+        parameters (``spec.parameter_names`` order), then to the initial integrated states.
+    tangent : the trajectory on the integration grid, from which the next guess is predicted.
+    """
+
+    outputs: np.ndarray
+    sensitivities: np.ndarray
+    tangent: tangent.Tangent
 
 
 class RecordModel:
@@ -101,6 +118,8 @@ class RecordModel:
         self.measured = np.column_stack([record[o] for o in spec.outputs])
         self.substeps = max(1, int(np.ceil(record.dt / MAX_STEP - 1e-6)))  # 1e-6: a 10 Hz record's dt is 0.1 give or take round-off
         self._aero = PolynomialAero(spec, V_ref=self.V_ref)
+        self._series = dynamics.StageSeries(self.t, self.controls, rho=self.rho, forced=self.forced, extra=self.extra,
+                                            substeps=self.substeps, batch=1)
 
     @property
     def n(self) -> int:
@@ -124,3 +143,44 @@ class RecordModel:
                                  rho=self.rho, forced=self.forced, extra=self.extra, substeps=self.substeps)
         outputs = np.stack([traj.outputs[o] for o in self.spec.outputs], axis=-1)
         return Flight(outputs, traj.states, traj.diverged)
+
+    def linearise(self, theta: np.ndarray, x0: np.ndarray, around: tangent.Tangent | None = None,
+                  change: np.ndarray | None = None) -> Linearised:
+        """Outputs and sensitivities of one parameter set ``theta`` (``(p,)``) from ``x0``
+        (``(n_states,)``), by :func:`sid.tangent.solve` from the record's states, or from the
+        trajectory ``around`` moved by ``change`` (of parameters and initial states) to first order.
+
+        Raises :class:`sid.tangent.NotConverged` where the loop of :meth:`fly` must decide.
+        """
+        if around is None:
+            samples = np.arange(self.n) * self.substeps
+            steps = np.arange((self.n - 1) * self.substeps + 1)
+            recorded = self.initial_states(self.x0)[0]
+            guess = np.tile(recorded, (len(steps), 1))
+            for i, name in zip(self.state_index, self.spec.states):
+                if name in self.record:
+                    guess[:, i] = np.interp(steps, samples, self.record[name])
+        else:
+            guess = around.predict(self.state_index, change)
+        x_start = self.initial_states(x0)[0]
+        solved = tangent.solve(self._aero.with_parameters(theta), self.record.aircraft, self._series, x_start,
+                               np.array(self.state_index), guess)
+        states = solved.states[:: self.substeps]
+        d_states = solved.sensitivities[:: self.substeps]
+        nx, p = len(self.state_index), len(theta)
+        # The measurement equations' derivatives at every sample in one evaluation: nominal rows,
+        # each integrated state stepped, each parameter stepped.
+        d_x = 1e-7 * (np.max(np.abs(states[:, self.state_index]), axis=0) + 1e-2)
+        d_theta = 1e-7 * np.maximum(np.abs(theta), 0.1)
+        rows = np.tile(states, (1 + nx + p, 1, 1))
+        rows[1 + np.arange(nx), :, self.state_index] += d_x[:, None]
+        params = np.tile(theta, (1 + nx + p, 1))
+        params[1 + nx:] += np.diag(d_theta)
+        measured = dynamics.measure(rows, self.controls, self._aero.with_parameters(params), self.record.aircraft,
+                                    rho=self.rho, extra=self.extra)
+        y = np.stack([measured[o] for o in self.spec.outputs], axis=-1)  # (rows, n, n_out)
+        by_state = np.moveaxis((y[1:1 + nx] - y[0]) / d_x[:, None, None], 0, -1)  # (n, n_out, nx)
+        by_param = np.moveaxis((y[1 + nx:] - y[0]) / d_theta[:, None, None], 0, -1)  # (n, n_out, p)
+        S = by_state @ d_states
+        S[..., :p] += by_param
+        return Linearised(y[0], S, solved)

@@ -1,0 +1,163 @@
+"""A fixed-step RK4 trajectory and its sensitivities, solved over the whole record at once.
+
+The trajectory is the solution of the recursion ``x_{s+1} = F(x_s, theta)``, ``s < M``, of RK4
+steps from a given ``x_0``. Stepping it in a Python loop evaluates the equations once per stage and
+step: about 2400 calls for a 60 s record at 10 Hz, whatever the batch, and the interpreter's cost
+per call (about 0.2 ms) sets the time of every output-error iteration. Newton's method on the
+recursion evaluates the equations at one stage of EVERY step in one call, four calls a sweep, with
+the state and parameter perturbations that give the stage Jacobians in the same calls; the loop
+left is the forward substitution of the linearised recursion, one small matrix product per step.
+From a guess near the solution (the measured states, or the last iterate's trajectory moved along
+its sensitivities) it converges quadratically to the trajectory the loop would give, and the
+derivative of the RK4 map that it builds gives the sensitivities to the parameters and to the
+initial states: those of the discrete recursion itself, with the stage Jacobians from forward
+differences.
+"""
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from sid.aero import PolynomialAero
+from sid.aircraft import Aircraft
+from sid.dynamics import N_STATES, StageSeries, in_envelope
+from sid.errors import SimulationError
+
+MAX_SWEEPS = 12
+TOLERANCE = 1e-10
+"""Newton stops when no integrated state moves by more than this fraction of its largest value
+over the record (plus a floor of its unit): the remaining error is then round-off."""
+_RELATIVE_STEP = 1e-7  # forward differences: about sqrt(eps), enlarged for the round-off of the equations
+_STATE_FLOOR = 1e-2  # rad, rad/s, m/s, m: a state that stays near zero still gets a step its rate notices
+
+
+class NotConverged(SimulationError):
+    """Newton's method did not reach the trajectory: it departs, or the guess was too far from it.
+
+    The caller steps the recursion in the loop instead (:func:`sid.dynamics.simulate`), which
+    gives the same trajectory or tells where it departs."""
+
+
+@dataclasses.dataclass(frozen=True)
+class Tangent:
+    """A trajectory on the RK4 step grid and its first derivatives.
+
+    Attributes
+    ----------
+    states : ``(M + 1, N_STATES)``, forced states included (read from their series).
+    sensitivities : ``(M + 1, n_x, p + n_x)``: the integrated states' derivatives with respect to
+        the aerodynamic parameters, then to the initial integrated states.
+    sweeps : Newton sweeps taken.
+    """
+
+    states: np.ndarray
+    sensitivities: np.ndarray
+    sweeps: int
+
+    def predict(self, integrated: np.ndarray, change: np.ndarray) -> np.ndarray:
+        """States ``(M + 1, N_STATES)`` moved to first order by ``change`` of ``(theta, x0)``: the
+        guess that Newton starts from after a Gauss-Newton step."""
+        guess = self.states.copy()
+        guess[:, integrated] += self.sensitivities @ change
+        return guess
+
+
+def solve(
+    aero: PolynomialAero,
+    aircraft: Aircraft,
+    series: StageSeries,
+    x0: np.ndarray,
+    integrated: np.ndarray,
+    guess: np.ndarray,
+    *,
+    max_sweeps: int = MAX_SWEEPS,
+    tol: float = TOLERANCE,
+) -> Tangent:
+    """The RK4 trajectory of ``aero`` (one parameter set, ``(p,)``) from ``x0`` (``(N_STATES,)``)
+    over ``series`` (built with ``batch=1``), integrating the states ``integrated`` (indices), and
+    its sensitivities, by Newton's method from ``guess`` (``(M + 1, N_STATES)``).
+
+    Raises :class:`NotConverged` when ``max_sweeps`` sweeps do not bring the largest change below
+    ``tol`` of the states' scale, or the trajectory leaves the envelope.
+    """
+    theta = np.asarray(aero.theta, dtype=float)
+    if theta.ndim != 1:
+        raise SimulationError("the tangent solver flies one parameter set at a time")
+    integrated = np.asarray(integrated, dtype=int)
+    nx, p, M = len(integrated), len(theta), series.n_steps
+    X = np.array(guess, dtype=float)
+    if X.shape != (M + 1, N_STATES):
+        raise SimulationError(f"the guess has shape {X.shape}, expected {(M + 1, N_STATES)}")
+    X[0] = x0
+    # Rows of every evaluation: the nominal point, each integrated state stepped, each parameter stepped.
+    d_theta = _RELATIVE_STEP * np.maximum(np.abs(theta), 0.1)
+    rows = np.tile(theta, (1 + nx + p, 1))
+    rows[1 + nx:] += np.diag(d_theta)
+    aero_rows = aero.with_parameters(rows)
+    start = np.zeros((nx, 1 + p + nx))
+    start[:, 1 + p:] = np.eye(nx)
+    # A guess far off can overflow on its way out of the envelope; that is detected below, not warned of.
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        for sweep in range(1, max_sweeps + 1):
+            scale = np.max(np.abs(X[:, integrated]), axis=0) + _STATE_FLOOR
+            step_map, mapped, by_theta = _steps(aero_rows, aircraft, series, X[:-1], integrated, _RELATIVE_STEP * scale,
+                                                d_theta)
+            # Forward substitution of the linearised recursion: the Newton correction (column 0) and
+            # the sensitivities to the parameters and initial states (the rest) in one pass.
+            forcing = np.concatenate([(mapped - X[1:, integrated])[..., None], by_theta, np.zeros((M, nx, nx))], axis=-1)
+            Z = np.empty((M + 1, nx, 1 + p + nx))
+            Z[0] = start
+            for s in range(M):
+                Z[s + 1] = step_map[s] @ Z[s] + forcing[s]
+            if not np.all(np.isfinite(Z)):
+                break
+            change = Z[..., 0]
+            X[:, integrated] += change
+            if not in_envelope(X).all():
+                break
+            if np.max(np.abs(change) / scale) < tol:
+                _fill_forced(X, series)
+                return Tangent(X, Z[..., 1:], sweep)
+    raise NotConverged(f"Newton's method on the RK4 recursion did not converge in {max_sweeps} sweeps")
+
+
+def _steps(aero_rows: PolynomialAero, aircraft: Aircraft, series: StageSeries, base: np.ndarray,
+           integrated: np.ndarray, d_x: np.ndarray, d_theta: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Every RK4 step from the states ``base`` (``(M, N_STATES)``) at once: the step's derivative
+    with respect to its start state (``(M, n_x, n_x)``), where it lands (``(M, n_x)``) and its
+    derivative with respect to the parameters (``(M, n_x, p)``).
+
+    ``aero_rows`` holds the nominal parameters, then as many copies again as there are integrated
+    states, then one per parameter stepped by ``d_theta``; the integrated states are stepped by
+    ``d_x``. The stage Jacobians ``A_i``, ``B_i`` (forward differences at the nominal stage points)
+    chain as the stages do: ``dk_i = A_i (dx + c_i h dk_{i-1}) + B_i dtheta``.
+    """
+    nx = len(integrated)
+    eye = np.eye(nx)
+    perturb = np.zeros((len(aero_rows.theta), 1, N_STATES))
+    perturb[1 + np.arange(nx), 0, integrated] = d_x
+    h = series.h
+    slopes, A, B = [], [], []
+    for d in (0.0, 0.5, 0.5, 1.0):
+        point = base if not slopes else base + (d * h) * slopes[-1]
+        f = series.rate(aero_rows, aircraft, point[None] + perturb, series.stages[d][:, 0])
+        slopes.append(f[0])
+        fi = f[..., integrated]
+        A.append(np.moveaxis((fi[1:1 + nx] - fi[0]) / d_x[:, None, None], 0, -1))
+        B.append(np.moveaxis((fi[1 + nx:] - fi[0]) / d_theta[:, None, None], 0, -1))
+    K, L = [A[0]], [B[0]]
+    for i, c in ((1, 0.5), (2, 0.5), (3, 1.0)):
+        K.append(A[i] @ (eye + c * h * K[-1]))
+        L.append(B[i] + A[i] @ (c * h * L[-1]))
+    step_map = eye + (h / 6.0) * (K[0] + 2.0 * K[1] + 2.0 * K[2] + K[3])
+    by_theta = (h / 6.0) * (L[0] + 2.0 * L[1] + 2.0 * L[2] + L[3])
+    mapped = base[:, integrated] + (h / 6.0) * (slopes[0] + 2.0 * slopes[1] + 2.0 * slopes[2] + slopes[3])[:, integrated]
+    return step_map, mapped, by_theta
+
+
+def _fill_forced(X: np.ndarray, series: StageSeries) -> None:
+    """Put the forced states' series into ``X`` at every step time (they are read, not solved for)."""
+    if len(series.forced_idx):
+        X[:-1, series.forced_idx] = series.forced(series.stages[0.0][:, 0]).T
+        X[-1, series.forced_idx] = series.forced(series.stages[1.0][:, 0, -1])

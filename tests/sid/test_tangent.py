@@ -1,0 +1,59 @@
+"""Newton's method on the RK4 recursion: the loop's trajectory to round-off, and its sensitivities."""
+import numpy as np
+import pytest
+
+from sid.estimation.record_model import RecordModel
+from sid.tangent import NotConverged
+from tests.known_truth import LATERAL_MODEL, LONGITUDINAL_MODEL, VALUES, fly, model_spec
+
+
+def _central_differences(model, theta, x0, delta_theta, delta_x0):
+    """Output sensitivities to the parameters and the initial states by the time loop."""
+    p, ns = len(theta), len(x0)
+    thetas = np.vstack([theta + np.diag(delta_theta), theta - np.diag(delta_theta), np.tile(theta, (2 * ns, 1))])
+    x0s = np.vstack([np.tile(x0, (2 * p, 1)), x0 + np.diag(delta_x0), x0 - np.diag(delta_x0)])
+    y = model.fly(thetas, x0s).outputs
+    by_theta = (y[:p] - y[p:2 * p]).transpose(1, 2, 0) / (2.0 * delta_theta)
+    by_x0 = (y[2 * p:2 * p + ns] - y[2 * p + ns:]).transpose(1, 2, 0) / (2.0 * delta_x0)
+    return np.concatenate([by_theta, by_x0], axis=-1)
+
+
+@pytest.mark.parametrize("text, rate_hz", [(LATERAL_MODEL, 25.0), (LONGITUDINAL_MODEL, 5.0)])
+def test_newton_gives_the_loops_trajectory_and_its_sensitivities(text, rate_hz):
+    # 5 Hz is coarser than the longest RK4 step, so the record is integrated with two sub-steps.
+    record = fly(seed=3, rate_hz=rate_hz)
+    spec = model_spec(text)
+    model = RecordModel(record, spec)
+    theta = np.array([VALUES.get(n, 0.0) for n in spec.parameter_names]) * 0.9
+    linearised = model.linearise(theta, model.x0)
+    looped = model.fly(theta[None]).outputs[0]
+    scale = np.max(np.abs(looped), axis=0)
+    assert np.max(np.abs(linearised.outputs - looped) / scale) < 1e-9
+    expected = _central_differences(model, theta, model.x0, 1e-5 * np.maximum(np.abs(theta), 0.1),
+                                    1e-6 * np.maximum(np.abs(model.x0), 0.01))
+    worst = np.max(np.abs(linearised.sensitivities - expected), axis=0) / (np.max(np.abs(expected), axis=0) + 1e-12)
+    assert np.max(worst) < 1e-4
+
+
+def test_the_predicted_guess_converges_to_the_new_trajectory():
+    record = fly(seed=3, rate_hz=25.0)
+    spec = model_spec(LATERAL_MODEL)
+    model = RecordModel(record, spec)
+    theta = np.array([VALUES.get(n, 0.0) for n in spec.parameter_names])
+    first = model.linearise(theta, model.x0)
+    change = np.concatenate([0.05 * theta, np.zeros(len(model.x0))])
+    second = model.linearise(theta + change[:len(theta)], model.x0, first.tangent, change)
+    looped = model.fly((theta + change[:len(theta)])[None]).outputs[0]
+    assert np.max(np.abs(second.outputs - looped) / np.max(np.abs(looped), axis=0)) < 1e-9
+    assert second.tangent.sweeps <= first.tangent.sweeps
+
+
+def test_a_departing_model_is_left_to_the_loop():
+    record = fly(seed=3, rate_hz=25.0)
+    spec = model_spec(LATERAL_MODEL)
+    model = RecordModel(record, spec)
+    theta = np.array([VALUES.get(n, 0.0) for n in spec.parameter_names])
+    theta[spec.parameter_names.index("Cn: beta")] = -2.0  # strongly unstable in yaw: it departs
+    assert model.fly(theta[None]).diverged[0]
+    with pytest.raises(NotConverged):
+        model.linearise(theta, model.x0)
