@@ -1,7 +1,8 @@
 """The real HFB-320 longitudinal flight record against a reference output-error result.
 
 Converts the record with ``sidplan convert`` and ``examples/hfb320-map.toml``, fits the classical
-11-parameter model (``examples/models/hfb320-longitudinal.toml``) from the regression's start values
+11-parameter model (``examples/models/hfb320-longitudinal.toml``, whose pitch rate divides by the
+reference speed as the reference's model does: ``rate_speed = "reference"``) from the regression's start values
 with the initial state fixed as in the reference, and prints estimates, bounds, residual RMS per
 output, det(R), iterations and fit time beside the reference's figures (quoted in the data's README).
 

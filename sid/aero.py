@@ -32,12 +32,15 @@ class AeroModel(abc.ABC):
         Whether the model reads ``alphadot_hat`` (the simulator then solves for alpha-dot).
     V_ref : float
         The speed ``vhat`` divides by, m/s.
+    rate_speed : float or None
+        The speed the nondimensional rates divide by, m/s; None: the airspeed.
     alpha_range, beta_range : (low, high) in rad, or None
         Where the model is valid (a table's grid); a simulation leaving it is stopped.
     """
 
     uses_alphadot: bool = False
     V_ref: float = 1.0
+    rate_speed: float | None = None
     alpha_range: tuple[float, float] | None = None
     beta_range: tuple[float, float] | None = None
 
@@ -88,6 +91,10 @@ class PolynomialAero(AeroModel):
         if "vhat" in used and V_ref is None:
             raise ModelError(f"{spec.source}: the model uses 'vhat' but no reference speed is set ([model] reference = {{V = ...}})")
         self.V_ref = 1.0 if V_ref is None else float(V_ref)
+        if spec.rate_speed == "reference":
+            if V_ref is None:
+                raise ModelError(f"{spec.source}: the rates divide by the reference speed, but none is set ([model] reference = {{V = ...}})")
+            self.rate_speed = self.V_ref
 
     def with_parameters(self, theta: np.ndarray) -> PolynomialAero:
         """The same model with other parameter values (``(p,)`` or ``(batch, p)``)."""

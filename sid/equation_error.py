@@ -80,11 +80,13 @@ def measured_coefficients(record: FlightRecord, coefficients: Iterable[str]) -> 
     return out
 
 
-def record_variables(record: FlightRecord, V_ref: float | None = None) -> dict[str, np.ndarray]:
+def record_variables(record: FlightRecord, V_ref: float | None = None, *, reference_rates: bool = False
+                     ) -> dict[str, np.ndarray]:
     """The grammar's base variables from a record (alpha-dot differentiated from alpha).
 
     Channels the record lacks are zero, except ``V``, which every nondimensional rate needs.
-    ``V_ref`` defaults to the record's mean airspeed.
+    ``V_ref`` (m/s) defaults to the record's mean airspeed; with ``reference_rates`` the
+    nondimensional rates divide by it instead of the airspeed.
     """
     record.require(["V"], "the nondimensional rates")
     zero = np.zeros(record.n)
@@ -93,8 +95,9 @@ def record_variables(record: FlightRecord, V_ref: float | None = None) -> dict[s
     if np.any(V <= 0.0):
         raise RecordError(f"{record.source}: airspeed 'V' must be positive (row {int(np.argmax(V <= 0.0)) + 2})")
     alphadot = savgol(record["alpha"], record.dt).derivative if "alpha" in record else zero
+    reference = float(np.mean(V)) if V_ref is None else V_ref
     return aero_variables(
         alpha=get("alpha"), beta=get("beta"), p=get("p"), q=get("q"), r=get("r"), V=V,
         de=get("de"), da=get("da"), dr=get("dr"), b=record.aircraft.b, cbar=record.aircraft.cbar,
-        V_ref=float(np.mean(V)) if V_ref is None else V_ref, alphadot=alphadot,
+        V_ref=reference, alphadot=alphadot, rate_speed=reference if reference_rates else None,
     )

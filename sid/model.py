@@ -31,6 +31,10 @@ class CoefficientSpec:
     candidates: tuple[Term, ...] = ()
 
 
+RATE_SPEEDS = ("airspeed", "reference")
+"""What a model's nondimensional rates may divide by (:attr:`ModelSpec.rate_speed`)."""
+
+
 @dataclasses.dataclass(frozen=True)
 class ModelSpec:
     """An identification model.
@@ -42,6 +46,10 @@ class ModelSpec:
     outputs : channels the likelihood fits.
     coefficients : coefficient name -> :class:`CoefficientSpec`, in file order.
     reference_V : the speed ``vhat`` divides by, m/s; ``None`` means the record's mean airspeed.
+    rate_speed : what the nondimensional rates ``phat qhat rhat alphadot_hat`` divide by: the
+        airspeed ``V`` (``"airspeed"``, the contract's definition) or, as some classical models
+        write them (Jategaonkar's HFB-320 model: ``q cbar / (2 V0)``), the reference speed
+        (``"reference"``).
     fit_initial_state : estimate the initial values of the integrated states.
     output_bias : outputs that get an estimated constant bias.
     source : the file it came from, for messages.
@@ -52,6 +60,7 @@ class ModelSpec:
     outputs: tuple[str, ...]
     coefficients: Mapping[str, CoefficientSpec]
     reference_V: float | None = None
+    rate_speed: str = "airspeed"
     fit_initial_state: bool = False
     output_bias: tuple[str, ...] = ()
     source: str = "<model>"
@@ -72,6 +81,8 @@ class ModelSpec:
             raise ModelError(f"{where}: write the longitudinal forces either as CX/CZ (body) or as CD/CL (stability), not both")
         if self.reference_V is not None and not self.reference_V > 0.0:
             raise ModelError(f"{where}: reference V must be positive, got {self.reference_V}")
+        if self.rate_speed not in RATE_SPEEDS:
+            raise ModelError(f"{where}: [model] rate_speed must be one of {', '.join(RATE_SPEEDS)}, got {self.rate_speed!r}")
 
     # -- construction ---------------------------------------------------------------------
     @classmethod
@@ -113,7 +124,7 @@ class ModelSpec:
         output_bias = model.get("output_bias", [])
         if not isinstance(output_bias, list):
             raise ModelError(f"{source}: [model] output_bias must be a list of outputs")
-        unknown = set(model) - {"name", "states", "outputs", "reference", "fit_initial_state", "output_bias"}
+        unknown = set(model) - {"name", "states", "outputs", "reference", "rate_speed", "fit_initial_state", "output_bias"}
         if unknown:
             raise ModelError(f"{source}: [model] has unknown key(s) {', '.join(sorted(unknown))}")
         return cls(
@@ -122,6 +133,7 @@ class ModelSpec:
             outputs=tuple(model["outputs"]),
             coefficients=coefficients,
             reference_V=float(reference["V"]) if "V" in reference else None,
+            rate_speed=str(model.get("rate_speed", "airspeed")),
             fit_initial_state=bool(model.get("fit_initial_state", False)),
             output_bias=tuple(output_bias),
             source=source,

@@ -95,7 +95,8 @@ def _variables(states: np.ndarray, model: RecordModel, record: FlightRecord, V_r
     ac = record.aircraft
     return aero_variables(alpha=s["alpha"], beta=s["beta"], p=s["p"], q=s["q"], r=s["r"], V=s["V"],
                           de=model.controls["de"], da=model.controls["da"], dr=model.controls["dr"],
-                          b=ac.b, cbar=ac.cbar, V_ref=V_ref, alphadot=alphadot)
+                          b=ac.b, cbar=ac.cbar, V_ref=V_ref, alphadot=alphadot,
+                          rate_speed=V_ref if model.spec.rate_speed == "reference" else None)
 
 
 def autocorrelation(v: np.ndarray, max_lag: int) -> np.ndarray:

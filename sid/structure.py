@@ -79,7 +79,7 @@ def determine_structure(
         but with model error (the table aircraft at 16 deg) it also removes terms such as
         ``alpha*de`` that may be real, so the seed's rule stays the default.
     """
-    variables = record_variables(record, spec.reference_V)
+    variables = record_variables(record, spec.reference_V, reference_rates=spec.rate_speed == "reference")
     measured = measured_coefficients(record, spec.coefficients)
     steps: dict[str, StepwiseResult] = {}
     chosen = {}

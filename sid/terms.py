@@ -198,12 +198,15 @@ def aero_variables(
     cbar: float,
     V_ref: float,
     alphadot: np.ndarray | None = None,
+    rate_speed: float | None = None,
 ) -> dict[str, np.ndarray]:
     """The base variables of the grammar from physical quantities (rad, rad/s, m/s, m).
 
-    Arrays broadcast against each other. ``alphadot`` (rad/s) defaults to zero.
+    Arrays broadcast against each other. ``alphadot`` (rad/s) defaults to zero. The nondimensional
+    rates divide by the airspeed ``V``, or by ``rate_speed`` (m/s) when given (a model whose
+    ``rate_speed`` is its reference speed).
     """
-    half_over_v = 0.5 / V
+    half_over_v = 0.5 / (V if rate_speed is None else rate_speed)
     return {
         "alpha": alpha,
         "beta": beta,

@@ -151,3 +151,30 @@ def test_forced_states_follow_their_series(truth, trimmed):
         np.testing.assert_array_equal(part.states[0, :, STATES.index(name)], forced[name])
     # Linear interpolation of the forced series between samples is the only difference.
     np.testing.assert_allclose(part.states[0, :, STATES.index("p")], full.states[0, :, STATES.index("p")], atol=2e-4)
+
+
+def test_a_model_with_reference_rates_damps_by_the_reference_speed():
+    from sid.aero import PolynomialAero
+    from sid.aircraft import Aircraft
+    from tests.known_truth import model_spec
+
+    text = """
+[model]
+states = ["q"]
+outputs = ["q"]
+reference = {V = 100.0}
+rate_speed = "reference"
+[coefficients.Cm]
+terms = ["qhat"]
+"""
+    aircraft = Aircraft(name="test", mass=5000.0, Ixx=1e4, Iyy=2e4, Izz=3e4, Ixz=0.0, S=20.0, b=10.0, cbar=2.0)
+    x = dynamics.level_state(120.0, 0.0, 1000.0)
+    x[STATES.index("q")] = 0.1
+    controls = {"de": 0.0, "da": 0.0, "dr": 0.0}
+    qdot = {}
+    for rates in ("reference", "airspeed"):
+        aero = PolynomialAero(model_spec(text.replace('"reference"', f'"{rates}"', 1)), np.array([0.0, -20.0]))
+        qdot[rates] = dynamics.derivatives(x[None], controls, aero, aircraft, 1.0).xdot[0, STATES.index("q")]
+    pitch = 0.5 * 1.0 * 120.0**2 * 20.0 * 2.0 * -20.0 * 0.1 * 2.0 / 2.0
+    assert qdot["reference"] == pytest.approx(pitch / 100.0 / 2e4, rel=1e-12)
+    assert qdot["airspeed"] == pytest.approx(pitch / 120.0 / 2e4, rel=1e-12)

@@ -40,6 +40,14 @@ def test_optional_keys(tmp_path):
     assert spec.reference_V == 104.67 and spec.fit_initial_state and spec.output_bias == ("ay",)
 
 
+def test_rates_may_divide_by_the_reference_speed(tmp_path):
+    assert _spec(LATERAL, tmp_path).rate_speed == "airspeed"
+    text = LATERAL.replace('name = "lateral"', 'name = "lateral"\nreference = {V = 104.67}\nrate_speed = "reference"')
+    assert _spec(text, tmp_path).rate_speed == "reference"
+    with pytest.raises(ModelError, match=r"m\.toml: \[model\] rate_speed must be one of airspeed, reference, got 'V0'"):
+        _spec(text.replace('"reference"\n', '"V0"\n', 1), tmp_path)
+
+
 @pytest.mark.parametrize(
     "change, message",
     [(('"phi"]\noutputs', '"phy"]\noutputs'), "unknown state 'phy'"),

@@ -45,6 +45,11 @@ def test_nondimensional_rates():
     assert v["rhat"] == pytest.approx(-0.1 * 10.0 / 200.0)
     assert v["alphadot_hat"] == pytest.approx(0.5 * 2.0 / 200.0)
     assert v["vhat"] == pytest.approx(2.0)
+    by_reference = aero_variables(alpha=0.1, beta=0.0, p=0.2, q=0.1, r=-0.1, V=100.0, de=0.0, da=0.0, dr=0.0,
+                                  b=10.0, cbar=2.0, V_ref=50.0, alphadot=0.5, rate_speed=50.0)
+    assert by_reference["qhat"] == pytest.approx(0.1 * 2.0 / 100.0)
+    assert by_reference["alphadot_hat"] == pytest.approx(0.5 * 2.0 / 100.0)
+    assert by_reference["vhat"] == pytest.approx(2.0)
 
 
 def test_effects():
