@@ -145,7 +145,8 @@ def optimise_phases(harmonics: ArrayLike, amplitudes: ArrayLike, *,
        and 512 in turn.
 
     The candidate with the lowest :func:`rpf` on a fine grid wins. Phases are in ``(-pi, pi]``; the
-    result depends only on the harmonic indices and amplitudes, not on the period. Harmonics with a
+    result depends only on the harmonic indices and the ratios of the amplitudes, not on their scale
+    or on the period. Harmonics with a
     common divisor ``g`` are optimised as ``k/g``: the signal is the same one compressed in time,
     with the same peak factor, on ``g`` times fewer samples.
 
@@ -161,6 +162,10 @@ def optimise_phases(harmonics: ArrayLike, amplitudes: ArrayLike, *,
     polished = check.integer("optimise phases", "polished", polished)
     rng = np.random.default_rng(seed)
     k = k // np.gcd.reduce(k)
+    # The peak factor does not see the scale, but the optimiser does: its gradient tolerance is
+    # absolute and its first step as long as the gradient, so amplitudes of 0.01 rad stopped
+    # elsewhere, later, than the same design in units of 1.
+    a = a / np.max(np.abs(a))
     n = _grid_size(k, _OVERSAMPLING)
     fine = 4 * n
     initial = [schroeder_phases(a)] + [rng.uniform(-np.pi, np.pi, k.size) for _ in range(starts - 1)]

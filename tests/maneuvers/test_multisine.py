@@ -101,6 +101,13 @@ def test_optimisation_handles_unequal_amplitudes():
     assert optimised < rpf(_one_period(k, a, schroeder_phases(a)))
 
 
+def test_optimised_phases_do_not_depend_on_the_amplitude_scale():
+    k = np.arange(2, 14)
+    a = np.linspace(1.0, 0.4, k.size)
+    # a power of two, so the scaled amplitudes are exact and any difference is the optimiser's
+    assert np.array_equal(optimise_phases(k, a / 128, seed=0), optimise_phases(k, a, seed=0))
+
+
 def test_optimisation_is_deterministic_for_a_seed():
     k, a = np.arange(1, 9), np.ones(8)
     first = optimise_phases(k, a, seed=7)
