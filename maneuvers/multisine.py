@@ -275,21 +275,20 @@ def _clip(k: NDArray[np.int64], a: NDArray[np.float64], phases: NDArray[np.float
 def _peak_to_peak(phases: NDArray[np.float64], k: NDArray[np.int64], a: NDArray[np.float64],
                   n: int, p: float) -> tuple[float, NDArray[np.float64]]:
     """``||x+||_p + ||x-||_p`` over the grid, and its gradient in the phases."""
-    coefficients = a * np.exp(1j * phases)
     x = _synthesise(k, a, phases, n)
-    scale = np.max(np.abs(x))
-    value = 0.0
-    gradient_x = np.zeros(n)
-    for part, sign in ((np.maximum(x, 0.0), 1.0), (np.maximum(-x, 0.0), -1.0)):
-        z = part / scale
-        z_p = _power(z, p)
-        total = np.sum(z_p)
-        value += scale * total ** (1.0 / p)
-        # d||x||_p/dx_i = (x_i/||x||_p)^(p-1) = z_i^(p-1) / total^((p-1)/p)
-        z_p_minus_1 = np.divide(z_p, z, out=np.zeros(n), where=z > 0.0)
-        gradient_x += sign * z_p_minus_1 * total ** ((1.0 - p) / p)
+    magnitude = np.abs(x)
+    scale = np.max(magnitude)
+    z = magnitude / scale
+    z_p = _power(z, p)
+    # x+ and x- are each zero where the other is not, so one pass over |x| serves both norms
+    positive = x > 0.0
+    total_positive, total_negative = np.sum(z_p, where=positive), np.sum(z_p, where=~positive)
+    value = scale * (total_positive ** (1.0 / p) + total_negative ** (1.0 / p))
+    # d||x+||_p/dx_i = (x_i/||x+||_p)^(p-1) = z_i^(p-1) / total^((p-1)/p), and minus that for x-
+    weight = np.where(positive, total_positive ** ((1.0 - p) / p), -total_negative ** ((1.0 - p) / p))
+    gradient_x = weight * np.divide(z_p, z, out=np.zeros(n), where=z > 0.0)
     # d x_i / d phi_k = Re(j c_k exp(2 pi j k i/n)), so the chain rule is one forward FFT
-    gradient = np.real(1j * coefficients * np.conj(np.fft.rfft(gradient_x)[k]))
+    gradient = np.real(1j * a * np.exp(1j * phases) * np.conj(np.fft.rfft(gradient_x)[k]))
     return value, gradient
 
 
