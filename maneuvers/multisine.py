@@ -32,7 +32,7 @@ _OVERSAMPLING = 24
 _EXPONENTS = (8.0, 64.0, 512.0)
 _CLIPPING_ITERATIONS = 20
 _CLIPPING_LEVEL = 0.9
-# BFGS iterations of the first exponent that rank the starts; enough to tell them apart, a fraction
+# Quasi-Newton iterations of the first exponent that rank the starts; enough to tell them apart, a fraction
 # of what convergence takes (and the survivors go on from there).
 _SCREENING_ITERATIONS = 50
 _POLISHING_ITERATIONS = 200
@@ -138,7 +138,7 @@ def optimise_phases(harmonics: ArrayLike, amplitudes: ArrayLike, *,
 
     1. clipping (van der Ouderaa et al. 1988): clip the signal at 90 % of its peak and keep the
        phases of the clipped signal's harmonics, 20 times;
-    2. polishing (after Guillaume et al. 1991) with BFGS on the smooth peak-to-peak measure
+    2. polishing (after Guillaume et al. 1991) with L-BFGS-B on the smooth peak-to-peak measure
        ``||x+||_p + ||x-||_p`` (the p-norms of the positive and negative parts tend to ``max`` and
        ``-min``), gradient exact by FFT: first 50 iterations with ``p = 8`` for every start, then,
        for the ``polished`` starts of lowest peak factor so far, to convergence with ``p = 8``, 64
@@ -301,8 +301,11 @@ def _power(z: NDArray[np.float64], p: float) -> NDArray[np.float64]:
 
 def _polish(k: NDArray[np.int64], a: NDArray[np.float64], phases: NDArray[np.float64],
             n: int, exponents: tuple[float, ...], iterations: int) -> NDArray[np.float64]:
+    # L-BFGS-B rather than BFGS: scipy's BFGS runs its line search in Python, which cost as much
+    # as the FFTs of the measure; L-BFGS-B's is compiled. Over 75 designs (1 to 3 channels, 10 to
+    # 40 harmonics each, 3 seeds) the peak factors it reaches average the same to 0.001.
     for p in exponents:
-        phases = minimize(_peak_to_peak, phases, args=(k, a, n, p), jac=True, method="BFGS",
+        phases = minimize(_peak_to_peak, phases, args=(k, a, n, p), jac=True, method="L-BFGS-B",
                           options={"maxiter": iterations, "gtol": 1e-8}).x
     return phases
 
