@@ -155,7 +155,11 @@ def optimise_phases(harmonics: ArrayLike, amplitudes: ArrayLike, *,
     ``Re(exp(2 pi j c t/T) y(n t/T))``, whose copies shifted by ``T/n`` are rotations of one
     another. Expect about 1.09 to 1.15 there (hundreds of random starts and a minimax LP polish find
     no lower optimum) against 0.97 to 1.0 for contiguous or odd harmonics, which the
-    :func:`dyadic` assignment gives every channel.
+    :func:`dyadic` assignment gives every channel. Equal shares, one harmonic of each block of
+    ``n`` per channel, dealt in another order do not get there either: in an order rotated from
+    block to block or drawn at random they measured 1.10 to 1.14 on two channels and 1.15 to 1.22
+    on three (10 to 40 harmonics each), and the best such dealing found for three, the multiples
+    of 3 and the odd and the even others, 1.07 to 1.11.
     """
     k, a = _harmonic_set("optimise phases", harmonics, amplitudes)
     starts = check.integer("optimise phases", "starts", starts)
