@@ -32,7 +32,7 @@ _OVERSAMPLING = 24
 _EXPONENTS = (8.0, 64.0, 512.0)
 _CLIPPING_ITERATIONS = 20
 _CLIPPING_LEVEL = 0.9
-# BFGS iterations of the first exponent that rank the starts; enough to tell them apart, a fraction
+# Quasi-Newton iterations of the first exponent that rank the starts; enough to tell them apart, a fraction
 # of what convergence takes (and the survivors go on from there).
 _SCREENING_ITERATIONS = 50
 _POLISHING_ITERATIONS = 200
@@ -138,14 +138,15 @@ def optimise_phases(harmonics: ArrayLike, amplitudes: ArrayLike, *,
 
     1. clipping (van der Ouderaa et al. 1988): clip the signal at 90 % of its peak and keep the
        phases of the clipped signal's harmonics, 20 times;
-    2. polishing (after Guillaume et al. 1991) with BFGS on the smooth peak-to-peak measure
+    2. polishing (after Guillaume et al. 1991) with L-BFGS-B on the smooth peak-to-peak measure
        ``||x+||_p + ||x-||_p`` (the p-norms of the positive and negative parts tend to ``max`` and
        ``-min``), gradient exact by FFT: first 50 iterations with ``p = 8`` for every start, then,
        for the ``polished`` starts of lowest peak factor so far, to convergence with ``p = 8``, 64
        and 512 in turn.
 
     The candidate with the lowest :func:`rpf` on a fine grid wins. Phases are in ``(-pi, pi]``; the
-    result depends only on the harmonic indices and amplitudes, not on the period. Harmonics with a
+    result depends only on the harmonic indices and the ratios of the amplitudes, not on their scale
+    or on the period. Harmonics with a
     common divisor ``g`` are optimised as ``k/g``: the signal is the same one compressed in time,
     with the same peak factor, on ``g`` times fewer samples.
 
@@ -154,13 +155,21 @@ def optimise_phases(harmonics: ArrayLike, amplitudes: ArrayLike, *,
     ``Re(exp(2 pi j c t/T) y(n t/T))``, whose copies shifted by ``T/n`` are rotations of one
     another. Expect about 1.09 to 1.15 there (hundreds of random starts and a minimax LP polish find
     no lower optimum) against 0.97 to 1.0 for contiguous or odd harmonics, which the
-    :func:`dyadic` assignment gives every channel.
+    :func:`dyadic` assignment gives every channel. Equal shares, one harmonic of each block of
+    ``n`` per channel, dealt in another order do not get there either: in an order rotated from
+    block to block or drawn at random they measured 1.10 to 1.14 on two channels and 1.15 to 1.22
+    on three (10 to 40 harmonics each), and the best such dealing found for three, the multiples
+    of 3 and the odd and the even others, 1.07 to 1.11.
     """
     k, a = _harmonic_set("optimise phases", harmonics, amplitudes)
     starts = check.integer("optimise phases", "starts", starts)
     polished = check.integer("optimise phases", "polished", polished)
     rng = np.random.default_rng(seed)
     k = k // np.gcd.reduce(k)
+    # The peak factor does not see the scale, but the optimiser does: its gradient tolerance is
+    # absolute and its first step as long as the gradient, so amplitudes of 0.01 rad stopped
+    # elsewhere, later, than the same design in units of 1.
+    a = a / np.max(np.abs(a))
     n = _grid_size(k, _OVERSAMPLING)
     fine = 4 * n
     initial = [schroeder_phases(a)] + [rng.uniform(-np.pi, np.pi, k.size) for _ in range(starts - 1)]
@@ -270,21 +279,20 @@ def _clip(k: NDArray[np.int64], a: NDArray[np.float64], phases: NDArray[np.float
 def _peak_to_peak(phases: NDArray[np.float64], k: NDArray[np.int64], a: NDArray[np.float64],
                   n: int, p: float) -> tuple[float, NDArray[np.float64]]:
     """``||x+||_p + ||x-||_p`` over the grid, and its gradient in the phases."""
-    coefficients = a * np.exp(1j * phases)
     x = _synthesise(k, a, phases, n)
-    scale = np.max(np.abs(x))
-    value = 0.0
-    gradient_x = np.zeros(n)
-    for part, sign in ((np.maximum(x, 0.0), 1.0), (np.maximum(-x, 0.0), -1.0)):
-        z = part / scale
-        z_p = _power(z, p)
-        total = np.sum(z_p)
-        value += scale * total ** (1.0 / p)
-        # d||x||_p/dx_i = (x_i/||x||_p)^(p-1) = z_i^(p-1) / total^((p-1)/p)
-        z_p_minus_1 = np.divide(z_p, z, out=np.zeros(n), where=z > 0.0)
-        gradient_x += sign * z_p_minus_1 * total ** ((1.0 - p) / p)
+    magnitude = np.abs(x)
+    scale = np.max(magnitude)
+    z = magnitude / scale
+    z_p = _power(z, p)
+    # x+ and x- are each zero where the other is not, so one pass over |x| serves both norms
+    positive = x > 0.0
+    total_positive, total_negative = np.sum(z_p, where=positive), np.sum(z_p, where=~positive)
+    value = scale * (total_positive ** (1.0 / p) + total_negative ** (1.0 / p))
+    # d||x+||_p/dx_i = (x_i/||x+||_p)^(p-1) = z_i^(p-1) / total^((p-1)/p), and minus that for x-
+    weight = np.where(positive, total_positive ** ((1.0 - p) / p), -total_negative ** ((1.0 - p) / p))
+    gradient_x = weight * np.divide(z_p, z, out=np.zeros(n), where=z > 0.0)
     # d x_i / d phi_k = Re(j c_k exp(2 pi j k i/n)), so the chain rule is one forward FFT
-    gradient = np.real(1j * coefficients * np.conj(np.fft.rfft(gradient_x)[k]))
+    gradient = np.real(1j * a * np.exp(1j * phases) * np.conj(np.fft.rfft(gradient_x)[k]))
     return value, gradient
 
 
@@ -297,8 +305,11 @@ def _power(z: NDArray[np.float64], p: float) -> NDArray[np.float64]:
 
 def _polish(k: NDArray[np.int64], a: NDArray[np.float64], phases: NDArray[np.float64],
             n: int, exponents: tuple[float, ...], iterations: int) -> NDArray[np.float64]:
+    # L-BFGS-B rather than BFGS: scipy's BFGS runs its line search in Python, which cost as much
+    # as the FFTs of the measure; L-BFGS-B's is compiled. Over 75 designs (1 to 3 channels, 10 to
+    # 40 harmonics each, 3 seeds) the peak factors it reaches average the same to 0.001.
     for p in exponents:
-        phases = minimize(_peak_to_peak, phases, args=(k, a, n, p), jac=True, method="BFGS",
+        phases = minimize(_peak_to_peak, phases, args=(k, a, n, p), jac=True, method="L-BFGS-B",
                           options={"maxiter": iterations, "gtol": 1e-8}).x
     return phases
 
