@@ -11,9 +11,6 @@ designed signals sampled at 256 points per period of their highest harmonic. Tar
 1.05 from 10 harmonics up, in under a second per case.
 
     .venv/bin/python benchmarks/multisine.py
-
-(From another git worktree, ``PYTHONPATH=.`` in front: the script's own directory, not the current
-one, goes on the path, so ``maneuvers`` would otherwise be the editable install's.)
 """
 from __future__ import annotations
 
