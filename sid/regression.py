@@ -54,6 +54,7 @@ error. :func:`least_squares` refuses such a design and :func:`stepwise` never en
 """
 
 _CRITERIA = ("total_f", "pse", "none")
+_MULTIPLICITY = ("none", "sidak")
 
 
 @dataclass(frozen=True)
@@ -161,13 +162,16 @@ class StepwiseResult:
         ``history``; empty otherwise. ``selected`` is the model after them.
     f_in, f_out : float
         Entry and removal thresholds. When they were derived from ``confidence`` they were recomputed
-        at every step's degrees of freedom; the values here are those at the selected model's
-        ``m - p``.
+        at every step's degrees of freedom (and, with ``multiplicity="sidak"``, number of candidates);
+        the values here are those at the selected model's ``m - p`` (and candidates outside it).
     criterion : str
         The rule that chose ``best_step``: ``"total_f"``, ``"pse"`` or ``"none"``.
     sigma2_max : float
         The ``sigma_max^2`` of every PSE: by default the residual variance of the fit of the whole
         candidate pool.
+    multiplicity : str
+        How the thresholds derived from ``confidence`` count the candidates: ``"none"`` or
+        ``"sidak"`` (see :func:`stepwise`).
     """
 
     selected: tuple[str, ...]
@@ -180,13 +184,14 @@ class StepwiseResult:
     f_out: float
     criterion: str
     sigma2_max: float
+    multiplicity: str
 
     def summary(self) -> str:
         """The step-by-step history (the best step starred) and the fit of the selected model."""
         width = max([4, *(len(h["term"]) for h in self.history + self.pruned)])
         lines = [
             f"Stepwise regression: m = {self.fit.m}, criterion = {self.criterion}, "
-            f"F-in = {self.f_in:.4g}, F-out = {self.f_out:.4g}",
+            f"F-in = {self.f_in:.4g}, F-out = {self.f_out:.4g}, multiplicity = {self.multiplicity}",
             f"{'step':>5}  {'action':<6}  {'term':<{width}}  {'partial F':>10}  {'total F':>10}  "
             f"{'R^2':>8}  {'PSE':>10}  {'p':>3}",
         ]
@@ -207,8 +212,14 @@ class StepwiseResult:
         return "\n".join(lines)
 
 
-def f_threshold(confidence: float, dof: int) -> float:
-    """F-ratio a single term must exceed to be significant: ``F_(1, dof)`` quantile at ``confidence``.
+def f_threshold(confidence: float, dof: int, tests: int = 1) -> float:
+    """F-ratio a term must exceed to be significant: an ``F_(1, dof)`` quantile.
+
+    With ``tests = 1`` it is the quantile at ``confidence``. With ``tests = k`` it is the quantile at
+    ``confidence ** (1 / k)`` (Sidak): the bar the *largest* of k partial F-ratios of pure-noise
+    terms stays below with probability ``confidence`` when they are independent, and at least that
+    when they are correlated (Sidak's inequality), so the best of k candidates passing it is real at
+    that confidence.
 
     Parameters
     ----------
@@ -216,6 +227,8 @@ def f_threshold(confidence: float, dof: int) -> float:
         Confidence level in (0, 1), for example 0.95 or 0.99.
     dof : int
         Residual degrees of freedom ``m - p`` of the model with the term in.
+    tests : int
+        Number of partial F-ratios of which the largest is tested.
     """
     _check_confidence(confidence)
     if dof < 1:
@@ -223,7 +236,9 @@ def f_threshold(confidence: float, dof: int) -> float:
             f"An F threshold needs at least one residual degree of freedom (m - p >= 1); got {dof}: "
             "the model has as many parameters as there are samples."
         )
-    return float(scipy.stats.f.ppf(confidence, 1, dof))
+    if int(tests) != tests or tests < 1:
+        raise ModelError(f"An F threshold is for one test or more; got tests = {tests!r}.")
+    return float(scipy.stats.f.ppf(confidence ** (1.0 / tests), 1, dof))
 
 
 def _check_confidence(confidence) -> None:
@@ -342,6 +357,7 @@ def stepwise(
     max_steps=None,
     prune=False,
     sigma2_max=None,
+    multiplicity="none",
 ) -> StepwiseResult:
     """Stepwise (subset) regression: choose which candidate regressors belong in the model.
 
@@ -369,6 +385,19 @@ def stepwise(
     survives the seed's rule; pruning deletes it. For the total F-ratio a term goes when its partial
     F is below roughly ``(m - p) / (p - 2)``, so pruning keeps only effects that each explain a
     sizeable share of the residual: the dominant terms, not every term that is significant.
+
+    With ``multiplicity="none"`` (the seed's thresholds) F-in is the ``confidence`` quantile of a
+    single partial F-ratio, yet the term tested is the best of all k candidates offered: were they
+    all noise, the largest would pass with probability ``1 - confidence ** k``, 0.64 for 20
+    candidates at 95 %, however high the signal-to-noise ratio. Once the real terms are in, the
+    next entry is such a draw, and the total-F maximum does not always fall before it.
+    ``multiplicity="sidak"`` tests the best candidate for what it is: F-in is the quantile at
+    ``confidence ** (1 / k)`` (:func:`f_threshold` with ``tests=k``), k the candidates that could
+    enter at that step, so a pure-noise pool lets a term in with probability ``1 - confidence`` at
+    most. F-out is the bar the term would face if it were offered again, k + 1 candidates with it,
+    so F-out equals F-in for the same term and the same degrees of freedom. The price is a higher
+    bar (at 95 % and m - p = 500, F-in is 3.9 for one test and 10.9 for the best of 50): a real
+    term whose partial F falls between the two is left out.
 
     The model is held as an orthonormal basis (Gram-Schmidt with re-orthogonalisation) of its
     columns, updated when a term enters and downdated by Givens rotations when one leaves, with every
@@ -406,6 +435,10 @@ def stepwise(
         pool, an estimate of the noise variance, so the bar is an F of about 1 and
         ``criterion="pse"`` keeps nearly every term that entered. Klein & Morelli's choice,
         ``np.var(y)``, raises the bar to about the signal-to-noise power ratio.
+    multiplicity : {"none", "sidak"}
+        How the thresholds derived from ``confidence`` allow for the entry test picking the best of
+        many candidates (above): ``"none"`` tests each partial F on its own (the seed), ``"sidak"``
+        the best of the k candidates at ``confidence``. Fixed ``f_in`` and ``f_out`` are used as given.
 
     Returns
     -------
@@ -430,6 +463,10 @@ def stepwise(
     if criterion not in _CRITERIA:
         raise ModelError(
             f"Unknown stepwise criterion {criterion!r}; choose one of {', '.join(_CRITERIA)}."
+        )
+    if multiplicity not in _MULTIPLICITY:
+        raise ModelError(
+            f"Unknown multiplicity {multiplicity!r}; choose one of {', '.join(_MULTIPLICITY)}."
         )
     if prune and criterion == "none":
         raise ModelError("prune=True needs a criterion to prune by: 'total_f' or 'pse', not 'none'.")
@@ -479,8 +516,12 @@ def stepwise(
         return {"total_f": total_f, "r2": max(0.0, 1.0 - sse / tss),
                 "pse": sse / m + sigma2_max * k / m, "n_params": k}
 
-    def threshold(given, p):
-        return float(given) if given is not None else f_threshold(confidence, m - p)
+    def threshold(given, p, basis, also_offered=0):
+        if given is not None:
+            return float(given)
+        # With no candidate left to offer nothing enters whatever the bar; one test is its limit.
+        tests = max(1, basis.n_candidates() + also_offered) if multiplicity == "sidak" else 1
+        return f_threshold(confidence, m - p, tests)
 
     start = stats(basis.model, basis.sse())
     history = []
@@ -493,7 +534,7 @@ def stepwise(
             f_cand = basis.candidate_f()
             j = int(np.argmax(np.where(np.isnan(f_cand), -np.inf, f_cand)))
             state = frozenset([*basis.model, j])
-            if f_cand[j] > threshold(f_in, k + 1) and state not in visited:
+            if f_cand[j] > threshold(f_in, k + 1, basis) and state not in visited:
                 basis.enter(j)
                 visited.add(state)
                 history.append({"action": "enter", "term": names[j], "partial_f": float(f_cand[j]),
@@ -507,7 +548,8 @@ def stepwise(
             pos = removable[int(np.argmin(f_model))]
             j = basis.model[pos]
             state = frozenset(basis.model) - {j}
-            if f_model.min() < threshold(f_out, len(basis.model)) and state not in visited:
+            # The term is tested as it would be if offered again, as one more candidate: F-out = F-in.
+            if f_model.min() < threshold(f_out, len(basis.model), basis, 1) and state not in visited:
                 basis.remove(pos)
                 visited.add(state)
                 history.append({"action": "remove", "term": names[j],
@@ -524,10 +566,14 @@ def stepwise(
         else:
             selected.remove(h["term"])
     pruned = []
+    # The selected model's own basis: pruning starts from it, and Sidak's reported thresholds count
+    # the candidates outside it.
+    basis = None
+    if prune or multiplicity == "sidak":
+        basis = _Basis(X / norms, y, [index[name] for name in selected])
     if prune:
         # Deleting term i adds theta_i^2 / [(X^T X)^-1]_ii = F_i s^2 to the SSE, so the deletion that
         # helps a criterion most is always that of the smallest partial F.
-        basis = _Basis(X / norms, y, [index[name] for name in selected])
         state = [start, *history][best_step]
         while True:
             removable = [pos for pos, j in enumerate(basis.model) if j not in forced_set]
@@ -555,10 +601,11 @@ def stepwise(
         start=start,
         best_step=best_step,
         pruned=pruned,
-        f_in=threshold(f_in, fit.p),
-        f_out=threshold(f_out, fit.p),
+        f_in=threshold(f_in, fit.p, basis),
+        f_out=threshold(f_out, fit.p, basis, 1),
         criterion=criterion,
         sigma2_max=sigma2_max,
+        multiplicity=multiplicity,
     )
 
 
@@ -584,6 +631,11 @@ class _Basis:
 
     def sse(self) -> float:
         return float(self.e @ self.e)
+
+    def n_candidates(self) -> int:
+        """Number of columns that could enter: not in the model (zeroed in Xt), not collinear with it."""
+        xx = np.einsum("ij,ij->j", self.Xt, self.Xt)
+        return int(np.count_nonzero(xx >= _COLLINEAR_TOL**2))
 
     def candidate_f(self) -> np.ndarray:
         """Partial F of every column if it entered next; NaN for terms in the model or collinear."""

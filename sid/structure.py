@@ -61,6 +61,7 @@ def determine_structure(
     confidence: float = 0.95,
     criterion: str = "total_f",
     prune: bool = False,
+    multiplicity: str = "none",
 ) -> StructureResult:
     """Stepwise regression of every coefficient of ``spec`` on ``record``.
 
@@ -78,6 +79,9 @@ def determine_structure(
         randomised known truths it raises F1 from 0.978 to 0.992 (``benchmarks/structure.py``),
         but with model error (the table aircraft at 16 deg) it also removes terms such as
         ``alpha*de`` that may be real, so the seed's rule stays the default.
+    multiplicity : ``"none"`` tests each candidate's partial F at ``confidence`` (the seed),
+        ``"sidak"`` the best of the candidates offered at each step
+        (:func:`sid.regression.stepwise`'s ``multiplicity``).
     """
     variables = record_variables(record, spec.reference_V)
     measured = measured_coefficients(record, spec.coefficients)
@@ -88,7 +92,8 @@ def determine_structure(
         X = regressor_matrix(pool, variables)
         try:
             steps[name] = stepwise(X, measured[name], [t.name for t in pool], forced=[t.name for t in coef.terms],
-                                   confidence=confidence, criterion=criterion, prune=prune and criterion != "none")
+                                   confidence=confidence, criterion=criterion, prune=prune and criterion != "none",
+                                   multiplicity=multiplicity)
         except ModelError as err:
             raise ModelError(f"{record.source}, coefficient {name}: {err}") from None
         selected = set(steps[name].selected)

@@ -140,6 +140,69 @@ def test_pruning_removes_a_weak_term_that_survives_the_seed_rule(seed):
     assert "prune" in pruned.summary()
 
 
+@pytest.mark.parametrize("seed", [0, 6, 18])
+def test_sidak_entry_keeps_out_the_spurious_term_the_per_test_rule_lets_in(seed):
+    # The cases above: 13 of the 19 candidates are pure noise, and at a per-test 5 % level the best
+    # of them passes F-in. Tested as the best of the candidates offered, it does not.
+    X, y, names, truth = _cubic_pool_case(seed)
+    assert set(stepwise(X, y, names, multiplicity="none").selected) - {"1"} > truth
+    family = stepwise(X, y, names, multiplicity="sidak")
+    assert set(family.selected) - {"1"} == truth
+    assert family.multiplicity == "sidak" and "multiplicity = sidak" in family.summary()
+
+
+def test_sidak_entry_holds_the_family_wise_level_on_pure_noise():
+    # y independent of all 30 candidates: at 95 % the per-test rule enters a term in most trials
+    # (1 - 0.95^30 = 0.79 were the F-ratios independent), the family-wise rule in at most 5 %.
+    trials = 300
+    entered = {"none": 0, "sidak": 0}
+    for seed in range(trials):
+        rng = np.random.default_rng(seed)
+        X, names = _random_design(rng, 200, 30)
+        y = rng.standard_normal(200)
+        for rule in entered:
+            entered[rule] += bool(stepwise(X, y, names, criterion="none", multiplicity=rule).history)
+    assert entered["none"] / trials > 0.6
+    # 0.05 plus three binomial standard deviations of the 300 trials.
+    assert entered["sidak"] / trials < 0.05 + 3 * np.sqrt(0.05 * 0.95 / trials)
+
+
+def test_sidak_final_models_of_a_large_noisy_pool_rarely_hold_a_spurious_term():
+    # Five true terms among 45 independent candidates, SNR 20, the final stepwise model (no total-F
+    # cut to hide the entry test): the per-test rule lets noise in almost every time.
+    spurious = {"none": 0, "sidak": 0}
+    for seed in range(10):
+        rng = np.random.default_rng(seed)
+        X, names = _random_design(rng, 500, 45)
+        signal = X[:, 1:6] @ [2.0, -1.5, 1.0, 0.8, -0.6]
+        y = signal + signal.std() / 20 * rng.standard_normal(500)
+        for rule in spurious:
+            selected = set(stepwise(X, y, names, criterion="none", multiplicity=rule).selected)
+            assert {f"x{j}" for j in range(1, 6)} <= selected
+            spurious[rule] += bool(selected - {"1", "x1", "x2", "x3", "x4", "x5"})
+    assert spurious["none"] >= 5
+    assert spurious["sidak"] <= 2
+
+
+def test_sidak_thresholds_count_the_candidates_that_could_enter():
+    # Two true terms among six candidates, one of them never excited (a zero column): from the
+    # selected model three candidates could enter, and a term in it is tested as one of four.
+    rng = np.random.default_rng(8)
+    X, names = _random_design(rng, 300, 5)
+    X = np.column_stack([X, np.zeros(300)])
+    names.append("da")
+    y = 2 * X[:, 1] - X[:, 2] + 0.1 * rng.standard_normal(300)
+    result = stepwise(X, y, names, multiplicity="sidak")
+    assert set(result.selected) == {"1", "x1", "x2"}
+    assert result.f_in == pytest.approx(scipy.stats.f.ppf(0.95 ** (1 / 3), 1, 297), rel=1e-12)
+    assert result.f_out == pytest.approx(scipy.stats.f.ppf(0.95 ** (1 / 4), 1, 297), rel=1e-12)
+    plain = stepwise(X, y, names, multiplicity="none")
+    assert plain.f_in == plain.f_out == pytest.approx(scipy.stats.f.ppf(0.95, 1, 297), rel=1e-12)
+    # Given thresholds are used as they are.
+    fixed = stepwise(X, y, names, multiplicity="sidak", f_in=4.0, f_out=3.0)
+    assert (fixed.f_in, fixed.f_out) == (4.0, 3.0)
+
+
 # --- statistics against statsmodels -----------------------------------------------------------
 
 def _assert_matches_statsmodels(ours, theirs):
@@ -252,6 +315,16 @@ def test_thresholds_follow_the_f_distribution():
     result = stepwise(X, y, names, confidence=0.99)
     assert result.fit.p == 3
     assert result.f_in == pytest.approx(f_threshold(0.99, 100))
+    # The largest of k independent F(1, n) ratios stays below the bar for k tests with probability
+    # `confidence` (Sidak).
+    for k in (1, 7, 40):
+        bar = f_threshold(0.95, 200, tests=k)
+        assert bar == pytest.approx(scipy.stats.f.ppf(0.95 ** (1 / k), 1, 200), rel=1e-12)
+        assert scipy.stats.f.cdf(bar, 1, 200) ** k == pytest.approx(0.95, rel=1e-10)
+    assert f_threshold(0.95, 200, tests=1) == f_threshold(0.95, 200)
+    assert f_threshold(0.95, 200, tests=7) < f_threshold(0.95, 200, tests=40)
+    with pytest.raises(ModelError, match="tests"):
+        f_threshold(0.95, 200, tests=0)
 
 
 def test_rank_deficient_design_names_the_columns():
@@ -281,6 +354,7 @@ def test_rank_deficient_design_names_the_columns():
         ({"f_in": 2.0, "f_out": 4.0}, "f_out"),
         ({"confidence": 95}, "confidence"),
         ({"prune": True, "criterion": "none"}, "prune"),
+        ({"multiplicity": "bonferroni"}, "multiplicity"),
     ],
 )
 def test_stepwise_rejects_bad_options(kwargs, fragment):

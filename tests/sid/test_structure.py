@@ -45,11 +45,13 @@ def test_measured_coefficients_are_the_true_ones():
     np.testing.assert_allclose(measured["Cn"], model["Cn"], atol=2e-6)
 
 
+@pytest.mark.parametrize("multiplicity", ["none", "sidak"])
 @pytest.mark.parametrize("seed", [0, 3, 5])
-def test_known_truth_terms_are_recovered(seed):
+def test_known_truth_terms_are_recovered(seed, multiplicity):
     sensors = SensorModel(noise={"ax": 0.02, "az": 0.05, "qdot": 0.002, "alpha": 0.0005, "q": 0.0005, "V": 0.05})
     rec = fly(seed=seed, sensors=sensors)
-    result = determine_structure(rec, _spec(LONGITUDINAL), confidence=0.99)
+    result = determine_structure(rec, _spec(LONGITUDINAL), confidence=0.99, multiplicity=multiplicity)
+    assert all(step.multiplicity == multiplicity for step in result.steps.values())
     chosen = {coef: [t.name for t in c.terms] for coef, c in result.spec.coefficients.items()}
     assert set(chosen["Cm"]) == {"1", "alpha", "qhat", "de"}
     assert set(chosen["CZ"]) == {"1", "alpha", "qhat", "de"}
