@@ -5,12 +5,13 @@ Each case builds a candidate pool of polynomial terms (up to degree 3) in a few 
 they are correlated, around a non-zero operating point), draws a sparse truth among the candidates,
 adds white noise at a given signal-to-noise ratio, and asks each method which terms are in the model.
 
-* stepwise: :func:`sid.regression.stepwise` at 95 % confidence, the constant forced, with the seed's
-  rule (global maximum of the total F-ratio), that rule followed by backward pruning on the total F
-  (``prune=True``), that rule with the entry test made for the best of the k candidates offered
-  (``multiplicity="sidak"``: F-in the F quantile at ``0.95 ** (1 / k)``), the minimum-PSE rule
-  (sigma_max^2 the residual variance of the whole pool, the default, or Klein & Morelli's variance
-  of y), and the plain final stepwise model;
+* stepwise: :func:`sid.regression.stepwise` at 95 % confidence, the constant forced. Its default:
+  the seed's rule (global maximum of the total F-ratio) with the entry test made for the best of
+  the k candidates offered (``multiplicity="sidak"``: F-in the F quantile at ``0.95 ** (1 / k)``);
+  the seed's own per-test F-in (``multiplicity="none"``), alone and followed by backward pruning on
+  the total F (``prune=True``); and, with the default F-in, the minimum-PSE rule (sigma_max^2 the
+  residual variance of the whole pool, the default, or Klein & Morelli's variance of y) and the
+  plain final stepwise model;
 * STLSQ: PySINDy's sequentially thresholded least squares on the same X and y, columns standardised
   and y centred (so the intercept is not thresholded), with its threshold picked by 5-fold
   cross-validation (contiguous folds, as for time series) over a grid, then refitted on all data.
@@ -167,9 +168,9 @@ def main(argv=None) -> int:
     threadpool_limits(1)
 
     methods = {
-        "stepwise, total F (seed)": lambda c: select_stepwise(c, "total_f"),
-        "stepwise, total F + prune": lambda c: select_stepwise(c, "total_f", prune=True),
-        "stepwise, total F, Sidak": lambda c: select_stepwise(c, "total_f", multiplicity="sidak"),
+        "stepwise, Sidak (default)": lambda c: select_stepwise(c, "total_f"),
+        "stepwise, per-test (seed)": lambda c: select_stepwise(c, "total_f", multiplicity="none"),
+        "stepwise, per-test + prune": lambda c: select_stepwise(c, "total_f", multiplicity="none", prune=True),
         "stepwise, min PSE": lambda c: select_stepwise(c, "pse"),
         "stepwise, min PSE, var(y)": lambda c: select_stepwise(c, "pse", sigma2_max=np.var(c.y)),
         "stepwise, final model": lambda c: select_stepwise(c, "none"),

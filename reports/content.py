@@ -249,11 +249,13 @@ def structure_section(structure: StructureResult | None, *, id: str = "structure
             history_rows.append((coef, "", "prune", h["term"], num(h["partial_f"]), num(h["total_f"]),
                                  num(h["r2"], 6), str(h["n_params"])))
     criterion = next(iter(structure.steps.values())).criterion
+    sidak = next(iter(structure.steps.values())).multiplicity == "sidak"
     blocks: list[Block] = [
         Paragraph(
             "Stepwise regression of each coefficient the record implies (equation error) on the model's terms, "
             "which are forced in, and its candidates: a candidate enters on the largest partial F-ratio above F-in, "
-            "a term leaves when its F-ratio falls below F-out. The model kept is chosen by the criterion "
+            + ("set for the largest of the candidates offered (Šidák), not for one test, " if sidak else "")
+            + "a term leaves when its F-ratio falls below F-out. The model kept is chosen by the criterion "
             f"'{criterion}'" + (" (the global maximum of the total F-ratio, the seed's rule: R² keeps rising as "
                                 "terms enter, the total F-ratio does not)." if criterion == "total_f" else ".")
             + " Its least-squares estimates start maximum likelihood."),

@@ -4,7 +4,8 @@ Equation-error regression of a measured force or moment coefficient (or an accel
 candidate regressors, ``y = X theta + eps`` (seed, Appendix, Eq. A1), and the stepwise regression
 that picks which candidates belong in the model (seed, "Model Structure Determination"): terms enter
 on their partial F-ratio, leave when their F-ratio falls below F-out, and the model kept is the one at
-the global maximum of the total F-ratio over the whole history.
+the global maximum of the total F-ratio over the whole history. By default F-in is set for the best
+of the candidates offered (Sidak), not for one test; the seed's per-test F-in is an option.
 
 Everything works on plain arrays: ``X`` is ``(m, n)`` (m samples, n regressors), ``y`` is ``(m,)``,
 and ``names`` names the columns of ``X``. A column named ``"1"`` is the constant (bias) term; its
@@ -163,7 +164,8 @@ class StepwiseResult:
     f_in, f_out : float
         Entry and removal thresholds. When they were derived from ``confidence`` they were recomputed
         at every step's degrees of freedom (and, with ``multiplicity="sidak"``, number of candidates);
-        the values here are those at the selected model's ``m - p`` (and candidates outside it).
+        the values here are those at the selected model's ``m - p`` (and candidates outside it; F-out
+        counts the term tested among them, so with ``"sidak"`` it exceeds F-in there).
     criterion : str
         The rule that chose ``best_step``: ``"total_f"``, ``"pse"`` or ``"none"``.
     sigma2_max : float
@@ -357,7 +359,7 @@ def stepwise(
     max_steps=None,
     prune=False,
     sigma2_max=None,
-    multiplicity="none",
+    multiplicity="sidak",
 ) -> StepwiseResult:
     """Stepwise (subset) regression: choose which candidate regressors belong in the model.
 
@@ -386,18 +388,22 @@ def stepwise(
     F is below roughly ``(m - p) / (p - 2)``, so pruning keeps only effects that each explain a
     sizeable share of the residual: the dominant terms, not every term that is significant.
 
-    With ``multiplicity="none"`` (the seed's thresholds) F-in is the ``confidence`` quantile of a
+    With ``multiplicity="none"`` (the seed's thresholds), F-in is the ``confidence`` quantile of a
     single partial F-ratio, yet the term tested is the best of all k candidates offered: were they
     all noise, the largest would pass with probability ``1 - confidence ** k``, 0.64 for 20
     candidates at 95 %, however high the signal-to-noise ratio. Once the real terms are in, the
     next entry is such a draw, and the total-F maximum does not always fall before it.
-    ``multiplicity="sidak"`` tests the best candidate for what it is: F-in is the quantile at
-    ``confidence ** (1 / k)`` (:func:`f_threshold` with ``tests=k``), k the candidates that could
-    enter at that step, so a pure-noise pool lets a term in with probability ``1 - confidence`` at
-    most. F-out is the bar the term would face if it were offered again, k + 1 candidates with it,
-    so F-out equals F-in for the same term and the same degrees of freedom. The price is a higher
-    bar (at 95 % and m - p = 500, F-in is 3.9 for one test and 10.9 for the best of 50): a real
-    term whose partial F falls between the two is left out.
+    ``multiplicity="sidak"`` (the default) tests the best candidate for what it is: F-in is the
+    quantile at ``confidence ** (1 / k)`` (:func:`f_threshold` with ``tests=k``), k the candidates
+    that could enter at that step, so a pure-noise pool lets a term in with probability
+    ``1 - confidence`` at most. F-out is the bar the term would face if it were offered again, k + 1
+    candidates with it, so F-out equals F-in for the same term and the same degrees of freedom. The
+    price is a higher bar (at 95 % and m - p = 500, F-in is 3.9 for one test and 10.9 for the best
+    of 50): a real term whose partial F falls between the two is left out. On 200 randomised known
+    truths (``benchmarks/structure.py``, seed 0) it cuts the false positives from 41 to 3 and raises
+    F1 from 0.978 to 0.994; with weak true effects (``--weak``) recall stays what the total-F rule
+    already allowed (0.825 against 0.828). The seed's rule with pruning gets nearly as high an F1 (0.992)
+    but with model error also deletes real effects (:func:`sid.structure.determine_structure`).
 
     The model is held as an orthonormal basis (Gram-Schmidt with re-orthogonalisation) of its
     columns, updated when a term enters and downdated by Givens rotations when one leaves, with every
@@ -437,8 +443,9 @@ def stepwise(
         ``np.var(y)``, raises the bar to about the signal-to-noise power ratio.
     multiplicity : {"none", "sidak"}
         How the thresholds derived from ``confidence`` allow for the entry test picking the best of
-        many candidates (above): ``"none"`` tests each partial F on its own (the seed), ``"sidak"``
-        the best of the k candidates at ``confidence``. Fixed ``f_in`` and ``f_out`` are used as given.
+        many candidates (above): ``"sidak"`` (default) tests the best of the k candidates at
+        ``confidence``, ``"none"`` each partial F on its own (the seed). Fixed ``f_in`` and ``f_out``
+        are used as given.
 
     Returns
     -------

@@ -61,7 +61,7 @@ def determine_structure(
     confidence: float = 0.95,
     criterion: str = "total_f",
     prune: bool = False,
-    multiplicity: str = "none",
+    multiplicity: str = "sidak",
 ) -> StructureResult:
     """Stepwise regression of every coefficient of ``spec`` on ``record``.
 
@@ -75,13 +75,16 @@ def determine_structure(
     prune : then search backwards on the same criterion (:func:`sid.regression.stepwise`'s
         ``prune``; ignored with ``"none"``). The forward path can pass a higher maximum of the total
         F-ratio: a weak candidate that entered before a later term put the maximum after it stays
-        in. Pruning finds that maximum; it never removes the model's declared terms. On 200
-        randomised known truths it raises F1 from 0.978 to 0.992 (``benchmarks/structure.py``),
-        but with model error (the table aircraft at 16 deg) it also removes terms such as
-        ``alpha*de`` that may be real, so the seed's rule stays the default.
-    multiplicity : ``"none"`` tests each candidate's partial F at ``confidence`` (the seed),
-        ``"sidak"`` the best of the candidates offered at each step
-        (:func:`sid.regression.stepwise`'s ``multiplicity``).
+        in. Pruning finds that maximum; it never removes the model's declared terms. After the
+        seed's per-test F-in it raises F1 on 200 randomised known truths from 0.978 to 0.992
+        (``benchmarks/structure.py``), but with model error (the table aircraft at 16 deg, the
+        pool of the seed's Fig. 3, 10 s at 20 Hz and 12 s at 25 Hz, noise seeds 0-9) it removes
+        ``Cm: alpha*de`` from 16 of the 17 models that had it, so it is not the default.
+    multiplicity : ``"sidak"`` (default) tests the best of the candidates offered at each step at
+        ``confidence``, ``"none"`` each candidate's partial F on its own (the seed)
+        (:func:`sid.regression.stepwise`'s ``multiplicity``). Sidak keeps the spurious terms out
+        that the per-test F-in lets in (F1 0.994 on the same benchmark) and on those 20 table
+        records keeps ``Cm: alpha*de`` in 15 of the 17.
     """
     variables = record_variables(record, spec.reference_V)
     measured = measured_coefficients(record, spec.coefficients)

@@ -27,7 +27,7 @@ def regress_command(
     confidence: float = typer.Option(0.95, help="Confidence of the partial-F thresholds (e.g. 0.95, 0.99)."),
     criterion: str = typer.Option("total_f", help="Model kept: total_f (seed: maximum total F), pse, or none."),
     prune: bool = typer.Option(False, help="Then search backwards on the criterion for a higher maximum (keeps fewer, stronger terms)."),
-    multiplicity: str = typer.Option("none", help="F-in for the best of the candidates: none (seed: each at the confidence) or sidak (the best at it)."),
+    multiplicity: str = typer.Option("sidak", help="F-in for the best of the candidates: sidak (the best at the confidence) or none (seed: each at it)."),
 ) -> None:
     """Structure determination alone: stepwise regression of every coefficient (equation error)."""
     with user_errors():

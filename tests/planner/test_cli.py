@@ -36,12 +36,12 @@ def test_regress_json(record, tmp_path):
     assert again["prune"] is True and again["history"] == data["history"]  # the forward path is the same
     for coef, removed in again["pruned"].items():
         assert set(again["coefficients"][coef]) == set(data["coefficients"][coef]) - {h["term"] for h in removed}
-    assert data["multiplicity"] == "none"
-    family = tmp_path / "sidak.json"
-    result = runner.invoke(app, ["regress", str(record), "--model", str(ROOT / "examples/models/lateral.toml"), "--json", str(family),
-                                 "--multiplicity", "sidak"])
+    assert data["multiplicity"] == "sidak"
+    per_test = tmp_path / "per_test.json"
+    result = runner.invoke(app, ["regress", str(record), "--model", str(ROOT / "examples/models/lateral.toml"), "--json", str(per_test),
+                                 "--multiplicity", "none"])
     assert result.exit_code == 0, result.output
-    assert json.loads(family.read_text())["multiplicity"] == "sidak" and "multiplicity = sidak" in result.output
+    assert json.loads(per_test.read_text())["multiplicity"] == "none" and "multiplicity = none" in result.output
     result = runner.invoke(app, ["regress", str(record), "--model", str(ROOT / "examples/models/lateral.toml"), "--multiplicity", "holm"])
     assert result.exit_code == 1 and "multiplicity" in result.output and "Traceback" not in result.output
 

@@ -121,9 +121,9 @@ def test_pruning_removes_a_weak_term_that_survives_the_seed_rule(seed):
     # In these cases a spurious term enters (partial F just above F-in) before a later removal moves
     # the total-F maximum past it; the backward pass on the total F deletes it.
     X, y, names, truth = _cubic_pool_case(seed)
-    seed_rule = stepwise(X, y, names)
+    seed_rule = stepwise(X, y, names, multiplicity="none")
     assert set(seed_rule.selected) - {"1"} > truth
-    pruned = stepwise(X, y, names, prune=True)
+    pruned = stepwise(X, y, names, prune=True, multiplicity="none")
     assert set(pruned.selected) - {"1"} == truth
     assert pruned.history == seed_rule.history and pruned.best_step == seed_rule.best_step
     assert pruned.fit.total_f > seed_rule.fit.total_f

@@ -79,6 +79,29 @@ def test_table_aircraft_history_has_an_f_maximum_while_r2_rises():
     assert kept.best_step == best + 1
 
 
+def test_table_aircraft_at_16_deg_keeps_alpha_de_without_pruning():
+    # With model error the tables' alpha-de coupling shows as Cm: alpha*de. The seed's per-test F-in
+    # finds it in most of these records; Sidak's F-in keeps it in nearly all of those (7 of 8 when
+    # written), while pruning the seed's models deletes it (0 of 8): why Sidak, not pruning, is the
+    # default.
+    truth = TableTruth()
+    trim = truth.trim(Condition(4572.0, alpha_rad=np.radians(16.0)))
+    t = np.arange(0.0, 10.0 + 1e-9, 0.05)
+    spec = _spec(LONGITUDINAL.replace('"beta^2"]', '"beta^2", "alpha^4", "alpha^2*de", "alpha*qhat"]'))
+    kept = {"seed": 0, "sidak": 0, "pruned": 0}
+    for seed in range(10):
+        rec = truth.fly(maneuver(t, scale=1.5), trim, seed=seed)
+        if "alpha*de" not in determine_structure(rec, spec, multiplicity="none").steps["Cm"].selected:
+            continue
+        kept["seed"] += 1
+        kept["sidak"] += "alpha*de" in determine_structure(rec, spec, multiplicity="sidak").steps["Cm"].selected
+        kept["pruned"] += "alpha*de" in determine_structure(rec, spec, multiplicity="none",
+                                                            prune=True).steps["Cm"].selected
+    assert kept["seed"] >= 5
+    assert kept["sidak"] >= 0.75 * kept["seed"]
+    assert kept["pruned"] <= 0.25 * kept["seed"]
+
+
 def test_history_json_is_the_contract_shape():
     rec = fly(seed=1)
     result = determine_structure(rec, _spec(LONGITUDINAL))
@@ -104,8 +127,9 @@ candidates = [{pool}, "qhat"]
 terms = ["qhat"]
 candidates = [{pool}]
 """)
-    seed_rule = determine_structure(rec, spec, confidence=0.95)
-    pruned = determine_structure(rec, spec, confidence=0.95, prune=True)
+    # The seed's per-test F-in lets in the weak term that pruning is for.
+    seed_rule = determine_structure(rec, spec, confidence=0.95, multiplicity="none")
+    pruned = determine_structure(rec, spec, confidence=0.95, prune=True, multiplicity="none")
     for coef in ("CZ", "Cm"):
         before, after = seed_rule.steps[coef], pruned.steps[coef]
         assert seed_rule.steps[coef].pruned == []
