@@ -39,10 +39,13 @@ import sys
 import time
 import warnings
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
-from sid.regression import stepwise
+# Measure the sid of this checkout, not whichever one an editable install elsewhere points at.
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from sid.regression import stepwise  # noqa: E402
 
 SIGNALS = ("alpha", "beta", "p", "q", "r", "de", "da", "dr")
 SNR_BANDS = ((5.0, 10.0), (10.0, 20.0), (20.0, 50.0))
