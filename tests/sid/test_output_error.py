@@ -69,6 +69,19 @@ def test_two_maneuvers_each_with_its_own_initial_state(record):
     assert abs(both.values[i] - VALUES["Cn: beta"]) < 3 * both.crb[i]
 
 
+def test_output_biases_are_recovered_per_record():
+    spec = _spec(LATERAL_MODEL.replace("fit_initial_state = true", 'fit_initial_state = true\noutput_bias = ["ay", "p"]'))
+    biased = [fly(seed=seed, rate_hz=25.0, sensors=SensorModel(noise=dict(DEFAULT_NOISE), bias={"ay": bias, "p": -0.004}))
+              for seed, bias in ((21, 0.08), (22, -0.05))]
+    both = OutputError(spec).fit(biased, _truth(spec)).result_
+    assert both.converged
+    for name, value in (("bias(ay) #1", 0.08), ("bias(ay) #2", -0.05), ("bias(p) #1", -0.004), ("bias(p) #2", -0.004),
+                        ("Cn: beta", VALUES["Cn: beta"]), ("Cl: da", VALUES["Cl: da"])):
+        i = both.names.index(name)
+        assert abs(both.values[i] - value) < 3.0 * both.crb[i], name
+        assert both.crb[i] < 0.3 * abs(value), name
+
+
 def test_model_error_converges_and_coloured_bounds_exceed_plain():
     truth = TableTruth()
     # At 16 deg the tables' curvature in alpha and beta is well beyond the linear model's reach.
