@@ -30,6 +30,7 @@ TOLERANCE = 1e-10
 over the record (plus a floor of its unit): the remaining error is then round-off."""
 _RELATIVE_STEP = 1e-7  # forward differences: about sqrt(eps), enlarged for the round-off of the equations
 _STATE_FLOOR = 1e-2  # rad, rad/s, m/s, m: a state that stays near zero still gets a step its rate notices
+_PARAMETER_FLOOR = 0.1  # per unit of the term: a parameter near zero still gets a step the outputs notice
 
 
 class NotConverged(SimulationError):
@@ -91,7 +92,7 @@ def solve(
         raise SimulationError(f"the guess has shape {X.shape}, expected {(M + 1, N_STATES)}")
     X[0] = x0
     # Rows of every evaluation: the nominal point, each integrated state stepped, each parameter stepped.
-    d_theta = _RELATIVE_STEP * np.maximum(np.abs(theta), 0.1)
+    _, d_theta, _ = difference_steps(X[:, integrated], theta)
     rows = np.tile(theta, (1 + nx + p, 1))
     rows[1 + nx:] += np.diag(d_theta)
     aero_rows = aero.with_parameters(rows)
@@ -100,9 +101,8 @@ def solve(
     # A guess far off can overflow on its way out of the envelope; that is detected below, not warned of.
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
         for sweep in range(1, max_sweeps + 1):
-            scale = np.max(np.abs(X[:, integrated]), axis=0) + _STATE_FLOOR
-            step_map, mapped, by_theta = _steps(aero_rows, aircraft, series, X[:-1], integrated, _RELATIVE_STEP * scale,
-                                                d_theta)
+            d_x, _, scale = difference_steps(X[:, integrated], theta)
+            step_map, mapped, by_theta = _steps(aero_rows, aircraft, series, X[:-1], integrated, d_x, d_theta)
             # Forward substitution of the linearised recursion: the Newton correction (column 0) and
             # the sensitivities to the parameters and initial states (the rest) in one pass.
             forcing = np.concatenate([(mapped - X[1:, integrated])[..., None], by_theta, np.zeros((M, nx, nx))], axis=-1)
@@ -120,6 +120,14 @@ def solve(
                 _fill_forced(X, series)
                 return Tangent(X, Z[..., 1:], sweep)
     raise NotConverged(f"Newton's method on the RK4 recursion did not converge in {max_sweeps} sweeps")
+
+
+def difference_steps(states: np.ndarray, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Forward-difference steps for the integrated ``states`` (``(n, n_x)``, over a record) and the
+    parameters ``theta`` (``(p,)``), each in its own unit, and the states' scale (their largest
+    magnitude plus a floor), against which Newton's changes are judged."""
+    scale = np.max(np.abs(states), axis=0) + _STATE_FLOOR
+    return _RELATIVE_STEP * scale, _RELATIVE_STEP * np.maximum(np.abs(theta), _PARAMETER_FLOOR), scale
 
 
 def _steps(aero_rows: PolynomialAero, aircraft: Aircraft, series: StageSeries, base: np.ndarray,

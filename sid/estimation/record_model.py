@@ -170,8 +170,7 @@ class RecordModel:
         nx, p = len(self.state_index), len(theta)
         # The measurement equations' derivatives at every sample in one evaluation: nominal rows,
         # each integrated state stepped, each parameter stepped.
-        d_x = 1e-7 * (np.max(np.abs(states[:, self.state_index]), axis=0) + 1e-2)
-        d_theta = 1e-7 * np.maximum(np.abs(theta), 0.1)
+        d_x, d_theta, _ = tangent.difference_steps(states[:, self.state_index], theta)
         rows = np.tile(states, (1 + nx + p, 1, 1))
         rows[1 + np.arange(nx), :, self.state_index] += d_x[:, None]
         params = np.tile(theta, (1 + nx + p, 1))
