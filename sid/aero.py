@@ -91,10 +91,9 @@ class PolynomialAero(AeroModel):
         if "vhat" in used and V_ref is None:
             raise ModelError(f"{spec.source}: the model uses 'vhat' but no reference speed is set ([model] reference = {{V = ...}})")
         self.V_ref = 1.0 if V_ref is None else float(V_ref)
-        if spec.rate_speed == "reference":
-            if V_ref is None:
-                raise ModelError(f"{spec.source}: the rates divide by the reference speed, but none is set ([model] reference = {{V = ...}})")
-            self.rate_speed = self.V_ref
+        if spec.rate_speed == "reference" and V_ref is None:
+            raise ModelError(f"{spec.source}: the rates divide by the reference speed, but none is set ([model] reference = {{V = ...}})")
+        self.rate_speed = spec.rate_speed_for(self.V_ref)
 
     def with_parameters(self, theta: np.ndarray) -> PolynomialAero:
         """The same model with other parameter values (``(p,)`` or ``(batch, p)``)."""

@@ -145,6 +145,11 @@ class ModelSpec:
         """Every aerodynamic parameter, coefficient by coefficient, constant first."""
         return [AeroEffect(c.name, t) for c in self.coefficients.values() for t in c.terms]
 
+    def rate_speed_for(self, V_ref: float) -> float | None:
+        """The speed (m/s) the nondimensional rates divide by when the reference speed is ``V_ref``
+        (m/s): ``V_ref`` with ``rate_speed = "reference"``, else None (the airspeed)."""
+        return V_ref if self.rate_speed == "reference" else None
+
     @property
     def parameter_names(self) -> list[str]:
         """``"COEF: TERM"`` of every parameter, in the order of :attr:`parameters`."""

@@ -96,7 +96,7 @@ def _variables(states: np.ndarray, model: RecordModel, record: FlightRecord, V_r
     return aero_variables(alpha=s["alpha"], beta=s["beta"], p=s["p"], q=s["q"], r=s["r"], V=s["V"],
                           de=model.controls["de"], da=model.controls["da"], dr=model.controls["dr"],
                           b=ac.b, cbar=ac.cbar, V_ref=V_ref, alphadot=alphadot,
-                          rate_speed=V_ref if model.spec.rate_speed == "reference" else None)
+                          rate_speed=model.spec.rate_speed_for(V_ref))
 
 
 def autocorrelation(v: np.ndarray, max_lag: int) -> np.ndarray:

@@ -182,7 +182,8 @@ class OutputError(Estimator):
 
     def _sensitivities(self, theta, layout, measured, around=None, *, start=False):
         """Sensitivities ``(n_total, n_out, P)`` and residuals ``(n_total, n_out)`` at ``theta``, and
-        the point they were taken at, from which the next call (``around``) predicts its guess.
+        per record the point they were taken at (its parameters and initial states, and the
+        trajectory), from which the next call (``around``) predicts its guess.
 
         Newton's method on the RK4 recursion (:meth:`RecordModel.linearise`) gives them without
         the time loop; where it does not converge (the model departs, or the step went far), the
@@ -203,15 +204,14 @@ class OutputError(Estimator):
     def _linearised(self, theta, layout, measured, around):
         p = len(self.spec.parameter_names)
         bias_of = [self.spec.outputs.index(o) for o in self.spec.output_bias]
-        parts = layout.split(theta)
-        before = None if around is None else layout.split(around[0])
-        S, v, tangents = [], [], []
-        for k, (m, (aero, x0, bias), (x0_cols, bias_cols)) in enumerate(zip(layout.models, parts, layout.columns())):
-            if before is None:
+        S, v, point = [], [], []
+        for k, (m, (aero, x0, bias), (x0_cols, bias_cols)) in enumerate(zip(layout.models, layout.split(theta), layout.columns())):
+            here = np.concatenate([aero[0], x0[0]])
+            if around is None:
                 lin = m.linearise(aero[0], x0[0])
             else:
-                change = np.concatenate([aero[0] - before[k][0][0], x0[0] - before[k][1][0]])
-                lin = m.linearise(aero[0], x0[0], around[1][k], change)
+                before, trajectory = around[k]
+                lin = m.linearise(aero[0], x0[0], trajectory, here - before)
             Sk = np.zeros(lin.outputs.shape + (len(theta),))
             Sk[..., :p] = lin.sensitivities[..., :p]
             if len(x0_cols):
@@ -219,8 +219,8 @@ class OutputError(Estimator):
             Sk[:, bias_of, bias_cols] = 1.0
             S.append(Sk)
             v.append(measured[k] - lin.outputs - bias[0])
-            tangents.append(lin.tangent)
-        return np.concatenate(S), np.concatenate(v), (theta, tangents)
+            point.append((here, lin.tangent))
+        return np.concatenate(S), np.concatenate(v), point
 
     def _differences(self, theta, layout, measured):
         """Central-difference sensitivities from ONE batched simulation of the 2P + 1 perturbed sets."""
