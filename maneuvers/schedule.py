@@ -29,7 +29,6 @@ import dataclasses
 import io
 import math
 import os
-import tempfile
 import tomllib
 from collections.abc import Iterable, Mapping
 from pathlib import Path
@@ -85,9 +84,6 @@ class ManeuverSamples:
         rows = (",".join(map(repr, row)) for row in table)
         return ",".join(("t",) + CHANNELS) + "\n" + "\n".join(rows) + "\n"
 
-    def to_csv(self, path: str | os.PathLike[str]) -> None:
-        """Write :meth:`csv_text` to ``path``; an existing file is replaced only once all is written."""
-        write_atomically(Path(path), self.csv_text().encode())
 
 
 @dataclasses.dataclass(frozen=True)
@@ -298,19 +294,6 @@ def load_maneuver(path: str | os.PathLike[str]) -> Maneuver:
         return _maneuver_from_csv(path)
     raise ManeuverError(f"{path}: a maneuver is a .toml maneuver file or a .csv of t,de,da,dr; "
                         f"{suffix or 'no suffix'} is neither.")
-
-
-def write_atomically(path: Path, content: bytes) -> None:
-    """Write ``content`` to ``path`` through a temporary file beside it, so a failure leaves ``path`` as it was."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(handle, "wb") as stream:
-            stream.write(content)
-        os.replace(temporary, path)
-    except BaseException:
-        Path(temporary).unlink(missing_ok=True)
-        raise
 
 
 # --- internals ---------------------------------------------------------------------------------

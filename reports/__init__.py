@@ -1,8 +1,11 @@
-"""Reports: one content model of a run, rendered as a self-contained HTML page and as a PDF.
+"""Reports: a neutral document (sections of paragraphs, tables and charts) rendered as a
+self-contained HTML page and as a PDF. This package formats and renders; it computes nothing and
+imports nothing of planner's.
 
-Build a :class:`Report` from result objects with the builders of :mod:`reports.content`
-(``plan_report(plan)``, ``identification_report(record, estimate, structure)``, or sections one by
-one), then :func:`write_report` it: ``report.json`` (the content as plain data), ``report.html`` and
+A :class:`Report` (:mod:`reports.document`, charts in :mod:`reports.chart`) is built by the package
+that owns the results (:mod:`planner.reporting`: ``plan_report(plan)``,
+``identification_report(record, estimate, structure)``, ``diagnosis_report(...)``); then
+:func:`write_report` it: ``report.json`` (the content as plain data), ``report.html`` and
 ``report.pdf``. ``sidplan report RUN_DIR`` reads ``report.json`` back (:func:`read_report`) and
 renders again, without the run's Python objects.
 """
@@ -13,35 +16,18 @@ import os
 from collections.abc import Iterable
 from pathlib import Path
 
-from maneuvers.schedule import write_atomically
-from reports.content import (
-    Figure,
-    Paragraph,
-    Report,
-    ReportError,
-    Section,
-    Table,
-    diagnosis_report,
-    diagnosis_section,
-    estimates_section,
-    identification_report,
-    maneuver_section,
-    plan_report,
-    plan_sections,
-    structure_section,
-    time_histories_section,
-)
+from reports.chart import Chart, Panel, Series
+from reports.document import Figure, Paragraph, Report, ReportError, Section, Table
 from reports.html import render_html
 from reports.pdf import render_pdf
+from sid.files import atomic_write
 
 FORMATS = ("html", "pdf")
 """Renderings :func:`write_report` can write besides ``report.json``."""
 
 __all__ = [
-    "FORMATS", "Figure", "Paragraph", "Report", "ReportError", "Section", "Table", "diagnosis_report",
-    "diagnosis_section", "estimates_section", "identification_report", "maneuver_section", "parse_formats",
-    "plan_report", "plan_sections", "read_report", "render_html", "render_pdf", "structure_section",
-    "time_histories_section", "write_report",
+    "FORMATS", "Chart", "Figure", "Panel", "Paragraph", "Report", "ReportError", "Section", "Series", "Table",
+    "parse_formats", "read_report", "render_html", "render_pdf", "write_report",
 ]
 
 
@@ -58,23 +44,20 @@ def parse_formats(formats: str | Iterable[str]) -> tuple[str, ...]:
 def write_report(report: Report, out_dir: str | os.PathLike[str], formats: str | Iterable[str] = FORMATS) -> dict[str, Path]:
     """Write ``report.json`` and the asked renderings (``report.html``, ``report.pdf``) into ``out_dir``.
 
-    Each file is replaced only once complete and is left readable by all (a report is for sharing).
+    Each file is replaced only once complete, with the mode the umask gives a new file.
     Returns format -> path written (``"json"`` included).
     """
     chosen = parse_formats(formats)
     out = Path(out_dir)
     written = {"json": out / "report.json"}
     payload = json.dumps(report.to_dict(), indent=1, ensure_ascii=False, allow_nan=False) + "\n"
-    write_atomically(written["json"], payload.encode("utf-8"))
+    atomic_write(written["json"], payload.encode("utf-8"))
     if "html" in chosen:
         written["html"] = out / "report.html"
-        write_atomically(written["html"], render_html(report).encode("utf-8"))
+        atomic_write(written["html"], render_html(report).encode("utf-8"))
     if "pdf" in chosen:
         written["pdf"] = out / "report.pdf"
-        write_atomically(written["pdf"], render_pdf(report)[0])
-    for path in written.values():
-        # the temporary file behind an atomic write is private (mode 600)
-        path.chmod(0o644)
+        atomic_write(written["pdf"], render_pdf(report)[0])
     return written
 
 

@@ -7,8 +7,8 @@ from __future__ import annotations
 
 import jinja2
 
-from reports.content import Figure, Paragraph, Report
-from reports.figures import to_svg
+from reports.document import Figure, Paragraph, Report
+from reports.draw import to_svg
 
 _ENVIRONMENT = jinja2.Environment(
     loader=jinja2.PackageLoader("reports", "templates"),

@@ -21,8 +21,9 @@ from matplotlib.font_manager import FontProperties
 from matplotlib.lines import Line2D
 from matplotlib.textpath import TextToPath
 
-from reports.content import Figure, Paragraph, Report, Table
-from reports.figures import STYLE, Chart, draw
+from reports.chart import STYLE, Chart
+from reports.document import Figure, Paragraph, Report, Table
+from reports.draw import draw
 
 PAGE_W, PAGE_H = 8.27 * 72.0, 11.69 * 72.0
 """A4, pt."""

@@ -39,6 +39,7 @@ def diagnose_command(
                                       f"({fit.message}); raise --max-iter or check the model")
         write_json(json_out, result.to_json())
         if report is not None:
-            from reports import diagnosis_report, write_report
+            from planner.reporting import diagnosis_report
+            from reports import write_report
 
             write_report(diagnosis_report(record, result, structure), report)

@@ -88,6 +88,7 @@ def identify_command(
                                   "raise --max-iter or check the model")
         write_json(json_out, result.to_json())
         if report is not None:
-            from reports import identification_report, write_report
+            from planner.reporting import identification_report
+            from reports import write_report
 
             write_report(identification_report(record, result, structure), report)

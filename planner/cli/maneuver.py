@@ -15,9 +15,10 @@ import numpy as np
 import typer
 
 from maneuvers.errors import ManeuverError
-from maneuvers.schedule import CHANNELS, Maneuver, load_maneuver, write_atomically
+from maneuvers.schedule import CHANNELS, Maneuver, load_maneuver
 from maneuvers.summary import ChannelSummary, summarise
 from planner.cli.app import app, user_errors
+from sid.files import atomic_write
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -60,7 +61,7 @@ def plot(file: FileArgument,
         figure = _figure(file, maneuver, summarise(maneuver, rate_hz=_RATE_HZ, fractions=_BAND))
         buffer = io.BytesIO()
         figure.savefig(buffer, format=image_format, dpi=120)
-        write_atomically(out, buffer.getvalue())
+        atomic_write(out, buffer.getvalue())
         typer.echo(f"wrote {out}")
 
 
@@ -76,7 +77,7 @@ def export(file: FileArgument,
         if amplitude or rates:
             maneuver.check_limits(amplitude=amplitude, rate=rates, rate_hz=_RATE_HZ)
         samples = maneuver.sample(rate)
-        samples.to_csv(out)
+        atomic_write(out, samples.csv_text())
         typer.echo(f"wrote {out}: {samples.t.size} samples at {rate:g} Hz, t = 0 to {samples.t[-1]:g} s")
 
 

@@ -10,6 +10,7 @@ import typer
 from maneuvers import load_maneuver
 from planner.cli.app import app, user_errors, write_json
 from planner.config import Experiment
+from sid.files import atomic_write
 from planner.evaluate import evaluate
 
 
@@ -58,11 +59,12 @@ def design_command(
             staging = Path(tmp)
             write_json(staging / "plan.json", plan.to_json())
             final = plan.final.maneuver
-            final.sample(experiment.rate_hz).to_csv(staging / "maneuver.csv")
-            (staging / "maneuver.toml").write_text(final.to_toml(), encoding="utf-8")
+            atomic_write(staging / "maneuver.csv", final.sample(experiment.rate_hz).csv_text())
+            atomic_write(staging / "maneuver.toml", final.to_toml())
             formats = [f.strip() for f in report.split(",") if f.strip()]
             if formats:
-                from reports import plan_report, write_report
+                from planner.reporting import plan_report
+                from reports import write_report
 
                 write_report(plan_report(plan), staging, formats)
             for item in staging.iterdir():

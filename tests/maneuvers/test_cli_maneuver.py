@@ -1,6 +1,9 @@
 """``sidplan maneuver show | plot | export`` through the real typer app."""
 from __future__ import annotations
 
+import os
+import stat
+
 import numpy as np
 import pytest
 from typer.testing import CliRunner
@@ -68,6 +71,10 @@ def test_export_writes_the_sampled_maneuver(seed_file, tmp_path):
     expected = load_maneuver(seed_file).sample(10.0)
     assert np.array_equal(table[:, 0], expected.t) and np.array_equal(table[:, 3], expected.dr)
     assert np.array_equal(table[:, 2], expected.da) and not table[:, 1].any()
+    # the mode a new file gets under the umask, as for any other output (it was 0600)
+    umask = os.umask(0)
+    os.umask(umask)
+    assert stat.S_IMODE(out.stat().st_mode) == 0o666 & ~umask
 
 
 def test_failed_export_leaves_an_existing_file_alone(seed_file, tmp_path):

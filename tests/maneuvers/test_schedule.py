@@ -180,7 +180,7 @@ def test_csv_times_count_from_the_first_row_and_a_bom_is_ignored(tmp_path):
 def test_csv_export_and_reload_give_the_same_samples(tmp_path):
     maneuver = seed_lateral_baseline()
     path = tmp_path / "seed.csv"
-    maneuver.sample(20.0).to_csv(path)
+    path.write_text(maneuver.sample(20.0).csv_text())
     assert path.read_text().splitlines()[0] == "t,de,da,dr"
     reloaded = load_maneuver(path).sample(20.0)
     assert np.array_equal(reloaded.dr, maneuver.sample(20.0).dr)

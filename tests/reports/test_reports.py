@@ -7,9 +7,11 @@ import math
 import re
 import shutil
 import subprocess
+import sys
 from pathlib import Path
 from types import SimpleNamespace
 
+import matplotlib
 import numpy as np
 import pytest
 from typer.testing import CliRunner
@@ -21,8 +23,11 @@ from planner.cli.app import app
 from planner.config import Experiment
 from planner.evaluate import evaluate
 from planner.plan import Iteration, MonteCarlo, Plan
-from reports import figures
-from reports.content import Paragraph, Report, Section, Table, num
+import planner.reporting as building
+from planner.reporting import common
+from reports.chart import STYLE, Chart, Panel, Series
+from reports.draw import draw
+from reports.document import Paragraph, Report, Section, Table, num
 from reports.pdf import TEXT_W, Font, _width, wrap
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -56,7 +61,7 @@ def run():
                                        {n: 0.8 * b.rel for n, b in final.parameters.items()})],
                 best=1, met=final.met, message="the second maneuver meets every target", monte_carlo=mc,
                 timings={"design": 1.5})
-    return SimpleNamespace(experiment=experiment, plan=plan, evaluation=final, report=reports.plan_report(plan))
+    return SimpleNamespace(experiment=experiment, plan=plan, evaluation=final, report=building.plan_report(plan))
 
 
 @pytest.fixture(scope="module")
@@ -90,24 +95,24 @@ def test_plan_report_has_every_section_with_data(run):
 
 def test_sections_without_data_are_left_out(run):
     plan = dataclasses.replace(run.plan, monte_carlo=None, timings={})
-    ids = [s.id for s in reports.plan_report(plan).sections]
+    ids = [s.id for s in building.plan_report(plan).sections]
     assert "monte-carlo" not in ids and ids == [i for i in PLAN_SECTIONS if i != "monte-carlo"]
     estimate = run.evaluation.estimate
-    assert reports.structure_section(None) is None
-    assert reports.estimates_section(None) is None
-    assert reports.time_histories_section(run.evaluation.record, dataclasses.replace(estimate, model_outputs=())) is None
-    assert reports.maneuver_section(None) is None
-    assert reports.plan_sections(None) == []
-    assert reports.diagnosis_section(None) is None
+    assert building.structure_section(None) is None
+    assert building.estimates_section(None) is None
+    assert building.time_histories_section(run.evaluation.record, dataclasses.replace(estimate, model_outputs=())) is None
+    assert building.maneuver_section(None) is None
+    assert building.plan_sections(None) == []
+    assert building.diagnosis_section(None) is None
     # without the record there is no alpha range to draw the coefficients over
-    assert reports.estimates_section(estimate).figures == []
+    assert building.estimates_section(estimate).figures == []
 
 
 def test_identification_report(run):
     ev = run.evaluation
-    report = reports.identification_report(ev.record, ev.estimate, ev.structure)
+    report = building.identification_report(ev.record, ev.estimate, ev.structure)
     assert [s.id for s in report.sections] == ["structure", "estimates", "time-histories"]
-    assert [s.id for s in reports.identification_report(ev.record, ev.estimate).sections] == ["estimates", "time-histories"]
+    assert [s.id for s in building.identification_report(ev.record, ev.estimate).sections] == ["estimates", "time-histories"]
 
 
 def test_estimates_table_is_the_estimate(run):
@@ -145,7 +150,7 @@ def test_time_history_band_is_two_sigma_of_R(run):
     assert chart.panels[-1].xlabel == "time (s)"
     for i, name in enumerate(estimate.spec.outputs):
         measured, model, band = chart.panels[i].series
-        scale = figures.display_unit(name)[0]
+        scale = common.display_unit(name)[0]
         assert band.kind == "band"
         # the edges are kept to 7 significant digits, so their difference to 1e-6 of their size
         size = np.max(np.abs(band.y2 + band.y))
@@ -168,13 +173,13 @@ def test_coefficient_band_is_two_sigma_of_the_covariance(run):
 
 
 def test_pilot_card_reads_the_inputs_in_time_order():
-    lines = figures.pilot_card_lines(load_maneuver(ROOT / "examples/lateral-baseline.toml"), "alpha 17.50 deg at 4572 m")
+    lines = building.pilot_card_lines(load_maneuver(ROOT / "examples/lateral-baseline.toml"), "alpha 17.50 deg at 4572 m")
     text = "\n".join(lines)
     assert "Trim: alpha 17.50 deg at 4572 m" in text
     first, second = (line for line in lines if re.match(r"\s*\d+\s+\d", line))
     assert "0.00  rudder    half-sine pulse +10.0 deg, 2.50 s" in first
     assert "2.50  aileron   sine doublet +7.0 deg first, 2.50 s" in second
-    assert all(len(line) <= figures.CARD_WIDTH for line in lines)
+    assert all(len(line) <= building.maneuver.CARD_WIDTH for line in lines)
 
 
 def test_diagnosis_section_shows_what_was_added(run):
@@ -187,7 +192,7 @@ def test_diagnosis_section_shows_what_was_added(run):
                                gain=0.46, value=-0.2, statistic=55.25, likelihood="output-error")],
         corrections={"bias(ay)": 0.012}, analysis_before=SimpleNamespace(verdict=lambda: "not white in p"),
         analysis_after=SimpleNamespace(verdict=lambda: "consistent with noise"))
-    section = reports.diagnosis_section(diagnosis, ev.record)
+    section = building.diagnosis_section(diagnosis, ev.record)
     added, corrections = section.tables[:2]
     assert added.rows == (("1", "Cl: alpha^2*beta", "-0.2 1/rad³", "55.2 (output-error)", "46",
                            "residual of p correlates 0.71 with alpha^2*beta"),)
@@ -208,7 +213,7 @@ def test_diagnosis_report_of_a_real_diagnosis(run):
                                                  "Cn": {"terms": ["beta", "rhat", "dr"]}}})
     record = run.evaluation.record
     diagnosis = diagnose(record, poor, max_effects=1)
-    report = reports.diagnosis_report(record, diagnosis)
+    report = building.diagnosis_report(record, diagnosis)
     assert [s.id for s in report.sections] == ["diagnosis", "estimates", "time-histories"]
     section = report.section("diagnosis")
     assert section.paragraphs[0].text == diagnosis.message
@@ -369,9 +374,17 @@ def test_pdf_has_the_expected_pages_and_the_estimates_table(run, pdf):
 
 def test_charts_draw_at_their_size(run):
     with pytest.raises(ValueError, match="unknown series kind"):
-        with figures.matplotlib.rc_context(figures.STYLE):
-            figures.draw(figures.Chart((figures.Panel((figures.Series("pie", (1.0,), (1.0,)),)),), rows=1))
-    chart = run.report.section("plan-maneuver").figures[1].chart
-    with figures.matplotlib.rc_context(figures.STYLE):
-        fig = figures.draw(chart)
-    assert tuple(fig.get_size_inches()) == (chart.width_in, chart.height_in)
+        with matplotlib.rc_context(STYLE):
+            draw(Chart((Panel((Series("pie", (1.0,), (1.0,)),)),), rows=1))
+    card = run.report.section("plan-maneuver").figures[1].chart
+    with matplotlib.rc_context(STYLE):
+        fig = draw(card)
+    assert tuple(fig.get_size_inches()) == (card.width_in, card.height_in)
+
+
+def test_reports_is_a_leaf_that_imports_nothing_of_planner():
+    # a fresh interpreter: the suite has imported planner already
+    code = ("import sys, reports, reports.chart, reports.document, reports.draw, reports.html, reports.pdf; "
+            "print(sorted({m.split('.')[0] for m in sys.modules} & {'planner', 'maneuvers'}))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=ROOT)
+    assert out.stdout.strip() == "[]"

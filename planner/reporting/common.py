@@ -1,0 +1,60 @@
+"""What the report builders share: units a person reads (degrees), parameter units, decimation."""
+from __future__ import annotations
+
+import math
+import re
+from collections.abc import Iterable
+
+import numpy as np
+
+from sid.record import CHANNELS as RECORD_UNITS
+from sid.terms import Term, parse_term
+
+DEG = 180.0 / math.pi
+
+CONTROL_NAMES = {"de": "elevator", "da": "aileron", "dr": "rudder"}
+CONTROL_SENSE = {"de": "+ = trailing edge down, nose down", "da": "+ = right wing down",
+                 "dr": "+ = nose left"}
+"""Sign conventions of the record contract, for the pilot card."""
+
+MAX_POINTS = 2000
+"""Longest series a time-history panel draws; longer records are decimated for display."""
+
+
+def display_unit(channel: str) -> tuple[float, str]:
+    """Scale and unit a channel is shown in: angles in deg (deg/s, deg/s²), the rest in SI."""
+    unit = RECORD_UNITS.get(channel, "")
+    return {"rad": (DEG, "deg"), "rad/s": (DEG, "deg/s"), "rad/s^2": (DEG, "deg/s²"),
+            "m/s^2": (1.0, "m/s²"), "kg/m^3": (1.0, "kg/m³")}.get(unit, (1.0, unit or "–"))
+
+
+def axis_label(channel: str) -> str:
+    return f"{channel} ({display_unit(channel)[1]})"
+
+
+def term_unit(term: Term) -> str:
+    """Unit of a parameter multiplying ``term``: 1/rad per power of an angle, ``–`` when dimensionless."""
+    power = sum(k for v, k in term.factors if v in ("alpha", "beta", "de", "da", "dr"))
+    return "–" if power == 0 else "1/rad" if power == 1 else f"1/rad{'²³⁴⁵⁶⁷⁸⁹'[power - 2] if power <= 9 else f'^{power}'}"
+
+
+_STATE = re.compile(r"^x0\[(\w+)\]")
+_BIAS = re.compile(r"^bias\((\w+)\)")
+
+
+def parameter_unit(name: str) -> str:
+    """Unit of an estimated parameter: ``COEF: TERM`` per unit of the term, an initial state or a
+    bias in its channel's SI unit (``#k`` record suffixes ignored)."""
+    if ": " in name:
+        return term_unit(parse_term(name.split(": ", 1)[1].split(" #")[0]))
+    match = _STATE.match(name) or _BIAS.match(name)
+    return RECORD_UNITS.get(match.group(1), "–") if match else "–"
+
+
+def stride(n: int) -> int:
+    """Step that decimates a series of ``n`` points to at most :data:`MAX_POINTS` for display."""
+    return max(1, math.ceil(n / MAX_POINTS))
+
+
+def none_nan(values: Iterable[float | None]) -> list[float]:
+    return [np.nan if v is None else v for v in values]
