@@ -121,8 +121,8 @@ def test_the_maneuver_keeps_the_amplitude_and_flies_the_predicted_information(fr
     # adds information where the design has few sines, but scaling a channel down to its amplitude
     # limit (a peak factor the phases did not reach) would lose it.
     assert np.linalg.slogdet(flown)[1] > free_design.log_det() - 2.0
-    for channel, (_, peak) in optimal._phased(free_design.period, free_design.harmonics, free_design.amplitudes).items():
-        assert peak <= AMPLITUDE[channel] * (1.0 + optimal._PEAK_FACTOR_SLACK)
+    for channel, (_, peak) in optimal.multisine._phased(free_design.period, free_design.harmonics, free_design.amplitudes).items():
+        assert peak <= AMPLITUDE[channel] * (1.0 + optimal.multisine._PEAK_FACTOR_SLACK)
 
 
 def test_relative_variance_criteria(limited, limited_design, band):

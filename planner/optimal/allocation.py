@@ -1,0 +1,139 @@
+"""The convex program of input design: weights of candidate informations under linear limits, for a
+D-, A- or worst-case criterion, solved with cvxpy."""
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Mapping, Sequence
+
+import cvxpy as cp
+import numpy as np
+
+from planner.optimal.problem import DesignProblem
+from sid.errors import ConfigError
+from sid.information import Information
+
+CRITERIA: tuple[str, ...] = ("D", "A", "worst")
+"""``D``: maximise ``log det M``. ``A``: minimise the sum of the targets' relative variances
+``[M^-1]_ii / theta_i^2``. ``worst``: minimise the largest of them."""
+
+_SOLVERS = ("CLARABEL", "SCS")
+_BINDING = 1e-3  # relative slack below which a constraint counts as binding
+_UNEXCITED = 1e-12  # relative information (of the best excited parameter's) that is round-off
+
+
+@dataclasses.dataclass(frozen=True)
+class Allocation:
+    """Solved weights, each limit's use (1 = at the limit), the binding limits and the cvxpy program."""
+
+    weights: np.ndarray
+    usage: dict[str, float]
+    binding: tuple[str, ...]
+    program: cp.Problem
+
+
+def allocate(
+    problem: DesignProblem,
+    candidates: np.ndarray,
+    limits: Mapping[str, np.ndarray],
+    criterion: str,
+    targets: Sequence[str] | None,
+) -> Allocation:
+    """Weights ``v >= 0`` of ``candidates`` (``(n, q, q)`` information at weight 1) under ``limits``.
+
+    ``limits`` maps a constraint's name to its row ``g`` (``g @ v <= 1``). The problem is solved
+    in the coordinates ``D M D`` with ``D = diag(M_all)^-1/2`` (``M_all`` the prior plus every
+    candidate at weight 1), which leaves the D-optimum unchanged and keeps the solver's numbers near
+    one.
+    """
+    if criterion not in CRITERIA:
+        raise ConfigError(f"unknown design criterion '{criterion}' (criteria: {', '.join(CRITERIA)})")
+    names = problem.parameters
+    total = problem.prior + candidates.sum(axis=0)
+    _check_separable(problem, total)
+    scale = 1.0 / np.sqrt(np.diag(total))
+    outer = np.outer(scale, scale)
+    q, n = len(names), len(candidates)
+    v = cp.Variable(n, nonneg=True)
+    flat = (candidates * outer).reshape(n, q * q)
+    M = problem.prior * outer + cp.reshape(flat.T @ v, (q, q), order="C")
+    M = (M + M.T) / 2.0
+    rows = np.array([limits[name] for name in limits])
+    constraints = [rows @ v <= 1.0]
+    if criterion == "D":
+        objective = cp.Maximize(cp.log_det(M))
+    else:
+        index = target_index(problem, targets)
+        values = problem.values
+        # Schur complement: [[M, I_t], [I_t^T, Z]] >= 0 (I_t the targets' columns of the identity)
+        # gives Z >= the targets' block of (DMD)^-1, variances near 1 in the scaled coordinates; the
+        # relative variance is [M^-1]_ii / theta_i^2 = (D_ii / theta_i)^2 Z_ii.
+        selection = np.eye(q)[:, index]
+        weight = (scale[index] / values[index]) ** 2
+        weight /= weight.max()
+        Z = cp.Variable((len(index), len(index)), symmetric=True)
+        constraints.append(cp.bmat([[M, selection], [selection.T, Z]]) >> 0)
+        relative = cp.multiply(weight, cp.diag(Z))
+        objective = cp.Minimize(cp.sum(relative) if criterion == "A" else cp.max(relative))
+    design = cp.Problem(objective, constraints)
+    assert design.is_dcp(), "the design problem must follow the DCP rules"
+    _solve(design, f"the {criterion}-optimal input design", limits)
+    weights = np.maximum(np.asarray(v.value, dtype=float), 0.0)
+    usage = {name: float(row @ weights) for name, row in zip(limits, rows)}
+    binding = tuple(name for name, used in usage.items() if used >= 1.0 - _BINDING)
+    return Allocation(weights, usage, binding, design)
+
+
+def _check_separable(problem: DesignProblem, total: np.ndarray) -> None:
+    """A :class:`ConfigError` when no weighting of the candidates (information ``total`` at weight 1
+    each) excites every parameter or separates them."""
+    names = problem.parameters
+    # information on each parameter alone, relative to its size: 1 / (relative bound)^2
+    alone = np.diag(total) * np.maximum(np.abs(problem.values), 0.01) ** 2
+    unexcited = [names[i] for i in np.flatnonzero(alone <= _UNEXCITED * alone.max())]
+    if unexcited:
+        raise ConfigError(
+            f"no candidate input on {', '.join(problem.channels)} excites {', '.join(unexcited)}; add a channel "
+            "that moves it, an output that sees it, or prior information"
+        )
+    weak = Information.from_matrix(total, names).unidentifiable()
+    if weak:
+        raise ConfigError(
+            f"no input on {', '.join(problem.channels)} can separate {weak[0].describe()}; add a channel, an "
+            "output or prior information"
+        )
+
+
+def _solve(design: cp.Problem, what: str, limits: Mapping[str, np.ndarray]) -> None:
+    """Solve with the first of :data:`_SOLVERS` that reaches an optimum; a :class:`ConfigError` if none does."""
+    status = "not solved"
+    for solver in _SOLVERS:
+        try:
+            design.solve(solver=solver)
+        except cp.SolverError:
+            continue
+        status = design.status
+        if status in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE):
+            return
+    raise ConfigError(f"{what} found no solution ({status}) under the constraints {', '.join(limits)}; relax the "
+                      "tightest of them")
+
+
+def target_index(problem: DesignProblem, targets: Sequence[str] | None) -> list[int]:
+    names = problem.parameters
+    chosen = list(names) if targets is None else list(targets)
+    unknown = [t for t in chosen if t not in names]
+    if unknown:
+        raise ConfigError(f"target(s) {', '.join(unknown)} are not among the design's parameters ({', '.join(names)})")
+    index = [names.index(t) for t in chosen]
+    zero = [t for t, i in zip(chosen, index) if problem.values[i] == 0.0]
+    if zero:
+        raise ConfigError(f"target(s) {', '.join(zero)} have the prior value 0, so their relative variance is undefined")
+    return index
+
+
+def score(problem: DesignProblem, M: np.ndarray, criterion: str, index: list[int]) -> np.ndarray:
+    """The criterion of information matrices ``M`` (``(..., q, q)``) as a number to maximise."""
+    if criterion == "D":
+        return np.linalg.slogdet(M)[1]
+    relative = np.diagonal(np.linalg.inv(M), axis1=-2, axis2=-1)[..., index] / problem.values[index] ** 2
+    return -(relative.sum(axis=-1) if criterion == "A" else relative.max(axis=-1))

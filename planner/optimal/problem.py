@@ -1,0 +1,158 @@
+"""The input design problem: the identification model at its prior, the flight, the limits, and the
+information an input is predicted to give on the model linearised at trim (see :mod:`planner.optimal`)."""
+from __future__ import annotations
+
+import dataclasses
+import functools
+from collections.abc import Mapping, Sequence
+
+import numpy as np
+
+from maneuvers import Maneuver
+from planner.linear import PerturbedLinearization, linearize_perturbed
+from sid.aircraft import Aircraft
+from sid.condition import TrimPoint
+from sid.errors import ConfigError
+from sid.information import fisher_information
+from sid.model import ModelSpec
+from sid.sensors import DEFAULT_NOISE
+from sid.terms import CONSTANT
+
+
+@dataclasses.dataclass(frozen=True)
+class DesignProblem:
+    """What an input design needs: the identification model at its prior, the flight and the limits.
+
+    Attributes
+    ----------
+    spec, theta : the identification model and its prior parameter values (``spec`` order).
+    aircraft, trim : mass, inertia, geometry and the trimmed flight (of the truth) to design at.
+    channels : the control channels the design may use (``de``, ``da``, ``dr``).
+    amplitude : channel -> largest deflection from trim, rad.
+    duration : length of the maneuver (the record), s.
+    dt : sample interval of the record, s.
+    noise : output -> noise standard deviation per sample (SI units), for every output.
+    excursion : output -> largest response from trim (rad, rad/s, m/s^2); any output of the
+        linearised model (:data:`sid.dynamics.LINEAR_MEASUREMENTS` or an integrated state).
+    parameters : the parameters to design for; default every term except the constants, which
+        a linearisation does not see (their information comes from the trim, not the maneuver).
+    prior : information already held about ``parameters`` (``(q, q)``), e.g. from earlier flights.
+    outputs : the outputs the likelihood fits; default ``spec.outputs``.
+    """
+
+    spec: ModelSpec
+    theta: np.ndarray
+    aircraft: Aircraft
+    trim: TrimPoint
+    channels: tuple[str, ...]
+    amplitude: Mapping[str, float]
+    duration: float
+    dt: float = 0.02
+    noise: Mapping[str, float] = dataclasses.field(default_factory=lambda: dict(DEFAULT_NOISE))
+    excursion: Mapping[str, float] = dataclasses.field(default_factory=dict)
+    parameters: tuple[str, ...] | None = None
+    prior: np.ndarray | None = None
+    outputs: tuple[str, ...] | None = None
+
+    def __post_init__(self) -> None:
+        theta = np.asarray(self.theta, dtype=float)
+        names = self.spec.parameter_names
+        if theta.shape != (len(names),):
+            raise ConfigError(f"the prior has {theta.size} values for the {len(names)} parameters of {self.spec.name}")
+        if self.parameters is None:
+            parameters = tuple(e.name for e in self.spec.parameters if e.term != CONSTANT)
+        else:
+            parameters = tuple(self.parameters)
+        unknown = [p for p in parameters if p not in names]
+        if unknown:
+            raise ConfigError(f"parameter(s) {', '.join(unknown)} are not in the model {self.spec.name} ({', '.join(names)})")
+        outputs = tuple(self.spec.outputs if self.outputs is None else self.outputs)
+        for channel in self.channels:
+            if channel not in ("de", "da", "dr"):
+                raise ConfigError(f"unknown design channel '{channel}' (channels: de, da, dr)")
+            if not self.amplitude.get(channel, 0.0) > 0.0:
+                raise ConfigError(f"channel {channel}: the amplitude limit must be a positive deflection (rad), "
+                                  f"got {self.amplitude.get(channel)!r}")
+        for output, limit in self.excursion.items():
+            if not limit > 0.0:
+                raise ConfigError(f"excursion limit of {output} must be positive, got {limit!r}")
+        for output in outputs:
+            if not self.noise.get(output, 0.0) > 0.0:
+                raise ConfigError(f"output {output} needs a positive noise standard deviation for its information")
+        if not self.duration > 0.0 or not 0.0 < self.dt < self.duration:
+            raise ConfigError(f"the maneuver needs 0 < dt < duration, got dt {self.dt!r} s and duration {self.duration!r} s")
+        prior = np.zeros((len(parameters),) * 2) if self.prior is None else np.asarray(self.prior, dtype=float)
+        if prior.shape != (len(parameters),) * 2:
+            raise ConfigError(f"the prior information must be {len(parameters)} x {len(parameters)}, got {prior.shape}")
+        object.__setattr__(self, "theta", theta)
+        object.__setattr__(self, "parameters", parameters)
+        object.__setattr__(self, "outputs", outputs)
+        object.__setattr__(self, "prior", prior)
+
+    @functools.cached_property
+    def linear(self) -> PerturbedLinearization:
+        """The linearisations behind every prediction: outputs first, then further excursion outputs."""
+        extra = tuple(y for y in self.excursion if y not in self.outputs)
+        return linearize_perturbed(self.spec, self.theta, self.aircraft, self.trim, self.outputs + extra,
+                                   self.channels, parameters=self.parameters)
+
+    @property
+    def values(self) -> np.ndarray:
+        """Prior values of :attr:`parameters`."""
+        names = self.spec.parameter_names
+        return self.theta[[names.index(p) for p in self.parameters]]
+
+    @property
+    def variances(self) -> np.ndarray:
+        return np.array([self.noise[y] for y in self.outputs]) ** 2
+
+    def excursion_index(self) -> list[int]:
+        return [self.linear.outputs.index(y) for y in self.excursion]
+
+
+# --- predicted information -------------------------------------------------------------------
+
+
+def multisine_information(problem: DesignProblem, period: float, harmonics: Mapping[str, Sequence[int]],
+                          amplitudes: Mapping[str, Sequence[float]]) -> np.ndarray:
+    """Predicted information (prior included) of multisines of ``period`` (s) in periodic steady state.
+
+    ``harmonics[c]`` are the indices ``k`` (``f = k / period`` Hz) on channel ``c`` and
+    ``amplitudes[c]`` their amplitudes (rad); channels must share no harmonic. The record is
+    ``problem.duration`` s at ``problem.dt`` (see the module docstring for the constant).
+    """
+    M = problem.prior.copy()
+    for channel, k in harmonics.items():
+        freqs = np.asarray(k, dtype=float) / period
+        power = np.asarray(amplitudes[channel], dtype=float) ** 2 / 2.0
+        M += np.einsum("k,kpq->pq", power, harmonic_information(problem, freqs)[:, problem.channels.index(channel)])
+    return M
+
+
+def harmonic_information(problem: DesignProblem, freqs_hz: np.ndarray) -> np.ndarray:
+    """``(T/dt) Re(S^H R^-1 S)`` per unit power at each frequency and channel: ``(n_freq, n_channels, q, q)``."""
+    S = problem.linear.sensitivities(freqs_hz)[:, : len(problem.outputs)]
+    weighted = np.einsum("kicp,i,kicq->kcpq", np.conj(S), 1.0 / problem.variances, S).real
+    return weighted * (problem.duration / problem.dt)
+
+
+def record_information(problem: DesignProblem, maneuver: Maneuver) -> np.ndarray:
+    """Information (prior included) of ``maneuver`` flown from trim on the linearised model.
+
+    Simulated at ``problem.dt`` over the maneuver's duration with zero-order hold: transients from
+    rest and responses cut off at the record's end included.
+    """
+    _, ds = fly(problem, maneuver)
+    return problem.prior + fisher_information(ds[:, : len(problem.outputs)], problem.variances)
+
+
+def record_peaks(problem: DesignProblem, maneuver: Maneuver) -> dict[str, float]:
+    """Largest response from trim of each excursion output when ``maneuver`` is flown on the linear model."""
+    y, _ = fly(problem, maneuver)
+    return {name: float(np.max(np.abs(y[:, i]))) for name, i in zip(problem.excursion, problem.excursion_index())}
+
+
+def fly(problem: DesignProblem, maneuver: Maneuver) -> tuple[np.ndarray, np.ndarray]:
+    samples = maneuver.sample(1.0 / problem.dt)
+    u = np.stack([getattr(samples, c) for c in problem.channels], axis=-1)
+    return problem.linear.simulate(u, problem.dt)
