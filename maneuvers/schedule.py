@@ -68,7 +68,7 @@ class Segment:
         return self.start + self.signal.duration
 
 
-@dataclasses.dataclass(frozen=True, eq=False)
+@dataclasses.dataclass(frozen=True, eq=False, repr=False)
 class ManeuverSamples:
     """A maneuver sampled uniformly: time ``t`` (s) and the deflections ``de, da, dr`` (rad, from trim)."""
 
@@ -77,6 +77,9 @@ class ManeuverSamples:
     da: NDArray[np.float64]
     dr: NDArray[np.float64]
     rate_hz: float
+
+    def __repr__(self) -> str:
+        return f"<ManeuverSamples: {self.t.size} samples at {self.rate_hz:g} Hz>"
 
     def csv_text(self) -> str:
         """``t,de,da,dr`` CSV text, each value in its shortest exact decimal form."""

@@ -16,6 +16,7 @@ import numpy as np
 from maneuvers import Maneuver
 from planner.config import Experiment
 from sid.condition import TrimPoint
+from sid.display import Summarised
 from sid.errors import EstimationError
 from sid.estimation.base import EstimationResult
 from sid.estimation.output_error import OutputError
@@ -59,9 +60,14 @@ class ParameterBound:
     def to_json(self) -> dict[str, Any]:
         return {"value": self.value, "crb": self.crb, "rel": self.rel, "identifiable": self.identifiable, "target": self.target}
 
+    def summary(self) -> str:
+        target = "no target" if self.target is None else f"target {self.target:.3g}"
+        return (f"{self.value:.5g} ± {self.crb:.3g} (rel. bound {self.rel:.3g}, {target}, "
+                f"{'identifiable' if self.identifiable else 'NOT identifiable'})")
 
-@dataclasses.dataclass(frozen=True)
-class Evaluation:
+
+@dataclasses.dataclass(frozen=True, repr=False)
+class Evaluation(Summarised):
     """What a maneuver will identify.
 
     Attributes
@@ -108,6 +114,21 @@ class Evaluation:
             "duration": self.duration,
             "weak_directions": [w.describe() for w in self.weak],
         }
+
+    def summary(self) -> str:
+        """The verdict in a line, then each parameter's predicted bound and the weakest directions."""
+        name, ratio = self.worst
+        good = sum(b.identifiable for b in self.parameters.values())
+        width = max([9] + [len(n) for n in self.parameters])
+        lines = [f"{good} of {len(self.parameters)} parameters identifiable from {self.duration:.2f} s of "
+                 f"'{self.maneuver.name or 'maneuver'}'; worst {name} at {ratio:.3g} x its target",
+                 f"{'parameter':<{width}}  {'value':>11}  {'CRB':>9}  {'rel.':>7}  {'target':>7}  identifiable"]
+        for n, b in self.parameters.items():
+            target = "–" if b.target is None else f"{b.target:.3g}"
+            lines.append(f"{n:<{width}}  {b.value:>11.5g}  {b.crb:>9.3g}  {b.rel:>7.3g}  {target:>7}  "
+                         f"{'yes' if b.identifiable else 'NO'}")
+        lines += [f"weak: {w.describe()}" for w in self.weak]
+        return "\n".join(lines)
 
 
 def fly(experiment: Experiment, maneuver: Maneuver, *, truth: TruthSimulator | None = None,

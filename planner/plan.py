@@ -10,10 +10,11 @@ import numpy as np
 from maneuvers import Maneuver
 from planner.config import Experiment
 from planner.evaluate import Evaluation
+from sid.display import Summarised
 
 
-@dataclasses.dataclass(frozen=True)
-class Iteration:
+@dataclasses.dataclass(frozen=True, repr=False)
+class Iteration(Summarised):
     """One pass of the loop: the input tried, what it identified, and why the next one differs.
 
     Attributes
@@ -34,9 +35,18 @@ class Iteration:
     def bounds_json(self) -> dict[str, Any]:
         return {n: b.to_json() for n, b in self.evaluation.parameters.items()}
 
+    def to_json(self) -> dict[str, Any]:
+        """The iteration as ``plan.json`` lists it."""
+        return {"index": self.index, "change": self.change, "duration": self.evaluation.duration,
+                "worst": {"parameter": self.evaluation.worst[0], "rel_over_target": self.evaluation.worst[1]},
+                "parameters": self.bounds_json(), "predicted": dict(self.predicted)}
 
-@dataclasses.dataclass(frozen=True)
-class MonteCarlo:
+    def summary(self) -> str:
+        return f"iteration {self.index} ({self.change}): {self.evaluation.summary()}"
+
+
+@dataclasses.dataclass(frozen=True, repr=False)
+class MonteCarlo(Summarised):
     """Actual scatter of maximum-likelihood estimates over noise draws against the predicted bounds.
 
     Attributes
@@ -63,9 +73,17 @@ class MonteCarlo:
             n: {"mean": float(m), "std": float(s), "crb": float(c), "ratio": float(s / c)}
             for n, m, s, c in zip(self.names, self.mean, self.std, self.crb)}}
 
+    def summary(self) -> str:
+        width = max([9] + [len(n) for n in self.names])
+        lines = [f"{self.draws} noise draws; scatter / bound from {np.min(self.ratio):.3g} to {np.max(self.ratio):.3g}",
+                 f"{'parameter':<{width}}  {'mean':>11}  {'std':>9}  {'CRB':>9}  {'std/CRB':>7}"]
+        lines += [f"{n:<{width}}  {m:>11.5g}  {s:>9.3g}  {c:>9.3g}  {s / c:>7.3g}"
+                  for n, m, s, c in zip(self.names, self.mean, self.std, self.crb)]
+        return "\n".join(lines)
 
-@dataclasses.dataclass(frozen=True)
-class Plan:
+
+@dataclasses.dataclass(frozen=True, repr=False)
+class Plan(Summarised):
     """What ``sidplan design`` found.
 
     Attributes
@@ -100,15 +118,22 @@ class Plan:
             "maneuver": final.maneuver.to_dict(),
             "duration": final.evaluation.duration,
             "parameters": final.bounds_json(),
-            "iterations": [
-                {"index": it.index, "change": it.change, "duration": it.evaluation.duration,
-                 "worst": {"parameter": it.evaluation.worst[0], "rel_over_target": it.evaluation.worst[1]},
-                 "parameters": it.bounds_json(), "predicted": dict(it.predicted)}
-                for it in self.iterations
-            ],
+            "iterations": [it.to_json() for it in self.iterations],
             "best_iteration": self.best,
             "monte_carlo": None if self.monte_carlo is None else self.monte_carlo.to_json(),
             "timings_s": dict(self.timings),
             "truth": self.experiment.truth,
             "condition": self.experiment.condition.describe(),
         }
+
+    def summary(self) -> str:
+        """The verdict, the plan's bounds, one line per iteration and the Monte Carlo check."""
+        lines = [f"{'targets met' if self.met else 'targets NOT met'} after {len(self.iterations)} iteration(s) on "
+                 f"{self.experiment.truth}: {self.message}", self.final.evaluation.summary(), "iterations:"]
+        for it in self.iterations:
+            worst, ratio = it.evaluation.worst
+            mark = " *" if it.index == self.final.index else ""
+            lines.append(f"  {it.index}{mark}: {it.change}; {it.evaluation.duration:.2f} s, worst {worst} at {ratio:.3g}")
+        if self.monte_carlo is not None:
+            lines.append(self.monte_carlo.summary())
+        return "\n".join(lines)

@@ -1,0 +1,39 @@
+"""Models, simulation and estimation for flight-test system identification.
+
+The public names below are loaded on first use (``sid.FlightRecord`` imports :mod:`sid.record`
+then), so ``import sid`` stays cheap and a module deep in the package can import its neighbours
+without a cycle through this file. Units are SI and radians throughout; the file formats are in
+the project's ``docs/``.
+"""
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
+_HOME = {
+    "Aircraft": "sid.aircraft", "Condition": "sid.condition", "TrimPoint": "sid.condition",
+    "SidplanError": "sid.errors", "RecordError": "sid.errors", "ModelError": "sid.errors", "ConfigError": "sid.errors",
+    "SimulationError": "sid.errors", "EstimationError": "sid.errors",
+    "FlightRecord": "sid.record", "ColumnMap": "sid.convert", "convert": "sid.convert",
+    "ModelSpec": "sid.model", "read_model": "sid.model",
+    "StructureResult": "sid.structure", "determine_structure": "sid.structure",
+    "EstimationResult": "sid.estimation.base", "OutputError": "sid.estimation.output_error",
+    "FilterError": "sid.estimation.filter_error",
+    "Information": "sid.information", "WeakDirection": "sid.information",
+    "Diagnosis": "sid.diagnosis", "diagnose": "sid.diagnosis",
+    "CoefficientCurve": "sid.curves", "coefficient_curves": "sid.curves",
+    "TruthSimulator": "sid.truth.base", "make_truth": "sid.truth",
+    "atomic_write": "sid.files",
+}
+
+__all__ = sorted(_HOME)
+
+
+def __getattr__(name: str) -> Any:
+    if name in _HOME:
+        return getattr(importlib.import_module(_HOME[name]), name)
+    raise AttributeError(f"module 'sid' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))

@@ -11,8 +11,11 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
+
+from sid.display import Summarised
 
 UNEXCITED = 1e3
 """A parameter whose bound alone is this many times its magnitude (or 0.01) is taken as not excited."""
@@ -77,8 +80,8 @@ class WeakDirection:
         return f"{terms} (eigenvalue {self.eigenvalue:.2e} of the normalised information)"
 
 
-@dataclasses.dataclass(frozen=True)
-class Information:
+@dataclasses.dataclass(frozen=True, repr=False)
+class Information(Summarised):
     """Fisher information of a parameter set and what follows from it.
 
     Attributes
@@ -113,6 +116,19 @@ class Information:
     @classmethod
     def from_sensitivities(cls, S: np.ndarray, R: np.ndarray, names: Sequence[str]) -> Information:
         return cls.from_matrix(fisher_information(S, R), names)
+
+    def to_json(self) -> dict[str, Any]:
+        """Bounds, covariance and information as plain data (rows in :attr:`names` order)."""
+        return {"parameters": list(self.names), "crb": self.crb.tolist(), "covariance": self.covariance.tolist(),
+                "information": self.matrix.tolist()}
+
+    def summary(self) -> str:
+        width = max([9] + [len(n) for n in self.names])
+        lines = [f"Fisher information of {len(self.names)} parameters, condition number "
+                 f"{np.linalg.cond(self.normalised()):.3g} (normalised)"]
+        lines += [f"{n:<{width}}  CRB {b:.4g}" for n, b in zip(self.names, self.crb)]
+        lines += [f"weak: {w.describe()}" for w in self.weak_directions()]
+        return "\n".join(lines)
 
     def normalised(self) -> np.ndarray:
         """``D M D`` with ``D = diag(M)^-1/2``: unit diagonal, off-diagonals the sensitivity correlations."""

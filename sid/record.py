@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 
 from sid.aircraft import Aircraft
+from sid.display import Summarised
 from sid.errors import RecordError
 from sid.files import atomic_write
 
@@ -44,8 +45,8 @@ UNIFORM_TOLERANCE = 1e-3
 """Largest allowed deviation of a time step from the record's median step, as a fraction of it."""
 
 
-@dataclasses.dataclass(frozen=True)
-class FlightRecord:
+@dataclasses.dataclass(frozen=True, repr=False)
+class FlightRecord(Summarised):
     """Uniformly sampled flight data with its aircraft and air density.
 
     Attributes
@@ -72,6 +73,10 @@ class FlightRecord:
         data = {name: np.asarray(values, dtype=float) for name, values in self.data.items()}
         object.__setattr__(self, "data", data)
         _validate(data, self.source)
+
+    def summary(self) -> str:
+        return (f"{self.source}: {self.n} samples at {1.0 / self.dt:.4g} Hz ({self.duration:.2f} s), "
+                f"channels {', '.join(self.channels)}")
 
     # -- access -------------------------------------------------------------------------------
     @property

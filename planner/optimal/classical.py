@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Mapping, Sequence
+from typing import Any
 
 import cvxpy as cp
 import numpy as np
@@ -11,6 +12,7 @@ import numpy as np
 from maneuvers import Doublet, Maneuver, Multistep, Pulse, Signal
 from planner.optimal.allocation import allocate, score, target_index
 from planner.optimal.problem import DesignProblem, record_information, record_peaks
+from sid.display import Summarised
 from sid.errors import ConfigError
 from sid.information import Information
 
@@ -43,8 +45,8 @@ class Candidate:
     limited_by: str
 
 
-@dataclasses.dataclass(frozen=True)
-class ClassicalDesign:
+@dataclasses.dataclass(frozen=True, repr=False)
+class ClassicalDesign(Summarised):
     """A schedule of classical signals in sequence, chosen by the relaxed D-/A-optimal weights.
 
     Attributes
@@ -75,6 +77,19 @@ class ClassicalDesign:
 
     def log_det(self) -> float:
         return float(np.linalg.slogdet(self.information)[1])
+
+    def to_json(self) -> dict[str, Any]:
+        """The schedule as plain data (signals as in a maneuver file), predicted bounds, binding limits."""
+        return {"criterion": self.criterion, "duration": self.duration, "log_det": self.log_det(),
+                "schedule": [{"start": s, "channel": c, "signal": signal.to_dict()} for s, c, signal in self.schedule],
+                "crb": dict(zip(self.parameters, map(float, self.crb))), "binding": list(self.binding)}
+
+    def summary(self) -> str:
+        lines = [f"{self.criterion}-optimal schedule of {len(self.schedule)} classical signals over {self.duration:g} s, "
+                 f"log det M = {self.log_det():.4g}; binding: {', '.join(self.binding) or 'none'}"]
+        lines += [f"  {s:6.2f} s  {c}  {signal.to_dict()['kind']}" for s, c, signal in self.schedule]
+        lines += [f"  CRB {n}: {b:.3g}" for n, b in zip(self.parameters, self.crb)]
+        return "\n".join(lines)
 
     def maneuver(self, name: str = "optimal classical inputs") -> Maneuver:
         return _scheduled(self.schedule, self.duration, name)

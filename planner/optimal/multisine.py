@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Mapping, Sequence
+from typing import Any
 
 import cvxpy as cp
 import numpy as np
@@ -12,6 +13,7 @@ from scipy.optimize import minimize_scalar
 from maneuvers import Maneuver, ManeuverError, Multisine, band_harmonics, design_multisines, interleave
 from planner.optimal.allocation import Allocation, allocate, score, target_index
 from planner.optimal.problem import DesignProblem, harmonic_information, multisine_information
+from sid.display import Summarised
 from sid.errors import ConfigError
 from sid.information import Information
 
@@ -22,8 +24,8 @@ PEAK_FACTOR_ROUNDS = 3  # designs with the peak factor the phases reach; the bes
 _PEAK_FACTOR_SLACK = 0.02  # a peak factor this close to the one assumed ends the rounds
 
 
-@dataclasses.dataclass(frozen=True)
-class MultisineDesign:
+@dataclasses.dataclass(frozen=True, repr=False)
+class MultisineDesign(Summarised):
     """An optimal multisine: per channel harmonics of ``1/period`` and their amplitudes.
 
     Attributes
@@ -56,6 +58,23 @@ class MultisineDesign:
 
     def log_det(self) -> float:
         return float(np.linalg.slogdet(self.information)[1])
+
+    def to_json(self) -> dict[str, Any]:
+        """The design as plain data: harmonics (Hz), amplitudes (rad), predicted bounds, binding limits."""
+        return {"criterion": self.criterion, "period": self.period, "log_det": self.log_det(),
+                "channels": {c: {"harmonics": list(k), "frequencies_hz": self.frequencies_hz(c).tolist(),
+                                 "amplitudes": list(self.amplitudes[c])} for c, k in self.harmonics.items()},
+                "crb": dict(zip(self.parameters, map(float, self.crb))), "binding": list(self.binding)}
+
+    def summary(self) -> str:
+        lines = [f"{self.criterion}-optimal multisine of {self.period:g} s, log det M = {self.log_det():.4g}; "
+                 f"binding: {', '.join(self.binding) or 'none'}"]
+        for c in self.harmonics:
+            f = self.frequencies_hz(c)
+            lines.append(f"  {c}: {len(f)} harmonics, {f.min():.3g}-{f.max():.3g} Hz, "
+                         f"amplitudes {', '.join(f'{a:.3g}' for a in self.amplitudes[c])} rad")
+        lines += [f"  CRB {n}: {b:.3g}" for n, b in zip(self.parameters, self.crb)]
+        return "\n".join(lines)
 
     def maneuver(self, *, seed: int = 0, name: str = "optimal multisine") -> Maneuver:
         """The design as a :class:`~maneuvers.Maneuver`: phases for a low peak factor, starting at zero.
