@@ -1,6 +1,6 @@
-"""The designed input against the seed's baseline on the F-16, at equal duration and amplitude limits.
+"""The designed input against Hall, Gupta and Tyler's baseline on the F-16, at equal duration and amplitude limits.
 
-Baseline: the seed's lateral input (rudder half-sine pulse of 10 deg for 2.5 s, then an aileron sine
+Baseline: Hall, Gupta and Tyler's lateral input (rudder half-sine pulse of 10 deg for 2.5 s, then an aileron sine
 doublet of 7 deg for 2.5 s; 10 s), at the limits of ``examples/f16-lateral.toml``. Designed: what
 ``sidplan design`` plans for that experiment. For the parameters both models share it prints the
 worst relative bound, the D-efficiency ``(det M_design / det M_baseline)^(1/p)`` and the Monte Carlo

@@ -1,6 +1,6 @@
 """Efficiency of maximum likelihood: Monte Carlo scatter of the estimates against the Cramér-Rao bound.
 
-The seed's lateral case (rudder half-sine pulse of 10 deg for 2.5 s, then an aileron sine doublet
+Hall, Gupta and Tyler's lateral case (rudder half-sine pulse of 10 deg for 2.5 s, then an aileron sine doublet
 of 7 deg; 10 s), flown on a polynomial truth whose lateral part IS the identification model (12
 aerodynamic parameters), so the estimator has the right model: 100 samples at 10 Hz, and a
 1000-sample 50 Hz version (20 s). Noise (sidplan's defaults) is on the fitted outputs only; the
@@ -28,7 +28,7 @@ from sid.truth.tables import FIGHTER
 
 LATERAL = """
 [model]
-name = "seed lateral"
+name = "lateral case of Hall, Gupta and Tyler"
 states = ["beta", "p", "r", "phi"]
 outputs = ["beta", "p", "r", "phi", "ay"]
 fit_initial_state = true
@@ -40,7 +40,7 @@ terms = ["beta", "phat", "rhat", "da"]
 terms = ["beta", "rhat", "dr"]
 """
 # The truth: the known-truth aircraft of the tests, its lateral part cut to the model's terms.
-TRUTH_MODEL = LATERAL.replace('name = "seed lateral"', 'name = "truth"') + """
+TRUTH_MODEL = LATERAL.replace('name = "lateral case of Hall, Gupta and Tyler"', 'name = "truth"') + """
 [coefficients.CX]
 terms = ["alpha", "alpha^2", "de"]
 [coefficients.CZ]

@@ -3,7 +3,7 @@
 Run as ``.venv/bin/python benchmarks/jsbsim_truth.py``. Prints
 
 - the wall time of one 10 s flight of the F-16 bare airframe at 120 Hz (zero input, and a roll
-  doublet with the pitch hold at the seed's 17.5 deg alpha);
+  doublet with the pitch hold at Hall, Gupta and Tyler's 17.5 deg alpha);
 - the roll-rate RMS difference of a 10 s flight with aileron and rudder doublets flown at 100 Hz,
   relative to the RMS roll rate, against the same flight at 1000 Hz: JSBSim's default integrators
   (rectangular Euler for the rotational rates) against Adams-Bashforth 3 for all four integrations,

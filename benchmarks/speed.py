@@ -1,6 +1,6 @@
 """Speed of the output-error fit: against scipy's least_squares, and its scaling.
 
-The same fit (the seed's lateral case on the polynomial truth of benchmarks/efficiency.py, 50 Hz,
+The same fit (Hall, Gupta and Tyler's lateral case on the polynomial truth of benchmarks/efficiency.py, 50 Hz,
 from start values 50 % off) by ``sidplan``'s Gauss-Newton with one batched simulation per
 iteration, and by ``scipy.optimize.least_squares`` (trust-region reflective, finite-difference
 Jacobian) over the same simulator with the noise covariance fixed at the sensors' (scipy has no

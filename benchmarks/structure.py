@@ -6,9 +6,9 @@ they are correlated, around a non-zero operating point), draws a sparse truth am
 adds white noise at a given signal-to-noise ratio, and asks each method which terms are in the model.
 
 * stepwise: :func:`sid.regression.stepwise` at 95 % confidence, the constant forced. Its default:
-  the seed's rule (global maximum of the total F-ratio) with the entry test made for the best of
+  Hall, Gupta and Tyler's rule (global maximum of the total F-ratio) with the entry test made for the best of
   the k candidates offered (``multiplicity="sidak"``: F-in the F quantile at ``0.95 ** (1 / k)``);
-  the seed's own per-test F-in (``multiplicity="none"``), alone and followed by backward pruning on
+  Hall, Gupta and Tyler's own per-test F-in (``multiplicity="none"``), alone and followed by backward pruning on
   the total F (``prune=True``); and, with the default F-in, the minimum-PSE rule (sigma_max^2 the
   residual variance of the whole pool, the default, or Klein & Morelli's variance of y) and the
   plain final stepwise model;

@@ -9,7 +9,7 @@ the model's structure, estimates it and returns the predicted Cramér-Rao bounds
 ``assert_identifiable`` fail with the bound achieved, the target, and the weak directions of the
 information that spoil it. Tests asking about the same maneuver share one evaluation.
 
-Here: the seed's lateral baseline input (a rudder half-sine pulse, then an aileron sine doublet) on
+Here: Hall, Gupta and Tyler's lateral baseline input (a rudder half-sine pulse, then an aileron sine doublet) on
 sidplan's table aircraft at 10 deg angle of attack, against the lateral model of ``models/``.
 """
 from pathlib import Path
@@ -21,7 +21,7 @@ HERE = Path(__file__).parent
 
 @pytest.fixture(scope="module")
 def seed_baseline(identifiability):
-    """What the seed's baseline input identifies on the table aircraft at alpha 10 deg, 4572 m."""
+    """What Hall, Gupta and Tyler's baseline input identifies on the table aircraft at alpha 10 deg, 4572 m."""
     return identifiability(
         HERE / "lateral-baseline.toml",
         aircraft="table",

@@ -5,13 +5,13 @@ A :class:`Maneuver` puts signals of :mod:`maneuvers.signals` on the channels ``d
 ``(start, signal)`` (start in s from the maneuver's start) whose values add up. The maneuver lasts
 ``duration`` s, by default until its last signal ends; a longer duration leaves the controls at
 trim for the free response. Sampling at ``rate_hz`` gives ``round(duration * rate_hz)`` samples at
-``t = i / rate_hz`` (the seed's 10 s at 10 Hz are 100 points, 0 to 9.9 s).
+``t = i / rate_hz`` (Hall, Gupta and Tyler's 10 s at 10 Hz are 100 points, 0 to 9.9 s).
 
-A maneuver file is TOML, one array of tables per channel, each table a segment: its ``start``
+A maneuver file (``docs/maneuvers.md``) is TOML, one array of tables per channel, each table a segment: its ``start``
 and its signal's ``kind`` and parameters::
 
     [maneuver]
-    name = "seed lateral baseline"
+    name = "lateral baseline of Hall, Gupta and Tyler"
     duration = 10.0
 
     [[maneuver.dr]]

@@ -1,6 +1,6 @@
-"""The experiment file (TOML) that ``sidplan design`` and ``sidplan evaluate`` read.
+"""The experiment file (TOML) that ``sidplan design`` and ``sidplan evaluate`` read (``docs/experiments.md``).
 
-Core keys are fixed by the contract (``[truth] [condition] [model] [limits] [targets]`` and an
+Core keys are fixed (``[truth] [condition] [model] [limits] [targets]`` and an
 optional ``[noise]``); sidplan adds ``[design]``::
 
     [truth]

@@ -108,7 +108,7 @@ class Evaluation(Summarised):
         return all(b.identifiable for b in self.parameters.values())
 
     def to_json(self) -> dict[str, Any]:
-        """The contract's ``evaluate`` output."""
+        """``sidplan evaluate``'s output (``docs/outputs.md``)."""
         return {
             "parameters": {n: b.to_json() for n, b in self.parameters.items()},
             "duration": self.duration,

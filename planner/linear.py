@@ -1,12 +1,12 @@
 """The linear view of the aircraft at trim: state-space models, modes, the band to excite, sensitivities.
 
-Step 1 of the loop (``shared/design/architecture.md``): trim the truth aircraft, linearise it, read
+Step 1 of the loop (:mod:`planner.loop`): trim the truth aircraft, linearise it, read
 off its modes and the frequencies an input should cover; then, for the input design of
 :mod:`planner.optimal`, the frequency responses of the output sensitivities of the identification
 model at its prior parameter values.
 
 Conventions: states and inputs are deviations from trim in SI units and rad, as in
-:func:`sid.dynamics.linearize`; frequencies are in Hz where a name ends in ``_hz`` and in rad/s where
+:func:`sid.dynamics.linearise`; frequencies are in Hz where a name ends in ``_hz`` and in rad/s where
 it ends in ``_rad_s`` (or is ``omega``).
 
 The identification model usually declares only some coefficients (a lateral model: ``CY Cl Cn``).
@@ -15,7 +15,7 @@ way an output-error fit reads them from the record: a lateral model's linearisat
 lateral states only, with no spurious longitudinal acceleration feeding ``beta_dot``.
 
 A truth without an aerodynamic model to differentiate (the JSBSim truth) is linearised through the
-identification model at its prior values (:func:`linearize_truth` with ``model=``): ``fly_clean``
+identification model at its prior values (:func:`linearise_truth` with ``model=``): ``fly_clean``
 always starts from trim, so finite differences of short flights could perturb the inputs but not
 the states, and would not give ``A``.
 """
@@ -124,7 +124,7 @@ def model_states(spec: ModelSpec) -> tuple[str, ...]:
     return tuple(s for s in spec.states if s in RIGID_BODY_STATES)
 
 
-def linearize_model(
+def linearise_model(
     spec: ModelSpec,
     theta: np.ndarray,
     aircraft: Aircraft,
@@ -139,7 +139,7 @@ def linearize_model(
     The states are the model's integrated ones (:func:`model_states`); every other state stays at
     trim, as the model reads it from the record. ``outputs`` (default ``spec.outputs``) may be any
     of those states and :data:`sid.dynamics.LINEAR_MEASUREMENTS`. Central differences of step ``step`` (relative
-    to ``max(|x|, 1)``), the scheme of :func:`sid.dynamics.linearize`, all in one batched call of
+    to ``max(|x|, 1)``), the scheme of :func:`sid.dynamics.linearise`, all in one batched call of
     :func:`sid.dynamics.derivatives`.
     """
     states = model_states(spec)
@@ -148,7 +148,7 @@ def linearize_model(
     return control.ss(A, B, C, D, states=list(states), inputs=list(inputs), outputs=list(outputs))
 
 
-def linearize_truth(
+def linearise_truth(
     truth: TruthSimulator,
     trim: TrimPoint,
     *,
@@ -159,20 +159,20 @@ def linearize_truth(
     """The truth aircraft linearised about ``trim`` (outputs: the states).
 
     A truth flying our own dynamics (one with an ``aero`` attribute: the table and polynomial
-    truths) is linearised exactly by :func:`sid.dynamics.linearize`. Any other truth (JSBSim) falls
+    truths) is linearised exactly by :func:`sid.dynamics.linearise`. Any other truth (JSBSim) falls
     back to the identification model ``model = (spec, theta)`` at its prior values through
-    :func:`linearize_model`, whose states are the model's; without ``model`` that is refused.
+    :func:`linearise_model`, whose states are the model's; without ``model`` that is refused.
     """
     aero = getattr(truth, "aero", None)
     if isinstance(aero, AeroModel):
-        return dynamics.linearize(aero, truth.aircraft, trim, states=tuple(states), inputs=tuple(inputs))
+        return dynamics.linearise(aero, truth.aircraft, trim, states=tuple(states), inputs=tuple(inputs))
     if model is None:
         raise ConfigError(
             f"the truth '{truth.name}' has no aerodynamic model of ours to linearise; give the identification "
             "model and its prior values (model=(spec, theta)) to linearise that instead"
         )
     spec, theta = model
-    return linearize_model(spec, theta, truth.aircraft, trim, outputs=model_states(spec), inputs=inputs)
+    return linearise_model(spec, theta, truth.aircraft, trim, outputs=model_states(spec), inputs=inputs)
 
 
 # --- frequency responses and sensitivities ---------------------------------------------------
@@ -193,7 +193,7 @@ def _response(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray, omega:
 
 
 @dataclasses.dataclass(frozen=True)
-class PerturbedLinearization:
+class PerturbedLinearisation:
     """The linearised identification model at ``theta`` and at ``theta +- h_i e_i``, stacked.
 
     Attributes
@@ -262,7 +262,7 @@ class PerturbedLinearization:
         return y[0].reshape(lead + (n_t, ny)), np.moveaxis(dy, 0, -1).reshape(lead + (n_t, ny, q))
 
 
-def linearize_perturbed(
+def linearise_perturbed(
     spec: ModelSpec,
     theta: np.ndarray,
     aircraft: Aircraft,
@@ -272,12 +272,12 @@ def linearize_perturbed(
     *,
     parameters: Sequence[str] | None = None,
     step: float = 1e-3,
-) -> PerturbedLinearization:
+) -> PerturbedLinearisation:
     """The identification model linearised at ``theta`` and with each parameter stepped by ``+-h_i``.
 
     Parameters (``parameters``, default all, in ``spec``'s order) are stepped by
     ``h_i = step * max(|theta_i|, 0.01)``; the ``1 + 2 n_params`` linearisations
-    (:func:`linearize_model`'s scheme) are one batched call of :func:`sid.dynamics.derivatives`.
+    (:func:`linearise_model`'s scheme) are one batched call of :func:`sid.dynamics.derivatives`.
     ``A`` and ``B`` are affine in ``theta`` (the equations are linear in the coefficients), so
     differences of anything linear in them are exact; the responses' curvature leaves ``O(h^2)``.
     """
@@ -296,7 +296,7 @@ def linearize_perturbed(
     states = model_states(spec)
     arrays = dynamics.linear_arrays(identification_aero(spec, stacked, aircraft, trim), aircraft, trim, states,
                             tuple(inputs), tuple(outputs), 1e-6, (1 + 2 * q,))
-    return PerturbedLinearization(*arrays, h, states, tuple(inputs), tuple(outputs), chosen)
+    return PerturbedLinearisation(*arrays, h, states, tuple(inputs), tuple(outputs), chosen)
 
 
 def parameter_sensitivities(
@@ -313,14 +313,14 @@ def parameter_sensitivities(
 ) -> np.ndarray:
     """``dG(jw)/d theta`` of the linearised identification model: shape ``(n_freq, n_outputs, n_inputs, n_params)``.
 
-    ``G`` is the frequency response of :func:`linearize_model` at the prior ``theta`` for
+    ``G`` is the frequency response of :func:`linearise_model` at the prior ``theta`` for
     ``outputs`` (states and :data:`sid.dynamics.LINEAR_MEASUREMENTS`, e.g. ``ay``) and ``inputs``, at
     ``freqs_hz`` (Hz). For an input ``U(jw)`` (rad s) the output sensitivity is
     ``dY/dtheta_i = dG/dtheta_i U``, in the output's unit per unit parameter per rad of input.
-    Central differences over the parameters, batched (:func:`linearize_perturbed`). A constant
+    Central differences over the parameters, batched (:func:`linearise_perturbed`). A constant
     term leaves the linearisation unchanged: its sensitivity is zero.
     """
-    return linearize_perturbed(spec, theta, aircraft, trim, outputs, inputs, parameters=parameters,
+    return linearise_perturbed(spec, theta, aircraft, trim, outputs, inputs, parameters=parameters,
                                step=step).sensitivities(freqs_hz)
 
 

@@ -1,4 +1,4 @@
-"""The iterative input design of the seed: design on a simple model, verify on the complex one, refine.
+"""The iterative input design of Hall, Gupta and Tyler: design on a simple model, verify on the complex one, refine.
 
 1. A baseline of doublets (one per channel, in sequence) is flown on the truth; structure
    determination and maximum likelihood on that record give the identification model's structure
@@ -23,7 +23,7 @@ import numpy as np
 from maneuvers import Doublet, Maneuver
 from planner.config import Experiment
 from planner.evaluate import Evaluation, evaluate, is_constant
-from planner.linear import excitation_band, linearize_model, modes
+from planner.linear import excitation_band, linearise_model, modes
 from planner.optimal import DesignProblem, design_multisine
 from planner.parallel import monte_carlo
 from planner.plan import Iteration, Plan
@@ -97,7 +97,7 @@ def design(
             dt=1.0 / experiment.rate_hz, noise=experiment.sensors.noise,
             excursion={c: v for c, v in limits.excursion.items()},
         )
-        sys = linearize_model(spec, theta, truth.aircraft, trim, inputs=limits.channels)
+        sys = linearise_model(spec, theta, truth.aircraft, trim, inputs=limits.channels)
         band = excitation_band(modes(sys, trim.state["V"]), limits.channels)
         targets = [n for n in missing if n in problem.parameters] or None
         optimal = design_multisine(problem, band, criterion=criterion, targets=targets if criterion == "worst" else None)

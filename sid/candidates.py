@@ -1,7 +1,7 @@
-"""Candidate pools for structure determination, after the seed's Eq. (1).
+"""Candidate pools for structure determination, after Hall, Gupta and Tyler's Eq. (1).
 
 A pool is every term of the grammar a coefficient may plausibly hold: powers of alpha and of beta
-up to given orders (the seed goes to alpha^9 for Cm and beta^5 for Cn), alpha-beta cross terms up
+up to given orders (Hall, Gupta and Tyler go to alpha^9 for Cm and beta^5 for Cn), alpha-beta cross terms up
 to a total degree, and control and rate terms times powers of alpha. A model file asks for one with
 a ``pool`` table beside (or instead of) an explicit ``candidates`` list::
 

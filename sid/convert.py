@@ -1,6 +1,6 @@
-"""Mapped import of other data layouts into flight records.
+"""Mapped import of other data layouts into flight records (``docs/records.md``).
 
-A *column map* (TOML) says where each channel of the contract sits in a whitespace-separated
+A *column map* (TOML) says where each channel of a flight record sits in a whitespace-separated
 ASCII file or a MATLAB ``.mat`` file, which factor and offset turn it into SI units and radians,
 and gives the aircraft and air density that the sidecar needs::
 

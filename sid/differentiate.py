@@ -1,7 +1,7 @@
 """Smoothing and numerical differentiation of uniformly sampled signals.
 
 Equation-error regression needs the angular accelerations (and other derivatives) that a flight
-record does not measure; the seed differentiates the measured rates numerically. Two smoothers:
+record does not measure; Hall, Gupta and Tyler differentiate the measured rates numerically. Two smoothers:
 
 * :func:`savgol`: local polynomial (Savitzky-Golay) fits, a short FIR filter;
 * :func:`fourier_smooth`: global Fourier smoothing (Morelli; Klein & Morelli, *Aircraft System

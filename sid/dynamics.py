@@ -440,7 +440,7 @@ def linear_arrays(
     return jac[..., :nx, :nx], jac[..., :nx, nx:], jac[..., nx:, :nx], jac[..., nx:, nx:]
 
 
-def linearize(
+def linearise(
     aero: AeroModel,
     aircraft: Aircraft,
     trim_point: TrimPoint,

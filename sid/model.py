@@ -1,4 +1,4 @@
-"""The identification model file (TOML) of ``shared/spec/interface.md`` section 2.
+"""The identification model file (TOML); its format is in ``docs/models.md``.
 
 A :class:`ModelSpec` says which states are integrated (the others are read from the record),
 which outputs the likelihood fits, and for each force and moment coefficient which terms it holds
@@ -47,7 +47,7 @@ class ModelSpec:
     coefficients : coefficient name -> :class:`CoefficientSpec`, in file order.
     reference_V : the speed ``vhat`` divides by, m/s; ``None`` means the record's mean airspeed.
     rate_speed : what the nondimensional rates ``phat qhat rhat alphadot_hat`` divide by: the
-        airspeed ``V`` (``"airspeed"``, the contract's definition) or, as some classical models
+        airspeed ``V`` (``"airspeed"``, the definition of ``docs/models.md``) or, as some classical models
         write them (Jategaonkar's HFB-320 model: ``q cbar / (2 V0)``), the reference speed
         (``"reference"``).
     fit_initial_state : estimate the initial values of the integrated states.

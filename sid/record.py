@@ -1,4 +1,4 @@
-"""Flight records: the CSV + JSON sidecar of ``shared/spec/interface.md`` section 1.
+"""Flight records: the CSV + JSON sidecar described in ``docs/records.md``.
 
 A record is a set of uniformly sampled channels in SI units and radians, with the aircraft's mass,
 inertia and geometry and the air density in a JSON sidecar of the same stem. Reading validates
@@ -32,7 +32,7 @@ CHANNELS: dict[str, str] = {
     "h": "m", "rho": "kg/m^3", "thrust": "N",
     "pdot": "rad/s^2", "qdot": "rad/s^2", "rdot": "rad/s^2",
 }
-"""The channels the contract names, with their units. Other columns are kept and ignored."""
+"""The channels of a record (``docs/records.md``), with their units. Other columns are kept and ignored."""
 
 # Largest magnitude a channel in radians plausibly reaches in flight; beyond it the column is
 # almost certainly in degrees (or deg/s), and using it as radians would silently wreck every fit.

@@ -1,7 +1,7 @@
 """The typer app and the error policy shared by every command.
 
 Every command exits 0 on success and 1 with a one-paragraph message on bad input or a failed
-estimate (``shared/spec/interface.md`` section 3). Commands wrap their body in :func:`user_errors`.
+estimate; the JSON each writes is in ``docs/outputs.md``. Commands wrap their body in :func:`user_errors`.
 """
 from __future__ import annotations
 

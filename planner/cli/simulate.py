@@ -67,7 +67,7 @@ def simulate_command(
     pitch_hold: bool = typer.Option(False, help="Alpha-tracking elevator loop (JSBSim aircraft); de records the surface flown."),
     seed: int = typer.Option(0, help="Seed of the sensor-noise and turbulence draws."),
 ) -> None:
-    """Fly a maneuver on a truth aircraft from trim and write a flight record of the contract."""
+    """Fly a maneuver on a truth aircraft from trim and write a flight record (CSV and JSON sidecar)."""
     with user_errors():
         maneuver = load_maneuver(maneuver_path)
         samples = maneuver.sample(_rate(maneuver, rate))

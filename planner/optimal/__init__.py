@@ -1,6 +1,6 @@
 """Input design as a convex problem: input power over harmonics, or weights over candidate signals.
 
-Step 2 of the loop (``shared/design/architecture.md``), after Mehra's and Morelli's frequency-domain
+Step 2 of the loop (:mod:`planner.loop`), after Mehra's and Morelli's frequency-domain
 design: on the identification model linearised at trim (:mod:`planner.linear`) the Fisher
 information of an input is linear in the power it puts at each frequency, so choosing the powers
 that maximise ``log det M`` (D-optimal) or minimise relative variances under power and response
@@ -10,7 +10,7 @@ Information of a sinusoid (the constant of the multisine form). Let channel ``c`
 ``u(t) = a cos(w t + phi)`` (rad) for a whole number of periods of a record of ``T`` s sampled every
 ``dt`` s (``N = T/dt`` samples), in periodic steady state. The output sensitivities are
 ``s(t) = Re(S a exp(j(w t + phi)))`` with ``S = dG_c(jw)/dtheta`` (``n_out x p``, from
-:meth:`~planner.linear.PerturbedLinearization.sensitivities`), and with ``R`` the per-sample noise
+:meth:`~planner.linear.PerturbedLinearisation.sensitivities`), and with ``R`` the per-sample noise
 covariance (diagonal, the variances of :data:`sid.sensors.DEFAULT_NOISE`)::
 
     M = sum_n s(t_n)^T R^-1 s(t_n) = (N a^2 / 2) Re(S^H R^-1 S)
@@ -33,7 +33,7 @@ their responses' powers, which is what makes the limits linear in ``w``:
 
 The classical form weighs candidate doublets, 3-2-1-1s and pulses instead; their information and
 peak responses come from simulating the linearised sensitivities over the record
-(:meth:`~planner.linear.PerturbedLinearization.simulate`), not from Parseval's infinite-time form,
+(:meth:`~planner.linear.PerturbedLinearisation.simulate`), not from Parseval's infinite-time form,
 because the spiral (time constant of tens of seconds) does not die out within a record and wo
 
 Modules: :mod:`~planner.optimal.problem` (the design problem and the information it predicts),

@@ -9,7 +9,7 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 
 from maneuvers import Maneuver
-from planner.linear import PerturbedLinearization, linearize_perturbed
+from planner.linear import PerturbedLinearisation, linearise_perturbed
 from sid.aircraft import Aircraft
 from sid.condition import TrimPoint
 from sid.errors import ConfigError
@@ -90,10 +90,10 @@ class DesignProblem:
         object.__setattr__(self, "prior", prior)
 
     @functools.cached_property
-    def linear(self) -> PerturbedLinearization:
+    def linear(self) -> PerturbedLinearisation:
         """The linearisations behind every prediction: outputs first, then further excursion outputs."""
         extra = tuple(y for y in self.excursion if y not in self.outputs)
-        return linearize_perturbed(self.spec, self.theta, self.aircraft, self.trim, self.outputs + extra,
+        return linearise_perturbed(self.spec, self.theta, self.aircraft, self.trim, self.outputs + extra,
                                    self.channels, parameters=self.parameters)
 
     @property

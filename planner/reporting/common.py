@@ -15,7 +15,7 @@ DEG = 180.0 / math.pi
 CONTROL_NAMES = {"de": "elevator", "da": "aileron", "dr": "rudder"}
 CONTROL_SENSE = {"de": "+ = trailing edge down, nose down", "da": "+ = right wing down",
                  "dr": "+ = nose left"}
-"""Sign conventions of the record contract, for the pilot card."""
+"""Sign conventions of the flight record (``docs/records.md``), for the pilot card."""
 
 MAX_POINTS = 2000
 """Longest series a time-history panel draws; longer records are decimated for display."""

@@ -25,7 +25,7 @@ if TYPE_CHECKING:
 
 def structure_section(structure: StructureResult | None, *, id: str = "structure") -> Section | None:
     """Model structure determination: per coefficient the selected terms, the step history and
-    the seed's Fig. 3, and the start values handed to maximum likelihood."""
+    Hall, Gupta and Tyler's Fig. 3, and the start values handed to maximum likelihood."""
     if structure is None or not structure.steps:
         return None
     summary_rows, history_rows = [], []
@@ -49,16 +49,16 @@ def structure_section(structure: StructureResult | None, *, id: str = "structure
             "which are forced in, and its candidates: a candidate enters on the largest partial F-ratio above F-in, "
             + ("set for the largest of the candidates offered (Šidák), not for one test, " if sidak else "")
             + "a term leaves when its F-ratio falls below F-out. The model kept is chosen by the criterion "
-            f"'{criterion}'" + (" (the global maximum of the total F-ratio, the seed's rule: R² keeps rising as "
-                                "terms enter, the total F-ratio does not)." if criterion == "total_f" else ".")
+            f"'{criterion}'" + (" (the global maximum of the total F-ratio, Hall, Gupta and Tyler's rule: R² keeps "
+                                "rising as terms enter, the total F-ratio does not)." if criterion == "total_f" else ".")
             + " Its least-squares estimates start maximum likelihood."),
         Table(("coefficient", "selected terms", "steps", "kept at step", "R²", "total F", "F-in", "F-out"),
               tuple(summary_rows), "Models selected by stepwise regression.", "llrrrrrr"),
     ]
     chart = stepwise_chart(structure)
     if chart is not None:
-        blocks.append(Figure(chart, "R² and total F-ratio as terms enter and leave, per coefficient (seed Fig. 3). "
-                                    "The star marks the model kept; open circles are removals."))
+        blocks.append(Figure(chart, "R² and total F-ratio as terms enter and leave, per coefficient (Hall, Gupta and "
+                                    "Tyler, Fig. 3). The star marks the model kept; open circles are removals."))
     blocks.append(Table(("coefficient", "step", "action", "term", "partial F", "total F", "R²", "parameters"),
                         tuple(history_rows), "Step history (* the model kept). Statistics are those after the step.",
                         "lrllrrrr"))
@@ -72,7 +72,7 @@ def structure_section(structure: StructureResult | None, *, id: str = "structure
 def estimates_section(estimate: EstimationResult | None, record: FlightRecord | None = None, *,
                       id: str = "estimates") -> Section | None:
     """The maximum-likelihood estimates with both Cramér-Rao bounds, the fit of every output and,
-    given the record (for the alpha range flown), the coefficients against alpha (seed Figs. 6, 9)."""
+    given the record (for the alpha range flown), the coefficients against alpha (Hall, Gupta and Tyler, Figs. 6, 9)."""
     if estimate is None or len(estimate.names) == 0:
         return None
     state = "converged" if estimate.converged else "did NOT converge"
@@ -104,13 +104,14 @@ def estimates_section(estimate: EstimationResult | None, record: FlightRecord | 
         if chart is not None:
             blocks.append(Figure(chart, "Identified coefficients against alpha over the range flown, with ±2σ bands "
                                         "from the parameter covariance, the inverse Fisher information (plain bounds; "
-                                        "seed Figs. 6 and 9)."))
+                                        "Hall, Gupta and Tyler, Figs. 6 and 9)."))
     return Section(id, "Parameter estimates", tuple(blocks))
 
 
 def time_histories_section(record: FlightRecord | Sequence[FlightRecord] | None, estimate: EstimationResult | None, *,
                            id: str = "time-histories") -> Section | None:
-    """Measured against model outputs with ``±2σ`` bands, one figure per record (seed Figs. 5, 8)."""
+    """Measured against model outputs with ``±2σ`` bands, one figure per record (Hall, Gupta and Tyler,
+    Figs. 5, 8)."""
     if record is None or estimate is None or not estimate.model_outputs:
         return None
     records = [record] if hasattr(record, "data") else list(record)
@@ -122,15 +123,15 @@ def time_histories_section(record: FlightRecord | Sequence[FlightRecord] | None,
         chart = time_history_chart(rec, estimate, k)
         if chart is not None:
             blocks.append(Figure(chart, f"Measured and identified-model outputs of {rec.source}, ±2σ bands "
-                                        "(seed Figs. 5 and 8)."))
+                                        "(Hall, Gupta and Tyler, Figs. 5 and 8)."))
     return Section(id, "Time histories: measured against model", tuple(blocks)) if len(blocks) > 1 else None
 
 
 def stepwise_chart(structure) -> Chart | None:
-    """R² and the total F-ratio against the number of parameters, per coefficient (seed Fig. 3).
+    """R² and the total F-ratio against the number of parameters, per coefficient (Hall, Gupta and Tyler, Fig. 3).
 
     The line follows the steps in order from the forced terms; the star is the model kept (for
-    the seed's criterion, the global maximum of the total F-ratio); open markers are removals and
+    Hall, Gupta and Tyler's criterion, the global maximum of the total F-ratio); open markers are removals and
     a dotted line the deletions made after selection (``pruned``). None when nothing was regressed.
     """
     steps = list(structure.steps.items())
@@ -170,7 +171,7 @@ def stepwise_chart(structure) -> Chart | None:
 
 
 def time_history_chart(record, estimate, index: int = 0) -> Chart | None:
-    """Measured and model outputs of record ``index`` with ``model ± 2σ`` bands (seed Figs. 5, 8).
+    """Measured and model outputs of record ``index`` with ``model ± 2σ`` bands (Hall, Gupta and Tyler, Figs. 5, 8).
 
     ``σ = sqrt(R_i)``, the estimate's noise standard deviation of output i; "measured" is the model
     output plus the residual, exactly what the fit compared. The controls of the record that move

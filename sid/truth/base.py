@@ -61,7 +61,7 @@ class TruthSimulator(abc.ABC):
 
         Returns
         -------
-        Every channel of the contract's record at the times of ``inputs["t"]``: the states, the
+        Every channel of a flight record at the times of ``inputs["t"]``: the states, the
         absolute surface deflections actually flown, ``ax ay az`` (specific force, m/s^2),
         ``pdot qdot rdot``, ``thrust`` (N) and ``rho`` (kg/m^3).
         """

@@ -1,6 +1,6 @@
 """A truth that flies the identification model's own polynomials: for known-truth checks.
 
-The seed warns that identifying the same functional form that generated the data flatters an
+Hall, Gupta and Tyler warn that identifying the same functional form that generated the data flatters an
 algorithm; this truth is for exactly the tests where that is the point (an estimator must recover
 known coefficients within their bounds). Experiments that judge a design fly :mod:`sid.truth.tables`
 or :mod:`sid.truth.jsbsim` instead.

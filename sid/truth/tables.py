@@ -13,7 +13,7 @@ documented analytic functions (below) with the features that make high-alpha ide
 
 These are tables, not the polynomials being fitted: interpolated linearly on a 1-deg alpha grid and
 a 2-deg beta grid, with shapes no low-order polynomial of the identification model reproduces
-exactly, so every simulated experiment on it carries model error, as the seed requires.
+exactly, so every simulated experiment on it carries model error, as Hall, Gupta and Tyler require.
 """
 from __future__ import annotations
 
@@ -29,7 +29,7 @@ FIGHTER = Aircraft(
     name="table-fighter", mass=9295.0, Ixx=12875.0, Iyy=75674.0, Izz=85552.0, Ixz=1331.0,
     S=27.87, b=9.144, cbar=3.45,
 )
-"""Mass, inertia and geometry of the example (those of the F-16 in the contract's example)."""
+"""Mass, inertia and geometry of the example (those of the F-16 in the sidecar example of ``docs/records.md``)."""
 
 
 def _separation(alpha: np.ndarray) -> np.ndarray:

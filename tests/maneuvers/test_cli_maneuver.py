@@ -19,7 +19,7 @@ DEG = np.pi / 180
 def seed_file(tmp_path):
     maneuver = Maneuver(channels={"dr": [(0.0, HalfSinePulse(10 * DEG, 2.5))],
                                   "da": [(2.5, SineDoublet(7 * DEG, 2.5))]},
-                        duration=10.0, name="seed lateral baseline")
+                        duration=10.0, name="lateral baseline of Hall, Gupta and Tyler")
     path = tmp_path / "seed.toml"
     path.write_text(maneuver.to_toml())
     return path
@@ -38,7 +38,7 @@ def test_show_summarises_each_channel(seed_file):
     result = _run("show", seed_file)
     assert result.exit_code == 0, result.output
     lines = result.output.splitlines()
-    assert "'seed lateral baseline'" in lines[0] and "10 s, channels da, dr" in lines[0]
+    assert "'lateral baseline of Hall, Gupta and Tyler'" in lines[0] and "10 s, channels da, dr" in lines[0]
     da = next(line.split() for line in lines if line.startswith("da "))
     dr = next(line.split() for line in lines if line.startswith("dr "))
     assert [float(v) for v in da[1:4]] == pytest.approx([2.5, 2.5, 0.1222], abs=1e-4)

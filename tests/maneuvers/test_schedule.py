@@ -1,4 +1,4 @@
-"""Maneuvers: the seed's lateral baseline, sampling, limits, TOML round trip, CSV inputs."""
+"""Maneuvers: Hall, Gupta and Tyler's lateral baseline, sampling, limits, TOML round trip, CSV inputs."""
 from __future__ import annotations
 
 import numpy as np
@@ -22,18 +22,18 @@ from maneuvers.signals import (
 DEG = np.pi / 180
 
 
-def seed_lateral_baseline() -> Maneuver:
+def hgt_lateral_baseline() -> Maneuver:
     """Hall, Gupta and Tyler's lateral baseline: a 10 deg, 2.5 s rudder half-sine pulse, then a
     7 deg, 2.5 s aileron sine doublet; 10 s of data."""
     return Maneuver(channels={"dr": [(0.0, HalfSinePulse(10 * DEG, 2.5))],
                               "da": [(2.5, SineDoublet(7 * DEG, 2.5))]},
-                    duration=10.0, name="seed lateral baseline")
+                    duration=10.0, name="lateral baseline of Hall, Gupta and Tyler")
 
 
-def test_seed_lateral_baseline_is_expressible():
-    maneuver = seed_lateral_baseline()
+def test_hgt_lateral_baseline_is_expressible():
+    maneuver = hgt_lateral_baseline()
     samples = maneuver.sample(10.0)
-    assert samples.t.size == 100 and samples.t[-1] == pytest.approx(9.9)  # the seed's 100 points
+    assert samples.t.size == 100 and samples.t[-1] == pytest.approx(9.9)  # Hall, Gupta and Tyler's 100 points
     i = np.round(samples.t * 10).astype(int)
     assert samples.dr[i == 12] == pytest.approx(10 * DEG * np.sin(np.pi * 1.2 / 2.5))
     assert maneuver.input("dr", 1.25) == pytest.approx(10 * DEG)
@@ -69,9 +69,9 @@ def test_sampling_grid_counts_duration_times_rate():
 
 
 def test_limit_violation_is_reported_with_channel_time_and_excess_not_clipped():
-    maneuver = seed_lateral_baseline()
+    maneuver = hgt_lateral_baseline()
     before = maneuver.sample(100.0)
-    # the seed's 7 deg aileron doublet is 0.12217 rad, over a 0.122 rad limit
+    # Hall, Gupta and Tyler's 7 deg aileron doublet is 0.12217 rad, over a 0.122 rad limit
     with pytest.raises(ManeuverError) as raised:
         maneuver.check_limits(amplitude={"da": 0.122, "dr": 0.175})
     message = str(raised.value)
@@ -178,7 +178,7 @@ def test_csv_times_count_from_the_first_row_and_a_bom_is_ignored(tmp_path):
 
 
 def test_csv_export_and_reload_give_the_same_samples(tmp_path):
-    maneuver = seed_lateral_baseline()
+    maneuver = hgt_lateral_baseline()
     path = tmp_path / "seed.csv"
     path.write_text(maneuver.sample(20.0).csv_text())
     assert path.read_text().splitlines()[0] == "t,de,da,dr"

@@ -71,7 +71,7 @@ def theta(truth, trim, spec):
 
 @pytest.fixture(scope="module")
 def truth_modes(truth, trim):
-    return linear.modes(linear.linearize_truth(truth, trim), trim.state["V"])
+    return linear.modes(linear.linearise_truth(truth, trim), trim.state["V"])
 
 
 def by_name(modes, name):
@@ -109,7 +109,7 @@ def test_identification_model_balances_trim_and_matches_the_truth(truth, trim, s
     x = np.array([trim.state[s] for s in STATES])
     xdot = dynamics.derivatives(x[None], {k: np.float64(v) for k, v in trim.controls.items()}, aero, truth.aircraft, trim.rho).xdot
     assert np.max(np.abs(xdot[0, [0, 1, 4]])) < 1e-10  # the held CX, CZ, Cm balance the trim
-    sys = linear.linearize_model(spec, theta, truth.aircraft, trim)
+    sys = linear.linearise_model(spec, theta, truth.aircraft, trim)
     assert list(sys.state_labels) == ["beta", "p", "r", "phi"] and list(sys.output_labels) == list(spec.outputs)
     model_modes = linear.modes(sys)
     for name in ("dutch roll", "roll"):
@@ -118,8 +118,8 @@ def test_identification_model_balances_trim_and_matches_the_truth(truth, trim, s
     qbar_s = 0.5 * trim.rho * trim.state["V"] ** 2 * truth.aircraft.S
     cy_dr = theta[spec.parameter_names.index("CY: dr")]
     assert sys.D[4, 1] == pytest.approx(qbar_s * cy_dr / truth.aircraft.mass, rel=1e-6)
-    # the batched central differences are sid.dynamics.linearize's
-    reference = dynamics.linearize(aero, truth.aircraft, trim, states=("beta", "p", "r", "phi"), inputs=("da", "dr"))
+    # the batched central differences are sid.dynamics.linearise's
+    reference = dynamics.linearise(aero, truth.aircraft, trim, states=("beta", "p", "r", "phi"), inputs=("da", "dr"))
     np.testing.assert_allclose(sys.A, reference.A, rtol=1e-9, atol=1e-12)
     np.testing.assert_allclose(sys.B, reference.B, rtol=1e-9, atol=1e-12)
 
@@ -140,8 +140,8 @@ def test_sensitivities_agree_with_relinearisation(truth, trim, spec, theta):
             shifted = theta.copy()
             shifted[i] = value
             aero = linear.identification_aero(spec, shifted, truth.aircraft, trim)
-            states = dynamics.linearize(aero, truth.aircraft, trim, states=("beta", "p", "r", "phi"), inputs=inputs)
-            full = linear.linearize_model(spec, shifted, truth.aircraft, trim, inputs=inputs)
+            states = dynamics.linearise(aero, truth.aircraft, trim, states=("beta", "p", "r", "phi"), inputs=inputs)
+            full = linear.linearise_model(spec, shifted, truth.aircraft, trim, inputs=inputs)
             return linear.frequency_response(states, freqs), linear.frequency_response(full, freqs)[:, 4:]
 
         (up_states, up_ay), (down_states, down_ay) = response(theta[i] + h), response(theta[i] - h)
@@ -153,7 +153,7 @@ def test_sensitivities_agree_with_relinearisation(truth, trim, spec, theta):
 def test_linearised_simulation_matches_python_control(truth, trim, spec, theta):
     import control
 
-    lin = linear.linearize_perturbed(spec, theta, truth.aircraft, trim, spec.outputs, ("da", "dr"),
+    lin = linear.linearise_perturbed(spec, theta, truth.aircraft, trim, spec.outputs, ("da", "dr"),
                                      parameters=["Cn: beta", "Cl: da"])
     t = np.arange(0.0, 8.0, 0.02)
     u = np.stack([np.where(t < 1.0, 0.02, 0.0), np.where((t > 2.0) & (t < 3.0), -0.03, 0.0)], axis=-1)
@@ -191,12 +191,12 @@ class _NoAeroTruth(TruthSimulator):
 def test_a_truth_without_aero_falls_back_to_the_model(truth, trim, spec, theta):
     opaque = _NoAeroTruth(truth)
     with pytest.raises(ConfigError, match="opaque"):
-        linear.linearize_truth(opaque, trim)
-    sys = linear.linearize_truth(opaque, trim, inputs=("da", "dr"), model=(spec, theta))
+        linear.linearise_truth(opaque, trim)
+    sys = linear.linearise_truth(opaque, trim, inputs=("da", "dr"), model=(spec, theta))
     assert list(sys.output_labels) == ["beta", "p", "r", "phi"]
     assert by_name(linear.modes(sys), "dutch roll").omega_rad_s == pytest.approx(1.565, rel=0.03)
 
 
 def test_unknown_outputs_are_refused(truth, trim, spec, theta):
     with pytest.raises(ConfigError, match="alpha"):
-        linear.linearize_model(spec, theta, truth.aircraft, trim, outputs=("beta", "alpha"))
+        linear.linearise_model(spec, theta, truth.aircraft, trim, outputs=("beta", "alpha"))

@@ -18,7 +18,7 @@ def setup():
     trim = truth.trim(CONDITION)
     spec = lateral_spec()
     theta = table_prior(truth, trim, spec)
-    modes = linear.modes(linear.linearize_truth(truth, trim), trim.state["V"])
+    modes = linear.modes(linear.linearise_truth(truth, trim), trim.state["V"])
     return truth, trim, spec, theta, modes
 
 

@@ -62,12 +62,12 @@ def test_passing_and_failing_assertions(pytester, inner):
     result.assert_outcomes(passed=2, failed=2)
     result.stdout.fnmatch_lines([
         "E * Cn: rhat: relative Cramér-Rao bound * (CRB * on the value *) misses the target 0.001 with maneuver "
-        "'seed lateral baseline' on table at alpha 10.00 deg at 4572 m.",
+        "'lateral baseline of Hall, Gupta and Tyler' on table at alpha 10.00 deg at 4572 m.",
         "E * Weak directions that spoil it:",
         "E *[[]Cn: rhat[]]*(eigenvalue * of the normalised information)",
     ])
     result.stdout.fnmatch_lines([
-        "E * CY: dr is not identifiable with maneuver 'seed lateral baseline' on table at alpha 10.00 deg at 4572 m: "
+        "E * CY: dr is not identifiable with maneuver 'lateral baseline of Hall, Gupta and Tyler' on table at alpha 10.00 deg at 4572 m: "
         "relative Cramér-Rao bound * (CRB * on the value *) exceeds the target 0.01.",
         "E * *weak direction*",
     ])
@@ -92,7 +92,7 @@ def plan():
     })
     maneuver = load_maneuver(MANEUVER)
     evaluation = evaluate(maneuver, experiment)
-    return Plan(experiment, [Iteration(0, maneuver, evaluation, "the seed's baseline")], best=0, met=evaluation.met,
+    return Plan(experiment, [Iteration(0, maneuver, evaluation, "Hall, Gupta and Tyler's baseline")], best=0, met=evaluation.met,
                 message="a plan of one maneuver")
 
 
@@ -106,7 +106,7 @@ def test_a_plan_is_evaluated_on_its_experiment(plan, planned):
     assert result.experiment is plan.experiment
     assert result.evaluation.parameters == plan.final.evaluation.parameters
     assert result.bound("Cn:beta") == plan.final.evaluation.parameters["Cn: beta"]
-    assert "seed lateral baseline" in repr(result) and len(repr(result)) < 200
+    assert "lateral baseline of Hall, Gupta and Tyler" in repr(result) and len(repr(result)) < 200
 
 
 def test_keywords_override_the_plans_experiment(plan):

@@ -56,7 +56,7 @@ def run():
     values = np.array([b.value for b in final.parameters.values()])
     # numbers standing in for noise draws: the report shows them, it does not make them
     mc = MonteCarlo(20, names, values, crb * np.linspace(0.9, 1.3, len(names)), crb)
-    plan = Plan(experiment, [Iteration(0, seed, first, "the seed's baseline"),
+    plan = Plan(experiment, [Iteration(0, seed, first, "Hall, Gupta and Tyler's baseline"),
                              Iteration(1, second, final, "a second aileron doublet",
                                        {n: 0.8 * b.rel for n, b in final.parameters.items()})],
                 best=1, met=final.met, message="the second maneuver meets every target", monte_carlo=mc,
@@ -88,7 +88,7 @@ def test_plan_report_has_every_section_with_data(run):
     assert len(report.section("iterations").figures) == 1
     assert [f.caption.split(":")[0] for f in report.section("plan-maneuver").figures] == \
         ["Deflections from trim and their energy spectra |U(jω)|².", "Pilot card"]
-    assert any("seed Fig. 3" in f.caption for f in report.section("structure").figures)
+    assert any("Hall, Gupta and Tyler, Fig. 3" in f.caption for f in report.section("structure").figures)
     assert any("Figs. 6 and 9" in f.caption for f in report.section("estimates").figures)
     assert any("Figs. 5 and 8" in f.caption for f in report.section("time-histories").figures)
 

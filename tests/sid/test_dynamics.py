@@ -124,7 +124,7 @@ def test_rk4_agrees_with_a_fine_reference(truth, trimmed):
 
 
 def test_linear_model_predicts_small_responses(truth, trimmed):
-    sys = dynamics.linearize(truth.aero, truth.aircraft, trimmed)
+    sys = dynamics.linearise(truth.aero, truth.aircraft, trimmed)
     assert sys.nstates == 8 and sys.ninputs == 3
     poles = np.linalg.eigvals(sys.A)
     assert np.all(np.isfinite(poles))

@@ -14,7 +14,7 @@ from sid.truth import make_truth
 from sid.truth.jsbsim import JSBSimTruth
 from sid.turbulence import Dryden
 
-ALTITUDE = 4572.0  # m, the seed's 15 000 ft
+ALTITUDE = 4572.0  # m, Hall, Gupta and Tyler's 15 000 ft
 
 
 @pytest.fixture(scope="module")
