@@ -6,7 +6,8 @@
   Schroeder and optimised phases;
 - :mod:`maneuvers.schedule`: a :class:`Maneuver` of signals on ``de``, ``da``, ``dr`` with limits,
   TOML files, CSV inputs and sampling;
-- :mod:`maneuvers.summary`: per-channel figures (peak, RMS, peak factor, rate, energy band);
+- :mod:`maneuvers.summary`: per-channel figures (peak, RMS, peak factor, rate, energy band) and
+  each signal in words a pilot can fly;
 - :mod:`maneuvers.spectrum`: the Fourier transforms behind the energy spectra.
 
 Units are SI and radians: amplitudes in rad (deviations from trim), times in s, frequencies in Hz
@@ -40,11 +41,12 @@ from maneuvers.signals import (
     signal_from_dict,
 )
 from maneuvers.spectrum import energy_band
-from maneuvers.summary import ChannelSummary, summarise
+from maneuvers.summary import ChannelSummary, describe_signal, summarise
 
 __all__ = [
     "CHANNELS", "SIGNAL_KINDS", "ChannelSummary", "Doublet", "HalfSinePulse", "Maneuver", "ManeuverError",
     "ManeuverSamples", "Multisine", "Multistep", "Pulse", "Segment", "Signal", "Sine", "SineDoublet", "Step",
-    "Sweep", "Tabulated", "band_harmonics", "design_multisines", "dyadic", "energy_band", "interleave", "load_maneuver",
-    "optimise_phases", "rpf", "schroeder_phases", "signal_from_dict", "start_at_zero", "summarise",
+    "Sweep", "Tabulated", "band_harmonics", "describe_signal", "design_multisines", "dyadic", "energy_band",
+    "interleave", "load_maneuver", "optimise_phases", "rpf", "schroeder_phases", "signal_from_dict",
+    "start_at_zero", "summarise",
 ]
