@@ -107,6 +107,7 @@ class Evaluation:
             "parameters": {n: b.to_json() for n, b in self.parameters.items()},
             "duration": self.duration,
             "weak_directions": [w.describe() for w in self.weak],
+            "reference": self.estimate.reference.as_json(),
         }
 
 

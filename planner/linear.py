@@ -34,6 +34,7 @@ from sid.aircraft import G0, Aircraft
 from sid.condition import Condition, TrimPoint
 from sid.errors import ConfigError
 from sid.model import ModelSpec
+from sid.reference import decide_reference
 from sid.truth.base import TruthSimulator
 
 RIGID_BODY_STATES: tuple[str, ...] = ("V", "alpha", "beta", "p", "q", "r", "phi", "theta")
@@ -104,7 +105,7 @@ class HeldAero(AeroModel):
         self.aero = aero
         self.held = {MEASURED_PREFIX + c: float(v) for c, v in held.items()}
         self.uses_alphadot = aero.uses_alphadot
-        self.V_ref = aero.V_ref
+        self.reference = aero.reference
 
     def __call__(self, variables: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
         return self.aero({**self.held, **variables})
@@ -113,10 +114,13 @@ class HeldAero(AeroModel):
 def identification_aero(spec: ModelSpec, theta: np.ndarray, aircraft: Aircraft, trim: TrimPoint) -> HeldAero:
     """The identification model at ``theta`` (``(p,)`` or ``(batch, p)``) with its undeclared coefficients held.
 
-    ``vhat`` divides by the model's reference speed, or by the trim airspeed when it names none.
+    The terms expand about the model's reference point and ``vhat`` divides by its speed; what the
+    model file leaves out is the trim's (a record flown about the trim has it as its mean).
     """
-    V_ref = spec.reference_V if spec.reference_V is not None else trim.state["V"]
-    return HeldAero(PolynomialAero(spec, theta, V_ref), held_coefficients(spec, aircraft, trim))
+    reference = decide_reference(spec.reference_alpha if spec.reference_alpha is not None else trim.state["alpha"],
+                                 spec.reference_beta if spec.reference_beta is not None else trim.state["beta"],
+                                 spec.reference_V if spec.reference_V is not None else trim.state["V"], [])
+    return HeldAero(PolynomialAero(spec, theta, reference), held_coefficients(spec, aircraft, trim))
 
 
 def model_states(spec: ModelSpec) -> tuple[str, ...]:

@@ -99,6 +99,7 @@ class Plan:
             "message": self.message,
             "maneuver": final.maneuver.to_dict(),
             "duration": final.evaluation.duration,
+            "reference": final.evaluation.estimate.reference.as_json(),
             "parameters": final.bounds_json(),
             "iterations": [
                 {"index": it.index, "change": it.change, "duration": it.evaluation.duration,

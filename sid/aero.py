@@ -14,6 +14,7 @@ import numpy as np
 
 from sid.errors import ModelError
 from sid.model import ModelSpec
+from sid.reference import Reference, decide_reference
 from sid.terms import regressor_matrix
 
 BODY_COEFFICIENTS: tuple[str, ...] = ("CX", "CY", "CZ", "Cl", "Cm", "Cn")
@@ -30,8 +31,8 @@ class AeroModel(abc.ABC):
     ----------
     uses_alphadot : bool
         Whether the model reads ``alphadot_hat`` (the simulator then solves for alpha-dot).
-    V_ref : float
-        The speed ``vhat`` divides by, m/s.
+    reference : :class:`~sid.reference.Reference`
+        The point the polynomial terms expand about and the speed ``vhat`` divides by.
     rate_speed : float or None
         The speed the nondimensional rates divide by, m/s; None: the airspeed.
     alpha_range, beta_range : (low, high) in rad, or None
@@ -39,10 +40,15 @@ class AeroModel(abc.ABC):
     """
 
     uses_alphadot: bool = False
-    V_ref: float = 1.0
+    reference: Reference = Reference()
     rate_speed: float | None = None
     alpha_range: tuple[float, float] | None = None
     beta_range: tuple[float, float] | None = None
+
+    @property
+    def V_ref(self) -> float:
+        """The speed ``vhat`` divides by, m/s."""
+        return self.reference.V
 
     @abc.abstractmethod
     def __call__(self, variables: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
@@ -63,13 +69,15 @@ class PolynomialAero(AeroModel):
     spec : the model file's coefficients and terms.
     theta : parameter values in the order of ``spec.parameter_names``, shape ``(p,)`` or
         ``(batch, p)`` (one parameter set per trajectory, for batched sensitivities).
-    V_ref : the speed ``vhat`` divides by (m/s); required when a term uses ``vhat``.
+    reference : the point the terms expand about and the speed ``vhat`` divides by
+        (:mod:`sid.reference`); None: the model file's values, alpha and beta zero where it gives
+        none. A model whose terms use ``vhat`` needs a reference speed from one or the other.
 
     A body coefficient the model does not declare is read from a ``measured_<C>`` variable when
     one is given, else zero. ``CD``/``CL`` are converted to ``CX``/``CZ``.
     """
 
-    def __init__(self, spec: ModelSpec, theta: np.ndarray | None = None, V_ref: float | None = None) -> None:
+    def __init__(self, spec: ModelSpec, theta: np.ndarray | None = None, reference: Reference | None = None) -> None:
         self.spec = spec
         self.parameter_names = spec.parameter_names
         self.n_params = len(self.parameter_names)
@@ -87,17 +95,18 @@ class PolynomialAero(AeroModel):
         used = {v for t in self._terms for v in t.variables}
         self._used = sorted(used) or ["alpha"]
         self.uses_alphadot = "alphadot_hat" in used
-        V_ref = V_ref if V_ref is not None else spec.reference_V
-        if "vhat" in used and V_ref is None:
-            raise ModelError(f"{spec.source}: the model uses 'vhat' but no reference speed is set ([model] reference = {{V = ...}})")
-        self.V_ref = 1.0 if V_ref is None else float(V_ref)
-        if spec.rate_speed == "reference" and V_ref is None:
-            raise ModelError(f"{spec.source}: the rates divide by the reference speed, but none is set ([model] reference = {{V = ...}})")
-        self.rate_speed = spec.rate_speed_for(self.V_ref)
+        if reference is None:
+            if "vhat" in used and spec.reference_V is None:
+                raise ModelError(f"{spec.source}: the model uses 'vhat' but no reference speed is set ([model] reference = {{V = ...}})")
+            if spec.rate_speed == "reference" and spec.reference_V is None:
+                raise ModelError(f"{spec.source}: the rates divide by the reference speed, but none is set ([model] reference = {{V = ...}})")
+            reference = decide_reference(spec.reference_alpha or 0.0, spec.reference_beta or 0.0, spec.reference_V, [])
+        self.reference = reference
+        self.rate_speed = spec.rate_speed_for(reference.V)
 
     def with_parameters(self, theta: np.ndarray) -> PolynomialAero:
         """The same model with other parameter values (``(p,)`` or ``(batch, p)``)."""
-        return PolynomialAero(self.spec, theta, self.V_ref)
+        return PolynomialAero(self.spec, theta, self.reference)
 
     def __call__(self, variables: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
         shape = np.broadcast_shapes(np.shape(variables["alpha"]), *(np.shape(variables[v]) for v in self._used))

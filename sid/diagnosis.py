@@ -161,6 +161,7 @@ class Diagnosis:
             "added": [a.to_json() for a in self.added],
             "improvement": self.improvement,
             "message": self.message,
+            "reference": self.before.reference.as_json(),
             "confidence": self.confidence,
             "corrections": dict(self.corrections),
             "residuals": {"before": self.analysis_before.to_json(), "after": self.analysis_after.to_json()},
@@ -348,12 +349,12 @@ def _guard(candidate: Candidate, current: EstimationResult, full: EstimationResu
 
 def _prediction_variance(result: EstimationResult, records: Sequence[FlightRecord]) -> np.ndarray:
     """Residual variances of ``result``'s model predicting ``records`` (each from its first sample)."""
-    V_ref = float(result.extras["V_ref"])
+    reference = result.extras["reference"]
     aero = result.values[: result.n_aero]
     bias = np.array([result.value(f"bias({o})") if f"bias({o})" in result.names else 0.0 for o in result.spec.outputs])
     residuals = []
     for record in records:
-        model = RecordModel(record, result.spec, V_ref=V_ref)
+        model = RecordModel(record, result.spec, reference=reference)
         residuals.append(model.measured - model.fly(aero).outputs[0] - bias)
     return np.maximum(np.mean(np.concatenate(residuals) ** 2, axis=0), 1e-30)
 

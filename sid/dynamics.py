@@ -106,7 +106,7 @@ def derivatives(
         variables = aero_variables(
             alpha=alpha_air, beta=beta_air, p=p, q=q, r=r, V=V_air,
             de=inputs["de"], da=inputs["da"], dr=inputs["dr"],
-            b=aircraft.b, cbar=aircraft.cbar, V_ref=aero.V_ref, alphadot=alphadot, rate_speed=aero.rate_speed,
+            b=aircraft.b, cbar=aircraft.cbar, reference=aero.reference, alphadot=alphadot, rate_speed=aero.rate_speed,
         )
         variables.update({k: val for k, val in extra.items() if k.startswith("measured_")})
         c = aero(variables)

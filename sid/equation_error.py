@@ -21,6 +21,7 @@ import numpy as np
 from sid.differentiate import savgol
 from sid.errors import RecordError
 from sid.record import FlightRecord
+from sid.reference import Reference, decide_reference
 from sid.terms import aero_variables
 
 _FORCE_CHANNELS = {"CX": ("ax",), "CY": ("ay",), "CZ": ("az",), "CD": ("ax", "az", "alpha"), "CL": ("ax", "az", "alpha")}
@@ -80,13 +81,13 @@ def measured_coefficients(record: FlightRecord, coefficients: Iterable[str]) -> 
     return out
 
 
-def record_variables(record: FlightRecord, V_ref: float | None = None, *, reference_rates: bool = False
+def record_variables(record: FlightRecord, reference: Reference | None = None, *, reference_rates: bool = False
                      ) -> dict[str, np.ndarray]:
     """The grammar's base variables from a record (alpha-dot differentiated from alpha).
 
     Channels the record lacks are zero, except ``V``, which every nondimensional rate needs.
-    ``V_ref`` (m/s) defaults to the record's mean airspeed; with ``reference_rates`` the
-    nondimensional rates divide by it instead of the airspeed.
+    ``reference`` (:mod:`sid.reference`) defaults to the record's means; with ``reference_rates``
+    the nondimensional rates divide by its speed instead of the airspeed.
     """
     record.require(["V"], "the nondimensional rates")
     zero = np.zeros(record.n)
@@ -95,9 +96,9 @@ def record_variables(record: FlightRecord, V_ref: float | None = None, *, refere
     if np.any(V <= 0.0):
         raise RecordError(f"{record.source}: airspeed 'V' must be positive (row {int(np.argmax(V <= 0.0)) + 2})")
     alphadot = savgol(record["alpha"], record.dt).derivative if "alpha" in record else zero
-    reference = float(np.mean(V)) if V_ref is None else V_ref
+    reference = decide_reference(None, None, None, [record]) if reference is None else reference
     return aero_variables(
         alpha=get("alpha"), beta=get("beta"), p=get("p"), q=get("q"), r=get("r"), V=V,
         de=get("de"), da=get("da"), dr=get("dr"), b=record.aircraft.b, cbar=record.aircraft.cbar,
-        V_ref=reference, alphadot=alphadot, rate_speed=reference if reference_rates else None,
+        reference=reference, alphadot=alphadot, rate_speed=reference.V if reference_rates else None,
     )

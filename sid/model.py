@@ -9,13 +9,14 @@ from __future__ import annotations
 
 import dataclasses
 import os
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 from sid.errors import ModelError
 from sid.candidates import pool_from_table
 from sid.files import read_toml
+from sid.reference import Reference, decide_reference, parse_reference
 from sid.terms import CONSTANT, AeroEffect, Term, parse_coefficient, parse_term
 
 STATES: tuple[str, ...] = ("V", "alpha", "beta", "p", "q", "r", "phi", "theta", "psi", "h")
@@ -46,6 +47,8 @@ class ModelSpec:
     outputs : channels the likelihood fits.
     coefficients : coefficient name -> :class:`CoefficientSpec`, in file order.
     reference_V : the speed ``vhat`` divides by, m/s; ``None`` means the record's mean airspeed.
+    reference_alpha, reference_beta : the point the polynomials expand about (rad; the seed's
+        Eq. (1), :mod:`sid.reference`); ``None`` means the mean of the (first) record.
     rate_speed : what the nondimensional rates ``phat qhat rhat alphadot_hat`` divide by: the
         airspeed ``V`` (``"airspeed"``, the contract's definition) or, as some classical models
         write them (Jategaonkar's HFB-320 model: ``q cbar / (2 V0)``), the reference speed
@@ -60,6 +63,8 @@ class ModelSpec:
     outputs: tuple[str, ...]
     coefficients: Mapping[str, CoefficientSpec]
     reference_V: float | None = None
+    reference_alpha: float | None = None
+    reference_beta: float | None = None
     rate_speed: str = "airspeed"
     fit_initial_state: bool = False
     output_bias: tuple[str, ...] = ()
@@ -118,9 +123,7 @@ class ModelSpec:
                 raise ModelError(f"{source}: [coefficients.{coef}] lists {', '.join(t.name for t in both)} both as a term and as a candidate")
             candidates = tuple(c for c in candidates if c != CONSTANT)
             coefficients[coef] = CoefficientSpec(coef, (CONSTANT,) + tuple(t for t in terms if t != CONSTANT), candidates)
-        reference = model.get("reference", {})
-        if not isinstance(reference, Mapping) or set(reference) - {"V"}:
-            raise ModelError(f"{source}: [model] reference must be a table like {{V = 104.67}}")
+        reference = parse_reference(model.get("reference", {}), source)
         output_bias = model.get("output_bias", [])
         if not isinstance(output_bias, list):
             raise ModelError(f"{source}: [model] output_bias must be a list of outputs")
@@ -132,7 +135,9 @@ class ModelSpec:
             states=tuple(model["states"]),
             outputs=tuple(model["outputs"]),
             coefficients=coefficients,
-            reference_V=float(reference["V"]) if "V" in reference else None,
+            reference_V=reference.get("V"),
+            reference_alpha=reference.get("alpha"),
+            reference_beta=reference.get("beta"),
             rate_speed=str(model.get("rate_speed", "airspeed")),
             fit_initial_state=bool(model.get("fit_initial_state", False)),
             output_bias=tuple(output_bias),
@@ -144,6 +149,11 @@ class ModelSpec:
     def parameters(self) -> list[AeroEffect]:
         """Every aerodynamic parameter, coefficient by coefficient, constant first."""
         return [AeroEffect(c.name, t) for c in self.coefficients.values() for t in c.terms]
+
+    def reference_for(self, records: Sequence[Any]) -> Reference:
+        """The reference point over ``records``: the file's values, the rest from the records
+        (:func:`sid.reference.decide_reference`)."""
+        return decide_reference(self.reference_alpha, self.reference_beta, self.reference_V, list(records))
 
     def rate_speed_for(self, V_ref: float) -> float | None:
         """The speed (m/s) the nondimensional rates divide by when the reference speed is ``V_ref``

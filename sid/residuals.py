@@ -72,31 +72,31 @@ def fitted_trajectories(result: EstimationResult, records: Sequence[FlightRecord
     documents: ``x0[STATE]`` and ``bias(OUT)``, suffixed ``#k`` when there are several records.
     """
     spec = result.spec
-    V_ref = float(result.extras.get("V_ref", spec.reference_V or np.mean(np.concatenate([r["V"] for r in records]))))
+    reference = result.extras.get("reference") or spec.reference_for(records)
     index = {name: i for i, name in enumerate(result.names)}
     aero = np.asarray(result.values[: result.n_aero], dtype=float)
     out = []
     for k, record in enumerate(records):
         suffix = f" #{k + 1}" if len(records) > 1 else ""
-        model = RecordModel(record, spec, V_ref=V_ref)
+        model = RecordModel(record, spec, reference=reference)
         x0 = np.array([result.values[index[f"x0[{s}]{suffix}"]] if f"x0[{s}]{suffix}" in index else x
                        for s, x in zip(spec.states, model.x0)])
         bias = np.array([result.values[index[f"bias({o}){suffix}"]] if f"bias({o}){suffix}" in index else 0.0
                          for o in spec.outputs])
         states = model.fly(aero, x0).states[0]
-        out.append(FittedTrajectory(record, model, aero, x0, bias, states, _variables(states, model, record, V_ref)))
+        out.append(FittedTrajectory(record, model, aero, x0, bias, states, _variables(states, model, record)))
     return out
 
 
-def _variables(states: np.ndarray, model: RecordModel, record: FlightRecord, V_ref: float) -> dict[str, np.ndarray]:
+def _variables(states: np.ndarray, model: RecordModel, record: FlightRecord) -> dict[str, np.ndarray]:
     s = {name: states[:, i] for i, name in enumerate(STATES)}
     # The model's alpha is smooth when integrated; when read from the record the smoother matters.
     alphadot = savgol(s["alpha"], record.dt).derivative
     ac = record.aircraft
     return aero_variables(alpha=s["alpha"], beta=s["beta"], p=s["p"], q=s["q"], r=s["r"], V=s["V"],
                           de=model.controls["de"], da=model.controls["da"], dr=model.controls["dr"],
-                          b=ac.b, cbar=ac.cbar, V_ref=V_ref, alphadot=alphadot,
-                          rate_speed=model.spec.rate_speed_for(V_ref))
+                          b=ac.b, cbar=ac.cbar, reference=model.reference, alphadot=alphadot,
+                          rate_speed=model.spec.rate_speed_for(model.reference.V))
 
 
 def autocorrelation(v: np.ndarray, max_lag: int) -> np.ndarray:

@@ -17,6 +17,7 @@ from sid.equation_error import measured_coefficients, record_variables
 from sid.errors import ModelError
 from sid.model import ModelSpec
 from sid.record import FlightRecord
+from sid.reference import Reference
 from sid.regression import StepwiseResult, stepwise
 from sid.terms import regressor_matrix
 
@@ -28,6 +29,7 @@ class StructureResult:
     Attributes
     ----------
     spec : the model with the selected terms (candidates not chosen stay candidates).
+    reference : the point the terms expand about (:mod:`sid.reference`).
     steps : coefficient -> :class:`~sid.regression.StepwiseResult`.
     start : start values in the order of ``spec.parameter_names``.
     std : equation-error standard errors, same order.
@@ -37,6 +39,7 @@ class StructureResult:
     steps: Mapping[str, StepwiseResult]
     start: np.ndarray
     std: np.ndarray
+    reference: Reference = Reference()
 
     def coefficients_json(self) -> dict[str, dict[str, dict[str, float]]]:
         """``{coef: {term: {"value", "std"}}}`` as in the contract's ``identify`` output."""
@@ -86,7 +89,8 @@ def determine_structure(
         that the per-test F-in lets in (F1 0.994 on the same benchmark) and on those 20 table
         records keeps ``Cm: alpha*de`` in 15 of the 17.
     """
-    variables = record_variables(record, spec.reference_V, reference_rates=spec.rate_speed == "reference")
+    reference = spec.reference_for([record])
+    variables = record_variables(record, reference, reference_rates=spec.rate_speed == "reference")
     measured = measured_coefficients(record, spec.coefficients)
     steps: dict[str, StepwiseResult] = {}
     chosen = {}
@@ -109,4 +113,4 @@ def determine_structure(
         for term in coef.terms:
             start.append(fit.theta[index[term.name]])
             std.append(fit.std[index[term.name]])
-    return StructureResult(selected_spec, steps, np.array(start), np.array(std))
+    return StructureResult(selected_spec, steps, np.array(start), np.array(std), reference)

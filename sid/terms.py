@@ -16,6 +16,7 @@ from collections.abc import Iterable, Mapping, Sequence
 import numpy as np
 
 from sid.errors import ModelError
+from sid.reference import Reference
 
 BASE_VARIABLES: tuple[str, ...] = (
     "alpha", "beta", "phat", "qhat", "rhat", "de", "da", "dr", "alphadot_hat", "vhat",
@@ -27,6 +28,11 @@ COEFFICIENTS: tuple[str, ...] = ("CX", "CY", "CZ", "Cl", "Cm", "Cn", "CD", "CL")
 """Coefficient names: body axes ``CX CY CZ Cl Cm Cn``, or stability-axis ``CD`` and ``CL``."""
 
 SENSOR_EFFECTS: tuple[str, ...] = ("bias", "scale", "delay")
+
+REFERENCE_OFFSETS: dict[str, str] = {"alpha": "alpha_ref", "beta": "beta_ref"}
+"""Base variable -> the key of a variables mapping holding its reference value (rad): in a term of
+degree two or more the variable enters as its deviation from it (the seed's Eq. (1),
+:mod:`sid.reference`). A mapping without the key expands about zero."""
 
 _ORDER = {name: i for i, name in enumerate(BASE_VARIABLES)}
 _FACTOR = re.compile(r"^([A-Za-z_][A-Za-z_0-9]*)(?:\^(-?\d+))?$")
@@ -68,15 +74,22 @@ class Term:
         return dict(self.factors).get(variable, 0)
 
     def evaluate(self, variables: Mapping[str, np.ndarray]) -> np.ndarray:
-        """The term's value from arrays of base variables (any common shape)."""
+        """The term's value from arrays of base variables (any common shape).
+
+        In a term of degree two or more, ``alpha`` and ``beta`` are deviations from the reference
+        values the mapping holds under :data:`REFERENCE_OFFSETS` (none: about zero).
+        """
         if not self.factors:
             return np.ones(np.broadcast_shapes(*(np.shape(v) for v in variables.values())))
         value = None
+        about_reference = self.degree >= 2
         for var, k in self.factors:
             try:
                 x = variables[var]
             except KeyError:
                 raise ModelError(f"term '{self.name}' needs the variable '{var}', which is not available") from None
+            if about_reference and var in REFERENCE_OFFSETS:
+                x = x - variables.get(REFERENCE_OFFSETS[var], 0.0)
             x = x if k == 1 else x**k
             value = x if value is None else value * x
         return np.asarray(value, dtype=float)
@@ -196,15 +209,16 @@ def aero_variables(
     dr: np.ndarray,
     b: float,
     cbar: float,
-    V_ref: float,
+    reference: Reference,
     alphadot: np.ndarray | None = None,
     rate_speed: float | None = None,
 ) -> dict[str, np.ndarray]:
     """The base variables of the grammar from physical quantities (rad, rad/s, m/s, m).
 
-    Arrays broadcast against each other. ``alphadot`` (rad/s) defaults to zero. The nondimensional
-    rates divide by the airspeed ``V``, or by ``rate_speed`` (m/s) when given (a model whose
-    ``rate_speed`` is its reference speed).
+    Arrays broadcast against each other. ``alphadot`` (rad/s) defaults to zero. ``vhat`` divides
+    by the reference speed, and the reference angles ride along under :data:`REFERENCE_OFFSETS`
+    for the terms of degree two or more. The nondimensional rates divide by the airspeed ``V``,
+    or by ``rate_speed`` (m/s) when given (a model whose ``rate_speed`` is its reference speed).
     """
     half_over_v = 0.5 / (V if rate_speed is None else rate_speed)
     return {
@@ -217,7 +231,9 @@ def aero_variables(
         "da": da,
         "dr": dr,
         "alphadot_hat": (0.0 if alphadot is None else alphadot) * cbar * half_over_v,
-        "vhat": V / V_ref,
+        "vhat": V / reference.V,
+        REFERENCE_OFFSETS["alpha"]: reference.alpha,
+        REFERENCE_OFFSETS["beta"]: reference.beta,
     }
 
 

@@ -43,6 +43,7 @@ LATERAL_MODEL = """
 [model]
 name = "lateral"
 states = ["beta", "p", "r", "phi"]
+reference = {alpha = 0.0, beta = 0.0}
 outputs = ["beta", "p", "r", "phi", "ay"]
 fit_initial_state = true
 [coefficients.CY]
@@ -52,12 +53,14 @@ terms = ["beta", "alpha*beta", "phat", "rhat", "da", "dr"]
 [coefficients.Cn]
 terms = ["beta", "phat", "rhat", "da", "dr"]
 """
-"""The truth's lateral-directional terms, with the other states read from the record."""
+"""The truth's lateral-directional terms, with the other states read from the record, expanded
+about the truth's own reference point (zero), so that their values are :data:`VALUES`."""
 
 LONGITUDINAL_MODEL = """
 [model]
 name = "longitudinal"
 states = ["V", "alpha", "q", "theta"]
+reference = {alpha = 0.0, beta = 0.0}
 outputs = ["V", "alpha", "q", "theta", "ax", "az"]
 fit_initial_state = true
 [coefficients.CX]
@@ -67,7 +70,7 @@ terms = ["alpha", "qhat", "de"]
 [coefficients.Cm]
 terms = ["alpha", "qhat", "de"]
 """
-"""The truth's longitudinal terms, with the other states read from the record."""
+"""The truth's longitudinal terms, with the other states read from the record, about the truth's reference (zero)."""
 
 
 def model_spec(text: str) -> ModelSpec:

@@ -38,6 +38,7 @@ def regress_command(
         write_json(json_out, {
             "coefficients": result.coefficients_json(),
             "history": result.history_json(),
+            "reference": result.reference.as_json(),
             "pruned": {coef: [dict(h) for h in step.pruned] for coef, step in result.steps.items()},
             "confidence": confidence,
             "criterion": criterion,

@@ -226,7 +226,7 @@ class FitContext:
             rows[i + 1, names.index(effect.name)] = step
         out: list[list[np.ndarray]] = [[] for _ in effects]
         for trajectory in self.analysis.trajectories:
-            model = RecordModel(trajectory.record, union, V_ref=trajectory.model.V_ref)
+            model = RecordModel(trajectory.record, union, reference=trajectory.model.reference)
             y = model.fly(rows, np.tile(trajectory.x0, (len(rows), 1))).outputs
             for i, step in enumerate(steps):
                 out[i].append(-(y[i + 1] - y[0]) / step)
@@ -236,13 +236,13 @@ class FitContext:
         """Residuals ``(B, n, n_out)`` of the fitted model along ``variants`` of record ``k`` (the same
         record with channels corrected), all flown in one batched simulation."""
         trajectory = self.analysis.trajectories[k]
-        V_ref = trajectory.model.V_ref
-        models = [RecordModel(r, self.spec, V_ref=V_ref) for r in variants]
+        reference = trajectory.model.reference
+        models = [RecordModel(r, self.spec, reference=reference) for r in variants]
         # A fitted initial state is a parameter of its own; otherwise each variant starts from its first sample.
         x0 = np.stack([trajectory.x0 if self.spec.fit_initial_state else m.x0 for m in models])
         x0_full = np.concatenate([m.initial_states(x[None]) for m, x in zip(models, x0)])
         stack = lambda get: {key: np.stack([get(m)[key] for m in models]) for key in get(models[0])}  # noqa: E731
-        aero = PolynomialAero(self.spec, trajectory.aero, V_ref=V_ref)
+        aero = PolynomialAero(self.spec, trajectory.aero, reference=reference)
         first = models[0]
         traj = dynamics.simulate(aero, first.record.aircraft, x0_full, first.t, stack(lambda m: m.controls), rho=first.rho,
                                  forced=stack(lambda m: m.forced), extra=stack(lambda m: m.extra), substeps=first.substeps)

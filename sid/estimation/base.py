@@ -17,6 +17,7 @@ import numpy as np
 from sid.information import Information
 from sid.model import ModelSpec
 from sid.record import FlightRecord
+from sid.reference import Reference
 
 
 @dataclasses.dataclass(frozen=True)
@@ -132,7 +133,13 @@ class EstimationResult:
             },
             "iterations": len(self.iterations),
             "message": self.message,
+            "reference": self.reference.as_json(),
         }
+
+    @property
+    def reference(self) -> Reference:
+        """The point the model's terms were expanded about (:mod:`sid.reference`)."""
+        return self.extras.get("reference") or self.spec.reference_for([])
 
     def summary(self) -> str:
         """A table of estimates with both bounds, then the fit per output."""

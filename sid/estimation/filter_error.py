@@ -170,8 +170,8 @@ class FilterError(Estimator):
         records = [records] if isinstance(records, FlightRecord) else list(records)
         if not records:
             raise EstimationError("no flight record to fit")
-        V_ref = self.spec.reference_V or float(np.mean(np.concatenate([r["V"] for r in records if "V" in r])))
-        models = [RecordModel(r, self.spec, V_ref=V_ref) for r in records]
+        reference = self.spec.reference_for(records)
+        models = [RecordModel(r, self.spec, reference=reference) for r in records]
         filters = [_RecordFilter(m, [self.spec.states.index(s) for s in self.process_noise]) for m in models]
         names, theta, low, high, delta = self._parameters(models, start)
         n_other = len(names) - self._n_log
@@ -250,7 +250,7 @@ class FilterError(Estimator):
             R=values[p:], converged=converged, iterations=log, fits=output_fits(self.spec, measured, residuals),
             model_outputs=[z - v for z, v in zip(measured, residuals)], residuals=residuals, method=self.method,
             message=message,
-            extras={"V_ref": V_ref, "records": [r.source for r in records],
+            extras={"V_ref": reference.V, "reference": reference, "records": [r.source for r in records],
                     "R_crb": Information.from_matrix(M, names).crb[p:],
                     "innovation_covariance": np.mean(cov[0], axis=0), "neg_log_likelihood": J0,
                     "process_noise_states": tuple(self.process_noise)},
@@ -446,7 +446,7 @@ class _RecordFilter:
         m = self.model
         outputs = m.spec.outputs
         B, ns, n_out = len(aero_theta), len(self.idx), len(outputs)
-        aero = PolynomialAero(m.spec, aero_theta, V_ref=m.V_ref)
+        aero = PolynomialAero(m.spec, aero_theta, reference=m.reference)
         Q = np.zeros((B, ns, ns))
         Q[:, self.noisy, self.noisy] = F**2
         R_matrix = R[:, :, None] * np.eye(n_out)

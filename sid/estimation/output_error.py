@@ -92,8 +92,8 @@ class OutputError(Estimator):
         records = [records] if isinstance(records, FlightRecord) else list(records)
         if not records:
             raise EstimationError("no flight record to fit")
-        V_ref = self.spec.reference_V or float(np.mean(np.concatenate([r["V"] for r in records if "V" in r])))
-        models = [RecordModel(r, self.spec, V_ref=V_ref) for r in records]
+        reference = self.spec.reference_for(records)
+        models = [RecordModel(r, self.spec, reference=reference) for r in records]
         for m, given in zip(models, initial_states or []):
             unknown = set(given) - set(self.spec.states)
             if unknown:
@@ -169,7 +169,7 @@ class OutputError(Estimator):
             spec=self.spec, names=tuple(names), values=theta, information=info, crb_coloured=crb_coloured, R=R,
             converged=converged, iterations=log, fits=output_fits(self.spec, measured, residuals),
             model_outputs=model_outputs, residuals=residuals, method=self.method, message=message, sensitivities=S_parts,
-            extras={"V_ref": V_ref, "records": [r.source for r in records],
+            extras={"V_ref": reference.V, "reference": reference, "records": [r.source for r in records],
                     "assumed_zero": sorted({s for m in models for s in m.assumed_zero})},
         )
         return self

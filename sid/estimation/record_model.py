@@ -20,6 +20,7 @@ from sid.equation_error import measured_coefficients
 from sid.errors import ModelError, RecordError
 from sid.model import STATES, ModelSpec
 from sid.record import FlightRecord
+from sid.reference import Reference
 
 MAX_STEP = 0.1
 """Longest RK4 step, s: records up to 10 Hz are integrated at their own rate (RK4 error ~(w dt)^5/120
@@ -70,10 +71,11 @@ class RecordModel:
     measured : ``(n, n_outputs)`` the record's values of the fitted outputs.
     x0 : initial values of the integrated states (from the record's first sample).
     assumed_zero : states neither integrated nor recorded, taken as zero.
-    V_ref : the reference speed of ``vhat``, m/s.
+    reference : the point the terms expand about and the speed of ``vhat``
+        (:class:`~sid.reference.Reference`; default: decided from this record alone).
     """
 
-    def __init__(self, record: FlightRecord, spec: ModelSpec, *, V_ref: float | None = None) -> None:
+    def __init__(self, record: FlightRecord, spec: ModelSpec, *, reference: Reference | None = None) -> None:
         self.record, self.spec = record, spec
         where = record.source
         used = {v for c in spec.coefficients.values() for t in c.terms for v in t.variables}
@@ -105,7 +107,7 @@ class RecordModel:
         controls["thrust"] = record["thrust"] if "thrust" in record else np.zeros(n)
         self.controls = controls
         self.rho = record.density()
-        self.V_ref = float(V_ref if V_ref is not None else spec.reference_V if spec.reference_V is not None else np.mean(record["V"]))
+        self.reference = spec.reference_for([record]) if reference is None else reference
         declared = set(spec.coefficients)
         declared |= {"CX"} if "CD" in declared else set()
         declared |= {"CZ"} if "CL" in declared else set()
@@ -117,9 +119,14 @@ class RecordModel:
         self.x0 = np.array([record[s][0] if s in record else 0.0 for s in spec.states])
         self.measured = np.column_stack([record[o] for o in spec.outputs])
         self.substeps = max(1, int(np.ceil(record.dt / MAX_STEP - 1e-6)))  # 1e-6: a 10 Hz record's dt is 0.1 give or take round-off
-        self._aero = PolynomialAero(spec, V_ref=self.V_ref)
+        self._aero = PolynomialAero(spec, reference=self.reference)
         self._series = dynamics.StageSeries(self.t, self.controls, rho=self.rho, forced=self.forced, extra=self.extra,
                                             substeps=self.substeps, batch=1)
+
+    @property
+    def V_ref(self) -> float:
+        """The speed ``vhat`` divides by, m/s."""
+        return self.reference.V
 
     @property
     def n(self) -> int:

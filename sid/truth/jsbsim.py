@@ -349,6 +349,27 @@ class JSBSimTruth(TruthSimulator):
             mach=float(fdm["velocities/mach"]),
         )
 
+    def aero_coefficients(self, trim: TrimPoint, states: Mapping[str, np.ndarray], controls: Mapping[str, np.ndarray]
+                          ) -> dict[str, np.ndarray]:
+        """JSBSim's own body-axis aerodynamic coefficients ``CX CY CZ Cl Cm Cn`` about the CG, at the
+        trim's altitude, for each of the points ``states`` (``V alpha beta p q r``, m/s, rad, rad/s)
+        and ``controls`` (``de da dr``, rad, contract signs) give; arrays of one length, no integration."""
+        fdm = self._fdm
+        h_ft = trim.state["h"] / FT
+        out = []
+        for k in range(len(states["V"])):
+            self._set_ic(h_ft, states["V"][k] / FT, states["alpha"][k], states["beta"][k],
+                         pqr=(states["p"][k], states["q"][k], states["r"][k]))
+            self._set_controls({ch: self._signs[ch] * controls[ch][k] for ch in ("de", "da", "dr")}, 0.5 * self._throttle_max)
+            fdm.run_ic()
+            qbar_s = fdm["aero/qbar-psf"] * fdm["metrics/Sw-sqft"]
+            b, cbar = fdm["metrics/bw-ft"], fdm["metrics/cbarw-ft"]
+            out.append([fdm["forces/fbx-aero-lbs"] / qbar_s, fdm["forces/fby-aero-lbs"] / qbar_s, fdm["forces/fbz-aero-lbs"] / qbar_s,
+                        fdm["moments/l-aero-lbsft"] / (qbar_s * b), fdm["moments/m-aero-lbsft"] / (qbar_s * cbar),
+                        fdm["moments/n-aero-lbsft"] / (qbar_s * b)])
+        values = np.array(out)
+        return {c: values[:, i] for i, c in enumerate(("CX", "CY", "CZ", "Cl", "Cm", "Cn"))}
+
     def trim_residuals(self, trim: TrimPoint) -> dict[str, float]:
         """JSBSim's accelerations at ``trim``: ``udot vdot wdot`` (m/s^2) and ``pdot qdot rdot`` (rad/s^2)."""
         self._start(trim)

@@ -25,6 +25,7 @@ def test_regress_json(record, tmp_path):
     assert result.exit_code == 0, result.output
     data = json.loads(out.read_text())
     assert {"coefficients", "history"} <= set(data)
+    _assert_reference_is_the_records_mean(data, record)
     assert {"value", "std"} == set(data["coefficients"]["Cl"]["beta"])
     step = data["history"]["Cl"][0]
     assert step["action"] in ("enter", "remove") and {"term", "partial_f", "total_f", "r2"} <= set(step)
@@ -55,6 +56,13 @@ def test_identify_json(record, tmp_path):
     assert data["coefficients"]["Cn"]["beta"]["std"] > 0
     assert data["fit"]["nrmse"] < 0.2 and set(data["fit"]["outputs"]["p"]) >= {"rms", "nrmse"}
     assert "std_kind" in data
+    _assert_reference_is_the_records_mean(data, record)
+
+
+def _assert_reference_is_the_records_mean(data, record):
+    # Without [model] reference the terms expand about the record's mean (the seed's Eq. (1)).
+    table = np.genfromtxt(record, delimiter=",", names=True)
+    assert data["reference"] == pytest.approx({"alpha": table["alpha"].mean(), "beta": table["beta"].mean(), "V": table["V"].mean()})
 
 
 def test_bad_input_is_one_paragraph_and_writes_nothing(record, tmp_path):
@@ -79,6 +87,7 @@ def test_evaluate_json(experiment_file, tmp_path):
     bound = data["parameters"]["Cl: beta"]
     assert set(bound) >= {"value", "crb", "rel", "identifiable"}
     assert bound["rel"] == pytest.approx(bound["crb"] / abs(bound["value"]))
+    assert set(data["reference"]) == {"alpha", "beta", "V"} and 0.0 < data["reference"]["alpha"] < 0.6
 
 
 def test_design_writes_the_plan(experiment_file, tmp_path):
@@ -88,6 +97,7 @@ def test_design_writes_the_plan(experiment_file, tmp_path):
     assert result.exit_code == 0, result.output
     plan = json.loads((out / "plan.json").read_text())
     assert {"maneuver", "parameters", "iterations"} <= set(plan)
+    assert set(plan["reference"]) == {"alpha", "beta", "V"}
     table = np.loadtxt(out / "maneuver.csv", delimiter=",", skiprows=1)
     assert (out / "maneuver.csv").read_text().splitlines()[0] == "t,de,da,dr"
     assert table.shape[1] == 4 and np.max(np.abs(table[:, 2])) <= 0.1 + 1e-12

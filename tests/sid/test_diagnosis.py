@@ -187,6 +187,7 @@ def test_clean_records_get_nothing(model, inputs, alpha_deg, seed):
 def test_json_is_the_contract_shape(beta_cubed):
     out = json.loads(json.dumps(beta_cubed.to_json(), allow_nan=False))
     assert set(out) >= {"before", "after", "added", "improvement"}
+    assert (out["reference"]["alpha"], out["reference"]["beta"]) == (0.0, 0.0) and out["reference"]["V"] > 50.0  # the model file's
     for fit in ("before", "after"):
         assert set(out[fit]) >= {"converged", "coefficients", "fit"}
         assert set(out[fit]["fit"]["outputs"]) == {"beta", "p", "r", "phi", "ay"}

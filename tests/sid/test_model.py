@@ -1,8 +1,10 @@
 """The identification model file (TOML) of the contract."""
+import numpy as np
 import pytest
 
 from sid.errors import ModelError
 from sid.model import ModelSpec
+from sid.reference import Reference
 
 LATERAL = """
 [model]
@@ -90,3 +92,28 @@ def test_candidate_pool_of_the_seed(tmp_path):
     assert names == ["beta^2", "beta^3", "beta^4", "beta^5", "alpha*beta", "dr"]
     with pytest.raises(ModelError, match=r"\[coefficients.Cn\].*pool has unknown key"):
         _spec(LATERAL + '\n[coefficients.Cn]\npool = {gamma = 2}\n', tmp_path)
+
+
+def test_reference_point_is_read_and_completed_from_the_first_record(tmp_path):
+    text = LATERAL.replace('name = "lateral"', 'name = "lateral"\nreference = {alpha = 0.21, V = 104.67}')
+    spec = _spec(text, tmp_path)
+    assert (spec.reference_alpha, spec.reference_beta, spec.reference_V) == (0.21, None, 104.67)
+    first = {"alpha": np.full(3, 0.3), "beta": np.array([0.01, 0.02, 0.03]), "V": np.full(3, 100.0)}
+    second = {"alpha": np.full(3, 0.1), "beta": np.full(3, 0.5), "V": np.full(3, 120.0)}
+    assert spec.reference_for([first, second]) == Reference(alpha=0.21, beta=0.02, V=104.67)
+    # Without the key: alpha and beta of the first record, V over all of them.
+    assert _spec(LATERAL, tmp_path).reference_for([first, second]) == Reference(alpha=0.3, beta=0.02, V=110.0)
+    assert Reference(0.21, 0.0, 104.67).as_json() == {"alpha": 0.21, "beta": 0.0, "V": 104.67}
+
+
+@pytest.mark.parametrize("table, message", [
+    ("{alpha = 12.0}", r"m\.toml: \[model\] reference alpha = 12.0 is beyond 90 deg; the reference angles are in rad \(write 0.2094"),
+    ("{beta = -2.0}", r"reference beta = -2.0 is beyond 90 deg"),
+    ('{alpha = "0.2"}', r"m\.toml: \[model\] reference alpha must be a finite number, got '0.2'"),
+    ("{V = 0.0}", r"reference V must be positive, got 0.0"),
+    ("{gamma = 0.1}", r"m\.toml: \[model\] reference must be a table like \{alpha = 0.21.*unknown key\(s\): gamma"),
+    ("0.21", r"\[model\] reference must be a table like"),
+])
+def test_reference_point_errors_name_the_file_and_key(tmp_path, table, message):
+    with pytest.raises(ModelError, match=message):
+        _spec(LATERAL.replace('name = "lateral"', f'name = "lateral"\nreference = {table}'), tmp_path)

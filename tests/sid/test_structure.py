@@ -37,7 +37,7 @@ def test_measured_coefficients_are_the_true_ones():
 
     spec = truth_spec()
     aero = PolynomialAero(spec, np.array([VALUES.get(n, 0.0) for n in spec.parameter_names]))
-    model = aero(record_variables(truth))
+    model = aero(record_variables(truth, aero.reference))  # the truth expands about its own reference
     for coef in ("CX", "CY", "CZ", "Cm"):
         np.testing.assert_allclose(measured[coef], model[coef], atol=2e-6, err_msg=coef)
     # Moments from the recorded angular accelerations agree exactly; the rolling/yawing moments too.
@@ -87,7 +87,9 @@ def test_table_aircraft_at_16_deg_keeps_alpha_de_without_pruning():
     truth = TableTruth()
     trim = truth.trim(Condition(4572.0, alpha_rad=np.radians(16.0)))
     t = np.arange(0.0, 10.0 + 1e-9, 0.05)
-    spec = _spec(LONGITUDINAL.replace('"beta^2"]', '"beta^2", "alpha^4", "alpha^2*de", "alpha*qhat"]'))
+    # Measured with the terms expanded about zero alpha, as when written (the model file's reference).
+    spec = _spec(LONGITUDINAL.replace('"beta^2"]', '"beta^2", "alpha^4", "alpha^2*de", "alpha*qhat"]')
+                 .replace("[model]", "[model]\nreference = {alpha = 0.0, beta = 0.0}"))
     kept = {"seed": 0, "sidak": 0, "pruned": 0}
     for seed in range(10):
         rec = truth.fly(maneuver(t, scale=1.5), trim, seed=seed)

@@ -3,6 +3,7 @@ import numpy as np
 import pytest
 
 from sid.errors import ModelError
+from sid.reference import Reference
 from sid.terms import AeroEffect, SensorEffect, aero_variables, canonical, parse_effect, parse_term, regressor_matrix
 
 
@@ -39,14 +40,14 @@ def test_evaluate_and_regressor_matrix():
 
 def test_nondimensional_rates():
     v = aero_variables(alpha=0.1, beta=0.0, p=0.2, q=0.1, r=-0.1, V=100.0, de=0.0, da=0.0, dr=0.0,
-                       b=10.0, cbar=2.0, V_ref=50.0, alphadot=0.5)
+                       b=10.0, cbar=2.0, reference=Reference(V=50.0), alphadot=0.5)
     assert v["phat"] == pytest.approx(0.2 * 10.0 / 200.0)
     assert v["qhat"] == pytest.approx(0.1 * 2.0 / 200.0)
     assert v["rhat"] == pytest.approx(-0.1 * 10.0 / 200.0)
     assert v["alphadot_hat"] == pytest.approx(0.5 * 2.0 / 200.0)
     assert v["vhat"] == pytest.approx(2.0)
     by_reference = aero_variables(alpha=0.1, beta=0.0, p=0.2, q=0.1, r=-0.1, V=100.0, de=0.0, da=0.0, dr=0.0,
-                                  b=10.0, cbar=2.0, V_ref=50.0, alphadot=0.5, rate_speed=50.0)
+                                  b=10.0, cbar=2.0, reference=Reference(V=50.0), alphadot=0.5, rate_speed=50.0)
     assert by_reference["qhat"] == pytest.approx(0.1 * 2.0 / 100.0)
     assert by_reference["alphadot_hat"] == pytest.approx(0.5 * 2.0 / 100.0)
     assert by_reference["vhat"] == pytest.approx(2.0)
@@ -61,3 +62,13 @@ def test_effects():
         parse_effect("Cll: beta")
     with pytest.raises(ModelError, match="unknown kind 'offset'"):
         parse_effect("offset(alpha)")
+
+
+def test_terms_of_degree_two_or_more_expand_about_the_reference():
+    # The seed's Eq. (1): alpha*da is (alpha - alpha_ref)*da; alpha and da alone are unchanged.
+    v = aero_variables(alpha=np.array([0.20, 0.25]), beta=np.array([0.01, -0.02]), p=0.0, q=0.0, r=0.0, V=100.0,
+                       de=0.0, da=np.array([0.1, -0.1]), dr=0.0, b=10.0, cbar=2.0,
+                       reference=Reference(alpha=0.2, beta=0.01, V=100.0))
+    X = regressor_matrix([parse_term(t) for t in ("alpha", "beta", "da", "alpha*da", "alpha^2", "alpha*beta", "beta^3")], v)
+    np.testing.assert_allclose(X[:, :3], [[0.20, 0.01, 0.1], [0.25, -0.02, -0.1]])
+    np.testing.assert_allclose(X[:, 3:], [[0.0, 0.0, 0.0, 0.0], [-0.005, 0.0025, -0.0015, -2.7e-5]], atol=1e-15)

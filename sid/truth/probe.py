@@ -1,0 +1,108 @@
+"""The truth-derivative probe: a JSBSim aircraft's local aerodynamic derivatives at a trim.
+
+The true values a local estimate is judged against. Each derivative of the six body-axis
+coefficients ``CX CY CZ Cl Cm Cn`` with respect to ``alpha beta phat qhat rhat de da dr`` is a
+central difference of JSBSim's own aerodynamic forces and moments (about the CG), evaluated at the
+initial condition without integrating, the other variables held at the trim. A flight's coefficient
+histories check the probe (:func:`flight_agreement`): near the trim the linear expansion must
+reproduce what the equations of motion imply.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Mapping
+
+import numpy as np
+
+from sid.condition import TrimPoint
+from sid.equation_error import measured_coefficients, record_variables
+from sid.record import FlightRecord
+from sid.reference import Reference
+from sid.truth.jsbsim import JSBSimTruth
+
+COEFFICIENTS = ("CX", "CY", "CZ", "Cl", "Cm", "Cn")
+VARIABLES = ("alpha", "beta", "phat", "qhat", "rhat", "de", "da", "dr")
+
+STEPS: Mapping[str, float] = {
+    "alpha": math.radians(0.5), "beta": math.radians(0.5), "phat": 0.002, "qhat": 0.002, "rhat": 0.002,
+    "de": math.radians(0.5), "da": math.radians(0.5), "dr": math.radians(0.5),
+}
+"""Half the central-difference span per variable (rad, or the nondimensional rate): small against
+the tables' breakpoints (the F-16's alpha grid is 5 deg), large against JSBSim's round-off."""
+
+
+@dataclasses.dataclass(frozen=True)
+class TruthDerivatives:
+    """Local derivatives of a truth's coefficients at a trim.
+
+    Attributes
+    ----------
+    trim : the point they hold at.
+    values : coefficient -> its value at the trim.
+    derivatives : coefficient -> variable -> ``dC/dx`` (per rad, or per unit nondimensional rate).
+    """
+
+    trim: TrimPoint
+    values: Mapping[str, float]
+    derivatives: Mapping[str, Mapping[str, float]]
+
+    @property
+    def reference(self) -> Reference:
+        s = self.trim.state
+        return Reference(float(s["alpha"]), float(s["beta"]), float(s["V"]))
+
+    def derivative(self, coefficient: str, variable: str) -> float:
+        return float(self.derivatives[coefficient][variable])
+
+    def predict(self, variables: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
+        """The coefficients the linear expansion gives for the grammar's base variables."""
+        at_trim = self._trim_variables()
+        return {c: self.values[c] + sum(d * (np.asarray(variables[v]) - at_trim[v]) for v, d in self.derivatives[c].items())
+                for c in COEFFICIENTS}
+
+    def _trim_variables(self) -> dict[str, float]:
+        s, c = self.trim.state, self.trim.controls
+        return {"alpha": s["alpha"], "beta": s["beta"], "phat": 0.0, "qhat": 0.0, "rhat": 0.0,
+                "de": c["de"], "da": c["da"], "dr": c["dr"]}
+
+    def summary(self) -> str:
+        width = max(len(v) for v in VARIABLES)
+        lines = [f"truth derivatives at alpha {math.degrees(self.trim.state['alpha']):.2f} deg, "
+                 f"V {self.trim.state['V']:.1f} m/s, h {self.trim.state['h']:.0f} m",
+                 f"{'':<{width}}  " + "  ".join(f"{c:>9}" for c in COEFFICIENTS)]
+        for v in VARIABLES:
+            lines.append(f"{v:<{width}}  " + "  ".join(f"{self.derivatives[c][v]:>9.4f}" for c in COEFFICIENTS))
+        return "\n".join(lines)
+
+
+def probe_derivatives(truth: JSBSimTruth, trim: TrimPoint, steps: Mapping[str, float] = STEPS) -> TruthDerivatives:
+    """Central differences of ``truth``'s aerodynamic coefficients at ``trim`` (see the module docstring)."""
+    s, V = trim.state, float(trim.state["V"])
+    half = {"phat": truth.aircraft.b, "qhat": truth.aircraft.cbar, "rhat": truth.aircraft.b}
+    rate_of = {"phat": "p", "qhat": "q", "rhat": "r"}
+    n = 2 * len(VARIABLES) + 1
+    states = {k: np.full(n, float(s[k])) for k in ("V", "alpha", "beta", "p", "q", "r")}
+    controls = {ch: np.full(n, float(trim.controls[ch])) for ch in ("de", "da", "dr")}
+    for i, var in enumerate(VARIABLES):
+        for j, sign in ((1 + 2 * i, 1.0), (2 + 2 * i, -1.0)):
+            if var in rate_of:  # a nondimensional rate: the body rate that gives it at the trim speed
+                states[rate_of[var]][j] += sign * steps[var] * 2.0 * V / half[var]
+            elif var in controls:
+                controls[var][j] += sign * steps[var]
+            else:
+                states[var][j] += sign * steps[var]
+    C = truth.aero_coefficients(trim, states, controls)
+    derivatives = {c: {v: float((C[c][1 + 2 * i] - C[c][2 + 2 * i]) / (2.0 * steps[v])) for i, v in enumerate(VARIABLES)}
+                   for c in COEFFICIENTS}
+    return TruthDerivatives(trim, {c: float(C[c][0]) for c in COEFFICIENTS}, derivatives)
+
+
+def flight_agreement(derivatives: TruthDerivatives, record: FlightRecord) -> dict[str, float]:
+    """Per coefficient, the RMS of (equation-error coefficient - the probe's linear prediction)
+    over the RMS variation of the equation-error coefficient along ``record`` (flown from the
+    probe's trim): near 0 where the probe and the flight agree, 1 where the probe explains nothing."""
+    measured = measured_coefficients(record, COEFFICIENTS)
+    predicted = derivatives.predict(record_variables(record, derivatives.reference))
+    return {c: float(np.sqrt(np.mean((measured[c] - predicted[c]) ** 2)) / max(np.std(measured[c]), 1e-12))
+            for c in COEFFICIENTS}
