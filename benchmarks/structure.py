@@ -1,35 +1,40 @@
-"""Model-structure determination on randomised known truths: stepwise regression against STLSQ.
+"""Model-structure determination on two families: a third-party truth (JSBSim's F-16) and randomised known truths.
 
-Each case builds a candidate pool of polynomial terms (up to degree 3) in a few flight-like signals
-(angle of attack, sideslip, rates, surface deflections: sums of low-frequency sines, mixed so that
-they are correlated, around a non-zero operating point), draws a sparse truth among the candidates,
-adds white noise at a given signal-to-noise ratio, and asks each method which terms are in the model.
+The rules measured (:data:`RULES`): :func:`sid.regression.stepwise` at 95 % confidence, the
+constant forced: the F-in/F-out procedure run to its end with the Sidak thresholds (the default),
+the seed's total-F maximum with the Sidak F-in (the old default) and with its own per-test F-in,
+and the minimum predicted square error with sigma_max^2 the pool's residual variance or Klein &
+Morelli's variance of y. STLSQ (PySINDy, sequentially thresholded least squares, threshold by 5-fold
+cross-validation) joins the randomised family when PySINDy is installed.
 
-* stepwise: :func:`sid.regression.stepwise` at 95 % confidence, the constant forced. Its default:
-  the seed's rule (global maximum of the total F-ratio) with the entry test made for the best of
-  the k candidates offered (``multiplicity="sidak"``: F-in the F quantile at ``0.95 ** (1 / k)``);
-  the seed's own per-test F-in (``multiplicity="none"``), alone and followed by backward pruning on
-  the total F (``prune=True``); and, with the default F-in, the minimum-PSE rule (sigma_max^2 the
-  residual variance of the whole pool, the default, or Klein & Morelli's variance of y) and the
-  plain final stepwise model;
-* STLSQ: PySINDy's sequentially thresholded least squares on the same X and y, columns standardised
-  and y centred (so the intercept is not thresholded), with its threshold picked by 5-fold
-  cross-validation (contiguous folds, as for time series) over a grid, then refitted on all data.
+**Third-party family.** Ten records flown on ``jsbsim:f16`` with its pitch hold at 4572 m: at trims
+of 5, 12, 20 and 30 deg alpha a lateral record (aileron and rudder doublets, 4 deg) and a
+longitudinal one (an elevator 3-2-1-1, 1.5 deg), and two alpha sweeps (a slow elevator ramp out and
+back with 3-2-1-1s and lateral doublets on it: 5 to about 20 deg, and 20 down to about 8 deg), with
+the default sensor noise. Each coefficient is offered the pool of the seed's Eq. (1) to cubic order
+in alpha and beta, times one rate or control at most, over the variables the record moves
+(:func:`offered`), up to 69 terms. A term is dominant when its contribution to the noise-free
+coefficient (the truth's flight fit: the forward path on the noise-free record, stopped at R^2 =
+0.999) is at least 5 % of the coefficient's RMS variation. Printed: per record and coefficient, how
+many terms each rule kept and which dominant ones it missed; then per rule the dominant terms found,
+the coefficients with all found, the local records' linear estimates within 15 % of the
+truth-derivative probe (:mod:`sid.truth.probe`), and the time per coefficient.
 
-Case parameters, drawn per case: 20-60 candidates, 2-10 true terms, SNR 5-50 (std of the noise-free
-output over std of the noise, log-uniform), 100-2000 samples (log-uniform) over 10-40 s. Each true
-term's coefficient is ``±U(0.5, 2) / std(x_j)``: every true term moves the output by 0.5 to 2 of its
-own standard deviations' worth, so all are meant to be found. With ``--weak`` the factor is
-log-uniform in 0.05-2 instead: some true effects are then smaller than the noise, which the total-F
-rule is built to leave out (it keeps the terms that dominate the fit, not every significant one).
+**Randomised family.** Each case builds a candidate pool of polynomial terms (up to degree 3) in a
+few flight-like signals (sums of low-frequency sines, mixed so that they are correlated, around a
+non-zero operating point), draws a sparse truth among the candidates, adds white noise at a given
+signal-to-noise ratio, and asks each rule which terms are in the model. Case parameters, drawn per
+case: 20-60 candidates, 2-10 true terms, SNR 5-50 (std of the noise-free output over std of the
+noise, log-uniform), 100-2000 samples (log-uniform) over 10-40 s. Each true term's coefficient is
+``±U(0.5, 2) / std(x_j)``: every true term moves the output by 0.5 to 2 of its own standard
+deviations' worth, so all are meant to be found. With ``--weak`` the factor is log-uniform in
+0.05-2 instead: some true effects are then smaller than the noise. Printed: precision, recall and
+F1 of the selected terms (the constant not counted), pooled over the cases of each SNR band and
+overall, the fraction of cases recovered exactly, and the time per selection. Usage::
 
-Prints precision, recall and F1 of the selected terms (the constant not counted), pooled over the
-cases of each SNR band and overall, the fraction of cases recovered exactly, and the time per
-selection. Usage::
+    OPENBLAS_NUM_THREADS=1 python benchmarks/structure.py [--cases 200] [--seed 0] [--weak] [--no-f16]
 
-    python benchmarks/structure.py [--cases 200] [--seed 0] [--weak]
-
-PySINDy is a benchmark-only dependency: ``pip install 'sidplan[bench]'``.
+About a minute and a half on this machine; the F-16's records are flown afresh (about 5 s).
 """
 from __future__ import annotations
 
@@ -113,10 +118,6 @@ def make_case(rng, weak=False) -> Case:
     return Case(X, y, names, {names[j] for j in true_idx}, snr)
 
 
-def select_stepwise(case: Case, criterion: str, **options) -> set[str]:
-    return set(stepwise(case.X, case.y, case.names, criterion=criterion, **options).selected) - {"1"}
-
-
 def select_stlsq(case: Case) -> set[str]:
     from pysindy.optimizers import STLSQ
 
@@ -154,31 +155,202 @@ def scores(selections, truths):
     return precision, recall, f1, exact
 
 
+# ---------------------------------------------------------------- the third-party family: jsbsim:f16
+
+F16_TRIMS_DEG = (5.0, 12.0, 20.0, 30.0)
+F16_SWEEPS = ((5.0, -16.0), (20.0, 9.0))
+"""(trim alpha deg, elevator ramp deg): the large-amplitude records, a slow ramp out and back with the
+pitch hold, which carries alpha from about 5 to 25 deg and from 20 down to about 8 deg."""
+F16_RATE_HZ = 50.0
+LATERAL_COEFFICIENTS, LONGITUDINAL_COEFFICIENTS = ("CY", "Cl", "Cn"), ("CX", "CZ", "Cm")
+LOCAL_TERMS = {"CY": ("beta", "phat", "rhat", "da", "dr"), "Cl": ("beta", "phat", "rhat", "da", "dr"),
+               "Cn": ("beta", "phat", "rhat", "da", "dr"), "CX": ("alpha", "qhat", "de"),
+               "CZ": ("alpha", "qhat", "de"), "Cm": ("alpha", "qhat", "de")}
+DOMINANT_SHARE = 0.05
+EXCITED = {"alpha": np.radians(0.1), "beta": np.radians(0.1), "phat": 1e-4, "qhat": 1e-4, "rhat": 1e-4,
+           "de": np.radians(0.1), "da": np.radians(0.1), "dr": np.radians(0.1)}
+"""Standard deviation a base variable must reach in the noise-free flight for its terms to be offered:
+a surface the maneuver does not move (de in a lateral record, held by the pitch hold within a
+hundredth of a degree) makes its products twins of lower-order terms."""
+
+
+@dataclass
+class FlightCase:
+    label: str
+    kind: str  # "lateral", "longitudinal" or "sweep"
+    record: object
+    clean: object
+    probe: object
+
+
+def eq1_pool():
+    """The seed's Eq. (1) to cubic order in alpha and beta, times one rate or control at most."""
+    from sid.terms import parse_term
+
+    angles = ["*".join(["alpha"] * i + ["beta"] * j) for i in range(4) for j in range(4) if 1 <= i + j <= 3]
+    times = ["phat", "qhat", "rhat", "de", "da", "dr"]
+    names = angles + times + [f"{a}*{x}" for x in times for a in angles]
+    return list(dict.fromkeys(parse_term(n) for n in names))
+
+
+def _doublet(t, start, width, amplitude_deg):
+    return np.radians(amplitude_deg) * (((t >= start) & (t < start + width)) * 1.0 - ((t >= start + width) & (t < start + 2 * width)))
+
+
+def _multistep(t, start, unit, amplitude_deg):
+    u = np.zeros_like(t)
+    for k, width in enumerate((3, 2, 1, 1)):
+        u[(t >= start) & (t < start + width * unit)] = (-1.0) ** k * np.radians(amplitude_deg)
+        start += width * unit
+    return u
+
+
+def f16_cases():
+    """Records flown on JSBSim's F-16 (pitch hold on), each with its noise-free twin and the probe at its trim."""
+    from sid.condition import Condition
+    from sid.sensors import SensorModel
+    from sid.truth.jsbsim import JSBSimTruth
+    from sid.truth.probe import probe_derivatives
+
+    f16 = JSBSimTruth(pitch_hold=True)
+    cases = []
+
+    def fly(label, kind, inputs, trim):
+        cases.append(FlightCase(label, kind, f16.fly(inputs, trim, seed=len(cases)),
+                                f16.fly(inputs, trim, sensors=SensorModel.noiseless()), probe_derivatives(f16, trim)))
+
+    for alpha in F16_TRIMS_DEG:
+        trim = f16.trim(Condition(4572.0, alpha_rad=np.radians(alpha)))
+        t = np.arange(0.0, 12.0 + 1e-9, 1.0 / F16_RATE_HZ)
+        fly(f"{alpha:g} deg lateral", "lateral", {"t": t, "da": _doublet(t, 1.0, 1.0, 4.0), "dr": _doublet(t, 5.0, 1.2, 4.0)}, trim)
+        t = np.arange(0.0, 10.0 + 1e-9, 1.0 / F16_RATE_HZ)
+        fly(f"{alpha:g} deg longitudinal", "longitudinal", {"t": t, "de": _multistep(t, 1.0, 0.5, 1.5)}, trim)
+    for alpha, ramp_deg in F16_SWEEPS:
+        trim = f16.trim(Condition(4572.0, alpha_rad=np.radians(alpha)))
+        t = np.arange(0.0, 20.0 + 1e-9, 1.0 / F16_RATE_HZ)
+        ramp = np.interp(t, [0.0, 1.0, 9.0, 11.0, 19.0, 20.0], [0.0, 0.0, 1.0, 1.0, 0.0, 0.0])
+        de = np.radians(ramp_deg) * ramp + _multistep(t, 2.0, 0.5, 1.5) + _multistep(t, 11.5, 0.5, 1.5)
+        fly(f"sweep from {alpha:g} deg", "sweep", {"t": t, "de": de, "da": _doublet(t, 4.0, 0.8, 3.0) + _doublet(t, 13.0, 0.8, 3.0),
+                                                    "dr": _doublet(t, 7.0, 1.0, 3.0) + _doublet(t, 16.0, 1.0, 3.0)}, trim)
+    return cases
+
+
+def offered(pool, clean_variables):
+    """The terms of ``pool`` whose variables all move in the noise-free flight (:data:`EXCITED`)."""
+    moving = {v for v, bar in EXCITED.items() if np.std(clean_variables[v]) >= bar}
+    return [t for t in pool if set(t.variables) <= moving]
+
+
+def dominant_terms(X, y, names, r2=0.999, most=12):
+    """The terms that dominate the noise-free coefficient ``y``: the truth's flight fit is the forward
+    path (every candidate let in, the best first) stopped where it explains ``r2`` of the variation;
+    a term of it is dominant when its contribution is at least DOMINANT_SHARE of the RMS variation."""
+    from sid.regression import least_squares, stepwise
+
+    path = stepwise(X, y, names, f_in=0.0, f_out=0.0, criterion="none", max_steps=most).history
+    steps = next((k + 1 for k, h in enumerate(path) if h["r2"] >= r2), len(path))
+    terms = ["1"] + [h["term"] for h in path[:steps]]
+    fit = least_squares(X[:, [names.index(n) for n in terms]], y, terms)
+    return {n for n, theta in zip(terms, fit.theta) if n != "1"
+            and np.std(theta * X[:, names.index(n)]) >= DOMINANT_SHARE * np.std(y)}
+
+
+def f16_family(rules):
+    """Per record and coefficient: the dominant terms, and per rule what it selected and how long it took."""
+    from sid.equation_error import measured_coefficients, record_variables
+    from sid.reference import decide_reference
+    from sid.terms import CONSTANT, regressor_matrix
+
+    rows = []
+    for case in f16_cases():
+        coefficients = {"lateral": LATERAL_COEFFICIENTS, "longitudinal": LONGITUDINAL_COEFFICIENTS}.get(
+            case.kind, LATERAL_COEFFICIENTS + LONGITUDINAL_COEFFICIENTS)
+        reference = decide_reference(None, None, None, [case.record])  # the record's mean, as sidplan's default
+        clean_variables = record_variables(case.clean, reference)
+        pool = [CONSTANT] + offered(eq1_pool(), clean_variables)
+        names = [t.name for t in pool]
+        X, X_clean = regressor_matrix(pool, record_variables(case.record, reference)), regressor_matrix(pool, clean_variables)
+        y, y_clean = measured_coefficients(case.record, coefficients), measured_coefficients(case.clean, coefficients)
+        for coef in coefficients:
+            row = {"case": case, "coef": coef, "dominant": dominant_terms(X_clean, y_clean[coef], names), "rules": {}}
+            for rule, select in rules.items():
+                start = time.perf_counter()
+                result = select(X, y[coef], names)
+                seconds = time.perf_counter() - start
+                estimates = dict(zip(result.fit.names, result.fit.theta))
+                local = {}
+                if case.kind != "sweep":
+                    for term in LOCAL_TERMS[coef]:
+                        if term in row["dominant"] and term in estimates:
+                            true = case.probe.derivative(coef, term)
+                            local[term] = abs(estimates[term] - true) / abs(true)
+                row["rules"][rule] = {"selected": set(result.selected) - {"1"}, "seconds": seconds, "local": local}
+            rows.append(row)
+    return rows
+
+
+def print_f16(rows, rules):
+    print("Third-party truth: JSBSim F-16 (jsbsim:f16, pitch hold), "
+          f"{len({id(r['case']) for r in rows})} records, the Eq. (1) pool of the variables each moves "
+          f"(up to {len(eq1_pool())} terms); dominant: >= {100 * DOMINANT_SHARE:g} % of the coefficient's RMS "
+          "variation in the noise-free flight's fit")
+    print(f"{'record':<24} {'coef':<4} {'dominant':>8}  " + "  ".join(f"{r + ': kept / missed':<34}" for r in rules))
+    for row in rows:
+        cells = []
+        for rule in rules:
+            chosen = row["rules"][rule]["selected"]
+            missed = sorted(row["dominant"] - chosen)
+            cells.append(f"{len(chosen):>3} / {', '.join(missed) or '-':<28}")
+        print(f"{row['case'].label:<24} {row['coef']:<4} {len(row['dominant']):>8}  " + "  ".join(cells))
+    print()
+    print(f"{'rule':<28} {'dominant found':>14} {'records all found':>17} {'local within 15 %':>17} "
+          f"{'worst local':>11} {'ms / coefficient':>16}")
+    for rule in rules:
+        found = sum(len(r["dominant"] & r["rules"][rule]["selected"]) for r in rows)
+        total = sum(len(r["dominant"]) for r in rows)
+        complete = sum(r["dominant"] <= r["rules"][rule]["selected"] for r in rows)
+        local = [e for r in rows for e in r["rules"][rule]["local"].values()]
+        times = [1e3 * r["rules"][rule]["seconds"] for r in rows]
+        print(f"{rule:<28} {found:>6} of {total:<5} {complete:>8} of {len(rows):<6} "
+              f"{sum(e <= 0.15 for e in local):>8} of {len(local):<6} {100 * max(local, default=0.0):>10.1f}% {np.median(times):>7.1f} median, {max(times):.1f} max")
+    print()
+
+
+RULES = {
+    "to the end, Sidak (default)": lambda X, y, names: stepwise(X, y, names, criterion="none"),
+    "total F, Sidak (old default)": lambda X, y, names: stepwise(X, y, names, criterion="total_f"),
+    "total F, per-test (seed)": lambda X, y, names: stepwise(X, y, names, criterion="total_f", multiplicity="none"),
+    "min PSE, pool variance": lambda X, y, names: stepwise(X, y, names, criterion="pse"),
+    "min PSE, var(y) (Morelli)": lambda X, y, names: stepwise(X, y, names, criterion="pse", sigma2_max=np.var(y)),
+}
+"""The selection rules measured: stepwise at 95 % confidence, the constant forced."""
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--cases", type=int, default=200, help="number of random cases (200)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the case generator (0)")
     parser.add_argument("--weak", action="store_true", help="true effects down to 0.05 of a std")
+    parser.add_argument("--no-f16", action="store_true", help="leave out the JSBSim F-16 family")
     args = parser.parse_args(argv)
+    # These problems are small: a multi-threaded BLAS spends more on threads than on arithmetic,
+    # and its timings swing with the machine's load. Every method runs single-threaded.
+    try:
+        from threadpoolctl import threadpool_limits
+
+        threadpool_limits(1)
+    except ImportError:
+        print("(threadpoolctl is not installed: run with OPENBLAS_NUM_THREADS=1 for single-threaded timings)")
+    if not args.no_f16:
+        print_f16(f16_family(RULES), RULES)
+
+    methods = {name: (lambda c, rule=rule: set(rule(c.X, c.y, c.names).selected) - {"1"}) for name, rule in RULES.items()}
     try:
         import pysindy  # noqa: F401
-        from threadpoolctl import threadpool_limits
-    except ImportError:
-        print("This benchmark compares against PySINDy: pip install 'sidplan[bench]'", file=sys.stderr)
-        return 1
-    # These problems are small: a multi-threaded BLAS spends more on threads than on arithmetic,
-    # and its timings swing with the machine's load. Both methods run single-threaded.
-    threadpool_limits(1)
 
-    methods = {
-        "stepwise, Sidak (default)": lambda c: select_stepwise(c, "total_f"),
-        "stepwise, per-test (seed)": lambda c: select_stepwise(c, "total_f", multiplicity="none"),
-        "stepwise, per-test + prune": lambda c: select_stepwise(c, "total_f", multiplicity="none", prune=True),
-        "stepwise, min PSE": lambda c: select_stepwise(c, "pse"),
-        "stepwise, min PSE, var(y)": lambda c: select_stepwise(c, "pse", sigma2_max=np.var(c.y)),
-        "stepwise, final model": lambda c: select_stepwise(c, "none"),
-        "STLSQ, 5-fold CV": select_stlsq,
-    }
+        methods["STLSQ, 5-fold CV"] = select_stlsq
+    except ImportError:
+        print("(PySINDy is not installed: STLSQ left out; pip install 'sidplan[bench]')")
     cases = [make_case(np.random.default_rng([args.seed, k]), args.weak) for k in range(args.cases)]
     selections = {name: [] for name in methods}
     seconds = {name: 0.0 for name in methods}
@@ -195,7 +367,7 @@ def main(argv=None) -> int:
           f"{np.mean([c.X.shape[1] - 1 for c in cases]):.0f} candidates, "
           f"{np.mean([len(c.truth) for c in cases]):.1f} true terms, "
           f"{np.mean([c.X.shape[0] for c in cases]):.0f} samples on average")
-    header = f"{'SNR band':<10} {'cases':>5}  {'method':<26} {'precision':>9} {'recall':>7} {'F1':>6} {'exact':>6}"
+    header = f"{'SNR band':<10} {'cases':>5}  {'method':<28} {'precision':>9} {'recall':>7} {'F1':>6} {'exact':>6}"
     print(header)
     print("-" * len(header))
     bands = [(f"{lo:g}-{hi:g}", (snr >= lo) & (snr < hi)) for lo, hi in SNR_BANDS]
@@ -205,12 +377,13 @@ def main(argv=None) -> int:
             chosen = [s for s, keep in zip(selections[name], mask) if keep]
             truth = [c.truth for c, keep in zip(cases, mask) if keep]
             p, r, f1, exact = scores(chosen, truth)
-            print(f"{label:<10} {int(mask.sum()):>5}  {name:<26} {p:>9.3f} {r:>7.3f} {f1:>6.3f} {exact:>6.2f}")
+            print(f"{label:<10} {int(mask.sum()):>5}  {name:<28} {p:>9.3f} {r:>7.3f} {f1:>6.3f} {exact:>6.2f}")
         print()
     print("time per selection:")
     for name in methods:
-        print(f"  {name:<26} {1e3 * seconds[name] / len(cases):8.2f} ms")
-    print(f"  (STLSQ: {STLSQ_GRID.size} thresholds x {STLSQ_FOLDS} folds + 1 refit per selection)")
+        print(f"  {name:<28} {1e3 * seconds[name] / len(cases):8.2f} ms")
+    if "STLSQ, 5-fold CV" in methods:
+        print(f"  (STLSQ: {STLSQ_GRID.size} thresholds x {STLSQ_FOLDS} folds + 1 refit per selection)")
     return 0
 
 

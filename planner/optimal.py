@@ -92,8 +92,10 @@ class DesignProblem:
     noise : output -> noise standard deviation per sample (SI units), for every output.
     excursion : output -> largest response from trim (rad, rad/s, m/s^2); any output of the
         linearised model (:data:`sid.dynamics.LINEAR_MEASUREMENTS` or an integrated state).
-    parameters : the parameters to design for; default every term except the constants, which
-        a linearisation does not see (their information comes from the trim, not the maneuver).
+    parameters : the parameters to design for; default every term of degree one. A linearisation
+        sees neither the constants (their information comes from the trim, not the maneuver) nor
+        the terms of degree two or more: expanded about the reference (the trim), they are second
+        order in the deviations from it (the seed's Eq. (1); large-amplitude flight identifies them).
     prior : information already held about ``parameters`` (``(q, q)``), e.g. from earlier flights.
     outputs : the outputs the likelihood fits; default ``spec.outputs``.
     """
@@ -118,7 +120,7 @@ class DesignProblem:
         if theta.shape != (len(names),):
             raise ConfigError(f"the prior has {theta.size} values for the {len(names)} parameters of {self.spec.name}")
         if self.parameters is None:
-            parameters = tuple(e.name for e in self.spec.parameters if e.term != CONSTANT)
+            parameters = tuple(e.name for e in self.spec.parameters if e.term.degree == 1)
         else:
             parameters = tuple(self.parameters)
         unknown = [p for p in parameters if p not in names]

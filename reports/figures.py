@@ -542,8 +542,9 @@ def coefficient_alpha_chart(estimate, alpha_range: tuple[float, float]) -> Chart
 
     A panel per group of :func:`coefficient_groups` that varies with alpha, and the sideslip
     derivative of each lateral coefficient (the seed's Fig. 9) even where it is constant. The band
-    is ``2 sqrt(a^T P a)``, ``a = (alpha^k)`` and ``P`` the estimate's parameter covariance (the
-    inverse Fisher information). None when the model has no such group.
+    is ``2 sqrt(a^T P a)``, ``a = (alpha^k)`` (alpha less the reference in terms of degree two or
+    more) and ``P`` the estimate's parameter covariance (the inverse Fisher information). None when
+    the model has no such group.
     """
     groups = coefficient_groups(estimate.spec)
     chosen = [(key, members) for key, members in groups.items()
@@ -560,7 +561,9 @@ def coefficient_alpha_chart(estimate, alpha_range: tuple[float, float]) -> Chart
     panels = []
     for n, ((coef, rest), members) in enumerate(chosen):
         index = [names.index(name) for _, name in members]
-        A = np.stack([alpha**k for k, _ in members], axis=1)
+        # In a term of degree two or more alpha is the deviation from the reference (the seed's Eq. (1)).
+        reference = estimate.reference.alpha
+        A = np.stack([(alpha - (reference if k + rest.degree >= 2 else 0.0)) ** k for k, _ in members], axis=1)
         curve = A @ np.asarray(estimate.values)[index]
         spread = 2.0 * np.sqrt(np.maximum(np.einsum("ni,ij,nj->n", A, covariance[np.ix_(index, index)], A), 0.0))
         static = not rest.factors

@@ -3,9 +3,10 @@
 Equation-error regression of a measured force or moment coefficient (or an acceleration) on
 candidate regressors, ``y = X theta + eps`` (seed, Appendix, Eq. A1), and the stepwise regression
 that picks which candidates belong in the model (seed, "Model Structure Determination"): terms enter
-on their partial F-ratio, leave when their F-ratio falls below F-out, and the model kept is the one at
-the global maximum of the total F-ratio over the whole history. By default F-in is set for the best
-of the candidates offered (Sidak), not for one test; the seed's per-test F-in is an option.
+on their partial F-ratio and leave when their F-ratio falls below F-out. By default the procedure runs
+to its end with F-in set for the best of the candidates offered (Sidak), and its final model is kept;
+the seed's rule (the model at the global maximum of the total F-ratio) and its per-test F-in are
+options.
 
 Everything works on plain arrays: ``X`` is ``(m, n)`` (m samples, n regressors), ``y`` is ``(m,)``,
 and ``names`` names the columns of ``X``. A column named ``"1"`` is the constant (bias) term; its
@@ -355,7 +356,7 @@ def stepwise(
     confidence=0.95,
     f_in=None,
     f_out=None,
-    criterion="total_f",
+    criterion="none",
     max_steps=None,
     prune=False,
     sigma2_max=None,
@@ -375,11 +376,25 @@ def stepwise(
     until no term enters or leaves, a step would return to a model already visited (cycling), or
     ``max_steps`` steps were taken. Then the model kept is, by ``criterion``:
 
+    * ``"none"`` (the default): the final model of the stepwise procedure, every term whose partial
+      F passed the Sidak F-in and stayed above F-out;
     * ``"total_f"`` (the seed's rule): the model at the global maximum of the total F-ratio over the
       history; terms entered after it are deleted (the seed's Fig. 3: R^2 keeps rising, the total F
       peaks at the right size);
-    * ``"pse"``: the model at the minimum predicted square error;
-    * ``"none"``: the final model of the stepwise procedure.
+    * ``"pse"``: the model at the minimum predicted square error.
+
+    Why the final model is the default (``benchmarks/structure.py``, measured on both families). The
+    total-F maximum deletes any term whose partial F is below roughly total F / p, which on a real
+    aircraft at high signal-to-noise is in the hundreds: on ten records flown on JSBSim's F-16 (trims
+    at 5, 12, 20 and 30 deg, lateral and longitudinal, and two alpha sweeps, the Eq. (1) pool of up to
+    69 terms) it found 81 of the 138 dominant terms (>= 5 % of a coefficient's RMS variation) and
+    every one in 12 of the 36 coefficients; yaw damping in Cn at 12 and 20 deg was among those it
+    deleted. Run to its end with the Sidak thresholds the procedure found 105 and all of them in 19,
+    and on 200 randomised known truths its F1 is 0.996 (the total-F rule 0.994). Morelli's PSE with
+    his bound ``sigma_max^2 = var(y)`` is as strict as the total F on the randomised truths (F1 0.994)
+    and found 103 on the F-16; the PSE with the pool's residual variance found 106 but lets noise in
+    on the randomised truths (F1 0.975). The F-16's terms it still misses are mostly in CX and CY,
+    whose variation in these small maneuvers is near the accelerometers' noise.
 
     With ``prune=True`` (not in the seed), the chosen model is then searched backwards on the same
     criterion: the term with the smallest partial F is deleted while that raises the total F-ratio
@@ -429,8 +444,8 @@ def stepwise(
     f_in, f_out : float, optional
         Fixed entry and removal thresholds. ``f_out`` must not exceed ``f_in``, or a term could enter
         and leave forever.
-    criterion : {"total_f", "pse", "none"}
-        Which model of the history to keep (see above).
+    criterion : {"none", "total_f", "pse"}
+        Which model of the history to keep (see above); default the final one.
     max_steps : int, optional
         Upper bound on the number of steps (entries plus removals).
     prune : bool

@@ -62,7 +62,7 @@ def determine_structure(
     spec: ModelSpec,
     *,
     confidence: float = 0.95,
-    criterion: str = "total_f",
+    criterion: str = "none",
     prune: bool = False,
     multiplicity: str = "sidak",
 ) -> StructureResult:
@@ -73,8 +73,10 @@ def determine_structure(
     record : the flight record (its sidecar's aircraft and air density are needed).
     spec : the model; ``terms`` are forced in, ``candidates`` offered.
     confidence : of the partial-F thresholds (F-in and F-out), e.g. 0.95 or 0.99.
-    criterion : ``"total_f"`` keeps the model at the global maximum of the total F-ratio (the
-        seed's rule), ``"pse"`` at the minimum predicted square error, ``"none"`` the final model.
+    criterion : ``"none"`` (default) keeps the final model of the F-in/F-out procedure, every
+        significant term (why: :func:`sid.regression.stepwise`); ``"total_f"`` the model at the
+        global maximum of the total F-ratio (the seed's rule), ``"pse"`` at the minimum predicted
+        square error.
     prune : then search backwards on the same criterion (:func:`sid.regression.stepwise`'s
         ``prune``; ignored with ``"none"``). The forward path can pass a higher maximum of the total
         F-ratio: a weak candidate that entered before a later term put the maximum after it stays

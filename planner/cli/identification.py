@@ -25,7 +25,7 @@ def regress_command(
     model: Path = MODEL,
     json_out: Path | None = JSON_OUT,
     confidence: float = typer.Option(0.95, help="Confidence of the partial-F thresholds (e.g. 0.95, 0.99)."),
-    criterion: str = typer.Option("total_f", help="Model kept: total_f (seed: maximum total F), pse, or none."),
+    criterion: str = typer.Option("none", help="Model kept: none (default: the F-in/F-out procedure to its end, every significant term), total_f (Hall, Gupta and Tyler: maximum total F), or pse."),
     prune: bool = typer.Option(False, help="Then search backwards on the criterion for a higher maximum (keeps fewer, stronger terms)."),
     multiplicity: str = typer.Option("sidak", help="F-in for the best of the candidates: sidak (the best at the confidence) or none (seed: each at it)."),
 ) -> None:

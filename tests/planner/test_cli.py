@@ -21,17 +21,19 @@ def record(tmp_path_factory):
 
 def test_regress_json(record, tmp_path):
     out = tmp_path / "regress.json"
-    result = runner.invoke(app, ["regress", str(record), "--model", str(ROOT / "examples/models/lateral.toml"), "--json", str(out)])
+    result = runner.invoke(app, ["regress", str(record), "--model", str(ROOT / "examples/models/lateral.toml"), "--json", str(out),
+                                 "--criterion", "total_f"])
     assert result.exit_code == 0, result.output
     data = json.loads(out.read_text())
-    assert {"coefficients", "history"} <= set(data)
+    assert {"coefficients", "history"} <= set(data) and data["criterion"] == "total_f"
     _assert_reference_is_the_records_mean(data, record)
     assert {"value", "std"} == set(data["coefficients"]["Cl"]["beta"])
     step = data["history"]["Cl"][0]
     assert step["action"] in ("enter", "remove") and {"term", "partial_f", "total_f", "r2"} <= set(step)
     assert data["prune"] is False and all(steps == [] for steps in data["pruned"].values())
     pruned = tmp_path / "pruned.json"
-    result = runner.invoke(app, ["regress", str(record), "--model", str(ROOT / "examples/models/lateral.toml"), "--json", str(pruned), "--prune"])
+    result = runner.invoke(app, ["regress", str(record), "--model", str(ROOT / "examples/models/lateral.toml"), "--json", str(pruned), "--prune",
+                                 "--criterion", "total_f"])
     assert result.exit_code == 0, result.output
     again = json.loads(pruned.read_text())
     assert again["prune"] is True and again["history"] == data["history"]  # the forward path is the same

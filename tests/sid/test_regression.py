@@ -59,7 +59,9 @@ def test_stepwise_selects_the_true_linear_terms(seed):
     X, names = _random_design(rng, 200, 5)
     signal = -X[:, 1] + 2 * X[:, 2] + 3 * X[:, 4] - 0.5
     y = signal + 0.05 * signal.std() * rng.standard_normal(200)
-    result = stepwise(X, y, names)
+    # The final model lets a noise term in with probability 1 - confidence (Sidak): one of these six at 95 %.
+    assert set(stepwise(X, y, names, criterion="total_f").selected) == {"1", "x1", "x2", "x4"}
+    result = stepwise(X, y, names, confidence=0.99)
     assert set(result.selected) == {"1", "x1", "x2", "x4"}
     assert result.selected[0] == "1"
     np.testing.assert_allclose(result.fit.theta[[result.selected.index(n) for n in
@@ -79,10 +81,16 @@ def test_stepwise_recovers_a_polynomial_in_alpha_and_beta(seed):
     signal = sum(value * pool[name] for name, value in truth.items())
     rng = np.random.default_rng(seed)
     y = signal + 0.02 * signal.std() * rng.standard_normal(signal.size)
-    result = stepwise(X, y, names)
-    assert set(result.selected) == set(truth)
+    assert set(stepwise(X, y, names, criterion="total_f").selected) == set(truth)
+    # The final model keeps every true term; a term it adds besides (beta^3 at F = 14 for seed 1)
+    # moves the output by less than the noise.
+    result = stepwise(X, y, names, confidence=0.99)
+    assert set(result.selected) >= set(truth)
+    for extra in set(result.selected) - set(truth):
+        i = result.fit.names.index(extra)
+        assert np.std(result.fit.theta[i] * pool[extra]) < 0.02 * signal.std(), extra
     fit = result.fit
-    errors = np.array([(fit.theta[i] - truth[name]) / fit.std[i] for i, name in enumerate(fit.names)])
+    errors = np.array([(fit.theta[i] - truth[name]) / fit.std[i] for i, name in enumerate(fit.names) if name in truth])
     assert np.all(np.abs(errors) < 3.0), dict(zip(fit.names, errors))
 
 
@@ -93,7 +101,7 @@ def test_total_f_keeps_the_interior_maximum_while_r2_keeps_rising():
     m = 2000
     X, names = _random_design(rng, m, 5)
     y = X[:, 1:] @ [3.0, 2.0, 1.0, 0.12, 0.1] + 0.3 * rng.standard_normal(m)
-    result = stepwise(X, y, names)
+    result = stepwise(X, y, names, criterion="total_f")
     r2 = [result.start["r2"]] + [h["r2"] for h in result.history]
     total_f = [h["total_f"] for h in result.history]
     assert [h["action"] for h in result.history] == ["enter"] * 5
@@ -121,9 +129,9 @@ def test_pruning_removes_a_weak_term_that_survives_the_seed_rule(seed):
     # In these cases a spurious term enters (partial F just above F-in) before a later removal moves
     # the total-F maximum past it; the backward pass on the total F deletes it.
     X, y, names, truth = _cubic_pool_case(seed)
-    seed_rule = stepwise(X, y, names, multiplicity="none")
+    seed_rule = stepwise(X, y, names, criterion="total_f", multiplicity="none")
     assert set(seed_rule.selected) - {"1"} > truth
-    pruned = stepwise(X, y, names, prune=True, multiplicity="none")
+    pruned = stepwise(X, y, names, criterion="total_f", prune=True, multiplicity="none")
     assert set(pruned.selected) - {"1"} == truth
     assert pruned.history == seed_rule.history and pruned.best_step == seed_rule.best_step
     assert pruned.fit.total_f > seed_rule.fit.total_f

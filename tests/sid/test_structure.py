@@ -140,3 +140,37 @@ candidates = [{pool}]
         assert len(after.selected) == len(before.selected) - len(after.pruned)
     assert "qhat" in pruned.steps["Cm"].selected  # declared, so never pruned
     assert any(pruned.steps[c].pruned for c in ("CZ", "Cm")), "this record has a weak term for pruning to remove"
+
+
+ALPHA_DA = """
+[model]
+states = ["beta", "p", "r", "phi"]
+outputs = ["beta", "p", "r", "phi", "ay"]
+[coefficients.Cl]
+terms = ["beta", "alpha*beta", "phat", "rhat", "da", "alpha*da", "dr"]
+"""
+
+
+def test_the_same_maneuver_at_two_trims_gives_the_same_alpha_da_coefficient():
+    # The truth's roll power falls with alpha: Cl = 0.075 da - 0.3 alpha da (about zero alpha).
+    # Expanded about each record's mean alpha, the alpha*da coefficient is the same at both trims and
+    # the da coefficient is the local derivative there, 0.075 - 0.3 alpha_ref.
+    from tests.known_truth import DT, fly_inputs, multistep
+
+    t = np.arange(0.0, 12.0 + 1e-9, DT)
+    inputs = {"t": t, "de": multistep(t, [3, 2, 1, 1], 1.0, 0.7, np.radians(3.0)),
+              "da": multistep(t, [1, 1, 1, 1, 1, 1], 1.0, 0.9, np.radians(5.0)),
+              "dr": multistep(t, [1, 1], 8.0, 1.0, np.radians(4.0))}
+    fits = {}
+    for alpha_deg in (8.0, 11.0):
+        rec = fly_inputs(inputs, alpha_deg, extra={"Cl: alpha*da": -0.3}, seed=2)
+        result = determine_structure(rec, _spec(ALPHA_DA))
+        assert result.reference.alpha == pytest.approx(np.mean(rec["alpha"]))
+        fits[alpha_deg] = (dict(zip(result.spec.parameter_names, result.start)), dict(zip(result.spec.parameter_names, result.std)),
+                           result.reference.alpha)
+    (v8, s8, a8), (v11, s11, a11) = fits[8.0], fits[11.0]
+    assert abs(v8["Cl: alpha*da"] - v11["Cl: alpha*da"]) < 3.0 * np.hypot(s8["Cl: alpha*da"], s11["Cl: alpha*da"])
+    assert v8["Cl: alpha*da"] == pytest.approx(-0.3, rel=0.1)
+    for values, std, alpha_ref in ((v8, s8, a8), (v11, s11, a11)):
+        assert abs(values["Cl: da"] - (0.075 - 0.3 * alpha_ref)) < 4.0 * std["Cl: da"] + 0.002
+    assert v11["Cl: da"] < v8["Cl: da"] - 0.01  # 3 deg apart the local roll power differs by 0.016
