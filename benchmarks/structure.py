@@ -313,6 +313,9 @@ def print_f16(rows, rules):
         times = [1e3 * r["rules"][rule]["seconds"] for r in rows]
         print(f"{rule:<28} {found:>6} of {total:<5} {complete:>8} of {len(rows):<6} "
               f"{sum(e <= 0.15 for e in local):>8} of {len(local):<6} {100 * max(local, default=0.0):>10.1f}% {np.median(times):>7.1f} median, {max(times):.1f} max")
+    first = next(iter(rules))
+    off = [f"{r['case'].label} {r['coef']}: {term} {100 * e:.0f} %" for r in rows for term, e in r["rules"][first]["local"].items() if e > 0.15]
+    print(f"local estimates of '{first}' off the probe by more than 15 %: {'; '.join(off) or 'none'}")
     print()
 
 

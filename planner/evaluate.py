@@ -22,6 +22,7 @@ from sid.estimation.output_error import OutputError
 from sid.information import Information, WeakDirection
 from sid.record import FlightRecord
 from sid.structure import StructureResult, determine_structure
+from sid.terms import parse_effect
 from sid.truth import make_truth
 from sid.truth.base import TruthSimulator
 
@@ -34,6 +35,15 @@ def is_constant(name: str) -> bool:
     bound relative to it means nothing; a target for every parameter (``rel_crb = 0.1``) leaves it
     out, and it counts as identifiable when the data can separate it."""
     return name.endswith(": 1")
+
+
+def outside_blanket_target(name: str) -> bool:
+    """A parameter a target for every parameter (``rel_crb = 0.1``) leaves out: a constant
+    (:func:`is_constant`), or a term of degree two or more, which, expanded about the reference (the
+    seed's Eq. (1)), is second order in the deviations a maneuver about the trim makes: large-amplitude
+    flight identifies it, and the design (linearised about the trim) cannot aim at it. Either counts as
+    identifiable when the data can separate it; a target naming it applies."""
+    return is_constant(name) or parse_effect(name).term.degree >= 2
 
 
 @dataclasses.dataclass(frozen=True)
@@ -91,9 +101,10 @@ class Evaluation:
 
     @property
     def worst(self) -> tuple[str, float]:
-        """The parameter furthest from its target: (name, rel / target); constants without a target left out."""
+        """The parameter furthest from its target: (name, rel / target); those outside a blanket target
+        (:func:`outside_blanket_target`) left out unless named."""
         ratios = {n: b.rel / (b.target or IDENTIFIABLE_REL) for n, b in self.parameters.items()
-                  if b.target is not None or not is_constant(n)}
+                  if b.target is not None or not outside_blanket_target(n)}
         name = max(ratios, key=ratios.get)
         return name, ratios[name]
 
@@ -153,8 +164,9 @@ def evaluate(
     for i, name in enumerate(names):
         value, crb = float(estimate.values[i]), float(info.crb[i])
         rel = crb / abs(value) if value != 0.0 else float("inf")
-        target = experiment.targets.get(name) if is_constant(name) else experiment.target(name)
-        if target is None and is_constant(name):
+        blanket = outside_blanket_target(name)
+        target = experiment.targets.get(name) if blanket else experiment.target(name)
+        if target is None and blanket:
             ok = name not in unseparable
         else:
             ok = rel <= (target if target is not None else IDENTIFIABLE_REL) and name not in unseparable

@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from planner.config import Experiment
+from planner.evaluate import outside_blanket_target
 from planner.loop import design, peak_excursions
 from planner.parallel import monte_carlo
 from tests.planner.conftest import write_experiment
@@ -19,7 +20,7 @@ def test_reachable_targets_are_met(reachable):
     experiment, plan = reachable
     assert plan.met, plan.message
     for name, bound in plan.final.evaluation.parameters.items():
-        if not name.endswith(": 1"):
+        if not outside_blanket_target(name):  # constants, and terms of degree two or more, which it does not aim at
             assert bound.rel <= 0.15, name
     assert "every target is met" in plan.message
     assert plan.to_json()["iterations"][0]["change"].startswith("baseline")

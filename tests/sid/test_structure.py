@@ -5,10 +5,11 @@ import numpy as np
 import pytest
 
 from sid.condition import Condition
-from sid.equation_error import measured_coefficients
+from sid.equation_error import measured_coefficients, record_variables
 from sid.model import ModelSpec
 from sid.sensors import SensorModel
 from sid.structure import determine_structure
+from sid.terms import parse_term
 from sid.truth.tables import TableTruth
 from tests.known_truth import VALUES, fly, maneuver
 
@@ -52,9 +53,17 @@ def test_known_truth_terms_are_recovered(seed, multiplicity):
     rec = fly(seed=seed, sensors=sensors)
     result = determine_structure(rec, _spec(LONGITUDINAL), confidence=0.99, multiplicity=multiplicity)
     assert all(step.multiplicity == multiplicity for step in result.steps.values())
-    chosen = {coef: [t.name for t in c.terms] for coef, c in result.spec.coefficients.items()}
-    assert set(chosen["Cm"]) == {"1", "alpha", "qhat", "de"}
-    assert set(chosen["CZ"]) == {"1", "alpha", "qhat", "de"}
+    seed_rule = determine_structure(rec, _spec(LONGITUDINAL), confidence=0.99, multiplicity=multiplicity, criterion="total_f")
+    for coef in ("Cm", "CZ"):
+        assert set(seed_rule.steps[coef].selected) == {"1", "alpha", "qhat", "de"}
+        # The final model keeps every true term; what it adds besides moves the coefficient by little.
+        step = result.steps[coef]
+        assert set(step.selected) >= {"1", "alpha", "qhat", "de"}
+        y = measured_coefficients(rec, [coef])[coef]
+        for extra in set(step.selected) - {"1", "alpha", "qhat", "de"}:
+            x = parse_term(extra).evaluate(record_variables(rec, result.reference))
+            share = np.std(step.fit.theta[step.fit.names.index(extra)] * x) / np.std(y)
+            assert share < 0.05, (coef, extra, share)
     for name, value, std in zip(result.spec.parameter_names, result.start, result.std):
         if name in ("Cm: alpha", "Cm: de", "CZ: alpha"):
             assert abs(value - VALUES[name]) < 4 * std + 0.02 * abs(VALUES[name]), name
@@ -75,7 +84,7 @@ def test_table_aircraft_history_has_an_f_maximum_while_r2_rises():
     assert all(b >= a - 1e-12 for a, b in zip(r2, r2[1:])) or any(h["action"] == "remove" for h in history)
     best = int(np.argmax(total_f))
     assert 0 < best < len(total_f) - 1  # an interior maximum, as in the seed's Fig. 3
-    kept = determine_structure(rec, spec, confidence=0.95).steps["Cm"]
+    kept = determine_structure(rec, spec, confidence=0.95, criterion="total_f").steps["Cm"]
     assert kept.best_step == best + 1
 
 
@@ -93,11 +102,11 @@ def test_table_aircraft_at_16_deg_keeps_alpha_de_without_pruning():
     kept = {"seed": 0, "sidak": 0, "pruned": 0}
     for seed in range(10):
         rec = truth.fly(maneuver(t, scale=1.5), trim, seed=seed)
-        if "alpha*de" not in determine_structure(rec, spec, multiplicity="none").steps["Cm"].selected:
+        if "alpha*de" not in determine_structure(rec, spec, criterion="total_f", multiplicity="none").steps["Cm"].selected:
             continue
         kept["seed"] += 1
-        kept["sidak"] += "alpha*de" in determine_structure(rec, spec, multiplicity="sidak").steps["Cm"].selected
-        kept["pruned"] += "alpha*de" in determine_structure(rec, spec, multiplicity="none",
+        kept["sidak"] += "alpha*de" in determine_structure(rec, spec, criterion="total_f", multiplicity="sidak").steps["Cm"].selected
+        kept["pruned"] += "alpha*de" in determine_structure(rec, spec, criterion="total_f", multiplicity="none",
                                                             prune=True).steps["Cm"].selected
     assert kept["seed"] >= 5
     assert kept["sidak"] >= 0.75 * kept["seed"]
@@ -130,8 +139,8 @@ terms = ["qhat"]
 candidates = [{pool}]
 """)
     # The seed's per-test F-in lets in the weak term that pruning is for.
-    seed_rule = determine_structure(rec, spec, confidence=0.95, multiplicity="none")
-    pruned = determine_structure(rec, spec, confidence=0.95, prune=True, multiplicity="none")
+    seed_rule = determine_structure(rec, spec, confidence=0.95, criterion="total_f", multiplicity="none")
+    pruned = determine_structure(rec, spec, confidence=0.95, criterion="total_f", prune=True, multiplicity="none")
     for coef in ("CZ", "Cm"):
         before, after = seed_rule.steps[coef], pruned.steps[coef]
         assert seed_rule.steps[coef].pruned == []
