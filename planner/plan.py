@@ -117,6 +117,7 @@ class Plan(Summarised):
             "message": self.message,
             "maneuver": final.maneuver.to_dict(),
             "duration": final.evaluation.duration,
+            "reference": final.evaluation.estimate.reference.as_json(),
             "parameters": final.bounds_json(),
             "iterations": [it.to_json() for it in self.iterations],
             "best_iteration": self.best,

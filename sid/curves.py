@@ -4,8 +4,8 @@ Hall, Gupta and Tyler show the identified model as curves against alpha with bou
 Figs. 6 and 9). The terms of a coefficient that differ only in their power of alpha,
 ``theta_k alpha^k * rest``, add up to one such curve, ``sum_k theta_k alpha^k``: the coefficient
 of ``rest`` as a function of alpha (``rest = 1``: the static coefficient at zero of every other
-variable). Its standard deviation is ``sqrt(a^T P a)`` with ``a = (alpha^k)`` and ``P`` the
-covariance of the group's parameters (the inverse Fisher information).
+variable). Its standard deviation is ``sqrt(a^T P a)`` with ``a = (alpha^k)`` (alpha less the
+reference in terms of degree two or more, Eq. (1)) and ``P`` the covariance of the group's parameters (the inverse Fisher information).
 """
 from __future__ import annotations
 
@@ -71,10 +71,12 @@ def coefficient_curves(estimate: EstimationResult, alpha_range: tuple[float, flo
     names = list(estimate.names)
     values = np.asarray(estimate.values)
     covariance = np.asarray(estimate.information.covariance)
+    reference = estimate.reference.alpha
     curves = []
     for (coef, rest), members in chosen:
         index = [names.index(name) for _, name in members]
-        A = np.stack([alpha**k for k, _ in members], axis=1)
+        # In a term of degree two or more alpha is the deviation from the reference (Eq. (1)).
+        A = np.stack([(alpha - (reference if k + rest.degree >= 2 else 0.0)) ** k for k, _ in members], axis=1)
         variance = np.einsum("ni,ij,nj->n", A, covariance[np.ix_(index, index)], A)
         curves.append(CoefficientCurve(coef, rest, alpha, A @ values[index], np.sqrt(np.maximum(variance, 0.0))))
     return curves
