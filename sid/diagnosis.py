@@ -22,8 +22,25 @@ One round, from the current output-error fit (:class:`~sid.estimation.output_err
    - otherwise the predicted square error ``PSE = mean_j(R_j / s_j^2) + p / N`` (Klein and Morelli,
      sec. 5.4, per output normalised by the first fit's variances ``s_j^2``; ``p`` parameters) must fall;
 
+   and the guards that keep out what is not there:
+
+   - *plausibility* (:mod:`sid.effects.plausibility`): a sensor error outside its physical range, or
+     a term that would move its coefficient by more than the coefficient moves over the record, is
+     the model's error absorbed, "implausible: model error?", and not added;
+   - *agreement of the detectors*: a sensor error found by the output-error fit must not worsen the
+     flight-path reconstruction's kinematic consistency (``N ln det R`` of the reconstruction, by no
+     more than ``chi2_dof^-1(confidence)``), and one found by the reconstruction must not worsen the
+     output-error likelihood by more than that;
+   - *relevance*: an instrument error on a channel the declared model neither reads nor fits
+     (:func:`~sid.effects.plausibility.model_channels`) is a data-compatibility finding, listed with
+     its value, not an addition;
+
 5. the augmented model is fitted to convergence and the round repeats, until nothing significant
    remains or ``max_effects`` are in.
+
+A candidate whose quick or full fit departs (the augmented model diverges, or its correction makes a
+channel absurd) is dropped with a note, "candidate X: the model departs"; it never ends the
+diagnosis, and nothing simulated or corrected is blamed on the user's record.
 
 A sensor error found again (its first estimate is one linearised step) is refined, not listed twice:
 the corrections are kept as totals and applied once to the records as given.
@@ -39,8 +56,10 @@ import scipy.stats
 
 from sid.effects import default_detectors
 from sid.effects.base import RECONSTRUCTION, Candidate, Detector, FitContext, dispersion
+from sid.effects.compatibility import REQUIRED, reconstruct
+from sid.effects.plausibility import Plausibility, model_channels, term_implausible
 from sid.effects.sensors import corrected, describe_value
-from sid.errors import ConfigError, EstimationError
+from sid.errors import ConfigError, SidplanError
 from sid.estimation.base import EstimationResult
 from sid.estimation.output_error import OutputError
 from sid.estimation.record_model import RecordModel
@@ -48,7 +67,7 @@ from sid.model import ModelSpec
 from sid.record import FlightRecord
 from sid.residuals import ResidualAnalysis, analyse
 from sid.structure import determine_structure
-from sid.terms import SensorEffect, parse_effect
+from sid.terms import AeroEffect, SensorEffect, parse_effect, regressor_matrix
 
 QUICK_FRACTION = 0.25
 """Candidates predicted to gain less than this fraction of the significance threshold get no quick
@@ -79,6 +98,33 @@ class Added:
     def to_json(self) -> dict[str, Any]:
         return {"effect": self.effect, "evidence": self.evidence, "gain": self.gain, "value": self.value,
                 "statistic": self.statistic, "likelihood": self.likelihood}
+
+
+@dataclasses.dataclass(frozen=True)
+class Finding:
+    """A data-compatibility finding: a significant instrument error on a channel the declared model
+    neither reads nor fits. It is not added (the model's fit does not depend on the channel, so it has
+    no gain); the record's user may want to know of it.
+
+    Attributes
+    ----------
+    effect : its name (``"bias(p)"``).
+    value : its estimate (SI; scale a fraction; delay s).
+    statistic : the statistic it was significant on, in ``likelihood``.
+    likelihood : which likelihood.
+    evidence : what pointed at it.
+    note : a plausibility note ('' when its value is plausible).
+    """
+
+    effect: str
+    value: float
+    statistic: float
+    likelihood: str
+    evidence: str
+    note: str = ""
+
+    def to_json(self) -> dict[str, Any]:
+        return dataclasses.asdict(self)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -125,6 +171,7 @@ class Diagnosis:
     rounds : the trace, one :class:`Round` per round.
     confidence : of the tests.
     message : the verdict in one sentence.
+    findings : data-compatibility findings on channels the model neither reads nor fits.
     """
 
     before: EstimationResult
@@ -136,6 +183,7 @@ class Diagnosis:
     rounds: tuple[Round, ...]
     confidence: float
     message: str
+    findings: tuple[Finding, ...] = ()
 
     @property
     def improvement(self) -> float:
@@ -151,6 +199,11 @@ class Diagnosis:
         lines.append(f"after: fit nrmse {self.after.nrmse:.4f} (improvement {100.0 * self.improvement:.1f} %); "
                      f"{self.analysis_after.verdict()}")
         lines.append(self.message)
+        for f in self.findings:
+            effect = parse_effect(f.effect)
+            lines.append(f"data-compatibility finding (not added; the model neither reads nor fits {effect.channel}): "
+                         f"{f.effect} = {describe_value(effect, f.value)}, statistic {f.statistic:.1f} ({f.likelihood})"
+                         + (f"; {f.note}" if f.note else ""))
         return "\n".join(lines)
 
     def to_json(self) -> dict[str, Any]:
@@ -165,6 +218,7 @@ class Diagnosis:
             "corrections": dict(self.corrections),
             "residuals": {"before": self.analysis_before.to_json(), "after": self.analysis_after.to_json()},
             "trace": [r.to_json() for r in self.rounds],
+            "findings": [f.to_json() for f in self.findings],
         }
 
 
@@ -180,6 +234,7 @@ def diagnose(
     quick: int = 3,
     quick_iterations: int = 2,
     max_iter: int = 40,
+    plausible: Plausibility | Mapping[str, Any] | None = None,
     log: Callable[[str], None] | None = None,
 ) -> Diagnosis:
     """Fit ``spec``, trace its residuals to missing effects, add them, fit again (module docstring).
@@ -197,6 +252,8 @@ def diagnose(
     quick : output-error candidates quick-fitted per round.
     quick_iterations : Gauss-Newton iterations of a quick fit.
     max_iter : of the full fits.
+    plausible : the plausible ranges of sensor errors, or a model file's ``[plausible]`` table
+        overriding the defaults (:class:`~sid.effects.plausibility.Plausibility`).
     log : called with a line per step.
     """
     if not 0.0 < confidence < 1.0:
@@ -205,6 +262,8 @@ def diagnose(
     held = [holdout] if isinstance(holdout, FlightRecord) else list(holdout)
     say = log or (lambda line: None)
     detectors = default_detectors() if detectors is None else list(detectors)
+    plausible = plausible if isinstance(plausible, Plausibility) else Plausibility.from_table(plausible or {})
+    screens = _Screens(plausible, model_channels(spec))
     if start is None:
         structure = determine_structure(originals[0], spec, confidence=confidence)
         spec, start = structure.spec, structure.start
@@ -216,28 +275,35 @@ def diagnose(
     corrections: dict[SensorEffect, float] = {}
     added: list[Added] = []
     rounds: list[Round] = []
+    findings: dict[str, Finding] = {}
     for _ in range(2 * max_effects):
         if len({a.effect for a in added}) >= max_effects:
             break
         context = FitContext(current_spec, current_records, current, analysis, confidence)
-        step = _round(context, detectors, quick, quick_iterations, confidence, say)
+        step = _round(context, detectors, quick, quick_iterations, confidence, screens, say)
+        findings.update(step.findings)
         chosen = None
         trials = list(step.trials)
         for i, (statistic, candidate, detector, quick_fit) in enumerate(step.ranked):
             if statistic < scipy.stats.chi2.isf((1.0 - confidence) / step.examined, candidate.dof):
                 break
-            new_spec, _, new_start = candidate.augment(current_spec, current_records)
             totals = _merge(corrections, candidate)
-            new_records = _apply(originals, totals)
-            if quick_fit is not None:
-                new_start = dict(zip(quick_fit.names, quick_fit.values))
             try:
+                new_spec, _, new_start = candidate.augment(current_spec, current_records)
+                new_records = _apply(originals, totals)
+                if quick_fit is not None:
+                    new_start = dict(zip(quick_fit.names, quick_fit.values))
                 full = OutputError(new_spec, max_iter=max_iter).fit(new_records, new_start).result_
-            except EstimationError as err:
-                trials[step.index[candidate.name]] = dataclasses.replace(trials[step.index[candidate.name]], verdict=f"full fit failed: {err}")
+            except SidplanError as err:
+                verdict = f"candidate {candidate.name}: the model departs in the full fit ({err})"
+                say(verdict)
+                trials[step.index[candidate.name]] = dataclasses.replace(trials[step.index[candidate.name]], verdict=verdict)
                 continue
-            verdict = _guard(candidate, current, full, held, corrections, totals, before.R, n, confidence)
+            verdict = (screens.after(candidate, full, totals, analysis)
+                       or screens.agree(candidate, current, full, current_records, new_records, n, confidence)
+                       or _guard(candidate, current, full, held, corrections, totals, before.R, n, confidence))
             if verdict:
+                say(f"  {candidate.name}: {verdict}")
                 trials[step.index[candidate.name]] = dataclasses.replace(trials[step.index[candidate.name]], verdict=verdict)
                 continue
             chosen = (candidate, statistic, new_spec, new_records, full, totals)
@@ -262,7 +328,8 @@ def diagnose(
     added = [dataclasses.replace(a, value=totals[a.effect] if a.effect in totals else current.value(a.effect)) for a in added]
     message = _message(added, analysis, rounds)
     say(message)
-    return Diagnosis(before, current, tuple(added), analysis_before, analysis, totals, tuple(rounds), confidence, message)
+    return Diagnosis(before, current, tuple(added), analysis_before, analysis, totals, tuple(rounds), confidence, message,
+                     tuple(findings.values()))
 
 
 @dataclasses.dataclass(frozen=True)
@@ -272,11 +339,72 @@ class _Step:
     ranked: list[tuple[float, Candidate, str, EstimationResult | None]]
     trials: list[Trial]
     index: dict[str, int]
+    findings: dict[str, Finding]
+
+
+class _Screens:
+    """The guards that are not a test of significance: plausibility, relevance and the agreement of the
+    detectors (module docstring). ``channels``: those the declared model reads or fits."""
+
+    def __init__(self, plausible: Plausibility, channels: set[str]) -> None:
+        self.plausible, self.channels = plausible, channels
+        self._consistency: dict[bytes, float | None] = {}
+
+    def relevant(self, candidate: Candidate) -> bool:
+        effect = candidate.effect
+        return not isinstance(effect, SensorEffect) or effect.channel in self.channels
+
+    def value(self, candidate: Candidate, value: float, analysis: ResidualAnalysis) -> str:
+        """Why ``value`` of the candidate's parameter is implausible, or ''."""
+        effect = candidate.effect
+        if isinstance(effect, SensorEffect):
+            return self.plausible.sensor(effect, value)
+        coefficient = analysis.coefficients.get(effect.coefficient)
+        if not isinstance(effect, AeroEffect) or coefficient is None:
+            return ""
+        x = np.concatenate([regressor_matrix([effect.term], t.variables)[..., 0] for t in analysis.trajectories])
+        return term_implausible(effect.name, value * x, np.concatenate(coefficient.measured))
+
+    def after(self, candidate: Candidate, full: EstimationResult, totals: Mapping[SensorEffect, float],
+              analysis: ResidualAnalysis) -> str:
+        """The plausibility of the converged value (a sensor error's total correction)."""
+        effect = candidate.effect
+        return self.value(candidate, totals[effect] if isinstance(effect, SensorEffect) else full.value(effect.name), analysis)
+
+    def agree(self, candidate: Candidate, current: EstimationResult, full: EstimationResult, old: Sequence[FlightRecord],
+              new: Sequence[FlightRecord], n: int, confidence: float) -> str:
+        """Why the other detector's likelihood contradicts a sensor error, or ''."""
+        effect = candidate.effect
+        if not isinstance(effect, SensorEffect):
+            return ""
+        limit = float(scipy.stats.chi2.isf(1.0 - confidence, candidate.dof))
+        if candidate.likelihood == RECONSTRUCTION:
+            lr = n * float(np.sum(np.log(current.R)) - np.sum(np.log(full.R))) - candidate.data_term(current.spec, n)
+            return "" if lr > -limit else f"rejected: it worsens the output-error fit (LR {lr:.1f} against -{limit:.1f})"
+        if effect.channel not in REQUIRED:
+            return ""
+        before, after = self.consistency(old), self.consistency(new)
+        if before is None or after is None or after - before < limit:
+            return ""
+        return (f"rejected: it worsens the records' kinematic consistency (flight-path reconstruction: -2 ln L "
+                f"up by {after - before:.1f}, more than {limit:.1f})")
+
+    def consistency(self, records: Sequence[FlightRecord]) -> float | None:
+        """``-2 ln L`` (``sum n ln det R``) of the records' flight-path reconstructions; None when one lacks a channel."""
+        if not all(r.has(*REQUIRED) for r in records):
+            return None
+        key = b"".join(r[ch].tobytes() for r in records for ch in REQUIRED)
+        if key not in self._consistency:
+            try:
+                self._consistency[key] = sum(r.n * float(np.sum(np.log(reconstruct(r).R))) for r in records)
+            except SidplanError:
+                self._consistency[key] = None
+        return self._consistency[key]
 
 
 def _round(context: FitContext, detectors: Sequence[Detector], quick: int, quick_iterations: int, confidence: float,
-           say: Callable[[str], None]) -> _Step:
-    """Collect the candidates, quick-fit the most promising, rank them by the statistic they are judged on."""
+           screens: _Screens, say: Callable[[str], None]) -> _Step:
+    """Collect the candidates, screen them, quick-fit the most promising, rank them by the statistic they are judged on."""
     examined = max(1, sum(d.pool_size(context) for d in detectors))
     threshold = float(scipy.stats.chi2.isf((1.0 - confidence) / examined, 1))
     found = sorted(((d.name, c) for d in detectors for c in d.candidates(context)), key=lambda dc: -dc[1].statistic)
@@ -284,9 +412,21 @@ def _round(context: FitContext, detectors: Sequence[Detector], quick: int, quick
     for detector, candidate in found:
         best.setdefault(candidate.name, (detector, candidate))
     ranked, trials = [], []
+    findings: dict[str, Finding] = {}
     n, R0 = context.n_samples, context.result.R
     fitted = 0
     for detector, candidate in best.values():
+        note = screens.value(candidate, candidate.estimate, context.analysis)
+        if not screens.relevant(candidate):
+            if candidate.statistic > scipy.stats.chi2.isf((1.0 - confidence) / examined, candidate.dof):
+                findings[candidate.name] = Finding(candidate.name, candidate.estimate, candidate.statistic, candidate.likelihood,
+                                                   candidate.evidence, note)
+            trials.append(Trial(candidate.name, detector, candidate.statistic, candidate.statistic,
+                                f"data-compatibility finding: the model neither reads nor fits {candidate.effect.channel}"))
+            continue
+        if note:
+            trials.append(Trial(candidate.name, detector, candidate.statistic, candidate.statistic, note))
+            continue
         if candidate.likelihood == RECONSTRUCTION:
             ranked.append((candidate.statistic, candidate, detector, None))
             trials.append(Trial(candidate.name, detector, candidate.statistic, candidate.statistic, "not significant"))
@@ -295,11 +435,18 @@ def _round(context: FitContext, detectors: Sequence[Detector], quick: int, quick
             trials.append(Trial(candidate.name, detector, candidate.statistic, None, "not tried: predicted gain too small"))
             continue
         fitted += 1
-        spec, records, start = candidate.augment(context.spec, context.records)
         try:
+            spec, records, start = candidate.augment(context.spec, context.records)
             fit = OutputError(spec, max_iter=quick_iterations, check_identifiable=False).fit(records, start).result_
-        except EstimationError as err:
-            trials.append(Trial(candidate.name, detector, candidate.statistic, None, f"quick fit failed: {err}"))
+        except SidplanError as err:
+            # An internal failure of the augmented model, not the user's: noted, and the diagnosis goes on.
+            trials.append(Trial(candidate.name, detector, candidate.statistic, None, f"candidate {candidate.name}: the model departs ({err})"))
+            say(f"  candidate {candidate.name}: the model departs ({err})")
+            continue
+        note = "" if isinstance(candidate.effect, SensorEffect) else screens.value(candidate, fit.value(candidate.name), context.analysis)
+        if note:
+            trials.append(Trial(candidate.name, detector, candidate.statistic, None, note))
+            say(f"  {candidate.name}: {note}")
             continue
         lr = n * float(np.sum(np.log(R0)) - np.sum(np.log(fit.R))) - candidate.data_term(context.spec, n)
         inflation = max(candidate.inflation, dispersion(candidate.direction, fit.residuals, fit.R)) if candidate.direction is not None else 1.0
@@ -308,7 +455,7 @@ def _round(context: FitContext, detectors: Sequence[Detector], quick: int, quick
         say(f"  quick fit of {candidate.name}: LR {lr:.1f} / {inflation:.2f} for coloured residuals "
             f"(predicted {candidate.statistic:.1f}, threshold {threshold:.1f})")
     ranked.sort(key=lambda r: -r[0])
-    return _Step(examined, threshold, ranked, trials, {t.effect: i for i, t in enumerate(trials)})
+    return _Step(examined, threshold, ranked, trials, {t.effect: i for i, t in enumerate(trials)}, findings)
 
 
 def _merge(corrections: Mapping[SensorEffect, float], candidate: Candidate) -> dict[SensorEffect, float]:

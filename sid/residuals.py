@@ -168,6 +168,7 @@ class CoefficientResidual:
     ----------
     name : the coefficient (``Cl``, ``CD``, ...).
     residual : per record, ``dC = C_record - C_model`` along the fitted trajectory (dimensionless).
+    measured : per record, ``C_record``, the coefficient the record implies (dimensionless).
     rms : RMS of ``dC`` over all records.
     unexplained : ``rms(dC) / std(C_record)``.
     p_value : Ljung-Box p-value of ``dC`` (small: ``dC`` is structured, not noise).
@@ -175,6 +176,7 @@ class CoefficientResidual:
 
     name: str
     residual: tuple[np.ndarray, ...]
+    measured: tuple[np.ndarray, ...]
     rms: float
     unexplained: float
     p_value: float
@@ -266,7 +268,7 @@ def analyse(result: EstimationResult, records: FlightRecord | Sequence[FlightRec
         spread = float(np.std(allC))
         Q = sum(ljung_box(d, max_lag)[0] for d in dC)
         coefficients[coef] = CoefficientResidual(
-            coef, dC, float(np.sqrt(np.mean(alld**2))), float(np.sqrt(np.mean(alld**2)) / spread) if spread > 0 else float("inf"),
+            coef, dC, tuple(implied), float(np.sqrt(np.mean(alld**2))), float(np.sqrt(np.mean(alld**2)) / spread) if spread > 0 else float("inf"),
             float(scipy.stats.chi2.sf(Q, max_lag * len(dC))))
     return ResidualAnalysis(outputs, coefficients, trajectories, confidence, max_lag)
 

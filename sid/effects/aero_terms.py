@@ -1,8 +1,13 @@
-"""Missing aerodynamic terms: any term of the grammar up to a given order, and unsteady ``alphadot_hat``.
+"""Missing aerodynamic terms of Hall, Gupta and Tyler's expansion, and unsteady ``alphadot_hat``.
 
-The pool of each declared coefficient is every product of the base variables up to ``order``
-(``alpha^k beta^m`` cross terms, alpha times a control or a rate, ...) that the model does not hold.
-By default it keeps the symmetric aircraft's parity: the lateral coefficients ``CY Cl Cn`` are odd in
+The pool of each declared coefficient is the form of Hall, Gupta and Tyler's Eq. (1) and Table 1
+(:func:`seed_pool`): powers of alpha and beta (deviations from the reference point wherever terms
+are evaluated) up to ``order``, alone or times one rate or control to the first power, and besides
+them the candidates the model file offers for the coefficient (its ``candidates`` and ``pool``),
+less the terms it holds. Products of two rates or controls (``rhat^2*da``) are tried only when the
+model file offers them: a real aircraft's residual has structure that such a term, nearly zero
+but for a few peaks, fits with an absurd coefficient. By default the pool keeps the symmetric
+aircraft's parity: the lateral coefficients ``CY Cl Cn`` are odd in
 the lateral variables ``beta phat rhat da dr``, the longitudinal ones even (a term of the wrong
 parity would make a symmetric aircraft roll in symmetric flight).
 
@@ -34,16 +39,23 @@ LATERAL_VARIABLES = ("beta", "phat", "rhat", "da", "dr")
 LATERAL_COEFFICIENTS = ("CY", "Cl", "Cn")
 STEADY_VARIABLES = ("alpha", "beta", "phat", "qhat", "rhat", "de", "da", "dr")
 CONTROLS = ("de", "da", "dr")
+ANGLES = ("alpha", "beta")
 
 COLLINEAR = 1e-10
 """A candidate whose part orthogonal to the coefficient's terms is below this fraction of its norm
 duplicates them (as in :mod:`sid.regression`)."""
 
 
-def term_pool(variables: Sequence[str], order: int) -> list[Term]:
-    """Every product of ``variables`` of degree 1 to ``order``, in canonical spelling."""
-    return list(dict.fromkeys(parse_term("*".join(combo)) for degree in range(1, order + 1)
-                              for combo in itertools.combinations_with_replacement(variables, degree)))
+def seed_pool(variables: Sequence[str], order: int) -> list[Term]:
+    """The terms of Eq. (1) and Table 1 built of ``variables`` up to degree ``order``: ``alpha^i beta^j``
+    (``1 <= i + j <= order``) and ``alpha^i beta^j`` times one other variable (a rate or a control,
+    ``i + j <= order - 1``), in canonical spelling."""
+    angles = [v for v in variables if v in ANGLES]
+    others = [v for v in variables if v not in ANGLES]
+    powers = [()] + [combo for degree in range(1, order + 1) for combo in itertools.combinations_with_replacement(angles, degree)]
+    terms = [parse_term("*".join(combo)) for combo in powers[1:]]
+    terms += [parse_term("*".join(combo + (other,))) for other in others for combo in powers if len(combo) < order]
+    return list(dict.fromkeys(terms))
 
 
 def symmetric(coefficient: str, term: Term) -> bool:
@@ -98,11 +110,16 @@ class AeroTerms(Detector):
 
     def _pool(self, context: FitContext) -> dict[str, list[Term]]:
         # A term of a control the records lack cannot be flown.
-        usable = [v for v in self.variables if v not in CONTROLS or all(v in r for r in context.records)]
-        terms = term_pool(usable, self.order)
-        return {coef: [t for t in terms if t not in context.spec.coefficients[coef].terms
-                       and (not self.symmetric or symmetric(coef, t))]
-                for coef in context.analysis.coefficients}
+        missing = [v for v in CONTROLS if not all(v in r for r in context.records)]
+        usable = [v for v in self.variables if v not in missing]
+        terms = seed_pool(usable, self.order)
+        pools = {}
+        for coef in context.analysis.coefficients:
+            declared = context.spec.coefficients[coef]
+            offered = [t for t in declared.candidates if not set(t.variables) & set(missing)]
+            pools[coef] = [t for t in dict.fromkeys(terms + offered) if t not in declared.terms
+                           and (not self.symmetric or symmetric(coef, t) or t in offered)]
+        return pools
 
     def pool_size(self, context: FitContext) -> int:
         return sum(len(terms) for terms in self._pool(context).values())

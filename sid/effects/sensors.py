@@ -24,6 +24,7 @@ import numpy as np
 
 from sid.effects.base import OUTPUT_ERROR, Candidate, Detector, FitContext, noise_level
 from sid.model import ModelSpec
+from sid.errors import EstimationError, RecordError
 from sid.record import FlightRecord
 from sid.terms import SENSOR_EFFECTS, SensorEffect
 
@@ -54,7 +55,12 @@ def corrected(record: FlightRecord, effect: SensorEffect, value: float) -> Fligh
         fixed = np.interp(record.t + value, record.t, x)
     else:
         fixed = advance(x, value / record.dt)
-    return record.with_channels(**{effect.channel: fixed})
+    try:
+        return record.with_channels(**{effect.channel: fixed})
+    except RecordError as err:
+        # The correction is the program's guess: what it makes of a channel is not the record's fault.
+        raise EstimationError(f"the correction {effect.name} = {describe_value(effect, value)} makes channel "
+                              f"'{effect.channel}' implausible ({str(err).split(': ', 1)[-1]})") from None
 
 
 def advance(x: np.ndarray, samples: float) -> np.ndarray:

@@ -27,7 +27,7 @@ from typer.testing import CliRunner
 import planner.cli.diagnose  # noqa: F401  (registers the command)
 from planner.cli.app import app
 from sid.diagnosis import diagnose
-from sid.effects.aero_terms import partial_f, symmetric, term_pool
+from sid.effects.aero_terms import partial_f, seed_pool, symmetric
 from sid.effects.compatibility import reconstruct
 from sid.effects.base import noise_level
 from sid.effects.sensors import advance, corrected
@@ -56,10 +56,14 @@ def assert_found(result, name):
 # -- the library's pieces ------------------------------------------------------------------------
 
 
-def test_term_pool_keeps_a_symmetric_aircraft_parity():
-    pool = term_pool(("alpha", "beta", "de"), 3)
-    assert len(pool) == 3 + 6 + 10
+def test_pool_is_the_expansion_of_hall_gupta_and_tyler_and_keeps_parity():
+    pool = seed_pool(("alpha", "beta", "de", "rhat"), 3)
+    # alpha^i beta^j up to degree 3 (9), and each of de, rhat times alpha^i beta^j up to degree 2 (2 x 6)
+    assert len(pool) == 9 + 2 * 6 and len(set(pool)) == len(pool)
     assert parse_term("alpha^2*beta") in pool and parse_term("beta*alpha*alpha") in pool
+    assert parse_term("alpha*beta*de") in pool and parse_term("rhat") in pool
+    for product in ("de^2", "rhat*de", "rhat^2*de", "alpha^3*de"):
+        assert parse_term(product) not in pool
     assert symmetric("Cl", parse_term("alpha^2*beta")) and not symmetric("Cl", parse_term("alpha^2"))
     assert symmetric("Cm", parse_term("alpha*de")) and not symmetric("Cm", parse_term("beta*de"))
     assert symmetric("CD", parse_term("beta^2"))
