@@ -503,6 +503,12 @@ def diagnosis_section(diagnosis: Diagnosis | None, record: FlightRecord | None =
         blocks.append(Table(("sensor error", "total correction"),
                             tuple((e, _effect_value(e, v)) for e, v in diagnosis.corrections.items()),
                             "Corrections applied to the records.", "ll"))
+    if diagnosis.findings:
+        blocks.append(Table(("finding", "value", "statistic", "note", "evidence"),
+                            tuple((f.effect, _effect_value(f.effect, f.value), f"{f.statistic:.1f} ({f.likelihood})", f.note or "–",
+                                   f.evidence) for f in diagnosis.findings),
+                            "Data-compatibility findings: instrument errors on channels the model neither reads nor "
+                            "fits. They are not added to the model and have no gain.", "llrll"))
     rows = tuple((name, num(before.fits[name].nrmse, 3) if name in before.fits else "–", num(fit.nrmse, 3))
                  for name, fit in after.fits.items())
     blocks.append(Table(("output", "NRMSE before", "NRMSE after"), rows, "Fit of each output before and after.", "lrr"))

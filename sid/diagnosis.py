@@ -416,16 +416,22 @@ def _round(context: FitContext, detectors: Sequence[Detector], quick: int, quick
     n, R0 = context.n_samples, context.result.R
     fitted = 0
     for detector, candidate in best.values():
-        note = screens.value(candidate, candidate.estimate, context.analysis)
+        # A term's first-step estimate can overshoot on a strongly nonlinear record: its value is judged once fitted.
+        note = screens.value(candidate, candidate.estimate, context.analysis) if isinstance(candidate.effect, SensorEffect) else ""
         if not screens.relevant(candidate):
-            if candidate.statistic > scipy.stats.chi2.isf((1.0 - confidence) / examined, candidate.dof):
+            # Only the flight-path reconstruction speaks for such a channel: the output-error fit can
+            # move it only through couplings the model is not built to represent.
+            significant = candidate.statistic > scipy.stats.chi2.isf((1.0 - confidence) / examined, candidate.dof)
+            if candidate.likelihood == RECONSTRUCTION and significant:
                 findings[candidate.name] = Finding(candidate.name, candidate.estimate, candidate.statistic, candidate.likelihood,
                                                    candidate.evidence, note)
-            trials.append(Trial(candidate.name, detector, candidate.statistic, candidate.statistic,
-                                f"data-compatibility finding: the model neither reads nor fits {candidate.effect.channel}"))
+            verdict = "data-compatibility finding" if candidate.name in findings else "not examined"
+            trials.append(Trial(candidate.name, detector, candidate.statistic, None,
+                                f"{verdict}: the model neither reads nor fits {candidate.effect.channel}"))
             continue
         if note:
-            trials.append(Trial(candidate.name, detector, candidate.statistic, candidate.statistic, note))
+            trials.append(Trial(candidate.name, detector, candidate.statistic, None, note))
+            say(f"  {candidate.name}: {note}")
             continue
         if candidate.likelihood == RECONSTRUCTION:
             ranked.append((candidate.statistic, candidate, detector, None))

@@ -8,7 +8,9 @@ import typer
 from planner.cli.app import app, user_errors, write_json
 from planner.cli.identification import JSON_OUT, MODEL, RECORD, REPORT_DIR
 from sid.diagnosis import diagnose
-from sid.errors import EstimationError
+from sid.effects.plausibility import Plausibility
+from sid.errors import EstimationError, ModelError
+from sid.files import read_toml
 from sid.model import ModelSpec
 from sid.record import FlightRecord
 from sid.structure import determine_structure
@@ -29,8 +31,10 @@ def diagnose_command(
     with user_errors():
         record = FlightRecord.read(record_path)
         held = [FlightRecord.read(holdout)] if holdout is not None else []
-        structure = determine_structure(record, ModelSpec.read(model), confidence=confidence)
-        result = diagnose(record, structure.spec, start=structure.start, confidence=confidence, holdout=held,
+        spec = ModelSpec.read(model)
+        plausible = Plausibility.from_model_file(read_toml(model, "model file", ModelError), str(model))
+        structure = determine_structure(record, spec, confidence=confidence)
+        result = diagnose(record, structure.spec, start=structure.start, confidence=confidence, holdout=held, plausible=plausible,
                           max_effects=max_effects, max_iter=max_iter, log=lambda line: typer.echo(line, err=True))
         typer.echo(result.summary())
         for label, fit in (("declared", result.before), ("augmented", result.after)):

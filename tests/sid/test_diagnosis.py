@@ -18,7 +18,9 @@ The lateral and longitudinal models estimate their initial states: a noisy first
 initial state leaves a decaying transient of the noise's size, coloured, in every residual.
 Fits start from the truth values, to keep the run short; the CLI test runs structure determination.
 """
+import dataclasses
 import json
+import types
 
 import numpy as np
 import pytest
@@ -26,7 +28,11 @@ from typer.testing import CliRunner
 
 import planner.cli.diagnose  # noqa: F401  (registers the command)
 from planner.cli.app import app
-from sid.diagnosis import diagnose
+from sid.diagnosis import _Screens, diagnose
+from sid.effects.base import Detector
+from sid.effects.plausibility import Plausibility, model_channels, term_implausible
+from sid.effects.sensors import CorrectionCandidate
+from sid.errors import EstimationError, ModelError
 from sid.effects.aero_terms import partial_f, seed_pool, symmetric
 from sid.effects.compatibility import reconstruct
 from sid.effects.base import noise_level
@@ -224,3 +230,96 @@ def test_cli_refuses_bad_input_without_writing(tmp_path):
     assert result.exit_code == 1
     assert "no such flight record" in " ".join(result.output.split()) and "Traceback" not in result.output
     assert not out.exists()
+
+
+# -- the guards that keep out what is not there ------------------------------------------------------
+
+
+def test_plausible_ranges_and_their_overrides():
+    default = Plausibility()
+    assert default.sensor(SensorEffect("bias", "r"), np.radians(15.4)).startswith("implausible: model error?")
+    assert default.sensor(SensorEffect("bias", "r"), np.radians(0.5)) == ""
+    assert default.sensor(SensorEffect("bias", "alpha"), np.radians(2.0)) == ""
+    assert default.sensor(SensorEffect("bias", "az"), 0.6) and not default.sensor(SensorEffect("bias", "az"), 0.4)
+    assert default.sensor(SensorEffect("scale", "p"), -0.95) and not default.sensor(SensorEffect("scale", "p"), 0.1)
+    assert default.sensor(SensorEffect("delay", "de"), 0.5) and not default.sensor(SensorEffect("delay", "de"), 0.08)
+    tight = Plausibility.from_table({"bias(r)": 0.001, "scale": [-0.05, 0.1]})
+    assert tight.sensor(SensorEffect("bias", "r"), 0.002) and not tight.sensor(SensorEffect("bias", "q"), 0.002)
+    assert tight.sensor(SensorEffect("scale", "q"), -0.06) and not tight.sensor(SensorEffect("scale", "q"), 0.08)
+    with pytest.raises(ModelError, match=r"\[plausible\] 'scale'"):
+        Plausibility.from_table({"scale": [0.2, 0.1]})
+    with pytest.raises(ModelError, match="neither a kind"):
+        Plausibility.from_table({"Cl: beta": 1.0})
+
+
+def test_a_term_cannot_move_its_coefficient_more_than_the_coefficient_moves():
+    x = np.linspace(-1.0, 1.0, 50)
+    assert term_implausible("Cn: rhat^2*da", 0.05 * x, 0.01 * x).startswith("implausible: model error?")
+    assert term_implausible("Cn: beta", 0.004 * x, 0.01 * x) == ""
+
+
+def test_the_channels_a_model_reads_or_fits():
+    longitudinal, lateral = model_spec(LONGITUDINAL), model_spec(LATERAL)
+    assert model_channels(longitudinal) >= {"V", "alpha", "q", "theta", "ax", "az", "de"}
+    assert not model_channels(longitudinal) & {"p", "r", "beta", "phi", "ay", "da", "dr"}
+    # The lateral model reads the longitudinal states (their trim values set its kinematics), not ax or az.
+    assert model_channels(lateral) >= {"beta", "p", "r", "phi", "ay", "da", "dr", "V", "alpha", "q", "theta"}
+    assert not model_channels(lateral) & {"ax", "az"}
+
+
+def test_a_bias_on_a_channel_the_model_neither_reads_nor_fits_is_a_finding_not_an_addition():
+    rec = record(longitudinal_inputs(), 8.0, sensors=SensorModel(bias={"ay": 0.3}), seed=5)
+    result = run(LONGITUDINAL, rec)
+    assert result.added == (), result.summary()
+    (finding,) = [f for f in result.findings if f.effect == "bias(ay)"]
+    assert finding.value == pytest.approx(0.3, abs=0.05) and finding.likelihood == "flight-path reconstruction"
+    out = json.loads(json.dumps(result.to_json(), allow_nan=False))
+    (entry,) = [f for f in out["findings"] if f["effect"] == "bias(ay)"]
+    assert entry["value"] == finding.value and "gain" not in entry
+    assert "data-compatibility finding" in result.summary()
+
+
+def test_an_implausible_estimate_is_not_added():
+    rec = record(longitudinal_inputs(), 8.0, sensors=SensorModel(bias={"alpha": np.radians(1.0)}))
+    result = run(LONGITUDINAL, rec, plausible={"bias(alpha)": np.radians(0.5)})
+    assert result.added == (), result.summary()
+    verdicts = [t.verdict for r in result.rounds for t in r.trials if t.effect == "bias(alpha)"]
+    assert verdicts and verdicts[0].startswith("implausible: model error?")
+
+
+class Planted(Detector):
+    """A detector whose one candidate wrecks the records: a -95 % scale error of the roll gyro."""
+
+    name = "planted"
+
+    def pool_size(self, context):
+        return 1
+
+    def candidates(self, context):
+        return [CorrectionCandidate(effect=SensorEffect("scale", "p"), score=1e4, statistic=1e4, estimate=-0.95,
+                                    evidence="planted", start=context.start())]
+
+
+def test_a_departing_candidate_is_dropped_with_a_note_and_never_blamed_on_the_record():
+    rec = record(lateral_inputs(), 6.0, seed=21)
+    with pytest.raises(EstimationError, match="correction scale"):
+        corrected(rec, SensorEffect("scale", "p"), -0.999)  # not the RecordError meant for the user's file
+    result = run(LATERAL, rec, detectors=[Planted()], plausible={"scale": 1.0})
+    assert result.added == ()
+    (trial,) = result.rounds[0].trials
+    assert trial.verdict.startswith("candidate scale(p): the model departs")
+
+
+def test_detectors_agree_on_a_sensor_error():
+    rec = record(longitudinal_inputs(), 8.0)
+    screens = _Screens(Plausibility(), model_channels(model_spec(LONGITUDINAL)))
+    effect = SensorEffect("bias", "q")
+    # An output-error candidate that makes the rate gyro disagree with the air data and attitudes.
+    candidate = CorrectionCandidate(effect=effect, score=50.0, statistic=50.0, estimate=np.radians(0.8), evidence="")
+    assert "kinematic consistency" in screens.agree(candidate, None, None, [rec], [corrected(rec, effect, np.radians(0.8))], rec.n, 0.99)
+    assert screens.agree(candidate, None, None, [rec], [corrected(rec, effect, np.radians(0.001))], rec.n, 0.99) == ""
+    # A reconstruction candidate must not worsen the output-error likelihood.
+    found = dataclasses.replace(candidate, likelihood="flight-path reconstruction")
+    fit = lambda R: types.SimpleNamespace(R=np.array(R), spec=None)  # noqa: E731
+    assert "output-error fit" in screens.agree(found, fit([1.0, 1.0]), fit([1.1, 1.0]), [rec], [rec], rec.n, 0.99)
+    assert screens.agree(found, fit([1.0, 1.0]), fit([0.99, 1.0]), [rec], [rec], rec.n, 0.99) == ""
