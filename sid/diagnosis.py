@@ -19,8 +19,13 @@ One round, from the current output-error fit (:class:`~sid.estimation.output_err
    - with held-out records (a segment or a second maneuver): the augmented model must predict them
      better (``LR`` on them above 0), or for a data correction, whose evidence is kinematic, not
      significantly worse;
-   - otherwise the predicted square error ``PSE = mean_j(R_j / s_j^2) + p / N`` (Klein and Morelli,
-     sec. 5.4, per output normalised by the first fit's variances ``s_j^2``; ``p`` parameters) must fall;
+   - otherwise the same on blocks of the records themselves (:data:`FOLDS`-fold time split): each
+     model is fitted to all but one block of every record (a few Gauss-Newton iterations from its
+     full fit) and predicts the block left out;
+   - when the records are too short for blocks, or a block cannot identify the model (an input
+     flown only in another block), the predicted square error
+     ``PSE = mean_j(R_j / s_j^2) + p / N`` (Klein and Morelli, sec. 5.4, per output normalised by the
+     first fit's variances ``s_j^2``; ``p`` parameters) must fall;
 
    and the guards that keep out what is not there:
 
@@ -68,6 +73,16 @@ from sid.record import FlightRecord
 from sid.residuals import ResidualAnalysis, analyse
 from sid.structure import determine_structure
 from sid.terms import AeroEffect, SensorEffect, parse_effect, regressor_matrix
+
+FOLDS = 2
+"""Blocks of each record for the held-out check when no held-out record is given: halves, so each
+block keeps the maneuver's longest input and the fit on the other keeps enough data."""
+
+MIN_BLOCK = 50
+"""Fewest samples of a block: shorter records are judged by PSE instead."""
+
+BLOCK_ITERATIONS = 3
+"""Gauss-Newton iterations of a fit to the other blocks, from the full fit's estimate."""
 
 QUICK_FRACTION = 0.25
 """Candidates predicted to gain less than this fraction of the significance threshold get no quick
@@ -301,7 +316,7 @@ def diagnose(
                 continue
             verdict = (screens.after(candidate, full, totals, analysis)
                        or screens.agree(candidate, current, full, current_records, new_records, n, confidence)
-                       or _guard(candidate, current, full, held, corrections, totals, before.R, n, confidence))
+                       or _guard(candidate, current, full, held, originals, corrections, totals, before.R, n, confidence))
             if verdict:
                 say(f"  {candidate.name}: {verdict}")
                 trials[step.index[candidate.name]] = dataclasses.replace(trials[step.index[candidate.name]], verdict=verdict)
@@ -484,19 +499,48 @@ def _apply(records: Sequence[FlightRecord], corrections: Mapping[SensorEffect, f
 
 
 def _guard(candidate: Candidate, current: EstimationResult, full: EstimationResult, held: Sequence[FlightRecord],
-           corrections: Mapping[SensorEffect, float], totals: Mapping[SensorEffect, float], first_R: np.ndarray,
+           originals: Sequence[FlightRecord], corrections: Mapping[SensorEffect, float], totals: Mapping[SensorEffect, float], first_R: np.ndarray,
            n: int, confidence: float) -> str:
     """Why the over-fitting guard rejects the addition, or '' when it passes (module docstring)."""
+    floor = 0.0 if candidate.likelihood != RECONSTRUCTION else -float(scipy.stats.chi2.isf(1.0 - confidence, candidate.dof))
     if held:
         n_held = sum(r.n for r in held)
         lr = n_held * float(np.sum(np.log(_prediction_variance(current, _apply(held, corrections))))
                             - np.sum(np.log(_prediction_variance(full, _apply(held, totals))))) - candidate.data_term(current.spec, n_held)
-        floor = 0.0 if candidate.likelihood != RECONSTRUCTION else -float(scipy.stats.chi2.isf(1.0 - confidence, candidate.dof))
         return "" if lr > floor else f"rejected by the held-out data (LR {lr:.1f} there)"
+    if min(r.n for r in originals) >= FOLDS * MIN_BLOCK:
+        try:
+            lr = sum(_block_lr(current, full, old, new, candidate)
+                     for old, new in zip(_folds(_apply(originals, corrections)), _folds(_apply(originals, totals))))
+        except SidplanError:  # a block that cannot identify the model (an input flown only in the other) cannot judge it
+            lr = float("nan")
+        if np.isfinite(lr):
+            return "" if lr > floor else f"rejected by the blocks of the record it was not fitted on (LR {lr:.1f} there)"
     if candidate.likelihood == RECONSTRUCTION:
         return ""
     pse = lambda fit: float(np.mean(fit.R / first_R)) + len(fit.names) / n  # noqa: E731
     return "" if pse(full) < pse(current) else f"rejected by PSE ({pse(full):.4f} against {pse(current):.4f})"
+
+
+def _folds(records: Sequence[FlightRecord]) -> list[tuple[list[FlightRecord], list[FlightRecord]]]:
+    """Per fold, the blocks to fit (all but one of every record) and the blocks to predict."""
+    blocks = []
+    for record in records:
+        cuts = np.linspace(0, record.n, FOLDS + 1).astype(int)
+        blocks.append([record.segment(record.t[a], record.t[b - 1]) for a, b in zip(cuts[:-1], cuts[1:])])
+    return [([b for bs in blocks for j, b in enumerate(bs) if j != k], [bs[k] for bs in blocks]) for k in range(FOLDS)]
+
+
+def _block_lr(current: EstimationResult, full: EstimationResult, old: tuple[list[FlightRecord], list[FlightRecord]],
+              new: tuple[list[FlightRecord], list[FlightRecord]], candidate: Candidate) -> float:
+    """``LR`` of the augmented model over the current one on the blocks of one fold they were not fitted on
+    (``old``: the blocks corrected as the current model's records, ``new``: as the augmented model's)."""
+    fitted = [OutputError(result.spec, max_iter=BLOCK_ITERATIONS)
+              .fit(train, {name: result.value(name) for name in result.spec.parameter_names}).result_
+              for result, (train, _) in ((current, old), (full, new))]
+    n_test = sum(r.n for r in old[1])
+    return (n_test * float(np.sum(np.log(_prediction_variance(fitted[0], old[1]))) - np.sum(np.log(_prediction_variance(fitted[1], new[1]))))
+            - candidate.data_term(current.spec, n_test))
 
 
 def _prediction_variance(result: EstimationResult, records: Sequence[FlightRecord]) -> np.ndarray:

@@ -1,0 +1,113 @@
+"""Diagnosis on truths the project did not write: the bare JSBSim F-16 and the real HFB-320 record.
+
+The failures issue 13 lists, each reproduced: on clean records nothing that is not there is added
+(no rate-gyro bias soaking up model error, no accelerometer bias for a gain of 0, no product of two
+controls with an absurd coefficient), a departing candidate does not end the diagnosis, and on the
+real HFB-320 record with its classical model nothing is added. The HFB-320 check needs the shared
+flight data and is skipped without it.
+"""
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from sid.condition import Condition
+from sid.convert import ColumnMap, convert
+from sid.diagnosis import diagnose
+from sid.effects.aero_terms import STEADY_VARIABLES, seed_pool
+from sid.model import ModelSpec
+from sid.sensors import SensorModel
+from sid.terms import AeroEffect, SensorEffect, parse_effect
+from tests.known_truth import lateral_inputs, longitudinal_inputs, model_spec, multistep
+
+pytestmark = pytest.mark.slow
+
+ROOT = Path(__file__).resolve().parents[2]
+HFB320 = Path(os.environ.get("SIDPLAN_HFB320", ROOT.parent / "shared/data/hfb320/hfb320_1_10.asc"))
+
+LINEAR_LONGITUDINAL = """
+[model]
+name = "linear longitudinal"
+states = ["V", "alpha", "q", "theta"]
+outputs = ["V", "alpha", "q", "theta", "ax", "az"]
+fit_initial_state = true
+[coefficients.CX]
+terms = ["alpha", "qhat", "de"]
+[coefficients.CZ]
+terms = ["alpha", "qhat", "de"]
+[coefficients.Cm]
+terms = ["alpha", "qhat", "de"]
+"""
+
+LINEAR_LATERAL = """
+[model]
+name = "linear lateral"
+states = ["beta", "p", "r", "phi"]
+outputs = ["beta", "p", "r", "phi", "ay"]
+fit_initial_state = true
+[coefficients.CY]
+terms = ["beta", "phat", "rhat", "da", "dr"]
+[coefficients.Cl]
+terms = ["beta", "phat", "rhat", "da", "dr"]
+[coefficients.Cn]
+terms = ["beta", "phat", "rhat", "da", "dr"]
+"""
+
+
+@pytest.fixture(scope="module")
+def f16():
+    from sid.truth.jsbsim import JSBSimTruth
+
+    return JSBSimTruth()
+
+
+def fly(f16, inputs, alpha_deg, seed=1):
+    trim = f16.trim(Condition(4572.0, alpha_rad=np.radians(alpha_deg)))
+    return f16.fly(inputs, trim, sensors=SensorModel(), seed=seed)
+
+
+def assert_nothing_false(result):
+    """No sensor error on a clean record, every added term of the expansion's form."""
+    pool = set(seed_pool(STEADY_VARIABLES, 3))
+    for a in result.added:
+        effect = parse_effect(a.effect)
+        assert not isinstance(effect, SensorEffect), result.summary()
+        assert isinstance(effect, AeroEffect) and (effect.term in pool or effect.term.name == "alphadot_hat"), result.summary()
+
+
+def test_clean_longitudinal_record_gets_no_rate_gyro_bias(f16):
+    result = diagnose(fly(f16, longitudinal_inputs(de=2.0), 5.0), model_spec(LINEAR_LONGITUDINAL))
+    assert_nothing_false(result)
+
+
+def test_clean_lateral_record_gets_no_accelerometer_bias(f16):
+    result = diagnose(fly(f16, lateral_inputs(), 5.0), model_spec(LINEAR_LATERAL))
+    assert_nothing_false(result)
+    assert all(parse_effect(f.effect).channel not in ("ax", "az") or f.likelihood == "flight-path reconstruction"
+               for f in result.findings)
+
+
+def test_lateral_record_at_high_alpha_gets_no_product_of_two_controls(f16):
+    result = diagnose(fly(f16, lateral_inputs(), 17.5), model_spec(LINEAR_LATERAL))
+    assert_nothing_false(result)
+
+
+def test_an_alpha_sweep_whose_candidates_depart_still_ends_in_a_diagnosis(f16):
+    t = np.arange(0.0, 12.0 + 1e-9, 0.04)
+    de = np.interp(t, [0.0, 1.0, 9.0, 12.0], [0.0, 0.0, -np.radians(4.0), -np.radians(4.0)])
+    rec = fly(f16, {"t": t, "de": de + multistep(t, [1, 1, 1, 1], 2.0, 1.0, np.radians(1.0))}, 5.0)
+    assert np.degrees(np.ptp(rec["alpha"])) > 20.0
+    result = diagnose(rec, model_spec(LINEAR_LONGITUDINAL))  # before the guards: "channel 'p' reaches 14.18 ... deg/s"
+    assert_nothing_false(result)
+
+
+@pytest.mark.skipif(not HFB320.is_file(), reason=f"the HFB-320 flight record is not at {HFB320} (set SIDPLAN_HFB320)")
+def test_real_hfb320_record_with_its_classical_model_gets_nothing_added():
+    rec = convert(HFB320, ColumnMap.read(ROOT / "examples/hfb320-map.toml"))
+    result = diagnose(rec, ModelSpec.read(ROOT / "examples/models/hfb320-longitudinal.toml"))
+    assert result.added == (), result.summary()
+    for finding in result.findings:  # compatibility findings may be listed, on channels the model does not use
+        assert parse_effect(finding.effect).channel in ("p", "r", "beta", "phi", "ay", "da", "dr")
