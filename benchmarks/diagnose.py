@@ -23,7 +23,28 @@ right effect found first (at SNR >= 10 and overall, and per kind), the false-ala
 cases (anything added), and the mean improvement ``1 - nrmse_after / nrmse_before`` of the effect
 cases. Target: 90 % right at SNR >= 10, at most 5 % false alarms.
 
+``--family jsbsim`` runs the third-party family instead, on the bare JSBSim F-16 (``jsbsim:f16``), a
+truth the diagnosis's equations did not write, with the linear model of all the rate and control
+derivatives (every term of the linear expansion; its start values from the regression):
+
+- clean records: lateral (rudder doublet, aileron doublet) and longitudinal (elevator 3-2-1-1) at
+  trims of 5, 10 and 15 deg;
+- the same records with one sensor error on a channel the model uses: ``bias(alpha)`` 1 deg,
+  ``bias(beta)`` 1 deg, ``scale(p)`` +4 %, ``scale(q)`` -4 %, ``delay(de)`` 80 ms, ``delay(da)`` 80 ms;
+- large-amplitude maneuvers where the F-16's own nonlinearity is the undeclared effect: an elevator
+  ramp sweeping alpha from 5 to about 25 deg (right: a quadratic or cubic alpha term in CZ or Cm, or
+  the alpha dependence of the pitch damping), and the lateral maneuver with an elevator 3-2-1-1
+  flown during the rudder doublet at 10 deg (right: ``alpha*beta`` in Cl or Cn, or the alpha
+  dependence of the roll or yaw damping).
+
+Which of the F-16's terms dominate is not taken from a truth-derivative probe (none was in the
+project when this family was written): the nonlinear family counts a first effect right when it
+is one of the alpha-dependent terms named above. It prints, per family and overall: the right effect
+first, sensor values within 25 % (delays within 20 ms), false additions on clean records, crashes
+and the time per diagnosis.
+
     python -m benchmarks.diagnose [--cases 35] [--seed 0] [--jobs 2]
+    python -m benchmarks.diagnose --family jsbsim [--jobs 2]
 """
 from __future__ import annotations
 
@@ -109,12 +130,125 @@ def run(case: dict) -> dict:
     return dict(case, snr=snr, found=found, improvement=improvement, seconds=time.perf_counter() - start, error=message)
 
 
+F16_LONGITUDINAL = """
+[model]
+name = "f16 linear longitudinal"
+states = ["V", "alpha", "q", "theta"]
+outputs = ["V", "alpha", "q", "theta", "ax", "az"]
+fit_initial_state = true
+[coefficients.CX]
+terms = ["alpha", "qhat", "de"]
+[coefficients.CZ]
+terms = ["alpha", "qhat", "de"]
+[coefficients.Cm]
+terms = ["alpha", "qhat", "de"]
+"""
+
+F16_LATERAL = """
+[model]
+name = "f16 linear lateral"
+states = ["beta", "p", "r", "phi"]
+outputs = ["beta", "p", "r", "phi", "ay"]
+fit_initial_state = true
+[coefficients.CY]
+terms = ["beta", "phat", "rhat", "da", "dr"]
+[coefficients.Cl]
+terms = ["beta", "phat", "rhat", "da", "dr"]
+[coefficients.Cn]
+terms = ["beta", "phat", "rhat", "da", "dr"]
+"""
+
+NONLINEAR_LONGITUDINAL = {f"{c}: {t}" for c in ("CZ", "Cm") for t in ("alpha^2", "alpha^3")} | {"Cm: alpha*qhat", "CZ: alpha*qhat"}
+NONLINEAR_LATERAL = {"Cl: alpha*beta", "Cn: alpha*beta", "Cl: alpha*phat", "Cn: alpha*rhat", "Cl: alpha*rhat", "Cn: alpha*phat"}
+
+
+def jsbsim_cases() -> list[dict]:
+    """The third-party family (module docstring): one dict per case."""
+    from tests.known_truth import multistep
+
+    t = np.arange(0.0, 12.0 + 1e-9, 0.04)
+    sweep = {"t": t, "de": np.interp(t, [0.0, 1.0, 9.0, 12.0], [0.0, 0.0, -np.radians(4.0), -np.radians(4.0)])
+             + multistep(t, [1, 1, 1, 1], 2.0, 1.0, np.radians(1.0))}
+    lon, lat = dict(model="lon", inputs=longitudinal_inputs(de=2.0)), dict(model="lat", inputs=lateral_inputs())
+    cases = [dict(case, family="clean", alpha=a, effect=None, errors={}) for a in (5.0, 10.0, 15.0) for case in (lon, lat)]
+    for effect, errors, case, alpha in (("bias(alpha)", {"bias": {"alpha": np.radians(1.0)}}, lon, 5.0),
+                                        ("bias(beta)", {"bias": {"beta": np.radians(1.0)}}, lat, 10.0),
+                                        ("scale(p)", {"scale": {"p": 0.04}}, lat, 5.0),
+                                        ("scale(q)", {"scale": {"q": -0.04}}, lon, 10.0),
+                                        ("delay(de)", {"delay": {"de": 0.08}}, lon, 5.0),
+                                        ("delay(da)", {"delay": {"da": 0.08}}, lat, 10.0)):
+        cases.append(dict(case, family="sensor", alpha=alpha, effect=effect, errors=errors))
+    cases.append(dict(model="lon", inputs=sweep, family="nonlinear", alpha=5.0, effect="nonlinear", errors={}))
+    cases.append(dict(model="lat", inputs=lateral_inputs(de=3.0), family="nonlinear", alpha=10.0, effect="nonlinear", errors={}))
+    return cases
+
+
+def run_jsbsim(case: dict) -> dict:
+    from sid.condition import Condition
+    from sid.terms import SensorEffect, parse_effect
+    from sid.truth.jsbsim import JSBSimTruth
+
+    truth = JSBSimTruth()
+    trim = truth.trim(Condition(4572.0, alpha_rad=np.radians(case["alpha"])))
+    rec = truth.fly(case["inputs"], trim, sensors=SensorModel(**case["errors"]), seed=1)
+    model = spec(F16_LONGITUDINAL if case["model"] == "lon" else F16_LATERAL)
+    start = time.perf_counter()
+    value = float("nan")
+    try:
+        result = diagnose(rec, model, confidence=0.99)
+        found = [a.effect for a in result.added]
+        if case["family"] == "sensor" and result.added and found[0] == case["effect"]:
+            value = result.added[0].value
+        message = ""
+    except Exception as err:  # noqa: BLE001 - a crash is counted and reported, not hidden
+        found, message = [], f"{type(err).__name__}: {err}"
+    right = bool(found) and (found[0] in (NONLINEAR_LONGITUDINAL | NONLINEAR_LATERAL) if case["effect"] == "nonlinear"
+                             else found[0] == case["effect"])
+    truth_value = None
+    if case["family"] == "sensor":
+        effect = parse_effect(case["effect"])
+        assert isinstance(effect, SensorEffect)
+        truth_value = case["errors"][effect.kind][effect.channel]
+    return dict(case, inputs=None, found=found, right=right, value=value, truth=truth_value,
+                seconds=time.perf_counter() - start, error=message)
+
+
+def main_jsbsim(jobs: int) -> None:
+    with ProcessPoolExecutor(max_workers=jobs) as pool:
+        results = list(pool.map(run_jsbsim, jsbsim_cases()))
+    print(f"{'family':<10} {'alpha':>5} {'model':<4} {'effect':<12} {'found':<40} {'value':>10} {'truth':>8} {'s':>5}")
+    for r in results:
+        print(f"{r['family']:<10} {r['alpha']:>5.1f} {r['model']:<4} {r['effect'] or '-':<12} {', '.join(r['found']) or '-':<40} "
+              f"{r['value']:>10.4g} {r['truth'] if r['truth'] is not None else float('nan'):>8.4g} {r['seconds']:>5.1f} {r['error']}")
+    for family in ("clean", "sensor", "nonlinear"):
+        group = [r for r in results if r["family"] == family]
+        if family == "clean":
+            false = [r for r in group if r["found"]]
+            print(f"clean: false additions on {len(false)} of {len(group)} records ({len(false) / len(group):.0%})"
+                  + (": " + "; ".join(", ".join(r["found"]) for r in false) if false else ""))
+            continue
+        print(f"{family}: right effect first in {sum(r['right'] for r in group)} of {len(group)} ({np.mean([r['right'] for r in group]):.0%})")
+        if family == "sensor":
+            close = [r for r in group if r["right"] and (abs(r["value"] - r["truth"]) <= 0.02 if r["effect"].startswith("delay")
+                                                           else abs(r["value"] - r["truth"]) <= 0.25 * abs(r["truth"]))]
+            print(f"  values within 25 % (delays within 20 ms): {len(close)} of {len(group)}")
+    effects = [r for r in results if r["family"] != "clean"]
+    print(f"overall: right effect first in {np.mean([r['right'] for r in effects]):.0%} of {len(effects)} effect cases; "
+          f"crashes {sum(bool(r['error']) for r in results)} of {len(results)}; "
+          f"mean time per diagnosis {np.mean([r['seconds'] for r in results]):.1f} s (max {max(r['seconds'] for r in results):.1f} s)")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--cases", type=int, default=35, help="effect cases (as many clean ones)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--jobs", type=int, default=2, help="worker processes")
+    parser.add_argument("--family", choices=("known", "jsbsim"), default="known",
+                        help="known: randomised known polynomial truths; jsbsim: the third-party F-16 family")
     args = parser.parse_args()
+    if args.family == "jsbsim":
+        main_jsbsim(args.jobs)
+        return
     rng = np.random.default_rng(args.seed)
     cases = [draw(KINDS[i % len(KINDS)], rng, clean=False) for i in range(args.cases)]
     cases += [draw(KINDS[i % len(KINDS)], rng, clean=True) for i in range(args.cases)]
