@@ -536,12 +536,18 @@ def _block_lr(current: EstimationResult, full: EstimationResult, old: tuple[list
               new: tuple[list[FlightRecord], list[FlightRecord]], candidate: Candidate) -> float:
     """``LR`` of the augmented model over the current one on the blocks of one fold they were not fitted on
     (``old``: the blocks corrected as the current model's records, ``new``: as the augmented model's)."""
-    fitted = [OutputError(result.spec, max_iter=BLOCK_ITERATIONS)
+    fitted = [OutputError(_pinned(result), max_iter=BLOCK_ITERATIONS)
               .fit(train, {name: result.value(name) for name in result.spec.parameter_names}).result_
               for result, (train, _) in ((current, old), (full, new))]
     n_test = sum(r.n for r in old[1])
     return (n_test * float(np.sum(np.log(_prediction_variance(fitted[0], old[1]))) - np.sum(np.log(_prediction_variance(fitted[1], new[1]))))
             - candidate.data_term(current.spec, n_test))
+
+
+def _pinned(result: EstimationResult) -> ModelSpec:
+    """``result``'s model expanded about its own reference point: a block's mean alpha is not the record's."""
+    reference = result.extras["reference"]
+    return dataclasses.replace(result.spec, reference_V=reference.V, reference_alpha=reference.alpha, reference_beta=reference.beta)
 
 
 def _prediction_variance(result: EstimationResult, records: Sequence[FlightRecord]) -> np.ndarray:
