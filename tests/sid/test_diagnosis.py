@@ -28,17 +28,18 @@ from typer.testing import CliRunner
 
 import planner.cli.diagnose  # noqa: F401  (registers the command)
 from planner.cli.app import app
-from sid.diagnosis import _Screens, diagnose
+from sid.diagnosis import _block_lr, _folds, _Screens, diagnose
+from sid.estimation.output_error import OutputError
 from sid.effects.base import Detector
 from sid.effects.plausibility import Plausibility, model_channels, term_implausible
 from sid.effects.sensors import CorrectionCandidate
 from sid.errors import EstimationError, ModelError
-from sid.effects.aero_terms import partial_f, seed_pool, symmetric
+from sid.effects.aero_terms import TermCandidate, partial_f, seed_pool, symmetric
 from sid.effects.compatibility import reconstruct
 from sid.effects.base import noise_level
 from sid.effects.sensors import advance, corrected
 from sid.sensors import SensorModel
-from sid.terms import SensorEffect, parse_term
+from sid.terms import SensorEffect, parse_effect, parse_term
 from tests.known_truth import LATERAL_MODEL as LATERAL
 from tests.known_truth import LONGITUDINAL_MODEL as LONGITUDINAL
 from tests.known_truth import (DT, VALUES, banked_pitch_inputs, lateral_inputs, longitudinal_inputs, model_spec)
@@ -324,3 +325,22 @@ def test_detectors_agree_on_a_sensor_error():
     fit = lambda R: types.SimpleNamespace(R=np.array(R), spec=None)  # noqa: E731
     assert "output-error fit" in screens.agree(found, fit([1.0, 1.0]), fit([1.1, 1.0]), [rec], [rec], rec.n, 0.99)
     assert screens.agree(found, fit([1.0, 1.0]), fit([0.99, 1.0]), [rec], [rec], rec.n, 0.99) == ""
+
+
+def test_an_effect_is_judged_on_blocks_of_the_record_it_was_not_fitted_on():
+    t = np.arange(0.0, 20.0 + 1e-9, DT)
+    inputs = {k: np.concatenate([v, v[1:]]) for k, v in lateral_inputs(dr=8.0).items() if k != "t"}
+    rec = record(dict(inputs, t=t), 6.0, extra={"CY: beta^3": -8.0})
+    (train, test), (train2, test2) = _folds([rec])
+    # Each fold fits one half and predicts the other; the predicted halves make up the record.
+    np.testing.assert_array_equal(train[0].t, test2[0].t) and np.testing.assert_array_equal(train2[0].t, test[0].t)
+    np.testing.assert_array_equal(np.concatenate([test[0].t, test2[0].t]), rec.t)
+    lateral = model_spec(LATERAL)
+    start = {n: VALUES.get(n, 0.0) for n in lateral.parameter_names}
+    current = OutputError(lateral).fit(rec, start).result_
+    cubic = OutputError(lateral.with_effect(parse_effect("CY: beta^3"))).fit(rec, start).result_
+    candidate = TermCandidate(effect=parse_effect("CY: beta^3"), score=1.0, statistic=1.0, estimate=-8.0, evidence="")
+    gains = [_block_lr(current, cubic, fold, fold, candidate) for fold in _folds([rec])]
+    assert min(gains) > 20.0  # the true term predicts each half it was not fitted on
+    # The other way round, the model without it predicts worse.
+    assert max(_block_lr(cubic, current, fold, fold, candidate) for fold in _folds([rec])) < -20.0
