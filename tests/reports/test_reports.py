@@ -186,9 +186,13 @@ def test_diagnosis_section_shows_what_was_added(run):
         added=[SimpleNamespace(effect="Cl: alpha^2*beta", evidence="residual of p correlates 0.71 with alpha^2*beta",
                                gain=0.46, value=-0.2, statistic=55.25, likelihood="output-error")],
         corrections={"bias(ay)": 0.012}, analysis_before=SimpleNamespace(verdict=lambda: "not white in p"),
-        analysis_after=SimpleNamespace(verdict=lambda: "consistent with noise"))
+        analysis_after=SimpleNamespace(verdict=lambda: "consistent with noise"),
+        findings=[SimpleNamespace(effect="bias(p)", value=0.001, statistic=356.5, likelihood="flight-path reconstruction",
+                                  evidence="flight-path reconstruction: bias(p)", note="")])
     section = reports.diagnosis_section(diagnosis, ev.record)
-    added, corrections = section.tables[:2]
+    added, corrections, findings = section.tables[:3]
+    assert findings.rows == (("bias(p)", "+0.057 deg/s", "356.5 (flight-path reconstruction)", "–",
+                              "flight-path reconstruction: bias(p)"),)
     assert added.rows == (("1", "Cl: alpha^2*beta", "-0.2 1/rad³", "55.2 (output-error)", "46",
                            "residual of p correlates 0.71 with alpha^2*beta"),)
     assert corrections.rows == (("bias(ay)", "+0.012 m/s^2"),)
