@@ -12,6 +12,7 @@ from sid.condition import Condition
 from sid.errors import ConfigError
 from sid.sensors import DEFAULT_NOISE, SensorModel
 from sid.truth import make_truth
+from sid.truth.jsbsim.conditions import describe_table
 from sid.turbulence import Dryden
 
 DEFAULT_ALTITUDE_M = 4572.0
@@ -19,12 +20,16 @@ DEFAULT_AIRSPEED_MPS = 150.0
 DEFAULT_RATE_HZ = 50.0
 
 
-def _condition(altitude: float, airspeed: float | None, alpha_deg: float | None, mach: float | None) -> Condition:
+def _condition(truth, altitude: float | None, airspeed: float | None, alpha_deg: float | None, mach: float | None) -> Condition:
+    """The asked condition; what is not asked comes from the aircraft's default condition."""
     given = [v for v in (airspeed, alpha_deg, mach) if v is not None]
     if len(given) > 1:
         raise ConfigError("give at most one of --airspeed, --alpha-deg and --mach")
+    default = getattr(truth, "default_condition", None)
+    if altitude is None:
+        altitude = DEFAULT_ALTITUDE_M if default is None else default.altitude_m
     if not given:
-        airspeed = DEFAULT_AIRSPEED_MPS
+        airspeed = DEFAULT_AIRSPEED_MPS if default is None else default.airspeed_mps
     return Condition(altitude, alpha_rad=None if alpha_deg is None else np.radians(alpha_deg), airspeed_mps=airspeed, mach=mach)
 
 
@@ -56,8 +61,13 @@ def simulate_command(
     maneuver_path: Path = typer.Option(..., "--maneuver", help="Maneuver file (TOML) or CSV t,de,da,dr of deviations from trim (rad)."),
     out: Path = typer.Option(..., "--out", help="Flight record to write (RUN.csv and RUN.json)."),
     aircraft: str = typer.Option("f16", help="Truth aircraft: f16 (JSBSim), table, or any JSBSim aircraft name."),
-    altitude: float = typer.Option(DEFAULT_ALTITUDE_M, help="Trim altitude, m."),
-    airspeed: float | None = typer.Option(None, help=f"Trim true airspeed, m/s (default {DEFAULT_AIRSPEED_MPS:g} when no other is given)."),
+    altitude: float | None = typer.Option(
+        None, help=f"Trim altitude, m (default: the aircraft's own, listed above; table aircraft {DEFAULT_ALTITUDE_M:g})."
+    ),
+    airspeed: float | None = typer.Option(
+        None, help="Trim true airspeed, m/s (default, when no other is given: the aircraft's own, listed above; "
+        f"table aircraft {DEFAULT_AIRSPEED_MPS:g})."
+    ),
     alpha_deg: float | None = typer.Option(None, help="Trim angle of attack, deg."),
     mach: float | None = typer.Option(None, help="Trim Mach number."),
     rate: float | None = typer.Option(None, help=f"Sample rate, Hz (default: a CSV's own, else {DEFAULT_RATE_HZ:g})."),
@@ -67,12 +77,17 @@ def simulate_command(
     pitch_hold: bool = typer.Option(False, help="Alpha-tracking elevator loop (JSBSim aircraft); de records the surface flown."),
     seed: int = typer.Option(0, help="Seed of the sensor-noise and turbulence draws."),
 ) -> None:
-    """Fly a maneuver on a truth aircraft from trim and write a flight record of the contract."""
+    """Fly a maneuver on a truth aircraft from trim and write a flight record of the contract.
+
+    Default trim conditions of JSBSim aircraft (altitude, true airspeed): DEFAULTS. Any other
+    JSBSim aircraft trims at 3000 m at the airspeed of lift coefficient 0.4 (at most Mach 0.8).
+    The record's sidecar names the aircraft's default condition under truth_default_condition.
+    """
     with user_errors():
         maneuver = load_maneuver(maneuver_path)
         samples = maneuver.sample(_rate(maneuver, rate))
         truth = make_truth(aircraft if aircraft in ("table",) or ":" in aircraft else f"jsbsim:{aircraft}", pitch_hold=pitch_hold)
-        condition = _condition(altitude, airspeed, alpha_deg, mach)
+        condition = _condition(truth, altitude, airspeed, alpha_deg, mach)
         trim = truth.trim(condition)
         gusts = None
         if turbulence is not None:
@@ -85,3 +100,6 @@ def simulate_command(
             f"{np.degrees(trim.state['alpha']):.2f} deg, Mach {trim.mach:.3f}); flew {record.duration:.2f} s at "
             f"{1.0 / record.dt:.4g} Hz; wrote {out} and {out.with_suffix('.json')}"
         )
+
+
+simulate_command.__doc__ = simulate_command.__doc__.replace("DEFAULTS", describe_table())

@@ -66,6 +66,10 @@ class TruthSimulator(abc.ABC):
         ``pdot qdot rdot``, ``thrust`` (N) and ``rho`` (kg/m^3).
         """
 
+    def record_meta(self) -> dict[str, Any]:
+        """What a record's sidecar tells of this truth besides its name (nothing here)."""
+        return {}
+
     def fly(
         self,
         inputs: Mapping[str, np.ndarray],
@@ -84,7 +88,7 @@ class TruthSimulator(abc.ABC):
         sensors = SensorModel() if sensors is None else sensors
         measured = sensors.apply(clean, rng)
         rho_column = measured.pop("rho", None)
-        meta = {"truth": self.name, "trim": trim.to_dict(), "seed": seed}
+        meta = {"truth": self.name, "trim": trim.to_dict(), "seed": seed, **self.record_meta()}
         if rho_column is not None and np.ptp(rho_column) > 1e-6 * rho_column.mean():
             measured["rho"] = rho_column
         return FlightRecord(
