@@ -5,9 +5,9 @@ no name is given). For each aircraft it prints
 
 - whether a bare airframe can be made (else the reason it is refused);
 - whether it trims at its default condition (``sid.truth.jsbsim.conditions``), and at what alpha;
-- the response signs: the body rate 0.5 s after a step of each control, against a flight without
-  it (+de must give -q, +da +p, +dr -r); the step is a quarter of the surface's range, at most
-  0.02 rad;
+- the response signs: the body rate 0.2 s after a step of each control (before the short period
+  or Dutch roll turns it round), against a flight without it (+de must give -q, +da +p, +dr -r);
+  the step is a quarter of the surface's range, at most 0.02 rad;
 - the integrator check: the RMS difference of p, q, r over a 4 s flight with smooth doublets in
   every control at 120 Hz (the default) against the same flight at 1000 Hz, relative to their
   RMS;
@@ -43,8 +43,8 @@ def step_size(sim: JSBSimTruth, ch: str) -> float:
 
 
 def signs(sim: JSBSimTruth, trim) -> dict[str, float]:
-    """Body-rate change (rad/s) 0.5 s after a step of each control, times the sign it must have."""
-    t = np.arange(0.0, 1.0 + 1e-9, 1.0 / RATE_HZ)
+    """Body-rate change (rad/s) 0.2 s after a step of each control, times the sign it must have."""
+    t = np.arange(0.0, 0.7 + 1e-9, 1.0 / RATE_HZ)
     base = sim.fly_clean({"t": t}, trim)
     found = {}
     for ch, (rate, sign) in _SIGN_CHECK.items():

@@ -100,6 +100,8 @@ class Airframe:
     linkage : names of the flight-control components kept as a mechanical linkage.
     dropped_systems : positions of the ``<system>`` sections removed (they drive surfaces).
     throttle_max : largest throttle (2 with a JSBSim afterburner on throttle 1..2).
+    turboprop : an engine is a JSBSim turboprop, which sets its N1 to idle on the first step after
+        an initial condition unless its steady state is found again (``FGTurboProp``).
     alpha_range, beta_range : (min, max) rad of the aerodynamic tables (:func:`table_range`).
     """
 
@@ -111,6 +113,7 @@ class Airframe:
     linkage: tuple[str, ...]
     dropped_systems: frozenset[int]
     throttle_max: float
+    turboprop: bool
     alpha_range: tuple[float, float]
     beta_range: tuple[float, float]
 
@@ -141,6 +144,8 @@ def read_airframe(aircraft: str) -> Airframe:
             f"JSBSim aircraft '{aircraft}' has no engine: sidplan trims steady level flight with the throttle, "
             "which a glider or a ballistic body cannot hold"
         )
+    # JSBSim looks for engine files in the aircraft's Engines folder, then in its engine path.
+    engines = _engine_specs(config, (os.path.join(source, "Engines"), os.path.join(root, "engine")))
     aero = _section(config, "aerodynamics", source)
     read = _fcs_properties_read(aero)
     systems = _systems(config, source, os.path.join(root, "systems"))
@@ -164,7 +169,8 @@ def read_airframe(aircraft: str) -> Airframe:
     return Airframe(
         name=aircraft, writes=tuple(writes), channel_limits=channel_limits, held=held,
         declared=frozenset((read | written) - kept), linkage=tuple(linkage),
-        dropped_systems=dropped, throttle_max=_throttle_max(config, os.path.join(root, "engine")),
+        dropped_systems=dropped, throttle_max=_throttle_max(engines),
+        turboprop=any(spec.tag == "turboprop_engine" for spec in engines),
         alpha_range=table_range(aero, "alpha", (-math.pi / 2, math.pi / 2)),
         beta_range=table_range(aero, "beta", (-math.pi / 2, math.pi / 2)),
     )
@@ -326,18 +332,23 @@ def _surface_writes(
     return writes, channel_limits
 
 
-def _throttle_max(config: ET.Element, engine_dir: str) -> float:
+def _engine_specs(config: ET.Element, folders: tuple[str, ...]) -> list[ET.Element]:
+    """The engine files of the aircraft's engines, looked for in ``folders`` in turn."""
+    specs = []
+    for engine in config.findall("propulsion/engine"):
+        paths = [os.path.join(folder, f"{engine.get('file', '')}.xml") for folder in folders]
+        found = next((p for p in paths if os.path.isfile(p)), None)
+        if found:
+            specs.append(ET.parse(found).getroot())
+    return specs
+
+
+def _throttle_max(specs: list[ET.Element]) -> float:
     """Largest throttle setting: 2 for turbines whose afterburner takes throttle 1..2 (JSBSim ``augmethod`` 2), else 1."""
-    top = 1.0
-    propulsion = config.find("propulsion")
-    for engine in [] if propulsion is None else propulsion.findall("engine"):
-        path = os.path.join(engine_dir, f"{engine.get('file', '')}.xml")
-        if not os.path.isfile(path):
-            continue
-        spec = ET.parse(path).getroot()
+    for spec in specs:
         if spec.findtext("augmented", "0").strip() == "1" and spec.findtext("augmethod", "0").strip() == "2":
-            top = 2.0
-    return top
+            return 2.0
+    return 1.0
 
 
 def _table_points(table: ET.Element, angle: str) -> list[float] | None:

@@ -305,6 +305,10 @@ class JSBSimTruth(Trimming, TruthSimulator):
         values = [node.get_double_value() for node in nodes]
         flown = apply(0, values)
         fdm.run_ic()
+        if self.airframe.turboprop:
+            # A turboprop leaves its trim phase on the first step at idle N1; found at its steady
+            # state again (with a time step), it stays there.
+            fdm.get_propulsion().get_steady_state()
         for k in range(steps + 1):
             if k > 0:
                 flown = apply(k, values)
