@@ -100,6 +100,7 @@ class Airframe:
     linkage : names of the flight-control components kept as a mechanical linkage.
     dropped_systems : positions of the ``<system>`` sections removed (they drive surfaces).
     throttle_max : largest throttle (2 with a JSBSim afterburner on throttle 1..2).
+    piston : an engine is a JSBSim piston engine, whose mixture is leaned with altitude.
     turboprop : an engine is a JSBSim turboprop, which sets its N1 to idle on the first step after
         an initial condition unless its steady state is found again (``FGTurboProp``).
     alpha_range, beta_range : (min, max) rad of the aerodynamic tables (:func:`table_range`).
@@ -113,6 +114,7 @@ class Airframe:
     linkage: tuple[str, ...]
     dropped_systems: frozenset[int]
     throttle_max: float
+    piston: bool
     turboprop: bool
     alpha_range: tuple[float, float]
     beta_range: tuple[float, float]
@@ -170,6 +172,7 @@ def read_airframe(aircraft: str) -> Airframe:
         name=aircraft, writes=tuple(writes), channel_limits=channel_limits, held=held,
         declared=frozenset((read | written) - kept), linkage=tuple(linkage),
         dropped_systems=dropped, throttle_max=_throttle_max(engines),
+        piston=any(spec.tag == "piston_engine" for spec in engines),
         turboprop=any(spec.tag == "turboprop_engine" for spec in engines),
         alpha_range=table_range(aero, "alpha", (-math.pi / 2, math.pi / 2)),
         beta_range=table_range(aero, "beta", (-math.pi / 2, math.pi / 2)),

@@ -33,7 +33,7 @@ from typing import Any
 import jsbsim
 import numpy as np
 
-from sid.aircraft import Aircraft
+from sid.aircraft import Aircraft, isa
 from sid.condition import TrimPoint
 from sid.errors import ConfigError, SimulationError
 from sid.truth.base import TruthSimulator, deviation_inputs
@@ -218,6 +218,13 @@ class JSBSimTruth(Trimming, TruthSimulator):
         self.control_limits = {
             ch: tuple(sorted(self._signs[ch] * lim for lim in self.airframe.channel_limits[ch])) for ch in CHANNELS
         }
+        if fdm["forces/fbx-prop-lbs"] <= 0.0:
+            # A piston engine starts only once the first IC run has filled its tanks, and a propeller
+            # may windmill at 100 m/s: the thrust line is read where the engine pulls.
+            self._reset()
+            self._set_ic(3000.0 / FT, 30.0 / FT, math.radians(2.0), 0.0)
+            self._set_controls({}, self._throttle_max)
+            self._run_ic()
         self.aircraft = self._read_aircraft(fdm.get_model_name() or aircraft)
         self.default_condition: DefaultCondition = default_condition(aircraft, self.aircraft.mass, self.aircraft.S)
 
@@ -371,6 +378,10 @@ class JSBSimTruth(Trimming, TruthSimulator):
         fdm["ic/beta-rad"] = beta
         fdm["ic/p-rad_sec"], fdm["ic/q-rad_sec"], fdm["ic/r-rad_sec"] = pqr
         fdm["ic/vt-fps"] = v_fps
+        if self.airframe.piston:
+            # Leaned as a pilot leans it: full rich (1) at sea level floods the engine higher up.
+            for i in range(self._n_engines):
+                fdm[f"fcs/mixture-cmd-norm[{i}]"] = isa(h_ft * FT).density / isa(0.0).density
 
     def _run_ic(self) -> None:
         """Evaluate JSBSim's models at the initial condition with the engine at its steady state.
