@@ -57,3 +57,24 @@ def test_convert_with_the_hfb320_map(tmp_path):
     assert rec.aircraft.mass == 7472.0 and rec.aircraft.thrust_z == -0.641 and rec.rho == 0.792
     np.testing.assert_allclose(rec["V"], table[:, 4])
     assert "qbar" in rec  # extra columns are kept
+
+
+def test_simulate_help_lists_each_aircraft_default_condition():
+    result = runner.invoke(app, ["simulate", "--help"])
+    assert result.exit_code == 0
+    text = " ".join(result.output.split())  # the help wraps at the terminal's width
+    assert "c172p 1500 m 55 m/s" in text and "DHC6 1500 m 50 m/s" in text
+
+
+def test_simulate_trims_a_jsbsim_aircraft_at_its_default_condition(tmp_path):
+    csv = tmp_path / "m.csv"
+    t = np.arange(0.0, 1.0, 0.05)
+    np.savetxt(csv, np.column_stack([t, 0 * t, 0 * t, 0 * t]), delimiter=",", header="t,de,da,dr", comments="")
+    out = tmp_path / "c172.csv"
+    result = runner.invoke(app, ["simulate", "--aircraft", "c172p", "--maneuver", str(csv), "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    rec = FlightRecord.read(out)
+    assert rec.meta["trim"]["condition"]["airspeed_mps"] == 55.0
+    assert rec.meta["trim"]["condition"]["altitude_m"] == 1500.0
+    assert rec.meta["truth_default_condition"]["airspeed_mps"] == 55.0
+    assert rec["V"][0] == pytest.approx(55.0, abs=0.05)
