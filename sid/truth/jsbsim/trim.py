@@ -172,7 +172,8 @@ class Trimming:
         if bad:
             free = "alpha" if condition.alpha_rad is None else "airspeed"
             which = (free, "elevator", "throttle", "sideslip", "aileron", "rudder")
-            pinned = [which[i] for i in range(6) if x[i] <= lower[i] + 1e-9 or x[i] >= upper[i] - 1e-9]
+            near = 1e-6 * (upper - lower)  # the solver stops within its tolerance of a bound
+            pinned = [which[i] for i in range(6) if x[i] <= lower[i] + near[i] or x[i] >= upper[i] - near[i]]
             raise SimulationError(
                 f"'{self.name}' cannot be trimmed at {condition.describe()}: residual {', '.join(bad)}"
                 + (f" with {', '.join(pinned)} at its limit" if pinned else "")

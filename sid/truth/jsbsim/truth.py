@@ -7,7 +7,9 @@ airframe. So at run time the installed aircraft is copied into a temporary direc
 ``<flight_control>`` replaced by bare declarations, and the bridge writes the surface positions the
 aerodynamic tables read (``fcs/elevator-pos-rad`` ...) itself at every step: the surfaces follow the
 commanded deflections directly, every other control property the tables read is held fixed
-(``hold``), and the engine stays JSBSim's. No JSBSim XML is stored in the project.
+(``hold``), and the engine stays JSBSim's. Which properties those are, and which mechanical
+linkages stay, is read from each aircraft's own files (:mod:`sid.truth.jsbsim.airframe`); an
+aircraft that cannot be flown so is refused with the reason. No JSBSim XML is stored in the project.
 
 The planet is made non-rotating (``rotation_rate`` 0) and flights start at latitude and longitude
 0 heading north, so a trim is an equilibrium of the equations JSBSim integrates (no Coriolis
@@ -122,8 +124,10 @@ class JSBSimTruth(Trimming, TruthSimulator):
     ----------
     name : ``"jsbsim:<aircraft>"``.
     aircraft : mass, inertia (usual sign of ``Ixz``) and geometry in SI, read from JSBSim.
-    alpha_range, beta_range : (min, max) rad covered by every aerodynamic table in alpha and beta;
-        leaving them is a departure.
+    alpha_range, beta_range : (min, max) rad in which the aerodynamic tables hold data
+        (:func:`sid.truth.jsbsim.airframe.table_range`); leaving them is a departure.
+    airframe : what the bare airframe is made of (:class:`sid.truth.jsbsim.airframe.Airframe`).
+    default_condition : where the aircraft trims unless told (:mod:`sid.truth.jsbsim.conditions`).
     control_limits : control -> (min, max) deflection, rad, contract signs (from the aircraft's own
         flight-control ranges; infinite where it gives none).
     """
