@@ -168,9 +168,14 @@ def read_airframe(aircraft: str) -> Airframe:
     dropped = frozenset(
         index for index, section in systems.items() if _outputs(section) & (written | set(held) | kept)
     )
+    # What the removed sections computed stays declared (at 0): the engines and the remaining
+    # systems may read it, and JSBSim aborts on a missing property.
+    removed = [*controls[:2], *(systems[i] for i in dropped)]
+    remaining = set().union(set(), *(_outputs(section) for i, section in systems.items() if i not in dropped))
+    orphans = set().union(set(), *(_outputs(section) for section in removed)) - remaining - kept
     return Airframe(
         name=aircraft, writes=tuple(writes), channel_limits=channel_limits, held=held,
-        declared=frozenset((read | written) - kept), linkage=tuple(linkage),
+        declared=frozenset((read | written | orphans) - kept), linkage=tuple(linkage),
         dropped_systems=dropped, throttle_max=_throttle_max(engines),
         piston=any(spec.tag == "piston_engine" for spec in engines),
         turboprop=any(spec.tag == "turboprop_engine" for spec in engines),

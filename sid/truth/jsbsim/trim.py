@@ -172,7 +172,7 @@ class Trimming:
         if bad:
             free = "alpha" if condition.alpha_rad is None else "airspeed"
             which = (free, "elevator", "throttle", "sideslip", "aileron", "rudder")
-            near = 1e-6 * (upper - lower)  # the solver stops within its tolerance of a bound
+            near = 1e-6 * np.nan_to_num(upper - lower, nan=0.0, posinf=0.0)  # the solver stops within its tolerance of a bound
             pinned = [which[i] for i in range(6) if x[i] <= lower[i] + near[i] or x[i] >= upper[i] - near[i]]
             raise SimulationError(
                 f"'{self.name}' cannot be trimmed at {condition.describe()}: residual {', '.join(bad)}"
