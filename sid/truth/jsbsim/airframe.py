@@ -13,6 +13,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import os
+import re
 import shutil
 import xml.etree.ElementTree as ET
 from collections.abc import Mapping
@@ -57,6 +58,7 @@ the right aileron (flaperon) opposite to the left one; a ruddervator moves with 
 differentially, with the rudder."""
 
 _UNIT_FACTOR = {"-rad": 1.0, "-deg": 180.0 / math.pi, "-norm": 1.0}
+_PROPERTY_NAME = re.compile(r"[A-Za-z_][\w.\-]*(\[\d+\])?(/[A-Za-z_][\w.\-]*(\[\d+\])?)+")
 _LINKAGE_TAGS = ("summer", "pure_gain")  # static gearing only: no actuator, lag or schedule
 
 
@@ -172,7 +174,10 @@ def read_airframe(aircraft: str) -> Airframe:
     # systems may read it, and JSBSim aborts on a missing property.
     removed = [*controls[:2], *(systems[i] for i in dropped)]
     remaining = set().union(set(), *(_outputs(section) for i, section in systems.items() if i not in dropped))
-    orphans = set().union(set(), *(_outputs(section) for section in removed)) - remaining - kept
+    orphans = {
+        prop for prop in set().union(set(), *(_outputs(section) for section in removed)) - remaining - kept
+        if _PROPERTY_NAME.fullmatch(prop)  # a component named in words is no property
+    }
     return Airframe(
         name=aircraft, writes=tuple(writes), channel_limits=channel_limits, held=held,
         declared=frozenset((read | written | orphans) - kept), linkage=tuple(linkage),
