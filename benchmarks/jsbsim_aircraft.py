@@ -11,7 +11,7 @@ no name is given). For each aircraft it prints
 - the integrator check: the RMS difference of p, q, r over a 4 s flight with smooth doublets in
   every control at 120 Hz (the default) against the same flight at 1000 Hz, relative to their
   RMS;
-- the wall time per simulated second of a 10 s flight at 120 Hz.
+- the wall time per simulated second of a 10 s flight at 120 Hz (50 Hz samples).
 
 The summary counts the aircraft trimmed and flown with all three signs right.
 """
@@ -20,6 +20,8 @@ from __future__ import annotations
 import math
 import sys
 import time
+from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
 
 import numpy as np
 
@@ -71,34 +73,42 @@ def wall_per_second(sim: JSBSimTruth, trim) -> float:
     return (time.perf_counter() - start) / 10.0
 
 
+def row(name: str) -> tuple[str, bool]:
+    """One aircraft's line of the table, and whether it trimmed and flew with all signs right."""
+    try:
+        sim = JSBSimTruth(name)
+    except SidplanError as err:
+        return f"{name:16s} refused: {err}", False
+    d = sim.default_condition
+    try:
+        trim = sim.trim(Condition(d.altitude_m, airspeed_mps=d.airspeed_mps))
+    except SidplanError as err:
+        return f"{name:16s} no trim at {d.altitude_m:g} m {d.airspeed_mps:g} m/s: {str(err)[:150]}", False
+    where = f"{d.altitude_m:g} m {d.airspeed_mps:g} m/s, alpha {math.degrees(trim.state['alpha']):.1f} deg"
+    try:
+        found = signs(sim, trim)
+        error = integrator_error(name, trim, sim)
+        wall = wall_per_second(sim, trim)
+    except SidplanError as err:
+        return f"{name:16s} {where:34s} flight failed: {str(err)[:150]}", False
+    right = all(v > 0.0 for v in found.values())
+    cells = " ".join(f"{v:9.2e}" for v in found.values())
+    return f"{name:16s} {where:34s} {cells} {error:9.1e} {1e3 * wall:6.1f}{'' if right else '  WRONG SIGN'}", right
+
+
 def main(names: list[str]) -> None:
     flown_right = []
     print(f"{'aircraft':16s} {'trim at default':34s} {'-dq/+de':>9s} {'dp/+da':>9s} {'-dr/+dr':>9s} {'integr.':>9s} {'ms/s':>6s}")
     for name in names:
-        try:
-            sim = JSBSimTruth(name)
-        except SidplanError as err:
-            print(f"{name:16s} refused: {err}")
-            continue
-        d = sim.default_condition
-        try:
-            trim = sim.trim(Condition(d.altitude_m, airspeed_mps=d.airspeed_mps))
-        except SidplanError as err:
-            print(f"{name:16s} no trim at {d.altitude_m:g} m {d.airspeed_mps:g} m/s: {str(err)[:150]}")
-            continue
-        where = f"{d.altitude_m:g} m {d.airspeed_mps:g} m/s, alpha {math.degrees(trim.state['alpha']):.1f} deg"
-        try:
-            found = signs(sim, trim)
-            error = integrator_error(name, trim, sim)
-            wall = wall_per_second(sim, trim)
-        except SidplanError as err:
-            print(f"{name:16s} {where:34s} flight failed: {str(err)[:150]}")
-            continue
-        right = all(v > 0.0 for v in found.values())
+        # Each aircraft in a process of its own: JSBSim aborts the process on some model errors.
+        with ProcessPoolExecutor(max_workers=1) as pool:
+            try:
+                line, right = pool.submit(row, name).result()
+            except BrokenProcessPool:
+                line, right = f"{name:16s} JSBSim aborted the process", False
+        print(line, flush=True)
         if right:
             flown_right.append(name)
-        cells = " ".join(f"{v:9.2e}" for v in found.values())
-        print(f"{name:16s} {where:34s} {cells} {error:9.1e} {1e3 * wall:6.1f}{'' if right else '  WRONG SIGN'}")
     print(f"\n{len(flown_right)} of {len(names)} aircraft trimmed at their default and flown with all three signs right:")
     print("  " + " ".join(flown_right))
 

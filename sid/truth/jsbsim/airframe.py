@@ -178,9 +178,17 @@ def read_airframe(aircraft: str) -> Airframe:
         prop for prop in set().union(set(), *(_outputs(section) for section in removed)) - remaining - kept
         if _PROPERTY_NAME.fullmatch(prop)  # a component named in words is no property
     }
+    # Systems written for FlightGear read what its GUI sets: its absolute properties (/sim/...) and
+    # system properties no section computes (the F-104's radar range). They stay declared, at 0.
+    words = {
+        w.lstrip("-") for i, section in systems.items() if i not in dropped
+        for el in section.iter() if el.text for w in el.text.split()
+    }
+    external = {w for w in words if w.startswith("/") and _PROPERTY_NAME.fullmatch(w[1:])}
+    external |= {w for w in words if w.startswith("systems/") and _PROPERTY_NAME.fullmatch(w)} - remaining
     return Airframe(
         name=aircraft, writes=tuple(writes), channel_limits=channel_limits, held=held,
-        declared=frozenset((read | written | orphans) - kept), linkage=tuple(linkage),
+        declared=frozenset((read | written | orphans | external) - kept), linkage=tuple(linkage),
         dropped_systems=dropped, throttle_max=_throttle_max(engines),
         piston=any(spec.tag == "piston_engine" for spec in engines),
         turboprop=any(spec.tag == "turboprop_engine" for spec in engines),
