@@ -78,3 +78,14 @@ def test_simulate_trims_a_jsbsim_aircraft_at_its_default_condition(tmp_path):
     assert rec.meta["trim"]["condition"]["altitude_m"] == 1500.0
     assert rec.meta["truth_default_condition"]["airspeed_mps"] == 55.0
     assert rec["V"][0] == pytest.approx(55.0, abs=0.05)
+
+
+@pytest.mark.parametrize(("example", "aircraft"), [("dhc6-lateral.toml", "DHC6"), ("c172-longitudinal.toml", "c172p")])
+def test_the_aircraft_examples_fly_at_their_aircraft_default(example, aircraft):
+    from planner.config import Experiment
+    from sid.truth.jsbsim import DEFAULT_CONDITIONS
+
+    experiment = Experiment.read(ROOT / "examples" / example)
+    altitude, airspeed, _ = DEFAULT_CONDITIONS[aircraft]
+    assert experiment.truth == f"jsbsim:{aircraft}"
+    assert (experiment.condition.altitude_m, experiment.condition.airspeed_mps) == (altitude, airspeed)
