@@ -103,6 +103,9 @@ class Airframe:
     dropped_systems : positions of the ``<system>`` sections removed (they drive surfaces).
     throttle_max : largest throttle (2 with a JSBSim afterburner on throttle 1..2).
     piston : an engine is a JSBSim piston engine, whose mixture is leaned with altitude.
+    blade_angles : per engine, the blade angle (deg) its variable-pitch propeller is held at (the
+        middle of its pitch range; the governor is a loop, opened like the flight controls), or
+        None (fixed pitch, no propeller).
     turboprop : an engine is a JSBSim turboprop, which sets its N1 to idle on the first step after
         an initial condition unless its steady state is found again (``FGTurboProp``).
     alpha_range, beta_range : (min, max) rad of the aerodynamic tables (:func:`table_range`).
@@ -117,6 +120,7 @@ class Airframe:
     dropped_systems: frozenset[int]
     throttle_max: float
     piston: bool
+    blade_angles: tuple[float | None, ...]
     turboprop: bool
     alpha_range: tuple[float, float]
     beta_range: tuple[float, float]
@@ -149,7 +153,8 @@ def read_airframe(aircraft: str) -> Airframe:
             "which a glider or a ballistic body cannot hold"
         )
     # JSBSim looks for engine files in the aircraft's Engines folder, then in its engine path.
-    engines = _engine_specs(config, (os.path.join(source, "Engines"), os.path.join(root, "engine")))
+    folders = (os.path.join(source, "Engines"), os.path.join(root, "engine"))
+    engines = _engine_specs(config, folders)
     aero = _section(config, "aerodynamics", source)
     read = _fcs_properties_read(aero)
     systems = _systems(config, source, os.path.join(root, "systems"))
@@ -191,6 +196,7 @@ def read_airframe(aircraft: str) -> Airframe:
         declared=frozenset((read | written | orphans | external) - kept), linkage=tuple(linkage),
         dropped_systems=dropped, throttle_max=_throttle_max(engines),
         piston=any(spec.tag == "piston_engine" for spec in engines),
+        blade_angles=tuple(_held_blade(spec) for spec in _thruster_specs(config, folders)),
         turboprop=any(spec.tag == "turboprop_engine" for spec in engines),
         alpha_range=table_range(aero, "alpha", (-math.pi / 2, math.pi / 2)),
         beta_range=table_range(aero, "beta", (-math.pi / 2, math.pi / 2)),
@@ -362,6 +368,26 @@ def _engine_specs(config: ET.Element, folders: tuple[str, ...]) -> list[ET.Eleme
         if found:
             specs.append(ET.parse(found).getroot())
     return specs
+
+
+def _thruster_specs(config: ET.Element, folders: tuple[str, ...]) -> list[ET.Element]:
+    """Each engine's thruster file (an empty element where none is found), in engine order."""
+    specs = []
+    for engine in config.findall("propulsion/engine"):
+        ref = engine.find("thruster")
+        paths = [os.path.join(folder, f"{'' if ref is None else ref.get('file', '')}.xml") for folder in folders]
+        found = next((p for p in paths if os.path.isfile(p)), None)
+        specs.append(ET.parse(found).getroot() if found else ET.Element("none"))
+    return specs
+
+
+def _held_blade(spec: ET.Element) -> float | None:
+    """Middle of a variable-pitch propeller's pitch range, deg; None for any other thruster."""
+    try:
+        low, high = float(spec.findtext("minpitch")), float(spec.findtext("maxpitch"))
+    except (TypeError, ValueError):
+        return None
+    return 0.5 * (low + high) if spec.tag == "propeller" and low != high else None
 
 
 def _throttle_max(specs: list[ET.Element]) -> float:

@@ -19,7 +19,7 @@ DEFAULT_CONDITIONS: dict[str, tuple[float, float, str]] = {
     "737": (9144.0, 228.6, "its cruise_init.xml: 30 000 ft, 750 ft/s"),
     "c172p": (1500.0, 55.0, "cruise at about 5000 ft, 107 kt"),
     "DHC6": (1500.0, 50.0, "about 5000 ft, 97 kt: its table of rolling moment due to sideslip starts at 4 deg alpha"),
-    "pc7": (3000.0, 100.0, "cruise at about 10 000 ft, 194 kt"),
+    "pc7": (3000.0, 70.0, "10 000 ft, 136 kt: faster, its model lifts too much at its tables' least alpha, -1.1 deg"),
 }
 """aircraft -> (altitude m, true airspeed m/s, where the figures come from)."""
 

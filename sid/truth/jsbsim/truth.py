@@ -386,6 +386,12 @@ class JSBSimTruth(Trimming, TruthSimulator):
         fdm["atmosphere/turb-type"] = 0
         for i in range(self._n_engines):
             fdm[f"fcs/mixture-cmd-norm[{i}]"] = 1.0  # piston engines starve at the reset's lean mixture
+        for i, blade in enumerate(self.airframe.blade_angles):
+            # JSBSim's steady state steps a propeller governor by 0.5 s, which it does not survive
+            # (the PC-7's blade swung between its stops); the bare airframe holds the blade instead.
+            if blade is not None:
+                fdm[f"propulsion/engine[{i}]/constant-speed-mode"] = 0
+                fdm[f"propulsion/engine[{i}]/blade-angle"] = blade
         fdm["propulsion/set-running"] = -1
 
     def _set_ic(self, h_ft: float, v_fps: float, alpha: float, beta: float, *, phi: float = 0.0,
