@@ -120,9 +120,15 @@ class Experiment:
             if not isinstance(data.get(section), Mapping):
                 raise ConfigError(f"{source}: the [{section}] table is missing")
         truth = data["truth"]
-        aircraft = truth.get("aircraft", "jsbsim:f16")
-        if not isinstance(aircraft, str):
-            raise ConfigError(f"{source}: [truth] aircraft must be a name such as \"jsbsim:f16\" or \"table\"")
+        unknown = set(truth) - {"aircraft", "pitch_hold"}
+        if unknown:
+            raise ConfigError(f"{source}: [truth] has unknown key(s) {', '.join(sorted(unknown))} (keys: aircraft, pitch_hold)")
+        # No default aircraft: a design flown on an aircraft the user did not name would prove nothing.
+        if "aircraft" not in truth:
+            raise ConfigError(f"{source}: [truth] aircraft is missing; name the truth to fly, such as \"jsbsim:f16\" or \"table\"")
+        aircraft = truth["aircraft"]
+        if not isinstance(aircraft, str) or not aircraft.strip():
+            raise ConfigError(f"{source}: [truth] aircraft must be a name such as \"jsbsim:f16\" or \"table\", got {aircraft!r}")
         condition = parse_condition(data["condition"], source)
         model_table = data["model"]
         if "file" not in model_table:

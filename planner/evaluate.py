@@ -16,7 +16,7 @@ import numpy as np
 from maneuvers import Maneuver
 from planner.config import Experiment
 from sid.condition import TrimPoint
-from sid.errors import EstimationError
+from sid.errors import ConfigError, EstimationError
 from sid.estimation.base import EstimationResult
 from sid.estimation.output_error import OutputError
 from sid.information import Information, WeakDirection
@@ -130,6 +130,11 @@ def evaluate(
     seed: int | None = None,
 ) -> Evaluation:
     """Predict the bounds ``maneuver`` gives on ``experiment`` (see the module docstring)."""
+    samples = maneuver.sample(experiment.rate_hz)
+    if not any(np.any(getattr(samples, channel) != 0.0) for channel in ("de", "da", "dr")):
+        # A flight at trim excites nothing: its "bounds" would come from the noise alone.
+        raise ConfigError(f"maneuver '{maneuver.name or 'unnamed'}' deflects no control surface (de, da and dr are zero "
+                          "throughout); it cannot inform any parameter. Give it at least one input away from trim")
     record, trim = fly(experiment, maneuver, truth=truth, trim=trim, seed=seed)
     structure = determine_structure(record, experiment.model)
     start = dict(zip(structure.spec.parameter_names, structure.start))

@@ -70,6 +70,9 @@ class ModelSpec:
         for state in self.states:
             if state not in STATES:
                 raise ModelError(f"{where}: unknown state '{state}' in [model] states (states: {', '.join(STATES)})")
+        if not self.outputs:
+            raise ModelError(f"{where}: [model] outputs is empty; name at least one channel the likelihood fits "
+                             f"(outputs: {', '.join(OUTPUTS)})")
         for out in self.outputs:
             if out not in OUTPUTS:
                 raise ModelError(f"{where}: unknown output '{out}' in [model] outputs (outputs: {', '.join(OUTPUTS)})")

@@ -44,9 +44,23 @@ def user_errors() -> Iterator[None]:
         fail(str(err))
     except FileNotFoundError as err:
         fail(f"file not found: {err.filename}")
+    except OSError as err:
+        # A folder given for a file, no permission, a full disk: the user's to fix, not a bug.
+        fail(f"{err.filename or 'a file'}: {err.strerror or err}")
     except KeyboardInterrupt:
         typer.echo("sidplan: interrupted", err=True)
         sys.exit(130)
+
+
+def json_target(path: Path | None) -> Path | None:
+    """Check a ``--json`` path before the command runs (a typer callback): its folder must exist, since
+    a typing mistake in it should not become a new folder tree found after a long run."""
+    if path is not None:
+        if path.is_dir():
+            fail(f"--json {path}: that is a directory; give the name of the JSON file to write")
+        if not path.parent.is_dir():
+            fail(f"--json {path}: the folder {path.parent} does not exist; create it first or give another path")
+    return path
 
 
 def write_json(path: Path | None, payload: Any) -> None:

@@ -7,7 +7,7 @@ from pathlib import Path
 import typer
 from tqdm import tqdm
 
-from planner.cli.app import app, user_errors, write_json
+from planner.cli.app import app, json_target, user_errors, write_json
 from sid.errors import ConfigError, EstimationError
 from sid.model import ModelSpec
 from sid.record import FlightRecord
@@ -15,7 +15,7 @@ from sid.structure import determine_structure
 
 RECORD = typer.Argument(..., help="Flight record RUN.csv (with its RUN.json sidecar).")
 MODEL = typer.Option(..., "--model", help="Identification model file (TOML).")
-JSON_OUT = typer.Option(None, "--json", help="Write the result as JSON (only on success).")
+JSON_OUT = typer.Option(None, "--json", help="Write the result as JSON (only on success).", callback=json_target)
 REPORT_DIR = typer.Option(None, "--report", help="Write report.html, report.pdf and report.json into this directory.")
 
 

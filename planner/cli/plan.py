@@ -8,7 +8,7 @@ from pathlib import Path
 import typer
 
 from maneuvers import load_maneuver
-from planner.cli.app import app, user_errors, write_json
+from planner.cli.app import app, json_target, user_errors, write_json
 from planner.config import Experiment
 from planner.evaluate import evaluate
 
@@ -21,7 +21,7 @@ def _say(line: str) -> None:
 def evaluate_command(
     maneuver_path: Path = typer.Argument(..., help="Maneuver file (TOML) or CSV t,de,da,dr of deviations from trim (rad)."),
     config: Path = typer.Option(..., "--config", help="Experiment file (TOML): truth, condition, model, noise."),
-    json_out: Path | None = typer.Option(None, "--json", help="Write the bounds as JSON (only on success)."),
+    json_out: Path | None = typer.Option(None, "--json", help="Write the bounds as JSON (only on success).", callback=json_target),
 ) -> None:
     """Fly a maneuver on the experiment's truth aircraft and report the Cramér-Rao bounds it gives."""
     with user_errors():

@@ -33,7 +33,19 @@ class OwnDynamicsTruth(TruthSimulator):
         self.max_step = max_step
 
     def trim(self, condition: Condition) -> TrimPoint:
-        return dynamics.trim(self.aero, self.aircraft, condition)
+        trim = dynamics.trim(self.aero, self.aircraft, condition)
+        # The solver extrapolates the tables: a trim it finds outside them is no trim of this aircraft.
+        ranges = {"alpha": (trim.state["alpha"], getattr(self.aero, "alpha_range", None))}
+        for surface, (grid, _) in getattr(self.aero, "controls", {}).items():
+            ranges[surface] = (trim.controls[surface], (float(grid[0]), float(grid[-1])))
+        for name, (value, valid) in ranges.items():
+            if valid is not None and not valid[0] <= value <= valid[1]:
+                raise SimulationError(
+                    f"the {self.name} aircraft cannot be trimmed at {condition.describe()}: it would need {name} "
+                    f"{np.degrees(value):.1f} deg, outside its tables ({np.degrees(valid[0]):.1f}..{np.degrees(valid[1]):.1f} deg); "
+                    "choose another condition"
+                )
+        return trim
 
     def fly_clean(
         self,
