@@ -157,6 +157,9 @@ class Maneuver:
         """The sampling instants (s) at ``rate_hz``: ``i / rate_hz`` for every ``i`` with ``t < duration``."""
         rate_hz = check.positive("maneuver sampling", "rate_hz", rate_hz, "Hz")
         count = math.ceil(self.duration * rate_hz * (1 - _ROUNDING))
+        if count > _MOST_SAMPLES:
+            raise ManeuverError(f"maneuver: {self.duration:g} s at {rate_hz:g} Hz would be {count:.3g} samples, "
+                                f"more than the {_MOST_SAMPLES:.0e} any flight record holds; check the duration and rate.")
         return np.arange(max(count, 1)) / rate_hz
 
     def sample(self, rate_hz: float) -> ManeuverSamples:
@@ -314,6 +317,9 @@ def write_atomically(path: Path, content: bytes) -> None:
 
 
 # --- internals ---------------------------------------------------------------------------------
+
+# More samples than a day at 1 kHz: a duration or rate in the wrong unit, not a maneuver.
+_MOST_SAMPLES = 10**8
 
 # Numbers per line in a long TOML array (tomli_w would write one per line).
 _TOML_ROW = 6

@@ -480,7 +480,7 @@ def signal_from_dict(data: Mapping[str, Any]) -> Signal:
     if not isinstance(data, Mapping):
         raise ManeuverError(f"a signal is a table of kind and parameters, got {data!r}.")
     kind = data.get("kind")
-    if kind not in SIGNAL_KINDS:
+    if not isinstance(kind, str) or kind not in SIGNAL_KINDS:
         raise ManeuverError(f"signal kind {kind!r} is not known; the kinds are {', '.join(SIGNAL_KINDS)}.")
     cls = SIGNAL_KINDS[kind]
     fields = dataclasses.fields(cls)

@@ -117,8 +117,11 @@ class Experiment:
         if unknown:
             raise ConfigError(f"{source}: unknown section(s) {', '.join(sorted(unknown))} (sections: {', '.join(sorted(_SECTIONS))})")
         for section in ("truth", "condition", "model"):
-            if not isinstance(data.get(section), Mapping):
+            if section not in data:
                 raise ConfigError(f"{source}: the [{section}] table is missing")
+        for section in set(data) & _SECTIONS:
+            if not isinstance(data[section], Mapping):
+                raise ConfigError(f"{source}: [{section}] must be a table, got {data[section]!r}")
         truth = data["truth"]
         unknown = set(truth) - {"aircraft", "pitch_hold"}
         if unknown:
@@ -155,10 +158,16 @@ class Experiment:
             source=source, truth=aircraft, pitch_hold=pitch_hold, condition=condition, model=model, limits=limits,
             targets=targets, sensors=SensorModel(noise=noise),
             rate_hz=_number(design.get("rate_hz", 50.0), "[design] rate_hz", source),
-            iterations=int(_number(design.get("iterations", 6), "[design] iterations", source)),
-            seed=int(design.get("seed", 0)),
-            monte_carlo=int(_number(design.get("monte_carlo", 50), "[design] monte_carlo", source, positive=False)),
+            iterations=_integer(design.get("iterations", 6), "[design] iterations", source, least=1),
+            seed=_integer(design.get("seed", 0), "[design] seed", source, least=0),
+            monte_carlo=_integer(design.get("monte_carlo", 50), "[design] monte_carlo", source, least=0),
         )
+
+
+def _integer(value: Any, key: str, source: str, *, least: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, int) or value < least:
+        raise ConfigError(f"{source}: {key} must be a number (whole, at least {least}), got {value!r}")
+    return value
 
 
 def _number(value: Any, key: str, source: str, *, positive: bool = True) -> float:

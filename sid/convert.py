@@ -62,6 +62,9 @@ class ColumnMap:
     def read(cls, path: str | os.PathLike[str]) -> ColumnMap:
         path = Path(path)
         data = read_toml(path, "column map", RecordError)
+        for table in ("source", "columns", "factors", "offsets", "aircraft", "sidecar"):
+            if table in data and not isinstance(data[table], Mapping):
+                raise RecordError(f"{path}: [{table}] must be a table, got {data[table]!r}")
         source = data.get("source", {})
         fmt = source.get("format", "ascii")
         if fmt not in ("ascii", "mat"):
@@ -99,6 +102,8 @@ def convert(path: str | os.PathLike[str], column_map: ColumnMap, *, resample: bo
     aircraft = Aircraft.from_dict(column_map.aircraft, source=column_map.source) if column_map.aircraft else None
     sidecar = dict(column_map.sidecar)
     rho = sidecar.pop("rho", None)
+    if rho is not None and (isinstance(rho, bool) or not isinstance(rho, (int, float))):
+        raise RecordError(f"{column_map.source}: [sidecar] rho must be a number (kg/m^3), got {rho!r}")
     try:
         return FlightRecord(data=data, aircraft_data=aircraft, rho=None if rho is None else float(rho), meta=sidecar, source=str(path))
     except RecordError as err:

@@ -280,6 +280,8 @@ def _validate(data: Mapping[str, np.ndarray], source: str) -> None:
 
 
 def _resample_uniform(data: Mapping[str, np.ndarray], source: str) -> dict[str, np.ndarray]:
+    if "t" not in data:
+        raise RecordError(f"{source}: the required time channel 't' (s) is missing; it cannot be resampled")
     t = data["t"]
     step = np.diff(t)
     if np.any(step <= 0.0):
