@@ -46,12 +46,14 @@ def test_unreachable_target_ends_with_the_best_plan_and_the_binding_limit(experi
     assert missing and all(n in plan.message for n in missing)
 
 
-@pytest.mark.slow
 def test_predicted_bounds_agree_with_the_monte_carlo_scatter(reachable):
     experiment, plan = reachable
     mc = monte_carlo(experiment, plan.final.evaluation, 24)
     main = [i for i, n in enumerate(mc.names) if not n.endswith(": 1")]
     ratio = mc.ratio[main]
-    # 24 draws: the scatter of a standard deviation is about 15 %; the bound is the true-noise one.
-    assert 0.7 < np.median(ratio) < 1.3, dict(zip(mc.names, np.round(mc.ratio, 2)))
-    assert np.all((ratio > 0.4) & (ratio < 2.0))
+    # The bound is the true-noise one, so scatter / bound is 1 but for sampling. 24 draws: one
+    # parameter's ratio scatters by about 15 %, the RMS over the 12 by about 5 % (more where they
+    # correlate); predicted bounds 1.3 times too wide give 0.77, too narrow 1.3.
+    pooled = float(np.sqrt(np.mean(ratio**2)))
+    assert 0.82 < pooled < 1.2, dict(zip(mc.names, np.round(mc.ratio, 2)))
+    assert np.all((ratio > 0.5) & (ratio < 1.6)), dict(zip(mc.names, np.round(mc.ratio, 2)))
