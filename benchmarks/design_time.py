@@ -24,7 +24,7 @@ def main() -> None:
         subprocess.run([str(sidplan), "design", str(ROOT / "examples/f16-lateral.toml"), "--out", out], check=True,
                        stderr=subprocess.DEVNULL)
         wall = time.perf_counter() - start
-        timings = json.loads((Path(out) / "plan.json").read_text())["timings_s"]
+        timings = json.loads((Path(out) / "timings.json").read_text())["timings_s"]
     print(f"sidplan design examples/f16-lateral.toml: {wall:.1f} s wall (target < 60 s)")
     for stage, seconds in timings.items():
         print(f"  {stage:<20} {seconds:6.1f} s")

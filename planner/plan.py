@@ -92,7 +92,8 @@ class Plan:
         return self.iterations[self.best]
 
     def to_json(self) -> dict[str, Any]:
-        """``plan.json``: the final maneuver, its bounds, every iteration's bounds."""
+        """``plan.json``: the final maneuver, its bounds, every iteration's bounds; the same for the
+        same experiment and seed, byte for byte (the wall times go to ``timings.json``)."""
         final = self.final
         return {
             "met": self.met,
@@ -108,7 +109,6 @@ class Plan:
             ],
             "best_iteration": self.best,
             "monte_carlo": None if self.monte_carlo is None else self.monte_carlo.to_json(),
-            "timings_s": dict(self.timings),
             "truth": self.experiment.truth,
             "condition": self.experiment.condition.describe(),
         }

@@ -40,7 +40,7 @@ def evaluate_command(
 @app.command("design")
 def design_command(
     config: Path = typer.Argument(..., help="Experiment file (TOML): truth, condition, model, limits, targets."),
-    out: Path = typer.Option(..., "--out", help="Directory for plan.json, maneuver.csv, maneuver.toml and the reports."),
+    out: Path = typer.Option(..., "--out", help="Directory for plan.json, timings.json, maneuver.csv, maneuver.toml and the reports."),
     monte_carlo: int | None = typer.Option(None, help="Noise draws confirming the plan (default: the file's [design] monte_carlo)."),
     scheduler: str | None = typer.Option(None, help="Dask scheduler address for the Monte Carlo (default: local processes)."),
     report: str = typer.Option("html,pdf", help="Report formats to write (html, pdf; empty for none)."),
@@ -57,6 +57,7 @@ def design_command(
         with tempfile.TemporaryDirectory(dir=out, prefix=".design-") as tmp:
             staging = Path(tmp)
             write_json(staging / "plan.json", plan.to_json())
+            write_json(staging / "timings.json", {"timings_s": dict(plan.timings)})
             final = plan.final.maneuver
             final.sample(experiment.rate_hz).to_csv(staging / "maneuver.csv")
             (staging / "maneuver.toml").write_text(final.to_toml(), encoding="utf-8")
@@ -68,6 +69,6 @@ def design_command(
             for item in staging.iterdir():
                 os.replace(item, out / item.name)
         typer.echo(plan.message)
-        typer.echo(f"wrote {out}/plan.json, maneuver.csv, maneuver.toml" + "".join(f", report.{f}" for f in formats))
+        typer.echo(f"wrote {out}/plan.json, timings.json, maneuver.csv, maneuver.toml" + "".join(f", report.{f}" for f in formats))
         if not plan.met:
             typer.echo("sidplan: the targets are not met; plan.json holds the best plan and what binds", err=True)

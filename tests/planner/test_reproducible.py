@@ -26,7 +26,8 @@ def run_twice(tmp_path, *args):
         done = subprocess.run([sys.executable, "-c", "from planner.cli import main; main()", *command],
                               cwd=ROOT, env=env, capture_output=True, text=True, timeout=600)
         assert done.returncode == 0, done.stderr
-        outputs.append({p.name: p.read_bytes() for p in sorted(out.iterdir()) if p.suffix in (".json", ".csv", ".toml")})
+        outputs.append({p.name: p.read_bytes() for p in sorted(out.iterdir())
+                        if p.suffix in (".json", ".csv", ".toml") and p.name != "timings.json"})  # wall times differ
     assert outputs[0] and outputs[0].keys() == outputs[1].keys()
     return outputs
 
