@@ -4,6 +4,7 @@ and its text holds the estimates table, and report.json renders the same report 
 import dataclasses
 import json
 import math
+import os
 import re
 import shutil
 import subprocess
@@ -28,6 +29,20 @@ from reports.pdf import TEXT_W, Font, _width, wrap
 ROOT = Path(__file__).resolve().parents[2]
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 POPPLER = shutil.which("pdftotext") and shutil.which("pdfinfo")
+
+
+def needs(tool, reason: str):
+    """Skip without ``tool`` on a developer's machine; under CI (``.ci/run`` installs it) fail instead."""
+    if tool or not os.environ.get("CI"):
+        return pytest.mark.skipif(not tool, reason=f"{reason} is not installed")
+
+    def failing(test):
+        def run_without(*args, **kwargs):
+            pytest.fail(f"CI is set but {reason} is not installed (.ci/run installs it)")
+        run_without.__name__, run_without.__doc__ = test.__name__, test.__doc__
+        return run_without
+    return failing
+
 
 PLAN_SECTIONS = ["plan", "iterations", "bounds", "plan-maneuver", "monte-carlo", "structure", "estimates",
                  "time-histories"]
@@ -291,7 +306,7 @@ def _chromium(args, tmp_path):
 
 
 @pytest.mark.slow
-@pytest.mark.skipif(CHROMIUM is None, reason="headless Chromium (Debian package chromium) is not installed")
+@needs(CHROMIUM, "headless Chromium (Debian package chromium)")
 def test_html_renders_in_headless_chromium_without_console_errors(run, html, tmp_path):
     page = tmp_path / "report.html"
     page.write_text(html, encoding="utf-8")
@@ -341,7 +356,7 @@ def _page_text(path: Path, page: int) -> str:
                           capture_output=True, text=True, check=True).stdout
 
 
-@pytest.mark.skipif(not POPPLER, reason="pdftotext and pdfinfo (Debian package poppler-utils) are not installed")
+@needs(POPPLER, "pdftotext and pdfinfo (Debian package poppler-utils)")
 def test_pdf_has_the_expected_pages_and_the_estimates_table(run, pdf):
     info = subprocess.run(["pdfinfo", str(pdf.path)], capture_output=True, text=True, check=True).stdout
     assert int(re.search(r"Pages:\s+(\d+)", info).group(1)) == len(pdf.pages)
