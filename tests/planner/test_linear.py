@@ -188,13 +188,15 @@ class _NoAeroTruth(TruthSimulator):
         return self._inner.fly_clean(inputs, trim)
 
 
-def test_a_truth_without_aero_falls_back_to_the_model(truth, trim, spec, theta):
+def test_a_truth_without_aero_falls_back_to_the_model(truth, trim, spec, theta, truth_modes):
     opaque = _NoAeroTruth(truth)
     with pytest.raises(ConfigError, match="opaque"):
         linear.linearize_truth(opaque, trim)
     sys = linear.linearize_truth(opaque, trim, inputs=("da", "dr"), model=(spec, theta))
     assert list(sys.output_labels) == ["beta", "p", "r", "phi"]
-    assert by_name(linear.modes(sys), "dutch roll").omega_rad_s == pytest.approx(1.565, rel=0.03)
+    # The model was regressed on the truth's tables, so its modes are the truth's within the fit.
+    for name in ("dutch roll", "roll"):
+        assert by_name(linear.modes(sys), name).eigenvalue == pytest.approx(by_name(truth_modes, name).eigenvalue, rel=0.03)
 
 
 def test_unknown_outputs_are_refused(truth, trim, spec, theta):
