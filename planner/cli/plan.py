@@ -8,7 +8,7 @@ from pathlib import Path
 import typer
 
 from maneuvers import load_maneuver
-from planner.cli.app import app, user_errors, write_json
+from planner.cli.app import app, json_target, user_errors, write_json
 from planner.config import Experiment
 from sid.files import atomic_write
 from planner.evaluate import evaluate
@@ -22,7 +22,7 @@ def _say(line: str) -> None:
 def evaluate_command(
     maneuver_path: Path = typer.Argument(..., help="Maneuver file (TOML) or CSV t,de,da,dr of deviations from trim (rad)."),
     config: Path = typer.Option(..., "--config", help="Experiment file (TOML): truth, condition, model, noise."),
-    json_out: Path | None = typer.Option(None, "--json", help="Write the bounds as JSON (only on success)."),
+    json_out: Path | None = typer.Option(None, "--json", help="Write the bounds as JSON (only on success).", callback=json_target),
 ) -> None:
     """Fly a maneuver on the experiment's truth aircraft and report the Cramér-Rao bounds it gives."""
     with user_errors():
@@ -41,7 +41,7 @@ def evaluate_command(
 @app.command("design")
 def design_command(
     config: Path = typer.Argument(..., help="Experiment file (TOML): truth, condition, model, limits, targets."),
-    out: Path = typer.Option(..., "--out", help="Directory for plan.json, maneuver.csv, maneuver.toml and the reports."),
+    out: Path = typer.Option(..., "--out", help="Directory for plan.json, timings.json, maneuver.csv, maneuver.toml and the reports."),
     monte_carlo: int | None = typer.Option(None, help="Noise draws confirming the plan (default: the file's [design] monte_carlo)."),
     scheduler: str | None = typer.Option(None, help="Dask scheduler address for the Monte Carlo (default: local processes)."),
     report: str = typer.Option("html,pdf", help="Report formats to write (html, pdf; empty for none)."),
@@ -58,6 +58,7 @@ def design_command(
         with tempfile.TemporaryDirectory(dir=out, prefix=".design-") as tmp:
             staging = Path(tmp)
             write_json(staging / "plan.json", plan.to_json())
+            write_json(staging / "timings.json", {"timings_s": dict(plan.timings)})
             final = plan.final.maneuver
             atomic_write(staging / "maneuver.csv", final.sample(experiment.rate_hz).csv_text())
             atomic_write(staging / "maneuver.toml", final.to_toml())
@@ -70,6 +71,6 @@ def design_command(
             for item in staging.iterdir():
                 os.replace(item, out / item.name)
         typer.echo(plan.message)
-        typer.echo(f"wrote {out}/plan.json, maneuver.csv, maneuver.toml" + "".join(f", report.{f}" for f in formats))
+        typer.echo(f"wrote {out}/plan.json, timings.json, maneuver.csv, maneuver.toml" + "".join(f", report.{f}" for f in formats))
         if not plan.met:
             typer.echo("sidplan: the targets are not met; plan.json holds the best plan and what binds", err=True)
