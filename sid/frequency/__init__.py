@@ -1,0 +1,1 @@
+"""Estimation in the frequency domain (Morelli's finite Fourier transform) and frequency responses."""

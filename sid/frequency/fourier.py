@@ -1,0 +1,171 @@
+"""The finite Fourier transform of records at chosen frequencies, batch and recursive, and the band.
+
+Morelli's finite Fourier transform of a sampled signal at angular frequency ``w`` is
+``x~(w) = dt * sum_k x_k exp(-j w t_k)`` (``t_k = k dt`` from the record's start). Taken on the
+harmonics ``f_l = l / T`` of the record length ``T = N dt`` (the default resolution), a constant
+transforms to exactly zero, so the reference values and the output biases drop out, and white noise
+gives uncorrelated transforms at distinct harmonics, which the frequency-domain Cramér-Rao bounds
+assume. The band is chosen where the record's control inputs put their power (:func:`excited_band`).
+
+:class:`RecursiveFourier` updates the same sums one sample at a time (one complex multiply-add per
+frequency and channel), as an on-board estimator does while the maneuver is flown.
+"""
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Mapping, Sequence
+
+import numpy as np
+
+from sid.errors import RecordError
+from sid.record import FlightRecord
+
+POWER_SHARE = 0.99
+"""The band holds this share of the control inputs' power above zero frequency."""
+
+LOWEST_SHARE = 1e-3
+"""Harmonics below the one where the inputs' cumulative power first passes this share are left out
+(the slow drift below the maneuver)."""
+
+BAND_CEILING = 0.2
+"""The band stops at this fraction of the sample rate at most: above it the sampled transform's
+derivative ``j w x~`` departs from the continuous one by more than a few percent."""
+
+EXCITED_SHARE = 0.05
+"""A record excites the band when its inputs put at least this share of their power in it."""
+
+
+@dataclasses.dataclass(frozen=True)
+class Band:
+    """The frequencies the frequency-domain estimators use: each record's harmonics between the edges.
+
+    Attributes
+    ----------
+    low_hz, high_hz : the band's edges, Hz.
+    resolution_hz : the spacing of the analysis frequencies, Hz; ``None`` means each record's own
+        harmonics ``l / T``, the finest spacing at which noise transforms are uncorrelated.
+    """
+
+    low_hz: float
+    high_hz: float
+    resolution_hz: float | None = None
+
+    def frequencies_hz(self, record: FlightRecord) -> np.ndarray:
+        """The analysis frequencies of ``record``, Hz."""
+        return harmonics(record, self.low_hz, self.high_hz, self.resolution_hz)
+
+    def omega(self, record: FlightRecord) -> np.ndarray:
+        """The analysis frequencies of ``record``, rad/s."""
+        return 2.0 * np.pi * self.frequencies_hz(record)
+
+    def resolution(self, record: FlightRecord) -> float:
+        """The spacing of ``record``'s analysis frequencies, Hz."""
+        return self.resolution_hz or 1.0 / (record.n * record.dt)
+
+    def describe(self, records: Sequence[FlightRecord]) -> str:
+        counts = sum(len(self.frequencies_hz(r)) for r in records)
+        spacing = ", ".join(sorted({f"{self.resolution(r):.3g}" for r in records}))
+        return f"{self.low_hz:.3g}-{self.high_hz:.3g} Hz at {spacing} Hz resolution ({counts} frequencies)"
+
+    def to_json(self, records: Sequence[FlightRecord]) -> dict[str, object]:
+        """The band's edges, and per record its resolution and number of frequencies."""
+        return {"low_hz": self.low_hz, "high_hz": self.high_hz,
+                "resolution_hz": [self.resolution(r) for r in records],
+                "frequencies": [int(len(self.frequencies_hz(r))) for r in records]}
+
+
+def fourier(x: np.ndarray, dt: float, omega: np.ndarray) -> np.ndarray:
+    """Finite Fourier transform ``dt sum_k x_k exp(-j w t_k)`` of ``x`` (``(n, ...)``, time first)
+    at ``omega`` (rad/s): ``(n_omega, ...)``, by the direct sum (one matrix product)."""
+    x = np.asarray(x, dtype=float)
+    kernel = np.exp(-1j * np.outer(omega, np.arange(x.shape[0]) * dt))
+    return dt * np.tensordot(kernel, x, axes=(1, 0))
+
+
+class RecursiveFourier:
+    """The finite Fourier transform updated per sample.
+
+    ``update(x_k)`` adds sample ``k`` (``(n_channels,)``) to every frequency's sum: the kernel
+    ``exp(-j w t_k)`` is advanced by one multiplication with ``exp(-j w dt)``, so a sample costs
+    ``n_omega * n_channels`` complex multiply-adds and no trigonometric function. ``transform``
+    is then what :func:`fourier` gives for the samples so far.
+    """
+
+    def __init__(self, omega: np.ndarray, dt: float, n_channels: int) -> None:
+        self.dt = float(dt)
+        self._step = np.exp(-1j * np.asarray(omega, dtype=float) * self.dt)
+        self._kernel = np.ones(len(self._step), dtype=complex)
+        self._sums = np.zeros((len(self._step), n_channels), dtype=complex)
+        self.samples = 0
+
+    def update(self, x: np.ndarray) -> None:
+        self._sums += self._kernel[:, None] * np.asarray(x, dtype=float)[None, :]
+        self._kernel *= self._step
+        self.samples += 1
+
+    @property
+    def transform(self) -> np.ndarray:
+        """``(n_omega, n_channels)`` the transform of the samples added so far."""
+        return self.dt * self._sums
+
+
+def harmonics(record: FlightRecord, low_hz: float, high_hz: float, resolution_hz: float | None = None) -> np.ndarray:
+    """The record's harmonics ``l / T`` (or multiples of ``resolution_hz``) from ``low_hz`` to ``high_hz``."""
+    step = resolution_hz or 1.0 / (record.n * record.dt)
+    first = max(1, int(np.ceil(low_hz / step - 1e-9)))
+    last = int(np.floor(high_hz / step + 1e-9))
+    return step * np.arange(first, last + 1)
+
+
+def excited_band(records: Sequence[FlightRecord], inputs: Sequence[str], *, band_hz: tuple[float, float] | None = None,
+                 resolution_hz: float | None = None) -> Band:
+    """The band the ``inputs`` of ``records`` excite (or ``band_hz``), on the first record's harmonics.
+
+    The inputs (mean removed, each scaled to unit variance so none dominates by its unit) are
+    transformed on their harmonics up to :data:`BAND_CEILING` of the sample rate; the band runs from
+    where their cumulative power passes :data:`LOWEST_SHARE` to where it passes :data:`POWER_SHARE`.
+    A record whose inputs are constant, or put less than :data:`EXCITED_SHARE` of their power in the
+    band, is refused: there is nothing to estimate from there.
+    """
+    if not records:
+        raise RecordError("no flight record to transform")
+    spectra = []
+    for record in records:
+        present = [ch for ch in inputs if ch in record and np.ptp(record[ch]) > 0.0]
+        if not present:
+            raise RecordError(f"{record.source}: the inputs {', '.join(inputs)} are constant (or absent); the record "
+                              "excites nothing, so no frequency-domain estimate can be made from it")
+        u = np.column_stack([record[ch] - np.mean(record[ch]) for ch in present])
+        u = u / np.std(u, axis=0)
+        f = harmonics(record, 0.0, BAND_CEILING / record.dt)
+        power = np.sum(np.abs(fourier(u, record.dt, 2.0 * np.pi * f)) ** 2, axis=1)
+        spectra.append((record, present, f, power))
+    if band_hz is None:
+        _, _, f, power = spectra[0]
+        share = np.cumsum(sum(np.interp(f, ff, pp) for _, _, ff, pp in spectra))
+        share /= share[-1]
+        band_hz = (float(f[np.searchsorted(share, LOWEST_SHARE)]), float(f[min(np.searchsorted(share, POWER_SHARE), len(f) - 1)]))
+    low, high = band_hz
+    if not 0.0 <= low < high:
+        raise RecordError(f"the band {low:g}-{high:g} Hz is empty; give the low edge below the high edge, both in Hz")
+    for record, present, f, power in spectra:
+        inside = np.sum(power[(f >= low) & (f <= high)]) / np.sum(power)
+        if inside < EXCITED_SHARE:
+            raise RecordError(f"{record.source}: the inputs {', '.join(present)} put {100 * inside:.2g}% of their power "
+                              f"between {low:g} and {high:g} Hz; the record excites nothing in that band (choose the "
+                              "band the maneuver excites, or fly one that excites it)")
+    band = Band(float(low), float(high), resolution_hz)
+    for record in records:
+        if len(band.frequencies_hz(record)) < 2:
+            raise RecordError(f"{record.source}: the band {low:g}-{high:g} Hz holds fewer than two analysis frequencies "
+                              f"of the record's {record.duration:.3g} s; widen the band or use a longer record")
+    return band
+
+
+def transform_channels(record: FlightRecord, channels: Sequence[str], band: Band,
+                       reference: Mapping[str, float] | None = None) -> np.ndarray:
+    """``(n_omega, n_channels)`` transforms at ``record``'s analysis frequencies of the deviations of
+    ``channels`` from ``reference`` (the record's means by default; absent channels are zero)."""
+    reference = reference or {}
+    columns = [record[ch] - reference.get(ch, np.mean(record[ch])) if ch in record else np.zeros(record.n) for ch in channels]
+    return fourier(np.column_stack(columns) if columns else np.zeros((record.n, 0)), record.dt, band.omega(record))
