@@ -65,7 +65,8 @@ class EstimationResult:
     method : ``"output-error"`` or ``"filter-error"``.
     message : why it stopped.
     sensitivities : per record ``(n, n_outputs, n_parameters)`` output sensitivities at the estimate.
-    extras : method-specific facts (reference speed, states assumed zero, ...).
+    extras : method-specific facts (reference speed, states assumed zero, ...); ``std_kind`` (str), when
+        given, says what ``std`` is, and ``json`` (a dict) adds method-specific keys to :meth:`to_json`.
     """
 
     spec: ModelSpec
@@ -122,7 +123,8 @@ class EstimationResult:
         return {
             "converged": bool(self.converged),
             "method": self.method,
-            "std_kind": "coloured-residual corrected Cramér-Rao bound (Morelli-Klein); std_plain is the plain bound",
+            "std_kind": self.extras.get("std_kind", "coloured-residual corrected Cramér-Rao bound (Morelli-Klein); "
+                                                    "std_plain is the plain bound"),
             "coefficients": coefficients,
             "other_parameters": others,
             "fit": {
@@ -132,6 +134,7 @@ class EstimationResult:
             },
             "iterations": len(self.iterations),
             "message": self.message,
+            **self.extras.get("json", {}),
         }
 
     def summary(self) -> str:

@@ -1,0 +1,203 @@
+"""Output error in the frequency domain: the linear part of the model fitted to the records' transforms.
+
+Per record, :class:`~sid.frequency.linear_model.LinearRecordModel` gives the model's output
+transforms ``y~(w)`` on the band's harmonics; the residuals ``v~ = z~ - y~`` of all records, real
+and imaginary parts stacked, are fitted by Gauss-Newton with Levenberg-Marquardt damping and the
+noise relaxed as in the time domain (``R`` the residuals' mean square per output). On the harmonics
+the real and imaginary parts of white noise are independent with half the complex variance each,
+so the stacked residuals are white and the Cramér-Rao bounds are ``M^-1`` with
+``M = sum S^T R^-1 S`` over the stacked rows (``= 2 Re sum S~^H R~^-1 S~`` in complex form).
+Estimated are the aerodynamic parameters of degree one and, per record, the integrated states'
+change over the record ``x(T) - x(0)``; the constants lie at zero frequency and come from the
+equation error at the record means at the final slopes (:func:`sid.frequency.equation_error.constants`),
+with their bounds. A record's fit (``nrmse``) is that of the linear model flown in the time domain
+from the record's first sample about the record's means.
+"""
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping, Sequence
+
+import numpy as np
+from scipy import signal
+
+from sid.errors import EstimationError
+from sid.estimation.base import EstimationResult, Estimator, IterationLog, output_fits
+from sid.estimation.parameters import LINE_SEARCH, levenberg_marquardt_step
+from sid.frequency.equation_error import constants, model_inputs
+from sid.frequency.fourier import Band, excited_band
+from sid.frequency.linear_model import LinearRecordModel
+from sid.information import Information
+from sid.model import ModelSpec
+from sid.record import FlightRecord
+from sid.terms import CONSTANT
+
+STD_KIND = ("frequency-domain Cramér-Rao bound (white residuals on the band's harmonics); the constants' are "
+            "equation-error standard errors at the record means")
+
+
+class FrequencyOutputError(Estimator):
+    """Frequency-domain output-error estimator of the linear part of a :class:`~sid.model.ModelSpec`.
+
+    Parameters
+    ----------
+    spec : the model; its terms of degree two or more are left out (:func:`~sid.frequency.equation_error.linear_terms`).
+    band : the frequencies; default the band the records' control inputs excite.
+    max_iter, tol, step_tol, log, check_identifiable : as :class:`~sid.estimation.output_error.OutputError`.
+    """
+
+    method = "frequency"
+
+    def __init__(self, spec: ModelSpec, *, band: Band | None = None, max_iter: int = 40, tol: float = 1e-6,
+                 step_tol: float = 0.01, log: Callable[[str], None] | None = None, check_identifiable: bool = True) -> None:
+        self.spec = spec.with_terms({c: [t for t in coef.terms if t.degree == 1] for c, coef in spec.coefficients.items()})
+        self.excluded = sorted(f"{c}: {t.name}" for c, coef in spec.coefficients.items() for t in coef.terms if t.degree > 1)
+        self.band = band
+        self.max_iter, self.tol, self.step_tol = max_iter, tol, step_tol
+        self.log = log
+        self.check_identifiable = check_identifiable
+
+    def fit(self, records: FlightRecord | Sequence[FlightRecord],
+            start: Mapping[str, float] | np.ndarray | None = None) -> FrequencyOutputError:
+        """Estimate from ``records`` starting at ``start`` (by name, or in ``spec.parameter_names`` order)."""
+        records = [records] if isinstance(records, FlightRecord) else list(records)
+        if not records:
+            raise EstimationError("no flight record to fit")
+        spec = self.spec
+        band = self.band or excited_band(records, model_inputs(spec))
+        V_ref = spec.reference_V or float(np.mean(np.concatenate([r["V"] for r in records])))
+        models = [LinearRecordModel(r, spec, band, V_ref=V_ref) for r in records]
+        all_names = spec.parameter_names
+        slope_of = [i for i, p in enumerate(spec.parameters) if p.term != CONSTANT]
+        suffix = (lambda k: f" #{k + 1}") if len(records) > 1 else (lambda k: "")
+        names = [all_names[i] for i in slope_of] + [f"end_change[{s}]{suffix(k)}" for k in range(len(records)) for s in spec.states]
+        theta = np.concatenate([_start_values(start, all_names)[slope_of]] + [_end_change(r, spec.states) for r in records])
+        theta, M, R, converged, message, log = self._gauss_newton(models, theta, names, slope_of)
+        return self._result(records, models, theta, names, slope_of, M, R, converged, message, log, band, V_ref)
+
+    def _residuals(self, models, theta, slope_of, *, sensitivities=True):
+        """Stacked real residuals ``(rows, n_out)`` and sensitivities ``(rows, n_out, P)`` of all records."""
+        p_all, ns, ps = len(self.spec.parameter_names), len(self.spec.states), len(slope_of)
+        aero = np.zeros(p_all)
+        aero[slope_of] = theta[:ps]
+        v, S = [], []
+        for k, m in enumerate(models):
+            end = theta[ps + k * ns: ps + (k + 1) * ns]
+            y, dy = m.respond(aero, end, sensitivities=sensitivities)
+            v += [(m.measured - y).real, (m.measured - y).imag]
+            if sensitivities:
+                Sk = np.zeros(y.shape + (len(theta),), dtype=complex)
+                Sk[..., :ps] = dy[..., slope_of]
+                Sk[..., ps + k * ns: ps + (k + 1) * ns] = dy[..., p_all:]
+                S += [Sk.real, Sk.imag]
+        return np.concatenate(v), (np.concatenate(S) if sensitivities else None)
+
+    def _gauss_newton(self, models, theta, names, slope_of):
+        v, S = self._residuals(models, theta, slope_of)
+        R = np.maximum(np.mean(v**2, axis=0), 1e-300)
+        damping, converged, message, log = 1e-6, False, "iteration limit reached", []
+        for iteration in range(1, self.max_iter + 1):
+            M = np.einsum("kip,kiq->pq", S / R[None, :, None], S)
+            g = np.einsum("kip,ki->p", S / R[None, :, None], v)
+            if iteration == 1 and self.check_identifiable:
+                weak = Information.from_matrix(M, names).unidentifiable(theta)
+                if weak:
+                    raise EstimationError(f"the band's data of {', '.join(m.record.source for m in models)} cannot separate "
+                                          + "; nor ".join(w.describe() for w in weak)
+                                          + ". Remove one of these parameters, or fly an input that excites it in the band")
+            J0 = 0.5 * float(np.sum(v**2 / R))
+            while True:
+                direction = levenberg_marquardt_step(M, g, damping)
+                trials = theta[None] + np.outer(LINE_SEARCH, direction)
+                costs = [0.5 * float(np.sum(self._residuals(models, t, slope_of, sensitivities=False)[0] ** 2 / R)) for t in trials]
+                best = int(np.nanargmin(costs))
+                if costs[best] <= J0:
+                    break
+                damping *= 10.0
+                if damping > 1e8:
+                    raise EstimationError(f"the frequency-domain fit of {', '.join(m.record.source for m in models)} cannot "
+                                          f"lower its cost from iteration {iteration} on; check the model structure and the band")
+            step = trials[best] - theta
+            theta = trials[best]
+            v, S = self._residuals(models, theta, slope_of)
+            R_new = np.maximum(np.mean(v**2, axis=0), 1e-300)
+            in_bounds = np.abs(step) / np.sqrt(np.maximum(np.diag(np.linalg.pinv(M)), 1e-300))
+            order = np.argsort(-in_bounds)[:3]
+            entry = IterationLog(iteration, float(np.prod(R_new)), float(np.max(in_bounds)), damping,
+                                 tuple((names[i], float(step[i])) for i in order))
+            log.append(entry)
+            if self.log:
+                self.log(entry.describe())
+            change = abs(np.prod(R) - np.prod(R_new)) / max(float(np.prod(R)), 1e-300)
+            R = R_new
+            damping = max(damping / 10.0, 1e-8)
+            if change < self.tol and entry.step < self.step_tol:
+                converged, message = True, f"det(R) changed by {change:.1e}, parameters by {entry.step:.1e} bounds"
+                break
+        M = np.einsum("kip,kiq->pq", S / R[None, :, None], S)
+        return theta, M, R, converged, message, log
+
+    def _result(self, records, models, theta, names, slope_of, M, R, converged, message, log, band, V_ref):
+        spec, ps = self.spec, len(slope_of)
+        info = Information.from_matrix(M, names)
+        slopes = {n: float(v) for n, v in zip(names[:ps], theta[:ps])}
+        cov = {a: {b: float(info.covariance[i, j]) for j, b in enumerate(names[:ps])} for i, a in enumerate(names[:ps])}
+        consts = constants(records, spec, slopes, cov)
+        values_by_name = {**slopes, **{n: v for n, (v, _) in consts.items()}}
+        full_names = list(spec.parameter_names) + names[ps:]
+        values = np.array([values_by_name[n] for n in spec.parameter_names] + list(theta[ps:]))
+        # The constants' information is their equation-error bound's; they are not coupled to the slopes' fit.
+        order = [names.index(n) if n in names else -1 for n in full_names]
+        full = np.zeros((len(full_names), len(full_names)))
+        fitted = [i for i, o in enumerate(order) if o >= 0]
+        full[np.ix_(fitted, fitted)] = M[np.ix_([order[i] for i in fitted], [order[i] for i in fitted])]
+        for i, n in enumerate(full_names):
+            if n in consts:
+                full[i, i] = 1.0 / max(consts[n][1], 1e-300) ** 2
+        information = Information.from_matrix(full, full_names)
+        aero = np.array([values_by_name[n] for n in spec.parameter_names])
+        measured = [m.base.measured for m in models]
+        simulated = [_fly_linear(m, aero) for m in models]
+        residuals = [z - y for z, y in zip(measured, simulated)]
+        self.result_ = EstimationResult(
+            spec=spec, names=tuple(full_names), values=values, information=information, crb_coloured=information.crb,
+            R=R, converged=converged, iterations=log, fits=output_fits(spec, measured, residuals), model_outputs=simulated,
+            residuals=residuals, method=self.method, message=message,
+            extras={"V_ref": V_ref, "records": [r.source for r in records], "band": band, "std_kind": STD_KIND,
+                    "json": {"band": band.to_json(records), "excluded_terms": self.excluded,
+                             "fit_domain": "time: the linear model flown from each record's first sample about its means"},
+                    "linear_models": models},
+        )
+        return self
+
+
+def _start_values(start, names: Sequence[str]) -> np.ndarray:
+    if start is None:
+        return np.zeros(len(names))
+    if isinstance(start, Mapping):
+        unknown = set(start) - set(names)
+        if unknown:
+            raise EstimationError(f"start values for unknown parameters: {', '.join(sorted(unknown))}")
+        return np.array([float(start.get(n, 0.0)) for n in names])
+    start = np.asarray(start, dtype=float)
+    if start.shape != (len(names),):
+        raise EstimationError(f"{start.shape[0]} start values for {len(names)} aerodynamic parameters")
+    return start
+
+
+def _end_change(record: FlightRecord, states: Sequence[str]) -> np.ndarray:
+    """``x(T) - x(0)`` of the integrated states as recorded (zero for a state the record lacks)."""
+    return np.array([record[s][-1] - record[s][0] if s in record else 0.0 for s in states])
+
+
+def _fly_linear(model: LinearRecordModel, aero: np.ndarray) -> np.ndarray:
+    """The linear model's outputs ``(n, n_out)`` along the record, from its first sample, about its means."""
+    A, B, C, D = model.arrays(aero)
+    record, base = model.record, model.base
+    series = {**base.controls, **base.forced, **base.extra}
+    w = np.column_stack([series[ch] - model.reference[ch] for ch in model.inputs]) if model.inputs else np.zeros((record.n, 0))
+    x0 = np.array([record[s][0] - model.reference[s] if s in record else 0.0 for s in model.spec.states])
+    t = record.t - record.t[0]
+    if w.shape[1] == 0:
+        B, D, w = np.zeros((A.shape[0], 1)), np.zeros((C.shape[0], 1)), np.zeros((record.n, 1))
+    _, y, _ = signal.lsim((A, B, C, D), w, t, X0=x0)
+    return np.reshape(y, (record.n, -1)) + base.measured.mean(axis=0)
