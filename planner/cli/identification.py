@@ -13,25 +13,53 @@ from sid.model import ModelSpec
 from sid.record import FlightRecord
 from sid.structure import determine_structure
 
-RECORD = typer.Argument(..., help="Flight record RUN.csv (with its RUN.json sidecar).")
+RECORD = typer.Argument(..., help="Flight record RUN.csv (with its RUN.json sidecar); several with the frequency domain.")
 MODEL = typer.Option(..., "--model", help="Identification model file (TOML).")
 JSON_OUT = typer.Option(None, "--json", help="Write the result as JSON (only on success).")
 REPORT_DIR = typer.Option(None, "--report", help="Write report.html, report.pdf and report.json into this directory.")
+BAND = typer.Option(None, "--band", help="Frequency domain: the band LOW HIGH in Hz (default: the band the inputs excite).")
+
+
+def _records(paths: list[Path], frequency: bool) -> list[FlightRecord]:
+    """The records to fit; several are fitted together in the frequency domain only (for now)."""
+    if len(paths) > 1 and not frequency:
+        raise ConfigError(f"{len(paths)} records given: several records are fitted together by the frequency domain "
+                          "(--method frequency, --domain frequency); the time domain takes one")
+    return [FlightRecord.read(p) for p in paths]
+
+
+def _band(band: tuple[float, float] | None):
+    from sid.frequency.fourier import Band
+
+    return None if band is None else Band(float(band[0]), float(band[1]))
 
 
 @app.command("regress")
 def regress_command(
-    record_path: Path = RECORD,
+    record_paths: list[Path] = RECORD,
     model: Path = MODEL,
     json_out: Path | None = JSON_OUT,
     confidence: float = typer.Option(0.95, help="Confidence of the partial-F thresholds (e.g. 0.95, 0.99)."),
     criterion: str = typer.Option("total_f", help="Model kept: total_f (seed: maximum total F), pse, or none."),
     prune: bool = typer.Option(False, help="Then search backwards on the criterion for a higher maximum (keeps fewer, stronger terms)."),
     multiplicity: str = typer.Option("sidak", help="F-in for the best of the candidates: sidak (the best at the confidence) or none (seed: each at it)."),
+    domain: str = typer.Option("time", help="time, or frequency (equation error of the linear terms on the excited band)."),
+    band: tuple[float, float] | None = BAND,
 ) -> None:
     """Structure determination alone: stepwise regression of every coefficient (equation error)."""
     with user_errors():
-        record = FlightRecord.read(record_path)
+        if domain not in ("time", "frequency"):
+            raise ConfigError(f"--domain '{domain}' is unknown (domains: time, frequency)")
+        records = _records(record_paths, domain == "frequency")
+        if domain == "frequency":
+            from sid.frequency.equation_error import frequency_regression
+
+            found = frequency_regression(records, ModelSpec.read(model), band=_band(band), confidence=confidence,
+                                         criterion=criterion, multiplicity=multiplicity)
+            typer.echo(found.summary())
+            write_json(json_out, {**found.to_json(), "confidence": confidence, "criterion": criterion, "multiplicity": multiplicity})
+            return
+        record = records[0]
         result = determine_structure(record, ModelSpec.read(model), confidence=confidence, criterion=criterion, prune=prune,
                                      multiplicity=multiplicity)
         typer.echo(result.summary())
@@ -46,48 +74,66 @@ def regress_command(
         })
 
 
-METHODS = ("output-error", "filter-error")
+METHODS = ("output-error", "filter-error", "frequency")
 
 
-def estimate(record: FlightRecord, spec: ModelSpec, *, method: str, confidence: float, max_iter: int, quiet: bool = False):
-    """Structure determination, then maximum likelihood from its start values; returns the estimator's result."""
+def estimate(record: FlightRecord | list[FlightRecord], spec: ModelSpec, *, method: str, confidence: float, max_iter: int,
+             quiet: bool = False, band=None):
+    """Structure determination, then maximum likelihood from its start values; returns the estimator's result.
+
+    ``method="frequency"`` determines the structure in the frequency domain too, on ``band``
+    (a :class:`sid.frequency.fourier.Band`, default the excited one), and fits every record given.
+    """
     if method not in METHODS:
         raise ConfigError(f"--method '{method}' is unknown (methods: {', '.join(METHODS)})")
-    structure = determine_structure(record, spec, confidence=confidence)
+    if method == "frequency":
+        from sid.frequency.equation_error import frequency_regression
+        from sid.frequency.output_error import FrequencyOutputError
+
+        found = frequency_regression(record, spec, band=band, confidence=confidence)
+        structure = found.structure
+        options = {"band": found.band}
+        Method = FrequencyOutputError
+    else:
+        structure = determine_structure(record, spec, confidence=confidence)
+        options = {}
     start = dict(zip(structure.spec.parameter_names, structure.start))
     if method == "output-error":
         from sid.estimation.output_error import OutputError as Method
-    else:
+    elif method == "filter-error":
         from sid.estimation.filter_error import FilterError as Method
     with tqdm(total=max_iter, desc=f"{method}", unit="it", file=sys.stderr, disable=quiet, leave=False) as bar:
         def log(line: str) -> None:
             bar.write(line, file=sys.stderr)
             bar.update(1)
 
-        estimator = Method(structure.spec, max_iter=max_iter, log=log).fit(record, start)
+        estimator = Method(structure.spec, max_iter=max_iter, log=log, **options).fit(record, start)
     return structure, estimator.result_
 
 
 @app.command("identify")
 def identify_command(
-    record_path: Path = RECORD,
+    record_paths: list[Path] = RECORD,
     model: Path = MODEL,
     json_out: Path | None = JSON_OUT,
-    method: str = typer.Option("output-error", help="output-error, or filter-error (with process noise)."),
+    method: str = typer.Option("output-error", help="output-error, filter-error (with process noise), or frequency (the linear part on the excited band)."),
     confidence: float = typer.Option(0.95, help="Confidence of structure determination's partial-F thresholds."),
     max_iter: int = typer.Option(40, help="Gauss-Newton iterations at most."),
     report: Path | None = REPORT_DIR,
+    band: tuple[float, float] | None = BAND,
 ) -> None:
     """Structure determination over the candidates, then maximum likelihood with Cramér-Rao bounds."""
     with user_errors():
-        record = FlightRecord.read(record_path)
-        structure, result = estimate(record, ModelSpec.read(model), method=method, confidence=confidence, max_iter=max_iter)
+        records = _records(record_paths, method == "frequency")
+        record = records if method == "frequency" else records[0]
+        structure, result = estimate(record, ModelSpec.read(model), method=method, confidence=confidence, max_iter=max_iter,
+                                     band=_band(band))
         typer.echo(result.summary())
         if not result.converged:
-            raise EstimationError(f"{record_path}: the estimate did not converge in {max_iter} iterations ({result.message}); "
+            raise EstimationError(f"{', '.join(map(str, record_paths))}: the estimate did not converge in {max_iter} iterations ({result.message}); "
                                   "raise --max-iter or check the model")
         write_json(json_out, result.to_json())
         if report is not None:
             from reports import identification_report, write_report
 
-            write_report(identification_report(record, result, structure), report)
+            write_report(identification_report(records[0], result, structure), report)

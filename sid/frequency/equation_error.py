@@ -22,7 +22,7 @@ import numpy as np
 
 from sid.equation_error import measured_coefficients, record_variables
 from sid.errors import ModelError
-from sid.frequency.fourier import Band, excited_band, fourier
+from sid.frequency.fourier import Band, checked_band, fourier
 from sid.model import ModelSpec
 from sid.record import FlightRecord
 from sid.regression import StepwiseResult, stepwise
@@ -92,7 +92,7 @@ def frequency_regression(records: FlightRecord | Sequence[FlightRecord], spec: M
     the other options are :func:`sid.structure.determine_structure`'s.
     """
     records = [records] if isinstance(records, FlightRecord) else list(records)
-    band = band or excited_band(records, model_inputs(spec))
+    band = checked_band(records, model_inputs(spec), band)
     series = _series(records, spec)
     steps: dict[str, StepwiseResult] = {}
     chosen, excluded = {}, {}

@@ -13,7 +13,7 @@ frequency and channel), as an on-board estimator does while the maneuver is flow
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Mapping, Sequence
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -27,9 +27,11 @@ LOWEST_SHARE = 1e-3
 """Harmonics below the one where the inputs' cumulative power first passes this share are left out
 (the slow drift below the maneuver)."""
 
-BAND_CEILING = 0.2
-"""The band stops at this fraction of the sample rate at most: above it the sampled transform's
-derivative ``j w x~`` departs from the continuous one by more than a few percent."""
+BAND_CEILING = 0.05
+"""The band stops at this fraction of the sample rate at most (2.5 Hz at 50 Hz, above the rigid-body
+modes): the model relates the sampled sums as the continuous transforms, and an input held or
+interpolated between samples differs from its sampled sum by ``sinc^2(w dt / 2)``, 1 % at
+``w dt = 0.35``, 6 % at ``w dt = 0.9``."""
 
 EXCITED_SHARE = 0.05
 """A record excites the band when its inputs put at least this share of their power in it."""
@@ -162,10 +164,8 @@ def excited_band(records: Sequence[FlightRecord], inputs: Sequence[str], *, band
     return band
 
 
-def transform_channels(record: FlightRecord, channels: Sequence[str], band: Band,
-                       reference: Mapping[str, float] | None = None) -> np.ndarray:
-    """``(n_omega, n_channels)`` transforms at ``record``'s analysis frequencies of the deviations of
-    ``channels`` from ``reference`` (the record's means by default; absent channels are zero)."""
-    reference = reference or {}
-    columns = [record[ch] - reference.get(ch, np.mean(record[ch])) if ch in record else np.zeros(record.n) for ch in channels]
-    return fourier(np.column_stack(columns) if columns else np.zeros((record.n, 0)), record.dt, band.omega(record))
+def checked_band(records: Sequence[FlightRecord], inputs: Sequence[str], band: Band | None) -> Band:
+    """``band`` when the records excite it (else refused as :func:`excited_band` refuses), or the excited band."""
+    if band is None:
+        return excited_band(records, inputs)
+    return excited_band(records, inputs, band_hz=(band.low_hz, band.high_hz), resolution_hz=band.resolution_hz)

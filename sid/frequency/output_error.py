@@ -24,7 +24,7 @@ from sid.errors import EstimationError
 from sid.estimation.base import EstimationResult, Estimator, IterationLog, output_fits
 from sid.estimation.parameters import LINE_SEARCH, levenberg_marquardt_step
 from sid.frequency.equation_error import constants, model_inputs
-from sid.frequency.fourier import Band, excited_band
+from sid.frequency.fourier import Band, checked_band
 from sid.frequency.linear_model import LinearRecordModel
 from sid.information import Information
 from sid.model import ModelSpec
@@ -63,7 +63,7 @@ class FrequencyOutputError(Estimator):
         if not records:
             raise EstimationError("no flight record to fit")
         spec = self.spec
-        band = self.band or excited_band(records, model_inputs(spec))
+        band = checked_band(records, model_inputs(spec), self.band)
         V_ref = spec.reference_V or float(np.mean(np.concatenate([r["V"] for r in records])))
         models = [LinearRecordModel(r, spec, band, V_ref=V_ref) for r in records]
         all_names = spec.parameter_names

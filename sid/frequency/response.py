@@ -1,0 +1,113 @@
+"""Frequency responses from a record (spectral estimates) and from an identified linear model.
+
+From a record, the response of ``output`` to ``input`` is the H1 estimate ``H = G_uy / G_uu`` with
+the cross and auto spectra by Welch's method (``scipy.signal.csd``: Hann windows overlapping by
+half), and the coherence ``G_uy^2 / (G_uu G_yy)`` says where the output is linearly explained by
+that input: near 1 where the input excites the output above the noise and the other inputs,
+lower where it does not. From a model, the response is python-control's of the linear part about
+the reference point (:class:`~sid.frequency.linear_model.LinearRecordModel`).
+"""
+from __future__ import annotations
+
+import dataclasses
+from typing import Any
+
+import control
+import numpy as np
+from scipy import signal
+
+from sid.errors import RecordError
+from sid.record import FlightRecord
+
+WINDOWS = 4
+"""Default segments per record length: with half overlap, 7 averages, a resolution of 4 / T."""
+
+
+@dataclasses.dataclass(frozen=True)
+class FrequencyResponse:
+    """A frequency response of ``output`` to ``input``.
+
+    Attributes
+    ----------
+    input, output : channel names.
+    frequency_hz : ``(n,)`` Hz.
+    response : ``(n,)`` complex, output unit per input unit.
+    coherence : ``(n,)`` in [0, 1] from a record's spectra; None for a model's response.
+    window_s : the Welch segment length, s (None for a model).
+    """
+
+    input: str
+    output: str
+    frequency_hz: np.ndarray
+    response: np.ndarray
+    coherence: np.ndarray | None = None
+    window_s: float | None = None
+
+    @property
+    def magnitude_db(self) -> np.ndarray:
+        return 20.0 * np.log10(np.maximum(np.abs(self.response), 1e-300))
+
+    @property
+    def phase_deg(self) -> np.ndarray:
+        return np.degrees(np.unwrap(np.angle(self.response)))
+
+    def within(self, low_hz: float, high_hz: float) -> FrequencyResponse:
+        """The part from ``low_hz`` to ``high_hz``."""
+        keep = (self.frequency_hz >= low_hz) & (self.frequency_hz <= high_hz)
+        return dataclasses.replace(self, frequency_hz=self.frequency_hz[keep], response=self.response[keep],
+                                   coherence=None if self.coherence is None else self.coherence[keep])
+
+    def to_json(self) -> dict[str, Any]:
+        out: dict[str, Any] = {"input": self.input, "output": self.output, "frequency_hz": self.frequency_hz.tolist(),
+                               "magnitude_db": self.magnitude_db.tolist(), "phase_deg": self.phase_deg.tolist()}
+        if self.coherence is not None:
+            out["coherence"] = self.coherence.tolist()
+            out["window_s"] = self.window_s
+            out["overlap"] = 0.5
+        return out
+
+    def summary(self, rows: int = 12) -> str:
+        lines = [f"frequency response {self.output}/{self.input}" + (f" (Welch, {self.window_s:.3g} s windows, half overlap)"
+                                                                   if self.window_s else " (model)"),
+                 f"{'f Hz':>8}  {'mag dB':>8}  {'phase deg':>9}" + ("  coherence" if self.coherence is not None else "")]
+        for i in np.unique(np.linspace(0, len(self.frequency_hz) - 1, min(rows, len(self.frequency_hz))).astype(int)):
+            line = f"{self.frequency_hz[i]:>8.3g}  {self.magnitude_db[i]:>8.2f}  {self.phase_deg[i]:>9.1f}"
+            if self.coherence is not None:
+                line += f"  {self.coherence[i]:>9.3f}"
+            lines.append(line)
+        return "\n".join(lines)
+
+
+def record_response(record: FlightRecord, input: str, output: str, *, window_s: float | None = None) -> FrequencyResponse:
+    """The H1 response of ``output`` to ``input`` and their coherence, by Welch's method on ``record``
+    (segments of ``window_s`` seconds, default a quarter of the record, Hann, half overlap)."""
+    record.require([input, output], f"the frequency response {output}/{input}")
+    u, y = record[input] - np.mean(record[input]), record[output] - np.mean(record[output])
+    if not np.ptp(u) > 0.0:
+        raise RecordError(f"{record.source}: the input '{input}' is constant; it excites nothing, so there is no response to it")
+    fs = 1.0 / record.dt
+    nperseg = int(round((window_s or record.duration / WINDOWS) * fs))
+    if not 8 <= nperseg <= record.n:
+        raise RecordError(f"{record.source}: a window of {nperseg} samples does not fit the record's {record.n}; "
+                          "give a window between 8 samples and the record's length")
+    f, G_uu = signal.welch(u, fs, nperseg=nperseg, noverlap=nperseg // 2)
+    _, G_yy = signal.welch(y, fs, nperseg=nperseg, noverlap=nperseg // 2)
+    _, G_uy = signal.csd(u, y, fs, nperseg=nperseg, noverlap=nperseg // 2)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        H = np.where(G_uu > 0.0, G_uy / G_uu, 0.0)
+        coherence = np.where(G_uu * G_yy > 0.0, np.abs(G_uy) ** 2 / (G_uu * G_yy), 0.0)
+    keep = f > 0.0
+    return FrequencyResponse(input, output, f[keep], H[keep], np.clip(coherence[keep], 0.0, 1.0), nperseg / fs)
+
+
+def model_response(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray, inputs: list[str], outputs: list[str],
+                   input: str, output: str, frequency_hz: np.ndarray) -> FrequencyResponse:
+    """The response of ``output`` to ``input`` of the linear model ``A B C D`` (inputs and outputs
+    named), at ``frequency_hz``, by python-control."""
+    if input not in inputs:
+        raise RecordError(f"the model has no input '{input}' (its inputs: {', '.join(inputs)})")
+    if output not in outputs:
+        raise RecordError(f"the model has no output '{output}' (its outputs: {', '.join(outputs)})")
+    system = control.ss(A, B[:, [inputs.index(input)]], C[[outputs.index(output)]], D[[outputs.index(output)]][:, [inputs.index(input)]])
+    fr = control.frequency_response(system, 2.0 * np.pi * np.asarray(frequency_hz))
+    return FrequencyResponse(input, output, np.asarray(frequency_hz), np.asarray(fr.complex).reshape(-1))
