@@ -1,0 +1,99 @@
+"""Frequency-domain estimation: known linear system, recursive transform, unexcited records."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from sid.errors import RecordError
+from sid.frequency.equation_error import frequency_regression
+from sid.frequency.fourier import Band, RecursiveFourier, excited_band, fourier
+from sid.frequency.linear_model import LinearRecordModel
+from sid.frequency.output_error import FrequencyOutputError, _fly_linear
+from sid.frequency.response import record_response
+from tests.known_truth import VALUES, fly, model_spec
+
+LINEAR_LATERAL = """
+[model]
+name = "lateral-linear"
+states = ["beta", "p", "r", "phi"]
+outputs = ["beta", "p", "r", "phi", "ay"]
+[coefficients.CY]
+terms = ["beta", "rhat", "dr"]
+[coefficients.Cl]
+terms = ["beta", "phat", "rhat", "da", "dr"]
+[coefficients.Cn]
+terms = ["beta", "rhat", "da", "dr"]
+"""
+NOISE = {"beta": 0.004, "p": 0.008, "r": 0.004, "phi": 0.006, "ay": 0.15}
+DRAWS = 60
+
+
+def test_recursive_transform_equals_batch_to_round_off():
+    rng = np.random.default_rng(3)
+    x = rng.standard_normal((3000, 3))
+    omega = 2.0 * np.pi * np.linspace(0.05, 2.5, 40)
+    recursive = RecursiveFourier(omega, 0.02, 3)
+    for sample in x:
+        recursive.update(sample)
+    batch = fourier(x, 0.02, omega)
+    assert recursive.samples == 3000
+    assert np.max(np.abs(recursive.transform - batch)) < 1e-11 * np.max(np.abs(batch))
+
+
+def _linear_truth():
+    """A record whose outputs are exactly the linear model's (python-control-free: lsim of its A B C D)."""
+    spec = model_spec(LINEAR_LATERAL)
+    base = fly(seed=0, duration=16.0, rate_hz=50.0)
+    truth = np.array([VALUES.get(n, 0.0) for n in spec.parameter_names])
+    truth[spec.parameter_names.index("Cl: beta")] += VALUES["Cl: alpha*beta"] * float(np.mean(base["alpha"]))
+    band = excited_band([base], ["da", "dr"])
+    linear = LinearRecordModel(base, spec, band)
+    y = _fly_linear(linear, truth)
+    return spec, base.with_channels(**{o: y[:, i] for i, o in enumerate(spec.outputs)}), truth, band
+
+
+def test_known_linear_system_estimates_scatter_as_their_bounds():
+    spec, clean, truth, band = _linear_truth()
+    rng = np.random.default_rng(11)
+    slopes = [i for i, n in enumerate(spec.parameter_names) if not n.endswith(": 1")]
+    estimates, bounds = [], []
+    for _ in range(DRAWS):
+        noisy = clean.with_channels(**{o: clean[o] + NOISE[o] * rng.standard_normal(clean.n) for o in spec.outputs})
+        result = FrequencyOutputError(spec, band=band).fit(noisy, truth).result_
+        assert result.converged
+        estimates.append(result.values[slopes])
+        bounds.append(result.crb[slopes])
+    estimates, bounds = np.array(estimates), np.array(bounds)
+    within = np.abs(estimates - truth[slopes]) < 2.0 * bounds
+    assert within.mean() > 0.9
+    ratio = bounds.mean(axis=0) / estimates.std(axis=0, ddof=1)
+    assert 0.8 < np.sqrt(np.mean(ratio**2)) < 1.25, ratio
+    assert np.all((ratio > 0.6) & (ratio < 1.6)), ratio
+
+
+def test_equation_error_recovers_the_linear_terms_and_states_the_band():
+    record = fly(seed=2, duration=16.0)
+    found = frequency_regression(record, model_spec(LINEAR_LATERAL))
+    values = dict(zip(found.structure.spec.parameter_names, found.structure.start))
+    stds = dict(zip(found.structure.spec.parameter_names, found.structure.std))
+    for name in ("Cl: phat", "Cl: da", "Cn: dr", "CY: beta"):
+        assert abs(values[name] - VALUES[name]) < 4.0 * stds[name] + 0.02 * abs(VALUES[name])
+    payload = found.to_json()
+    assert payload["band"]["low_hz"] < payload["band"]["high_hz"] <= 2.5
+    assert payload["band"]["resolution_hz"] == [pytest.approx(1.0 / (record.n * record.dt))]
+
+
+def test_record_exciting_nothing_in_the_band_is_refused():
+    record = fly(seed=0, duration=16.0)
+    still = record.with_channels(de=np.full(record.n, record["de"][0]), da=np.full(record.n, 0.01), dr=np.zeros(record.n))
+    with pytest.raises(RecordError, match="excites nothing"):
+        FrequencyOutputError(model_spec(LINEAR_LATERAL)).fit(still)
+    with pytest.raises(RecordError, match="excites nothing in that band"):
+        frequency_regression(record, model_spec(LINEAR_LATERAL), band=Band(20.0, 24.0))
+
+
+def test_record_response_has_high_coherence_where_the_input_drives_the_output():
+    record = fly(seed=0, duration=16.0)
+    response = record_response(record, "de", "q").within(0.3, 2.0)
+    assert np.median(response.coherence) > 0.9
+    assert np.all(np.isfinite(response.magnitude_db))
