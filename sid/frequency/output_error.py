@@ -196,7 +196,7 @@ def _fly_linear(model: LinearRecordModel, aero: np.ndarray) -> np.ndarray:
     series = {**base.controls, **base.forced, **base.extra}
     w = np.column_stack([series[ch] - model.reference[ch] for ch in model.inputs]) if model.inputs else np.zeros((record.n, 0))
     x0 = np.array([record[s][0] - model.reference[s] if s in record else 0.0 for s in model.spec.states])
-    t = record.t - record.t[0]
+    t = np.arange(record.n) * record.dt  # the record is uniform to UNIFORM_TOLERANCE; lsim asks for exact steps
     if w.shape[1] == 0:
         B, D, w = np.zeros((A.shape[0], 1)), np.zeros((C.shape[0], 1)), np.zeros((record.n, 1))
     _, y, _ = signal.lsim((A, B, C, D), w, t, X0=x0)

@@ -1,0 +1,152 @@
+"""Frequency-domain output error beside time-domain output error, on the JSBSim F-16 and the HFB-320.
+
+Run as ``.venv/bin/python benchmarks/frequency.py [PATH/TO/hfb320_1_10.asc]``. For each record
+(the F-16 bare airframe flown with aileron and rudder 3-2-1-1s, then with an elevator 3-2-1-1, at
+Mach 0.6 and 4572 m, 50 Hz, the default sensor noise; and the real HFB-320 record when its path is
+given) the same linear model is fitted by time-domain output error (from time-domain regression)
+and by frequency-domain output error (from frequency-domain regression), and the table prints each
+slope with both bounds and their difference in time-domain standard deviations, the wall times and
+their ratio, the band, and the coherence of the main input-output pair over the band. Also the
+recursive Fourier transform's cost per sample. The HFB-320 data are not part of the project;
+without the path that part says so and is skipped.
+"""
+from __future__ import annotations
+
+import subprocess
+import sys
+import tempfile
+import time
+import tomllib
+from pathlib import Path
+
+import numpy as np
+
+from sid.condition import Condition
+from sid.estimation.output_error import OutputError
+from sid.frequency.equation_error import frequency_regression
+from sid.frequency.fourier import RecursiveFourier
+from sid.frequency.output_error import FrequencyOutputError
+from sid.frequency.response import record_response
+from sid.model import ModelSpec
+from sid.sensors import DEFAULT_NOISE, SensorModel
+from sid.structure import determine_structure
+from sid.truth.jsbsim import JSBSimTruth
+
+ROOT = Path(__file__).resolve().parents[1]
+LATERAL = """
+[model]
+name = "f16-lateral-linear"
+states = ["beta", "p", "r", "phi"]
+outputs = ["beta", "p", "r", "phi", "ay"]
+[coefficients.CY]
+terms = ["beta", "dr"]
+[coefficients.Cl]
+terms = ["beta", "phat", "rhat", "da", "dr"]
+[coefficients.Cn]
+terms = ["beta", "rhat", "da", "dr"]
+"""
+LONGITUDINAL = """
+[model]
+name = "f16-longitudinal-linear"
+states = ["V", "alpha", "q", "theta"]
+outputs = ["V", "alpha", "q", "theta", "az"]
+[coefficients.CZ]
+terms = ["alpha", "de"]
+[coefficients.Cm]
+terms = ["alpha", "qhat", "de"]
+"""
+HFB_LATERAL = ("beta", "p", "r", "phi", "ay", "pdot", "rdot", "da", "dr")
+
+
+def multistep(t: np.ndarray, start: float, unit: float, amplitude: float) -> np.ndarray:
+    """A 3-2-1-1 of ``unit`` s from ``start`` s, ``amplitude`` rad."""
+    u, edge = np.zeros_like(t), start
+    for k, width in enumerate((3, 2, 1, 1)):
+        u[(t >= edge) & (t < edge + width * unit)] = (-1.0) ** k * amplitude
+        edge += width * unit
+    return u
+
+
+def f16_records():
+    t = np.arange(0.0, 20.0 + 1e-9, 0.02)
+    truth = JSBSimTruth()
+    trim = truth.trim(Condition(altitude_m=4572.0, mach=0.6))
+    sensors = SensorModel(noise=dict(DEFAULT_NOISE))
+    lateral = truth.fly({"t": t, "da": multistep(t, 1.0, 0.6, 0.05), "dr": multistep(t, 10.0, 0.7, 0.05)}, trim,
+                        sensors=sensors, seed=1)
+    longitudinal = truth.fly({"t": t, "de": multistep(t, 1.0, 0.5, 0.02)}, trim, sensors=sensors, seed=2)
+    spec = lambda text, name: ModelSpec.from_dict(tomllib.loads(text), source=name)  # noqa: E731
+    return [("F-16 lateral (JSBSim)", lateral, spec(LATERAL, "lateral"), ("da", "p")),
+            ("F-16 longitudinal (JSBSim)", longitudinal, spec(LONGITUDINAL, "longitudinal"), ("de", "q"))]
+
+
+def hfb320_record(path: str):
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "hfb320.csv"
+        subprocess.run([str(Path(sys.executable).with_name("sidplan")), "convert", path, "--map",
+                        str(ROOT / "examples/hfb320-map.toml"), "--out", str(out)], check=True, capture_output=True)
+        from sid.record import FlightRecord
+
+        record = FlightRecord.read(out)
+    record = record.replace(data={k: v for k, v in record.data.items() if k not in HFB_LATERAL})
+    return ("HFB-320 (flight data)", record, ModelSpec.read(ROOT / "examples/models/hfb320-longitudinal.toml"), ("de", "q"))
+
+
+def compare(label, record, spec, pair) -> None:
+    start = time.perf_counter()
+    structure = determine_structure(record, spec)
+    time_domain = OutputError(spec).fit(record, dict(zip(spec.parameter_names, structure.start))).result_
+    t_time = time.perf_counter() - start
+    start = time.perf_counter()
+    found = frequency_regression(record, spec)
+    frequency = FrequencyOutputError(spec, band=found.band).fit(record, dict(zip(found.structure.spec.parameter_names,
+                                                                                 found.structure.start))).result_
+    t_freq = time.perf_counter() - start
+    band = found.band
+    response = record_response(record, *pair).within(band.low_hz, band.high_hz)
+    print(f"\n== {label}: {record.duration:.1f} s at {1.0 / record.dt:.3g} Hz; band {band.describe([record])}")
+    print(f"{'parameter':<12} {'time OE':>11} {'CRB':>9} {'freq OE':>11} {'CRB':>9} {'diff/sd':>8}")
+    worst = 0.0
+    for name in spec.parameter_names:
+        if name.endswith(": 1"):
+            continue
+        vt, st = time_domain.value(name), time_domain.crb_coloured[time_domain.names.index(name)]
+        vf, sf = frequency.value(name), frequency.crb[frequency.names.index(name)]
+        worst = max(worst, abs(vf - vt) / st)
+        print(f"{name:<12} {vt:>11.5g} {st:>9.2g} {vf:>11.5g} {sf:>9.2g} {(vf - vt) / st:>8.2f}")
+    print(f"largest difference {worst:.2f} time-domain sd (target <= 2); converged: time {time_domain.converged}, "
+          f"frequency {frequency.converged}")
+    print(f"wall time: time domain {t_time:.2f} s, frequency domain {t_freq:.3f} s, ratio {t_freq / t_time:.3f} (target <= 0.2)")
+    print(f"fit nrmse: time {time_domain.nrmse:.4f}, frequency (its linear model flown in time) {frequency.nrmse:.4f}")
+    print(f"coherence {pair[1]}/{pair[0]} over the band (Welch, {response.window_s:.3g} s windows): median "
+          f"{np.median(response.coherence):.3f}, minimum {np.min(response.coherence):.3f}, "
+          f"share above 0.8 {np.mean(response.coherence > 0.8):.2f}")
+
+
+def recursive_cost(samples: int = 2000, frequencies: int = 50, channels: int = 10) -> float:
+    """Seconds per sample of the recursive transform at ``frequencies`` frequencies of ``channels`` channels."""
+    rng = np.random.default_rng(0)
+    x = rng.standard_normal((samples, channels))
+    transform = RecursiveFourier(2.0 * np.pi * np.linspace(0.1, 2.0, frequencies), 0.02, channels)
+    start = time.perf_counter()
+    for row in x:
+        transform.update(row)
+    return (time.perf_counter() - start) / samples
+
+
+def main(argv: list[str]) -> None:
+    cases = f16_records()
+    if argv:
+        if Path(argv[0]).exists():
+            cases.append(hfb320_record(argv[0]))
+        else:
+            print(f"HFB-320 record {argv[0]} not found; that part is skipped")
+    else:
+        print("no HFB-320 path given (benchmarks/frequency.py PATH/TO/hfb320_1_10.asc); that part is skipped")
+    for case in cases:
+        compare(*case)
+    print(f"\nrecursive Fourier transform: {1e6 * recursive_cost():.1f} us per sample (50 frequencies x 10 channels)")
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])
