@@ -2,11 +2,14 @@
 
 Run as ``.venv/bin/python benchmarks/frequency.py [PATH/TO/hfb320_1_10.asc]``. For each record
 (the F-16 bare airframe flown with aileron and rudder 3-2-1-1s, then with an elevator 3-2-1-1, at
-Mach 0.6 and 4572 m, 50 Hz, the default sensor noise; and the real HFB-320 record when its path is
+Mach 0.6 and 4572 m, 50 Hz, the default sensor noise; the elevator's 0.3 deg keeps the unstable
+airframe within 1.5 % of its speed and 3 deg of its pitch attitude for 20 s, where a model linear
+about the reference holds, while 1.1 deg dives it 12 deg in that time; and the real HFB-320 record when its path is
 given) the same linear model is fitted by time-domain output error (from time-domain regression)
 and by frequency-domain output error (from frequency-domain regression), and the table prints each
 slope with both bounds and their difference in time-domain standard deviations, the wall times and
-their ratio, the band, and the coherence of the main input-output pair over the band. Also the
+their ratio, the band, and the coherence of the main input-output pair over the band (partial
+coherence, conditioned on the record's other moving controls). Also the
 recursive Fourier transform's cost per sample. The HFB-320 data are not part of the project;
 without the path that part says so and is skipped.
 """
@@ -74,7 +77,7 @@ def f16_records():
     sensors = SensorModel(noise=dict(DEFAULT_NOISE))
     lateral = truth.fly({"t": t, "da": multistep(t, 1.0, 0.6, 0.05), "dr": multistep(t, 10.0, 0.7, 0.05)}, trim,
                         sensors=sensors, seed=1)
-    longitudinal = truth.fly({"t": t, "de": multistep(t, 1.0, 0.5, 0.02)}, trim, sensors=sensors, seed=2)
+    longitudinal = truth.fly({"t": t, "de": multistep(t, 1.0, 0.5, 0.005)}, trim, sensors=sensors, seed=2)
     spec = lambda text, name: ModelSpec.from_dict(tomllib.loads(text), source=name)  # noqa: E731
     return [("F-16 lateral (JSBSim)", lateral, spec(LATERAL, "lateral"), ("da", "p")),
             ("F-16 longitudinal (JSBSim)", longitudinal, spec(LONGITUDINAL, "longitudinal"), ("de", "q"))]
@@ -103,7 +106,8 @@ def compare(label, record, spec, pair) -> None:
                                                                                  found.structure.start))).result_
     t_freq = time.perf_counter() - start
     band = found.band
-    response = record_response(record, *pair).within(band.low_hz, band.high_hz)
+    others = [ch for ch in ("de", "da", "dr") if ch != pair[0] and ch in record and np.ptp(record[ch]) > 0.0]
+    response = record_response(record, *pair, others=others).within(band.low_hz, band.high_hz)
     print(f"\n== {label}: {record.duration:.1f} s at {1.0 / record.dt:.3g} Hz; band {band.describe([record])}")
     print(f"{'parameter':<12} {'time OE':>11} {'CRB':>9} {'freq OE':>11} {'CRB':>9} {'diff/sd':>8}")
     worst = 0.0
@@ -118,7 +122,8 @@ def compare(label, record, spec, pair) -> None:
           f"frequency {frequency.converged}")
     print(f"wall time: time domain {t_time:.2f} s, frequency domain {t_freq:.3f} s, ratio {t_freq / t_time:.3f} (target <= 0.2)")
     print(f"fit nrmse: time {time_domain.nrmse:.4f}, frequency (its linear model flown in time) {frequency.nrmse:.4f}")
-    print(f"coherence {pair[1]}/{pair[0]} over the band (Welch, {response.window_s:.3g} s windows): median "
+    given = f", conditioned on {', '.join(others)}" if others else ""
+    print(f"coherence {pair[1]}/{pair[0]} over the band (Welch, {response.window_s:.3g} s windows{given}): median "
           f"{np.median(response.coherence):.3f}, minimum {np.min(response.coherence):.3f}, "
           f"share above 0.8 {np.mean(response.coherence > 0.8):.2f}")
 

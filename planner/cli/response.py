@@ -3,10 +3,13 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import typer
 
 from planner.cli.app import app, user_errors, write_json
 from sid.record import FlightRecord
+
+CONTROLS = ("de", "da", "dr")
 
 
 @app.command("response")
@@ -15,6 +18,7 @@ def response_command(
     input: str = typer.Option(..., "--input", help="Input channel, e.g. da."),
     output: str = typer.Option(..., "--output", help="Output channel, e.g. p."),
     window: float | None = typer.Option(None, help="Welch window length, s (default a quarter of the record)."),
+    condition: bool = typer.Option(True, help="Condition the spectra on the record's other moving controls (partial coherence)."),
     model: Path | None = typer.Option(None, "--model", help="Also the response of this model's linear part, identified "
                                                             "on the record in the frequency domain."),
     json_out: Path | None = typer.Option(None, "--json", help="Write the responses as JSON (only on success)."),
@@ -24,7 +28,8 @@ def response_command(
         from sid.frequency.response import model_response, record_response
 
         record = FlightRecord.read(record_path)
-        measured = record_response(record, input, output, window_s=window)
+        others = [ch for ch in CONTROLS if condition and ch != input and ch in record and np.ptp(record[ch]) > 0.0]
+        measured = record_response(record, input, output, others=others, window_s=window)
         payload = {"record": measured.to_json()}
         typer.echo(measured.summary())
         if model is not None:

@@ -2,7 +2,7 @@
 
 From a record, the response of ``output`` to ``input`` is the H1 estimate ``H = G_uy / G_uu`` with
 the cross and auto spectra by Welch's method (``scipy.signal.csd``: Hann windows overlapping by
-half), and the coherence ``G_uy^2 / (G_uu G_yy)`` says where the output is linearly explained by
+half), conditioned on the record's other inputs where asked, and the coherence ``G_uy^2 / (G_uu G_yy)`` says where the output is linearly explained by
 that input: near 1 where the input excites the output above the noise and the other inputs,
 lower where it does not. From a model, the response is python-control's of the linear part about
 the reference point (:class:`~sid.frequency.linear_model.LinearRecordModel`).
@@ -10,6 +10,7 @@ the reference point (:class:`~sid.frequency.linear_model.LinearRecordModel`).
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Sequence
 from typing import Any
 
 import control
@@ -34,6 +35,7 @@ class FrequencyResponse:
     response : ``(n,)`` complex, output unit per input unit.
     coherence : ``(n,)`` in [0, 1] from a record's spectra; None for a model's response.
     window_s : the Welch segment length, s (None for a model).
+    conditioned_on : the other inputs the spectra were conditioned on (partial coherence).
     """
 
     input: str
@@ -42,6 +44,7 @@ class FrequencyResponse:
     response: np.ndarray
     coherence: np.ndarray | None = None
     window_s: float | None = None
+    conditioned_on: tuple[str, ...] = ()
 
     @property
     def magnitude_db(self) -> np.ndarray:
@@ -64,10 +67,12 @@ class FrequencyResponse:
             out["coherence"] = self.coherence.tolist()
             out["window_s"] = self.window_s
             out["overlap"] = 0.5
+            out["conditioned_on"] = list(self.conditioned_on)
         return out
 
     def summary(self, rows: int = 12) -> str:
-        lines = [f"frequency response {self.output}/{self.input}" + (f" (Welch, {self.window_s:.3g} s windows, half overlap)"
+        given = f", conditioned on {', '.join(self.conditioned_on)}" if self.conditioned_on else ""
+        lines = [f"frequency response {self.output}/{self.input}" + (f" (Welch, {self.window_s:.3g} s windows, half overlap{given})"
                                                                    if self.window_s else " (model)"),
                  f"{'f Hz':>8}  {'mag dB':>8}  {'phase deg':>9}" + ("  coherence" if self.coherence is not None else "")]
         for i in np.unique(np.linspace(0, len(self.frequency_hz) - 1, min(rows, len(self.frequency_hz))).astype(int)):
@@ -78,26 +83,45 @@ class FrequencyResponse:
         return "\n".join(lines)
 
 
-def record_response(record: FlightRecord, input: str, output: str, *, window_s: float | None = None) -> FrequencyResponse:
+def record_response(record: FlightRecord, input: str, output: str, *, others: Sequence[str] = (),
+                    window_s: float | None = None) -> FrequencyResponse:
     """The H1 response of ``output`` to ``input`` and their coherence, by Welch's method on ``record``
-    (segments of ``window_s`` seconds, default a quarter of the record, Hann, half overlap)."""
-    record.require([input, output], f"the frequency response {output}/{input}")
-    u, y = record[input] - np.mean(record[input]), record[output] - np.mean(record[output])
-    if not np.ptp(u) > 0.0:
-        raise RecordError(f"{record.source}: the input '{input}' is constant; it excites nothing, so there is no response to it")
+    (segments of ``window_s`` seconds, default a quarter of the record, Hann, half overlap).
+
+    With ``others`` (inputs flown in the same record), the spectra are first conditioned on them, as
+    CIFER's multi-input analysis does: ``G_ab.o = G_ab - G_ao G_oo^-1 G_ob``, so the response is
+    ``output``'s to ``input`` with the others' linear share removed, and the coherence the partial
+    coherence. Without it a second input that also drives ``output`` lowers the ordinary coherence
+    although the output is linear in both.
+    """
+    channels = [input, *others, output]
+    record.require(channels, f"the frequency response {output}/{input}")
+    for ch in (input, *others):
+        if not np.ptp(record[ch]) > 0.0:
+            raise RecordError(f"{record.source}: the input '{ch}' is constant; it excites nothing, so there is no response to it")
     fs = 1.0 / record.dt
     nperseg = int(round((window_s or record.duration / WINDOWS) * fs))
     if not 8 <= nperseg <= record.n:
         raise RecordError(f"{record.source}: a window of {nperseg} samples does not fit the record's {record.n}; "
                           "give a window between 8 samples and the record's length")
-    f, G_uu = signal.welch(u, fs, nperseg=nperseg, noverlap=nperseg // 2)
-    _, G_yy = signal.welch(y, fs, nperseg=nperseg, noverlap=nperseg // 2)
-    _, G_uy = signal.csd(u, y, fs, nperseg=nperseg, noverlap=nperseg // 2)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        H = np.where(G_uu > 0.0, G_uy / G_uu, 0.0)
-        coherence = np.where(G_uu * G_yy > 0.0, np.abs(G_uy) ** 2 / (G_uu * G_yy), 0.0)
+    z = [record[ch] - np.mean(record[ch]) for ch in channels]
+    # G[f, a, b] = E[conj(Z_a) Z_b], scipy's convention for csd(z_a, z_b).
+    f, _ = signal.welch(z[0], fs, nperseg=nperseg, noverlap=nperseg // 2)
+    G = np.empty((len(f), len(z), len(z)), dtype=complex)
+    for a in range(len(z)):
+        for b in range(a, len(z)):
+            G[:, a, b] = signal.csd(z[a], z[b], fs, nperseg=nperseg, noverlap=nperseg // 2)[1]
+            G[:, b, a] = np.conj(G[:, a, b])
     keep = f > 0.0
-    return FrequencyResponse(input, output, f[keep], H[keep], np.clip(coherence[keep], 0.0, 1.0), nperseg / fs)
+    G, f = G[keep], f[keep]
+    if others:
+        o = slice(1, 1 + len(others))
+        G = G[:, [0, -1]][:, :, [0, -1]] - G[:, [0, -1], o] @ np.linalg.solve(G[:, o, o], G[:, o][:, :, [0, -1]])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        uu, uy, yy = G[:, 0, 0].real, G[:, 0, -1], G[:, -1, -1].real
+        H = np.where(uu > 0.0, uy / uu, 0.0)
+        coherence = np.where(uu * yy > 0.0, np.abs(uy) ** 2 / (uu * yy), 0.0)
+    return FrequencyResponse(input, output, f, H, np.clip(coherence, 0.0, 1.0), nperseg / fs, tuple(others))
 
 
 def model_response(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray, inputs: list[str], outputs: list[str],

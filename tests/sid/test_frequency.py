@@ -97,3 +97,11 @@ def test_record_response_has_high_coherence_where_the_input_drives_the_output():
     response = record_response(record, "de", "q").within(0.3, 2.0)
     assert np.median(response.coherence) > 0.9
     assert np.all(np.isfinite(response.magnitude_db))
+
+
+def test_conditioning_on_the_other_inputs_raises_the_coherence_of_a_linear_output():
+    record = fly(seed=0, duration=16.0)
+    alone = record_response(record, "da", "p").within(0.3, 2.0)
+    conditioned = record_response(record, "da", "p", others=["de", "dr"]).within(0.3, 2.0)
+    assert np.median(conditioned.coherence) > np.median(alone.coherence)
+    assert np.median(conditioned.coherence) > 0.9
