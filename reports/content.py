@@ -333,6 +333,32 @@ def time_histories_section(record: FlightRecord | Sequence[FlightRecord] | None,
     return Section(id, "Time histories: measured against model", tuple(blocks)) if len(blocks) > 1 else None
 
 
+def frequency_section(estimate: EstimationResult | None, responses: Sequence = (), *, id: str = "frequency") -> Section | None:
+    """A frequency-domain estimate's band and resolution, and the records' frequency responses as
+    Bode plots beside the identified model's (``responses``: pairs of record and model
+    :class:`sid.frequency.response.FrequencyResponse`)."""
+    if estimate is None or "band" not in estimate.extras.get("json", {}):
+        return None
+    band = estimate.extras["json"]["band"]
+    resolution = ", ".join(num(r, 3) for r in band["resolution_hz"])
+    blocks: list[Block] = [Paragraph(
+        f"Estimated in the frequency domain over {num(band['low_hz'], 3)}-{num(band['high_hz'], 3)} Hz at a resolution "
+        f"of {resolution} Hz ({', '.join(str(n) for n in band['frequencies'])} frequencies per record): the model's "
+        "linear part about each record's mean, fitted to the records' finite Fourier transforms. The bounds are the "
+        "frequency-domain Cramér-Rao bounds; the constants, at zero frequency, come from the equation error at the "
+        "record means.")]
+    if estimate.extras.get("json", {}).get("excluded_terms"):
+        blocks.append(Paragraph("Left out of the linear model (degree two or more): "
+                                + ", ".join(estimate.extras["json"]["excluded_terms"]) + "."))
+    for measured, model in responses:
+        blocks.append(Figure(figures.bode_chart(measured, model),
+                             f"Frequency response {measured.output}/{measured.input} over the band: the record's "
+                             f"(Welch, {num(measured.window_s, 3)} s windows overlapping by half"
+                             + (f", conditioned on {', '.join(measured.conditioned_on)}" if measured.conditioned_on else "")
+                             + ") beside the identified model's, and the coherence (dotted: 0.8)."))
+    return Section(id, "Frequency domain", tuple(blocks))
+
+
 # --- builders: maneuvers ---------------------------------------------------------------------
 
 
@@ -527,10 +553,12 @@ def plan_report(plan: Plan, title: str | None = None) -> Report:
 
 
 def identification_report(record: FlightRecord, estimate: EstimationResult, structure: StructureResult | None = None, *,
-                          title: str | None = None) -> Report:
-    """The report of ``sidplan identify``: structure, estimates, time histories."""
+                          title: str | None = None, responses: Sequence = ()) -> Report:
+    """The report of ``sidplan identify``: structure, estimates, time histories (and, for a
+    frequency-domain estimate, its band and the Bode plots of ``responses``)."""
     return Report.of(title or f"Identification of {record.source}", [
-        structure_section(structure), estimates_section(estimate, record), time_histories_section(record, estimate),
+        structure_section(structure), estimates_section(estimate, record), frequency_section(estimate, responses),
+        time_histories_section(record, estimate),
     ], f"model '{estimate.spec.name}', {estimate.method}")
 
 

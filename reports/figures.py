@@ -733,3 +733,23 @@ def pilot_card_chart(maneuver, condition: str | None = None) -> Chart:
     strip = 1.25
     return Chart(tuple(panels), rows=len(panels), height_in=text_height + (strip + 0.35) * len(channels) + 0.3,
                  height_ratios=(text_height,) + (strip,) * len(channels))
+
+
+def bode_chart(measured, model=None) -> Chart:
+    """Bode plot of a record's frequency response (magnitude, phase, and coherence below) beside a
+    model's, both :class:`sid.frequency.response.FrequencyResponse` over the same frequencies."""
+    f = floats(measured.frequency_hz)
+    name = f"{measured.output}/{measured.input}"
+    panels = []
+    for values, label, model_values in ((measured.magnitude_db, "magnitude (dB)", None if model is None else model.magnitude_db),
+                                        (measured.phase_deg, "phase (deg)", None if model is None else model.phase_deg)):
+        series = [Series("points", f, floats(values), label="from the record (Welch)", color=BLUE, marker="o", size=4.0)]
+        if model_values is not None:
+            series.append(Series("line", floats(model.frequency_hz), floats(model_values), label="identified model",
+                                 color=VERMILLION))
+        panels.append(Panel(tuple(series), title=name if not panels else "", ylabel=label, xscale="log"))
+    panels.append(Panel((Series("line", f, floats(measured.coherence), label="coherence", color=GREEN, marker="o", size=3.0),
+                         Series("hline", y=(0.8,), color=BLACK, style=":")),
+                        ylabel="coherence (–)", xlabel="frequency (Hz)", xscale="log", ylim=(0.0, 1.05)))
+    return Chart(tuple(panels), rows=3, height_in=5.2, sharex=True, height_ratios=(2.0, 2.0, 1.2))
+

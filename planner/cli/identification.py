@@ -136,4 +136,9 @@ def identify_command(
         if report is not None:
             from reports import identification_report, write_report
 
-            write_report(identification_report(records[0], result, structure), report)
+            responses = ()
+            if method == "frequency":
+                from sid.frequency.response import identified_responses
+
+                responses = identified_responses(result, records)
+            write_report(identification_report(records[0], result, structure, responses=responses), report)

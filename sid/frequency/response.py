@@ -135,3 +135,30 @@ def model_response(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray, i
     system = control.ss(A, B[:, [inputs.index(input)]], C[[outputs.index(output)]], D[[outputs.index(output)]][:, [inputs.index(input)]])
     fr = control.frequency_response(system, 2.0 * np.pi * np.asarray(frequency_hz))
     return FrequencyResponse(input, output, np.asarray(frequency_hz), np.asarray(fr.complex).reshape(-1))
+
+
+def identified_responses(result, records, controls: Sequence[str] = ("de", "da", "dr")) -> list[tuple[FrequencyResponse, FrequencyResponse]]:
+    """For each control a record moves, the record's response of the output it explains best (highest
+    median partial coherence over the band) beside the identified linear model's, over the band.
+
+    ``result`` is a frequency-domain :class:`~sid.estimation.base.EstimationResult` (its extras hold
+    the band and the linear model of each record); ``records`` the records it was fitted to.
+    """
+    band = result.extras["band"]
+    pairs = []
+    for record, linear in zip(records, result.extras["linear_models"]):
+        A, B, C, D = linear.arrays(result.values[: result.n_aero])
+        moving = [ch for ch in controls if ch in linear.inputs]
+        for control_input in moving:
+            candidates = []
+            for output in result.spec.outputs:
+                measured = record_response(record, control_input, output, others=[c for c in moving if c != control_input])
+                measured = measured.within(band.low_hz, band.high_hz)
+                if len(measured.frequency_hz):
+                    candidates.append((float(np.median(measured.coherence)), output, measured))
+            if candidates:
+                _, output, measured = max(candidates, key=lambda c: c[0])
+                model = model_response(A, B, C, D, linear.inputs, list(result.spec.outputs), control_input, output,
+                                       measured.frequency_hz)
+                pairs.append((measured, model))
+    return pairs
