@@ -66,6 +66,7 @@ class FrequencyStructure:
             "coefficients": self.structure.coefficients_json(),
             "history": self.structure.history_json(),
             "band": self.band.to_json(self.records),
+            "reference": self.structure.reference.as_json(),
             "excluded_terms": {c: list(t) for c, t in self.excluded.items() if t},
             "constants": "mean equation error at the record means (zero frequency lies outside the band)",
         }
@@ -79,8 +80,8 @@ class FrequencyStructure:
 
 
 def _series(records: Sequence[FlightRecord], spec: ModelSpec) -> list[tuple[dict[str, np.ndarray], dict[str, np.ndarray]]]:
-    rates = spec.rate_speed == "reference"
-    return [(record_variables(r, spec.reference_V, reference_rates=rates), measured_coefficients(r, spec.coefficients))
+    rates, reference = spec.rate_speed == "reference", spec.reference_for(records)
+    return [(record_variables(r, reference, reference_rates=rates), measured_coefficients(r, spec.coefficients))
             for r in records]
 
 
@@ -127,7 +128,7 @@ def frequency_regression(records: FlightRecord | Sequence[FlightRecord], spec: M
         value, sd = constant_at_means(records, series, name, coef.terms[1:], slopes, cov)
         start += [value] + list(slopes)
         std += [sd] + list(np.sqrt(np.diag(cov)))
-    structure = StructureResult(selected_spec, steps, np.array(start), np.array(std))
+    structure = StructureResult(selected_spec, steps, np.array(start), np.array(std), spec.reference_for(records))
     return FrequencyStructure(structure, band, records, excluded)
 
 

@@ -27,6 +27,7 @@ from sid.estimation.record_model import RecordModel
 from sid.frequency.fourier import Band, fourier
 from sid.model import STATES, ModelSpec
 from sid.record import FlightRecord
+from sid.reference import Reference
 
 STEP = 1e-5
 """Central-difference step of the linearisation, relative to ``max(1, |reference|)``."""
@@ -38,27 +39,29 @@ class LinearRecordModel:
     Attributes
     ----------
     inputs : the names of ``w``: controls, then states read from the record, then ``measured_*`` coefficients.
-    reference : the reference point, every state and input by name (SI units, rad).
+    operating_point : the point linearised about, every state and input by name (SI units, rad):
+        the record's means (not the model's reference point, about which only terms of degree two
+        or more expand, and which the linear part does not use).
     omega : ``(n_omega,)`` the record's analysis frequencies, rad/s.
     measured : ``(n_omega, n_outputs)`` transforms of the outputs' deviations from their means.
     W : ``(n_omega, n_inputs)`` transforms of the inputs' deviations.
     """
 
-    def __init__(self, record: FlightRecord, spec: ModelSpec, band: Band, *, V_ref: float | None = None) -> None:
+    def __init__(self, record: FlightRecord, spec: ModelSpec, band: Band, *, reference: Reference | None = None) -> None:
         self.record, self.spec, self.band = record, spec, band
-        self.base = base = RecordModel(record, spec, V_ref=V_ref)
+        self.base = base = RecordModel(record, spec, reference=reference)
         series = {ch: v for ch, v in base.controls.items()}
         series.update(base.forced)
         series.update(base.extra)
         # A series that never moves adds nothing to w's response; it stays at its reference.
         self.inputs = [ch for ch, v in series.items() if ch not in ("psi", "h", "alphadot") and np.ptp(v) > 0.0]
         states = {s: record[s] if s in record else np.zeros(record.n) for s in spec.states}
-        self.reference = {ch: float(np.mean(v)) for ch, v in {**series, **states}.items()}
+        self.operating_point = {ch: float(np.mean(v)) for ch, v in {**series, **states}.items()}
         self.rho = float(np.mean(base.rho))
         self.omega = band.omega(record)
         dt = record.dt
         self.measured = fourier(base.measured - base.measured.mean(axis=0), dt, self.omega)
-        self.W = fourier(np.column_stack([series[ch] - self.reference[ch] for ch in self.inputs]) if self.inputs
+        self.W = fourier(np.column_stack([series[ch] - self.operating_point[ch] for ch in self.inputs]) if self.inputs
                          else np.zeros((record.n, 0)), dt, self.omega)
         self._affine = self._linearise()
 
@@ -71,24 +74,24 @@ class LinearRecordModel:
         spec, base = self.spec, self.base
         p = len(spec.parameter_names)
         thetas = np.vstack([np.zeros(p), np.eye(p)])
-        x_ref = np.array([self.reference.get(s, 0.0) for s in STATES])
+        x_ref = np.array([self.operating_point.get(s, 0.0) for s in STATES])
         idx = [IDX[s] for s in spec.states]
         nx, nw = len(idx), len(self.inputs)
         cols = nx + nw
-        scale = STEP * np.maximum(1.0, np.abs(np.concatenate([x_ref[idx], [self.reference[ch] for ch in self.inputs]])))
+        scale = STEP * np.maximum(1.0, np.abs(np.concatenate([x_ref[idx], [self.operating_point[ch] for ch in self.inputs]])))
         perturb = np.concatenate([np.diag(scale), -np.diag(scale)])  # (2 cols, cols)
         shape = (p + 1, 2 * cols)
         X = np.tile(x_ref, shape + (1,))
         X[..., idx] += perturb[:, :nx]
-        values = {ch: np.full(shape, self.reference[ch]) for ch in self.inputs}
+        values = {ch: np.full(shape, self.operating_point[ch]) for ch in self.inputs}
         for j, ch in enumerate(self.inputs):
             values[ch] = values[ch] + perturb[:, nx + j]
         for j, ch in enumerate(self.inputs):
             if ch in STATES:
                 X[..., IDX[ch]] = values[ch]
-        controls = {ch: values.get(ch, np.full(shape, self.reference.get(ch, 0.0))) for ch in dynamics.INPUTS}
-        extra = {ch: values.get(ch, np.full(shape, self.reference[ch])) for ch in base.extra if ch in self.reference}
-        aero = PolynomialAero(spec, thetas, base.V_ref)
+        controls = {ch: values.get(ch, np.full(shape, self.operating_point.get(ch, 0.0))) for ch in dynamics.INPUTS}
+        extra = {ch: values.get(ch, np.full(shape, self.operating_point[ch])) for ch in base.extra if ch in self.operating_point}
+        aero = PolynomialAero(spec, thetas, reference=base.reference)
         d = dynamics.derivatives(X, controls, aero, base.record.aircraft, self.rho, extra)
         measured = {"ax": d.specific_force[0], "ay": d.specific_force[1], "az": d.specific_force[2],
                     "pdot": d.xdot[..., 3], "qdot": d.xdot[..., 4], "rdot": d.xdot[..., 5]}

@@ -64,15 +64,15 @@ class FrequencyOutputError(Estimator):
             raise EstimationError("no flight record to fit")
         spec = self.spec
         band = checked_band(records, model_inputs(spec), self.band)
-        V_ref = spec.reference_V or float(np.mean(np.concatenate([r["V"] for r in records])))
-        models = [LinearRecordModel(r, spec, band, V_ref=V_ref) for r in records]
+        reference = spec.reference_for(records)
+        models = [LinearRecordModel(r, spec, band, reference=reference) for r in records]
         all_names = spec.parameter_names
         slope_of = [i for i, p in enumerate(spec.parameters) if p.term != CONSTANT]
         suffix = (lambda k: f" #{k + 1}") if len(records) > 1 else (lambda k: "")
         names = [all_names[i] for i in slope_of] + [f"end_change[{s}]{suffix(k)}" for k in range(len(records)) for s in spec.states]
         theta = np.concatenate([_start_values(start, all_names)[slope_of]] + [_end_change(r, spec.states) for r in records])
         theta, M, R, converged, message, log = self._gauss_newton(models, theta, names, slope_of)
-        return self._result(records, models, theta, names, slope_of, M, R, converged, message, log, band, V_ref)
+        return self._result(records, models, theta, names, slope_of, M, R, converged, message, log, band, reference)
 
     def _residuals(self, models, theta, slope_of, *, sensitivities=True):
         """Stacked real residuals ``(rows, n_out)`` and sensitivities ``(rows, n_out, P)`` of all records."""
@@ -136,7 +136,7 @@ class FrequencyOutputError(Estimator):
         M = np.einsum("kip,kiq->pq", S / R[None, :, None], S)
         return theta, M, R, converged, message, log
 
-    def _result(self, records, models, theta, names, slope_of, M, R, converged, message, log, band, V_ref):
+    def _result(self, records, models, theta, names, slope_of, M, R, converged, message, log, band, reference):
         spec, ps = self.spec, len(slope_of)
         info = Information.from_matrix(M, names)
         slopes = {n: float(v) for n, v in zip(names[:ps], theta[:ps])}
@@ -162,7 +162,7 @@ class FrequencyOutputError(Estimator):
             spec=spec, names=tuple(full_names), values=values, information=information, crb_coloured=information.crb,
             R=R, converged=converged, iterations=log, fits=output_fits(spec, measured, residuals), model_outputs=simulated,
             residuals=residuals, method=self.method, message=message,
-            extras={"V_ref": V_ref, "records": [r.source for r in records], "band": band, "std_kind": STD_KIND,
+            extras={"V_ref": reference.V, "reference": reference, "records": [r.source for r in records], "band": band, "std_kind": STD_KIND,
                     "json": {"band": band.to_json(records), "excluded_terms": self.excluded,
                              "fit_domain": "time: the linear model flown from each record's first sample about its means"},
                     "linear_models": models},
@@ -194,8 +194,8 @@ def _fly_linear(model: LinearRecordModel, aero: np.ndarray) -> np.ndarray:
     A, B, C, D = model.arrays(aero)
     record, base = model.record, model.base
     series = {**base.controls, **base.forced, **base.extra}
-    w = np.column_stack([series[ch] - model.reference[ch] for ch in model.inputs]) if model.inputs else np.zeros((record.n, 0))
-    x0 = np.array([record[s][0] - model.reference[s] if s in record else 0.0 for s in model.spec.states])
+    w = np.column_stack([series[ch] - model.operating_point[ch] for ch in model.inputs]) if model.inputs else np.zeros((record.n, 0))
+    x0 = np.array([record[s][0] - model.operating_point[s] if s in record else 0.0 for s in model.spec.states])
     t = np.arange(record.n) * record.dt  # the record is uniform to UNIFORM_TOLERANCE; lsim asks for exact steps
     if w.shape[1] == 0:
         B, D, w = np.zeros((A.shape[0], 1)), np.zeros((C.shape[0], 1)), np.zeros((record.n, 1))
