@@ -80,7 +80,7 @@ def test_equation_error_recovers_the_linear_terms_and_states_the_band():
         assert abs(values[name] - VALUES[name]) < 4.0 * stds[name] + 0.02 * abs(VALUES[name])
     payload = found.to_json()
     assert payload["band"]["low_hz"] < payload["band"]["high_hz"] <= 2.5
-    assert payload["band"]["resolution_hz"] == [pytest.approx(1.0 / (record.n * record.dt))]
+    assert payload["band"]["resolution_hz"] == [pytest.approx(1.0 / ((record.n - 1) * record.dt))]
 
 
 def test_record_exciting_nothing_in_the_band_is_refused():
@@ -105,3 +105,16 @@ def test_conditioning_on_the_other_inputs_raises_the_coherence_of_a_linear_outpu
     conditioned = record_response(record, "da", "p", others=["de", "dr"]).within(0.3, 2.0)
     assert np.median(conditioned.coherence) > np.median(alone.coherence)
     assert np.median(conditioned.coherence) > 0.9
+
+
+def test_transform_of_a_derivative_is_j_omega_times_the_transform_plus_the_end_change():
+    t = np.arange(0.0, 12.0 + 1e-9, 0.02)
+    x = np.exp(-0.3 * t) * np.sin(3.0 * t) + 0.1 * t
+    xdot = np.exp(-0.3 * t) * (3.0 * np.cos(3.0 * t) - 0.3 * np.sin(3.0 * t)) + 0.1
+    omega = 2.0 * np.pi * np.arange(1, 30) / t[-1]
+    left = fourier(xdot, 0.02, omega)
+    right = 1j * omega * fourier(x, 0.02, omega) + (x[-1] - x[0])
+    # Second order in dt (Euler-Maclaurin: dt^2 / 12 times the ends' derivatives); the plain sum's error is first order.
+    xddot = np.gradient(xdot, 0.02)
+    ends = 2.0 * omega * abs(xdot[-1] - xdot[0]) + omega**2 * abs(x[-1] - x[0]) + abs(xddot[-1] - xddot[0])
+    assert np.all(np.abs(left - right) < 1.5 * 0.02**2 / 12.0 * ends)
