@@ -5,7 +5,7 @@ Run as ``.venv/bin/python benchmarks/frequency.py [PATH/TO/hfb320_1_10.asc]``. F
 Mach 0.6 and 4572 m, 50 Hz, the default sensor noise; the elevator's 0.3 deg keeps the unstable
 airframe within 1.5 % of its speed and 3 deg of its pitch attitude for 20 s, where a model linear
 about the reference holds, while 1.1 deg dives it 12 deg in that time; and the real HFB-320 record when its path is
-given) the same linear model is fitted by time-domain output error (from time-domain regression)
+given; and the known polynomial truth of ``tests/known_truth.py`` at 6 deg, flown alike) the same linear model is fitted by time-domain output error (from time-domain regression)
 and by frequency-domain output error (from frequency-domain regression), and the table prints each
 slope with both bounds and their difference in time-domain standard deviations, the wall times and
 their ratio, the band, and the coherence of the main input-output pair over the band (partial
@@ -36,6 +36,8 @@ from sid.structure import determine_structure
 from sid.truth.jsbsim import JSBSimTruth
 
 ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))  # the known polynomial truth lives with the tests
+from tests.known_truth import polynomial_truth  # noqa: E402
 LATERAL = """
 [model]
 name = "f16-lateral-linear"
@@ -70,17 +72,17 @@ def multistep(t: np.ndarray, start: float, unit: float, amplitude: float) -> np.
     return u
 
 
-def f16_records():
+def flown_records(truth, condition: Condition, name: str):
+    """The lateral and longitudinal records of ``truth`` trimmed at ``condition``, with their models."""
     t = np.arange(0.0, 20.0 + 1e-9, 0.02)
-    truth = JSBSimTruth()
-    trim = truth.trim(Condition(altitude_m=4572.0, mach=0.6))
+    trim = truth.trim(condition)
     sensors = SensorModel(noise=dict(DEFAULT_NOISE))
     lateral = truth.fly({"t": t, "da": multistep(t, 1.0, 0.6, 0.05), "dr": multistep(t, 10.0, 0.7, 0.05)}, trim,
                         sensors=sensors, seed=1)
     longitudinal = truth.fly({"t": t, "de": multistep(t, 1.0, 0.5, 0.005)}, trim, sensors=sensors, seed=2)
     spec = lambda text, name: ModelSpec.from_dict(tomllib.loads(text), source=name)  # noqa: E731
-    return [("F-16 lateral (JSBSim)", lateral, spec(LATERAL, "lateral"), ("da", "p")),
-            ("F-16 longitudinal (JSBSim)", longitudinal, spec(LONGITUDINAL, "longitudinal"), ("de", "q"))]
+    return [(f"{name} lateral", lateral, spec(LATERAL, "lateral"), ("da", "p")),
+            (f"{name} longitudinal", longitudinal, spec(LONGITUDINAL, "longitudinal"), ("de", "q"))]
 
 
 def hfb320_record(path: str):
@@ -140,7 +142,9 @@ def recursive_cost(samples: int = 2000, frequencies: int = 50, channels: int = 1
 
 
 def main(argv: list[str]) -> None:
-    cases = f16_records()
+    cases = flown_records(JSBSimTruth(), Condition(altitude_m=4572.0, mach=0.6), "F-16 (JSBSim)")
+    cases += flown_records(polynomial_truth(), Condition(altitude_m=4572.0, alpha_rad=np.radians(6.0)),
+                           "known polynomial truth (tests/known_truth.py)")
     if argv:
         if Path(argv[0]).exists():
             cases.append(hfb320_record(argv[0]))
