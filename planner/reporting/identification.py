@@ -13,6 +13,7 @@ import numpy as np
 
 from planner.reporting.common import (DEG, CONTROL_NAMES, axis_label, display_unit, none_nan, parameter_unit, stride,
                                       term_unit)
+from planner.reporting.frequency import frequency_section
 from reports.chart import BLACK, BLUE, CYCLE, GREEN, VERMILLION, Chart, Panel, Series, floats
 from reports.document import Block, Figure, Paragraph, Report, Section, Table, num, percent
 from sid.curves import coefficient_curves
@@ -233,8 +234,10 @@ def coefficient_alpha_chart(estimate, alpha_range: tuple[float, float]) -> Chart
 
 
 def identification_report(record: FlightRecord, estimate: EstimationResult, structure: StructureResult | None = None, *,
-                          title: str | None = None) -> Report:
-    """The report of ``sidplan identify``: structure, estimates, time histories."""
+                          title: str | None = None, responses: Sequence = ()) -> Report:
+    """The report of ``sidplan identify``: structure, estimates, time histories (and, for a
+    frequency-domain estimate, its band and the Bode plots of ``responses``)."""
     return Report.of(title or f"Identification of {record.source}", [
-        structure_section(structure), estimates_section(estimate, record), time_histories_section(record, estimate),
+        structure_section(structure), estimates_section(estimate, record), frequency_section(estimate, responses),
+        time_histories_section(record, estimate),
     ], f"model '{estimate.spec.name}', {estimate.method}")
