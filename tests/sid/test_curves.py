@@ -8,13 +8,17 @@ import numpy as np
 
 from sid.curves import coefficient_curves
 from sid.model import ModelSpec
+from sid.reference import Reference
+
+REFERENCE = 0.1  # rad: terms of degree two or more expand about it (Eq. (1))
 
 
 def _estimate(values, covariance):
     spec = ModelSpec.from_dict({"model": {"name": "m", "states": ["alpha", "q"], "outputs": ["alpha", "q"]},
                                 "coefficients": {"Cm": {"terms": ["alpha", "alpha^2", "qhat", "alpha*qhat"]}}})
     return SimpleNamespace(spec=spec, names=tuple(spec.parameter_names), values=np.asarray(values),
-                           information=SimpleNamespace(covariance=np.asarray(covariance)))
+                           information=SimpleNamespace(covariance=np.asarray(covariance)),
+                           reference=Reference(alpha=REFERENCE))
 
 
 def test_curves_are_the_groups_polynomials_with_the_propagated_variance():
@@ -27,12 +31,13 @@ def test_curves_are_the_groups_polynomials_with_the_propagated_variance():
     assert static.static and not damping.static and static.coefficient == "Cm"
     for k, a in enumerate(static.alpha):
         index = [names.index(n) for n in ("Cm: 1", "Cm: alpha", "Cm: alpha^2")]
-        basis = np.array([1.0, a, a * a])
+        basis = np.array([1.0, a, (a - REFERENCE) ** 2])
         assert math.isclose(static.value[k], basis @ estimate.values[index], rel_tol=1e-12, abs_tol=1e-12)
         P = estimate.information.covariance[np.ix_(index, index)]
         assert math.isclose(static.std[k], math.sqrt(basis @ P @ basis), rel_tol=1e-10)
         index = [names.index(n) for n in ("Cm: qhat", "Cm: alpha*qhat")]
-        basis = np.array([1.0, a])
+        basis = np.array([1.0, a - REFERENCE])
+        assert math.isclose(damping.value[k], basis @ estimate.values[index], rel_tol=1e-12, abs_tol=1e-12)
         P = estimate.information.covariance[np.ix_(index, index)]
         assert math.isclose(damping.std[k], math.sqrt(basis @ P @ basis), rel_tol=1e-10)
 
