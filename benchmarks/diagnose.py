@@ -2,7 +2,7 @@
 
 Each effect case flies the known polynomial truth of ``tests/known_truth.py`` with one effect that
 the declared model (lateral or longitudinal, initial states estimated) lacks, and runs
-:func:`sid.diagnosis.diagnose` as the CLI does: structure determination for the start values, 99 %
+:func:`sid.diagnosis.tracing.diagnose` as the CLI does: structure determination for the start values, 99 %
 confidence, default detectors. Each clean case flies one of the same maneuvers without an effect.
 
 Kinds, each on the maneuver that makes it observable (see ``tests/sid/test_diagnosis.py``), with
@@ -17,7 +17,7 @@ the magnitude drawn uniformly:
 - ``scale(p | q | r)`` +-(2 .. 5) % on the rate gyro.
 
 Every case also draws the input amplitude (x0.8 .. 1.2) and the sensor noise (x1 .. 10 of
-:data:`sid.sensors.DEFAULT_NOISE`, log-uniform). The SNR of a record is the median over the fitted
+:data:`sid.flight.sensors.DEFAULT_NOISE`, log-uniform). The SNR of a record is the median over the fitted
 outputs of ``std(noise-free output) / std(noise)``. Prints one line per case, then: the rate of the
 right effect found first (at SNR >= 10 and overall, and per kind), the false-alarm rate on clean
 cases (anything added), and the mean improvement ``1 - nrmse_after / nrmse_before`` of the effect
@@ -60,8 +60,8 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # small matrices: BLAS threa
 import numpy as np  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the known truth lives with the tests
-from sid.diagnosis import diagnose  # noqa: E402
-from sid.sensors import DEFAULT_NOISE, SensorModel  # noqa: E402
+from sid.diagnosis.tracing import diagnose  # noqa: E402
+from sid.flight.sensors import DEFAULT_NOISE, SensorModel  # noqa: E402
 from tests.known_truth import LATERAL_MODEL as LATERAL  # noqa: E402
 from tests.known_truth import LONGITUDINAL_MODEL as LONGITUDINAL  # noqa: E402
 from tests.known_truth import model_spec as spec  # noqa: E402
@@ -184,8 +184,8 @@ def jsbsim_cases() -> list[dict]:
 
 
 def run_jsbsim(case: dict) -> dict:
-    from sid.condition import Condition
-    from sid.terms import SensorEffect, parse_effect
+    from sid.flight.condition import Condition
+    from sid.model.terms import SensorEffect, parse_effect
     from sid.truth.jsbsim import JSBSimTruth
 
     truth = JSBSimTruth()

@@ -19,10 +19,10 @@ import numpy as np
 
 from maneuvers import HalfSinePulse, Maneuver, SineDoublet
 from planner.parallel import fit_draws
-from sid.condition import Condition
+from sid.flight.condition import Condition
 from sid.estimation.output_error import OutputError
-from sid.model import ModelSpec
-from sid.sensors import DEFAULT_NOISE, SensorModel
+from sid.model.spec import ModelSpec
+from sid.flight.sensors import DEFAULT_NOISE, SensorModel
 from sid.truth.polynomial import PolynomialTruth
 from sid.truth.tables import FIGHTER
 

@@ -24,15 +24,15 @@ from pathlib import Path
 
 import numpy as np
 
-from sid.condition import Condition
+from sid.flight.condition import Condition
 from sid.estimation.output_error import OutputError
 from sid.frequency.equation_error import frequency_regression
 from sid.frequency.fourier import RecursiveFourier
 from sid.frequency.output_error import FrequencyOutputError
 from sid.frequency.response import record_response
-from sid.model import ModelSpec
-from sid.sensors import DEFAULT_NOISE, SensorModel
-from sid.structure import determine_structure
+from sid.model.spec import ModelSpec
+from sid.flight.sensors import DEFAULT_NOISE, SensorModel
+from sid.structure.determine import determine_structure
 from sid.truth.jsbsim import JSBSimTruth
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -90,7 +90,7 @@ def hfb320_record(path: str):
         out = Path(tmp) / "hfb320.csv"
         subprocess.run([str(Path(sys.executable).with_name("sidplan")), "convert", path, "--map",
                         str(ROOT / "examples/hfb320-map.toml"), "--out", str(out)], check=True, capture_output=True)
-        from sid.record import FlightRecord
+        from sid.data.record import FlightRecord
 
         record = FlightRecord.read(out)
     record = record.replace(data={k: v for k, v in record.data.items() if k not in HFB_LATERAL})

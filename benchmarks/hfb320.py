@@ -19,9 +19,9 @@ import time
 from pathlib import Path
 
 from sid.estimation.output_error import OutputError
-from sid.model import ModelSpec
-from sid.record import FlightRecord
-from sid.structure import determine_structure
+from sid.model.spec import ModelSpec
+from sid.data.record import FlightRecord
+from sid.structure.determine import determine_structure
 
 ROOT = Path(__file__).resolve().parents[1]
 REFERENCE = {

@@ -25,7 +25,7 @@ from concurrent.futures.process import BrokenProcessPool
 
 import numpy as np
 
-from sid.condition import Condition
+from sid.flight.condition import Condition
 from sid.errors import SidplanError
 from sid.truth.jsbsim import JSBSimTruth, installed_aircraft
 

@@ -17,7 +17,7 @@ import time
 
 import numpy as np
 
-from sid.condition import Condition
+from sid.flight.condition import Condition
 from sid.truth.jsbsim import JSBSimTruth
 
 

@@ -13,9 +13,9 @@ import time
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from sid import dynamics
-from sid.condition import Condition
-from sid.model import STATES
+from sid.flight import dynamics
+from sid.flight.condition import Condition
+from sid.model.spec import STATES
 from sid.truth.tables import TableTruth
 
 

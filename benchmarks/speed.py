@@ -30,11 +30,11 @@ from scipy.optimize import least_squares
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # run as a script: the project root, for benchmarks.*
 from benchmarks.efficiency import LATERAL, TRUTH_MODEL, VALUES  # noqa: E402
 from maneuvers import HalfSinePulse, Maneuver, SineDoublet
-from sid.condition import Condition
+from sid.flight.condition import Condition
 from sid.estimation.output_error import OutputError
 from sid.estimation.record_model import RecordModel
-from sid.model import ModelSpec
-from sid.sensors import DEFAULT_NOISE, SensorModel
+from sid.model.spec import ModelSpec
+from sid.flight.sensors import DEFAULT_NOISE, SensorModel
 from sid.truth.polynomial import PolynomialTruth
 from sid.truth.tables import FIGHTER
 

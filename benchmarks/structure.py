@@ -1,6 +1,6 @@
 """Model-structure determination on two families: a third-party truth (JSBSim's F-16) and randomised known truths.
 
-The rules measured (:data:`RULES`): :func:`sid.regression.stepwise` at 95 % confidence, the
+The rules measured (:data:`RULES`): :func:`sid.structure.regression.stepwise` at 95 % confidence, the
 constant forced: the F-in/F-out procedure run to its end with the Sidak thresholds (the default),
 Hall, Gupta and Tyler's total-F maximum with the Sidak F-in (the old default) and with its own per-test F-in,
 and the minimum predicted square error with sigma_max^2 the pool's residual variance or Klein &
@@ -50,7 +50,7 @@ import numpy as np
 
 # Measure the sid of this checkout, not whichever one an editable install elsewhere points at.
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from sid.regression import stepwise  # noqa: E402
+from sid.structure.regression import stepwise  # noqa: E402
 
 SIGNALS = ("alpha", "beta", "p", "q", "r", "de", "da", "dr")
 SNR_BANDS = ((5.0, 10.0), (10.0, 20.0), (20.0, 50.0))
@@ -185,7 +185,7 @@ class FlightCase:
 
 def eq1_pool():
     """The seed's Eq. (1) to cubic order in alpha and beta, times one rate or control at most."""
-    from sid.terms import parse_term
+    from sid.model.terms import parse_term
 
     angles = ["*".join(["alpha"] * i + ["beta"] * j) for i in range(4) for j in range(4) if 1 <= i + j <= 3]
     times = ["phat", "qhat", "rhat", "de", "da", "dr"]
@@ -207,8 +207,8 @@ def _multistep(t, start, unit, amplitude_deg):
 
 def f16_cases():
     """Records flown on JSBSim's F-16 (pitch hold on), each with its noise-free twin and the probe at its trim."""
-    from sid.condition import Condition
-    from sid.sensors import SensorModel
+    from sid.flight.condition import Condition
+    from sid.flight.sensors import SensorModel
     from sid.truth.jsbsim import JSBSimTruth
     from sid.truth.probe import probe_derivatives
 
@@ -245,7 +245,7 @@ def dominant_terms(X, y, names, r2=0.999, most=12):
     """The terms that dominate the noise-free coefficient ``y``: the truth's flight fit is the forward
     path (every candidate let in, the best first) stopped where it explains ``r2`` of the variation;
     a term of it is dominant when its contribution is at least DOMINANT_SHARE of the RMS variation."""
-    from sid.regression import least_squares, stepwise
+    from sid.structure.regression import least_squares, stepwise
 
     path = stepwise(X, y, names, f_in=0.0, f_out=0.0, criterion="none", max_steps=most).history
     steps = next((k + 1 for k, h in enumerate(path) if h["r2"] >= r2), len(path))
@@ -257,9 +257,9 @@ def dominant_terms(X, y, names, r2=0.999, most=12):
 
 def f16_family(rules):
     """Per record and coefficient: the dominant terms, and per rule what it selected and how long it took."""
-    from sid.equation_error import measured_coefficients, record_variables
-    from sid.reference import decide_reference
-    from sid.terms import CONSTANT, regressor_matrix
+    from sid.structure.equation_error import measured_coefficients, record_variables
+    from sid.model.reference import decide_reference
+    from sid.model.terms import CONSTANT, regressor_matrix
 
     rows = []
     for case in f16_cases():

@@ -21,7 +21,7 @@ optional ``[noise]``); sidplan adds ``[design]``::
     [targets]
     rel_crb = 0.10              # or a table {"Cn: beta" = 0.05, ...}; for every parameter but the
                                 # constants "C: 1" (zero at trim by symmetry), which need their own
-    [noise]                     # sensor noise standard deviations, SI; defaults: sid.sensors.DEFAULT_NOISE
+    [noise]                     # sensor noise standard deviations, SI; defaults: sid.flight.sensors.DEFAULT_NOISE
     [design]
     rate_hz = 50.0              # sample rate of the record, Hz
     iterations = 6              # budget of the loop
@@ -38,12 +38,12 @@ from typing import Any
 
 import numpy as np
 
-from sid.condition import Condition
+from sid.flight.condition import Condition
 from sid.errors import ConfigError, ModelError
-from sid.files import read_toml
-from sid.model import ModelSpec
-from sid.sensors import DEFAULT_NOISE, SensorModel
-from sid.terms import parse_effect
+from sid.data.files import read_toml
+from sid.model.spec import ModelSpec
+from sid.flight.sensors import DEFAULT_NOISE, SensorModel
+from sid.model.terms import parse_effect
 
 CONTROLS = ("de", "da", "dr")
 EXCURSIONS = ("alpha", "beta", "p", "q", "r", "phi")

@@ -15,15 +15,15 @@ import numpy as np
 
 from maneuvers import Maneuver
 from planner.config import Experiment
-from sid.condition import TrimPoint
+from sid.flight.condition import TrimPoint
 from sid.display import Summarised
 from sid.errors import ConfigError, EstimationError
 from sid.estimation.base import EstimationResult
 from sid.estimation.output_error import OutputError
-from sid.information import Information, WeakDirection
-from sid.record import FlightRecord
-from sid.structure import StructureResult, determine_structure
-from sid.terms import parse_effect
+from sid.estimation.information import Information, WeakDirection
+from sid.data.record import FlightRecord
+from sid.structure.determine import StructureResult, determine_structure
+from sid.model.terms import parse_effect
 from sid.truth import make_truth
 from sid.truth.base import TruthSimulator
 

@@ -6,7 +6,7 @@ off its modes and the frequencies an input should cover; then, for the input des
 model at its prior parameter values.
 
 Conventions: states and inputs are deviations from trim in SI units and rad, as in
-:func:`sid.dynamics.linearise`; frequencies are in Hz where a name ends in ``_hz`` and in rad/s where
+:func:`sid.flight.dynamics.linearise`; frequencies are in Hz where a name ends in ``_hz`` and in rad/s where
 it ends in ``_rad_s`` (or is ``omega``).
 
 The identification model usually declares only some coefficients (a lateral model: ``CY Cl Cn``).
@@ -28,13 +28,13 @@ import control
 import numpy as np
 from scipy.linalg import expm
 
-from sid import dynamics
-from sid.aero import BODY_COEFFICIENTS, MEASURED_PREFIX, AeroModel, PolynomialAero
-from sid.aircraft import G0, Aircraft
-from sid.condition import Condition, TrimPoint
+from sid.flight import dynamics
+from sid.model.aero import BODY_COEFFICIENTS, MEASURED_PREFIX, AeroModel, PolynomialAero
+from sid.flight.aircraft import G0, Aircraft
+from sid.flight.condition import Condition, TrimPoint
 from sid.errors import ConfigError
-from sid.model import ModelSpec
-from sid.reference import decide_reference
+from sid.model.spec import ModelSpec
+from sid.model.reference import decide_reference
 from sid.truth.base import TruthSimulator
 
 RIGID_BODY_STATES: tuple[str, ...] = ("V", "alpha", "beta", "p", "q", "r", "phi", "theta")
@@ -72,7 +72,7 @@ def held_coefficients(spec: ModelSpec, aircraft: Aircraft, trim: TrimPoint) -> d
     """The coefficients ``spec`` does not declare, at the values that balance the trimmed level flight.
 
     With ``theta = alpha``, no rates, no bank and no sideslip the equilibrium of
-    :func:`sid.dynamics.derivatives` gives ``CX = (m g sin theta - T cos eps) / (qbar S)``,
+    :func:`sid.flight.dynamics.derivatives` gives ``CX = (m g sin theta - T cos eps) / (qbar S)``,
     ``CZ = (T sin eps - m g cos theta) / (qbar S)``, ``Cm = -T cos eps z_T / (qbar S cbar)`` (thrust
     ``T`` at ``eps`` above body x, ``z_T`` below the CG) and zero lateral coefficients.
     """
@@ -97,7 +97,7 @@ def held_coefficients(spec: ModelSpec, aircraft: Aircraft, trim: TrimPoint) -> d
 class HeldAero(AeroModel):
     """An aerodynamic model with the coefficients it does not declare held at given values.
 
-    The values enter as the ``measured_<C>`` variables of :class:`~sid.aero.PolynomialAero`, so a
+    The values enter as the ``measured_<C>`` variables of :class:`~sid.model.aero.PolynomialAero`, so a
     batched model (``(batch, p)`` parameters) stays batched.
     """
 
@@ -142,9 +142,9 @@ def linearise_model(
 
     The states are the model's integrated ones (:func:`model_states`); every other state stays at
     trim, as the model reads it from the record. ``outputs`` (default ``spec.outputs``) may be any
-    of those states and :data:`sid.dynamics.LINEAR_MEASUREMENTS`. Central differences of step ``step`` (relative
-    to ``max(|x|, 1)``), the scheme of :func:`sid.dynamics.linearise`, all in one batched call of
-    :func:`sid.dynamics.derivatives`.
+    of those states and :data:`sid.flight.dynamics.LINEAR_MEASUREMENTS`. Central differences of step ``step`` (relative
+    to ``max(|x|, 1)``), the scheme of :func:`sid.flight.dynamics.linearise`, all in one batched call of
+    :func:`sid.flight.dynamics.derivatives`.
     """
     states = model_states(spec)
     outputs = tuple(spec.outputs if outputs is None else outputs)
@@ -163,7 +163,7 @@ def linearise_truth(
     """The truth aircraft linearised about ``trim`` (outputs: the states).
 
     A truth flying our own dynamics (one with an ``aero`` attribute: the table and polynomial
-    truths) is linearised exactly by :func:`sid.dynamics.linearise`. Any other truth (JSBSim) falls
+    truths) is linearised exactly by :func:`sid.flight.dynamics.linearise`. Any other truth (JSBSim) falls
     back to the identification model ``model = (spec, theta)`` at its prior values through
     :func:`linearise_model`, whose states are the model's; without ``model`` that is refused.
     """
@@ -281,7 +281,7 @@ def linearise_perturbed(
 
     Parameters (``parameters``, default all, in ``spec``'s order) are stepped by
     ``h_i = step * max(|theta_i|, 0.01)``; the ``1 + 2 n_params`` linearisations
-    (:func:`linearise_model`'s scheme) are one batched call of :func:`sid.dynamics.derivatives`.
+    (:func:`linearise_model`'s scheme) are one batched call of :func:`sid.flight.dynamics.derivatives`.
     ``A`` and ``B`` are affine in ``theta`` (the equations are linear in the coefficients), so
     differences of anything linear in them are exact; the responses' curvature leaves ``O(h^2)``.
     """
@@ -318,7 +318,7 @@ def parameter_sensitivities(
     """``dG(jw)/d theta`` of the linearised identification model: shape ``(n_freq, n_outputs, n_inputs, n_params)``.
 
     ``G`` is the frequency response of :func:`linearise_model` at the prior ``theta`` for
-    ``outputs`` (states and :data:`sid.dynamics.LINEAR_MEASUREMENTS`, e.g. ``ay``) and ``inputs``, at
+    ``outputs`` (states and :data:`sid.flight.dynamics.LINEAR_MEASUREMENTS`, e.g. ``ay``) and ``inputs``, at
     ``freqs_hz`` (Hz). For an input ``U(jw)`` (rad s) the output sensitivity is
     ``dY/dtheta_i = dG/dtheta_i U``, in the output's unit per unit parameter per rad of input.
     Central differences over the parameters, batched (:func:`linearise_perturbed`). A constant

@@ -27,7 +27,7 @@ from planner.linear import excitation_band, linearise_model, modes
 from planner.optimal import DesignProblem, design_multisine
 from planner.parallel import monte_carlo
 from planner.plan import Iteration, Plan
-from sid.condition import TrimPoint
+from sid.flight.condition import TrimPoint
 from sid.errors import ConfigError
 from sid.truth import make_truth
 from sid.truth.base import TruthSimulator

@@ -1,7 +1,7 @@
 """Monte Carlo confirmation of a plan: K noise draws, the estimates' actual scatter against the bounds.
 
 Without process noise a noise draw costs no new flight: the clean record of the plan is flown once
-and each draw adds the sensors' noise to it (:meth:`sid.sensors.SensorModel.apply`). The draws'
+and each draw adds the sensors' noise to it (:meth:`sid.flight.sensors.SensorModel.apply`). The draws'
 maximum-likelihood fits run in local processes by default, or on a Dask cluster when a scheduler
 address is given (the ``dask`` extra).
 """
@@ -18,8 +18,8 @@ from planner.evaluate import Evaluation
 from planner.plan import MonteCarlo
 from sid.errors import ConfigError, EstimationError
 from sid.estimation.output_error import OutputError
-from sid.model import ModelSpec
-from sid.record import FlightRecord
+from sid.model.spec import ModelSpec
+from sid.data.record import FlightRecord
 from sid.truth import make_truth
 from sid.truth.base import TruthSimulator
 
@@ -28,7 +28,7 @@ GAUSS_NEWTON_ITERATIONS = 10
 
 
 def _fit_draw(spec: ModelSpec, clean: FlightRecord, experiment_noise: dict, seed: int, start: np.ndarray) -> np.ndarray:
-    from sid.sensors import SensorModel
+    from sid.flight.sensors import SensorModel
 
     data = SensorModel(noise=experiment_noise).apply(clean.data, seed)
     record = clean.replace(data=data)

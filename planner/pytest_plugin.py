@@ -37,8 +37,8 @@ if TYPE_CHECKING:
     from planner.config import Experiment
     from planner.evaluate import Evaluation, ParameterBound
     from planner.plan import Plan
-    from sid.condition import Condition
-    from sid.model import ModelSpec
+    from sid.flight.condition import Condition
+    from sid.model.spec import ModelSpec
 
 __all__ = ["Identifiability", "identifiability"]
 
@@ -66,7 +66,7 @@ class Identifiability:
         """The predicted bound of parameter ``name`` (``"COEF: TERM"``, spelled as in model files)."""
         __tracebackhide__ = True
         from sid.errors import ModelError
-        from sid.terms import parse_effect
+        from sid.model.terms import parse_effect
 
         try:
             key = parse_effect(name).name
@@ -167,7 +167,7 @@ def _experiment(subject: Any, experiment: Experiment | str | os.PathLike[str] | 
 
 def _condition_table(condition: Condition | Mapping[str, Any]) -> dict[str, Any]:
     """The ``[condition]`` table of a condition (altitude_m and one of alpha_deg, mach, airspeed_mps)."""
-    from sid.condition import Condition
+    from sid.flight.condition import Condition
 
     if not isinstance(condition, Condition):
         return dict(condition)
@@ -201,8 +201,8 @@ def _from_keywords(settings: Mapping[str, Any]) -> Experiment:
 def _override(experiment: Experiment, settings: Mapping[str, Any]) -> Experiment:
     """``experiment`` with the keywords given replacing its own."""
     from planner.config import parse_condition, parse_targets
-    from sid.condition import Condition
-    from sid.model import ModelSpec
+    from sid.flight.condition import Condition
+    from sid.model.spec import ModelSpec
 
     changes: dict[str, Any] = {}
     source = f"identifiability() on {experiment.source}"
@@ -245,7 +245,7 @@ def identifiability(
     aircraft : truth aircraft (``"table"``, ``"jsbsim:f16"``); without an experiment, default ``jsbsim:f16``.
     model : the identification model's file (or a ``ModelSpec`` over an experiment's).
     condition : the trim, ``{"alpha_deg": 10.0, "altitude_m": 4572.0}`` (keys of ``[condition]``) or
-        a :class:`~sid.condition.Condition`.
+        a :class:`~sid.flight.condition.Condition`.
     noise : sensor noise standard deviations by channel, SI units, over the defaults (``[noise]``).
     targets : the ``[targets]`` table, e.g. ``{"rel_crb": 0.1}`` or ``{"Cn: beta": 0.05}``.
     rate_hz, seed : sample rate of the simulated record (Hz) and seed of its noise.

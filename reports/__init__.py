@@ -20,7 +20,7 @@ from reports.chart import Chart, Panel, Series
 from reports.document import Figure, Paragraph, Report, ReportError, Section, Table
 from reports.html import render_html
 from reports.pdf import render_pdf
-from sid.files import atomic_write
+from sid.data.files import atomic_write
 
 FORMATS = ("html", "pdf")
 """Renderings :func:`write_report` can write besides ``report.json``."""

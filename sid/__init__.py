@@ -1,6 +1,6 @@
 """Models, simulation and estimation for flight-test system identification.
 
-The public names below are loaded on first use (``sid.FlightRecord`` imports :mod:`sid.record`
+The public names below are loaded on first use (``sid.FlightRecord`` imports :mod:`sid.data.record`
 then), so ``import sid`` stays cheap and a module deep in the package can import its neighbours
 without a cycle through this file. Units are SI and radians throughout; the file formats are in
 the project's ``docs/``.
@@ -11,19 +11,19 @@ import importlib
 from typing import Any
 
 _HOME = {
-    "Aircraft": "sid.aircraft", "Condition": "sid.condition", "TrimPoint": "sid.condition",
+    "Aircraft": "sid.flight.aircraft", "Condition": "sid.flight.condition", "TrimPoint": "sid.flight.condition",
     "SidplanError": "sid.errors", "RecordError": "sid.errors", "ModelError": "sid.errors", "ConfigError": "sid.errors",
     "SimulationError": "sid.errors", "EstimationError": "sid.errors",
-    "FlightRecord": "sid.record", "ColumnMap": "sid.convert", "convert": "sid.convert",
-    "ModelSpec": "sid.model", "read_model": "sid.model",
-    "StructureResult": "sid.structure", "determine_structure": "sid.structure",
+    "FlightRecord": "sid.data.record", "ColumnMap": "sid.data.convert", "convert": "sid.data.convert",
+    "ModelSpec": "sid.model.spec", "read_model": "sid.model.spec",
+    "StructureResult": "sid.structure.determine", "determine_structure": "sid.structure.determine",
     "EstimationResult": "sid.estimation.base", "OutputError": "sid.estimation.output_error",
     "FilterError": "sid.estimation.filter_error",
-    "Information": "sid.information", "WeakDirection": "sid.information",
-    "Diagnosis": "sid.diagnosis", "diagnose": "sid.diagnosis",
-    "CoefficientCurve": "sid.curves", "coefficient_curves": "sid.curves",
+    "Information": "sid.estimation.information", "WeakDirection": "sid.estimation.information",
+    "Diagnosis": "sid.diagnosis.tracing", "diagnose": "sid.diagnosis.tracing",
+    "CoefficientCurve": "sid.estimation.curves", "coefficient_curves": "sid.estimation.curves",
     "TruthSimulator": "sid.truth.base", "make_truth": "sid.truth",
-    "atomic_write": "sid.files",
+    "atomic_write": "sid.data.files",
 }
 
 __all__ = sorted(_HOME)

@@ -3,10 +3,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from sid.condition import Condition
-from sid.model import ModelSpec
-from sid.sensors import SensorModel
-from sid.terms import parse_effect
+from sid.flight.condition import Condition
+from sid.model.spec import ModelSpec
+from sid.flight.sensors import SensorModel
+from sid.model.terms import parse_effect
 from sid.truth.polynomial import PolynomialTruth
 from sid.truth.tables import FIGHTER
 

@@ -9,8 +9,8 @@ import pytest
 
 from maneuvers import load_maneuver
 from planner.config import Experiment
-from sid.convert import ColumnMap
-from sid.model import ModelSpec
+from sid.data.convert import ColumnMap
+from sid.model.spec import ModelSpec
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 FILES = sorted(p for p in EXAMPLES.rglob("*") if p.is_file())

@@ -17,7 +17,7 @@ import typer
 
 from maneuvers.errors import ManeuverError
 from sid.errors import SidplanError
-from sid.files import atomic_write
+from sid.data.files import atomic_write
 
 app = typer.Typer(
     name="sidplan",

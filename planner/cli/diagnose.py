@@ -7,13 +7,13 @@ import typer
 
 from planner.cli.app import app, user_errors, write_json
 from planner.cli.identification import JSON_OUT, MODEL, RECORD, REPORT_DIR
-from sid.diagnosis import diagnose
-from sid.effects.plausibility import Plausibility
+from sid.diagnosis.tracing import diagnose
+from sid.diagnosis.effects.plausibility import Plausibility
 from sid.errors import EstimationError, ModelError
-from sid.files import read_toml
-from sid.model import ModelSpec
-from sid.record import FlightRecord
-from sid.structure import determine_structure
+from sid.data.files import read_toml
+from sid.model.spec import ModelSpec
+from sid.data.record import FlightRecord
+from sid.structure.determine import determine_structure
 
 
 @app.command("diagnose")

@@ -9,9 +9,9 @@ from tqdm import tqdm
 
 from planner.cli.app import app, json_target, user_errors, write_json
 from sid.errors import ConfigError, EstimationError
-from sid.model import ModelSpec
-from sid.record import FlightRecord
-from sid.structure import determine_structure
+from sid.model.spec import ModelSpec
+from sid.data.record import FlightRecord
+from sid.structure.determine import determine_structure
 
 RECORD = typer.Argument(..., help="Flight record RUN.csv (with its RUN.json sidecar); several with the frequency domain.")
 MODEL = typer.Option(..., "--model", help="Identification model file (TOML).")

@@ -18,7 +18,7 @@ from maneuvers.errors import ManeuverError
 from maneuvers.schedule import CHANNELS, Maneuver, load_maneuver
 from maneuvers.summary import ChannelSummary, summarise
 from planner.cli.app import app, user_errors
-from sid.files import atomic_write
+from sid.data.files import atomic_write
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure

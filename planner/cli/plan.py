@@ -10,7 +10,7 @@ import typer
 from maneuvers import load_maneuver
 from planner.cli.app import app, json_target, user_errors, write_json
 from planner.config import Experiment
-from sid.files import atomic_write
+from sid.data.files import atomic_write
 from planner.evaluate import evaluate
 
 

@@ -6,7 +6,7 @@ from pathlib import Path
 import typer
 
 from planner.cli.app import app, user_errors
-from sid.convert import ColumnMap, convert
+from sid.data.convert import ColumnMap, convert
 
 
 @app.command("convert")

@@ -7,7 +7,7 @@ import numpy as np
 import typer
 
 from planner.cli.app import app, user_errors, write_json
-from sid.record import FlightRecord
+from sid.data.record import FlightRecord
 
 CONTROLS = ("de", "da", "dr")
 
@@ -34,7 +34,7 @@ def response_command(
         typer.echo(measured.summary())
         if model is not None:
             from planner.cli.identification import estimate
-            from sid.model import ModelSpec
+            from sid.model.spec import ModelSpec
 
             _, result = estimate([record], ModelSpec.read(model), method="frequency", confidence=0.95, max_iter=40, quiet=True)
             linear = result.extras["linear_models"][0]

@@ -8,12 +8,12 @@ import typer
 
 from maneuvers import Tabulated, load_maneuver
 from planner.cli.app import app, user_errors
-from sid.condition import Condition
+from sid.flight.condition import Condition
 from sid.errors import ConfigError
-from sid.sensors import DEFAULT_NOISE, SensorModel
+from sid.flight.sensors import DEFAULT_NOISE, SensorModel
 from sid.truth import make_truth
 from sid.truth.jsbsim.conditions import describe_table
-from sid.turbulence import Dryden
+from sid.flight.turbulence import Dryden
 
 DEFAULT_ALTITUDE_M = 4572.0
 DEFAULT_AIRSPEED_MPS = 150.0

@@ -11,7 +11,7 @@ Information of a sinusoid (the constant of the multisine form). Let channel ``c`
 ``dt`` s (``N = T/dt`` samples), in periodic steady state. The output sensitivities are
 ``s(t) = Re(S a exp(j(w t + phi)))`` with ``S = dG_c(jw)/dtheta`` (``n_out x p``, from
 :meth:`~planner.linear.PerturbedLinearisation.sensitivities`), and with ``R`` the per-sample noise
-covariance (diagonal, the variances of :data:`sid.sensors.DEFAULT_NOISE`)::
+covariance (diagonal, the variances of :data:`sid.flight.sensors.DEFAULT_NOISE`)::
 
     M = sum_n s(t_n)^T R^-1 s(t_n) = (N a^2 / 2) Re(S^H R^-1 S)
 

@@ -10,7 +10,7 @@ import numpy as np
 
 from planner.optimal.problem import DesignProblem
 from sid.errors import ConfigError
-from sid.information import Information
+from sid.estimation.information import Information
 
 CRITERIA: tuple[str, ...] = ("D", "A", "worst")
 """``D``: maximise ``log det M``. ``A``: minimise the sum of the targets' relative variances

@@ -14,7 +14,7 @@ from planner.optimal.allocation import allocate, score, target_index
 from planner.optimal.problem import DesignProblem, record_information, record_peaks
 from sid.display import Summarised
 from sid.errors import ConfigError
-from sid.information import Information
+from sid.estimation.information import Information
 
 KIND_FACTORS: Mapping[str, float] = {"doublet": 2.3, "3211": 1.6, "pulse": np.pi}
 """Classical candidates: the width ``factor / w`` (s) that puts a signal's energy at ``w`` (rad/s):

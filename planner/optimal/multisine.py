@@ -15,7 +15,7 @@ from planner.optimal.allocation import Allocation, allocate, score, target_index
 from planner.optimal.problem import DesignProblem, harmonic_information, multisine_information
 from sid.display import Summarised
 from sid.errors import ConfigError
-from sid.information import Information
+from sid.estimation.information import Information
 
 ASSIGNMENTS: tuple[str, ...] = ("solver", "interleave")
 

@@ -10,12 +10,12 @@ import numpy as np
 
 from maneuvers import Maneuver
 from planner.linear import PerturbedLinearisation, linearise_perturbed
-from sid.aircraft import Aircraft
-from sid.condition import TrimPoint
+from sid.flight.aircraft import Aircraft
+from sid.flight.condition import TrimPoint
 from sid.errors import ConfigError
-from sid.information import fisher_information
-from sid.model import ModelSpec
-from sid.sensors import DEFAULT_NOISE
+from sid.estimation.information import fisher_information
+from sid.model.spec import ModelSpec
+from sid.flight.sensors import DEFAULT_NOISE
 
 
 @dataclasses.dataclass(frozen=True)
@@ -32,7 +32,7 @@ class DesignProblem:
     dt : sample interval of the record, s.
     noise : output -> noise standard deviation per sample (SI units), for every output.
     excursion : output -> largest response from trim (rad, rad/s, m/s^2); any output of the
-        linearised model (:data:`sid.dynamics.LINEAR_MEASUREMENTS` or an integrated state).
+        linearised model (:data:`sid.flight.dynamics.LINEAR_MEASUREMENTS` or an integrated state).
     parameters : the parameters to design for; default every term of degree one. A linearisation
         sees neither the constants (their information comes from the trim, not the maneuver) nor
         the terms of degree two or more: expanded about the reference (the trim), they are second

@@ -7,8 +7,8 @@ from collections.abc import Iterable
 
 import numpy as np
 
-from sid.record import CHANNELS as RECORD_UNITS
-from sid.terms import Term, parse_term
+from sid.data.record import CHANNELS as RECORD_UNITS
+from sid.model.terms import Term, parse_term
 
 DEG = 180.0 / math.pi
 

@@ -12,15 +12,15 @@ from reports.chart import BLUE, Chart, Panel, Series, floats
 from reports.document import Block, Figure, Paragraph, Report, Section, Table, num, percent
 
 if TYPE_CHECKING:
-    from sid.diagnosis import Diagnosis
-    from sid.record import FlightRecord
-    from sid.structure import StructureResult
+    from sid.diagnosis.tracing import Diagnosis
+    from sid.data.record import FlightRecord
+    from sid.structure.determine import StructureResult
 
 
 def _effect_value(effect: str, value: float) -> str:
     """An added effect's value: a term's estimate with its unit, a sensor error as an engineer reads it."""
-    from sid.effects.sensors import describe_value
-    from sid.terms import SensorEffect, parse_effect
+    from sid.diagnosis.effects.sensors import describe_value
+    from sid.model.terms import SensorEffect, parse_effect
 
     parsed = parse_effect(effect)
     if isinstance(parsed, SensorEffect):
@@ -31,7 +31,7 @@ def _effect_value(effect: str, value: float) -> str:
 
 def diagnosis_section(diagnosis: Diagnosis | None, record: FlightRecord | None = None, *,
                       id: str = "diagnosis") -> Section | None:
-    """What :func:`sid.diagnosis.diagnose` found: its verdict, the effects added (value, statistic,
+    """What :func:`sid.diagnosis.tracing.diagnose` found: its verdict, the effects added (value, statistic,
     gain, evidence), the sensor corrections, the fit of every output and the residuals' whiteness
     before and after, and (given the record) the residuals before and after."""
     if diagnosis is None:

@@ -16,12 +16,12 @@ from planner.reporting.common import (DEG, CONTROL_NAMES, axis_label, display_un
 from planner.reporting.frequency import frequency_section
 from reports.chart import BLACK, BLUE, CYCLE, GREEN, VERMILLION, Chart, Panel, Series, floats
 from reports.document import Block, Figure, Paragraph, Report, Section, Table, num, percent
-from sid.curves import coefficient_curves
+from sid.estimation.curves import coefficient_curves
 
 if TYPE_CHECKING:
     from sid.estimation.base import EstimationResult
-    from sid.record import FlightRecord
-    from sid.structure import StructureResult
+    from sid.data.record import FlightRecord
+    from sid.structure.determine import StructureResult
 
 
 def structure_section(structure: StructureResult | None, *, id: str = "structure") -> Section | None:
@@ -210,7 +210,7 @@ def time_history_chart(record, estimate, index: int = 0) -> Chart | None:
 def coefficient_alpha_chart(estimate, alpha_range: tuple[float, float]) -> Chart | None:
     """Identified coefficients against alpha over ``alpha_range`` (rad), with ``±2σ`` bands.
 
-    A panel per curve of :func:`sid.curves.coefficient_curves`: each group of terms that varies
+    A panel per curve of :func:`sid.estimation.curves.coefficient_curves`: each group of terms that varies
     with alpha, and the sideslip derivative of each lateral coefficient (Hall, Gupta and Tyler's
     Fig. 9) even where it is constant. None when the model has no such group.
     """

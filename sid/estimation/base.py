@@ -14,10 +14,10 @@ from typing import Any
 
 import numpy as np
 
-from sid.information import Information
-from sid.model import ModelSpec
-from sid.record import FlightRecord
-from sid.reference import Reference
+from sid.estimation.information import Information
+from sid.model.spec import ModelSpec
+from sid.data.record import FlightRecord
+from sid.model.reference import Reference
 
 
 @dataclasses.dataclass(frozen=True)
@@ -141,7 +141,7 @@ class EstimationResult:
 
     @property
     def reference(self) -> Reference:
-        """The point the model's terms were expanded about (:mod:`sid.reference`)."""
+        """The point the model's terms were expanded about (:mod:`sid.model.reference`)."""
         return self.extras.get("reference") or self.spec.reference_for([])
 
     def summary(self) -> str:

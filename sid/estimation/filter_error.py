@@ -22,11 +22,11 @@ The filter, per sample (time-varying gain):
 
 - update: ``K = P C^T B^-1``, ``x += K nu``, ``P = (I - K C) P (I - K C)^T + K R K^T`` (Joseph form),
   ``C`` by central differences of the measurement equations (one batched call of
-  :func:`sid.dynamics.measure` for all perturbed states);
+  :func:`sid.flight.dynamics.measure` for all perturbed states);
 - predict: RK4 of the nonlinear equations over one sample (the record model's sub-steps, states the
   model does not integrate forced from the record as :class:`~sid.estimation.record_model.RecordModel`
   does); the state Jacobian ``A`` by central differences in ONE batched call of
-  :func:`sid.dynamics.derivatives`, which also gives RK4's first stage;
+  :func:`sid.flight.dynamics.derivatives`, which also gives RK4's first stage;
   ``Phi = exp(A dt)`` to fourth order (RK4's own order) and
   ``P = Phi P Phi^T + 1/2 (Phi F F^T Phi^T + F F^T) dt`` (trapezoidal process-noise integral).
 
@@ -48,16 +48,16 @@ from collections.abc import Callable, Mapping, Sequence
 
 import numpy as np
 
-from sid import dynamics
-from sid.aero import PolynomialAero
-from sid.dynamics import ALPHA_LIMIT, IDX, in_envelope
+from sid.flight import dynamics
+from sid.model.aero import PolynomialAero
+from sid.flight.dynamics import ALPHA_LIMIT, IDX, in_envelope
 from sid.errors import EstimationError
 from sid.estimation.base import EstimationResult, Estimator, IterationLog, output_fits
 from sid.estimation.parameters import LINE_SEARCH, ParameterLayout, levenberg_marquardt_step
 from sid.estimation.record_model import RecordModel
-from sid.information import Information
-from sid.model import STATES, ModelSpec
-from sid.record import FlightRecord
+from sid.estimation.information import Information
+from sid.model.spec import STATES, ModelSpec
+from sid.data.record import FlightRecord
 
 DYNAMIC_STATES = ("V", "alpha", "beta", "p", "q", "r")
 """States whose equations hold aerodynamic forces or moments, where turbulence enters; the
@@ -97,7 +97,7 @@ meaningless."""
 
 
 class FilterError(Estimator):
-    """Filter-error estimator of a :class:`~sid.model.ModelSpec` (see the module's formulas).
+    """Filter-error estimator of a :class:`~sid.model.spec.ModelSpec` (see the module's formulas).
 
     Parameters
     ----------

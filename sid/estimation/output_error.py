@@ -4,7 +4,7 @@ The cost is ``det(R)`` with ``R`` the diagonal covariance of the residuals ``v =
 it is minimised by relaxation: with ``R`` fixed at the current residuals' covariance, a
 Gauss-Newton step on ``J = 1/2 sum v^T R^-1 v`` with Levenberg-Marquardt damping, then ``R``
 again. The outputs and their sensitivities come from Newton's method on the RK4 recursion over the
-whole record (:mod:`sid.tangent`), started from the last iterate's trajectory moved along its
+whole record (:mod:`sid.flight.tangent`), started from the last iterate's trajectory moved along its
 sensitivities, so an iteration needs no time loop over the equations; where that does not converge,
 central differences from ONE batched simulation of the 2p + 1 perturbed parameter sets per record
 take over. The line search flies its candidate step lengths as one batch.
@@ -19,14 +19,14 @@ from sid.errors import EstimationError
 from sid.estimation.base import EstimationResult, Estimator, IterationLog, output_fits
 from sid.estimation.parameters import LINE_SEARCH, ParameterLayout, levenberg_marquardt_step
 from sid.estimation.record_model import RecordModel
-from sid.information import Information, coloured_covariance
-from sid.model import ModelSpec
-from sid.record import FlightRecord
-from sid.tangent import NotConverged
+from sid.estimation.information import Information, coloured_covariance
+from sid.model.spec import ModelSpec
+from sid.data.record import FlightRecord
+from sid.flight.tangent import NotConverged
 
 
 class OutputError(Estimator):
-    """Output-error estimator of a :class:`~sid.model.ModelSpec`.
+    """Output-error estimator of a :class:`~sid.model.spec.ModelSpec`.
 
     Parameters
     ----------

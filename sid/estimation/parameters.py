@@ -21,8 +21,8 @@ import numpy as np
 
 from sid.errors import EstimationError
 from sid.estimation.record_model import RecordModel
-from sid.information import Information
-from sid.model import ModelSpec
+from sid.estimation.information import Information
+from sid.model.spec import ModelSpec
 
 LINE_SEARCH = (1.0, 0.5, 0.25, 0.1)
 """Fractions of a Gauss-Newton step a line search tries, the full step first: far from the optimum
@@ -148,7 +148,7 @@ class ParameterLayout:
         1 / (unit_i unit_j)) cannot separate some parameters: the Gauss-Newton step along such a
         combination, and its Cramér-Rao bounds, would be set by noise. ``theta`` (the parameters'
         units) tells an unexcited parameter by its bound against its size
-        (:meth:`~sid.information.Information.unidentifiable`).
+        (:meth:`~sid.estimation.information.Information.unidentifiable`).
 
         Raises :class:`~sid.errors.EstimationError` naming every weak combination and the records.
         """

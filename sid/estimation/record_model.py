@@ -1,6 +1,6 @@
 """The identification model flown along one flight record.
 
-Binds a :class:`~sid.model.ModelSpec` to a :class:`~sid.record.FlightRecord`: the states the model
+Binds a :class:`~sid.model.spec.ModelSpec` to a :class:`~sid.data.record.FlightRecord`: the states the model
 integrates start from the record's first sample, every other state, the controls and the thrust are
 read from the record (as SIDPAC's nonlinear output-error does), and body coefficients the model does
 not declare are taken from the record's accelerometers. :meth:`RecordModel.outputs` flies a whole
@@ -13,14 +13,14 @@ import dataclasses
 
 import numpy as np
 
-from sid import dynamics, tangent
-from sid.aero import PolynomialAero
-from sid.differentiate import savgol
-from sid.equation_error import measured_coefficients
+from sid.flight import dynamics, tangent
+from sid.model.aero import PolynomialAero
+from sid.data.differentiate import savgol
+from sid.structure.equation_error import measured_coefficients
 from sid.errors import ModelError, RecordError
-from sid.model import STATES, ModelSpec
-from sid.record import FlightRecord
-from sid.reference import Reference
+from sid.model.spec import STATES, ModelSpec
+from sid.data.record import FlightRecord
+from sid.model.reference import Reference
 
 MAX_STEP = 0.1
 """Longest RK4 step, s: records up to 10 Hz are integrated at their own rate (RK4 error ~(w dt)^5/120
@@ -72,7 +72,7 @@ class RecordModel:
     x0 : initial values of the integrated states (from the record's first sample).
     assumed_zero : states neither integrated nor recorded, taken as zero.
     reference : the point the terms expand about and the speed of ``vhat``
-        (:class:`~sid.reference.Reference`; default: decided from this record alone).
+        (:class:`~sid.model.reference.Reference`; default: decided from this record alone).
     """
 
     def __init__(self, record: FlightRecord, spec: ModelSpec, *, reference: Reference | None = None) -> None:
@@ -154,10 +154,10 @@ class RecordModel:
     def linearise(self, theta: np.ndarray, x0: np.ndarray, around: tangent.Tangent | None = None,
                   change: np.ndarray | None = None) -> Linearised:
         """Outputs and sensitivities of one parameter set ``theta`` (``(p,)``) from ``x0``
-        (``(n_states,)``), by :func:`sid.tangent.solve` from the record's states, or from the
+        (``(n_states,)``), by :func:`sid.flight.tangent.solve` from the record's states, or from the
         trajectory ``around`` moved by ``change`` (of parameters and initial states) to first order.
 
-        Raises :class:`sid.tangent.NotConverged` where the loop of :meth:`fly` must decide.
+        Raises :class:`sid.flight.tangent.NotConverged` where the loop of :meth:`fly` must decide.
         """
         if around is None:
             samples = np.arange(self.n) * self.substeps

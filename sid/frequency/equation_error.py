@@ -1,12 +1,12 @@
 """Equation error in the frequency domain: stepwise regression of the transformed coefficients.
 
 Morelli's frequency-domain equation error: the coefficient each record implies
-(:func:`sid.equation_error.measured_coefficients`) and the regressors of the model's linear part
+(:func:`sid.structure.equation_error.measured_coefficients`) and the regressors of the model's linear part
 (the terms of degree one, which about the reference point keep their meaning whatever it is) are
 taken as deviations from their record means and transformed on the band's frequencies
 (:mod:`sid.frequency.fourier`). ``C~ = X~ theta`` is complex; least squares on its real and
 imaginary parts stacked is ``theta = Re(X~^H X~)^-1 Re(X~^H C~)``, so the project's stepwise
-regression (:func:`sid.regression.stepwise`) runs on the stacked rows unchanged, with the partial
+regression (:func:`sid.structure.regression.stepwise`) runs on the stacked rows unchanged, with the partial
 F-ratios, history and standard errors ``s^2 [(X^T X)^-1]_ii`` it gives in the time domain. The
 constant terms lie at zero frequency, outside every band: each is the mean equation error at the
 estimate, ``C0 = mean(C - X theta)`` over all samples, with its standard error from the
@@ -20,14 +20,14 @@ from typing import Any
 
 import numpy as np
 
-from sid.equation_error import measured_coefficients, record_variables
+from sid.structure.equation_error import measured_coefficients, record_variables
 from sid.errors import ModelError
 from sid.frequency.fourier import Band, checked_band, fourier
-from sid.model import ModelSpec
-from sid.record import FlightRecord
-from sid.regression import StepwiseResult, stepwise
-from sid.structure import StructureResult
-from sid.terms import CONSTANT, Term, regressor_matrix
+from sid.model.spec import ModelSpec
+from sid.data.record import FlightRecord
+from sid.structure.regression import StepwiseResult, stepwise
+from sid.structure.determine import StructureResult
+from sid.model.terms import CONSTANT, Term, regressor_matrix
 
 CONTROLS = ("de", "da", "dr")
 
@@ -49,7 +49,7 @@ class FrequencyStructure:
 
     Attributes
     ----------
-    structure : the selected model and its estimates, as the time domain's :class:`~sid.structure.StructureResult`.
+    structure : the selected model and its estimates, as the time domain's :class:`~sid.structure.determine.StructureResult`.
     band : the frequencies used.
     records : the records fitted.
     excluded : coefficient -> terms of degree two or more left out (not part of the linear model).
@@ -90,7 +90,7 @@ def frequency_regression(records: FlightRecord | Sequence[FlightRecord], spec: M
     """Stepwise regression of every coefficient of ``spec``'s linear part in the frequency domain.
 
     ``band`` defaults to the band the records' control inputs excite (:func:`~sid.frequency.fourier.excited_band`);
-    the other options are :func:`sid.structure.determine_structure`'s.
+    the other options are :func:`sid.structure.determine.determine_structure`'s.
     """
     records = [records] if isinstance(records, FlightRecord) else list(records)
     band = checked_band(records, model_inputs(spec), band)

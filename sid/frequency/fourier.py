@@ -22,7 +22,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from sid.errors import RecordError
-from sid.record import FlightRecord
+from sid.data.record import FlightRecord
 
 POWER_SHARE = 0.99
 """The band holds this share of the control inputs' power above zero frequency."""

@@ -1,6 +1,6 @@
 """The model file's linear part about a record's reference point, in the frequency domain.
 
-Binds a :class:`~sid.model.ModelSpec` to a record as :class:`~sid.estimation.record_model.RecordModel`
+Binds a :class:`~sid.model.spec.ModelSpec` to a record as :class:`~sid.estimation.record_model.RecordModel`
 does (the same states integrated, the same series read from the record), then linearises the
 equations of motion and the measurement equations about the reference point, the record's mean of
 every state, control and series: ``xdot = A x + B w``, ``y = C x + D w`` in deviations, with ``w``
@@ -20,14 +20,14 @@ from __future__ import annotations
 
 import numpy as np
 
-from sid import dynamics
-from sid.aero import PolynomialAero
-from sid.dynamics import IDX
+from sid.flight import dynamics
+from sid.model.aero import PolynomialAero
+from sid.flight.dynamics import IDX
 from sid.estimation.record_model import RecordModel
 from sid.frequency.fourier import Band, fourier
-from sid.model import STATES, ModelSpec
-from sid.record import FlightRecord
-from sid.reference import Reference
+from sid.model.spec import STATES, ModelSpec
+from sid.data.record import FlightRecord
+from sid.model.reference import Reference
 
 STEP = 1e-5
 """Central-difference step of the linearisation, relative to ``max(1, |reference|)``."""

@@ -26,17 +26,17 @@ from sid.estimation.parameters import LINE_SEARCH, levenberg_marquardt_step
 from sid.frequency.equation_error import constants, model_inputs
 from sid.frequency.fourier import Band, checked_band
 from sid.frequency.linear_model import LinearRecordModel
-from sid.information import Information
-from sid.model import ModelSpec
-from sid.record import FlightRecord
-from sid.terms import CONSTANT
+from sid.estimation.information import Information
+from sid.model.spec import ModelSpec
+from sid.data.record import FlightRecord
+from sid.model.terms import CONSTANT
 
 STD_KIND = ("frequency-domain Cramér-Rao bound (white residuals on the band's harmonics); the constants' are "
             "equation-error standard errors at the record means")
 
 
 class FrequencyOutputError(Estimator):
-    """Frequency-domain output-error estimator of the linear part of a :class:`~sid.model.ModelSpec`.
+    """Frequency-domain output-error estimator of the linear part of a :class:`~sid.model.spec.ModelSpec`.
 
     Parameters
     ----------

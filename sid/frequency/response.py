@@ -18,7 +18,7 @@ import numpy as np
 from scipy import signal
 
 from sid.errors import RecordError
-from sid.record import FlightRecord
+from sid.data.record import FlightRecord
 
 WINDOWS = 4
 """Default segments per record length: with half overlap, 7 averages, a resolution of 4 / T."""

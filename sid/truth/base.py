@@ -3,7 +3,7 @@
 A truth simulator is the "real aircraft" of a simulated experiment: of higher order than the
 identification model (tables, not the polynomials being fitted), trimmed at a flight condition and
 flown with a maneuver given as deviations from trim. Implementations provide :meth:`trim` and
-:meth:`fly_clean`; :meth:`fly` adds the sensors and packs a :class:`~sid.record.FlightRecord`.
+:meth:`fly_clean`; :meth:`fly` adds the sensors and packs a :class:`~sid.data.record.FlightRecord`.
 """
 from __future__ import annotations
 
@@ -13,11 +13,11 @@ from typing import Any
 
 import numpy as np
 
-from sid.aircraft import Aircraft
+from sid.flight.aircraft import Aircraft
 from sid.errors import ConfigError
-from sid.condition import Condition, TrimPoint
-from sid.record import FlightRecord
-from sid.sensors import SensorModel
+from sid.flight.condition import Condition, TrimPoint
+from sid.data.record import FlightRecord
+from sid.flight.sensors import SensorModel
 
 CONTROL_CHANNELS = ("de", "da", "dr")
 
@@ -56,7 +56,7 @@ class TruthSimulator(abc.ABC):
         inputs : ``t`` (s, uniform, starting anywhere) and any of ``de``, ``da``, ``dr`` as
             deviations from the trim deflections (rad); a missing channel stays at trim.
         trim : where the flight starts.
-        turbulence : a turbulence model (:class:`sid.turbulence.Dryden`) or ``None``.
+        turbulence : a turbulence model (:class:`sid.flight.turbulence.Dryden`) or ``None``.
         rng : the generator for turbulence draws.
 
         Returns

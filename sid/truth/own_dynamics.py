@@ -1,4 +1,4 @@
-"""Truth simulators on our own 6-DOF dynamics (:mod:`sid.dynamics`) with any aerodynamic model."""
+"""Truth simulators on our own 6-DOF dynamics (:mod:`sid.flight.dynamics`) with any aerodynamic model."""
 from __future__ import annotations
 
 from collections.abc import Mapping
@@ -6,17 +6,17 @@ from typing import Any
 
 import numpy as np
 
-from sid import dynamics
-from sid.aero import AeroModel
-from sid.aircraft import Aircraft
-from sid.condition import Condition, TrimPoint
+from sid.flight import dynamics
+from sid.model.aero import AeroModel
+from sid.flight.aircraft import Aircraft
+from sid.flight.condition import Condition, TrimPoint
 from sid.errors import SimulationError
-from sid.model import STATES
+from sid.model.spec import STATES
 from sid.truth.base import TruthSimulator, deviation_inputs
 
 
 class OwnDynamicsTruth(TruthSimulator):
-    """Our own dynamics with an :class:`~sid.aero.AeroModel`; thrust held at trim.
+    """Our own dynamics with an :class:`~sid.model.aero.AeroModel`; thrust held at trim.
 
     Parameters
     ----------

@@ -11,15 +11,15 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from sid.aero import BODY_COEFFICIENTS, PolynomialAero
-from sid.aircraft import Aircraft
+from sid.model.aero import BODY_COEFFICIENTS, PolynomialAero
+from sid.flight.aircraft import Aircraft
 from sid.errors import ModelError
-from sid.model import ModelSpec
+from sid.model.spec import ModelSpec
 from sid.truth.own_dynamics import OwnDynamicsTruth
 
 
 class PolynomialTruth(OwnDynamicsTruth):
-    """Our own dynamics with a :class:`~sid.aero.PolynomialAero` of known values.
+    """Our own dynamics with a :class:`~sid.model.aero.PolynomialAero` of known values.
 
     Parameters
     ----------

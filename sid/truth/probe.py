@@ -15,10 +15,10 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from sid.condition import TrimPoint
-from sid.equation_error import measured_coefficients, record_variables
-from sid.record import FlightRecord
-from sid.reference import Reference
+from sid.flight.condition import TrimPoint
+from sid.structure.equation_error import measured_coefficients, record_variables
+from sid.data.record import FlightRecord
+from sid.model.reference import Reference
 from sid.truth.jsbsim import JSBSimTruth
 
 COEFFICIENTS = ("CX", "CY", "CZ", "Cl", "Cm", "Cn")

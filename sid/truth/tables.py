@@ -19,8 +19,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from sid.aero import TableAero
-from sid.aircraft import Aircraft
+from sid.model.aero import TableAero
+from sid.flight.aircraft import Aircraft
 from sid.truth.own_dynamics import OwnDynamicsTruth
 
 ALPHA_STALL = np.radians(30.0)

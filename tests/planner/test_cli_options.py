@@ -6,8 +6,8 @@ import pytest
 from typer.testing import CliRunner
 
 from planner.cli import app
-from sid.record import FlightRecord
-from sid.turbulence import Dryden
+from sid.data.record import FlightRecord
+from sid.flight.turbulence import Dryden
 from tests.known_truth import fly
 from tests.planner.conftest import ROOT
 

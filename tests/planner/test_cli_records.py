@@ -4,7 +4,7 @@ import pytest
 from typer.testing import CliRunner
 
 from planner.cli import app
-from sid.record import FlightRecord
+from sid.data.record import FlightRecord
 from tests.planner.conftest import ROOT
 
 runner = CliRunner()

@@ -5,10 +5,10 @@ import numpy as np
 import pytest
 
 from planner import linear
-from sid import dynamics
-from sid.condition import Condition
+from sid.flight import dynamics
+from sid.flight.condition import Condition
 from sid.errors import ConfigError
-from sid.model import STATES, ModelSpec
+from sid.model.spec import STATES, ModelSpec
 from sid.truth.base import TruthSimulator
 from sid.truth.tables import TableTruth
 
@@ -118,7 +118,7 @@ def test_identification_model_balances_trim_and_matches_the_truth(truth, trim, s
     qbar_s = 0.5 * trim.rho * trim.state["V"] ** 2 * truth.aircraft.S
     cy_dr = theta[spec.parameter_names.index("CY: dr")]
     assert sys.D[4, 1] == pytest.approx(qbar_s * cy_dr / truth.aircraft.mass, rel=1e-6)
-    # the batched central differences are sid.dynamics.linearise's
+    # the batched central differences are sid.flight.dynamics.linearise's
     reference = dynamics.linearise(aero, truth.aircraft, trim, states=("beta", "p", "r", "phi"), inputs=("da", "dr"))
     np.testing.assert_allclose(sys.A, reference.A, rtol=1e-9, atol=1e-12)
     np.testing.assert_allclose(sys.B, reference.B, rtol=1e-9, atol=1e-12)

@@ -6,7 +6,7 @@ from planner.config import Experiment
 from planner.evaluate import evaluate
 from planner.loop import baseline
 from planner.parallel import fit_draws
-from sid.sensors import SensorModel
+from sid.flight.sensors import SensorModel
 from sid.truth import make_truth
 from tests.planner.conftest import write_experiment
 

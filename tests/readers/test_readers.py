@@ -11,10 +11,10 @@ from hypothesis import strategies as st
 from maneuvers import ManeuverError
 from maneuvers.schedule import Maneuver, load_maneuver
 from planner.config import Experiment
-from sid.convert import ColumnMap, convert
+from sid.data.convert import ColumnMap, convert
 from sid.errors import SidplanError
-from sid.model import ModelSpec
-from sid.record import FlightRecord
+from sid.model.spec import ModelSpec
+from sid.data.record import FlightRecord
 from tests.readers.strategies import (FAST, ROOT, csv_text, json_values, load_toml, names, numbers, spoilt,
                                       toml_text)
 

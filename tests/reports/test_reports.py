@@ -200,7 +200,7 @@ def test_pilot_card_reads_the_inputs_in_time_order():
 def test_diagnosis_section_shows_what_was_added(run):
     ev = run.evaluation
     after = dataclasses.replace(ev.estimate, residuals=[0.5 * r for r in ev.estimate.residuals])
-    # the attributes of sid.diagnosis.Diagnosis the section reads, with numbers of our choosing
+    # the attributes of sid.diagnosis.tracing.Diagnosis the section reads, with numbers of our choosing
     diagnosis = SimpleNamespace(
         before=ev.estimate, after=after, improvement=0.5, confidence=0.99, message="added Cl: alpha^2*beta",
         added=[SimpleNamespace(effect="Cl: alpha^2*beta", evidence="residual of p correlates 0.71 with alpha^2*beta",
@@ -223,8 +223,8 @@ def test_diagnosis_section_shows_what_was_added(run):
 
 @pytest.mark.slow
 def test_diagnosis_report_of_a_real_diagnosis(run):
-    from sid.diagnosis import diagnose
-    from sid.model import ModelSpec
+    from sid.diagnosis.tracing import diagnose
+    from sid.model.spec import ModelSpec
 
     poor = ModelSpec.from_dict({"model": {"name": "poor", "states": ["beta", "p", "r", "phi"],
                                           "outputs": ["beta", "p", "r", "phi", "ay"]},

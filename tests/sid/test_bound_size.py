@@ -9,7 +9,7 @@ the states read from the record would rightly add scatter the bound does not hol
 import numpy as np
 
 from sid.estimation.output_error import OutputError
-from sid.sensors import DEFAULT_NOISE, SensorModel
+from sid.flight.sensors import DEFAULT_NOISE, SensorModel
 from tests.known_truth import LATERAL_MODEL, VALUES, fly, model_spec
 
 DRAWS = 12

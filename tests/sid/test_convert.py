@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 from scipy.io import savemat
 
-from sid.convert import ColumnMap, convert
+from sid.data.convert import ColumnMap, convert
 from sid.errors import RecordError
 
 MAP = """

@@ -6,9 +6,9 @@ from types import SimpleNamespace
 
 import numpy as np
 
-from sid.curves import coefficient_curves
-from sid.model import ModelSpec
-from sid.reference import Reference
+from sid.estimation.curves import coefficient_curves
+from sid.model.spec import ModelSpec
+from sid.model.reference import Reference
 
 REFERENCE = 0.1  # rad: terms of degree two or more expand about it (Eq. (1))
 

@@ -28,18 +28,18 @@ from typer.testing import CliRunner
 
 import planner.cli.diagnose  # noqa: F401  (registers the command)
 from planner.cli.app import app
-from sid.diagnosis import _block_lr, _folds, _Screens, diagnose
+from sid.diagnosis.tracing import _block_lr, _folds, _Screens, diagnose
 from sid.estimation.output_error import OutputError
-from sid.effects.base import Detector
-from sid.effects.plausibility import Plausibility, model_channels, term_implausible
-from sid.effects.sensors import CorrectionCandidate
+from sid.diagnosis.effects.base import Detector
+from sid.diagnosis.effects.plausibility import Plausibility, model_channels, term_implausible
+from sid.diagnosis.effects.sensors import CorrectionCandidate
 from sid.errors import EstimationError, ModelError
-from sid.effects.aero_terms import TermCandidate, partial_f, seed_pool, symmetric
-from sid.effects.compatibility import reconstruct
-from sid.effects.base import noise_level
-from sid.effects.sensors import advance, corrected
-from sid.sensors import SensorModel
-from sid.terms import SensorEffect, parse_effect, parse_term
+from sid.diagnosis.effects.aero_terms import TermCandidate, partial_f, seed_pool, symmetric
+from sid.diagnosis.effects.compatibility import reconstruct
+from sid.diagnosis.effects.base import noise_level
+from sid.diagnosis.effects.sensors import advance, corrected
+from sid.flight.sensors import SensorModel
+from sid.model.terms import SensorEffect, parse_effect, parse_term
 from tests.known_truth import LATERAL_MODEL as LATERAL
 from tests.known_truth import LONGITUDINAL_MODEL as LONGITUDINAL
 from tests.known_truth import (DT, VALUES, banked_pitch_inputs, lateral_inputs, longitudinal_inputs, model_spec)

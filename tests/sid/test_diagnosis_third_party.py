@@ -14,14 +14,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from sid.condition import Condition
-from sid.convert import ColumnMap, convert
-from sid.diagnosis import diagnose
-from sid.effects.aero_terms import STEADY_VARIABLES, seed_pool
-from sid.effects.plausibility import Plausibility, model_channels
-from sid.model import ModelSpec
-from sid.sensors import SensorModel
-from sid.terms import AeroEffect, SensorEffect, parse_effect
+from sid.flight.condition import Condition
+from sid.data.convert import ColumnMap, convert
+from sid.diagnosis.tracing import diagnose
+from sid.diagnosis.effects.aero_terms import STEADY_VARIABLES, seed_pool
+from sid.diagnosis.effects.plausibility import Plausibility, model_channels
+from sid.model.spec import ModelSpec
+from sid.flight.sensors import SensorModel
+from sid.model.terms import AeroEffect, SensorEffect, parse_effect
 from tests.known_truth import lateral_inputs, longitudinal_inputs, model_spec, multistep
 
 pytestmark = pytest.mark.slow

@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from sid.differentiate import fourier_smooth, savgol
+from sid.data.differentiate import fourier_smooth, savgol
 from sid.errors import ModelError
 
 DT = 0.02  # 50 Hz

@@ -3,10 +3,10 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from sid import dynamics
-from sid.aircraft import G0
-from sid.condition import Condition
-from sid.model import STATES
+from sid.flight import dynamics
+from sid.flight.aircraft import G0
+from sid.flight.condition import Condition
+from sid.model.spec import STATES
 from sid.truth.tables import TableTruth
 
 
@@ -154,8 +154,8 @@ def test_forced_states_follow_their_series(truth, trimmed):
 
 
 def test_a_model_with_reference_rates_damps_by_the_reference_speed():
-    from sid.aero import PolynomialAero
-    from sid.aircraft import Aircraft
+    from sid.model.aero import PolynomialAero
+    from sid.flight.aircraft import Aircraft
     from tests.known_truth import model_spec
 
     text = """

@@ -1,6 +1,6 @@
 """The equations of motion against an independent reference written out by hand.
 
-Truth and model share :func:`sid.dynamics.derivatives`, so a sign error there (the Ixz coupling,
+Truth and model share :func:`sid.flight.dynamics.derivatives`, so a sign error there (the Ixz coupling,
 the gravity or the Coriolis terms) would be invisible to every known-truth test. The reference
 here is the textbook vector form: ``vdot = F/m + g - w x v`` and ``I wdot = M - w x (I w)`` with
 the full inertia matrix, the Euler-angle rates from the rotation matrices, and ``V alpha beta``
@@ -9,9 +9,9 @@ rates by differencing their definitions along ``vdot``.
 import numpy as np
 import pytest
 
-from sid.aero import BODY_COEFFICIENTS, AeroModel
-from sid.aircraft import G0, Aircraft
-from sid.dynamics import derivatives
+from sid.model.aero import BODY_COEFFICIENTS, AeroModel
+from sid.flight.aircraft import G0, Aircraft
+from sid.flight.dynamics import derivatives
 
 AIRCRAFT = Aircraft(name="test", mass=9000.0, Ixx=12000.0, Iyy=75000.0, Izz=85000.0, Ixz=3000.0, S=28.0, b=9.5,
                     cbar=3.5, thrust_angle=0.05, thrust_z=-0.4)

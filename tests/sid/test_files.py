@@ -6,7 +6,7 @@ import stat
 
 import pytest
 
-from sid.files import atomic_write
+from sid.data.files import atomic_write
 
 
 @pytest.fixture

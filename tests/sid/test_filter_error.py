@@ -14,8 +14,8 @@ from sid.errors import EstimationError
 from sid.estimation.filter_error import FilterError, _neg_log_likelihood, _RecordFilter, _scoring
 from sid.estimation.output_error import OutputError
 from sid.estimation.record_model import RecordModel
-from sid.sensors import DEFAULT_NOISE
-from sid.turbulence import Dryden
+from sid.flight.sensors import DEFAULT_NOISE
+from sid.flight.turbulence import Dryden
 from tests.known_truth import LATERAL_MODEL, VALUES, fly, model_spec
 
 MAIN = ("Cl: beta", "Cl: phat", "Cl: da", "Cn: beta", "Cn: rhat", "Cn: dr")

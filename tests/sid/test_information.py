@@ -1,7 +1,7 @@
 """Fisher information, Cramér-Rao bounds, coloured-residual correction, weak directions."""
 import numpy as np
 
-from sid.information import Information, coloured_covariance, fisher_information
+from sid.estimation.information import Information, coloured_covariance, fisher_information
 
 
 def test_information_is_the_sum_over_samples():

@@ -13,7 +13,7 @@ import pytest
 
 from sid.estimation.filter_error import _RecordFilter
 from sid.estimation.record_model import RecordModel
-from sid.record import FlightRecord
+from sid.data.record import FlightRecord
 from sid.truth.tables import FIGHTER
 from tests.known_truth import model_spec
 

@@ -3,8 +3,8 @@ import numpy as np
 import pytest
 
 from sid.errors import ModelError
-from sid.model import ModelSpec
-from sid.reference import Reference
+from sid.model.spec import ModelSpec
+from sid.model.reference import Reference
 
 LATERAL = """
 [model]
@@ -70,7 +70,7 @@ def test_cd_cl_exclude_cx_cz(tmp_path):
 
 
 def test_with_terms_keeps_constant_first(tmp_path):
-    from sid.terms import parse_term, AeroEffect
+    from sid.model.terms import parse_term, AeroEffect
 
     spec = _spec(LATERAL, tmp_path)
     more = spec.with_effect(AeroEffect("Cl", parse_term("alpha^2*beta")))
@@ -80,7 +80,7 @@ def test_with_terms_keeps_constant_first(tmp_path):
 
 
 def test_candidate_pool_of_the_seed(tmp_path):
-    from sid.candidates import polynomial_pool
+    from sid.model.candidates import polynomial_pool
 
     pool = [t.name for t in polynomial_pool(alpha=9, beta=2, cross=3, controls=["de"], rates=["qhat"], alpha_times=1)]
     assert pool[:3] == ["alpha", "alpha^2", "alpha^3"] and "alpha^9" in pool and "alpha^10" not in pool

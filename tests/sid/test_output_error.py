@@ -4,10 +4,10 @@ import json
 import numpy as np
 import pytest
 
-from sid.condition import Condition
+from sid.flight.condition import Condition
 from sid.errors import EstimationError
 from sid.estimation.output_error import OutputError
-from sid.sensors import DEFAULT_NOISE, SensorModel
+from sid.flight.sensors import DEFAULT_NOISE, SensorModel
 from sid.truth.tables import TableTruth
 from tests.known_truth import LATERAL_MODEL, VALUES, fly, maneuver, model_spec
 

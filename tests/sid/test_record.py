@@ -4,9 +4,9 @@ import json
 import numpy as np
 import pytest
 
-from sid.aircraft import Aircraft
+from sid.flight.aircraft import Aircraft
 from sid.errors import RecordError
-from sid.record import FlightRecord
+from sid.data.record import FlightRecord
 
 AIRCRAFT = Aircraft(name="F-16", mass=9295.0, Ixx=12875.0, Iyy=75674.0, Izz=85552.0, Ixz=1331.0, S=27.87, b=9.144, cbar=3.45)
 
@@ -133,7 +133,7 @@ def test_write_failure_leaves_existing_file(tmp_path, monkeypatch):
     def boom(*args, **kwargs):
         raise OSError("disk full")
 
-    monkeypatch.setattr("sid.files.os.replace", boom)
+    monkeypatch.setattr("sid.data.files.os.replace", boom)
     with pytest.raises(OSError):
         _record(n=60).write(tmp_path / "run.csv")
     assert (tmp_path / "run.csv").read_text() == before

@@ -8,7 +8,7 @@ import scipy.stats
 import statsmodels.api as sm
 
 from sid.errors import ModelError
-from sid.regression import f_threshold, least_squares, stepwise
+from sid.structure.regression import f_threshold, least_squares, stepwise
 
 
 def _random_design(rng, m, n):

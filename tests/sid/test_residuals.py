@@ -4,11 +4,11 @@ import numpy as np
 import pytest
 from statsmodels.stats.diagnostic import acorr_ljungbox
 
-from sid.condition import Condition
+from sid.flight.condition import Condition
 from sid.estimation.output_error import OutputError
-from sid.residuals import analyse, autocorrelation, ljung_box
-from sid.sensors import DEFAULT_NOISE
-from sid.terms import parse_effect, parse_term
+from sid.diagnosis.residuals import analyse, autocorrelation, ljung_box
+from sid.flight.sensors import DEFAULT_NOISE
+from sid.model.terms import parse_effect, parse_term
 from sid.truth.polynomial import PolynomialTruth
 from tests.known_truth import LATERAL_MODEL, VALUES, fly, model_spec, polynomial_truth, truth_spec
 

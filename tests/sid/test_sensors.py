@@ -2,11 +2,11 @@
 import numpy as np
 import pytest
 
-from sid.condition import Condition
+from sid.flight.condition import Condition
 from sid.errors import ConfigError
-from sid.sensors import SensorModel
+from sid.flight.sensors import SensorModel
 from sid.truth.tables import TableTruth
-from sid.turbulence import Dryden
+from sid.flight.turbulence import Dryden
 
 
 def test_sensor_errors_are_applied_as_documented():

@@ -4,12 +4,12 @@ import tomllib
 import numpy as np
 import pytest
 
-from sid.condition import Condition
-from sid.equation_error import measured_coefficients, record_variables
-from sid.model import ModelSpec
-from sid.sensors import SensorModel
-from sid.structure import determine_structure
-from sid.terms import parse_term
+from sid.flight.condition import Condition
+from sid.structure.equation_error import measured_coefficients, record_variables
+from sid.model.spec import ModelSpec
+from sid.flight.sensors import SensorModel
+from sid.structure.determine import determine_structure
+from sid.model.terms import parse_term
 from sid.truth.tables import TableTruth
 from tests.known_truth import VALUES, fly, maneuver
 
@@ -32,8 +32,8 @@ def test_measured_coefficients_are_the_true_ones():
     rec = fly(seed=0, sensors=SensorModel.noiseless())
     measured = measured_coefficients(rec, ["CX", "CY", "CZ", "Cl", "Cm", "Cn"])
     truth = fly(seed=0, sensors=SensorModel.noiseless())  # same flight: recompute the model's coefficients
-    from sid.aero import PolynomialAero
-    from sid.equation_error import record_variables
+    from sid.model.aero import PolynomialAero
+    from sid.structure.equation_error import record_variables
     from tests.known_truth import truth_spec
 
     spec = truth_spec()

@@ -6,10 +6,10 @@ import tomllib
 import numpy as np
 import pytest
 
-from sid.condition import Condition
-from sid.model import ModelSpec
-from sid.sensors import SensorModel
-from sid.structure import determine_structure
+from sid.flight.condition import Condition
+from sid.model.spec import ModelSpec
+from sid.flight.sensors import SensorModel
+from sid.structure.determine import determine_structure
 from sid.truth.jsbsim import JSBSimTruth
 from sid.truth.probe import flight_agreement, probe_derivatives
 from tests.known_truth import multistep

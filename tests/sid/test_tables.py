@@ -2,10 +2,10 @@
 import numpy as np
 import pytest
 
-from sid.aero import TableAero
+from sid.model.aero import TableAero
 from sid.errors import ModelError, SimulationError
 from sid.truth.tables import TableTruth, example_fighter
-from sid.condition import Condition
+from sid.flight.condition import Condition
 
 
 def _coefficients(tables, alpha, beta=0.0, **controls):

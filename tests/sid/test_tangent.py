@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from sid.estimation.record_model import RecordModel
-from sid.tangent import NotConverged
+from sid.flight.tangent import NotConverged
 from tests.known_truth import LATERAL_MODEL, LONGITUDINAL_MODEL, VALUES, fly, model_spec
 
 

@@ -3,8 +3,8 @@ import numpy as np
 import pytest
 
 from sid.errors import ModelError
-from sid.reference import Reference
-from sid.terms import AeroEffect, SensorEffect, aero_variables, canonical, parse_effect, parse_term, regressor_matrix
+from sid.model.reference import Reference
+from sid.model.terms import AeroEffect, SensorEffect, aero_variables, canonical, parse_effect, parse_term, regressor_matrix
 
 
 @pytest.mark.parametrize(

@@ -7,12 +7,12 @@ import pickle
 import numpy as np
 import pytest
 
-from sid.aircraft import isa
-from sid.condition import Condition
+from sid.flight.aircraft import isa
+from sid.flight.condition import Condition
 from sid.errors import ConfigError, SimulationError
 from sid.truth import make_truth
 from sid.truth.jsbsim import JSBSimTruth
-from sid.turbulence import Dryden
+from sid.flight.turbulence import Dryden
 
 ALTITUDE = 4572.0  # m, Hall, Gupta and Tyler's 15 000 ft
 

@@ -11,7 +11,7 @@ import jsbsim
 import numpy as np
 import pytest
 
-from sid.condition import Condition
+from sid.flight.condition import Condition
 from sid.errors import ConfigError
 from sid.truth.jsbsim import JSBSimTruth
 from sid.truth.jsbsim.airframe import read_airframe

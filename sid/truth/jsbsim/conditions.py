@@ -11,7 +11,7 @@ from __future__ import annotations
 import dataclasses
 import math
 
-from sid.aircraft import isa
+from sid.flight.aircraft import isa
 
 DEFAULT_CONDITIONS: dict[str, tuple[float, float, str]] = {
     "f16": (4572.0, 150.0, "Hall, Gupta and Tyler's altitude, 15 000 ft"),

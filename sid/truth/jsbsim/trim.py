@@ -12,7 +12,7 @@ from collections.abc import Mapping
 import numpy as np
 from scipy import optimize
 
-from sid.condition import Condition, TrimPoint
+from sid.flight.condition import Condition, TrimPoint
 from sid.errors import ConfigError, SimulationError
 from sid.truth.jsbsim.airframe import FT, LBF, SLUG_FT3
 

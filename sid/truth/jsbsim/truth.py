@@ -35,8 +35,8 @@ from typing import Any
 import jsbsim
 import numpy as np
 
-from sid.aircraft import Aircraft, isa
-from sid.condition import TrimPoint
+from sid.flight.aircraft import Aircraft, isa
+from sid.flight.condition import TrimPoint
 from sid.errors import ConfigError, SimulationError
 from sid.truth.base import TruthSimulator, deviation_inputs
 from sid.truth.jsbsim.airframe import (

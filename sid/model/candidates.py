@@ -15,7 +15,7 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 from sid.errors import ModelError
-from sid.terms import BASE_VARIABLES, Term, parse_term
+from sid.model.terms import BASE_VARIABLES, Term, parse_term
 
 POOL_KEYS = ("alpha", "beta", "cross", "controls", "rates", "alpha_times")
 

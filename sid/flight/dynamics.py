@@ -1,6 +1,6 @@
 """Six-degree-of-freedom rigid-body equations over a flat Earth, batched; trim and linearisation.
 
-The state is the recorded one, :data:`sid.model.STATES`: ``V alpha beta`` (m/s, rad) of the
+The state is the recorded one, :data:`sid.model.spec.STATES`: ``V alpha beta`` (m/s, rad) of the
 velocity relative to the Earth, ``p q r`` (rad/s), ``phi theta psi`` (rad) and ``h`` (m). Every
 function takes arrays with any leading batch shape, so one call of :func:`simulate` steps a whole
 batch of trajectories (parameter perturbations, Monte Carlo draws) together.
@@ -19,12 +19,12 @@ import control
 import numpy as np
 from scipy.optimize import least_squares
 
-from sid.aero import AeroModel
-from sid.aircraft import G0, Aircraft, isa
-from sid.condition import Condition, TrimPoint
+from sid.model.aero import AeroModel
+from sid.flight.aircraft import G0, Aircraft, isa
+from sid.flight.condition import Condition, TrimPoint
 from sid.errors import ConfigError, SimulationError
-from sid.model import STATES
-from sid.terms import aero_variables
+from sid.model.spec import STATES
+from sid.model.terms import aero_variables
 
 IDX = {name: i for i, name in enumerate(STATES)}
 N_STATES = len(STATES)
@@ -165,7 +165,7 @@ class Trajectory:
     Attributes
     ----------
     t : sample times, s, shape ``(n,)``.
-    states : ``(batch, n, N_STATES)`` in the order of :data:`sid.model.STATES`.
+    states : ``(batch, n, N_STATES)`` in the order of :data:`sid.model.spec.STATES`.
     outputs : channel -> ``(batch, n)`` for every channel of :data:`MEASUREMENTS` and the inputs:
         the measured quantities (air data relative to the air when there is wind).
     diverged : ``(batch,)``, True where the trajectory left the flight envelope (its samples from
@@ -194,7 +194,7 @@ def simulate(
 
     Parameters
     ----------
-    aero : the aerodynamic model (a :class:`~sid.aero.PolynomialAero` with ``(batch, p)``
+    aero : the aerodynamic model (a :class:`~sid.model.aero.PolynomialAero` with ``(batch, p)``
         parameters flies one parameter set per trajectory).
     aircraft : mass, inertia and geometry.
     x0 : initial states, ``(batch, N_STATES)`` or ``(N_STATES,)``.
@@ -252,7 +252,7 @@ class StageSeries:
     n_steps : steps over the record, ``(n - 1) * substeps``.
     stages : stage offset ``d`` (0, 0.5 or 1 of a step) -> ``(n_series, batch, n_steps)`` values at
         ``t_s + d h`` of every step ``s``.
-    forced_idx : indices in :data:`sid.model.STATES` of the states read, not integrated.
+    forced_idx : indices in :data:`sid.model.spec.STATES` of the states read, not integrated.
     forced_start : their values at the first sample, ``(n_forced, batch)``.
     rho : the density per sample, kg/m^3, ``(n,)``.
     """

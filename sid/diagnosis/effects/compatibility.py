@@ -29,14 +29,14 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from sid.aircraft import G0
-from sid.effects.base import RECONSTRUCTION, Candidate, Detector, FitContext, noise_level, project_out
-from sid.effects.sensors import CorrectionCandidate, describe_value, excited
+from sid.flight.aircraft import G0
+from sid.diagnosis.effects.base import RECONSTRUCTION, Candidate, Detector, FitContext, noise_level, project_out
+from sid.diagnosis.effects.sensors import CorrectionCandidate, describe_value, excited
 from sid.errors import RecordError
 from sid.estimation.parameters import levenberg_marquardt_step
-from sid.information import coloured_covariance
-from sid.record import FlightRecord
-from sid.terms import SensorEffect
+from sid.estimation.information import coloured_covariance
+from sid.data.record import FlightRecord
+from sid.model.terms import SensorEffect
 
 KINEMATIC_INPUTS = ("p", "q", "r", "ax", "ay", "az")
 RECONSTRUCTED = ("V", "alpha", "beta", "phi", "theta", "psi", "h")
@@ -217,7 +217,7 @@ def _input_noise_covariance(model: _Model, theta: np.ndarray, errors: Sequence[S
     The output-noise bound treats the gyros and accelerometers as exact, but their noise integrates
     to a random walk whose record-long mean is a bias no fit can tell from a true one. Each of
     :data:`INPUT_DRAWS` draws of white input noise (each channel at its own level,
-    :func:`~sid.effects.base.noise_level`) moves the reconstruction by ``dy``, and the estimate by
+    :func:`~sid.diagnosis.effects.base.noise_level`) moves the reconstruction by ``dy``, and the estimate by
     the Gauss-Newton step ``M^-1 S^T W dy``; the draws' scatter is the covariance. The draws are seeded:
     the verdict on a record does not change from run to run.
     """

@@ -12,7 +12,7 @@ mapped back to the coefficient the model fails to explain.
 - Normality: D'Agostino and Pearson's ``K^2`` of skewness and kurtosis (:func:`scipy.stats.normaltest`).
 - Spectrum: Welch's power spectral density (unit^2/Hz), and the frequency of its largest peak.
 - Coefficient residual ``dC = C_record - C_model``: ``C_record`` the equation-error coefficient the
-  record implies (:func:`sid.equation_error.measured_coefficients`: accelerometers, angular
+  record implies (:func:`sid.structure.equation_error.measured_coefficients`: accelerometers, angular
   accelerations, mass and inertia), ``C_model`` the model's polynomial evaluated along the fitted
   trajectory (integrated states from the model, the others and the controls from the record).
   ``dC`` is the force or moment the model does not account for, per axis; its fraction
@@ -28,14 +28,14 @@ import numpy as np
 import scipy.signal
 import scipy.stats
 
-from sid.differentiate import savgol
-from sid.equation_error import measured_coefficients
+from sid.data.differentiate import savgol
+from sid.structure.equation_error import measured_coefficients
 from sid.estimation.base import EstimationResult
 from sid.errors import RecordError
 from sid.estimation.record_model import RecordModel
-from sid.model import STATES
-from sid.record import FlightRecord
-from sid.terms import aero_variables, regressor_matrix
+from sid.model.spec import STATES
+from sid.data.record import FlightRecord
+from sid.model.terms import aero_variables, regressor_matrix
 
 MAX_LAG = 20
 """Most autocorrelation lags tested (fewer for short records: n / 5)."""
@@ -52,8 +52,8 @@ class FittedTrajectory:
     aero : aerodynamic parameters, ``spec.parameter_names`` order.
     x0 : initial values of the integrated states (fitted, or the record's first sample).
     bias : ``(n_outputs,)`` fitted output biases (zero where none is estimated).
-    states : ``(n, N_STATES)`` state history (:data:`sid.model.STATES` order).
-    variables : the grammar's base variables along the trajectory (:func:`sid.terms.aero_variables`).
+    states : ``(n, N_STATES)`` state history (:data:`sid.model.spec.STATES` order).
+    variables : the grammar's base variables along the trajectory (:func:`sid.model.terms.aero_variables`).
     """
 
     record: FlightRecord

@@ -23,7 +23,7 @@ kind (``scale = [-0.1, 0.1]``), a number meaning ``-x .. +x``.
 
 An aerodynamic term is implausible when its contribution's range over the record,
 ``max(c x) - min(c x)``, exceeds the range the record gives its coefficient (the equation-error
-coefficient of :func:`sid.equation_error.measured_coefficients`): a term cannot move the
+coefficient of :func:`sid.structure.equation_error.measured_coefficients`): a term cannot move the
 coefficient by more than the coefficient moves.
 """
 from __future__ import annotations
@@ -35,8 +35,8 @@ from typing import Any
 import numpy as np
 
 from sid.errors import ModelError
-from sid.model import ModelSpec
-from sid.terms import SENSOR_EFFECTS, SensorEffect, parse_effect
+from sid.model.spec import ModelSpec
+from sid.model.terms import SENSOR_EFFECTS, SensorEffect, parse_effect
 
 RATE_GYROS = ("p", "q", "r")
 ACCELEROMETERS = ("ax", "ay", "az")
@@ -97,7 +97,7 @@ class Plausibility:
 
     def sensor(self, effect: SensorEffect, value: float) -> str:
         """Why ``value`` of ``effect`` is implausible, or '' when it is within its range."""
-        from sid.effects.sensors import describe_value
+        from sid.diagnosis.effects.sensors import describe_value
 
         limits = self.range(effect)
         if limits is None or limits[0] <= value <= limits[1]:

@@ -16,11 +16,11 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
-from sid.terms import Term
+from sid.model.terms import Term
 
 if TYPE_CHECKING:
     from sid.estimation.base import EstimationResult
-    from sid.model import ModelSpec
+    from sid.model.spec import ModelSpec
 
 LATERAL_COEFFICIENTS = ("CY", "Cl", "Cn")
 """Coefficients whose sideslip derivative is shown even where it does not vary with alpha (Fig. 9)."""

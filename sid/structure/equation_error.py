@@ -18,11 +18,11 @@ from collections.abc import Iterable
 
 import numpy as np
 
-from sid.differentiate import savgol
+from sid.data.differentiate import savgol
 from sid.errors import RecordError
-from sid.record import FlightRecord
-from sid.reference import Reference, decide_reference
-from sid.terms import aero_variables
+from sid.data.record import FlightRecord
+from sid.model.reference import Reference, decide_reference
+from sid.model.terms import aero_variables
 
 _FORCE_CHANNELS = {"CX": ("ax",), "CY": ("ay",), "CZ": ("az",), "CD": ("ax", "az", "alpha"), "CL": ("ax", "az", "alpha")}
 
@@ -86,7 +86,7 @@ def record_variables(record: FlightRecord, reference: Reference | None = None, *
     """The grammar's base variables from a record (alpha-dot differentiated from alpha).
 
     Channels the record lacks are zero, except ``V``, which every nondimensional rate needs.
-    ``reference`` (:mod:`sid.reference`) defaults to the record's means; with ``reference_rates``
+    ``reference`` (:mod:`sid.model.reference`) defaults to the record's means; with ``reference_rates``
     the nondimensional rates divide by its speed instead of the airspeed.
     """
     record.require(["V"], "the nondimensional rates")

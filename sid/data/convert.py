@@ -38,10 +38,10 @@ from typing import Any
 
 import numpy as np
 
-from sid.aircraft import Aircraft
+from sid.flight.aircraft import Aircraft
 from sid.errors import RecordError
-from sid.files import read_toml
-from sid.record import FlightRecord
+from sid.data.files import read_toml
+from sid.data.record import FlightRecord
 
 
 @dataclasses.dataclass(frozen=True)

@@ -1,10 +1,10 @@
 """Sensor and control-channel errors: ``bias(CH)``, ``scale(CH)``, ``delay(CH)``.
 
-The error model is :class:`sid.sensors.SensorModel`'s, ``measured(t) = (1 + k) true(t - tau) + b``;
+The error model is :class:`sid.flight.sensors.SensorModel`'s, ``measured(t) = (1 + k) true(t - tau) + b``;
 a record is corrected by :func:`corrected` (``x - b``, ``x / (1 + k)``, or the channel re-read at
 ``t + tau``, linearly interpolated, so a delay is a fraction of a sample as readily as a whole one).
 
-Detection is the score test of :meth:`sid.effects.base.FitContext.score` on the output-error
+Detection is the score test of :meth:`sid.diagnosis.effects.base.FitContext.score` on the output-error
 residuals: the record is corrected by a small step of each error (``+-tau`` for a delay, central, as a
 shift of a sampled signal has different slopes either side), the fitted model is flown along every
 corrected copy in one batch, and the change of the residual is the error's sensitivity. It holds
@@ -22,11 +22,11 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-from sid.effects.base import OUTPUT_ERROR, Candidate, Detector, FitContext, noise_level
-from sid.model import ModelSpec
+from sid.diagnosis.effects.base import OUTPUT_ERROR, Candidate, Detector, FitContext, noise_level
+from sid.model.spec import ModelSpec
 from sid.errors import EstimationError, RecordError
-from sid.record import FlightRecord
-from sid.terms import SENSOR_EFFECTS, SensorEffect
+from sid.data.record import FlightRecord
+from sid.model.terms import SENSOR_EFFECTS, SensorEffect
 
 CONTROLS = ("de", "da", "dr")
 SENSORS = ("V", "alpha", "beta", "p", "q", "r", "phi", "theta", "ax", "ay", "az")

@@ -16,7 +16,7 @@ from collections.abc import Iterable, Mapping, Sequence
 import numpy as np
 
 from sid.errors import ModelError
-from sid.reference import Reference
+from sid.model.reference import Reference
 
 BASE_VARIABLES: tuple[str, ...] = (
     "alpha", "beta", "phat", "qhat", "rhat", "de", "da", "dr", "alphadot_hat", "vhat",
@@ -32,7 +32,7 @@ SENSOR_EFFECTS: tuple[str, ...] = ("bias", "scale", "delay")
 REFERENCE_OFFSETS: dict[str, str] = {"alpha": "alpha_ref", "beta": "beta_ref"}
 """Base variable -> the key of a variables mapping holding its reference value (rad): in a term of
 degree two or more the variable enters as its deviation from it (the seed's Eq. (1),
-:mod:`sid.reference`). A mapping without the key expands about zero."""
+:mod:`sid.model.reference`). A mapping without the key expands about zero."""
 
 _ORDER = {name: i for i, name in enumerate(BASE_VARIABLES)}
 _FACTOR = re.compile(r"^([A-Za-z_][A-Za-z_0-9]*)(?:\^(-?\d+))?$")

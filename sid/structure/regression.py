@@ -418,7 +418,7 @@ def stepwise(
     truths (``benchmarks/structure.py``, seed 0) it cuts the false positives from 41 to 3 and raises
     F1 from 0.978 to 0.994; with weak true effects (``--weak``) recall stays what the total-F rule
     already allowed (0.825 against 0.828). The seed's rule with pruning gets nearly as high an F1 (0.992)
-    but with model error also deletes real effects (:func:`sid.structure.determine_structure`).
+    but with model error also deletes real effects (:func:`sid.structure.determine.determine_structure`).
 
     The model is held as an orthonormal basis (Gram-Schmidt with re-orthogonalisation) of its
     columns, updated when a term enters and downdated by Givens rotations when one leaves, with every

@@ -2,13 +2,13 @@
 
 One round, from the current output-error fit (:class:`~sid.estimation.output_error.OutputError`):
 
-1. analyse its residuals (:func:`sid.residuals.analyse`);
-2. every detector of :mod:`sid.effects` proposes candidates with a predicted likelihood gain;
+1. analyse its residuals (:func:`sid.diagnosis.residuals.analyse`);
+2. every detector of :mod:`sid.diagnosis.effects` proposes candidates with a predicted likelihood gain;
 3. the ``quick`` most promising output-error candidates get a quick fit, a few Gauss-Newton
    iterations of the augmented model from the current estimate, and with it the likelihood-ratio
    statistic ``LR = N (ln det R0 - ln det R1)`` (``N`` samples; minus the Jacobian term of a
-   rescaled output, :meth:`~sid.effects.base.Candidate.data_term`), divided by the factor by which
-   the quick fit's coloured residuals inflate it (:func:`~sid.effects.base.dispersion`: states read
+   rescaled output, :meth:`~sid.diagnosis.effects.base.Candidate.data_term`), divided by the factor by which
+   the quick fit's coloured residuals inflate it (:func:`~sid.diagnosis.effects.base.dispersion`: states read
    from the noisy record carry their noise into the residuals, filtered, and the plain ratio would
    take that colour for evidence). Data-compatibility candidates keep the Wald statistic of their
    flight-path reconstruction, where their evidence lies;
@@ -29,7 +29,7 @@ One round, from the current output-error fit (:class:`~sid.estimation.output_err
 
    and the guards that keep out what is not there:
 
-   - *plausibility* (:mod:`sid.effects.plausibility`): a sensor error outside its physical range, or
+   - *plausibility* (:mod:`sid.diagnosis.effects.plausibility`): a sensor error outside its physical range, or
      a term that would move its coefficient by more than the coefficient moves over the record, is
      the model's error absorbed, "implausible: model error?", and not added;
    - *agreement of the detectors*: a sensor error found by the output-error fit must not worsen the
@@ -37,7 +37,7 @@ One round, from the current output-error fit (:class:`~sid.estimation.output_err
      more than ``chi2_dof^-1(confidence)``), and one found by the reconstruction must not worsen the
      output-error likelihood by more than that;
    - *relevance*: an instrument error on a channel the declared model neither reads nor fits
-     (:func:`~sid.effects.plausibility.model_channels`) is a data-compatibility finding, listed with
+     (:func:`~sid.diagnosis.effects.plausibility.model_channels`) is a data-compatibility finding, listed with
      its value, not an addition;
 
 5. the augmented model is fitted to convergence and the round repeats, until nothing significant
@@ -59,20 +59,20 @@ from typing import Any
 import numpy as np
 import scipy.stats
 
-from sid.effects import default_detectors
-from sid.effects.base import RECONSTRUCTION, Candidate, Detector, FitContext, dispersion
-from sid.effects.compatibility import REQUIRED, reconstruct
-from sid.effects.plausibility import Plausibility, model_channels, term_implausible
-from sid.effects.sensors import corrected, describe_value
+from sid.diagnosis.effects import default_detectors
+from sid.diagnosis.effects.base import RECONSTRUCTION, Candidate, Detector, FitContext, dispersion
+from sid.diagnosis.effects.compatibility import REQUIRED, reconstruct
+from sid.diagnosis.effects.plausibility import Plausibility, model_channels, term_implausible
+from sid.diagnosis.effects.sensors import corrected, describe_value
 from sid.errors import ConfigError, SidplanError
 from sid.estimation.base import EstimationResult
 from sid.estimation.output_error import OutputError
 from sid.estimation.record_model import RecordModel
-from sid.model import ModelSpec
-from sid.record import FlightRecord
-from sid.residuals import ResidualAnalysis, analyse
-from sid.structure import determine_structure
-from sid.terms import AeroEffect, SensorEffect, parse_effect, regressor_matrix
+from sid.model.spec import ModelSpec
+from sid.data.record import FlightRecord
+from sid.diagnosis.residuals import ResidualAnalysis, analyse
+from sid.structure.determine import determine_structure
+from sid.model.terms import AeroEffect, SensorEffect, parse_effect, regressor_matrix
 
 FOLDS = 2
 """Blocks of each record for the held-out check when no held-out record is given: halves, so each
@@ -146,7 +146,7 @@ class Finding:
 class Trial:
     """One candidate's fate in a round: its predicted gain, the statistic it was judged on, the verdict,
     and for an output-error candidate the factor its likelihood ratio was divided by for coloured
-    residuals (:func:`~sid.effects.base.dispersion`, at least 1)."""
+    residuals (:func:`~sid.diagnosis.effects.base.dispersion`, at least 1)."""
 
     effect: str
     detector: str
@@ -263,13 +263,13 @@ def diagnose(
     start : start values of the first fit (by name, or in ``spec.parameter_names`` order); None runs
         structure determination on the first record for them and for the candidates' selection.
     holdout : records kept out of the fit that judge each addition (else PSE does).
-    detectors : default :func:`sid.effects.default_detectors`.
+    detectors : default :func:`sid.diagnosis.effects.default_detectors`.
     max_effects : most effects added.
     quick : output-error candidates quick-fitted per round.
     quick_iterations : Gauss-Newton iterations of a quick fit.
     max_iter : of the full fits.
     plausible : the plausible ranges of sensor errors, or a model file's ``[plausible]`` table
-        overriding the defaults (:class:`~sid.effects.plausibility.Plausibility`).
+        overriding the defaults (:class:`~sid.diagnosis.effects.plausibility.Plausibility`).
     log : called with a line per step.
     """
     if not 0.0 < confidence < 1.0:

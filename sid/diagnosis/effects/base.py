@@ -7,7 +7,7 @@ its residual analysis) and proposes :class:`Candidate` effects. Each candidate c
 - ``score``: the detector's own screening statistic (a partial F, a correlation test);
 - ``statistic``: the likelihood it is predicted to gain, in chi-square units with ``dof`` degrees
   of freedom, in the likelihood named by ``likelihood`` (the output-error fit, or the flight-path
-  reconstruction of :mod:`sid.effects.compatibility`);
+  reconstruction of :mod:`sid.diagnosis.effects.compatibility`);
 - ``estimate``: the value of its new parameter (a coefficient, a bias, a scale error, a delay);
 - ``evidence``: what in the residuals points at it, in words;
 - ``inflation`` and ``direction``: for an output-error candidate, the factor its statistic was
@@ -39,15 +39,15 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from sid import dynamics
-from sid.aero import PolynomialAero
+from sid.flight import dynamics
+from sid.model.aero import PolynomialAero
 from sid.estimation.base import EstimationResult
 from sid.estimation.record_model import RecordModel
-from sid.information import coloured_covariance
-from sid.model import ModelSpec
-from sid.record import FlightRecord
-from sid.residuals import ResidualAnalysis
-from sid.terms import AeroEffect, Effect
+from sid.estimation.information import coloured_covariance
+from sid.model.spec import ModelSpec
+from sid.data.record import FlightRecord
+from sid.diagnosis.residuals import ResidualAnalysis
+from sid.model.terms import AeroEffect, Effect
 
 OUTPUT_ERROR = "output-error"
 RECONSTRUCTION = "flight-path reconstruction"
@@ -135,7 +135,7 @@ class FitContext:
     spec : the fitted model.
     records : the records it was fitted to.
     result : the estimate (with its sensitivities).
-    analysis : its residual analysis (:func:`sid.residuals.analyse`).
+    analysis : its residual analysis (:func:`sid.diagnosis.residuals.analyse`).
     confidence : of the tests.
     """
 
@@ -266,7 +266,7 @@ def dispersion(direction: np.ndarray, residuals: Sequence[np.ndarray], R: np.nda
     with variances ``R``. When it is not (turbulence, dynamics no candidate describes), the variance
     of ``g = s_perp^T W v`` is
     ``sum_f |A(f)|^2 P_v(f)`` with ``A`` the transform of ``s_perp W`` and ``P_v`` the residual
-    spectrum (Morelli and Klein's correction, :func:`sid.information.coloured_covariance`). The ratio
+    spectrum (Morelli and Klein's correction, :func:`sid.estimation.information.coloured_covariance`). The ratio
     of that to the white-noise value ``s_perp^T W s_perp`` is returned, from ``residuals`` (per record)
     of the fit *with* the parameter, whose colour the parameter has not explained.
     """

@@ -57,7 +57,7 @@ class TrimPoint:
     Attributes
     ----------
     condition : the condition asked for.
-    state : channel -> value for every name of :data:`sid.model.STATES` (SI, rad).
+    state : channel -> value for every name of :data:`sid.model.spec.STATES` (SI, rad).
     controls : ``de``, ``da``, ``dr`` (rad) and ``thrust`` (N).
     rho : air density, kg/m^3.
     mach : Mach number.

@@ -18,10 +18,10 @@ from typing import Any
 
 import numpy as np
 
-from sid.aircraft import Aircraft
+from sid.flight.aircraft import Aircraft
 from sid.display import Summarised
 from sid.errors import RecordError
-from sid.files import atomic_write
+from sid.data.files import atomic_write
 
 CHANNELS: dict[str, str] = {
     "t": "s", "V": "m/s", "alpha": "rad", "beta": "rad",

@@ -19,9 +19,9 @@ import dataclasses
 
 import numpy as np
 
-from sid.aero import PolynomialAero
-from sid.aircraft import Aircraft
-from sid.dynamics import N_STATES, StageSeries, in_envelope
+from sid.model.aero import PolynomialAero
+from sid.flight.aircraft import Aircraft
+from sid.flight.dynamics import N_STATES, StageSeries, in_envelope
 from sid.errors import SimulationError
 
 MAX_SWEEPS = 12
@@ -36,7 +36,7 @@ _PARAMETER_FLOOR = 0.1  # per unit of the term: a parameter near zero still gets
 class NotConverged(SimulationError):
     """Newton's method did not reach the trajectory: it departs, or the guess was too far from it.
 
-    The caller steps the recursion in the loop instead (:func:`sid.dynamics.simulate`), which
+    The caller steps the recursion in the loop instead (:func:`sid.flight.dynamics.simulate`), which
     gives the same trajectory or tells where it departs."""
 
 

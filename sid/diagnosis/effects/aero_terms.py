@@ -12,7 +12,7 @@ the lateral variables ``beta phat rhat da dr``, the longitudinal ones even (a te
 parity would make a symmetric aircraft roll in symmetric flight).
 
 Screening is equation-error and costs no simulation: the coefficient residual ``dC`` of
-:mod:`sid.residuals` (what the fit leaves of the record's coefficient along the fitted trajectory)
+:mod:`sid.diagnosis.residuals` (what the fit leaves of the record's coefficient along the fitted trajectory)
 is regressed on each candidate ``x_c`` (evaluated along the same trajectory) after both are adjusted
 for the coefficient's terms ``X``, and the partial F-ratio
 
@@ -20,7 +20,7 @@ for the coefficient's terms ``X``, and the partial F-ratio
 
 (``m`` samples, ``p`` terms held, ``_perp`` orthogonal to the columns of ``X``) ranks them. The best
 ``shortlist`` of each coefficient then get the output-error score test
-(:meth:`sid.effects.base.FitContext.score`) from their sensitivities, flown in one batch.
+(:meth:`sid.diagnosis.effects.base.FitContext.score`) from their sensitivities, flown in one batch.
 """
 from __future__ import annotations
 
@@ -30,10 +30,10 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-from sid.effects.base import OUTPUT_ERROR, Candidate, Detector, FitContext
-from sid.model import ModelSpec
-from sid.record import FlightRecord
-from sid.terms import AeroEffect, Term, parse_term, regressor_matrix
+from sid.diagnosis.effects.base import OUTPUT_ERROR, Candidate, Detector, FitContext
+from sid.model.spec import ModelSpec
+from sid.data.record import FlightRecord
+from sid.model.terms import AeroEffect, Term, parse_term, regressor_matrix
 
 LATERAL_VARIABLES = ("beta", "phat", "rhat", "da", "dr")
 LATERAL_COEFFICIENTS = ("CY", "Cl", "Cn")
@@ -43,7 +43,7 @@ ANGLES = ("alpha", "beta")
 
 COLLINEAR = 1e-10
 """A candidate whose part orthogonal to the coefficient's terms is below this fraction of its norm
-duplicates them (as in :mod:`sid.regression`)."""
+duplicates them (as in :mod:`sid.structure.regression`)."""
 
 
 def seed_pool(variables: Sequence[str], order: int) -> list[Term]:

@@ -1,6 +1,6 @@
 """Aerodynamic models: the polynomial identification model and gridded truth tables.
 
-Both map the base variables of :mod:`sid.terms` (``alpha``, ``beta``, ``phat``, ... as arrays of
+Both map the base variables of :mod:`sid.model.terms` (``alpha``, ``beta``, ``phat``, ... as arrays of
 any common shape) to the six body-axis coefficients ``CX CY CZ Cl Cm Cn``, so the simulator never
 needs to know which kind it flies.
 """
@@ -13,9 +13,9 @@ from collections.abc import Mapping
 import numpy as np
 
 from sid.errors import ModelError
-from sid.model import ModelSpec
-from sid.reference import Reference, decide_reference
-from sid.terms import regressor_matrix
+from sid.model.spec import ModelSpec
+from sid.model.reference import Reference, decide_reference
+from sid.model.terms import regressor_matrix
 
 BODY_COEFFICIENTS: tuple[str, ...] = ("CX", "CY", "CZ", "Cl", "Cm", "Cn")
 
@@ -31,7 +31,7 @@ class AeroModel(abc.ABC):
     ----------
     uses_alphadot : bool
         Whether the model reads ``alphadot_hat`` (the simulator then solves for alpha-dot).
-    reference : :class:`~sid.reference.Reference`
+    reference : :class:`~sid.model.reference.Reference`
         The point the polynomial terms expand about and the speed ``vhat`` divides by.
     rate_speed : float or None
         The speed the nondimensional rates divide by, m/s; None: the airspeed.
@@ -70,7 +70,7 @@ class PolynomialAero(AeroModel):
     theta : parameter values in the order of ``spec.parameter_names``, shape ``(p,)`` or
         ``(batch, p)`` (one parameter set per trajectory, for batched sensitivities).
     reference : the point the terms expand about and the speed ``vhat`` divides by
-        (:mod:`sid.reference`); None: the model file's values, alpha and beta zero where it gives
+        (:mod:`sid.model.reference`); None: the model file's values, alpha and beta zero where it gives
         none. A model whose terms use ``vhat`` needs a reference speed from one or the other.
 
     A body coefficient the model does not declare is read from a ``measured_<C>`` variable when
