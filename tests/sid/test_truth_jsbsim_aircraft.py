@@ -130,3 +130,26 @@ def test_trims_and_flies_at_its_default_with_contract_signs(aircraft: str, tmp_p
     for key, value in file_mass_properties(aircraft).items():
         assert sidecar["aircraft"][key] == pytest.approx(value, rel=1e-6, abs=1e-6), key
     assert sidecar["truth_default_condition"]["airspeed_mps"] == default.airspeed_mps
+
+
+def test_stabilator_flaperons_and_ruddervators_are_driven_by_their_channels() -> None:
+    # No aircraft JSBSim ships reads these surfaces, so their mixing is checked on the tables'
+    # property set alone: a stabilator pitches, flaperons roll (the right one opposite), a V tail's
+    # ruddervators move together with de and differentially with dr.
+    from sid.truth.jsbsim.airframe import _surface_writes
+
+    used = {"fcs/stabilator-pos-rad", "fcs/left-flaperon-pos-rad", "fcs/right-flaperon-pos-deg",
+            "fcs/left-ruddervator-pos-rad", "fcs/right-ruddervator-pos-rad"}
+    limits = {"fcs/stabilator-pos-rad": (-0.4, 0.2), "fcs/left-ruddervator-pos-rad": (-0.3, 0.3),
+              "fcs/right-ruddervator-pos-rad": (-0.3, 0.3)}
+    writes, channel_limits = _surface_writes("vtail", used, limits)
+    mix = {w.prop: dict(w.mix) for w in writes}
+    assert mix == {"fcs/stabilator-pos-rad": {"de": 1.0}, "fcs/left-flaperon-pos-rad": {"da": 1.0},
+                   "fcs/right-flaperon-pos-deg": {"da": -1.0}, "fcs/left-ruddervator-pos-rad": {"de": 1.0, "dr": 1.0},
+                   "fcs/right-ruddervator-pos-rad": {"de": 1.0, "dr": -1.0}}
+    assert channel_limits["de"] == (-0.3, 0.2)  # the stabilator's nose-up stop and the ruddervators' travel
+    assert channel_limits["dr"] == (-0.3, 0.3)
+    right = next(w for w in writes if w.prop == "fcs/right-flaperon-pos-deg")
+    assert right.value({"da": 0.1, "de": 0.0, "dr": 0.0}) == pytest.approx(-math.degrees(0.1))
+    with pytest.raises(ConfigError, match="no da surface property"):
+        _surface_writes("tailless", used - {"fcs/left-flaperon-pos-rad", "fcs/right-flaperon-pos-deg"}, limits)
