@@ -111,6 +111,7 @@ class OutputError(Estimator):
         cost = float(np.prod(R))
         damping = 1e-4
         converged, message = False, "iteration limit reached"
+        change = np.inf
         for iteration in range(1, self.max_iter + 1):
             M = np.einsum("kip,kiq->pq", S / R[None, :, None], S)
             g = np.einsum("kip,ki->p", S / R[None, :, None], v)
@@ -138,9 +139,19 @@ class OutputError(Estimator):
                     break
                 damping *= 10.0
                 if damping > 1e8:
+                    break
+            if damping > 1e8:
+                if change >= self.tol:
                     raise EstimationError(f"the estimate cannot lower its cost from iteration {iteration} on "
                                           f"({', '.join(m.record.source for m in models)}): every step makes the fit worse "
                                           "or the model depart; check the model structure and start values")
+                # The cost is at its floor (it stopped changing) while a poorly identified parameter
+                # still wanders along a flat direction: the fit is done, its bounds say which
+                # parameter the data cannot settle.
+                message = (f"the cost reached its floor at iteration {iteration - 1} (det(R) changed by {change:.1e}) with "
+                           f"parameters still moving by {relative_step:.1e} bounds: {', '.join(n for n, _ in entry.moved)} "
+                           "poorly identified")
+                break
             step = trial - theta
             theta, S, v, point = trial, S_new, v_new, point_new
             R_new = _noise_of(v)

@@ -108,6 +108,16 @@ def test_unexcited_parameter_gives_a_clear_message():
         OutputError(spec).fit(record, _truth(spec))
 
 
+def test_a_fit_at_its_cost_floor_returns_unconverged_instead_of_failing(record, fitted):
+    # A step tolerance of zero can never be met, so the fit goes on at its minimum until no step lowers
+    # the cost (rounding): the cost has stopped changing, so that is the end of the fit, not a failure,
+    # and the estimate is the minimum's.
+    spec = _spec()
+    floor = OutputError(spec, step_tol=0.0, max_iter=200).fit(record, dict(zip(fitted.names, fitted.values))).result_
+    assert not floor.converged and "the cost reached its floor" in floor.message
+    assert np.all(np.abs(floor.values - fitted.values) < 0.05 * fitted.crb)
+
+
 def test_diverging_start_gives_a_clear_message(record):
     spec = _spec()
     start = _truth(spec) | {"Cn: beta": -3.0, "Cn: rhat": 2.0}
