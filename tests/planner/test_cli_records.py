@@ -1,4 +1,6 @@
 """sidplan simulate and convert: the records a new user makes first."""
+import json
+
 import numpy as np
 import pytest
 from typer.testing import CliRunner
@@ -89,3 +91,15 @@ def test_the_aircraft_examples_fly_at_their_aircraft_default(example, aircraft):
     altitude, airspeed, _ = DEFAULT_CONDITIONS[aircraft]
     assert experiment.truth == f"jsbsim:{aircraft}"
     assert (experiment.condition.altitude_m, experiment.condition.airspeed_mps) == (altitude, airspeed)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("example", ["dhc6-lateral.toml", "c172-longitudinal.toml"])
+def test_the_aircraft_examples_are_planned(example, tmp_path):
+    # The Twin Otter's baseline once stopped the design: a poorly identified parameter wandered along
+    # a flat direction of the cost and the fit reported failure (issue 20's examples must plan).
+    result = runner.invoke(app, ["design", str(ROOT / "examples" / example), "--out", str(tmp_path), "--monte-carlo", "0",
+                                 "--report", ""])
+    assert result.exit_code == 0, result.output
+    plan = json.loads((tmp_path / "plan.json").read_text())
+    assert plan["iterations"], plan
