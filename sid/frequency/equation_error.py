@@ -86,7 +86,7 @@ def _series(records: Sequence[FlightRecord], spec: ModelSpec) -> list[tuple[dict
 
 
 def frequency_regression(records: FlightRecord | Sequence[FlightRecord], spec: ModelSpec, *, band: Band | None = None,
-                         confidence: float = 0.95, criterion: str = "total_f", multiplicity: str = "sidak") -> FrequencyStructure:
+                         confidence: float = 0.95, criterion: str = "none", multiplicity: str = "sidak") -> FrequencyStructure:
     """Stepwise regression of every coefficient of ``spec``'s linear part in the frequency domain.
 
     ``band`` defaults to the band the records' control inputs excite (:func:`~sid.frequency.fourier.excited_band`);
