@@ -32,7 +32,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg
-import scipy.stats
+import scipy.special
 
 from sid.errors import ModelError
 
@@ -241,7 +241,9 @@ def f_threshold(confidence: float, dof: int, tests: int = 1) -> float:
         )
     if int(tests) != tests or tests < 1:
         raise ModelError(f"An F threshold is for one test or more; got tests = {tests!r}.")
-    return float(scipy.stats.f.ppf(confidence ** (1.0 / tests), 1, dof))
+    # fdtri is the quantile scipy.stats.f.ppf computes, without its argument checking, which cost
+    # a stepwise run on a 70-term pool a third of its time (a threshold per entry and per removal).
+    return float(scipy.special.fdtri(1, dof, confidence ** (1.0 / tests)))
 
 
 def _check_confidence(confidence) -> None:
@@ -589,9 +591,9 @@ def stepwise(
             selected.remove(h["term"])
     pruned = []
     # The selected model's own basis: pruning starts from it, and Sidak's reported thresholds count
-    # the candidates outside it.
-    basis = None
-    if prune or multiplicity == "sidak":
+    # the candidates outside it. When the rule keeps the procedure's final model (the default) that
+    # is the basis at hand; rebuilding it would double the cost of every entry.
+    if best_step < len(history) and (prune or multiplicity == "sidak"):
         basis = _Basis(X / norms, y, [index[name] for name in selected])
     if prune:
         # Deleting term i adds theta_i^2 / [(X^T X)^-1]_ii = F_i s^2 to the SSE, so the deletion that
