@@ -18,7 +18,10 @@ coefficient (the truth's flight fit: the forward path on the noise-free record, 
 0.999) is at least 5 % of the coefficient's RMS variation. Printed: per record and coefficient, how
 many terms each rule kept and which dominant ones it missed; then per rule the dominant terms found,
 the coefficients with all found, the local records' linear estimates within 15 % of the
-truth-derivative probe (:mod:`sid.truth.probe`), and the time per coefficient.
+truth-derivative probe (:mod:`sid.truth.probe`), and the CPU time per coefficient (process time: the
+machine is shared, and wall time would measure the other jobs too); then the local estimates off by
+more than 15 % with the signal-to-noise ratio of their measured regressor, and how many of the missed
+dominant terms have a measured regressor that is more noise than signal.
 
 **Randomised family.** Each case builds a candidate pool of polynomial terms (up to degree 3) in a
 few flight-like signals (sums of low-frequency sines, mixed so that they are correlated, around a
@@ -32,9 +35,10 @@ deviations' worth, so all are meant to be found. With ``--weak`` the factor is l
 F1 of the selected terms (the constant not counted), pooled over the cases of each SNR band and
 overall, the fraction of cases recovered exactly, and the time per selection. Usage::
 
-    OPENBLAS_NUM_THREADS=1 python benchmarks/structure.py [--cases 200] [--seed 0] [--weak] [--no-f16]
+    OPENBLAS_NUM_THREADS=1 python benchmarks/structure.py [--cases 200] [--seed 0] [--weak] [--no-f16] [--no-stlsq]
 
-About a minute and a half on this machine; the F-16's records are flown afresh (about 5 s).
+About four minutes of CPU, most of it STLSQ's cross-validation (``--no-stlsq`` leaves it out); the F-16's
+records are flown afresh (about 5 s).
 """
 from __future__ import annotations
 
@@ -271,12 +275,18 @@ def f16_family(rules):
         names = [t.name for t in pool]
         X, X_clean = regressor_matrix(pool, record_variables(case.record, reference)), regressor_matrix(pool, clean_variables)
         y, y_clean = measured_coefficients(case.record, coefficients), measured_coefficients(case.clean, coefficients)
+        # How far each measured regressor stands above what the sensors' noise adds to it: an
+        # equation-error estimate on a regressor at a signal-to-noise of 2 is biased low by about 20 %
+        # (errors in the variables), and a term whose regressor is mostly noise no rule can find.
+        noise = np.std(X - X_clean, axis=0)
+        regressor_snr = dict(zip(names, np.where(noise > 0.0, np.std(X_clean, axis=0) / np.where(noise > 0.0, noise, 1.0), np.inf)))
         for coef in coefficients:
-            row = {"case": case, "coef": coef, "dominant": dominant_terms(X_clean, y_clean[coef], names), "rules": {}}
+            row = {"case": case, "coef": coef, "dominant": dominant_terms(X_clean, y_clean[coef], names), "rules": {},
+                   "snr": regressor_snr}
             for rule, select in rules.items():
-                start = time.perf_counter()
+                start = time.process_time()
                 result = select(X, y[coef], names)
-                seconds = time.perf_counter() - start
+                seconds = time.process_time() - start
                 estimates = dict(zip(result.fit.names, result.fit.theta))
                 local = {}
                 if case.kind != "sweep":
@@ -304,7 +314,7 @@ def print_f16(rows, rules):
         print(f"{row['case'].label:<24} {row['coef']:<4} {len(row['dominant']):>8}  " + "  ".join(cells))
     print()
     print(f"{'rule':<28} {'dominant found':>14} {'records all found':>17} {'local within 15 %':>17} "
-          f"{'worst local':>11} {'ms / coefficient':>16}")
+          f"{'worst local':>11} {'CPU ms / coefficient':>20}")
     for rule in rules:
         found = sum(len(r["dominant"] & r["rules"][rule]["selected"]) for r in rows)
         total = sum(len(r["dominant"]) for r in rows)
@@ -314,8 +324,14 @@ def print_f16(rows, rules):
         print(f"{rule:<28} {found:>6} of {total:<5} {complete:>8} of {len(rows):<6} "
               f"{sum(e <= 0.15 for e in local):>8} of {len(local):<6} {100 * max(local, default=0.0):>10.1f}% {np.median(times):>7.1f} median, {max(times):.1f} max")
     first = next(iter(rules))
-    off = [f"{r['case'].label} {r['coef']}: {term} {100 * e:.0f} %" for r in rows for term, e in r["rules"][first]["local"].items() if e > 0.15]
+    off = [f"{r['case'].label} {r['coef']}: {term} {100 * e:.0f} % (regressor SNR {r['snr'][term]:.1f})"
+           for r in rows for term, e in r["rules"][first]["local"].items() if e > 0.15]
     print(f"local estimates of '{first}' off the probe by more than 15 %: {'; '.join(off) or 'none'}")
+    missed = [(r["snr"][term], term) for r in rows for term in r["dominant"] - r["rules"][first]["selected"]]
+    print(f"dominant terms '{first}' missed: {len(missed)}, of which {sum(snr < 1.0 for snr, _ in missed)} have a measured "
+          f"regressor that is more noise than signal (SNR < 1); median regressor SNR of the missed "
+          f"{np.median([snr for snr, _ in missed]) if missed else float('nan'):.2f}, of all dominant terms "
+          f"{np.median([r['snr'][t] for r in rows for t in r['dominant']]):.2f}")
     print()
 
 
@@ -335,6 +351,7 @@ def main(argv=None) -> int:
     parser.add_argument("--seed", type=int, default=0, help="seed of the case generator (0)")
     parser.add_argument("--weak", action="store_true", help="true effects down to 0.05 of a std")
     parser.add_argument("--no-f16", action="store_true", help="leave out the JSBSim F-16 family")
+    parser.add_argument("--no-stlsq", action="store_true", help="leave out STLSQ (its cross-validation takes most of the run)")
     args = parser.parse_args(argv)
     # These problems are small: a multi-threaded BLAS spends more on threads than on arithmetic,
     # and its timings swing with the machine's load. Every method runs single-threaded.
@@ -351,7 +368,8 @@ def main(argv=None) -> int:
     try:
         import pysindy  # noqa: F401
 
-        methods["STLSQ, 5-fold CV"] = select_stlsq
+        if not args.no_stlsq:
+            methods["STLSQ, 5-fold CV"] = select_stlsq
     except ImportError:
         print("(PySINDy is not installed: STLSQ left out; pip install 'sidplan[bench]')")
     cases = [make_case(np.random.default_rng([args.seed, k]), args.weak) for k in range(args.cases)]
@@ -360,9 +378,9 @@ def main(argv=None) -> int:
     warnings.simplefilter("ignore")  # STLSQ warns whenever a grid threshold removes every term
     for case in cases:
         for name, method in methods.items():
-            start = time.perf_counter()
+            start = time.process_time()
             selections[name].append(method(case))
-            seconds[name] += time.perf_counter() - start
+            seconds[name] += time.process_time() - start
 
     snr = np.array([c.snr for c in cases])
     print(f"Model-structure benchmark: {len(cases)} cases{' (weak effects)' if args.weak else ''}, "
@@ -382,7 +400,7 @@ def main(argv=None) -> int:
             p, r, f1, exact = scores(chosen, truth)
             print(f"{label:<10} {int(mask.sum()):>5}  {name:<28} {p:>9.3f} {r:>7.3f} {f1:>6.3f} {exact:>6.2f}")
         print()
-    print("time per selection:")
+    print("CPU time per selection:")
     for name in methods:
         print(f"  {name:<28} {1e3 * seconds[name] / len(cases):8.2f} ms")
     if "STLSQ, 5-fold CV" in methods:
