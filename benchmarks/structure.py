@@ -54,7 +54,7 @@ import numpy as np
 
 # Measure the sid of this checkout, not whichever one an editable install elsewhere points at.
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from sid.structure.regression import stepwise  # noqa: E402
+from sid.structure.regression import least_squares, stepwise  # noqa: E402
 
 SIGNALS = ("alpha", "beta", "p", "q", "r", "de", "da", "dr")
 SNR_BANDS = ((5.0, 10.0), (10.0, 20.0), (20.0, 50.0))
@@ -249,8 +249,6 @@ def dominant_terms(X, y, names, r2=0.999, most=12):
     """The terms that dominate the noise-free coefficient ``y``: the truth's flight fit is the forward
     path (every candidate let in, the best first) stopped where it explains ``r2`` of the variation;
     a term of it is dominant when its contribution is at least DOMINANT_SHARE of the RMS variation."""
-    from sid.structure.regression import least_squares, stepwise
-
     path = stepwise(X, y, names, f_in=0.0, f_out=0.0, criterion="none", max_steps=most).history
     steps = next((k + 1 for k, h in enumerate(path) if h["r2"] >= r2), len(path))
     terms = ["1"] + [h["term"] for h in path[:steps]]
@@ -287,16 +285,22 @@ def f16_family(rules):
                 start = time.process_time()
                 result = select(X, y[coef], names)
                 seconds = time.process_time() - start
-                estimates = dict(zip(result.fit.names, result.fit.theta))
-                local = {}
-                if case.kind != "sweep":
-                    for term in LOCAL_TERMS[coef]:
-                        if term in row["dominant"] and term in estimates:
-                            true = case.probe.derivative(coef, term)
-                            local[term] = abs(estimates[term] - true) / abs(true)
-                row["rules"][rule] = {"selected": set(result.selected) - {"1"}, "seconds": seconds, "local": local}
+                row["rules"][rule] = {"selected": set(result.selected) - {"1"}, "seconds": seconds,
+                                      "local": local_errors(case, coef, row["dominant"], result.fit)}
+            # The floor the record allows: least squares on the probe's own terms, no selection.
+            linear = ["1"] + [n for n in LOCAL_TERMS[coef] if n in names]
+            row["linear"] = local_errors(case, coef, row["dominant"], least_squares(X[:, [names.index(n) for n in linear]], y[coef], linear))
             rows.append(row)
     return rows
+
+
+def local_errors(case, coef, dominant, fit):
+    """Relative error against the probe of each dominant linear term ``fit`` estimates (local records only)."""
+    estimates = dict(zip(fit.names, fit.theta))
+    if case.kind == "sweep":
+        return {}
+    return {term: abs(estimates[term] - case.probe.derivative(coef, term)) / abs(case.probe.derivative(coef, term))
+            for term in LOCAL_TERMS[coef] if term in dominant and term in estimates}
 
 
 def print_f16(rows, rules):
@@ -327,6 +331,9 @@ def print_f16(rows, rules):
     off = [f"{r['case'].label} {r['coef']}: {term} {100 * e:.0f} % (regressor SNR {r['snr'][term]:.1f})"
            for r in rows for term, e in r["rules"][first]["local"].items() if e > 0.15]
     print(f"local estimates of '{first}' off the probe by more than 15 %: {'; '.join(off) or 'none'}")
+    linear = [e for r in rows for e in r["linear"].values()]
+    print(f"least squares on the probe's terms (no selection, the floor the records allow): {sum(e <= 0.15 for e in linear)} "
+          f"of {len(linear)} local estimates within 15 %, worst {100 * max(linear, default=0.0):.1f} %")
     missed = [(r["snr"][term], term) for r in rows for term in r["dominant"] - r["rules"][first]["selected"]]
     print(f"dominant terms '{first}' missed: {len(missed)}, of which {sum(snr < 1.0 for snr, _ in missed)} have a measured "
           f"regressor that is more noise than signal (SNR < 1); median regressor SNR of the missed "
