@@ -75,7 +75,7 @@ def test_lateral_record_at_12_deg_keeps_the_aileron_and_yaw_damping(f16, trim12)
     record = f16.fly(_lateral(t), trim12, seed=3)
     result = determine_structure(record, _spec(LATERAL_POOL))
     cl, cn = result.steps["Cl"], result.steps["Cn"]
-    assert "da" in cl.selected and "rhat" in cn.selected, (cl.selected, cn.selected)
+    assert "da" in cl.selected and "alpha*da" not in cl.selected and "rhat" in cn.selected, (cl.selected, cn.selected)
     probe = probe_derivatives(f16, trim12)
     for coef, step, term in (("Cl", cl, "da"), ("Cl", cl, "beta"), ("Cn", cn, "rhat"), ("Cn", cn, "beta")):
         estimate = step.fit.theta[step.fit.names.index(term)]
