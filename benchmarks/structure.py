@@ -33,7 +33,7 @@ noise, log-uniform), 100-2000 samples (log-uniform) over 10-40 s. Each true term
 deviations' worth, so all are meant to be found. With ``--weak`` the factor is log-uniform in
 0.05-2 instead: some true effects are then smaller than the noise. Printed: precision, recall and
 F1 of the selected terms (the constant not counted), pooled over the cases of each SNR band and
-overall, the fraction of cases recovered exactly, and the time per selection. Usage::
+overall, the fraction of cases recovered exactly, and the CPU time per selection. Usage::
 
     OPENBLAS_NUM_THREADS=1 python benchmarks/structure.py [--cases 200] [--seed 0] [--weak] [--no-f16] [--no-stlsq]
 

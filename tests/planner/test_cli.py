@@ -49,7 +49,7 @@ def test_regress_json(record, tmp_path):
     assert result.exit_code == 1 and "multiplicity" in result.output and "Traceback" not in result.output
 
 
-def test_identify_json(record, tmp_path):
+def test_identify_json(record, tmp_path, selection_criteria):
     out = tmp_path / "identify.json"
     result = runner.invoke(app, ["identify", str(record), "--model", str(ROOT / "examples/models/lateral.toml"), "--json", str(out)])
     assert result.exit_code == 0, result.output
@@ -59,6 +59,7 @@ def test_identify_json(record, tmp_path):
     assert data["fit"]["nrmse"] < 0.2 and set(data["fit"]["outputs"]["p"]) >= {"rms", "nrmse"}
     assert "std_kind" in data
     _assert_reference_is_the_records_mean(data, record)
+    assert selection_criteria and set(selection_criteria) == {"none"}  # the default rule, every significant term
 
 
 def _assert_reference_is_the_records_mean(data, record):
@@ -80,7 +81,7 @@ def test_bad_input_is_one_paragraph_and_writes_nothing(record, tmp_path):
     assert result.exit_code == 1 and "no such flight record" in " ".join(result.output.split())
 
 
-def test_evaluate_json(experiment_file, tmp_path):
+def test_evaluate_json(experiment_file, tmp_path, selection_criteria):
     out = tmp_path / "evaluate.json"
     result = runner.invoke(app, ["evaluate", str(ROOT / "examples/lateral-baseline.toml"), "--config", str(experiment_file()), "--json", str(out)])
     assert result.exit_code == 0, result.output
@@ -90,9 +91,10 @@ def test_evaluate_json(experiment_file, tmp_path):
     assert set(bound) >= {"value", "crb", "rel", "identifiable"}
     assert bound["rel"] == pytest.approx(bound["crb"] / abs(bound["value"]))
     assert set(data["reference"]) == {"alpha", "beta", "V"} and 0.0 < data["reference"]["alpha"] < 0.6
+    assert selection_criteria and set(selection_criteria) == {"none"}
 
 
-def test_design_writes_the_plan(experiment_file, tmp_path):
+def test_design_writes_the_plan(experiment_file, tmp_path, selection_criteria):
     out = tmp_path / "plan"
     result = runner.invoke(app, ["design", str(experiment_file(design="rate_hz = 25.0\niterations = 2\nmonte_carlo = 0")),
                                  "--out", str(out), "--report", ""])
@@ -100,6 +102,7 @@ def test_design_writes_the_plan(experiment_file, tmp_path):
     plan = json.loads((out / "plan.json").read_text())
     assert {"maneuver", "parameters", "iterations"} <= set(plan)
     assert set(plan["reference"]) == {"alpha", "beta", "V"}
+    assert selection_criteria and set(selection_criteria) == {"none"}
     table = np.loadtxt(out / "maneuver.csv", delimiter=",", skiprows=1)
     assert (out / "maneuver.csv").read_text().splitlines()[0] == "t,de,da,dr"
     assert table.shape[1] == 4 and np.max(np.abs(table[:, 2])) <= 0.1 + 1e-12

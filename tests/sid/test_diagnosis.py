@@ -208,7 +208,7 @@ def test_json_is_the_contract_shape(beta_cubed):
     assert out["improvement"] == pytest.approx(1.0 - out["after"]["fit"]["nrmse"] / out["before"]["fit"]["nrmse"])
 
 
-def test_cli_writes_the_diagnosis(tmp_path):
+def test_cli_writes_the_diagnosis(tmp_path, selection_criteria):
     rec = record(longitudinal_inputs(), 8.0, extra={"Cm: alpha*de": -2.0})
     rec.write(tmp_path / "run.csv")
     (tmp_path / "model.toml").write_text(LONGITUDINAL)
@@ -219,6 +219,7 @@ def test_cli_writes_the_diagnosis(tmp_path):
     data = json.loads(out.read_text())
     assert data["added"][0]["effect"] == "Cm: alpha*de"
     assert 0.0 < data["improvement"] < 1.0
+    assert selection_criteria and set(selection_criteria) == {"none"}
     report = json.loads((tmp_path / "report" / "report.json").read_text())
     sections = [s["id"] for s in report["sections"]]
     assert sections[:2] == ["diagnosis", "structure"] and "estimates" in sections
