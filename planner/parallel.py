@@ -9,14 +9,16 @@ from __future__ import annotations
 
 import concurrent.futures
 import os
+import time
 from collections.abc import Mapping, Sequence
+from concurrent.futures.process import BrokenProcessPool
 
 import numpy as np
 
 from planner.config import Experiment
 from planner.evaluate import Evaluation
 from planner.plan import MonteCarlo
-from sid.errors import ConfigError, EstimationError
+from sid.errors import ConfigError, EstimationError, SidplanError
 from sid.estimation.output_error import OutputError
 from sid.model.spec import ModelSpec
 from sid.data.record import FlightRecord
@@ -83,17 +85,67 @@ def fit_draws(
     return np.array(_run(args, scheduler, workers))
 
 
+class LostWorkers(SidplanError):
+    """The processes or Dask workers fitting the draws died (killed, out of memory) or all left.
+
+    Not the user's input and not a wrong result: the machine or cluster failed under the run, which
+    can be run again once it is sound. Nothing is written, as for any failed command."""
+
+
+WORKERLESS_S = 60.0
+"""A Dask scheduler left without workers this long fails the run: they died and none came back."""
+
+POLL_S = 5.0
+"""How often a Dask run checks that its scheduler still has workers."""
+
+
 def _run(args: Sequence[tuple], scheduler: str | None, workers: int | None) -> list[np.ndarray]:
     if scheduler is not None:
-        try:
-            from distributed import Client
-        except ImportError:
-            raise ConfigError("--scheduler needs Dask: pip install 'sidplan[dask]'") from None
-        with Client(scheduler) as client:
-            futures = client.map(lambda a: _fit_draw(*a), list(args), pure=False)
-            return client.gather(futures)
+        return _on_dask(args, scheduler)
     workers = workers or min(len(args), os.cpu_count() or 1)
     if workers <= 1:
         return [_fit_draw(*a) for a in args]
-    with concurrent.futures.ProcessPoolExecutor(max_workers=workers) as pool:
-        return list(pool.map(_fit_draw, *zip(*args)))
+    try:
+        with concurrent.futures.ProcessPoolExecutor(max_workers=workers) as pool:
+            return list(pool.map(_fit_draw, *zip(*args)))
+    except BrokenProcessPool:
+        raise LostWorkers(f"a process fitting the {len(args)} Monte Carlo draws died (killed, or out of "
+                          "memory) and took the unfinished draws with it; run again with fewer draws or "
+                          "more free memory") from None
+
+
+def _on_dask(args: Sequence[tuple], scheduler: str) -> list[np.ndarray]:
+    """The draws on the Dask cluster at ``scheduler``: Dask moves the draws of a lost worker to the others
+    (``distributed.scheduler.allowed-failures`` times); past that, or with no worker left, the run fails."""
+    try:
+        from distributed import Client, KilledWorker, wait
+    except ImportError:
+        raise ConfigError("--scheduler needs Dask: pip install 'sidplan[dask]'") from None
+    try:
+        client = Client(scheduler)
+    except OSError as err:  # a refused or timed-out connection (TimeoutError is an OSError)
+        raise ConfigError(f"--scheduler {scheduler}: no Dask scheduler answers at that address ({err})") from None
+    with client:
+        futures = client.map(lambda a: _fit_draw(*a), list(args), pure=False)
+        workerless_since = None
+        while True:
+            try:
+                wait(futures, timeout=POLL_S)
+                break
+            except TimeoutError:
+                if client.nthreads():
+                    workerless_since = None
+                elif workerless_since is None:
+                    workerless_since = time.monotonic()
+                elif time.monotonic() - workerless_since > WORKERLESS_S:
+                    done = sum(f.done() for f in futures)
+                    raise LostWorkers(f"the Dask scheduler at {scheduler} has had no workers for "
+                                      f"{WORKERLESS_S:g} s, with {len(args) - done} of {len(args)} Monte Carlo "
+                                      "draws unfinished; start workers and run again") from None
+        try:
+            return client.gather(futures)
+        except KilledWorker as err:
+            draw = next(k for k, f in enumerate(futures) if f.key == err.task)
+            raise LostWorkers(f"every Dask worker that ran Monte Carlo draw {draw + 1} of {len(args)} died (the last "
+                              f"at {getattr(err.last_worker, 'address', err.last_worker)}) and Dask stopped retrying "
+                              "it; the workers' logs say why (often memory)") from None

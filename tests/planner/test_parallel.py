@@ -1,11 +1,20 @@
-"""Monte Carlo draws: the same estimates in local processes, in one process and on a Dask cluster."""
+"""Monte Carlo draws: the same estimates in local processes, in one process and on a Dask cluster, and
+the run survives a lost Dask worker or fails as one paragraph (issue 17)."""
+import contextlib
+import os
+import signal
+import threading
+import time
+
 import numpy as np
 import pytest
 
 from planner.config import Experiment
 from planner.evaluate import evaluate
 from planner.loop import baseline
-from planner.parallel import fit_draws
+import planner.parallel
+from planner.parallel import LostWorkers, fit_draws
+from sid.errors import ConfigError
 from sid.flight.sensors import SensorModel
 from sid.truth import make_truth
 from tests.planner.conftest import write_experiment
@@ -28,10 +37,93 @@ def test_processes_and_a_single_process_agree(draw_inputs):
     assert np.all(np.std(local, axis=0)[1:] > 0)  # different draws give different estimates
 
 
+def _dies_at_the_third_draw(spec, clean, noise, seed, start):
+    if seed == 3:
+        os._exit(1)  # as the kernel's out-of-memory killer would end it
+    return np.zeros(2)
+
+
+def test_a_local_process_that_dies_fails_the_run_as_one_paragraph(monkeypatch):
+    # The pool's processes are forked after the patch, so they run the dying draw.
+    monkeypatch.setattr(planner.parallel, "_fit_draw", _dies_at_the_third_draw)
+    with pytest.raises(LostWorkers, match="a process fitting the 4 Monte Carlo draws died"):
+        fit_draws(None, None, {}, [1, 2, 3, 4], None, workers=2)
+
+
+@contextlib.contextmanager
+def a_busy_worker_killed(address):
+    """Kill (SIGKILL) the first Dask worker process seen running a draw, from another thread."""
+    distributed = pytest.importorskip("distributed")
+    killed = []
+
+    def kill():
+        with distributed.Client(address) as client:
+            pids = client.run(os.getpid)
+            while not killed:
+                busy = [w for w, keys in client.processing().items() if keys]
+                if busy:
+                    os.kill(pids[busy[0]], signal.SIGKILL)
+                    killed.append(busy[0])
+                time.sleep(0.02)
+
+    thread = threading.Thread(target=kill, daemon=True)
+    thread.start()
+    yield killed
+    thread.join(timeout=30)
+    assert killed, "no worker was killed while the draws ran"
+
+
+def local_cluster(distributed, **kwargs):
+    return distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0", **kwargs)
+
+
 @pytest.mark.slow
-def test_dask_local_cluster_gives_the_same_draws(draw_inputs):
+def test_a_dask_cluster_gives_the_same_draws_though_a_worker_is_lost_mid_run(draw_inputs):
     distributed = pytest.importorskip("distributed")
     spec, clean, noise, start = draw_inputs
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
-        remote = fit_draws(spec, clean, noise, [1, 2], start, scheduler=cluster.scheduler_address)
-    np.testing.assert_array_equal(remote, fit_draws(spec, clean, noise, [1, 2], start, workers=1))
+    seeds = [1, 2, 3, 4]
+    with local_cluster(distributed) as cluster, a_busy_worker_killed(cluster.scheduler_address):
+        remote = fit_draws(spec, clean, noise, seeds, start, scheduler=cluster.scheduler_address)
+    # The lost worker's draws run again elsewhere from the same noise: the same estimates as in one process.
+    np.testing.assert_array_equal(remote, fit_draws(spec, clean, noise, seeds, start, workers=1))
+
+
+@pytest.mark.slow
+def test_a_draw_that_kills_its_workers_past_the_retries_fails_as_one_paragraph(draw_inputs):
+    distributed = pytest.importorskip("distributed")
+    import dask
+    spec, clean, noise, start = draw_inputs
+    with dask.config.set({"distributed.scheduler.allowed-failures": 0}):
+        with local_cluster(distributed) as cluster, a_busy_worker_killed(cluster.scheduler_address) as killed:
+            with pytest.raises(LostWorkers, match=r"every Dask worker that ran Monte Carlo draw [1-4] of 4 died") as err:
+                fit_draws(spec, clean, noise, [1, 2, 3, 4], start, scheduler=cluster.scheduler_address)
+    assert killed[0] in str(err.value)
+
+
+def test_a_scheduler_without_workers_fails_the_run_as_one_paragraph(monkeypatch):
+    distributed = pytest.importorskip("distributed")
+    monkeypatch.setattr(planner.parallel, "WORKERLESS_S", 0.5)
+    monkeypatch.setattr(planner.parallel, "POLL_S", 0.2)
+    with distributed.LocalCluster(n_workers=0, processes=False, dashboard_address=":0") as cluster:
+        # In a thread, so that a run which waits for ever fails here instead of hanging the suite.
+        raised = []
+
+        def run():
+            try:
+                fit_draws(None, None, {}, [1, 2, 3], None, scheduler=cluster.scheduler_address)
+            except Exception as err:
+                raised.append(err)
+        thread = threading.Thread(target=run, daemon=True)
+        thread.start()
+        thread.join(timeout=30)
+    assert raised, "the run still waits for workers"
+    assert isinstance(raised[0], LostWorkers), repr(raised[0])
+    assert "has had no workers for 0.5 s, with 3 of 3 Monte Carlo draws unfinished" in str(raised[0])
+
+
+def test_a_scheduler_that_does_not_answer_is_named(monkeypatch):
+    pytest.importorskip("distributed")
+    import dask
+    with dask.config.set({"distributed.comm.timeouts.connect": "1s"}):
+        with pytest.raises(ConfigError, match="--scheduler tcp://127.0.0.1:9: no Dask scheduler answers"):
+            fit_draws(None, None, {}, [1], None, scheduler="tcp://127.0.0.1:9")
