@@ -3,7 +3,7 @@ PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 
-.PHONY: demo test test-fast clean
+.PHONY: demo test test-fast report-tools clean
 
 $(BIN)/sidplan: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -16,8 +16,15 @@ demo: $(BIN)/sidplan
 	$(BIN)/sidplan design examples/f16-lateral.toml --out demo
 
 # One BLAS thread: the suite's matrices are small, and threads made LAPACK calls 10x slower here.
-test: $(BIN)/sidplan
+test: $(BIN)/sidplan report-tools
 	OPENBLAS_NUM_THREADS=1 $(BIN)/python -m pytest -q
+
+# `make test` runs every test, the reports' too: they render in headless Chromium and read the PDF with
+# poppler, which pip cannot install, so it stops here rather than let those tests skip unseen.
+report-tools:
+	@{ command -v chromium || command -v chromium-browser; } >/dev/null && command -v pdftotext >/dev/null \
+	  && command -v pdfinfo >/dev/null || { echo "make test needs Chromium and poppler for the report tests:" \
+	  "apt-get install chromium poppler-utils (Debian), or run make test-fast, which skips what is missing"; exit 1; }
 
 test-fast: $(BIN)/sidplan
 	OPENBLAS_NUM_THREADS=1 $(BIN)/python -m pytest -q -m "not slow"
