@@ -6,8 +6,9 @@ from pathlib import Path
 import numpy as np
 import typer
 
-from planner.cli.app import app, user_errors, write_json
+from planner.cli.app import app, json_target, user_errors, write_json
 from sid.data.record import FlightRecord
+from sid.model.spec import ModelSpec
 
 CONTROLS = ("de", "da", "dr")
 
@@ -21,22 +22,24 @@ def response_command(
     condition: bool = typer.Option(True, help="Condition the spectra on the record's other moving controls (partial coherence)."),
     model: Path | None = typer.Option(None, "--model", help="Also the response of this model's linear part, identified "
                                                             "on the record in the frequency domain."),
-    json_out: Path | None = typer.Option(None, "--json", help="Write the responses as JSON (only on success)."),
+    json_out: Path | None = typer.Option(None, "--json", help="Write the responses as JSON (only on success).",
+                                          callback=json_target),
 ) -> None:
     """Magnitude, phase and coherence of OUTPUT to INPUT from spectral estimates (overlapping windows)."""
     with user_errors():
         from sid.frequency.response import model_response, record_response
 
         record = FlightRecord.read(record_path)
+        # Read before the record's response is printed, so that a bad model file is all the output.
+        spec = None if model is None else ModelSpec.read(model)
         others = [ch for ch in CONTROLS if condition and ch != input and ch in record and np.ptp(record[ch]) > 0.0]
         measured = record_response(record, input, output, others=others, window_s=window)
         payload = {"record": measured.to_json()}
         typer.echo(measured.summary())
-        if model is not None:
+        if spec is not None:
             from planner.cli.identification import estimate
-            from sid.model.spec import ModelSpec
 
-            _, result = estimate([record], ModelSpec.read(model), method="frequency", confidence=0.95, max_iter=40, quiet=True)
+            _, result = estimate([record], spec, method="frequency", confidence=0.95, max_iter=40, quiet=True)
             linear = result.extras["linear_models"][0]
             A, B, C, D = linear.arrays(result.values[: result.n_aero])
             fitted = model_response(A, B, C, D, linear.inputs, list(result.spec.outputs), input, output, measured.frequency_hz)

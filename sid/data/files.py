@@ -20,6 +20,8 @@ def read_toml(path: str | os.PathLike[str], what: str, error: type[SidplanError]
         return tomllib.loads(path.read_text(encoding="utf-8"))
     except tomllib.TOMLDecodeError as err:
         raise error(f"{path}: not valid TOML ({err})") from None
+    except UnicodeDecodeError as err:
+        raise error(f"{path}: not a UTF-8 text file (byte {err.start}), so no {what}") from None
 
 
 def atomic_write(path: str | os.PathLike[str], content: str | bytes) -> None:

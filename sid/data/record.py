@@ -206,7 +206,10 @@ def _sidecar_path(source: str) -> str:
 
 
 def _read_csv(path: Path) -> dict[str, np.ndarray]:
-    text = path.read_text(encoding="utf-8-sig")
+    try:
+        text = path.read_text(encoding="utf-8-sig")
+    except UnicodeDecodeError as err:
+        raise RecordError(f"{path}: not a UTF-8 text file (byte {err.start}), so not a flight record's CSV") from None
     rows = [row for row in csv.reader(io.StringIO(text))]
     while rows and not any(cell.strip() for cell in rows[-1]):
         rows.pop()
@@ -303,6 +306,8 @@ def _read_sidecar(path: Path) -> tuple[Aircraft | None, float | None, dict[str, 
         sidecar = json.loads(path.read_text(encoding="utf-8"))
     except json.JSONDecodeError as err:
         raise RecordError(f"{path}: not valid JSON ({err.msg} at line {err.lineno}, column {err.colno})") from None
+    except UnicodeDecodeError as err:
+        raise RecordError(f"{path}: not a UTF-8 text file (byte {err.start}), so not a record's JSON sidecar") from None
     if not isinstance(sidecar, dict):
         raise RecordError(f"{path}: the sidecar must be a JSON object")
     aircraft = None

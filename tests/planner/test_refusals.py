@@ -60,6 +60,7 @@ def test_json_into_a_missing_folder_is_refused_before_the_run(record, tmp_path):
     refused(["regress", record, "--model", LATERAL, "--json", tmp_path], "directory")
     refused(["evaluate", ROOT / "examples/lateral-baseline.toml", "--config", write_experiment(tmp_path / "e.toml"),
              "--json", out], "does not exist")
+    refused(["response", record, "--input", "da", "--output", "p", "--json", out], "does not exist")
     assert not (tmp_path / "no").exists()
 
 
@@ -78,3 +79,65 @@ def test_a_truth_that_cannot_trim_names_the_condition(tmp_path, condition, words
 def test_jsbsim_that_cannot_trim_names_the_condition(tmp_path):
     refused(["simulate", "--maneuver", ROOT / "examples/lateral-baseline.toml", "--out", tmp_path / "r.csv", "--airspeed", "10"],
             "cannot be trimmed at V 10.0 m/s", "at its limit")
+
+
+GARBLE = b"\x00\xff\xfe\x81 garbled, \x00\x9c\n1,2,\xff\n[x\n"
+
+
+def garbled(tmp_path, name):
+    path = tmp_path / name
+    path.write_bytes(GARBLE)
+    return path
+
+
+def test_every_command_refuses_a_garbled_file_as_one_paragraph(record, tmp_path):
+    """Each command, given each kind of file it reads as bytes that are no such file, says so in one
+    paragraph naming the file; a command added without a line here fails the test."""
+    import typer.main
+
+    sidecar = record.with_suffix(".json")
+    bad_csv = garbled(tmp_path, "run.csv")
+    (tmp_path / "run.json").write_bytes(sidecar.read_bytes())
+    bad_sidecar = tmp_path / "side" / "run.csv"
+    bad_sidecar.parent.mkdir()
+    bad_sidecar.write_bytes(record.read_bytes())
+    garbled(tmp_path / "side", "run.json")
+    bad_toml = garbled(tmp_path, "bad.toml")
+    run_dir = tmp_path / "rundir"
+    run_dir.mkdir()
+    garbled(run_dir, "report.json")
+    maneuver = ROOT / "examples/lateral-baseline.toml"
+    experiment = write_experiment(tmp_path / "experiment.toml")
+    out = tmp_path / "out"
+    # command -> (the file the paragraph must name, the arguments)
+    runs = {
+        "regress": [(bad_csv, [bad_csv, "--model", LATERAL]), (bad_sidecar.with_suffix(".json"), [bad_sidecar, "--model", LATERAL]),
+                    (bad_toml, [record, "--model", bad_toml])],
+        "identify": [(bad_csv, [bad_csv, "--model", LATERAL]), (bad_toml, [record, "--model", bad_toml])],
+        "diagnose": [(bad_csv, [bad_csv, "--model", LATERAL]), (bad_toml, [record, "--model", bad_toml])],
+        "evaluate": [(bad_toml, [bad_toml, "--config", experiment]), (bad_csv, [bad_csv, "--config", experiment]),
+                     (bad_toml, [maneuver, "--config", bad_toml])],
+        "design": [(bad_toml, [bad_toml, "--out", out])],
+        "convert": [(bad_csv, [bad_csv, "--map", ROOT / "examples/hfb320-map.toml", "--out", out / "c.csv"]),
+                    (bad_toml, [bad_csv, "--map", bad_toml, "--out", out / "c.csv"])],
+        "report": [(run_dir / "report.json", [run_dir])],
+        "response": [(bad_csv, [bad_csv, "--input", "da", "--output", "p"]),
+                     (bad_toml, [record, "--input", "da", "--output", "p", "--model", bad_toml])],
+        "simulate": [(bad_toml, ["--aircraft", "table", "--maneuver", bad_toml, "--out", out / "s.csv"]),
+                     (bad_csv, ["--aircraft", "table", "--maneuver", bad_csv, "--out", out / "s.csv"])],
+        "maneuver show": [(bad_toml, [bad_toml]), (bad_csv, [bad_csv])],
+        "maneuver plot": [(bad_toml, [bad_toml, "--out", out / "m.png"])],
+        "maneuver export": [(bad_toml, [bad_toml, "--rate", "25", "--out", out / "m.csv"])],
+    }
+
+    def leaves(group, prefix=""):
+        for name, command in group.commands.items():
+            if hasattr(command, "commands"):
+                yield from leaves(command, f"{prefix}{name} ")
+            else:
+                yield prefix + name
+    assert set(leaves(typer.main.get_command(app))) == set(runs)
+    for command, invocations in runs.items():
+        for named, args in invocations:
+            refused([*command.split(), *args], str(named))
+    assert not out.exists()
