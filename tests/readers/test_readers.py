@@ -11,6 +11,7 @@ from hypothesis import strategies as st
 from maneuvers import ManeuverError
 from maneuvers.schedule import Maneuver, load_maneuver
 from planner.config import Experiment
+from reports import read_report
 from sid.data.convert import ColumnMap, convert
 from sid.errors import SidplanError
 from sid.model.spec import ModelSpec
@@ -98,6 +99,22 @@ def test_any_text_as_a_model_or_experiment_or_map_is_refused_or_read(tmp_path_fa
     parsed_or_refused(lambda: Experiment.read(path))
     parsed_or_refused(lambda: ColumnMap.read(path))
     parsed_or_refused(lambda: load_maneuver(path), (ManeuverError,))
+
+
+@FAST
+@given(content=st.binary(max_size=200), sidecar=st.binary(max_size=60))
+def test_any_bytes_as_any_file_are_refused_or_read(tmp_path_factory, content, sidecar):
+    """Bytes that need not be UTF-8 (a binary file given by mistake) as every kind of file."""
+    tmp_path = tmp_path_factory.mktemp("bytes")
+    for name in ("f.toml", "run.csv", "m.csv", "report.json"):
+        (tmp_path / name).write_bytes(content)
+    (tmp_path / "run.json").write_bytes(sidecar)
+    for read in (ModelSpec.read, Experiment.read, ColumnMap.read):
+        parsed_or_refused(lambda: read(tmp_path / "f.toml"))
+    for path in (tmp_path / "f.toml", tmp_path / "m.csv"):
+        parsed_or_refused(lambda: load_maneuver(path), (ManeuverError,))
+    parsed_or_refused(lambda: FlightRecord.read(tmp_path / "run.csv"))
+    parsed_or_refused(lambda: read_report(tmp_path / "report.json"))
 
 
 @FAST
