@@ -8,8 +8,8 @@ relaxation). Prints the time ratio (target: ours at least 5x faster), iterations
 then our fit time against the number of samples (500 to 4000) and of parameters (10 to 40).
 ``--scale`` instead runs ``sidplan identify`` (structure determination, then output error) on
 records of 1,000 to 100,000 samples at 100 Hz (100,000: 17 min of flight), each in its own process,
-and prints wall time, peak memory and time per sample and iteration (targets: 100,000 samples in
-at most 60 s and 2 GB, growing linearly).
+and prints wall and CPU time, peak memory and CPU time per sample and iteration (targets: 100,000
+samples in at most 60 s and 2 GB, growing linearly).
 
     .venv/bin/python benchmarks/speed.py [--scale [SAMPLES ...]]
 """
@@ -113,27 +113,33 @@ ROOT = Path(__file__).resolve().parents[1]
 SCALE_SAMPLES = (1_000, 10_000, 30_000, 100_000)
 
 
+def _children_cpu_s() -> float:
+    """CPU seconds of the finished children: on a shared machine wall time measures the other load too."""
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
+
+
 def at_scale(sizes: tuple[int, ...]) -> None:
     """``sidplan identify`` on records of ``sizes`` (increasing) samples at 100 Hz, each in a fresh process."""
     print("sidplan identify against samples (100 Hz, examples/models/lateral.toml, polynomial truth):")
-    print(f"  {'samples':>8}  {'wall s':>7}  {'peak MB':>8}  {'iterations':>10}  {'us / sample / iteration':>24}")
+    print(f"  {'samples':>8}  {'wall s':>7}  {'CPU s':>7}  {'peak MB':>8}  {'iterations':>10}  {'CPU us / sample / iteration':>28}")
     sidplan = Path(sys.executable).with_name("sidplan")
     with tempfile.TemporaryDirectory() as tmp:
         for n in sizes:
             path = Path(tmp) / f"run{n}.csv"
             record(n / 100.0, rate_hz=100.0).write(path)
             out = Path(tmp) / f"out{n}.json"
-            begin = time.perf_counter()
+            begin, cpu_before = time.perf_counter(), _children_cpu_s()
             done = subprocess.run([str(sidplan), "identify", str(path), "--model", str(ROOT / "examples/models/lateral.toml"),
                                    "--json", str(out)], capture_output=True, text=True)
-            wall = time.perf_counter() - begin
+            wall, cpu = time.perf_counter() - begin, _children_cpu_s() - cpu_before
             if done.returncode != 0 or not out.exists():
                 print(f"  {n:>8}  failed: {done.stderr.strip().splitlines()[-2:]}")
                 continue
             # The largest child so far: the sizes increase, so it is this one's.
             peak_mb = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024.0
             iterations = json.loads(out.read_text())["iterations"]
-            print(f"  {n:>8}  {wall:>7.1f}  {peak_mb:>8.0f}  {iterations:>10}  {1e6 * wall / n / max(iterations, 1):>24.2f}")
+            print(f"  {n:>8}  {wall:>7.1f}  {cpu:>7.1f}  {peak_mb:>8.0f}  {iterations:>10}  {1e6 * cpu / n / max(iterations, 1):>28.2f}")
 
 
 if __name__ == "__main__":

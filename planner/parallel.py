@@ -114,18 +114,28 @@ def _run(args: Sequence[tuple], scheduler: str | None, workers: int | None) -> l
                           "more free memory") from None
 
 
-def _on_dask(args: Sequence[tuple], scheduler: str) -> list[np.ndarray]:
-    """The draws on the Dask cluster at ``scheduler``: Dask moves the draws of a lost worker to the others
-    (``distributed.scheduler.allowed-failures`` times); past that, or with no worker left, the run fails."""
+def check_scheduler(scheduler: str) -> None:
+    """Refuse a Dask scheduler that does not answer now, before a design loop of minutes, not after it."""
+    _client(scheduler).close()
+
+
+def _client(scheduler: str):
     try:
-        from distributed import Client, KilledWorker, wait
+        from distributed import Client
     except ImportError:
         raise ConfigError("--scheduler needs Dask: pip install 'sidplan[dask]'") from None
     try:
-        client = Client(scheduler)
+        return Client(scheduler)
     except OSError as err:  # a refused or timed-out connection (TimeoutError is an OSError)
         raise ConfigError(f"--scheduler {scheduler}: no Dask scheduler answers at that address ({err})") from None
-    with client:
+
+
+def _on_dask(args: Sequence[tuple], scheduler: str) -> list[np.ndarray]:
+    """The draws on the Dask cluster at ``scheduler``: Dask moves the draws of a lost worker to the others
+    (``distributed.scheduler.allowed-failures`` times); past that, or with no worker left, the run fails."""
+    with _client(scheduler) as client:
+        from distributed import KilledWorker, wait
+
         futures = client.map(lambda a: _fit_draw(*a), list(args), pure=False)
         workerless_since = None
         while True:

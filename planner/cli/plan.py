@@ -51,6 +51,10 @@ def design_command(
 
     with user_errors():
         experiment = Experiment.read(config)
+        if scheduler is not None:
+            from planner.parallel import check_scheduler
+
+            check_scheduler(scheduler)
         plan = design(experiment, progress=_say, monte_carlo_draws=monte_carlo, scheduler=scheduler)
         out.mkdir(parents=True, exist_ok=True)
         # Everything is written beside the outputs first and moved in at the end, so a failure

@@ -81,6 +81,16 @@ def test_jsbsim_that_cannot_trim_names_the_condition(tmp_path):
             "cannot be trimmed at V 10.0 m/s", "at its limit")
 
 
+def test_a_dask_scheduler_that_does_not_answer_is_refused_before_the_design_loop(experiment_file, tmp_path):
+    pytest.importorskip("distributed")
+    import dask
+    # The loop's progress goes to the same output, so a refusal after the loop would not begin it.
+    with dask.config.set({"distributed.comm.timeouts.connect": "1s"}):
+        refused(["design", experiment_file(), "--out", tmp_path / "plan", "--scheduler", "tcp://127.0.0.1:9"],
+                "--scheduler tcp://127.0.0.1:9: no Dask scheduler answers")
+    assert not (tmp_path / "plan").exists()
+
+
 GARBLE = b"\x00\xff\xfe\x81 garbled, \x00\x9c\n1,2,\xff\n[x\n"
 
 
