@@ -3,7 +3,8 @@
 The maneuver is flown on the experiment's truth aircraft (tables or JSBSim, never the polynomials
 being fitted) at its condition with its sensor noise; structure determination chooses the model's
 terms from that record, maximum likelihood estimates them, and the Fisher information along the
-flight with the experiment's sensor-noise covariance gives the predicted bounds.
+flight with the experiment's sensor-noise covariance gives the predicted bounds, counting the noise
+on the channels the model reads from the record (:mod:`sid.estimation.forced_noise`).
 """
 from __future__ import annotations
 
@@ -19,6 +20,7 @@ from sid.condition import TrimPoint
 from sid.display import Summarised
 from sid.errors import EstimationError
 from sid.estimation.base import EstimationResult
+from sid.estimation.forced_noise import errors_in_variables, input_noise_responses
 from sid.estimation.output_error import OutputError
 from sid.information import Information, WeakDirection
 from sid.record import FlightRecord
@@ -164,8 +166,11 @@ def evaluate(
         raise EstimationError(f"{experiment.source}: the fitted output(s) {', '.join(silent)} have no sensor noise in [noise]; "
                               "the bounds would be zero")
     # Predicted, not fitted: the sensors' noise covariance weights the estimate's sensitivities, so the
-    # bound is what the instruments allow, whatever a given draw's residuals happened to be.
-    info = Information.from_sensitivities(np.concatenate(estimate.sensitivities), noise, estimate.names)
+    # bound is what the instruments allow, whatever a given draw's residuals happened to be; the noise
+    # on the channels the model reads rather than integrates counts too (errors in variables).
+    responses = input_noise_responses(structure.spec, [record], estimate.values, experiment.sensors.noise,
+                                      seed=experiment.seed, V_ref=estimate.extras.get("V_ref"))
+    info = errors_in_variables(estimate.sensitivities, noise, responses, estimate.names)
     names = structure.spec.parameter_names
     weak = info.weak_directions(count=3)
     unseparable = {n for w in info.unidentifiable(estimate.values) for n in w.combination}

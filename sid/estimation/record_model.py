@@ -134,13 +134,19 @@ class RecordModel:
         full[:, self.state_index] = x0
         return full
 
-    def fly(self, theta: np.ndarray, x0: np.ndarray | None = None) -> Flight:
-        """Fly parameter sets ``theta`` (``(batch, p)``) from initial states ``x0`` (``(batch, n_states)``)."""
+    def fly(self, theta: np.ndarray, x0: np.ndarray | None = None, *, forced: dict[str, np.ndarray] | None = None,
+            extra: dict[str, np.ndarray] | None = None) -> Flight:
+        """Fly parameter sets ``theta`` (``(batch, p)``) from initial states ``x0`` (``(batch, n_states)``).
+
+        ``forced`` and ``extra`` replace the series read from the record (``(batch, n)`` each, e.g.
+        noisy copies of them); a forced state starts from its series' first sample.
+        """
         theta = np.atleast_2d(theta)
         x0 = np.tile(self.x0, (theta.shape[0], 1)) if x0 is None else np.atleast_2d(x0)
         aero = self._aero.with_parameters(theta)
         traj = dynamics.simulate(aero, self.record.aircraft, self.initial_states(x0), self.t, self.controls,
-                                 rho=self.rho, forced=self.forced, extra=self.extra, substeps=self.substeps)
+                                 rho=self.rho, forced=self.forced if forced is None else forced,
+                                 extra=self.extra if extra is None else extra, substeps=self.substeps)
         outputs = np.stack([traj.outputs[o] for o in self.spec.outputs], axis=-1)
         return Flight(outputs, traj.states, traj.diverged)
 
