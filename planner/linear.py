@@ -202,6 +202,10 @@ class PerturbedLinearisation:
         stepped up by ``h``, ``q+1..2q`` stepped down.
     steps : ``h`` (``(q,)``), in the parameters' units.
     states, inputs, outputs, parameters : names, in the arrays' order.
+    feedback : ``(n_inputs, n_states)`` gains ``K`` of a control law flown with the input (the
+        pitch hold: ``de = de_command + K x``), or None. The identification fits the deflections
+        flown, so the sensitivities are the open loop's driven by them: ``dG/dtheta T`` with
+        ``T = (I - K (jwI - A)^-1 B)^-1`` taking the commands to the deflections (nominal model).
     """
 
     A: np.ndarray
@@ -213,6 +217,7 @@ class PerturbedLinearisation:
     inputs: tuple[str, ...]
     outputs: tuple[str, ...]
     parameters: tuple[str, ...]
+    feedback: np.ndarray | None = None
 
     @property
     def nominal(self) -> control.StateSpace:
@@ -220,8 +225,16 @@ class PerturbedLinearisation:
                           inputs=list(self.inputs), outputs=list(self.outputs))
 
     def response(self, freqs_hz: np.ndarray) -> np.ndarray:
-        """Nominal ``G(jw)`` at ``freqs_hz`` (Hz): ``(n_freq, n_outputs, n_inputs)``."""
-        return _response(self.A[0], self.B[0], self.C[0], self.D[0], 2.0 * np.pi * np.asarray(freqs_hz, dtype=float))
+        """Nominal ``G(jw)`` at ``freqs_hz`` (Hz) from the commands: ``(n_freq, n_outputs, n_inputs)``."""
+        G = _response(self.A[0], self.B[0], self.C[0], self.D[0], 2.0 * np.pi * np.asarray(freqs_hz, dtype=float))
+        return G if self.feedback is None else G @ self._commanded(freqs_hz)
+
+    def _commanded(self, freqs_hz: np.ndarray) -> np.ndarray:
+        """``T(jw)``, the deflections flown per unit command under :attr:`feedback`: ``(n_freq, n_inputs, n_inputs)``."""
+        n_in = self.B.shape[-1]
+        states = _response(self.A[0], self.B[0], np.eye(self.A.shape[-1]), np.zeros((self.A.shape[-1], n_in)),
+                           2.0 * np.pi * np.asarray(freqs_hz, dtype=float))
+        return np.linalg.inv(np.eye(n_in) - self.feedback @ states)
 
     def sensitivities(self, freqs_hz: np.ndarray) -> np.ndarray:
         """``dG(jw)/dtheta`` at ``freqs_hz`` (Hz): ``(n_freq, n_outputs, n_inputs, q)``.
@@ -231,6 +244,8 @@ class PerturbedLinearisation:
         q = len(self.steps)
         G = _response(self.A[1:], self.B[1:], self.C[1:], self.D[1:], 2.0 * np.pi * np.asarray(freqs_hz, dtype=float))
         dG = (G[:q] - G[q:]) / (2.0 * self.steps)[:, None, None, None]
+        if self.feedback is not None:
+            dG = dG @ self._commanded(freqs_hz)
         return np.moveaxis(dG, 0, -1)
 
     def simulate(self, u: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
@@ -250,6 +265,8 @@ class PerturbedLinearisation:
         u = np.asarray(u, dtype=float)
         lead, (n_t, _) = u.shape[:-2], u.shape[-2:]
         flat = np.moveaxis(u.reshape((-1, n_t, nu)), 1, 0)[:, None]  # (n_t, 1, m, nu): m signals
+        if self.feedback is not None:
+            flat = self._flown(flat, AdT[0], BdT[0])
         drive = flat @ BdT  # (n_t, 1 + 2q, m, nx), every sample at once
         x = np.zeros(drive.shape)
         for n in range(n_t - 1):  # time-major, so each step works on one contiguous block
@@ -260,6 +277,16 @@ class PerturbedLinearisation:
         dy = (y[1:q + 1] - y[q + 1:]) / (2.0 * self.steps)[:, None, None, None]
         ny = y.shape[-1]
         return y[0].reshape(lead + (n_t, ny)), np.moveaxis(dy, 0, -1).reshape(lead + (n_t, ny, q))
+
+    def _flown(self, commands: np.ndarray, AdT: np.ndarray, BdT: np.ndarray) -> np.ndarray:
+        """The deflections ``u + K x`` the nominal closed loop flies for ``commands`` (``(n_t, 1, m, nu)``)."""
+        KT = self.feedback.T
+        flown = np.empty_like(commands)
+        x = np.zeros(commands.shape[1:3] + AdT.shape[:1])
+        for n in range(commands.shape[0]):
+            flown[n] = commands[n] + x @ KT
+            x = x @ AdT + flown[n] @ BdT
+        return flown
 
 
 def linearise_perturbed(
@@ -272,8 +299,13 @@ def linearise_perturbed(
     *,
     parameters: Sequence[str] | None = None,
     step: float = 1e-3,
+    feedback: Mapping[str, Mapping[str, float]] | None = None,
 ) -> PerturbedLinearisation:
     """The identification model linearised at ``theta`` and with each parameter stepped by ``+-h_i``.
+
+    ``feedback`` is input -> state -> gain of a control law flown with the inputs (the pitch hold's
+    ``{"de": {"alpha": k_alpha, "q": k_q}}``, deviations; states the model does not integrate are
+    left out): :attr:`PerturbedLinearisation.feedback`.
 
     Parameters (``parameters``, default all, in ``spec``'s order) are stepped by
     ``h_i = step * max(|theta_i|, 0.01)``; the ``1 + 2 n_params`` linearisations
@@ -296,7 +328,10 @@ def linearise_perturbed(
     states = model_states(spec)
     arrays = dynamics.linear_arrays(identification_aero(spec, stacked, aircraft, trim), aircraft, trim, states,
                             tuple(inputs), tuple(outputs), 1e-6, (1 + 2 * q,))
-    return PerturbedLinearisation(*arrays, h, states, tuple(inputs), tuple(outputs), chosen)
+    gains = None
+    if feedback:
+        gains = np.array([[float(feedback.get(u, {}).get(x, 0.0)) for x in states] for u in inputs])
+    return PerturbedLinearisation(*arrays, h, states, tuple(inputs), tuple(outputs), chosen, gains)
 
 
 def parameter_sensitivities(

@@ -38,6 +38,9 @@ class DesignProblem:
         a linearisation does not see (their information comes from the trim, not the maneuver).
     prior : information already held about ``parameters`` (``(q, q)``), e.g. from earlier flights.
     outputs : the outputs the likelihood fits; default ``spec.outputs``.
+    feedback : control -> state -> gain of a law flown with the input (the pitch hold), deviations:
+        the predictions are the closed loop's (:func:`~planner.linear.linearise_perturbed`); the
+        amplitude limit then holds for the command.
     """
 
     spec: ModelSpec
@@ -53,6 +56,7 @@ class DesignProblem:
     parameters: tuple[str, ...] | None = None
     prior: np.ndarray | None = None
     outputs: tuple[str, ...] | None = None
+    feedback: Mapping[str, Mapping[str, float]] = dataclasses.field(default_factory=dict)
 
     def __post_init__(self) -> None:
         theta = np.asarray(self.theta, dtype=float)
@@ -94,7 +98,7 @@ class DesignProblem:
         """The linearisations behind every prediction: outputs first, then further excursion outputs."""
         extra = tuple(y for y in self.excursion if y not in self.outputs)
         return linearise_perturbed(self.spec, self.theta, self.aircraft, self.trim, self.outputs + extra,
-                                   self.channels, parameters=self.parameters)
+                                   self.channels, parameters=self.parameters, feedback=self.feedback)
 
     @property
     def values(self) -> np.ndarray:

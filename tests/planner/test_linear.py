@@ -200,3 +200,37 @@ def test_a_truth_without_aero_falls_back_to_the_model(truth, trim, spec, theta):
 def test_unknown_outputs_are_refused(truth, trim, spec, theta):
     with pytest.raises(ConfigError, match="alpha"):
         linear.linearise_model(spec, theta, truth.aircraft, trim, outputs=("beta", "alpha"))
+
+
+def test_feedback_flown_with_the_input_gives_the_closed_loop(truth, trim, spec, theta):
+    import control
+
+    law = {"dr": {"r": 0.6, "beta": -0.3}}
+    lin = linear.linearise_perturbed(spec, theta, truth.aircraft, trim, spec.outputs, ("da", "dr"),
+                                     parameters=["Cn: beta", "Cl: da"], feedback=law)
+    K = np.zeros((2, len(lin.states)))
+    K[1, lin.states.index("r")], K[1, lin.states.index("beta")] = 0.6, -0.3
+    A, B, C, D = lin.A[0], lin.B[0], lin.C[0], lin.D[0]
+    freqs = np.array([0.05, 0.3, 1.0])
+    closed = control.ss(A + B @ K, B, C + D @ K, D)
+    expected = np.moveaxis(closed(2j * np.pi * freqs), -1, 0)  # (n_freq, n_out, n_in)
+    np.testing.assert_allclose(lin.response(freqs), expected, rtol=1e-9, atol=1e-12)
+    # the digital loop of the time-domain prediction: u[n] + K x[n] held over each sample
+    dt = 0.02
+    t = np.arange(0.0, 6.0, dt)
+    u = np.stack([np.where(t < 1.0, 0.02, 0.0), np.where((t > 2.0) & (t < 3.0), -0.03, 0.0)], axis=-1)
+    y, _ = lin.simulate(u, dt)
+    open_d = control.c2d(control.ss(A, B, C, D), dt)
+    closed_d = control.ss(open_d.A + open_d.B @ K, open_d.B, open_d.C + open_d.D @ K, open_d.D, dt)
+    np.testing.assert_allclose(y, control.forced_response(closed_d, T=t, U=u.T).outputs.T, atol=1e-12)
+    # sensitivities in time and frequency are still one linear system
+    f = 0.25
+    n = np.arange(int(40 / dt))
+    _, dy_sin = lin.simulate(np.stack([0 * n, np.cos(2 * np.pi * f * n * dt)], axis=-1), dt)
+    S = lin.sensitivities(np.array([f]))[0, :, 1, :]
+    late = n * dt > 30.0
+    expected = np.real(S[None] * np.exp(1j * 2 * np.pi * f * (n[late, None, None] * dt - dt / 2)))
+    np.testing.assert_allclose(dy_sin[late], expected, atol=3e-2 * np.max(np.abs(expected)))
+    plain = linear.linearise_perturbed(spec, theta, truth.aircraft, trim, spec.outputs, ("da", "dr"),
+                                       parameters=["Cn: beta", "Cl: da"])
+    assert not np.allclose(plain.sensitivities(freqs), lin.sensitivities(freqs), rtol=0.05)
