@@ -27,6 +27,7 @@ optional ``[noise]``); sidplan adds ``[design]``::
     iterations = 6              # budget of the loop
     seed = 0
     monte_carlo = 50            # noise draws confirming the final plan (0: none)
+    objective = "targets"       # or "bounds" (the smallest worst bound) or "time" (the shortest maneuver)
 """
 from __future__ import annotations
 
@@ -47,6 +48,10 @@ from sid.terms import parse_effect
 
 CONTROLS = ("de", "da", "dr")
 EXCURSIONS = ("alpha", "beta", "p", "q", "r", "phi")
+OBJECTIVES = ("targets", "bounds", "time")
+"""``targets``: refine until every target is met. ``bounds``: the smallest worst relative bound the
+limits allow within ``duration``. ``time``: the shortest maneuver, at most ``duration``, that meets
+every target (:mod:`planner.loop`)."""
 _SECTIONS = {"truth", "condition", "model", "limits", "targets", "noise", "design"}
 
 
@@ -87,6 +92,7 @@ class Experiment:
     targets : parameter name -> largest relative Cramér-Rao bound; ``"*"`` for every parameter.
     sensors : the sensor model of the simulated records.
     rate_hz, iterations, seed, monte_carlo : the ``[design]`` settings.
+    objective : what the design loop optimises, one of :data:`OBJECTIVES`.
     """
 
     source: str
@@ -101,6 +107,7 @@ class Experiment:
     iterations: int = 6
     seed: int = 0
     monte_carlo: int = 50
+    objective: str = "targets"
 
     def target(self, parameter: str) -> float | None:
         """The relative bound asked of ``parameter`` (None when none is asked)."""
@@ -142,9 +149,13 @@ class Experiment:
         for channel, value in data.get("noise", {}).items():
             noise[channel] = _number(value, f"[noise] {channel}", source, positive=False)
         design = data.get("design", {})
-        unknown = set(design) - {"rate_hz", "iterations", "seed", "monte_carlo"}
+        unknown = set(design) - {"rate_hz", "iterations", "seed", "monte_carlo", "objective"}
         if unknown:
             raise ConfigError(f"{source}: [design] has unknown key(s) {', '.join(sorted(unknown))}")
+        objective = design.get("objective", "targets")
+        if objective not in OBJECTIVES:
+            raise ConfigError(f"{source}: [design] objective must be one of {', '.join(repr(o) for o in OBJECTIVES)}, "
+                              f"got {objective!r}")
         return cls(
             source=source, truth=aircraft, pitch_hold=pitch_hold, condition=condition, model=model, limits=limits,
             targets=targets, sensors=SensorModel(noise=noise),
@@ -152,6 +163,7 @@ class Experiment:
             iterations=int(_number(design.get("iterations", 6), "[design] iterations", source)),
             seed=int(design.get("seed", 0)),
             monte_carlo=int(_number(design.get("monte_carlo", 50), "[design] monte_carlo", source, positive=False)),
+            objective=objective,
         )
 
 

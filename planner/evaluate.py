@@ -106,6 +106,14 @@ class Evaluation(Summarised):
         return name, ratios[name]
 
     @property
+    def worst_bound(self) -> tuple[str, float]:
+        """The largest relative bound (``crb / |value|``) and its parameter, constants left out: what
+        the objective ``"bounds"`` minimises."""
+        rel = {n: b.rel for n, b in self.parameters.items() if not is_constant(n)}
+        name = max(rel, key=rel.get)
+        return name, rel[name]
+
+    @property
     def met(self) -> bool:
         return all(b.identifiable for b in self.parameters.values())
 

@@ -4,19 +4,34 @@
    determination and maximum likelihood on that record give the identification model's structure
    and prior values.
 2. Each iteration linearises the identification model at those values about the trim (python-
-   control), takes the band of its modes, and designs a multisine by convex optimisation (cvxpy):
-   D-optimal first, then minimising the worst relative bound of the parameters that miss their
-   targets. The design flies on the nonlinear truth with the sensors' noise; its bounds are
-   recomputed there and the estimate becomes the next prior (re-linearising about the region flown).
-3. Where the nonlinear flight overshoots an excursion limit the amplitudes are scaled down; the loop
-   ends when every target is met or the iteration budget is spent, with the best plan and, when a
-   target is out of reach, the parameters that miss and the limits that bind.
+   control, with the pitch hold's feedback where it flies), takes the band of its modes, and asks an
+   input designer (:data:`InputDesigner`: the optimised multisine by default) for an input of a
+   given duration under the limits. The input flies on the nonlinear truth with the sensors' noise;
+   its bounds are recomputed there and the estimate becomes the next prior (re-linearising about
+   the region flown). Where the nonlinear flight overshoots an excursion limit the amplitudes are
+   scaled down.
+3. The objective (``[design] objective``) decides what is asked and when to stop:
+
+   - ``targets``: D-optimal first, then the worst relative bound of the parameters that miss their
+     targets, until every target is met or the budget is spent;
+   - ``bounds``: the worst relative bound of every parameter, refined past the targets until an
+     iteration lowers it by less than :data:`IMPROVEMENT`;
+   - ``time``: the targets met at the longest duration, then a search for the shortest duration
+     that still meets them, each candidate designed for the worst bound and verified on the truth.
+
+   A trade table (duration against the worst bound flown, :func:`trade_table`) comes with every plan: the search's
+   candidates for ``time``, and for the others designs of :data:`TRADE_FRACTIONS` of the duration.
+   The plan ends with the best admissible flight for the objective and, when a target is out of
+   reach, the parameters that miss and the limits that bind.
+
+The objectives never look inside a designer: another form of input (classical signals) plugs in as
+another :data:`InputDesigner`.
 """
 from __future__ import annotations
 
 import dataclasses
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 
 import numpy as np
 
@@ -26,7 +41,7 @@ from planner.evaluate import Evaluation, evaluate, is_constant
 from planner.linear import excitation_band, linearise_model, modes
 from planner.optimal import DesignProblem, design_multisine
 from planner.parallel import monte_carlo
-from planner.plan import Iteration, Plan
+from planner.plan import Iteration, Plan, TradePoint
 from sid.condition import TrimPoint
 from sid.errors import ConfigError
 from sid.truth import make_truth
@@ -34,6 +49,84 @@ from sid.truth.base import TruthSimulator
 
 BASELINE_AMPLITUDE = 0.5
 """Baseline doublets use this fraction of each channel's amplitude limit."""
+
+IMPROVEMENT = 0.03
+"""Objective ``bounds``: an iteration that lowers the worst relative bound by less than this share
+of the best so far ends the refinement."""
+
+TRADE_FRACTIONS = (0.5, 0.75)
+"""Objectives ``targets`` and ``bounds``: the trade table's shorter durations, as fractions of the
+plan's duration, each designed once from the plan's estimate and flown."""
+
+BAND_ABOVE = 4.0
+"""The band's upper edge over the fastest mode's frequency: the convex allocation puts the power
+where the information is, so more harmonics can only help the linear design. Twice the fastest mode
+left the F-16's Cl: rhat at 7.9 % (10 s, 17.5 deg alpha); four times gave 4.6 %."""
+
+MIN_HARMONICS = 3
+"""Harmonics per channel the excitation band must hold at any duration (see :meth:`_Session.fly`)."""
+
+SEARCH_STEPS = 4
+"""Objective ``time``: candidate durations flown after the longest one."""
+
+SEARCH_TOLERANCE = 0.1
+"""Objective ``time``: the search stops when the shortest duration that meets the targets is within
+this share of the longest that does not."""
+
+
+@dataclasses.dataclass(frozen=True)
+class InputRequest:
+    """What the loop asks of an input designer.
+
+    Attributes
+    ----------
+    problem : the design problem: model at its prior, trim, channels, amplitude and excursion
+        limits, the duration (s) and the sample interval.
+    band_hz : the band of the modes to excite, Hz.
+    criterion : ``"D"`` or ``"worst"`` (:data:`planner.optimal.CRITERIA`).
+    targets : the parameters whose worst relative bound ``"worst"`` minimises (None: all of the problem's).
+    index : the iteration the input is for (names and phase seeds follow it).
+    seed : the experiment's seed plus ``index``: deterministic inputs.
+    """
+
+    problem: DesignProblem
+    band_hz: tuple[float, float]
+    criterion: str
+    targets: tuple[str, ...] | None
+    index: int
+    seed: int
+
+
+@dataclasses.dataclass(frozen=True)
+class DesignedInput:
+    """An input designer's answer.
+
+    Attributes
+    ----------
+    maneuver : the input, deviations from trim (rad), ``problem.duration`` long.
+    predicted : parameter -> relative bound predicted on the linear model.
+    binding : the limits at their bound (``amplitude da``, ``excursion beta``).
+    description : what was designed, for the iteration's line (``"worst-bound multisine over 0.1-1 Hz"``).
+    """
+
+    maneuver: Maneuver
+    predicted: Mapping[str, float]
+    binding: tuple[str, ...]
+    description: str
+
+
+InputDesigner = Callable[[InputRequest], DesignedInput]
+"""Designs one input for a request; the loop's objectives are the same whatever the form."""
+
+
+def multisine_input(request: InputRequest) -> DesignedInput:
+    """The optimised multisine of :func:`planner.optimal.design_multisine`."""
+    problem, band = request.problem, request.band_hz
+    optimal = design_multisine(problem, band, criterion=request.criterion, targets=request.targets)
+    maneuver = optimal.maneuver(seed=request.seed, name=f"optimal multisine {request.index}")
+    predicted = {n: float(c / abs(v)) for n, c, v in zip(optimal.parameters, optimal.crb, problem.values) if v != 0.0}
+    kind = "D-optimal" if request.criterion == "D" else "worst-bound"
+    return DesignedInput(maneuver, predicted, optimal.binding, f"{kind} multisine over {band[0]:.2f}-{band[1]:.2f} Hz")
 
 
 def peak_excursions(evaluation: Evaluation, trim: TrimPoint, channels) -> dict[str, float]:
@@ -55,14 +148,91 @@ def baseline(experiment: Experiment) -> Maneuver:
     )
 
 
+@dataclasses.dataclass
+class _Session:
+    """One design run's truth, trim and flights so far: what every objective works with."""
+
+    experiment: Experiment
+    truth: TruthSimulator
+    trim: TrimPoint
+    designer: InputDesigner
+    say: Callable[[str], None]
+    feedback: Mapping[str, Mapping[str, float]]
+    iterations: list[Iteration] = dataclasses.field(default_factory=list)
+    scale: float = 1.0  # of the amplitude limits, after the nonlinear flights' overshoots
+    binding: tuple[str, ...] = ()
+
+    def fly(self, prior: Evaluation, duration: float, criterion: str, targets: tuple[str, ...] | None,
+            why: str = "") -> Iteration | None:
+        """Design an input of ``duration`` s on ``prior``'s estimate, fly it, append and return the
+        iteration; None (and a line) where no input of that duration can be designed."""
+        experiment, limits, index = self.experiment, self.experiment.limits, len(self.iterations)
+        spec = prior.structure.spec
+        theta = prior.estimate.values[: len(spec.parameter_names)]
+        try:
+            problem = DesignProblem(
+                spec=spec, theta=theta, aircraft=self.truth.aircraft, trim=self.trim, channels=limits.channels,
+                amplitude={c: self.scale * a for c, a in limits.amplitude.items()}, duration=duration,
+                dt=1.0 / experiment.rate_hz, noise=experiment.sensors.noise, excursion=dict(limits.excursion),
+                feedback=self.feedback,
+            )
+            sys = linearise_model(spec, theta, self.truth.aircraft, self.trim, inputs=limits.channels)
+            low, high = excitation_band(modes(sys, self.trim.state["V"]), limits.channels, above=BAND_ABOVE)
+            # A short maneuver's harmonics of 1/duration are sparse in the modes' band: widen it
+            # upwards until each channel can have MIN_HARMONICS of them, or the parameters cannot separate.
+            band = (low, max(high, (MIN_HARMONICS * len(limits.channels) + 0.5) / duration))
+            chosen = tuple(t for t in targets if t in problem.parameters) if targets else None
+            designed = self.designer(InputRequest(problem, band, criterion, chosen or None, index, experiment.seed + index))
+        except ConfigError as err:
+            self.say(f"no input of {duration:.2f} s: {err}")
+            return None
+        self.binding = designed.binding
+        current = evaluate(designed.maneuver, experiment, truth=self.truth, trim=self.trim)
+        over = self.overshoot(current)
+        change = (designed.description + (f" for {', '.join(chosen)}" if chosen and criterion == "worst" else "")
+                  + f", {duration:.2f} s, prior from iteration {_prior_index(self.iterations, prior)}" + why)
+        if over:
+            worst_channel = max(over, key=over.get)
+            self.scale /= over[worst_channel]
+            change += (f"; the nonlinear flight overshot the {worst_channel} limit by {100 * (over[worst_channel] - 1):.0f} %,"
+                       f" amplitudes scaled to {100 * self.scale:.0f} % next")
+        iteration = Iteration(index, designed.maneuver, current, change, dict(designed.predicted))
+        self.iterations.append(iteration)
+        self.say(_line(iteration))
+        return iteration
+
+    def overshoot(self, evaluation: Evaluation) -> dict[str, float]:
+        """Channel -> flown peak over its limit, for the channels past their limit: the excursion
+        limits, and the amplitude limits of the deflections a control law adds to (the design
+        bounds only the command; the feedback flies on top of it)."""
+        limits = dict(self.experiment.limits.excursion)
+        peaks = peak_excursions(evaluation, self.trim, limits)
+        for channel in self.feedback:
+            limits[channel] = self.experiment.limits.amplitude[channel]
+            peaks[channel] = float(np.max(np.abs(evaluation.record[channel] - self.trim.controls[channel])))
+        return {c: peaks[c] / limits[c] for c in peaks if peaks[c] > limits[c]}
+
+    def admissible(self, iteration: Iteration) -> bool:
+        return not self.overshoot(iteration.evaluation)
+
+
+def _prior_index(iterations: list[Iteration], prior: Evaluation) -> int:
+    return next(it.index for it in iterations if it.evaluation is prior)
+
+
 def design(
     experiment: Experiment,
     *,
     progress: Callable[[str], None] | None = None,
     monte_carlo_draws: int | None = None,
     scheduler: str | None = None,
+    designer: InputDesigner = multisine_input,
 ) -> Plan:
-    """Run the loop of the module docstring on ``experiment``; returns every iteration and the plan."""
+    """Run the loop of the module docstring on ``experiment``; returns every iteration and the plan.
+
+    ``designer`` designs each input (default :func:`multisine_input`); ``progress`` receives a line
+    per iteration and the Monte Carlo's progress.
+    """
     if experiment.limits is None:
         raise ConfigError(f"{experiment.source}: design needs a [limits] table (duration and the channels it may use)")
     say = progress or (lambda line: None)
@@ -70,75 +240,137 @@ def design(
     clock = time.perf_counter()
     truth: TruthSimulator = make_truth(experiment.truth, pitch_hold=experiment.pitch_hold)
     trim = truth.trim(experiment.condition)
+    session = _Session(experiment, truth, trim, designer, say, pitch_hold_feedback(experiment, truth, trim))
     timings["trim"] = time.perf_counter() - clock
-    limits = experiment.limits
 
     clock = time.perf_counter()
     first = baseline(experiment)
-    current = evaluate(first, experiment, truth=truth, trim=trim)
-    iterations = [Iteration(0, first, current, "baseline: a doublet per channel at half its amplitude limit")]
-    say(_line(iterations[-1]))
+    session.iterations.append(Iteration(0, first, evaluate(first, experiment, truth=truth, trim=trim),
+                                        "baseline: a doublet per channel at half its amplitude limit"))
+    say(_line(session.iterations[-1]))
     timings["baseline"] = time.perf_counter() - clock
 
-    scale = 1.0
-    binding: tuple[str, ...] = ()
     clock = time.perf_counter()
-    for index in range(1, experiment.iterations):
-        if iterations[-1].evaluation.met and index > 1:
-            break
-        prior = current
-        spec = prior.structure.spec
-        theta = prior.estimate.values[: len(spec.parameter_names)]
-        missing = [n for n, b in prior.parameters.items() if not b.identifiable and not is_constant(n)]
-        criterion = "D" if index == 1 or not missing else "worst"
-        problem = DesignProblem(
-            spec=spec, theta=theta, aircraft=truth.aircraft, trim=trim, channels=limits.channels,
-            amplitude={c: scale * a for c, a in limits.amplitude.items()}, duration=limits.duration,
-            dt=1.0 / experiment.rate_hz, noise=experiment.sensors.noise,
-            excursion={c: v for c, v in limits.excursion.items()},
-        )
-        sys = linearise_model(spec, theta, truth.aircraft, trim, inputs=limits.channels)
-        band = excitation_band(modes(sys, trim.state["V"]), limits.channels)
-        targets = [n for n in missing if n in problem.parameters] or None
-        optimal = design_multisine(problem, band, criterion=criterion, targets=targets if criterion == "worst" else None)
-        binding = optimal.binding
-        maneuver = optimal.maneuver(seed=experiment.seed + index, name=f"optimal multisine {index}")
-        current = evaluate(maneuver, experiment, truth=truth, trim=trim)
-        peaks = peak_excursions(current, trim, limits.excursion)
-        over = {c: peaks[c] / limits.excursion[c] for c in peaks if peaks[c] > limits.excursion[c]}
-        change = (f"{'D-optimal' if criterion == 'D' else 'worst-bound'} multisine over {band[0]:.2f}-{band[1]:.2f} Hz"
-                  + (f" for {', '.join(targets)}" if targets and criterion == "worst" else "")
-                  + f", prior from iteration {index - 1}")
-        if over:
-            worst_channel = max(over, key=over.get)
-            scale = scale / over[worst_channel]
-            change += (f"; the nonlinear flight overshot the {worst_channel} limit by {100 * (over[worst_channel] - 1):.0f} %,"
-                       f" amplitudes scaled to {100 * scale:.0f} % next")
-        predicted = {n: float(c / abs(v)) for n, c, v in zip(optimal.parameters, optimal.crb, problem.values) if v != 0.0}
-        iterations.append(Iteration(index, maneuver, current, change, predicted))
-        say(_line(iterations[-1]))
-        if current.met and not over:
-            break
+    objective = experiment.objective
+    best = _refine(session, session.iterations[0], experiment.limits.duration, objective)
+    if objective == "time" and best.evaluation.met:
+        best = _shortest(session, best)
     timings["design iterations"] = time.perf_counter() - clock
-
-    admissible = [it for it in iterations if _within(it, trim, experiment)] or iterations
-    best = min(admissible, key=lambda it: it.evaluation.worst[1])
-    met = best.evaluation.met
-    message = _verdict(best, binding, met)
-    plan = Plan(experiment, iterations, best.index, met, message, None, timings)
+    message = _verdict(best, session.binding, objective)  # the binding limits of the plan's own design
+    clock = time.perf_counter()
+    if objective != "time":
+        for fraction in TRADE_FRACTIONS:
+            session.fly(best.evaluation, fraction * best.evaluation.duration, "worst", None, " (trade table)")
+    trade = trade_table(session)
+    timings["trade table"] = time.perf_counter() - clock
+    plan = Plan(experiment, session.iterations, best.index, best.evaluation.met, message, None, timings, objective, trade)
     draws = experiment.monte_carlo if monte_carlo_draws is None else monte_carlo_draws
     if draws > 0:
         clock = time.perf_counter()
         say(f"Monte Carlo: {draws} noise draws of the plan")
-        plan = dataclasses.replace(plan, monte_carlo=monte_carlo(experiment, best.evaluation, draws, truth=truth, scheduler=scheduler))
+        mc = monte_carlo(experiment, best.evaluation, draws, truth=truth, scheduler=scheduler, progress=say)
+        plan = dataclasses.replace(plan, monte_carlo=mc)
         timings["monte carlo"] = time.perf_counter() - clock
     return plan
 
 
-def _within(iteration: Iteration, trim: TrimPoint, experiment: Experiment) -> bool:
-    limits = experiment.limits.excursion
-    peaks = peak_excursions(iteration.evaluation, trim, limits)
-    return all(peaks[c] <= limits[c] for c in peaks)
+def _refine(session: _Session, start: Iteration, duration: float, objective: str) -> Iteration:
+    """Iterations at ``duration`` from ``start``'s estimate until the objective's stop; the best admissible one.
+
+    ``targets`` and ``time`` stop when every target is met; ``bounds`` keeps going while the worst
+    relative bound falls by :data:`IMPROVEMENT` or more. Both stop at the iteration budget.
+    """
+    experiment = session.experiment
+    key = _key(objective)
+    best = start if session.admissible(start) else None
+    prior = start
+    for count in range(1, experiment.iterations):
+        missing = tuple(n for n, b in prior.evaluation.parameters.items() if not b.identifiable and not is_constant(n))
+        if objective == "bounds":
+            criterion, targets = ("D", None) if count == 1 else ("worst", None)
+        else:
+            criterion, targets = ("D", None) if count == 1 or not missing else ("worst", missing)
+        current = session.fly(prior.evaluation, duration, criterion, targets)
+        if current is None:
+            break
+        admissible = session.admissible(current)
+        previous = best if count > 1 else None
+        if admissible and (best is None or key(current) < key(best)):
+            best = current
+        prior = current
+        if not admissible:
+            continue
+        if objective == "bounds":
+            if previous is not None and current.evaluation.worst_bound[1] > (1.0 - IMPROVEMENT) * previous.evaluation.worst_bound[1]:
+                break
+        elif current.evaluation.met:
+            break
+    candidates = [it for it in session.iterations if session.admissible(it)] or session.iterations
+    return best or min(candidates, key=key)
+
+
+def _shortest(session: _Session, longest: Iteration) -> Iteration:
+    """Objective ``time``: the shortest duration whose designed input, flown, meets every target.
+
+    The worst relative bound of a fixed-power design falls about as ``1 / sqrt(duration)``, so the
+    first candidate is ``T (worst / target)^2`` (with a 10 % margin, and between half and 0.9 of
+    ``T``); after it, the geometric middle
+    of the shortest duration met and the longest not met (or too short to design for), until they
+    are within :data:`SEARCH_TOLERANCE`. Each candidate starts from the estimate of the shortest
+    flight met.
+    """
+    met, lower = longest, None
+    shortest = 4.0 / session.experiment.rate_hz
+    for _ in range(SEARCH_STEPS):
+        upper = met.evaluation.duration
+        if lower is None:
+            duration = upper * float(np.clip(1.1 * met.evaluation.worst[1] ** 2, 0.5, 0.9))
+        elif upper / lower <= 1.0 + SEARCH_TOLERANCE:
+            break
+        else:
+            duration = float(np.sqrt(upper * lower))
+        duration = max(duration, shortest)
+        current = session.fly(met.evaluation, duration, "worst", None, " (shortest-time search)")
+        if current is not None and current.evaluation.met and session.admissible(current):
+            met = current
+        else:
+            lower = duration
+    return met
+
+
+def _key(objective: str) -> Callable[[Iteration], tuple]:
+    """What ranks the flights of one duration: the worst bound over its target, or for ``bounds`` the
+    worst relative bound itself."""
+    if objective == "bounds":
+        return lambda it: (it.evaluation.worst_bound[1],)
+    return lambda it: (not it.evaluation.met, it.evaluation.worst[1])
+
+
+def trade_table(session: _Session) -> tuple[TradePoint, ...]:
+    """How long the maneuver must fly for a worst bound: shortest first, each row a flight whose worst
+    relative bound is below every shorter row's. A flight that is longer and no better than a shorter
+    one buys nothing and is left out (the shorter maneuver can be flown instead)."""
+    flights = sorted((it for it in session.iterations[1:] if session.admissible(it)),
+                     key=lambda it: (it.evaluation.duration, it.evaluation.worst_bound[1]))
+    points: list[TradePoint] = []
+    for it in flights:
+        name, rel = it.evaluation.worst_bound
+        if points and rel >= points[-1].worst_rel:
+            continue
+        if points and abs(it.evaluation.duration - points[-1].duration) < 1e-9:
+            continue
+        points.append(TradePoint(it.evaluation.duration, name, rel, it.evaluation.met, it.index))
+    return tuple(points)
+
+
+def pitch_hold_feedback(experiment: Experiment, truth: TruthSimulator, trim: TrimPoint) -> dict[str, dict[str, float]]:
+    """The pitch hold's law ``de = k_alpha alpha + k_q q`` (deviations) where the design drives the
+    elevator and the model integrates alpha and q: the design then predicts the closed loop it flies."""
+    integrated = set(experiment.model.states)
+    if not (experiment.pitch_hold and "de" in experiment.limits.channels and {"alpha", "q"} <= integrated):
+        return {}
+    k_alpha, k_q = truth.pitch_hold_gains(trim)
+    return {"de": {"alpha": k_alpha, "q": k_q}}
 
 
 def _line(iteration: Iteration) -> str:
@@ -148,10 +380,15 @@ def _line(iteration: Iteration) -> str:
             f"targets; worst {name} at {ratio:.2f} x its target ({iteration.change})")
 
 
-def _verdict(best: Iteration, binding: tuple[str, ...], met: bool) -> str:
-    params = best.evaluation.parameters
-    if met:
-        return f"every target is met by iteration {best.index}: all {len(params)} parameters identifiable"
+def _verdict(best: Iteration, binding: tuple[str, ...], objective: str) -> str:
+    evaluation = best.evaluation
+    params = evaluation.parameters
+    name, rel = evaluation.worst_bound
+    if evaluation.met:
+        reach = {"targets": "every target is met", "bounds": "the smallest worst bound found",
+                 "time": "the shortest maneuver found that meets every target"}[objective]
+        return (f"{reach} by iteration {best.index}: all {len(params)} parameters identifiable in "
+                f"{evaluation.duration:.2f} s, worst relative bound {100 * rel:.1f} % ({name})")
     missing = [(n, b) for n, b in params.items() if not b.identifiable]
     missing_text = ", ".join(f"{n} ({100 * b.rel:.0f} % against {100 * (b.target or 0.5):.0f} %)" for n, b in missing)
     limit_text = ", ".join(binding) if binding else "the maneuver's duration"

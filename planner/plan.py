@@ -9,8 +9,12 @@ import numpy as np
 
 from maneuvers import Maneuver
 from planner.config import Experiment
-from planner.evaluate import Evaluation
+from planner.evaluate import Evaluation, is_constant
 from sid.display import Summarised
+
+CONSISTENT = (0.8, 1.3)
+"""Scatter over predicted bound that confirms a bound: an efficient estimator's ratio is 1, and a
+standard deviation of 20-50 draws wanders by 10-16 %."""
 
 
 @dataclasses.dataclass(frozen=True, repr=False)
@@ -45,6 +49,30 @@ class Iteration(Summarised):
         return f"iteration {self.index} ({self.change}): {self.evaluation.summary()}"
 
 
+@dataclasses.dataclass(frozen=True)
+class TradePoint:
+    """One row of the trade table: how long the maneuver flies against the worst bound it gives.
+
+    Attributes
+    ----------
+    duration : the maneuver's length, s.
+    worst_parameter, worst_rel : the parameter with the largest relative bound and that bound
+        (``crb / |value|``, constants left out), flown on the truth.
+    met : whether every target is met.
+    iteration : the iteration flown.
+    """
+
+    duration: float
+    worst_parameter: str
+    worst_rel: float
+    met: bool
+    iteration: int
+
+    def to_json(self) -> dict[str, Any]:
+        return {"duration": self.duration, "worst_parameter": self.worst_parameter, "worst_rel_crb": self.worst_rel,
+                "met": self.met, "iteration": self.iteration}
+
+
 @dataclasses.dataclass(frozen=True, repr=False)
 class MonteCarlo(Summarised):
     """Actual scatter of maximum-likelihood estimates over noise draws against the predicted bounds.
@@ -67,6 +95,18 @@ class MonteCarlo(Summarised):
     def ratio(self) -> np.ndarray:
         """Scatter over predicted bound, per parameter (1 for an efficient estimator)."""
         return self.std / self.crb
+
+    def verdict(self, names: Sequence[str] | None = None) -> str:
+        """One line: the median and range of scatter / bound over ``names`` (default all but the
+        constants) and whether they fall within :data:`CONSISTENT`."""
+        chosen = [i for i, n in enumerate(self.names) if (n in names if names is not None else not is_constant(n))]
+        ratio = self.ratio[chosen]
+        low, high = CONSISTENT
+        ok = bool(np.all((ratio >= low) & (ratio <= high)))
+        return (f"Monte Carlo ({self.draws} draws): scatter / predicted bound median {np.median(ratio):.2f}, "
+                f"range {ratio.min():.2f}-{ratio.max():.2f}: "
+                + ("the bounds are confirmed" if ok else f"NOT within {low:g}-{high:g} for "
+                   + ", ".join(self.names[i] for i, r in zip(chosen, ratio) if not low <= r <= high)))
 
     def to_json(self) -> dict[str, Any]:
         return {"draws": self.draws, "parameters": {
@@ -95,6 +135,8 @@ class Plan(Summarised):
     message : the verdict in a sentence (which parameters miss, which limit binds).
     monte_carlo : confirmation of the plan's bounds by noise draws, when run.
     timings : stage -> wall time, s.
+    objective : the experiment's objective (``targets``, ``bounds`` or ``time``).
+    trade : the trade table, shortest duration first (:class:`TradePoint`).
     """
 
     experiment: Experiment
@@ -104,6 +146,8 @@ class Plan(Summarised):
     message: str
     monte_carlo: MonteCarlo | None = None
     timings: Mapping[str, float] = dataclasses.field(default_factory=dict)
+    objective: str = "targets"
+    trade: Sequence[TradePoint] = ()
 
     @property
     def final(self) -> Iteration:
@@ -115,11 +159,13 @@ class Plan(Summarised):
         return {
             "met": self.met,
             "message": self.message,
+            "objective": self.objective,
             "maneuver": final.maneuver.to_dict(),
             "duration": final.evaluation.duration,
             "parameters": final.bounds_json(),
             "iterations": [it.to_json() for it in self.iterations],
             "best_iteration": self.best,
+            "trade": [p.to_json() for p in self.trade],
             "monte_carlo": None if self.monte_carlo is None else self.monte_carlo.to_json(),
             "timings_s": dict(self.timings),
             "truth": self.experiment.truth,
@@ -134,6 +180,10 @@ class Plan(Summarised):
             worst, ratio = it.evaluation.worst
             mark = " *" if it.index == self.final.index else ""
             lines.append(f"  {it.index}{mark}: {it.change}; {it.evaluation.duration:.2f} s, worst {worst} at {ratio:.3g}")
+        if self.trade:
+            lines.append("trade table (duration against the worst relative bound flown):")
+            lines += [f"  {p.duration:6.2f} s  {100 * p.worst_rel:6.2f} %  {p.worst_parameter}"
+                      f"{'  all targets met' if p.met else ''}" for p in self.trade]
         if self.monte_carlo is not None:
             lines.append(self.monte_carlo.summary())
         return "\n".join(lines)

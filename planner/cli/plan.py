@@ -73,3 +73,6 @@ def design_command(
         typer.echo(f"wrote {out}/plan.json, maneuver.csv, maneuver.toml" + "".join(f", report.{f}" for f in formats))
         if not plan.met:
             typer.echo("sidplan: the targets are not met; plan.json holds the best plan and what binds", err=True)
+        # What a user reads last: the plan's bounds, then whether the Monte Carlo confirms them.
+        typer.echo(plan.final.evaluation.summary())
+        typer.echo(plan.monte_carlo.verdict() if plan.monte_carlo is not None else "Monte Carlo: not run")

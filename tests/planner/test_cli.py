@@ -91,3 +91,8 @@ def test_design_writes_the_plan(experiment_file, tmp_path):
     table = np.loadtxt(out / "maneuver.csv", delimiter=",", skiprows=1)
     assert (out / "maneuver.csv").read_text().splitlines()[0] == "t,de,da,dr"
     assert table.shape[1] == 4 and np.max(np.abs(table[:, 2])) <= 0.1 + 1e-12
+    assert plan["objective"] == "targets" and plan["trade"]
+    # stdout ends with the plan's bounds and the Monte Carlo verdict
+    last = result.stdout.strip().splitlines()
+    assert last[-1] == "Monte Carlo: not run"
+    assert any(line.startswith("parameter") and "identifiable" in line for line in last[-20:])

@@ -13,6 +13,8 @@ def test_reads_the_contract_keys(experiment_file):
     assert exp.limits.channels == ("da", "dr") and exp.limits.excursion == {"beta": 0.12}
     assert exp.target("Cl: beta") == 0.15
     assert exp.model.name == "lateral"
+    assert exp.objective == "targets"
+    assert Experiment.read(experiment_file(design='objective = "time"')).objective == "time"
 
 
 def test_target_table(experiment_file):
@@ -27,6 +29,7 @@ def test_target_table(experiment_file):
     (dict(targets="rel_crb = -1"), r"\[targets\] rel_crb must be positive"),
     (dict(targets='"Cl: alfa" = 0.1'), r"\[targets\] 'Cl: alfa'.*did you mean 'alpha'"),
     (dict(design="iterations = 'many'"), r"\[design\] iterations must be a number"),
+    (dict(design='objective = "fastest"'), r"\[design\] objective must be one of 'targets', 'bounds', 'time'"),
 ])
 def test_errors_name_the_key(experiment_file, change, message):
     with pytest.raises(ConfigError, match=message):

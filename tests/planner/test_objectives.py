@@ -1,0 +1,78 @@
+"""The design loop's objectives on the table aircraft: every one keeps the limits, "time" flies a
+shorter maneuver than "targets", "bounds" a smaller worst bound, and the trade table trades one for
+the other."""
+import dataclasses
+
+import numpy as np
+import pytest
+
+from planner.config import Experiment
+from planner.loop import design, peak_excursions
+from planner.plan import MonteCarlo
+from tests.planner.conftest import write_experiment
+
+
+@pytest.fixture(scope="module")
+def plans(tmp_path_factory):
+    experiment = Experiment.read(write_experiment(tmp_path_factory.mktemp("objectives") / "exp.toml",
+                                                  design="rate_hz = 25.0\niterations = 4\nmonte_carlo = 0"))
+    return experiment, {o: design(dataclasses.replace(experiment, objective=o)) for o in ("targets", "bounds", "time")}
+
+
+@pytest.mark.parametrize("objective", ["targets", "bounds", "time"])
+def test_every_objective_keeps_the_limits(plans, objective):
+    experiment, plans = plans
+    plan = plans[objective]
+    final = plan.final.evaluation
+    assert plan.to_json()["objective"] == objective
+    assert final.duration <= experiment.limits.duration + 1e-9
+    peaks = peak_excursions(final, final.trim, experiment.limits.excursion)
+    assert peaks["beta"] <= experiment.limits.excursion["beta"]
+    samples = plan.final.maneuver.sample(experiment.rate_hz)
+    for channel, limit in experiment.limits.amplitude.items():
+        assert np.max(np.abs(getattr(samples, channel))) <= limit * (1 + 1e-9), channel
+
+
+def test_time_flies_a_shorter_maneuver_that_meets_the_targets(plans):
+    _, plans = plans
+    assert plans["targets"].met and plans["time"].met
+    assert plans["time"].final.evaluation.duration < 0.8 * plans["targets"].final.evaluation.duration
+
+
+def test_bounds_refines_past_the_targets(plans):
+    experiment, plans = plans
+
+    def full(plan):
+        return [it for it in plan.iterations[1:] if it.evaluation.duration == experiment.limits.duration]
+
+    assert len(full(plans["bounds"])) > len(full(plans["targets"]))
+    assert plans["bounds"].final.evaluation.worst_bound[1] <= plans["targets"].final.evaluation.worst_bound[1]
+    assert "smallest worst bound" in plans["bounds"].message
+
+
+@pytest.mark.parametrize("objective", ["targets", "bounds", "time"])
+def test_trade_table_durations_increase_as_bounds_decrease(plans, objective):
+    experiment, plans = plans
+    plan = plans[objective]
+    trade = plan.trade
+    assert len(trade) >= 2
+    durations = [p.duration for p in trade]
+    bounds = [p.worst_rel for p in trade]
+    assert all(d1 < d2 for d1, d2 in zip(durations, durations[1:]))
+    assert all(b1 > b2 for b1, b2 in zip(bounds, bounds[1:])), list(zip(durations, bounds))
+    # every designed flight left out is no better than a row at most as long
+    for it in plan.iterations[1:]:
+        d, b = it.evaluation.duration, it.evaluation.worst_bound[1]
+        assert any(p.duration <= d + 1e-9 and p.worst_rel <= b for p in trade), (d, b)
+    assert plan.to_json()["trade"][0]["duration"] == durations[0]
+
+
+def test_monte_carlo_verdict_names_the_parameters_outside_the_band():
+    names = ("Cl: beta", "Cl: 1", "Cn: rhat", "Cn: dr")
+    crb = np.array([1.0, 1.0, 2.0, 4.0])
+    confirmed = MonteCarlo(20, names, np.ones(4), crb * np.array([0.9, 5.0, 1.1, 1.25]), crb)
+    assert confirmed.verdict() == ("Monte Carlo (20 draws): scatter / predicted bound median 1.10, range 0.90-1.25: "
+                                   "the bounds are confirmed")  # the constant's 5.0 left out
+    refuted = MonteCarlo(20, names, np.ones(4), crb * np.array([0.7, 1.0, 1.1, 1.4]), crb)
+    assert refuted.verdict().endswith("NOT within 0.8-1.3 for Cl: beta, Cn: dr")
+    assert refuted.verdict(["Cn: rhat"]).endswith("the bounds are confirmed")
