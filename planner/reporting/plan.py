@@ -38,14 +38,14 @@ def _bounds_table(evaluation, caption: str) -> Table:
 
 def plan_sections(plan: Plan | None) -> list[Section]:
     """A design report's sections: the verdict and experiment, the iterations against the targets,
-    the plan's bounds and weak directions, its maneuver and pilot card, the Monte Carlo check when
+    the trade of flight time against the worst bound, the plan's bounds and weak directions, its maneuver and pilot card, the Monte Carlo check when
     run, and the structure, estimates and time histories of the plan's simulated flight."""
     if plan is None or not plan.iterations:
         return []
     final = plan.final
     evaluation = final.evaluation
     sections = [
-        _summary_section(plan), _iterations_section(plan), _bounds_section(evaluation),
+        _summary_section(plan), _iterations_section(plan), _trade_section(plan), _bounds_section(evaluation),
         maneuver_section(final.maneuver, plan.experiment.condition.describe(), id="plan-maneuver",
                          title="The plan's maneuver"),
         _monte_carlo_section(plan.monte_carlo),
@@ -61,6 +61,8 @@ def _summary_section(plan: Plan) -> Section:
     targets = ", ".join(f"{'every parameter' if n == '*' else n} {t:.3g}" for n, t in experiment.targets.items()) or "none"
     facts = [
         ("verdict", "all targets met" if plan.met else "targets NOT met"),
+        ("objective", {"targets": "meet every target", "bounds": "the smallest worst bound within the duration",
+                       "time": "the shortest maneuver that meets every target"}[plan.objective]),
         ("truth aircraft", experiment.truth),
         ("trim condition", experiment.condition.describe()),
         ("identification model", f"{experiment.model.name} ({len(experiment.model.parameter_names)} parameters declared)"),
@@ -100,6 +102,37 @@ def _iterations_section(plan: Plan) -> Section:
     ))
 
 
+def _trade_section(plan: Plan) -> Section | None:
+    if not plan.trade:
+        return None
+    rows = tuple((f"{p.duration:.2f}", num(p.worst_rel, 3), p.worst_parameter, "yes" if p.met else "no",
+                  f"{p.iteration}{' *' if p.iteration == plan.final.index else ''}") for p in plan.trade)
+    return Section("trade", "Flight time against the bounds", (
+        Paragraph("How long the maneuver must fly for the bounds wanted: designs of several durations, each flown "
+                  "on the truth aircraft. A row is kept only where it gives a smaller worst bound than every "
+                  "shorter one; a longer maneuver that is no better buys nothing."),
+        Table(("duration (s)", "worst rel. bound", "its parameter", "all targets met", "iteration"), rows,
+              "Trade table: duration against the worst relative Cramér-Rao bound flown (* the plan).", "rrlll"),
+        Figure(trade_chart(plan), "Worst relative Cramér-Rao bound against the maneuver's duration."),
+    ))
+
+
+def trade_chart(plan: Plan) -> Chart:
+    """The trade table drawn: worst relative bound against duration, the plan starred and, where
+    every parameter has one target, that target as a line."""
+    trade = plan.trade
+    series = [Series("line", floats(p.duration for p in trade), floats(p.worst_rel for p in trade),
+                     label="worst relative bound flown", color=BLUE, marker="o")]
+    targets = {b.target for b in plan.final.evaluation.parameters.values() if b.target is not None}
+    if len(targets) == 1:
+        series.append(Series("hline", y=(targets.pop(),), label="target", color=VERMILLION, style="--", width=1.0))
+    final = plan.final.evaluation
+    series.append(Series("points", floats([final.duration]), floats([final.worst_bound[1]]), label="the plan",
+                         color=VERMILLION, marker="*", size=12))
+    return Chart((Panel(tuple(series), xlabel="duration (s)", ylabel="worst relative bound (–)"),), rows=1,
+                 height_in=3.2)
+
+
 def _bounds_section(evaluation) -> Section:
     weak = [Paragraph(w.describe(), "mono") for w in evaluation.weak]
     blocks: list[Block] = [_bounds_table(evaluation, "Predicted bounds of the plan: CRB with the sensors' noise, "
@@ -120,6 +153,7 @@ def _monte_carlo_section(mc) -> Section | None:
         Paragraph(f"The plan's maneuver estimated again over {mc.draws} noise draws: maximum likelihood is efficient "
                   "when its scatter matches the Cramér-Rao bound (ratio 1); a ratio well above 1 means the "
                   "bounds are optimistic."),
+        Paragraph(mc.verdict()),
         Table(("parameter", "mean", "scatter (std)", "CRB", "scatter / CRB"), rows,
               "Monte Carlo estimates against the predicted bounds.", "lrrrr"),
         Figure(monte_carlo_chart(mc), "Monte Carlo scatter of the estimates against the Cramér-Rao bounds."),

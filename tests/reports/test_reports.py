@@ -22,7 +22,7 @@ from maneuvers import HalfSinePulse, Maneuver, SineDoublet, load_maneuver
 from planner.cli.app import app
 from planner.config import Experiment
 from planner.evaluate import evaluate
-from planner.plan import Iteration, MonteCarlo, Plan
+from planner.plan import Iteration, MonteCarlo, Plan, TradePoint
 import planner.reporting as building
 from planner.reporting import common
 from reports.chart import STYLE, Chart, Panel, Series
@@ -91,6 +91,21 @@ def test_plan_report_has_every_section_with_data(run):
     assert any("Hall, Gupta and Tyler, Fig. 3" in f.caption for f in report.section("structure").figures)
     assert any("Figs. 6 and 9" in f.caption for f in report.section("estimates").figures)
     assert any("Figs. 5 and 8" in f.caption for f in report.section("time-histories").figures)
+
+
+def test_a_plan_with_a_trade_table_reports_it_after_the_iterations(run):
+    trade = (TradePoint(5.0, "Cn: rhat", 0.21, False, 0), TradePoint(10.0, "Cl: rhat", 0.08, True, 1))
+    report = building.plan_report(dataclasses.replace(run.plan, trade=trade))
+    ids = [s.id for s in report.sections]
+    assert ids[ids.index("iterations") + 1] == "trade"
+    section = report.section("trade")
+    (table,) = section.tables
+    assert [row[:4] for row in table.rows] == [("5.00", num(0.21, 3), "Cn: rhat", "no"), ("10.00", num(0.08, 3), "Cl: rhat", "yes")]
+    assert table.rows[1][4] == "1 *"  # the plan's row
+    line = section.figures[0].chart.panels[0].series[0]
+    assert line.x == (5.0, 10.0) and line.y == (0.21, 0.08)
+    verdict = report.section("monte-carlo").paragraphs[1].text
+    assert verdict.startswith(f"Monte Carlo ({run.plan.monte_carlo.draws} draws)")
 
 
 def test_sections_without_data_are_left_out(run):
