@@ -14,13 +14,14 @@
 
    - ``targets``: D-optimal first, then the worst relative bound of the parameters that miss their
      targets, until every target is met or the budget is spent;
-   - ``bounds``: the worst relative bound of every parameter, refined past the targets until an
-     iteration lowers it by less than :data:`IMPROVEMENT`;
+   - ``bounds``: the worst relative bound of every parameter, refined past the targets until
+     :data:`PATIENCE` iterations no longer lower it by :data:`IMPROVEMENT`;
    - ``time``: the targets met at the longest duration, then a search for the shortest duration
      that still meets them, each candidate designed for the worst bound and verified on the truth.
 
-   A trade table (duration against the worst bound flown, :func:`trade_table`) comes with every plan: the search's
-   candidates for ``time``, and for the others designs of :data:`TRADE_FRACTIONS` of the duration.
+   A trade table (duration against the worst bound flown, :func:`trade_table`) comes with every
+   plan: the search's candidates for ``time``, and otherwise (or where ``time`` found no maneuver
+   that meets the targets) designs of :data:`TRADE_FRACTIONS` of the duration.
    The plan ends with the best admissible flight for the objective and, when a target is out of
    reach, the parameters that miss and the limits that bind.
 
@@ -51,8 +52,13 @@ BASELINE_AMPLITUDE = 0.5
 """Baseline doublets use this fraction of each channel's amplitude limit."""
 
 IMPROVEMENT = 0.03
-"""Objective ``bounds``: an iteration that lowers the worst relative bound by less than this share
-of the best so far ends the refinement."""
+"""Objective ``bounds``: an iteration that lowers the best worst relative bound by less than this
+share has not improved it."""
+
+PATIENCE = 2
+"""Objective ``bounds``: iterations in a row without improvement that end the refinement. One is
+too few: structure determination on a new flight may admit a candidate term with a wide bound,
+which the next design, with that term in its prior, then narrows (the F-16 at 17.5 deg: Cn: da)."""
 
 TRADE_FRACTIONS = (0.5, 0.75)
 """Objectives ``targets`` and ``bounds``: the trade table's shorter durations, as fractions of the
@@ -69,9 +75,25 @@ MIN_HARMONICS = 3
 SEARCH_STEPS = 4
 """Objective ``time``: candidate durations flown after the longest one."""
 
+SEARCH_CRITERIA = ("worst", "D")
+"""Objective ``time``: the designs tried at a candidate duration, in turn. A short maneuver's bounds
+scatter with the design (its few harmonics, their phases, the structure its flight admits): on the
+F-16 at 25 deg and 8 s the D-optimal design met the targets, the worst-bound one missed them."""
+
 SEARCH_TOLERANCE = 0.1
 """Objective ``time``: the search stops when the shortest duration that meets the targets is within
 this share of the longest that does not."""
+
+
+COMMAND_MARGIN = 0.9
+"""Where a control law flies with a channel (the pitch hold on de), the user's amplitude limit is
+the deflection flown, command plus feedback, which the loop fights: on the F-16 at 20 deg the
+elevator flew a fifth of its limit with the command at it. After each flight the command's limit
+is rescaled so that the same design would fly this share of the deflection's limit."""
+
+COMMAND_STEP = 2.0
+"""Largest factor by which one flight rescales a command's limit (the closed loop is linear only
+near the trim)."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -161,6 +183,7 @@ class _Session:
     iterations: list[Iteration] = dataclasses.field(default_factory=list)
     scale: float = 1.0  # of the amplitude limits, after the nonlinear flights' overshoots
     binding: tuple[str, ...] = ()
+    command: dict[str, float] = dataclasses.field(default_factory=dict)  # see :data:`COMMAND_MARGIN`
 
     def fly(self, prior: Evaluation, duration: float, criterion: str, targets: tuple[str, ...] | None,
             why: str = "") -> Iteration | None:
@@ -172,7 +195,8 @@ class _Session:
         try:
             problem = DesignProblem(
                 spec=spec, theta=theta, aircraft=self.truth.aircraft, trim=self.trim, channels=limits.channels,
-                amplitude={c: self.scale * a for c, a in limits.amplitude.items()}, duration=duration,
+                amplitude={c: self.scale * self.command.get(c, 1.0) * a for c, a in limits.amplitude.items()},
+                duration=duration,
                 dt=1.0 / experiment.rate_hz, noise=experiment.sensors.noise, excursion=dict(limits.excursion),
                 feedback=self.feedback,
             )
@@ -188,11 +212,18 @@ class _Session:
             return None
         self.binding = designed.binding
         current = evaluate(designed.maneuver, experiment, truth=self.truth, trim=self.trim)
-        over = self.overshoot(current)
+        peaks, peak_limits = self.peaks(current)
+        over = {c: peaks[c] / peak_limits[c] for c in peaks if peaks[c] > peak_limits[c]}
         change = (designed.description + (f" for {', '.join(chosen)}" if chosen and criterion == "worst" else "")
                   + f", {duration:.2f} s, prior from iteration {_prior_index(self.iterations, prior)}" + why)
-        if over:
-            worst_channel = max(over, key=over.get)
+        for channel in self.feedback:
+            flown = peaks[channel] / peak_limits[channel]
+            if flown > 0.0:
+                self.command[channel] = self.command.get(channel, 1.0) * min(COMMAND_STEP, COMMAND_MARGIN / flown)
+                change += f"; {channel} flew {100 * flown:.0f} % of its limit, command {100 * self.command[channel]:.0f} % next"
+        excursions = {c: r for c, r in over.items() if c not in self.feedback}
+        if excursions:
+            worst_channel = max(excursions, key=excursions.get)
             self.scale /= over[worst_channel]
             change += (f"; the nonlinear flight overshot the {worst_channel} limit by {100 * (over[worst_channel] - 1):.0f} %,"
                        f" amplitudes scaled to {100 * self.scale:.0f} % next")
@@ -201,19 +232,19 @@ class _Session:
         self.say(_line(iteration))
         return iteration
 
-    def overshoot(self, evaluation: Evaluation) -> dict[str, float]:
-        """Channel -> flown peak over its limit, for the channels past their limit: the excursion
-        limits, and the amplitude limits of the deflections a control law adds to (the design
-        bounds only the command; the feedback flies on top of it)."""
+    def peaks(self, evaluation: Evaluation) -> tuple[dict[str, float], dict[str, float]]:
+        """Flown peaks and their limits: the excursions, and the deflections of the channels a
+        control law adds to (the design bounds only the command; the feedback flies on top of it)."""
         limits = dict(self.experiment.limits.excursion)
         peaks = peak_excursions(evaluation, self.trim, limits)
         for channel in self.feedback:
             limits[channel] = self.experiment.limits.amplitude[channel]
             peaks[channel] = float(np.max(np.abs(evaluation.record[channel] - self.trim.controls[channel])))
-        return {c: peaks[c] / limits[c] for c in peaks if peaks[c] > limits[c]}
+        return peaks, limits
 
     def admissible(self, iteration: Iteration) -> bool:
-        return not self.overshoot(iteration.evaluation)
+        peaks, limits = self.peaks(iteration.evaluation)
+        return all(peaks[c] <= limits[c] for c in peaks)
 
 
 def _prior_index(iterations: list[Iteration], prior: Evaluation) -> int:
@@ -258,7 +289,7 @@ def design(
     timings["design iterations"] = time.perf_counter() - clock
     message = _verdict(best, session.binding, objective)  # the binding limits of the plan's own design
     clock = time.perf_counter()
-    if objective != "time":
+    if objective != "time" or not best.evaluation.met:  # else the search's candidates are the table
         for fraction in TRADE_FRACTIONS:
             session.fly(best.evaluation, fraction * best.evaluation.duration, "worst", None, " (trade table)")
     trade = trade_table(session)
@@ -277,13 +308,14 @@ def design(
 def _refine(session: _Session, start: Iteration, duration: float, objective: str) -> Iteration:
     """Iterations at ``duration`` from ``start``'s estimate until the objective's stop; the best admissible one.
 
-    ``targets`` and ``time`` stop when every target is met; ``bounds`` keeps going while the worst
-    relative bound falls by :data:`IMPROVEMENT` or more. Both stop at the iteration budget.
+    ``targets`` and ``time`` stop when every target is met; ``bounds`` keeps going until
+    :data:`PATIENCE` iterations in a row have not lowered the best worst relative bound by
+    :data:`IMPROVEMENT`. Both stop at the iteration budget.
     """
     experiment = session.experiment
     key = _key(objective)
     best = start if session.admissible(start) else None
-    prior = start
+    prior, stale = start, 0
     for count in range(1, experiment.iterations):
         missing = tuple(n for n, b in prior.evaluation.parameters.items() if not b.identifiable and not is_constant(n))
         if objective == "bounds":
@@ -301,7 +333,9 @@ def _refine(session: _Session, start: Iteration, duration: float, objective: str
         if not admissible:
             continue
         if objective == "bounds":
-            if previous is not None and current.evaluation.worst_bound[1] > (1.0 - IMPROVEMENT) * previous.evaluation.worst_bound[1]:
+            improved = previous is None or current.evaluation.worst_bound[1] <= (1.0 - IMPROVEMENT) * previous.evaluation.worst_bound[1]
+            stale = 0 if improved else stale + 1
+            if stale >= PATIENCE:
                 break
         elif current.evaluation.met:
             break
@@ -317,7 +351,7 @@ def _shortest(session: _Session, longest: Iteration) -> Iteration:
     ``T``); after it, the geometric middle
     of the shortest duration met and the longest not met (or too short to design for), until they
     are within :data:`SEARCH_TOLERANCE`. Each candidate starts from the estimate of the shortest
-    flight met.
+    flight met; it is designed for each of :data:`SEARCH_CRITERIA` in turn until one meets the targets.
     """
     met, lower = longest, None
     shortest = 4.0 / session.experiment.rate_hz
@@ -330,9 +364,11 @@ def _shortest(session: _Session, longest: Iteration) -> Iteration:
         else:
             duration = float(np.sqrt(upper * lower))
         duration = max(duration, shortest)
-        current = session.fly(met.evaluation, duration, "worst", None, " (shortest-time search)")
-        if current is not None and current.evaluation.met and session.admissible(current):
-            met = current
+        for criterion in SEARCH_CRITERIA:
+            current = session.fly(met.evaluation, duration, criterion, None, " (shortest-time search)")
+            if current is not None and current.evaluation.met and session.admissible(current):
+                met = current
+                break
         else:
             lower = duration
     return met

@@ -14,11 +14,13 @@ from tests.planner.conftest import write_experiment
 
 @pytest.fixture(scope="module")
 def plans(tmp_path_factory):
+    """The three objectives on one experiment (about 30 s of designs, hence the tests' slow mark)."""
     experiment = Experiment.read(write_experiment(tmp_path_factory.mktemp("objectives") / "exp.toml",
                                                   design="rate_hz = 25.0\niterations = 4\nmonte_carlo = 0"))
     return experiment, {o: design(dataclasses.replace(experiment, objective=o)) for o in ("targets", "bounds", "time")}
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("objective", ["targets", "bounds", "time"])
 def test_every_objective_keeps_the_limits(plans, objective):
     experiment, plans = plans
@@ -33,12 +35,14 @@ def test_every_objective_keeps_the_limits(plans, objective):
         assert np.max(np.abs(getattr(samples, channel))) <= limit * (1 + 1e-9), channel
 
 
+@pytest.mark.slow
 def test_time_flies_a_shorter_maneuver_that_meets_the_targets(plans):
     _, plans = plans
     assert plans["targets"].met and plans["time"].met
     assert plans["time"].final.evaluation.duration < 0.8 * plans["targets"].final.evaluation.duration
 
 
+@pytest.mark.slow
 def test_bounds_refines_past_the_targets(plans):
     experiment, plans = plans
 
@@ -50,6 +54,7 @@ def test_bounds_refines_past_the_targets(plans):
     assert "smallest worst bound" in plans["bounds"].message
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("objective", ["targets", "bounds", "time"])
 def test_trade_table_durations_increase_as_bounds_decrease(plans, objective):
     experiment, plans = plans

@@ -1,0 +1,134 @@
+"""The design loop on the JSBSim F-16, a truth whose aerodynamics are not the model's: lateral at two
+trims with every objective, and longitudinal with the pitch hold flying the elevator beside the
+design's command. Short maneuvers and no Monte Carlo keep them at a few seconds per design."""
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from planner.config import Experiment
+from planner.loop import design, peak_excursions
+from tests.planner.conftest import ROOT
+
+pytestmark = pytest.mark.slow
+
+OBJECTIVES = ("targets", "bounds", "time")
+
+
+def _lateral(tmp_path, alpha_deg, duration=8.0):
+    path = tmp_path / "lateral.toml"
+    path.write_text(f"""
+[truth]
+aircraft = "jsbsim:f16"
+[condition]
+alpha_deg = {alpha_deg}
+altitude_m = 4572.0
+[model]
+file = "{ROOT / 'examples/models/lateral.toml'}"
+[limits]
+duration = {duration}
+da = 0.122
+dr = 0.175
+beta = 0.15
+p = 1.0
+[targets]
+rel_crb = 0.20
+[design]
+rate_hz = 25.0
+iterations = 3
+seed = 1
+monte_carlo = 0
+""")
+    return Experiment.read(path)
+
+
+@pytest.fixture(scope="module", params=[(12.0, 8.0), (25.0, 10.0)], ids=["12deg-8s", "25deg-10s"])
+def lateral(request, tmp_path_factory):
+    """Every objective at a trim. At 25 deg directional stability is nearly lost: 8 s met the
+    targets only at the edge (Cn: da 16 % against 20 %), leaving the search nothing shorter."""
+    experiment = _lateral(tmp_path_factory.mktemp("lateral"), *request.param)
+    return experiment, {o: design(dataclasses.replace(experiment, objective=o)) for o in OBJECTIVES}
+
+
+def _keeps_the_limits(experiment, plan):
+    final = plan.final.evaluation
+    assert final.duration <= experiment.limits.duration + 1e-9
+    peaks = peak_excursions(final, final.trim, experiment.limits.excursion)
+    for channel, peak in peaks.items():
+        assert peak <= experiment.limits.excursion[channel], (channel, peak)
+    samples = plan.final.maneuver.sample(experiment.rate_hz)
+    for channel, limit in experiment.limits.amplitude.items():
+        if not (experiment.pitch_hold and channel == "de"):  # the hold's command is not the deflection
+            assert np.max(np.abs(getattr(samples, channel))) <= limit * (1 + 1e-9), channel
+        # the deflection flown, with whatever the truth's loops add
+        flown = final.record[channel] - final.trim.controls[channel]
+        assert np.max(np.abs(flown)) <= limit * (1 + 1e-6), channel
+
+
+@pytest.mark.parametrize("objective", OBJECTIVES)
+def test_lateral_objectives_keep_the_limits(lateral, objective):
+    experiment, plans = lateral
+    plan = plans[objective]
+    assert plan.objective == objective
+    _keeps_the_limits(experiment, plan)
+
+
+def test_time_is_shorter_than_targets_and_bounds_no_worse(lateral):
+    _, plans = lateral
+    assert plans["targets"].met and plans["time"].met, (plans["targets"].message, plans["time"].message)
+    assert plans["time"].final.evaluation.duration < plans["targets"].final.evaluation.duration
+    assert plans["bounds"].final.evaluation.worst_bound[1] <= plans["targets"].final.evaluation.worst_bound[1]
+
+
+@pytest.mark.parametrize("objective", OBJECTIVES)
+def test_trade_table_durations_increase_as_bounds_decrease(lateral, objective):
+    _, plans = lateral
+    trade = plans[objective].trade
+    assert len(trade) >= 2
+    assert all(a.duration < b.duration and a.worst_rel > b.worst_rel for a, b in zip(trade, trade[1:]))
+
+
+@pytest.fixture(scope="module")
+def longitudinal(tmp_path_factory):
+    path = tmp_path_factory.mktemp("longitudinal") / "longitudinal.toml"
+    path.write_text(f"""
+[truth]
+aircraft = "jsbsim:f16"
+pitch_hold = true
+[condition]
+alpha_deg = 20.0
+altitude_m = 4572.0
+[model]
+file = "{ROOT / 'examples/models/longitudinal.toml'}"
+[limits]
+duration = 10.0
+de = 0.07
+alpha = 0.12
+[targets]
+rel_crb = 0.10
+[design]
+rate_hz = 25.0
+iterations = 3
+monte_carlo = 0
+""")
+    experiment = Experiment.read(path)
+    return experiment, design(experiment)
+
+
+def test_longitudinal_design_with_the_pitch_hold_keeps_the_deflection_flown_within_its_limit(longitudinal):
+    experiment, plan = longitudinal
+    assert experiment.pitch_hold and "de" in experiment.limits.channels
+    _keeps_the_limits(experiment, plan)
+    # the hold fights the command, so the command may exceed the deflection's limit; the loop says so
+    assert "de flew" in plan.iterations[1].change
+
+
+def test_longitudinal_design_beats_the_baseline_and_predicts_the_closed_loop(longitudinal):
+    experiment, plan = longitudinal
+    baseline, final = plan.iterations[0].evaluation, plan.final
+    assert final.evaluation.worst_bound[1] < 0.5 * baseline.worst_bound[1], plan.summary()
+    # the linear design, with the hold's feedback in it, predicts the bounds flown on the truth
+    shared = [n for n in final.predicted if n in final.evaluation.parameters]
+    ratio = np.array([final.evaluation.parameters[n].rel / final.predicted[n] for n in shared])
+    assert len(shared) >= 6 and np.median(ratio) == pytest.approx(1.0, abs=0.35), dict(zip(shared, ratio.round(2)))
