@@ -182,7 +182,7 @@ class _Session:
     feedback: Mapping[str, Mapping[str, float]]
     iterations: list[Iteration] = dataclasses.field(default_factory=list)
     scale: float = 1.0  # of the amplitude limits, after the nonlinear flights' overshoots
-    binding: tuple[str, ...] = ()
+    bindings: dict[int, tuple[str, ...]] = dataclasses.field(default_factory=dict)  # iteration -> limits at their bound
     command: dict[str, float] = dataclasses.field(default_factory=dict)  # see :data:`COMMAND_MARGIN`
 
     def fly(self, prior: Evaluation, duration: float, criterion: str, targets: tuple[str, ...] | None,
@@ -210,7 +210,6 @@ class _Session:
         except ConfigError as err:
             self.say(f"no input of {duration:.2f} s: {err}")
             return None
-        self.binding = designed.binding
         current = evaluate(designed.maneuver, experiment, truth=self.truth, trim=self.trim)
         peaks, peak_limits = self.peaks(current)
         over = {c: peaks[c] / peak_limits[c] for c in peaks if peaks[c] > peak_limits[c]}
@@ -229,6 +228,7 @@ class _Session:
                        f" amplitudes scaled to {100 * self.scale:.0f} % next")
         iteration = Iteration(index, designed.maneuver, current, change, dict(designed.predicted))
         self.iterations.append(iteration)
+        self.bindings[index] = designed.binding
         self.say(_line(iteration))
         return iteration
 
@@ -287,13 +287,15 @@ def design(
     if objective == "time" and best.evaluation.met:
         best = _shortest(session, best)
     timings["design iterations"] = time.perf_counter() - clock
-    message = _verdict(best, session.binding, objective)  # the binding limits of the plan's own design
     clock = time.perf_counter()
     if objective != "time" or not best.evaluation.met:  # else the search's candidates are the table
         for fraction in TRADE_FRACTIONS:
             session.fly(best.evaluation, fraction * best.evaluation.duration, "worst", None, " (trade table)")
+    if objective == "bounds":  # within the duration, a shorter flight with a smaller worst bound is the plan
+        best = min((it for it in session.iterations if session.admissible(it)), key=_key(objective), default=best)
     trade = trade_table(session)
     timings["trade table"] = time.perf_counter() - clock
+    message = _verdict(best, session.bindings.get(best.index, ()), objective)
     plan = Plan(experiment, session.iterations, best.index, best.evaluation.met, message, None, timings, objective, trade)
     draws = experiment.monte_carlo if monte_carlo_draws is None else monte_carlo_draws
     if draws > 0:
@@ -324,12 +326,16 @@ def _refine(session: _Session, start: Iteration, duration: float, objective: str
             criterion, targets = ("D", None) if count == 1 or not missing else ("worst", missing)
         current = session.fly(prior.evaluation, duration, criterion, targets)
         if current is None:
-            break
+            if best is None or prior is best:
+                break
+            prior = best  # its structure could be designed for; the failed one's may not separate
+            continue
         admissible = session.admissible(current)
         previous = best if count > 1 else None
         if admissible and (best is None or key(current) < key(best)):
             best = current
-        prior = current
+        # Re-linearise about the region flown, unless the flight passed a limit: then about the best.
+        prior = current if admissible or best is None else best
         if not admissible:
             continue
         if objective == "bounds":
