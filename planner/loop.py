@@ -391,8 +391,9 @@ def _key(objective: str) -> Callable[[Iteration], tuple]:
 def trade_table(session: _Session) -> tuple[TradePoint, ...]:
     """How long the maneuver must fly for a worst bound: shortest first, each row a flight whose worst
     relative bound is below every shorter row's. A flight that is longer and no better than a shorter
-    one buys nothing and is left out (the shorter maneuver can be flown instead)."""
-    flights = sorted((it for it in session.iterations[1:] if session.admissible(it)),
+    one buys nothing and is left out (the shorter maneuver can be flown instead). The loop's own
+    baseline counts: where no design beats it, it is the plan, and the table must say so."""
+    flights = sorted((it for it in session.iterations if session.admissible(it)),
                      key=lambda it: (it.evaluation.duration, it.evaluation.worst_bound[1]))
     points: list[TradePoint] = []
     for it in flights:

@@ -22,9 +22,11 @@ def draw_inputs(tmp_path_factory):
 
 def test_processes_and_a_single_process_agree(draw_inputs):
     spec, clean, noise, start = draw_inputs
-    local = fit_draws(spec, clean, noise, [1, 2, 3], start, workers=2)
+    lines = []
+    local = fit_draws(spec, clean, noise, [1, 2, 3], start, workers=2, progress=lines.append)
     serial = fit_draws(spec, clean, noise, [1, 2, 3], start, workers=1)
     np.testing.assert_array_equal(local, serial)
+    assert lines == ["Monte Carlo: 1/3 fits", "Monte Carlo: 2/3 fits", "Monte Carlo: 3/3 fits"]
     assert np.all(np.std(local, axis=0)[1:] > 0)  # different draws give different estimates
 
 
