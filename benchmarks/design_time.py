@@ -21,14 +21,15 @@ def main() -> None:
     sidplan = Path(sys.executable).with_name("sidplan")
     with tempfile.TemporaryDirectory() as out:
         start = time.perf_counter()
-        subprocess.run([str(sidplan), "design", str(ROOT / "examples/f16-lateral.toml"), "--out", out], check=True,
-                       stderr=subprocess.DEVNULL)
+        run = subprocess.run([str(sidplan), "design", str(ROOT / "examples/f16-lateral.toml"), "--out", out],
+                             check=True, stderr=subprocess.DEVNULL, stdout=subprocess.PIPE, text=True)
         wall = time.perf_counter() - start
         timings = json.loads((Path(out) / "plan.json").read_text())["timings_s"]
     print(f"sidplan design examples/f16-lateral.toml: {wall:.1f} s wall (target < 60 s)")
     for stage, seconds in timings.items():
         print(f"  {stage:<20} {seconds:6.1f} s")
     print(f"  {'start-up, reports':<20} {wall - sum(timings.values()):6.1f} s")
+    print(run.stdout.strip().splitlines()[-1])  # the command's last line: the Monte Carlo verdict
 
 
 if __name__ == "__main__":
