@@ -111,7 +111,7 @@ class OutputError(Estimator):
         cost = float(np.prod(R))
         damping = 1e-4
         converged, message = False, "iteration limit reached"
-        change = np.inf
+        change, relative_step, entry = np.inf, np.inf, None
         for iteration in range(1, self.max_iter + 1):
             M = np.einsum("kip,kiq->pq", S / R[None, :, None], S)
             g = np.einsum("kip,ki->p", S / R[None, :, None], v)
@@ -141,7 +141,7 @@ class OutputError(Estimator):
                 if damping > 1e8:
                     break
             if damping > 1e8:
-                if change >= self.tol:
+                if change >= self.tol or entry is None:
                     raise EstimationError(f"the estimate cannot lower its cost from iteration {iteration} on "
                                           f"({', '.join(m.record.source for m in models)}): every step makes the fit worse "
                                           "or the model depart; check the model structure and start values")

@@ -4,7 +4,6 @@ from __future__ import annotations
 import json
 
 import numpy as np
-import pytest
 from hypothesis import assume, given
 from hypothesis import strategies as st
 
@@ -16,7 +15,7 @@ from sid.data.convert import ColumnMap, convert
 from sid.errors import SidplanError
 from sid.model.spec import ModelSpec
 from sid.data.record import FlightRecord
-from tests.readers.strategies import (FAST, ROOT, csv_text, json_values, load_toml, names, numbers, spoilt,
+from tests.readers.strategies import (FAST, ROOT, csv_text, json_values, load_toml, numbers, spoilt,
                                       toml_text)
 
 MODEL = load_toml(ROOT / "examples/models/lateral.toml")

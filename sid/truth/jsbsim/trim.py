@@ -7,7 +7,6 @@ aileron and rudder for the lateral balance, all from JSBSim's own accelerations.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
 
 import numpy as np
 from scipy import optimize
