@@ -113,6 +113,7 @@ class Evaluation(Summarised):
             "parameters": {n: b.to_json() for n, b in self.parameters.items()},
             "duration": self.duration,
             "weak_directions": [w.describe() for w in self.weak],
+            "reference": self.estimate.reference.as_json(),
         }
 
     def summary(self) -> str:
