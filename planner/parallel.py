@@ -8,8 +8,10 @@ address is given (the ``dask`` extra).
 from __future__ import annotations
 
 import concurrent.futures
+import contextlib
 import os
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -85,11 +87,7 @@ def fit_draws(
 
 def _run(args: Sequence[tuple], scheduler: str | None, workers: int | None) -> list[np.ndarray]:
     if scheduler is not None:
-        try:
-            from distributed import Client
-        except ImportError:
-            raise ConfigError("--scheduler needs Dask: pip install 'sidplan[dask]'") from None
-        with Client(scheduler) as client:
+        with dask_client(scheduler) as client:
             futures = client.map(lambda a: _fit_draw(*a), list(args), pure=False)
             return client.gather(futures)
     workers = workers or min(len(args), os.cpu_count() or 1)
@@ -97,3 +95,20 @@ def _run(args: Sequence[tuple], scheduler: str | None, workers: int | None) -> l
         return [_fit_draw(*a) for a in args]
     with concurrent.futures.ProcessPoolExecutor(max_workers=workers) as pool:
         return list(pool.map(_fit_draw, *zip(*args)))
+
+
+@contextlib.contextmanager
+def dask_client(scheduler: str | None, *, workers: int | None = None) -> Iterator[Any]:
+    """A Dask client of the cluster at ``scheduler``, or of a ``LocalCluster`` of ``workers``
+    single-threaded processes (the default when no address is given), closed on exit."""
+    try:
+        from distributed import Client, LocalCluster
+    except ImportError:
+        raise ConfigError("Dask is needed for this: pip install 'sidplan[dask]'") from None
+    if scheduler is not None:
+        with Client(scheduler) as client:
+            yield client
+        return
+    with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, \
+            Client(cluster) as client:
+        yield client

@@ -2,7 +2,7 @@
 
 Each module registers its commands on :data:`planner.cli.app.app` when imported here.
 """
-from planner.cli import diagnose, identification, maneuver, plan, record, report, simulate  # noqa: F401  (register commands)
+from planner.cli import campaign, diagnose, identification, maneuver, plan, record, report, simulate  # noqa: F401  (register commands)
 from planner.cli.app import app
 
 

@@ -1,0 +1,311 @@
+"""A flight-test campaign across the envelope: a designed maneuver per trim, joined into a global model.
+
+Hall, Gupta and Tyler identify local models along alpha and join them into Eq. (1) with polynomials
+in alpha. At each trim alpha of ``[campaign] alpha_deg`` (at the condition's altitude) the campaign
+designs that point's maneuver with the loop of :mod:`planner.loop` (the experiment's limits, its
+excursion limits keeping the flight from departing), flies the final maneuver once more on the truth
+with a fresh noise draw and identifies it (structure determination, then maximum likelihood, as
+:func:`planner.evaluate.evaluate` does). The local estimates and their bounds are joined per
+parameter by :func:`sid.global_model.fit_global`.
+
+A point that cannot be trimmed, departs, leaves its excursion limits on every design, or cannot
+be identified is kept with its status and the reason; only identified points enter the global
+model. The pitch hold: as the file says; where it says nothing and the design may use the
+elevator, it is switched on at the points where the bare airframe leaves its excursion limits (or
+departs) under the baseline doublets. Points run in parallel on Dask (a ``LocalCluster`` unless a
+scheduler address is given), or one after another in this process with ``workers=0``.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+import os
+import time
+from collections.abc import Callable, Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from planner.config import Experiment
+from planner.evaluate import evaluate, fly
+from planner.loop import baseline, design, peak_excursions
+from planner.parallel import dask_client
+from sid.condition import Condition, TrimPoint
+from sid.display import Summarised
+from sid.errors import ConfigError, SidplanError, SimulationError
+from sid.files import read_toml
+from sid.global_model import GlobalModel, fit_global
+from sid.truth import make_truth
+
+STATUSES = ("identified", "untrimmable", "departed", "outside limits", "not identified")
+"""What became of a point: only ``identified`` points enter the global model."""
+
+SEED_STRIDE = 1000
+"""Point k flies with the experiment's seed + SEED_STRIDE * (k + 1): independent noise at every point."""
+
+
+@dataclasses.dataclass(frozen=True)
+class CampaignConfig:
+    """An experiment file with a ``[campaign]`` table.
+
+    Attributes
+    ----------
+    experiment : the experiment, as ``sidplan design`` reads it (its condition gives the altitude).
+    alpha_deg : the trim angles of attack, deg.
+    auto_pitch_hold : the file leaves ``[truth] pitch_hold`` unset and the design may use the
+        elevator: the hold is decided per point (module docstring).
+    """
+
+    experiment: Experiment
+    alpha_deg: tuple[float, ...]
+    auto_pitch_hold: bool
+
+    @classmethod
+    def read(cls, path: str | os.PathLike[str]) -> CampaignConfig:
+        path = Path(path)
+        data = dict(read_toml(path, "experiment file", ConfigError))
+        table = data.pop("campaign", None)
+        if not isinstance(table, Mapping) or "alpha_deg" not in table:
+            raise ConfigError(f"{path}: the [campaign] table with alpha_deg = [...] (trim angles of attack, deg) is missing")
+        if set(table) - {"alpha_deg"}:
+            raise ConfigError(f"{path}: [campaign] has unknown key(s) {', '.join(sorted(set(table) - {'alpha_deg'}))}")
+        alphas = table["alpha_deg"]
+        if (not isinstance(alphas, list) or not alphas
+                or not all(isinstance(a, (int, float)) and not isinstance(a, bool) and math.isfinite(a) for a in alphas)):
+            raise ConfigError(f"{path}: [campaign] alpha_deg must be a non-empty list of numbers (deg), got {alphas!r}")
+        if len(set(alphas)) != len(alphas):
+            raise ConfigError(f"{path}: [campaign] alpha_deg lists a trim twice: {alphas}")
+        experiment = Experiment.from_dict(data, source=str(path), base=path.parent)
+        if experiment.limits is None:
+            raise ConfigError(f"{path}: a campaign designs every point's maneuver and needs a [limits] table")
+        auto = "pitch_hold" not in data.get("truth", {}) and "de" in experiment.limits.amplitude and experiment.truth != "table"
+        return cls(experiment, tuple(float(a) for a in sorted(alphas)), auto)
+
+
+@dataclasses.dataclass(frozen=True)
+class CampaignPoint:
+    """One trim point of the campaign.
+
+    Attributes
+    ----------
+    alpha_deg : the trim angle of attack asked, deg.
+    status : one of :data:`STATUSES`; ``reason`` says why a point was not identified.
+    trim : the trim flown from (None where it could not be trimmed).
+    pitch_hold : whether the alpha-tracking elevator loop flew.
+    maneuver : the designed maneuver's TOML text ("" where none was designed); ``duration`` in s.
+    design : the loop's verdict: ``met`` and ``message``.
+    estimates : parameter -> (value, std) of the campaign flight's maximum-likelihood estimate
+        (std the coloured-residual Cramér-Rao bound, as ``identify`` gives it).
+    peaks : response channel -> largest excursion from trim on the campaign flight (rad, rad/s).
+    probe : where the truth is JSBSim, its local derivatives at the trim (coefficient -> variable -> value).
+    """
+
+    alpha_deg: float
+    status: str
+    reason: str = ""
+    trim: TrimPoint | None = None
+    pitch_hold: bool = False
+    maneuver: str = ""
+    duration: float = 0.0
+    design: Mapping[str, Any] = dataclasses.field(default_factory=dict)
+    estimates: Mapping[str, tuple[float, float]] = dataclasses.field(default_factory=dict)
+    peaks: Mapping[str, float] = dataclasses.field(default_factory=dict)
+    probe: Mapping[str, Mapping[str, float]] | None = None
+
+    @property
+    def alpha(self) -> float:
+        """The trim alpha flown (rad): the trim's, else the one asked."""
+        return float(self.trim.state["alpha"]) if self.trim is not None else math.radians(self.alpha_deg)
+
+    def to_json(self) -> dict[str, Any]:
+        coefficients: dict[str, dict[str, dict[str, float]]] = {}
+        for name, (value, std) in self.estimates.items():
+            coef, term = name.split(": ", 1)
+            coefficients.setdefault(coef, {})[term] = {"value": value, "std": std}
+        return {
+            "alpha_deg": self.alpha_deg, "status": self.status, "reason": self.reason,
+            "condition": self.trim.to_dict() if self.trim is not None else None,
+            "pitch_hold": self.pitch_hold,
+            "maneuver": {"duration": self.duration, "toml": self.maneuver} if self.maneuver else None,
+            "design": dict(self.design), "coefficients": coefficients, "peaks": dict(self.peaks), "probe": self.probe,
+        }
+
+
+@dataclasses.dataclass(frozen=True, repr=False)
+class Campaign(Summarised):
+    """A campaign's points and the global model joined from the identified ones (None when none was).
+
+    ``wall_time_s`` is the campaign's wall time; ``workers`` the Dask workers (0: this process).
+    """
+
+    config: CampaignConfig
+    points: tuple[CampaignPoint, ...]
+    global_model: GlobalModel | None
+    wall_time_s: float
+    workers: int
+
+    @property
+    def identified(self) -> tuple[CampaignPoint, ...]:
+        return tuple(p for p in self.points if p.status == "identified")
+
+    @property
+    def reported(self) -> tuple[CampaignPoint, ...]:
+        """The points that did not enter the global model."""
+        return tuple(p for p in self.points if p.status != "identified")
+
+    def to_json(self) -> dict[str, Any]:
+        """``campaign.json``."""
+        experiment = self.config.experiment
+        return {
+            "truth": experiment.truth, "model": experiment.model.name, "altitude_m": experiment.condition.altitude_m,
+            "alpha_deg": list(self.config.alpha_deg), "points": [p.to_json() for p in self.points],
+            "not_identified": [{"alpha_deg": p.alpha_deg, "status": p.status, "reason": p.reason} for p in self.reported],
+            "wall_time_s": self.wall_time_s, "workers": self.workers,
+        }
+
+    def global_json(self) -> dict[str, Any]:
+        """``global.json``: the global model, with what it was joined from."""
+        if self.global_model is None:
+            raise SimulationError(f"{self.config.experiment.source}: no point of the campaign was identified, so there is no global model")
+        experiment = self.config.experiment
+        return {"truth": experiment.truth, "model": experiment.model.name, "altitude_m": experiment.condition.altitude_m,
+                "alpha_deg_identified": [p.alpha_deg for p in self.identified], **self.global_model.to_json()}
+
+    def summary(self) -> str:
+        lines = [f"campaign on {self.config.experiment.truth}, model '{self.config.experiment.model.name}': "
+                 f"{len(self.identified)} of {len(self.points)} points identified in {self.wall_time_s:.1f} s"]
+        for p in self.points:
+            detail = (f"{len(p.estimates)} parameters, {p.duration:.1f} s maneuver" + (", pitch hold" if p.pitch_hold else "")
+                      if p.status == "identified" else p.reason)
+            lines.append(f"  alpha {p.alpha_deg:5.1f} deg: {p.status}: {detail}")
+        return "\n".join(lines)
+
+
+def _point_experiment(experiment: Experiment, alpha_deg: float, index: int) -> Experiment:
+    condition = Condition(experiment.condition.altitude_m, alpha_rad=math.radians(alpha_deg))
+    return dataclasses.replace(experiment, condition=condition, monte_carlo=0, seed=experiment.seed + SEED_STRIDE * (index + 1))
+
+
+def _within(peaks: Mapping[str, float], limits: Mapping[str, float]) -> dict[str, float]:
+    """Channels over their excursion limit -> peak / limit."""
+    return {c: peaks[c] / limits[c] for c in peaks if peaks[c] > limits[c]}
+
+
+def _needs_hold(experiment: Experiment, trim: TrimPoint) -> bool:
+    """Whether the bare airframe leaves its excursion limits (or departs) under the baseline doublets."""
+    truth = make_truth(experiment.truth, pitch_hold=False)
+    try:
+        record, _ = fly(dataclasses.replace(experiment, sensors=experiment.sensors.noiseless()), baseline(experiment),
+                        truth=truth, trim=trim)
+    except SimulationError:
+        return True
+    limits = experiment.limits.excursion
+    peaks = {c: float(np.max(np.abs(record[c] - trim.state.get(c, 0.0)))) for c in limits if c in record}
+    return bool(_within(peaks, limits))
+
+
+def fly_point(config: CampaignConfig, index: int) -> CampaignPoint:
+    """Trim, design, fly and identify point ``index`` of ``config`` (see the module docstring)."""
+    alpha_deg = config.alpha_deg[index]
+    experiment = _point_experiment(config.experiment, alpha_deg, index)
+    try:
+        trim = make_truth(experiment.truth, pitch_hold=False).trim(experiment.condition)
+    except SidplanError as err:
+        return CampaignPoint(alpha_deg, "untrimmable", f"cannot be trimmed: {err}")
+    if config.auto_pitch_hold and not experiment.pitch_hold and _needs_hold(experiment, trim):
+        experiment = dataclasses.replace(experiment, pitch_hold=True)
+    hold = experiment.pitch_hold
+    try:
+        plan = design(experiment)
+    except SimulationError as err:
+        return CampaignPoint(alpha_deg, "departed", f"the design's flights departed: {err}", trim, hold)
+    except SidplanError as err:
+        return CampaignPoint(alpha_deg, "not identified", f"the design failed: {err}", trim, hold)
+    maneuver = plan.final.maneuver
+    common = dict(trim=trim, pitch_hold=hold, maneuver=maneuver.to_toml(), duration=float(maneuver.duration),
+                  design={"met": plan.met, "message": plan.message})
+    limits = experiment.limits.excursion
+    over = _within(peak_excursions(plan.final.evaluation, trim, limits), limits)
+    if over:
+        worst = max(over, key=over.get)
+        return CampaignPoint(alpha_deg, "outside limits", f"no design stayed within the excursion limits: the best overshoots "
+                             f"{worst} by {100 * (over[worst] - 1):.0f} %", **common)
+    truth = make_truth(experiment.truth, pitch_hold=hold)
+    try:
+        flight = evaluate(maneuver, experiment, truth=truth, trim=trim, seed=experiment.seed + SEED_STRIDE // 2)
+    except SimulationError as err:
+        return CampaignPoint(alpha_deg, "departed", f"the campaign flight departed: {err}", **common)
+    except SidplanError as err:
+        return CampaignPoint(alpha_deg, "not identified", f"the campaign flight could not be identified: {err}", **common)
+    peaks = peak_excursions(flight, trim, limits)
+    over = _within(peaks, limits)
+    if over:
+        worst = max(over, key=over.get)
+        return CampaignPoint(alpha_deg, "outside limits", f"the campaign flight overshot {worst} by {100 * (over[worst] - 1):.0f} %",
+                             peaks=peaks, **common)
+    estimate = flight.estimate
+    estimates = {n: (float(v), float(s)) for n, v, s in zip(estimate.names[: estimate.n_aero], estimate.values, estimate.crb_coloured)}
+    return CampaignPoint(alpha_deg, "identified", "", estimates=estimates, peaks=peaks, probe=_probe(truth, trim), **common)
+
+
+def _probe(truth, trim: TrimPoint) -> dict[str, dict[str, float]] | None:
+    from sid.truth.jsbsim import JSBSimTruth
+
+    if not isinstance(truth, JSBSimTruth):
+        return None
+    from sid.truth.probe import probe_derivatives
+
+    return {c: dict(d) for c, d in probe_derivatives(truth, trim).derivatives.items()}
+
+
+def run_campaign(config: CampaignConfig, *, scheduler: str | None = None, workers: int | None = None,
+                 progress: Callable[[str], None] | None = None) -> Campaign:
+    """Every point of ``config`` and the global model of the identified ones.
+
+    ``workers``: local Dask workers (default: one per core, at most one per point); 0 flies the
+    points one after another in this process. ``scheduler``: a Dask scheduler address instead.
+    """
+    say = progress or (lambda line: None)
+    clock = time.perf_counter()
+    indices = list(range(len(config.alpha_deg)))
+    if workers == 0 and scheduler is None:
+        points = []
+        for i in indices:
+            points.append(fly_point(config, i))
+            say(_line(points[-1]))
+        used = 0
+    else:
+        used = workers or min(len(indices), os.cpu_count() or 1)
+        with dask_client(scheduler, workers=used) as client:
+            futures = client.map(fly_point, [config] * len(indices), indices, pure=False)
+            points = []
+            for future in futures:
+                points.append(future.result())
+                say(_line(points[-1]))
+    identified = [p for p in points if p.status == "identified"]
+    model = fit_global([(p.alpha, p.estimates) for p in identified]) if identified else None
+    return Campaign(config, tuple(points), model, time.perf_counter() - clock, used)
+
+
+def _line(point: CampaignPoint) -> str:
+    return f"alpha {point.alpha_deg:.1f} deg: {point.status}" + (f" ({point.reason})" if point.reason else "")
+
+
+def derivatives_at(data: Mapping[str, Any], alpha_deg: float) -> dict[str, Any]:
+    """``sidplan derivatives``: the global model of ``global.json`` (``data``) at ``alpha_deg``.
+
+    ``coefficients`` is shaped as ``identify``'s: coefficient -> term -> value and std (from the
+    global fit), each with ``extrapolated`` where ``alpha_deg`` is outside that parameter's points.
+    """
+    model = GlobalModel.from_json(data)
+    alpha = math.radians(alpha_deg)
+    coefficients: dict[str, dict[str, dict[str, Any]]] = {}
+    for name, (value, std) in model.at(alpha).items():
+        coef, term = name.split(": ", 1)
+        coefficients.setdefault(coef, {})[term] = {"value": value, "std": std,
+                                                   "extrapolated": model.terms[name].extrapolated(alpha)}
+    low, high = (math.degrees(a) for a in model.alpha_range)
+    return {"alpha_deg": alpha_deg, "extrapolated": model.extrapolated(alpha), "flown_alpha_deg": [low, high],
+            "coefficients": coefficients}
+
