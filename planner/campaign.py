@@ -64,21 +64,25 @@ class CampaignConfig:
     @classmethod
     def read(cls, path: str | os.PathLike[str]) -> CampaignConfig:
         path = Path(path)
-        data = dict(read_toml(path, "experiment file", ConfigError))
+        return cls.from_dict(read_toml(path, "experiment file", ConfigError), source=str(path), base=path.parent)
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any], *, source: str = "<experiment>", base: Path = Path(".")) -> CampaignConfig:
+        data = dict(data)
         table = data.pop("campaign", None)
         if not isinstance(table, Mapping) or "alpha_deg" not in table:
-            raise ConfigError(f"{path}: the [campaign] table with alpha_deg = [...] (trim angles of attack, deg) is missing")
+            raise ConfigError(f"{source}: the [campaign] table with alpha_deg = [...] (trim angles of attack, deg) is missing")
         if set(table) - {"alpha_deg"}:
-            raise ConfigError(f"{path}: [campaign] has unknown key(s) {', '.join(sorted(set(table) - {'alpha_deg'}))}")
+            raise ConfigError(f"{source}: [campaign] has unknown key(s) {', '.join(sorted(set(table) - {'alpha_deg'}))}")
         alphas = table["alpha_deg"]
         if (not isinstance(alphas, list) or not alphas
                 or not all(isinstance(a, (int, float)) and not isinstance(a, bool) and math.isfinite(a) for a in alphas)):
-            raise ConfigError(f"{path}: [campaign] alpha_deg must be a non-empty list of numbers (deg), got {alphas!r}")
+            raise ConfigError(f"{source}: [campaign] alpha_deg must be a non-empty list of numbers (deg), got {alphas!r}")
         if len(set(alphas)) != len(alphas):
-            raise ConfigError(f"{path}: [campaign] alpha_deg lists a trim twice: {alphas}")
-        experiment = Experiment.from_dict(data, source=str(path), base=path.parent)
+            raise ConfigError(f"{source}: [campaign] alpha_deg lists a trim twice: {alphas}")
+        experiment = Experiment.from_dict(data, source=source, base=base)
         if experiment.limits is None:
-            raise ConfigError(f"{path}: a campaign designs every point's maneuver and needs a [limits] table")
+            raise ConfigError(f"{source}: a campaign designs every point's maneuver and needs a [limits] table")
         auto = "pitch_hold" not in data.get("truth", {}) and "de" in experiment.limits.amplitude and experiment.truth != "table"
         return cls(experiment, tuple(float(a) for a in sorted(alphas)), auto)
 

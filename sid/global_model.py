@@ -156,7 +156,10 @@ def fit_term(name: str, alpha: ArrayLike, value: ArrayLike, std: ArrayLike, *, m
     for k in range(1, max(top, 0) + 1):
         trial = _weighted_fit(np.vander(x, k + 1, increasing=True), value, w)
         dof = n - (k + 1)
-        partial = (rss - trial[2]) / (trial[2] / dof) if trial[2] > 0.0 else math.inf
+        if trial[2] > 0.0:
+            partial = (rss - trial[2]) / (trial[2] / dof)
+        else:  # the lower order fits exactly already, or only the higher one does
+            partial = math.inf if rss > 0.0 else 0.0
         step = OrderStep(k, float(partial), f_threshold(confidence, dof))
         steps.append(step)
         if not step.entered:

@@ -1,0 +1,88 @@
+"""The global model: local estimates whose truth is a known polynomial in alpha, joined by weighted
+least squares with the order chosen by the partial F-ratio."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from sid.errors import ModelError
+from sid.global_model import GlobalModel, fit_global, fit_term
+
+ALPHA = np.radians(np.arange(5.0, 31.0, 2.5))  # 11 trims, rad
+
+
+def truth(alpha):
+    """A quadratic in alpha, like Cn_beta falling through zero at high alpha (per rad)."""
+    return 0.20 - 0.9 * (alpha - 0.2) - 2.5 * (alpha - 0.2) ** 2
+
+
+def _points(seed: int, std):
+    rng = np.random.default_rng(seed)
+    return truth(ALPHA) + std * rng.standard_normal(ALPHA.size)
+
+
+def test_a_known_quadratic_is_recovered_within_its_band_and_its_order_chosen():
+    std = np.linspace(0.004, 0.012, ALPHA.size)  # bounds that grow with alpha, as at high alpha
+    grid = np.linspace(ALPHA[0], ALPHA[-1], 41)
+    orders, worst = [], []
+    for seed in range(40):
+        fit = fit_term("Cn: beta", ALPHA, _points(seed, std), std)
+        orders.append(fit.order)
+        value, band = fit.evaluate(grid)
+        worst.append(np.max(np.abs(value - truth(grid)) / band))
+    # 95 % entry test: the quadratic enters (its F is huge) and a cubic rarely does.
+    assert orders.count(2) >= 34, orders
+    # The band is a standard deviation: the truth lies within 3 of it along the whole span in nearly every draw.
+    assert np.mean(np.array(worst) < 3.0) >= 0.9, np.round(worst, 2)
+
+
+def test_the_weights_are_the_bounds():
+    # Two points far off the line but with huge bounds barely move the fit; with equal bounds they would.
+    std = np.full(ALPHA.size, 0.001)
+    value = truth(ALPHA)
+    value[[2, 7]] += 0.5
+    std[[2, 7]] = 50.0
+    fit = fit_term("Cl: beta", ALPHA, value, std, max_order=2)
+    assert np.max(np.abs(fit.evaluate(ALPHA)[0] - truth(ALPHA))) < 1e-3
+    equal = fit_term("Cl: beta", ALPHA, value, np.full(ALPHA.size, 0.001), max_order=2)
+    assert np.max(np.abs(equal.evaluate(ALPHA)[0] - truth(ALPHA))) > 0.05
+
+
+def test_scatter_beyond_the_bounds_widens_the_band():
+    std = np.full(ALPHA.size, 0.001)
+    scattered = truth(ALPHA) + 0.02 * np.random.default_rng(1).standard_normal(ALPHA.size)  # 20 x the bounds
+    fit = fit_term("Cm: alpha", ALPHA, scattered, std, max_order=2)
+    assert fit.variance_factor > 100.0
+    assert fit.evaluate(np.array([0.3]))[1][0] > 5 * 0.001 / math.sqrt(ALPHA.size)
+
+
+def test_a_constant_truth_keeps_order_zero_and_the_weighted_mean():
+    std = np.full(ALPHA.size, 0.01)
+    exact = fit_term("CY: beta", ALPHA, np.full(ALPHA.size, -0.3), std)
+    assert exact.order == 0 and exact.evaluate(np.array([0.1]))[0][0] == pytest.approx(-0.3, abs=1e-12)
+    rng = np.random.default_rng(5)
+    orders = [fit_term("CY: beta", ALPHA, -0.3 + std * rng.standard_normal(ALPHA.size), std).order for _ in range(40)]
+    assert orders.count(0) >= 34, orders  # a false entry at the 95 % test about one time in twenty
+
+
+def test_the_global_model_joins_each_parameter_on_its_points_and_round_trips_json():
+    std = 0.005
+    estimates = [(a, {"Cn: beta": (float(truth(a)), std), **({"Cn: alpha*beta": (1.0, 0.1)} if a > 0.3 else {})})
+                 for a in ALPHA]
+    model = fit_global(estimates)
+    assert len(model.terms["Cn: beta"].alpha) == ALPHA.size
+    assert len(model.terms["Cn: alpha*beta"].alpha) == int(np.sum(ALPHA > 0.3))
+    assert model.alpha_range == (ALPHA[0], ALPHA[-1])
+    assert not model.extrapolated(0.3) and model.extrapolated(ALPHA[-1] + 0.01)
+    assert model.terms["Cn: alpha*beta"].extrapolated(0.2)
+    again = GlobalModel.from_json(model.to_json())
+    assert again.at(0.25) == model.at(0.25)
+
+
+def test_bad_local_estimates_are_refused_by_name():
+    with pytest.raises(ModelError, match="Cl: beta"):
+        fit_term("Cl: beta", [0.1, 0.2], [1.0, 2.0], [0.1, 0.0])
+    with pytest.raises(ModelError, match="at least one identified point"):
+        fit_global([])
