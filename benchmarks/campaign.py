@@ -2,8 +2,8 @@
 
 Run as ``OPENBLAS_NUM_THREADS=1 .venv/bin/python benchmarks/campaign.py`` (``--alpha-deg 5 15 25``
 for a quick run). For the lateral and the longitudinal example experiment
-(``examples/f16-lateral.toml``, ``examples/f16-longitudinal.toml``) at 5-30 deg alpha in 5 deg
-steps, ``sidplan campaign`` designs, flies and identifies every point on ``jsbsim:f16`` and joins
+(``examples/f16-lateral.toml``, ``examples/f16-longitudinal.toml``; their models' candidate pools without powers of beta) at 5-30
+deg alpha in 5 deg steps, ``sidplan campaign`` designs, flies and identifies every point on ``jsbsim:f16`` and joins
 the local models into the global one. At the unflown alphas halfway between the points the global
 model's derivatives of degree one are compared with the truth's own (:mod:`sid.truth.probe`,
 central differences of JSBSim's aerodynamics at the trim there): a derivative passes within 20 %
@@ -17,8 +17,11 @@ from __future__ import annotations
 
 import argparse
 import math
+import tempfile
 import time
 from pathlib import Path
+
+import tomli_w
 
 from planner.campaign import CampaignConfig, run_campaign
 from planner.reporting.campaign import PROBED
@@ -34,8 +37,18 @@ REL_TOLERANCE = 0.20
 BOUNDS_TOLERANCE = 3.0
 
 
-def config(path: Path, alphas: list[float]) -> CampaignConfig:
+def config(path: Path, alphas: list[float], scratch: Path) -> CampaignConfig:
+    """The example experiment at ``alphas``; its model's candidate pools without powers of beta
+    (a longitudinal flight holds beta near zero, and a beta term picked from noise would ask the
+    design for an input the elevator cannot give)."""
     data = dict(read_toml(path, "experiment file", ConfigError))
+    model_path = path.parent / data["model"]["file"]
+    model = read_toml(model_path, "model file", ConfigError)
+    for table in model.get("coefficients", {}).values():
+        if "pool" in table:
+            table["pool"] = {k: v for k, v in table["pool"].items() if k != "beta"}
+    scratch.write_text(tomli_w.dumps(model))
+    data["model"] = {**data["model"], "file": str(scratch)}
     data["campaign"] = {"alpha_deg": alphas}
     return CampaignConfig.from_dict(data, source=str(path), base=path.parent)
 
@@ -70,8 +83,9 @@ def main() -> None:
     alphas = sorted(args.alpha_deg)
     between = [0.5 * (a + b) for a, b in zip(alphas, alphas[1:])]
     times: dict[int, float] = {}
+    scratch = Path(tempfile.mkdtemp(prefix="campaign-benchmark-"))
     for key in args.experiments:
-        cfg = config(EXPERIMENTS[key], alphas)
+        cfg = config(EXPERIMENTS[key], alphas, scratch / f"{key}-model.toml")
         clock = time.perf_counter()
         campaign = run_campaign(cfg, workers=2)
         times[2] = times.get(2, 0.0) + time.perf_counter() - clock

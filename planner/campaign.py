@@ -41,6 +41,9 @@ from sid.truth import make_truth
 STATUSES = ("identified", "untrimmable", "departed", "outside limits", "not identified")
 """What became of a point: only ``identified`` points enter the global model."""
 
+MAX_DEFLECTION = 0.6
+"""rad (34 deg): the travel assumed of a surface whose truth states no limits (the table aircraft)."""
+
 SEED_STRIDE = 1000
 """Point k flies with the experiment's seed + SEED_STRIDE * (k + 1): independent noise at every point."""
 
@@ -196,6 +199,19 @@ def _within(peaks: Mapping[str, float], limits: Mapping[str, float]) -> dict[str
     return {c: peaks[c] / limits[c] for c in peaks if peaks[c] > limits[c]}
 
 
+def _beyond_travel(truth, trim: TrimPoint) -> str:
+    """The trim deflections outside the truth's control limits (or :data:`MAX_DEFLECTION` where it
+    states none), as text; empty when every surface is within its travel."""
+    limits = getattr(truth, "control_limits", {})
+    out = []
+    for ch in ("de", "da", "dr"):
+        low, high = limits.get(ch, (-MAX_DEFLECTION, MAX_DEFLECTION))
+        value = float(trim.controls[ch])
+        if not low - 1e-9 <= value <= high + 1e-9:
+            out.append(f"{ch} = {math.degrees(value):.1f} deg")
+    return ", ".join(out)
+
+
 def _needs_hold(experiment: Experiment, trim: TrimPoint) -> bool:
     """Whether the bare airframe leaves its excursion limits (or departs) under the baseline doublets."""
     truth = make_truth(experiment.truth, pitch_hold=False)
@@ -214,9 +230,13 @@ def fly_point(config: CampaignConfig, index: int) -> CampaignPoint:
     alpha_deg = config.alpha_deg[index]
     experiment = _point_experiment(config.experiment, alpha_deg, index)
     try:
-        trim = make_truth(experiment.truth, pitch_hold=False).trim(experiment.condition)
+        bare = make_truth(experiment.truth, pitch_hold=False)
+        trim = bare.trim(experiment.condition)
     except SidplanError as err:
         return CampaignPoint(alpha_deg, "untrimmable", f"cannot be trimmed: {err}")
+    beyond = _beyond_travel(bare, trim)
+    if beyond:
+        return CampaignPoint(alpha_deg, "untrimmable", f"the trim needs {beyond}, beyond the surface's travel")
     if config.auto_pitch_hold and not experiment.pitch_hold and _needs_hold(experiment, trim):
         experiment = dataclasses.replace(experiment, pitch_hold=True)
     hold = experiment.pitch_hold

@@ -1,0 +1,139 @@
+"""A campaign on the table aircraft: its tables are known polynomials in alpha below the stall
+(``sid.truth.tables``), so the global model must recover them between the flown trims; a point that
+cannot be trimmed is reported; ``derivatives`` marks extrapolation; Dask gives what the serial path gives."""
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from planner.campaign import CampaignConfig, derivatives_at, run_campaign
+from planner.cli import app
+from sid.errors import ConfigError
+from tests.planner.conftest import ROOT
+
+ALPHAS = (4.0, 8.0, 12.0, 16.0)
+UNTRIMMABLE = 80.0  # the table aircraft's trim there needs an elevator far beyond any surface's travel
+
+TRUTH = {
+    # The example fighter's derivatives (sid.truth.tables), alpha in rad; attached flow below 16 deg.
+    "CY: beta": lambda a: -1.0 + 0.3 * a,
+    "Cn: beta": lambda a: 0.10 - 0.45 * a**2,
+    "Cn: rhat": lambda a: -0.35 - 0.1 * a,
+    "Cl: rhat": lambda a: 0.06 + 0.45 * a,
+}
+
+
+def campaign_file(path, alphas=(*ALPHAS, UNTRIMMABLE)):
+    path.write_text(f"""
+[truth]
+aircraft = "table"
+[condition]
+alpha_deg = 10.0
+altitude_m = 4572.0
+[model]
+file = "{ROOT / 'examples/models/lateral.toml'}"
+[limits]
+duration = 8.0
+da = 0.1
+dr = 0.1
+beta = 0.12
+[targets]
+rel_crb = 0.15
+[design]
+rate_hz = 25.0
+iterations = 2
+monte_carlo = 0
+[campaign]
+alpha_deg = {list(alphas)}
+""")
+    return path
+
+
+@pytest.fixture(scope="module")
+def flown(tmp_path_factory):
+    path = campaign_file(tmp_path_factory.mktemp("campaign") / "campaign.toml")
+    return path, run_campaign(CampaignConfig.read(path), workers=0)
+
+
+REL_TOLERANCE = 0.15
+"""The flights' local estimates themselves miss these derivatives by 2-5 of their Cramér-Rao bounds (the
+tables' interpolation and the terms the model lacks): between the trims the global model is asked to
+lie within 3 of its bounds or, where the local bounds are that optimistic, within 15 % of the truth.
+The join itself is held to its bounds on exact polynomials in tests/sid/test_global_model.py."""
+
+
+def test_the_global_model_recovers_the_known_polynomials_between_the_trims(flown):
+    _, campaign = flown
+    model = campaign.global_model
+    for alpha_deg in (6.0, 10.0, 14.0):
+        at = model.at(math.radians(alpha_deg))
+        for name, truth in TRUTH.items():
+            value, std = at[name]
+            error = abs(value - truth(math.radians(alpha_deg)))
+            assert error <= 3.0 * std or error <= REL_TOLERANCE * abs(truth(math.radians(alpha_deg))), (alpha_deg, name, value, std)
+    # The band is not so wide that anything passes: 20 % of the slope of Cn_beta over the span.
+    assert at["Cn: beta"][1] < 0.2 * abs(TRUTH["Cn: beta"](math.radians(16)) - TRUTH["Cn: beta"](math.radians(4)))
+
+
+def test_the_untrimmable_point_is_reported_not_joined(flown):
+    path, campaign = flown
+    (bad,) = campaign.reported
+    assert bad.alpha_deg == UNTRIMMABLE and bad.status == "untrimmable" and "beyond the surface's travel" in bad.reason
+    assert [p.alpha_deg for p in campaign.identified] == list(ALPHAS)
+    assert campaign.global_model.alpha_range == pytest.approx(tuple(math.radians(a) for a in (ALPHAS[0], ALPHAS[-1])), abs=1e-6)
+    payload = campaign.to_json()
+    assert payload["not_identified"][0]["alpha_deg"] == UNTRIMMABLE
+    assert {p["alpha_deg"]: p["status"] for p in payload["points"]}[UNTRIMMABLE] == "untrimmable"
+
+
+def test_derivatives_marks_extrapolation(flown, tmp_path):
+    _, campaign = flown
+    global_path = tmp_path / "global.json"
+    global_path.write_text(json.dumps(campaign.global_json()))
+    runner = CliRunner()
+    inside, outside = tmp_path / "in.json", tmp_path / "out.json"
+    for alpha, out in ((10.0, inside), (25.0, outside)):
+        result = runner.invoke(app, ["derivatives", str(global_path), "--alpha-deg", str(alpha), "--json", str(out)])
+        assert result.exit_code == 0, result.output
+    inside, outside = json.loads(inside.read_text()), json.loads(outside.read_text())
+    assert inside["extrapolated"] is False and outside["extrapolated"] is True
+    assert "extrapolated" in result.output
+    beta = inside["coefficients"]["Cn"]["beta"]
+    assert beta["extrapolated"] is False
+    assert (beta["value"], beta["std"]) == campaign.global_model.at(math.radians(10.0))["Cn: beta"]
+    assert all(entry["extrapolated"] for terms in outside["coefficients"].values() for entry in terms.values())
+
+
+def test_the_dask_path_gives_the_serial_global_model(flown):
+    path, serial = flown
+    parallel = run_campaign(CampaignConfig.read(path), workers=2)
+    assert parallel.workers == 2
+    assert json.dumps(parallel.global_json()) == json.dumps(serial.global_json())
+    assert [p.status for p in parallel.points] == [p.status for p in serial.points]
+
+
+def test_the_command_writes_every_output_and_names_the_reported_point(tmp_path):
+    path = campaign_file(tmp_path / "campaign.toml", alphas=(6.0, 12.0, UNTRIMMABLE))
+    out = tmp_path / "run"
+    result = CliRunner().invoke(app, ["campaign", str(path), "--out", str(out), "--workers", "0"])
+    assert result.exit_code == 0, result.output
+    assert {"campaign.json", "global.json", "report.html", "report.pdf"} <= {p.name for p in out.iterdir()}
+    assert "untrimmable" in result.output and "not identified" in result.output
+    html = (out / "report.html").read_text()
+    assert "Cn: beta" in html and "80.0" in html
+    again = derivatives_at(json.loads((out / "global.json").read_text()), 9.0)
+    assert again["extrapolated"] is False and np.isfinite(again["coefficients"]["Cn"]["beta"]["std"])
+
+
+def test_a_campaign_file_without_trims_is_refused_by_name(tmp_path):
+    path = campaign_file(tmp_path / "c.toml")
+    path.write_text(path.read_text().replace("alpha_deg = [", "alpha_deg = [4.0, "))
+    with pytest.raises(ConfigError, match="twice"):
+        CampaignConfig.read(path)
+    path.write_text(path.read_text().split("[campaign]")[0])
+    with pytest.raises(ConfigError, match=r"c.toml: the \[campaign\] table"):
+        CampaignConfig.read(path)
