@@ -83,11 +83,12 @@ def _coefficient_sections(campaign: Campaign) -> list[Section]:
         cols = min(len(panels), 2)
         rows = math.ceil(len(panels) / cols)
         fits = campaign.global_model.terms
-        table = Table(("parameter", "points", "order", "variance factor", "value at middle"),
-                      tuple((n, str(len(fits[n].alpha)), str(fits[n].order), num(fits[n].variance_factor, 3),
+        table = Table(("parameter", "points", "order", "scatter beyond bounds", "value at middle"),
+                      tuple((n, str(len(fits[n].alpha)), str(fits[n].order), num(fits[n].scatter, 3),
                              num(float(fits[n].coefficients[0]))) for n in names),
-                      "Polynomial order chosen by the partial F-ratio of the next power of alpha; the variance factor "
-                      "scales the band where the points scatter more than their bounds.", "lrrrr")
+                      "Polynomial order: the lowest that no higher power of alpha improves significantly (partial "
+                      "F-ratio). The points are weighted by their bounds and the scatter beyond them (the standard "
+                      "deviation the points show besides their bounds), which the band includes.", "lrrrr")
         sections.append(Section(f"global-{coef}", f"{coef} against alpha", (
             Figure(Chart(panels, rows=rows, cols=cols, height_in=2.3 * rows + 0.4),
                    f"{coef}: the local estimates with ±2σ (their Cramér-Rao bounds), the global polynomial with its "

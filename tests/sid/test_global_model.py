@@ -54,8 +54,26 @@ def test_scatter_beyond_the_bounds_widens_the_band():
     std = np.full(ALPHA.size, 0.001)
     scattered = truth(ALPHA) + 0.02 * np.random.default_rng(1).standard_normal(ALPHA.size)  # 20 x the bounds
     fit = fit_term("Cm: alpha", ALPHA, scattered, std, max_order=2)
-    assert fit.variance_factor > 100.0
+    assert 0.012 < fit.scatter < 0.03  # the scatter drawn, beyond bounds 20 times smaller
     assert fit.evaluate(np.array([0.3]))[1][0] > 5 * 0.001 / math.sqrt(ALPHA.size)
+    within = fit_term("Cm: alpha", ALPHA, truth(ALPHA) + 0.5 * std * np.random.default_rng(1).standard_normal(ALPHA.size),
+                      std, max_order=2)
+    assert within.scatter == 0.0
+
+
+def test_a_curve_is_found_where_the_bounds_are_optimistic_and_uneven():
+    # Cn_beta of a lateral campaign on JSBSim's F-16 (benchmarks/campaign.py): flat, then falling, with
+    # bounds many times smaller than the estimates' errors and smallest where the curve is flat. Weighted
+    # by the bounds alone the order test kept a constant, 0.22 where the truth is 0.08.
+    alpha = np.radians(np.arange(5.0, 31.0, 5.0))
+    value = [0.2242, 0.2281, 0.2193, 0.1641, 0.1071, 0.0554]
+    std = [0.00051, 0.00034, 0.0015, 0.0027, 0.003, 0.0053]
+    probe = {7.5: 0.2265, 12.5: 0.2212, 17.5: 0.1876, 22.5: 0.1255, 27.5: 0.0755}  # JSBSim's own derivatives there
+    fit = fit_term("Cn: beta", alpha, value, std)
+    assert fit.order >= 1 and fit.scatter > 0.003
+    for alpha_deg, truth_there in probe.items():
+        at, band = (float(v[0]) for v in fit.evaluate(math.radians(alpha_deg)))
+        assert abs(at - truth_there) < max(3 * band, 0.2 * truth_there), (alpha_deg, at, band)
 
 
 def test_a_constant_truth_keeps_order_zero_and_the_weighted_mean():
