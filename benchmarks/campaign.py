@@ -1,112 +1,166 @@
-"""A campaign across the envelope on JSBSim's F-16, judged at the alphas it did not fly.
+"""A campaign across the envelope, judged at the alphas it did not fly: JSBSim's F-16 and known functions of alpha.
 
-Run as ``OPENBLAS_NUM_THREADS=1 .venv/bin/python benchmarks/campaign.py`` (``--alpha-deg 5 15 25``
-for a quick run). For the lateral and the longitudinal example experiment
-(``examples/f16-lateral.toml``, ``examples/f16-longitudinal.toml``; their models' candidate pools without powers of beta) at 5-30
-deg alpha in 5 deg steps, ``sidplan campaign`` designs, flies and identifies every point on ``jsbsim:f16`` and joins
-the local models into the global one. At the unflown alphas halfway between the points the global
-model's derivatives of degree one are compared with the truth's own (:mod:`sid.truth.probe`,
-central differences of JSBSim's aerodynamics at the trim there): a derivative passes within 20 %
-of the probe's or within 3 of the global model's bounds.
+Run as ``OPENBLAS_NUM_THREADS=1 .venv/bin/python benchmarks/campaign.py`` (``--alpha-deg 5 15 25
+--no-speedup`` for a quick run; ``--out DIR`` writes every campaign's outputs and report). Three families, each the example experiment with ``[campaign]
+alpha_deg`` at 5-30 deg in 5 deg steps, designed, flown, identified and joined by ``sidplan
+campaign``'s :func:`planner.campaign.run_campaign`:
 
-Printed: every point's status, the table of derivatives at the unflown alphas, the pass count per
-experiment, the campaign's wall time on the machine's cores with 2 Dask workers and, with
-``--speedup``, the wall time with 1 worker and the speed-up.
+* ``lateral`` and ``longitudinal``: ``examples/f16-lateral.toml`` and ``examples/f16-longitudinal.toml``
+  on ``jsbsim:f16`` (their models' candidate pools without powers of beta), the third-party truth.
+  The truth's derivatives are its own (:mod:`sid.truth.probe`, central differences of JSBSim's
+  aerodynamics at the trim at each unflown alpha).
+* ``table``: the lateral experiment on the table aircraft, whose lateral derivatives are known
+  functions of alpha (``tests.known_truth.FIGHTER_LATERAL_DERIVATIVES``, written from the
+  documentation of :mod:`sid.truth.tables`; nine of the eleven are polynomials in alpha).
+
+At the unflown alphas halfway between the points, every derivative of degree one the global model
+holds and the truth states passes when it lies within 20 % of the truth or within 3 of the global
+model's bounds. Printed: every point's status, the table of derivatives, the pass count per family,
+and each campaign's wall time with 2 Dask workers and (unless ``--no-speedup``) with 1, with the
+speed-up and the machine's load average beside them (the cores are shared).
 """
 from __future__ import annotations
 
 import argparse
+import dataclasses
+import functools
 import math
+import os
 import tempfile
 import time
+from collections.abc import Callable, Mapping
 from pathlib import Path
 
 import tomli_w
 
-from planner.campaign import CampaignConfig, run_campaign
+from planner.campaign import Campaign, CampaignConfig, run_campaign, write_outputs
 from planner.reporting.campaign import PROBED
 from sid.condition import Condition
 from sid.errors import ConfigError
 from sid.files import read_toml
 from sid.truth.jsbsim import JSBSimTruth
 from sid.truth.probe import probe_derivatives
+from tests.known_truth import FIGHTER_LATERAL_DERIVATIVES
 
 ROOT = Path(__file__).resolve().parents[1]
-EXPERIMENTS = {"lateral": ROOT / "examples/f16-lateral.toml", "longitudinal": ROOT / "examples/f16-longitudinal.toml"}
 REL_TOLERANCE = 0.20
 BOUNDS_TOLERANCE = 3.0
 
+TruthAt = Callable[[Campaign, float], tuple[float, Mapping[str, float]]]
+"""(campaign, alpha deg) -> (the trim alpha there, rad; parameter ``"COEF: TERM"`` -> the truth's derivative)."""
 
-def config(path: Path, alphas: list[float], scratch: Path) -> CampaignConfig:
-    """The example experiment at ``alphas``; its model's candidate pools without powers of beta
+
+@functools.cache
+def jsbsim(aircraft: str) -> JSBSimTruth:
+    return JSBSimTruth(aircraft)
+
+
+def probed(campaign: Campaign, alpha_deg: float) -> tuple[float, dict[str, float]]:
+    """JSBSim's own derivatives at its trim at ``alpha_deg``."""
+    truth = jsbsim(campaign.config.experiment.truth.split(":", 1)[1])
+    trim = truth.trim(Condition(campaign.config.experiment.condition.altitude_m, alpha_rad=math.radians(alpha_deg)))
+    probe = probe_derivatives(truth, trim).derivatives
+    return float(trim.state["alpha"]), {f"{c}: {v}": d for c, by in probe.items() for v, d in by.items() if v in PROBED}
+
+
+def known(campaign: Campaign, alpha_deg: float) -> tuple[float, dict[str, float]]:
+    """The table aircraft's documented derivatives at ``alpha_deg``."""
+    alpha = math.radians(alpha_deg)
+    return alpha, {name: float(f(alpha)) for name, f in FIGHTER_LATERAL_DERIVATIVES.items()}
+
+
+@dataclasses.dataclass(frozen=True)
+class Family:
+    label: str
+    experiment: Path
+    truth_at: TruthAt
+    aircraft: str | None = None
+    """Replaces the experiment's ``[truth] aircraft`` (None: as the file says)."""
+
+
+FAMILIES = {
+    "lateral": Family("jsbsim:f16, lateral", ROOT / "examples/f16-lateral.toml", probed),
+    "longitudinal": Family("jsbsim:f16, longitudinal", ROOT / "examples/f16-longitudinal.toml", probed),
+    "table": Family("table aircraft, lateral (known functions of alpha)", ROOT / "examples/f16-lateral.toml", known, "table"),
+}
+
+
+def config(family: Family, alphas: list[float], scratch: Path) -> CampaignConfig:
+    """The family's experiment at ``alphas``; its model's candidate pools without powers of beta
     (a longitudinal flight holds beta near zero, and a beta term picked from noise would ask the
     design for an input the elevator cannot give)."""
+    path = family.experiment
     data = dict(read_toml(path, "experiment file", ConfigError))
-    model_path = path.parent / data["model"]["file"]
-    model = read_toml(model_path, "model file", ConfigError)
+    model = read_toml(path.parent / data["model"]["file"], "model file", ConfigError)
     for table in model.get("coefficients", {}).values():
         if "pool" in table:
             table["pool"] = {k: v for k, v in table["pool"].items() if k != "beta"}
     scratch.write_text(tomli_w.dumps(model))
     data["model"] = {**data["model"], "file": str(scratch)}
+    if family.aircraft is not None:
+        data["truth"] = {**data.get("truth", {}), "aircraft": family.aircraft}
     data["campaign"] = {"alpha_deg": alphas}
     return CampaignConfig.from_dict(data, source=str(path), base=path.parent)
 
 
-def judge(campaign, between: list[float]) -> tuple[list[tuple], int, int]:
-    """Rows (alpha, parameter, global, std, probe, rel. error, pass) at ``between`` (deg)."""
-    model = campaign.global_model
-    truth = JSBSimTruth("f16")
-    altitude = campaign.config.experiment.condition.altitude_m
-    rows, passed, total = [], 0, 0
+def judge(campaign: Campaign, between: list[float], truth_at: TruthAt) -> list[tuple]:
+    """Rows (alpha deg, parameter, global, std, truth, rel. error, pass) at ``between`` (deg)."""
+    rows = []
     for alpha_deg in between:
-        trim = truth.trim(Condition(altitude, alpha_rad=math.radians(alpha_deg)))
-        probe = probe_derivatives(truth, trim).derivatives
-        for name, (value, std) in model.at(float(trim.state["alpha"])).items():
-            coef, term = name.split(": ", 1)
-            if term not in PROBED or coef not in probe:
+        alpha, truth = truth_at(campaign, alpha_deg)
+        for name, (value, std) in campaign.global_model.at(alpha).items():
+            if name not in truth:
                 continue
-            true = probe[coef][term]
-            error = abs(value - true)
+            true, error = truth[name], abs(value - truth[name])
             ok = error <= REL_TOLERANCE * abs(true) or error <= BOUNDS_TOLERANCE * std
             rows.append((alpha_deg, name, value, std, true, error / abs(true) if true else math.inf, ok))
-            passed, total = passed + ok, total + 1
-    return rows, passed, total
+    return rows
+
+
+def timed(cfg: CampaignConfig, workers: int) -> tuple[Campaign, float]:
+    clock = time.perf_counter()
+    campaign = run_campaign(cfg, workers=workers)
+    return campaign, time.perf_counter() - clock
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--alpha-deg", type=float, nargs="+", default=[5.0, 10.0, 15.0, 20.0, 25.0, 30.0])
-    parser.add_argument("--experiments", nargs="+", default=list(EXPERIMENTS), choices=list(EXPERIMENTS))
-    parser.add_argument("--speedup", action="store_true", help="also fly the campaign with 1 worker and print the speed-up")
+    parser.add_argument("--families", nargs="+", default=list(FAMILIES), choices=list(FAMILIES))
+    parser.add_argument("--no-speedup", action="store_true", help="skip the second flight of each campaign with 1 worker")
+    parser.add_argument("--out", type=Path, help="write each family's campaign.json, global.json and report into OUT/FAMILY")
     args = parser.parse_args()
     alphas = sorted(args.alpha_deg)
     between = [0.5 * (a + b) for a, b in zip(alphas, alphas[1:])]
-    times: dict[int, float] = {}
     scratch = Path(tempfile.mkdtemp(prefix="campaign-benchmark-"))
-    for key in args.experiments:
-        cfg = config(EXPERIMENTS[key], alphas, scratch / f"{key}-model.toml")
-        clock = time.perf_counter()
-        campaign = run_campaign(cfg, workers=2)
-        times[2] = times.get(2, 0.0) + time.perf_counter() - clock
-        print(f"\n== {key}: {campaign.summary()}")
+    totals, times = {}, []
+    for key in args.families:
+        family = FAMILIES[key]
+        cfg = config(family, alphas, scratch / f"{key}-model.toml")
+        campaign, two = timed(cfg, workers=2)
+        print(f"\n== {family.label}: {campaign.summary()}")
+        if args.out is not None and campaign.global_model is not None:
+            write_outputs(campaign, args.out / key)
+        one = None if args.no_speedup else timed(cfg, workers=1)[1]
+        times.append((family.label, two, one, os.getloadavg()[0]))
         if campaign.global_model is None:
             print("no point identified: no global model")
             continue
-        rows, passed, total = judge(campaign, [a for a in between if campaign.global_model.alpha_range[0] <= math.radians(a)
-                                               <= campaign.global_model.alpha_range[1]])
-        print(f"{'alpha':>6}  {'parameter':<14} {'global':>10} {'± std':>9} {'probe':>10} {'rel.err':>8}  pass")
+        low, high = campaign.global_model.alpha_range
+        rows = judge(campaign, [a for a in between if low <= math.radians(a) <= high], family.truth_at)
+        print(f"{'alpha':>6}  {'parameter':<14} {'global':>10} {'± std':>9} {'truth':>10} {'rel.err':>8}  pass")
         for alpha_deg, name, value, std, true, rel, ok in rows:
             print(f"{alpha_deg:>6.1f}  {name:<14} {value:>10.4g} {std:>9.3g} {true:>10.4g} {100 * rel:>7.0f}%  {'yes' if ok else 'NO'}")
-        print(f"{key}: {passed} of {total} derivatives at the unflown alphas within {100 * REL_TOLERANCE:.0f} % or "
-              f"{BOUNDS_TOLERANCE:g} bounds of the probe's")
-        if args.speedup:
-            clock = time.perf_counter()
-            run_campaign(cfg, workers=1)
-            times[1] = times.get(1, 0.0) + time.perf_counter() - clock
-    print(f"\nwall time of the campaign(s), 2 Dask workers on 2 cores: {times[2]:.1f} s")
-    if 1 in times:
-        print(f"wall time with 1 worker: {times[1]:.1f} s; speed-up with 2 workers: {times[1] / times[2]:.2f}")
+        totals[family.label] = (sum(r[-1] for r in rows), len(rows))
+    print(f"\nderivatives at the unflown alphas within {100 * REL_TOLERANCE:.0f} % of the truth or {BOUNDS_TOLERANCE:g} bounds:")
+    for label, (passed, total) in totals.items():
+        print(f"  {label:<52} {passed:>3} of {total:>3}")
+    print(f"\nwall time of each campaign ({len(alphas)} points) on {os.cpu_count()} cores shared with other work:")
+    for label, two, one, load in times:
+        line = f"  {label:<52} 2 workers {two:6.1f} s"
+        if one is not None:
+            line += f", 1 worker {one:6.1f} s, speed-up {one / two:.2f}"
+        print(line + f" (load average {load:.1f})")
 
 
 if __name__ == "__main__":

@@ -18,8 +18,10 @@ scheduler address is given), or one after another in this process with ``workers
 from __future__ import annotations
 
 import dataclasses
+import json
 import math
 import os
+import tempfile
 import time
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
@@ -34,7 +36,7 @@ from planner.parallel import dask_client
 from sid.condition import Condition, TrimPoint
 from sid.display import Summarised
 from sid.errors import ConfigError, SidplanError, SimulationError
-from sid.files import read_toml
+from sid.files import atomic_write, read_toml
 from sid.global_model import GlobalModel, fit_global
 from sid.truth import make_truth
 
@@ -310,6 +312,25 @@ def run_campaign(config: CampaignConfig, *, scheduler: str | None = None, worker
     identified = [p for p in points if p.status == "identified"]
     model = fit_global([(p.alpha, p.estimates) for p in identified]) if identified else None
     return Campaign(config, tuple(points), model, time.perf_counter() - clock, used)
+
+
+def write_outputs(campaign: Campaign, out: Path, formats: Sequence[str] = ("html", "pdf")) -> None:
+    """``campaign.json``, ``global.json`` and the report in ``formats`` into ``out`` (created if need be).
+
+    Staged beside the outputs and moved in at the end: a failure leaves an earlier run in ``out`` whole.
+    """
+    out.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(dir=out, prefix=".campaign-") as tmp:
+        staging = Path(tmp)
+        for name, payload in (("campaign.json", campaign.to_json()), ("global.json", campaign.global_json())):
+            atomic_write(staging / name, json.dumps(payload, indent=2, allow_nan=False) + "\n")
+        if formats:
+            from planner.reporting.campaign import campaign_report
+            from reports import write_report
+
+            write_report(campaign_report(campaign), staging, formats)
+        for item in staging.iterdir():
+            os.replace(item, out / item.name)
 
 
 def _line(point: CampaignPoint) -> str:

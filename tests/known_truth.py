@@ -150,3 +150,22 @@ def fly(seed: int = 0, duration: float = 12.0, rate_hz: float = 50.0, sensors: S
     trim = truth.trim(Condition(4572.0, alpha_rad=np.radians(alpha_deg)))
     t = np.arange(0.0, duration + 1e-9, 1.0 / rate_hz)
     return truth.fly(maneuver(t), trim, sensors=sensors, seed=seed, **kwargs)
+
+
+FIGHTER_LATERAL_DERIVATIVES = {
+    "CY: beta": lambda a: -1.0 + 0.3 * a,
+    "CY: phat": lambda a: 0.1 - 0.4 * a,
+    "CY: rhat": lambda a: 0.5 + 0.0 * a,
+    "CY: dr": lambda a: 0.09 * np.cos(a),
+    "Cl: rhat": lambda a: 0.06 + 0.45 * a,
+    "Cl: dr": lambda a: 0.012 + 0.01 * a,
+    "Cn: beta": lambda a: 0.10 - 0.45 * a**2,
+    "Cn: phat": lambda a: -0.03 - 0.25 * a,
+    "Cn: rhat": lambda a: -0.35 - 0.1 * a,
+    "Cn: da": lambda a: -0.005 - 0.05 * a,
+    "Cn: dr": lambda a: -0.055 * np.cos(a),
+}
+"""The table aircraft's lateral derivatives at zero sideslip and deflection, as functions of alpha
+(rad), written from the documented functions of :mod:`sid.truth.tables` (not from its code): the
+ones that do not involve its stall separation, so they hold at every alpha; polynomials in alpha but
+for two cosines."""

@@ -2,14 +2,12 @@
 from __future__ import annotations
 
 import json
-import os
-import tempfile
 from pathlib import Path
 
 import typer
 
 from planner.cli.app import app, user_errors, write_json
-from sid.errors import ConfigError
+from sid.errors import ConfigError, SimulationError
 
 
 def _say(line: str) -> None:
@@ -25,26 +23,19 @@ def campaign_command(
     report: str = typer.Option("html,pdf", help="Report formats to write (html, pdf; empty for none)."),
 ) -> None:
     """Design, fly and identify a maneuver at every trim point, then join them into a global model in alpha."""
-    from planner.campaign import CampaignConfig, run_campaign
+    from planner.campaign import CampaignConfig, run_campaign, write_outputs
 
     with user_errors():
         if workers is not None and workers < 0:
             raise ConfigError(f"--workers must be 0 or more, got {workers}")
         campaign = run_campaign(CampaignConfig.read(config), scheduler=scheduler, workers=workers, progress=_say)
-        out.mkdir(parents=True, exist_ok=True)
-        # Staged beside the outputs and moved in at the end: a failure leaves an earlier run in DIR untouched.
-        with tempfile.TemporaryDirectory(dir=out, prefix=".campaign-") as tmp:
-            staging = Path(tmp)
-            write_json(staging / "campaign.json", campaign.to_json())
-            write_json(staging / "global.json", campaign.global_json())
-            formats = [f.strip() for f in report.split(",") if f.strip()]
-            if formats:
-                from planner.reporting.campaign import campaign_report
-                from reports import write_report
-
-                write_report(campaign_report(campaign), staging, formats)
-            for item in staging.iterdir():
-                os.replace(item, out / item.name)
+        if campaign.global_model is None:
+            # Nothing is written, so that DIR keeps an earlier run whole; the points' reasons are printed.
+            typer.echo(campaign.summary())
+            raise SimulationError(f"{config}: no point of the campaign was identified (the reasons are listed above), so there "
+                                  f"is no global model; nothing was written to {out}")
+        formats = [f.strip() for f in report.split(",") if f.strip()]
+        write_outputs(campaign, out, formats)
         typer.echo(campaign.summary())
         typer.echo(f"wrote {out}/campaign.json, global.json" + "".join(f", report.{f}" for f in formats))
         if campaign.reported:

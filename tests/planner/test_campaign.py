@@ -1,8 +1,10 @@
-"""A campaign on the table aircraft: its tables are known polynomials in alpha below the stall
-(``sid.truth.tables``), so the global model must recover them between the flown trims; a point that
+"""A campaign on the table aircraft: its lateral derivatives are known functions of alpha, most of
+them polynomials (``tests.known_truth.FIGHTER_LATERAL_DERIVATIVES``), so the global model must
+recover them between the flown trims; a point that
 cannot be trimmed is reported; ``derivatives`` marks extrapolation; Dask gives what the serial path gives."""
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 
@@ -10,21 +12,19 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from planner.campaign import CampaignConfig, derivatives_at, run_campaign
+from planner.campaign import CampaignConfig, derivatives_at, run_campaign, write_outputs
 from planner.cli import app
+from reports.document import Figure
 from sid.errors import ConfigError
+from tests.known_truth import FIGHTER_LATERAL_DERIVATIVES
 from tests.planner.conftest import ROOT
 
-ALPHAS = (4.0, 8.0, 12.0, 16.0)
+ALPHAS = (4.0, 6.5, 9.0, 11.5, 14.0, 16.5)
 UNTRIMMABLE = 80.0  # the table aircraft's trim there needs an elevator far beyond any surface's travel
 
-TRUTH = {
-    # The example fighter's derivatives (sid.truth.tables), alpha in rad; attached flow below 16 deg.
-    "CY: beta": lambda a: -1.0 + 0.3 * a,
-    "Cn: beta": lambda a: 0.10 - 0.45 * a**2,
-    "Cn: rhat": lambda a: -0.35 - 0.1 * a,
-    "Cl: rhat": lambda a: 0.06 + 0.45 * a,
-}
+FIXED = ("CY: beta", "CY: dr", "Cl: rhat", "Cl: dr", "Cn: beta", "Cn: rhat", "Cn: dr")
+"""Of the table aircraft's known derivatives (``FIGHTER_LATERAL_DERIVATIVES``), those the model's
+terms hold at every point; the others enter where structure determination picks them."""
 
 
 def campaign_file(path, alphas=(*ALPHAS, UNTRIMMABLE)):
@@ -69,14 +69,19 @@ The join itself is held to its bounds on exact polynomials in tests/sid/test_glo
 def test_the_global_model_recovers_the_known_polynomials_between_the_trims(flown):
     _, campaign = flown
     model = campaign.global_model
-    for alpha_deg in (6.0, 10.0, 14.0):
+    for alpha_deg in (5.25, 10.25, 15.25):
         at = model.at(math.radians(alpha_deg))
-        for name, truth in TRUTH.items():
+        assert set(FIXED) <= set(at)
+        for name, truth in FIGHTER_LATERAL_DERIVATIVES.items():
+            if name not in at:
+                continue
             value, std = at[name]
             error = abs(value - truth(math.radians(alpha_deg)))
             assert error <= 3.0 * std or error <= REL_TOLERANCE * abs(truth(math.radians(alpha_deg))), (alpha_deg, name, value, std)
-    # The band is not so wide that anything passes: 20 % of the slope of Cn_beta over the span.
-    assert at["Cn: beta"][1] < 0.2 * abs(TRUTH["Cn: beta"](math.radians(16)) - TRUTH["Cn: beta"](math.radians(4)))
+    # The band is not so wide that anything passes: 20 % of Cn_beta's change over the span; and its curve is found.
+    cn_beta = FIGHTER_LATERAL_DERIVATIVES["Cn: beta"]
+    assert at["Cn: beta"][1] < 0.2 * abs(cn_beta(math.radians(ALPHAS[-1])) - cn_beta(math.radians(ALPHAS[0])))
+    assert model.terms["Cn: beta"].order == 2
 
 
 def test_the_untrimmable_point_is_reported_not_joined(flown):
@@ -108,6 +113,7 @@ def test_derivatives_marks_extrapolation(flown, tmp_path):
     assert all(entry["extrapolated"] for terms in outside["coefficients"].values() for entry in terms.values())
 
 
+@pytest.mark.slow  # a cluster of two processes starts, and the campaign is flown again
 def test_the_dask_path_gives_the_serial_global_model(flown):
     path, serial = flown
     parallel = run_campaign(CampaignConfig.read(path), workers=2)
@@ -116,17 +122,55 @@ def test_the_dask_path_gives_the_serial_global_model(flown):
     assert [p.status for p in parallel.points] == [p.status for p in serial.points]
 
 
-def test_the_command_writes_every_output_and_names_the_reported_point(tmp_path):
-    path = campaign_file(tmp_path / "campaign.toml", alphas=(6.0, 12.0, UNTRIMMABLE))
+def test_the_command_writes_every_output_and_names_the_reported_point(flown, tmp_path, monkeypatch):
+    path, campaign = flown
+    monkeypatch.setattr("planner.campaign.run_campaign", lambda *args, **kwargs: campaign)  # flown once, by the fixture
     out = tmp_path / "run"
-    result = CliRunner().invoke(app, ["campaign", str(path), "--out", str(out), "--workers", "0"])
+    result = CliRunner().invoke(app, ["campaign", str(path), "--out", str(out), "--report", "html"])
     assert result.exit_code == 0, result.output
-    assert {"campaign.json", "global.json", "report.html", "report.pdf"} <= {p.name for p in out.iterdir()}
+    assert {p.name for p in out.iterdir()} == {"campaign.json", "global.json", "report.json", "report.html"}
     assert "untrimmable" in result.output and "not identified" in result.output
     html = (out / "report.html").read_text()
     assert "Cn: beta" in html and "80.0" in html
+    assert json.loads((out / "campaign.json").read_text()) == json.loads(json.dumps(campaign.to_json()))
     again = derivatives_at(json.loads((out / "global.json").read_text()), 9.0)
     assert again["extrapolated"] is False and np.isfinite(again["coefficients"]["Cn"]["beta"]["std"])
+
+
+@pytest.mark.slow  # the PDF draws a chart per parameter
+def test_the_outputs_by_default_include_the_pdf(flown, tmp_path):
+    write_outputs(flown[1], tmp_path)
+    assert (tmp_path / "report.pdf").read_bytes().startswith(b"%PDF")
+    assert {"campaign.json", "global.json", "report.html"} <= {p.name for p in tmp_path.iterdir()}
+
+
+def test_a_point_that_cannot_be_flown_within_its_limits_is_reported_and_nothing_is_joined(tmp_path):
+    # A sideslip limit of 0.1 deg: the baseline doublets overshoot it tenfold, and no design is left to try.
+    path = campaign_file(tmp_path / "tight.toml", alphas=(8.0,))
+    path.write_text(path.read_text().replace("beta = 0.12", "beta = 0.002").replace("iterations = 2", "iterations = 1"))
+    out = tmp_path / "run"
+    result = CliRunner().invoke(app, ["campaign", str(path), "--out", str(out), "--workers", "0", "--report", ""])
+    assert result.exit_code == 1
+    assert "alpha   8.0 deg: outside limits: no design stayed within the excursion limits" in result.output
+    said = " ".join(result.output.split())
+    assert "overshoots beta" in said and "no point of the campaign was identified" in said
+    assert not out.exists()
+
+
+def test_the_report_draws_the_probe_beside_the_global_model(flown):
+    from planner.reporting.campaign import PROBED, campaign_report
+
+    _, campaign = flown
+    probe = {"Cn": {**dict.fromkeys(PROBED, 0.0), "beta": 0.09}}
+    probed = dataclasses.replace(campaign, points=tuple(dataclasses.replace(p, probe=probe) if p.status == "identified" else p
+                                                          for p in campaign.points))
+    panels = {panel.title: panel for section in campaign_report(probed).sections for block in section.blocks
+              if isinstance(block, Figure) for panel in block.chart.panels}
+    beside = [s for s in panels["Cn: beta"].series if s.label == "truth (JSBSim probe)"]
+    assert len(beside) == 1 and beside[0].y == (0.09,) * len(ALPHAS)
+    assert not any(s.label == "truth (JSBSim probe)" for s in panels["Cl: rhat"].series)  # the probe has no Cl
+    assert not any(s.label == "truth (JSBSim probe)" for p in campaign_report(campaign).sections for b in p.blocks
+                   if isinstance(b, Figure) for panel in b.chart.panels for s in panel.series)
 
 
 def test_a_campaign_file_without_trims_is_refused_by_name(tmp_path):
