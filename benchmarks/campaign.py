@@ -15,7 +15,8 @@ campaign``'s :func:`planner.campaign.run_campaign`:
 
 At the unflown alphas halfway between the points, every derivative of degree one the global model
 holds and the truth states passes when it lies within 20 % of the truth or within 3 of the global
-model's bounds. Printed: every point's status, the table of derivatives, the pass count per family,
+model's bounds; a parameter structure determination kept at a few trims only is shown, not judged,
+where those do not span the alpha (the global model says it is extrapolated there). Printed: every point's status, the table of derivatives, the pass count per family,
 and each campaign's wall time with 2 Dask workers and (unless ``--no-speedup``) with 1, with the
 speed-up and the machine's load average beside them (the cores are shared).
 """
@@ -104,7 +105,8 @@ def config(family: Family, alphas: list[float], scratch: Path) -> CampaignConfig
 
 
 def judge(campaign: Campaign, between: list[float], truth_at: TruthAt) -> list[tuple]:
-    """Rows (alpha deg, parameter, global, std, truth, rel. error, pass) at ``between`` (deg)."""
+    """Rows (alpha deg, parameter, global, std, truth, rel. error, pass, extrapolated) at ``between``
+    (deg); extrapolated where the parameter's own points do not span the alpha."""
     rows = []
     for alpha_deg in between:
         alpha, truth = truth_at(campaign, alpha_deg)
@@ -113,7 +115,8 @@ def judge(campaign: Campaign, between: list[float], truth_at: TruthAt) -> list[t
                 continue
             true, error = truth[name], abs(value - truth[name])
             ok = error <= REL_TOLERANCE * abs(true) or error <= BOUNDS_TOLERANCE * std
-            rows.append((alpha_deg, name, value, std, true, error / abs(true) if true else math.inf, ok))
+            rows.append((alpha_deg, name, value, std, true, error / abs(true) if true else math.inf, ok,
+                         campaign.global_model.terms[name].extrapolated(alpha)))
     return rows
 
 
@@ -149,12 +152,14 @@ def main() -> None:
         low, high = campaign.global_model.alpha_range
         rows = judge(campaign, [a for a in between if low <= math.radians(a) <= high], family.truth_at)
         print(f"{'alpha':>6}  {'parameter':<14} {'global':>10} {'± std':>9} {'truth':>10} {'rel.err':>8}  pass")
-        for alpha_deg, name, value, std, true, rel, ok in rows:
-            print(f"{alpha_deg:>6.1f}  {name:<14} {value:>10.4g} {std:>9.3g} {true:>10.4g} {100 * rel:>7.0f}%  {'yes' if ok else 'NO'}")
-        totals[family.label] = (sum(r[-1] for r in rows), len(rows))
+        for alpha_deg, name, value, std, true, rel, ok, outside in rows:
+            print(f"{alpha_deg:>6.1f}  {name:<14} {value:>10.4g} {std:>9.3g} {true:>10.4g} {100 * rel:>7.0f}%  "
+                  + ("extrapolated, not judged" if outside else "yes" if ok else "NO"))
+        judged = [r for r in rows if not r[-1]]
+        totals[family.label] = (sum(r[-2] for r in judged), len(judged), len(rows) - len(judged))
     print(f"\nderivatives at the unflown alphas within {100 * REL_TOLERANCE:.0f} % of the truth or {BOUNDS_TOLERANCE:g} bounds:")
-    for label, (passed, total) in totals.items():
-        print(f"  {label:<52} {passed:>3} of {total:>3}")
+    for label, (passed, total, outside) in totals.items():
+        print(f"  {label:<52} {passed:>3} of {total:>3}" + (f" ({outside} more extrapolated beyond their parameter's points)" if outside else ""))
     print(f"\nwall time of each campaign ({len(alphas)} points) on {os.cpu_count()} cores shared with other work:")
     for label, two, one, load in times:
         line = f"  {label:<52} 2 workers {two:6.1f} s"

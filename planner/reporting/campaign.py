@@ -48,8 +48,7 @@ def _points_section(campaign: Campaign) -> Section:
 
 def _term_panel(campaign: Campaign, name: str) -> Panel:
     fit = campaign.global_model.terms[name]
-    alphas = [p.alpha for p in campaign.identified]
-    grid = np.linspace(min(alphas), max(alphas), 61)
+    grid = np.linspace(*fit.alpha_range, 61)  # not beyond the parameter's own points: the curve is not extrapolated
     value, std = fit.evaluate(grid)
     bars_x, bars_y = [], []
     for a, v, s in zip(fit.alpha, fit.value, fit.std):

@@ -169,6 +169,11 @@ def test_the_report_draws_the_probe_beside_the_global_model(flown):
     beside = [s for s in panels["Cn: beta"].series if s.label == "truth (JSBSim probe)"]
     assert len(beside) == 1 and beside[0].y == (0.09,) * len(ALPHAS)
     assert not any(s.label == "truth (JSBSim probe)" for s in panels["Cl: rhat"].series)  # the probe has no Cl
+    for name, panel in panels.items():  # each curve spans its own parameter's points, never beyond
+        (curve,) = [s for s in panel.series if s.kind == "line" and s.label.startswith("global model")]
+        low, high = (math.degrees(a) for a in campaign.global_model.terms[name].alpha_range)
+        assert (curve.x[0], curve.x[-1]) == pytest.approx((low, high))
+    assert campaign.global_model.terms["CY: da"].alpha_range[1] < campaign.global_model.alpha_range[1]  # one that stops short
     assert not any(s.label == "truth (JSBSim probe)" for p in campaign_report(campaign).sections for b in p.blocks
                    if isinstance(b, Figure) for panel in b.chart.panels for s in panel.series)
 
