@@ -9,10 +9,12 @@ from __future__ import annotations
 
 import concurrent.futures
 import contextlib
+import logging
 import os
 import time
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from concurrent.futures.process import BrokenProcessPool
-from collections.abc import Callable, Mapping, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -175,3 +177,22 @@ def _on_dask(args: Sequence[tuple], scheduler: str) -> list[np.ndarray]:
             raise LostWorkers(f"every Dask worker that ran Monte Carlo draw {draw + 1} of {len(args)} died (the last "
                               f"at {getattr(err.last_worker, 'address', err.last_worker)}) and Dask stopped retrying "
                               "it; the workers' logs say why (often memory)") from None
+
+
+@contextlib.contextmanager
+def dask_client(scheduler: str | None, *, workers: int | None = None) -> Iterator[Any]:
+    """A Dask client of the cluster at ``scheduler``, or of a ``LocalCluster`` of ``workers``
+    single-threaded processes (the default when no address is given), closed on exit."""
+    if scheduler is not None:
+        with _client(scheduler) as client:
+            yield client
+        return
+    try:
+        from distributed import Client, LocalCluster
+    except ImportError:
+        raise ConfigError("Dask is needed for this: pip install 'sidplan[dask]'") from None
+    # Its logs silenced: closing the cluster makes its workers log a heartbeat to the closed scheduler
+    # as an error with a traceback; a task's own failure still reaches the caller as its exception.
+    with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
+                      silence_logs=logging.CRITICAL) as cluster, Client(cluster) as client:
+        yield client

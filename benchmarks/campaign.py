@@ -1,0 +1,172 @@
+"""A campaign across the envelope, judged at the alphas it did not fly: JSBSim's F-16 and known functions of alpha.
+
+Run as ``OPENBLAS_NUM_THREADS=1 .venv/bin/python benchmarks/campaign.py`` (``--alpha-deg 5 15 25
+--no-speedup`` for a quick run; ``--out DIR`` writes every campaign's outputs and report). Three families, each the example experiment with ``[campaign]
+alpha_deg`` at 5-30 deg in 5 deg steps, designed, flown, identified and joined by ``sidplan
+campaign``'s :func:`planner.campaign.run_campaign`:
+
+* ``lateral`` and ``longitudinal``: ``examples/f16-lateral.toml`` and ``examples/f16-longitudinal.toml``
+  on ``jsbsim:f16`` (their models' candidate pools without powers of beta), the third-party truth.
+  The truth's derivatives are its own (:mod:`sid.truth.probe`, central differences of JSBSim's
+  aerodynamics at the trim at each unflown alpha).
+* ``table``: the lateral experiment on the table aircraft, whose lateral derivatives are known
+  functions of alpha (``tests.known_truth.FIGHTER_LATERAL_DERIVATIVES``, written from the
+  documentation of :mod:`sid.truth.tables`; nine of the eleven are polynomials in alpha).
+
+At the unflown alphas halfway between the points, every derivative of degree one the global model
+holds and the truth states passes when it lies within 20 % of the truth or within 3 of the global
+model's bounds; a parameter structure determination kept at a few trims only is shown, not judged,
+where those do not span the alpha (the global model says it is extrapolated there). Printed: every point's status, the table of derivatives, the pass count per family,
+and each campaign's wall time with 2 Dask workers and (unless ``--no-speedup``) with 1, with the
+speed-up and the machine's load average beside them (the cores are shared).
+"""
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import functools
+import math
+import os
+import tempfile
+import time
+from collections.abc import Callable, Mapping
+from pathlib import Path
+
+import tomli_w
+
+from planner.campaign import Campaign, CampaignConfig, run_campaign, write_outputs
+from planner.reporting.campaign import PROBED
+from sid.flight.condition import Condition
+from sid.errors import ConfigError
+from sid.data.files import read_toml
+from sid.truth.jsbsim import JSBSimTruth
+from sid.truth.probe import probe_derivatives
+from tests.known_truth import FIGHTER_LATERAL_DERIVATIVES
+
+ROOT = Path(__file__).resolve().parents[1]
+REL_TOLERANCE = 0.20
+BOUNDS_TOLERANCE = 3.0
+
+TruthAt = Callable[[Campaign, float], tuple[float, Mapping[str, float]]]
+"""(campaign, alpha deg) -> (the trim alpha there, rad; parameter ``"COEF: TERM"`` -> the truth's derivative)."""
+
+
+@functools.cache
+def jsbsim(aircraft: str) -> JSBSimTruth:
+    return JSBSimTruth(aircraft)
+
+
+def probed(campaign: Campaign, alpha_deg: float) -> tuple[float, dict[str, float]]:
+    """JSBSim's own derivatives at its trim at ``alpha_deg``."""
+    truth = jsbsim(campaign.config.experiment.truth.split(":", 1)[1])
+    trim = truth.trim(Condition(campaign.config.experiment.condition.altitude_m, alpha_rad=math.radians(alpha_deg)))
+    probe = probe_derivatives(truth, trim).derivatives
+    return float(trim.state["alpha"]), {f"{c}: {v}": d for c, by in probe.items() for v, d in by.items() if v in PROBED}
+
+
+def known(campaign: Campaign, alpha_deg: float) -> tuple[float, dict[str, float]]:
+    """The table aircraft's documented derivatives at ``alpha_deg``."""
+    alpha = math.radians(alpha_deg)
+    return alpha, {name: float(f(alpha)) for name, f in FIGHTER_LATERAL_DERIVATIVES.items()}
+
+
+@dataclasses.dataclass(frozen=True)
+class Family:
+    label: str
+    experiment: Path
+    truth_at: TruthAt
+    aircraft: str | None = None
+    """Replaces the experiment's ``[truth] aircraft`` (None: as the file says)."""
+
+
+FAMILIES = {
+    "lateral": Family("jsbsim:f16, lateral", ROOT / "examples/f16-lateral.toml", probed),
+    "longitudinal": Family("jsbsim:f16, longitudinal", ROOT / "examples/f16-longitudinal.toml", probed),
+    "table": Family("table aircraft, lateral (known functions of alpha)", ROOT / "examples/f16-lateral.toml", known, "table"),
+}
+
+
+def config(family: Family, alphas: list[float], scratch: Path) -> CampaignConfig:
+    """The family's experiment at ``alphas``; its model's candidate pools without powers of beta
+    (a longitudinal flight holds beta near zero, and a beta term picked from noise would ask the
+    design for an input the elevator cannot give)."""
+    path = family.experiment
+    data = dict(read_toml(path, "experiment file", ConfigError))
+    model = read_toml(path.parent / data["model"]["file"], "model file", ConfigError)
+    for table in model.get("coefficients", {}).values():
+        if "pool" in table:
+            table["pool"] = {k: v for k, v in table["pool"].items() if k != "beta"}
+    scratch.write_text(tomli_w.dumps(model))
+    data["model"] = {**data["model"], "file": str(scratch)}
+    if family.aircraft is not None:
+        data["truth"] = {**data.get("truth", {}), "aircraft": family.aircraft}
+    data["campaign"] = {"alpha_deg": alphas}
+    return CampaignConfig.from_dict(data, source=str(path), base=path.parent)
+
+
+def judge(campaign: Campaign, between: list[float], truth_at: TruthAt) -> list[tuple]:
+    """Rows (alpha deg, parameter, global, std, truth, rel. error, pass, extrapolated) at ``between``
+    (deg); extrapolated where the parameter's own points do not span the alpha."""
+    rows = []
+    for alpha_deg in between:
+        alpha, truth = truth_at(campaign, alpha_deg)
+        for name, (value, std) in campaign.global_model.at(alpha).items():
+            if name not in truth:
+                continue
+            true, error = truth[name], abs(value - truth[name])
+            ok = error <= REL_TOLERANCE * abs(true) or error <= BOUNDS_TOLERANCE * std
+            rows.append((alpha_deg, name, value, std, true, error / abs(true) if true else math.inf, ok,
+                         campaign.global_model.terms[name].extrapolated(alpha)))
+    return rows
+
+
+def timed(cfg: CampaignConfig, workers: int) -> tuple[Campaign, float]:
+    clock = time.perf_counter()
+    campaign = run_campaign(cfg, workers=workers)
+    return campaign, time.perf_counter() - clock
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--alpha-deg", type=float, nargs="+", default=[5.0, 10.0, 15.0, 20.0, 25.0, 30.0])
+    parser.add_argument("--families", nargs="+", default=list(FAMILIES), choices=list(FAMILIES))
+    parser.add_argument("--no-speedup", action="store_true", help="skip the second flight of each campaign with 1 worker")
+    parser.add_argument("--out", type=Path, help="write each family's campaign.json, global.json and report into OUT/FAMILY")
+    args = parser.parse_args()
+    alphas = sorted(args.alpha_deg)
+    between = [0.5 * (a + b) for a, b in zip(alphas, alphas[1:])]
+    scratch = Path(tempfile.mkdtemp(prefix="campaign-benchmark-"))
+    totals, times = {}, []
+    for key in args.families:
+        family = FAMILIES[key]
+        cfg = config(family, alphas, scratch / f"{key}-model.toml")
+        campaign, two = timed(cfg, workers=2)
+        print(f"\n== {family.label}: {campaign.summary()}")
+        if args.out is not None and campaign.global_model is not None:
+            write_outputs(campaign, args.out / key)
+        one = None if args.no_speedup else timed(cfg, workers=1)[1]
+        times.append((family.label, two, one, os.getloadavg()[0]))
+        if campaign.global_model is None:
+            print("no point identified: no global model")
+            continue
+        low, high = campaign.global_model.alpha_range
+        rows = judge(campaign, [a for a in between if low <= math.radians(a) <= high], family.truth_at)
+        print(f"{'alpha':>6}  {'parameter':<14} {'global':>10} {'± std':>9} {'truth':>10} {'rel.err':>8}  pass")
+        for alpha_deg, name, value, std, true, rel, ok, outside in rows:
+            print(f"{alpha_deg:>6.1f}  {name:<14} {value:>10.4g} {std:>9.3g} {true:>10.4g} {100 * rel:>7.0f}%  "
+                  + ("extrapolated, not judged" if outside else "yes" if ok else "NO"))
+        judged = [r for r in rows if not r[-1]]
+        totals[family.label] = (sum(r[-2] for r in judged), len(judged), len(rows) - len(judged))
+    print(f"\nderivatives at the unflown alphas within {100 * REL_TOLERANCE:.0f} % of the truth or {BOUNDS_TOLERANCE:g} bounds:")
+    for label, (passed, total, outside) in totals.items():
+        print(f"  {label:<52} {passed:>3} of {total:>3}" + (f" ({outside} more extrapolated beyond their parameter's points)" if outside else ""))
+    print(f"\nwall time of each campaign ({len(alphas)} points) on {os.cpu_count()} cores shared with other work:")
+    for label, two, one, load in times:
+        line = f"  {label:<52} 2 workers {two:6.1f} s"
+        if one is not None:
+            line += f", 1 worker {one:6.1f} s, speed-up {one / two:.2f}"
+        print(line + f" (load average {load:.1f})")
+
+
+if __name__ == "__main__":
+    main()
