@@ -27,6 +27,11 @@ optional ``[noise]``); sidplan adds ``[design]``::
     iterations = 6              # budget of the loop
     seed = 0
     monte_carlo = 50            # noise draws confirming the final plan (0: none)
+    inputs = "multisine"        # or "classical": pulses, doublets, multisteps and sines a pilot flies
+    # pilot_rules = true        # classical inputs only: the rules below (false: steps on the samples)
+    # min_step_s = 0.3          # shortest step a pilot holds, s
+    # step_grid_s = 0.1         # starts and edges on multiples of this, s
+    # signals_per_channel = 3   # most signals on one channel
 """
 from __future__ import annotations
 
@@ -38,6 +43,7 @@ from typing import Any
 
 import numpy as np
 
+from maneuvers.flyable import PilotRules
 from sid.condition import Condition
 from sid.errors import ConfigError, ModelError
 from sid.files import read_toml
@@ -46,6 +52,8 @@ from sid.sensors import DEFAULT_NOISE, SensorModel
 from sid.terms import parse_effect
 
 CONTROLS = ("de", "da", "dr")
+INPUTS = ("multisine", "classical")
+_PILOT_KEYS = {"pilot_rules", "min_step_s", "step_grid_s", "signals_per_channel"}
 EXCURSIONS = ("alpha", "beta", "p", "q", "r", "phi")
 _SECTIONS = {"truth", "condition", "model", "limits", "targets", "noise", "design"}
 
@@ -87,6 +95,8 @@ class Experiment:
     targets : parameter name -> largest relative Cramér-Rao bound; ``"*"`` for every parameter.
     sensors : the sensor model of the simulated records.
     rate_hz, iterations, seed, monte_carlo : the ``[design]`` settings.
+    inputs : ``multisine`` or ``classical`` (:data:`INPUTS`).
+    pilot_rules : the rules classical inputs keep (None: lifted by ``pilot_rules = false``).
     """
 
     source: str
@@ -101,6 +111,8 @@ class Experiment:
     iterations: int = 6
     seed: int = 0
     monte_carlo: int = 50
+    inputs: str = "multisine"
+    pilot_rules: PilotRules | None = PilotRules()
 
     def target(self, parameter: str) -> float | None:
         """The relative bound asked of ``parameter`` (None when none is asked)."""
@@ -142,9 +154,14 @@ class Experiment:
         for channel, value in data.get("noise", {}).items():
             noise[channel] = _number(value, f"[noise] {channel}", source, positive=False)
         design = data.get("design", {})
-        unknown = set(design) - {"rate_hz", "iterations", "seed", "monte_carlo"}
+        unknown = set(design) - {"rate_hz", "iterations", "seed", "monte_carlo", "inputs"} - _PILOT_KEYS
         if unknown:
             raise ConfigError(f"{source}: [design] has unknown key(s) {', '.join(sorted(unknown))}")
+        inputs = design.get("inputs", "multisine")
+        if inputs not in INPUTS:
+            raise ConfigError(f"{source}: [design] inputs must be one of {', '.join(map(repr, INPUTS))}, got {inputs!r}")
+        if inputs == "classical" and limits is not None:
+            _check_classical_channels(limits, model, source)
         return cls(
             source=source, truth=aircraft, pitch_hold=pitch_hold, condition=condition, model=model, limits=limits,
             targets=targets, sensors=SensorModel(noise=noise),
@@ -152,6 +169,7 @@ class Experiment:
             iterations=int(_number(design.get("iterations", 6), "[design] iterations", source)),
             seed=int(design.get("seed", 0)),
             monte_carlo=int(_number(design.get("monte_carlo", 50), "[design] monte_carlo", source, positive=False)),
+            inputs=inputs, pilot_rules=_pilot_rules(design, source),
         )
 
 
@@ -161,6 +179,38 @@ def _number(value: Any, key: str, source: str, *, positive: bool = True) -> floa
     if positive and value <= 0.0 or value < 0.0:
         raise ConfigError(f"{source}: {key} must be {'positive' if positive else 'non-negative'}, got {value!r}")
     return float(value)
+
+
+def _pilot_rules(design: Mapping[str, Any], source: str) -> PilotRules | None:
+    on = design.get("pilot_rules", True)
+    if not isinstance(on, bool):
+        raise ConfigError(f"{source}: [design] pilot_rules must be true or false, got {on!r}")
+    given = sorted(_PILOT_KEYS & set(design) - {"pilot_rules"})
+    if not on:
+        if given:
+            raise ConfigError(f"{source}: [design] pilot_rules = false lifts the pilot's rules, so "
+                              f"{', '.join(given)} would be ignored; remove them or the switch")
+        return None
+    rules = PilotRules()
+    width = _number(design.get("min_step_s", rules.min_width_s), "[design] min_step_s", source)
+    grid = _number(design.get("step_grid_s", rules.grid_s), "[design] step_grid_s", source)
+    count = design.get("signals_per_channel", rules.max_signals)
+    if isinstance(count, bool) or not isinstance(count, int) or count < 1:
+        raise ConfigError(f"{source}: [design] signals_per_channel must be a whole number of at least 1, got {count!r}")
+    return PilotRules(min_width_s=width, grid_s=grid, max_signals=count)
+
+
+def _check_classical_channels(limits: Limits, model: ModelSpec, source: str) -> None:
+    """Refuse classical inputs on a channel no term of the model (declared or candidate) holds."""
+    held = {v for c in model.coefficients.values() for term in c.terms + c.candidates for v in term.variables}
+    lacking = [c for c in limits.channels if c not in held]
+    if lacking:
+        names = ", ".join(lacking)
+        raise ConfigError(
+            f"{source}: [design] inputs = \"classical\" would put signals on {names}, but the model "
+            f"'{model.name}' has no term in {names} (neither declared nor a candidate), so they would identify "
+            f"nothing of it; remove {names} from [limits] or add {names} terms to the model"
+        )
 
 
 def parse_condition(table: Mapping[str, Any], source: str) -> Condition:

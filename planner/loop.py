@@ -6,8 +6,10 @@
 2. Each iteration linearises the identification model at those values about the trim (python-
    control), takes the band of its modes, and designs a multisine by convex optimisation (cvxpy):
    D-optimal first, then minimising the worst relative bound of the parameters that miss their
-   targets. The design flies on the nonlinear truth with the sensors' noise; its bounds are
-   recomputed there and the estimate becomes the next prior (re-linearising about the region flown).
+   targets; with ``[design] inputs = "classical"``, a schedule of pulses, doublets, multisteps
+   and sines a pilot can fly instead (:func:`~planner.optimal.design_classical`). The design flies
+   on the nonlinear truth with the sensors' noise; its bounds are recomputed there and the
+   estimate becomes the next prior (re-linearising about the region flown).
 3. Where the nonlinear flight overshoots an excursion limit the amplitudes are scaled down; the loop
    ends when every target is met or the iteration budget is spent, with the best plan and, when a
    target is out of reach, the parameters that miss and the limits that bind.
@@ -24,7 +26,7 @@ from maneuvers import Doublet, Maneuver
 from planner.config import Experiment
 from planner.evaluate import Evaluation, evaluate, is_constant
 from planner.linear import excitation_band, linearise_model, modes
-from planner.optimal import DesignProblem, design_multisine
+from planner.optimal import DesignProblem, design_classical, design_multisine
 from planner.parallel import monte_carlo
 from planner.plan import Iteration, Plan
 from sid.condition import TrimPoint
@@ -100,13 +102,19 @@ def design(
         sys = linearise_model(spec, theta, truth.aircraft, trim, inputs=limits.channels)
         band = excitation_band(modes(sys, trim.state["V"]), limits.channels)
         targets = [n for n in missing if n in problem.parameters] or None
-        optimal = design_multisine(problem, band, criterion=criterion, targets=targets if criterion == "worst" else None)
+        if experiment.inputs == "classical":
+            optimal = design_classical(problem, band, modes=modes(sys, trim.state["V"]), criterion=criterion,
+                                       targets=targets if criterion == "worst" else None, rules=experiment.pilot_rules)
+            maneuver = optimal.maneuver(name=f"optimal classical inputs {index}")
+        else:
+            optimal = design_multisine(problem, band, criterion=criterion, targets=targets if criterion == "worst" else None)
+            maneuver = optimal.maneuver(seed=experiment.seed + index, name=f"optimal multisine {index}")
         binding = optimal.binding
-        maneuver = optimal.maneuver(seed=experiment.seed + index, name=f"optimal multisine {index}")
         current = evaluate(maneuver, experiment, truth=truth, trim=trim)
         peaks = peak_excursions(current, trim, limits.excursion)
         over = {c: peaks[c] / limits.excursion[c] for c in peaks if peaks[c] > limits.excursion[c]}
-        change = (f"{'D-optimal' if criterion == 'D' else 'worst-bound'} multisine over {band[0]:.2f}-{band[1]:.2f} Hz"
+        form = "multisine" if experiment.inputs == "multisine" else f"classical sequence ({optimal.layout})"
+        change = (f"{'D-optimal' if criterion == 'D' else 'worst-bound'} {form} over {band[0]:.2f}-{band[1]:.2f} Hz"
                   + (f" for {', '.join(targets)}" if targets and criterion == "worst" else "")
                   + f", prior from iteration {index - 1}")
         if over:

@@ -115,6 +115,7 @@ class Plan(Summarised):
         return {
             "met": self.met,
             "message": self.message,
+            "inputs": self.experiment.inputs,
             "maneuver": final.maneuver.to_dict(),
             "duration": final.evaluation.duration,
             "parameters": final.bounds_json(),

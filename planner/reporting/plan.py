@@ -7,7 +7,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from planner.reporting.common import DEG, display_unit, parameter_unit
+from maneuvers.flyable import sequence
+from planner.reporting.common import CONTROL_NAMES, DEG, display_unit, parameter_unit
 from planner.reporting.identification import estimates_section, structure_section, time_histories_section
 from planner.reporting.maneuver import maneuver_section
 from reports.chart import BLACK, BLUE, CYCLE, MARKERS, VERMILLION, Chart, Panel, Series, floats
@@ -38,7 +39,8 @@ def _bounds_table(evaluation, caption: str) -> Table:
 
 def plan_sections(plan: Plan | None) -> list[Section]:
     """A design report's sections: the verdict and experiment, the iterations against the targets,
-    the plan's bounds and weak directions, its maneuver and pilot card, the Monte Carlo check when
+    the plan's bounds and weak directions, its maneuver and pilot card (and, for classical inputs,
+    the sequence card), the Monte Carlo check when
     run, and the structure, estimates and time histories of the plan's simulated flight."""
     if plan is None or not plan.iterations:
         return []
@@ -48,6 +50,7 @@ def plan_sections(plan: Plan | None) -> list[Section]:
         _summary_section(plan), _iterations_section(plan), _bounds_section(evaluation),
         maneuver_section(final.maneuver, plan.experiment.condition.describe(), id="plan-maneuver",
                          title="The plan's maneuver"),
+        sequence_section(final.maneuver) if plan.experiment.inputs == "classical" else None,
         _monte_carlo_section(plan.monte_carlo),
         structure_section(evaluation.structure),
         estimates_section(evaluation.estimate, evaluation.record),
@@ -110,6 +113,20 @@ def _bounds_section(evaluation) -> Section:
                                 "hardly separates:"))
         blocks += weak
     return Section("bounds", "Predicted bounds of the plan", tuple(blocks))
+
+
+def sequence_section(maneuver) -> Section:
+    """The sequence card of a classical maneuver: each signal in time order with its channel, shape,
+    amplitude (deg, the sense of the first deflection), start and the step width a pilot times."""
+    rows = tuple((str(n), f"{e.channel} ({CONTROL_NAMES[e.channel]})", e.shape, f"{e.amplitude * DEG:+.1f}",
+                  f"{e.start_s:.1f}", f"{e.width_s:.1f}", f"{e.start_s + e.duration_s:.1f}")
+                 for n, e in enumerate(sequence(maneuver), 1))
+    return Section("sequence", "Sequence card", (
+        Paragraph("The plan's inputs as a pilot flies them, from trim: the width is a pulse's length, a doublet's "
+                  "or a multistep's unit step, a half-sine pulse's length, half a period of a sine doublet or a sine."),
+        Table(("#", "channel", "shape", "amplitude (deg)", "start (s)", "width (s)", "end (s)"), rows,
+              "Sequence card: the classical inputs in time order.", "lllrrrr"),
+    ))
 
 
 def _monte_carlo_section(mc) -> Section | None:
