@@ -7,16 +7,23 @@ worst relative bound, the D-efficiency ``(det M_design / det M_baseline)^(1/p)``
 scatter of the actual estimates against the bounds. Target: the worst relative bound at least 2x
 smaller, or the same bounds in at most half the time.
 
-    .venv/bin/python benchmarks/design_vs_baseline.py [--draws 20]
+Classical rows (``classical_rows``): at 12 and 17.5 deg, the worst relative bound of the classical
+design (``[design] inputs = "classical"``: pulses, doublets, multisteps and sines a pilot flies)
+against the baseline (itself a classical sequence) and against the multisine design, on the
+parameters all three share. Target: the classical design at least 2x the baseline.
+
+    .venv/bin/python benchmarks/design_vs_baseline.py [--draws 20] [--classical-only]
 """
 from __future__ import annotations
 
 import argparse
+import dataclasses
 from pathlib import Path
 
 import numpy as np
 
 from maneuvers import load_maneuver
+from maneuvers.flyable import sequence
 from planner.config import Experiment
 from planner.evaluate import evaluate, is_constant
 from planner.loop import design
@@ -25,10 +32,52 @@ from planner.parallel import monte_carlo
 ROOT = Path(__file__).resolve().parents[1]
 
 
+def _worst(evaluation, names) -> tuple[float, str]:
+    name = max(names, key=lambda n: evaluation.parameters[n].rel)
+    return evaluation.parameters[name].rel, name
+
+
+def classical_rows(alphas_deg=(12.0, 17.5)) -> None:
+    """The classical design against the baseline and the multisine design, per trim angle of attack.
+
+    ``plan`` is the loop's chosen plan; ``best classical`` the best of its designed classical
+    iterations on the shared parameters (the loop chooses by the worst bound over its own structure,
+    which may hold terms the baseline's lacks)."""
+    base_experiment = Experiment.read(ROOT / "examples/f16-lateral.toml")
+    baseline_maneuver = load_maneuver(ROOT / "examples/lateral-baseline.toml")
+    print(f"{'alpha':>6} {'baseline %':>11} {'classical plan %':>17} {'x':>6} {'best classical %':>17} {'x':>6} "
+          f"{'multisine %':>12} {'x':>6} {'multisine / best classical':>27}")
+    for alpha in alphas_deg:
+        condition = dataclasses.replace(base_experiment.condition, alpha_rad=float(np.radians(alpha)))
+        experiment = dataclasses.replace(base_experiment, condition=condition)
+        base = evaluate(baseline_maneuver, experiment)
+        classical = design(dataclasses.replace(experiment, inputs="classical"), monte_carlo_draws=0)
+        multisine = design(experiment, monte_carlo_draws=0)
+        designed = [it.evaluation for it in classical.iterations[1:]]
+        common = [n for n in base.parameters if not is_constant(n) and n in multisine.final.evaluation.parameters
+                  and all(n in e.parameters for e in designed + [classical.final.evaluation])]
+        worst_b, _ = _worst(base, common)
+        worst_plan, _ = _worst(classical.final.evaluation, common)
+        worst_best, name = min(_worst(e, common) for e in designed)
+        worst_m, _ = _worst(multisine.final.evaluation, common)
+        print(f"{alpha:6.1f} {100 * worst_b:11.2f} {100 * worst_plan:17.2f} {worst_b / worst_plan:6.2f} "
+              f"{100 * worst_best:17.2f} {worst_b / worst_best:6.2f} {100 * worst_m:12.2f} {worst_b / worst_m:6.2f} "
+              f"{worst_best / worst_m:27.2f}")
+        print(f"       classical plan: iteration {classical.best}; {classical.message}; best classical worst: {name}")
+        for entry in sequence(classical.final.maneuver):
+            print(f"         {entry.start_s:5.1f} s  {entry.channel}  {entry.shape:<20} {np.degrees(entry.amplitude):+6.1f} deg  "
+                  f"width {entry.width_s:.1f} s")
+    print("x: the baseline's worst relative bound over the design's (target for classical: 2x)")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--draws", type=int, default=20)
+    parser.add_argument("--classical-only", action="store_true", help="only the classical rows")
     args = parser.parse_args()
+    if args.classical_only:
+        classical_rows()
+        return
     experiment = Experiment.read(ROOT / "examples/f16-lateral.toml")
     base = evaluate(load_maneuver(ROOT / "examples/lateral-baseline.toml"), experiment)
     plan = design(experiment, monte_carlo_draws=0)
@@ -57,6 +106,7 @@ def main() -> None:
         keep = [i for i, n in enumerate(mc.names) if n in common]
         print(f"Monte Carlo ({mc.draws} draws) {label}: scatter/bound median {np.median(mc.ratio[keep]):.2f}, "
               f"range {mc.ratio[keep].min():.2f}-{mc.ratio[keep].max():.2f}")
+    classical_rows()
 
 
 if __name__ == "__main__":

@@ -31,7 +31,8 @@ their responses' powers, which is what makes the limits linear in ``w``:
 - response excursion of output ``y`` (peak ``L_y`` with a response peak factor ``RPF_y``):
   ``sum_ck w_ck |G_yc(j w_k)|^2 <= (L_y / RPF_y)^2 / 2``.
 
-The classical form weighs candidate doublets, 3-2-1-1s and pulses instead; their information and
+The classical form weighs candidate pulses, doublets, multisteps and sines instead (then refines
+the rounded schedule's amplitudes and places, :mod:`~planner.optimal.placement`); their information and
 peak responses come from simulating the linearised sensitivities over the record
 (:meth:`~planner.linear.PerturbedLinearisation.simulate`), not from Parseval's infinite-time form,
 because the spiral (time constant of tens of seconds) does not die out within a record and wo
@@ -41,12 +42,12 @@ Modules: :mod:`~planner.optimal.problem` (the design problem and the information
 :mod:`~planner.optimal.multisine` and :mod:`~planner.optimal.classical`.
 """
 from planner.optimal.allocation import CRITERIA
-from planner.optimal.classical import KIND_FACTORS, Candidate, ClassicalDesign, design_classical
+from planner.optimal.classical import KIND_FACTORS, LAYOUTS, Candidate, ClassicalDesign, design_classical
 from planner.optimal.multisine import ASSIGNMENTS, PEAK_FACTOR_ROUNDS, MultisineDesign, design_multisine
 from planner.optimal.problem import DesignProblem, multisine_information, record_information, record_peaks
 
 __all__ = [
-    "ASSIGNMENTS", "CRITERIA", "KIND_FACTORS", "PEAK_FACTOR_ROUNDS", "Candidate", "ClassicalDesign", "DesignProblem",
+    "ASSIGNMENTS", "CRITERIA", "KIND_FACTORS", "LAYOUTS", "PEAK_FACTOR_ROUNDS", "Candidate", "ClassicalDesign", "DesignProblem",
     "MultisineDesign", "design_classical", "design_multisine", "multisine_information", "record_information",
     "record_peaks",
 ]

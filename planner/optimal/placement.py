@@ -14,6 +14,7 @@ terms are the overlap), and the excursions ``|sum_i a_i y_i(t)| <= L`` are linea
 from __future__ import annotations
 
 import dataclasses
+import math
 from collections.abc import Sequence
 
 import numpy as np
@@ -69,12 +70,13 @@ def _value(problem: DesignProblem, M: np.ndarray, criterion: str, index: list[in
 def _responses(problem: DesignProblem, placed: Sequence[Placed]) -> tuple[np.ndarray, np.ndarray]:
     """Unit responses of the placed signals: excursion outputs ``(n, n_t, n_e)`` and sensitivities
     of the fitted outputs ``(n, n_t, n_out, q)``."""
-    dt = problem.dt
-    t = np.arange(int(round(problem.duration / dt))) * dt
+    rate = 1.0 / problem.dt
+    # the instants Maneuver.times gives, to the last bit: an edge on a sample flips with the rounding
+    t = np.arange(max(math.ceil(problem.duration * rate * (1 - 1e-9)), 1)) / rate
     u = np.zeros((len(placed), len(t), len(problem.channels)))
     for j, p in enumerate(placed):
         u[j, :, problem.channels.index(p.channel)] = p.unit.sample(t - p.start)
-    y, ds = problem.linear.simulate(u, dt)
+    y, ds = problem.linear.simulate(u, problem.dt)
     return y[..., problem.excursion_index()], ds[..., : len(problem.outputs), :]
 
 

@@ -16,7 +16,6 @@ from sid.errors import ConfigError
 from sid.information import fisher_information
 from sid.model import ModelSpec
 from sid.sensors import DEFAULT_NOISE
-from sid.terms import CONSTANT
 
 
 @dataclasses.dataclass(frozen=True)
@@ -34,8 +33,10 @@ class DesignProblem:
     noise : output -> noise standard deviation per sample (SI units), for every output.
     excursion : output -> largest response from trim (rad, rad/s, m/s^2); any output of the
         linearised model (:data:`sid.dynamics.LINEAR_MEASUREMENTS` or an integrated state).
-    parameters : the parameters to design for; default every term except the constants, which
-        a linearisation does not see (their information comes from the trim, not the maneuver).
+    parameters : the parameters to design for; default every term of degree one. A linearisation
+        does not see the constants (their information comes from the trim, not the maneuver), and
+        sees a term of higher degree (``alpha*beta``, ``beta^3``) not at all or as a multiple of a
+        linear one, which no input could separate; their bounds come from the nonlinear flight.
     prior : information already held about ``parameters`` (``(q, q)``), e.g. from earlier flights.
     outputs : the outputs the likelihood fits; default ``spec.outputs``.
     """
@@ -60,7 +61,7 @@ class DesignProblem:
         if theta.shape != (len(names),):
             raise ConfigError(f"the prior has {theta.size} values for the {len(names)} parameters of {self.spec.name}")
         if self.parameters is None:
-            parameters = tuple(e.name for e in self.spec.parameters if e.term != CONSTANT)
+            parameters = tuple(e.name for e in self.spec.parameters if e.term.degree == 1)
         else:
             parameters = tuple(self.parameters)
         unknown = [p for p in parameters if p not in names]

@@ -1,0 +1,146 @@
+"""Classical inputs in the design: the limits and the pilot's rules kept, Hall, Gupta and Tyler's
+baseline beaten on the table aircraft, maneuver.toml read back equal, channels the model lacks refused."""
+import dataclasses
+import json
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from maneuvers import Doublet, Maneuver, Multistep, load_maneuver
+from maneuvers.flyable import CLASSICAL_KINDS, PilotRules
+from planner import linear, optimal
+from planner.cli.app import app
+from planner.config import Experiment
+from planner.evaluate import evaluate, is_constant
+from planner.loop import design
+from planner.optimal.placement import Placed, refine
+from sid.errors import ConfigError
+from tests.planner.conftest import ROOT, write_experiment
+from tests.planner.test_optimal import AMPLITUDE, EXCURSION, problem, setup  # noqa: F401 (fixture)
+
+# Hall, Gupta and Tyler's limits: 10 s, aileron 7 deg, rudder 10 deg (those of examples/f16-lateral.toml)
+SEED_LIMITS = "duration = 10.0\nda = 0.122\ndr = 0.175\nbeta = 0.15\np = 1.0"
+CLASSICAL = 'rate_hz = 25.0\niterations = 3\nmonte_carlo = 0\ninputs = "classical"'
+
+
+@pytest.fixture(scope="module")
+def designed(setup):  # noqa: F811
+    limited = problem(setup, excursion=EXCURSION, duration=12.0, dt=0.04)
+    band = linear.excitation_band(setup[4], ("da", "dr"))
+    rules = PilotRules(min_width_s=0.5, grid_s=0.2, max_signals=2)
+    return limited, {
+        "default": optimal.design_classical(limited, band, modes=setup[4]),
+        "stricter": optimal.design_classical(limited, band, modes=setup[4], rules=rules),
+    }, rules
+
+
+@pytest.mark.parametrize("which", ["default", "stricter"])
+def test_the_classical_design_keeps_the_limits_and_the_pilot_rules(designed, which):
+    limited, designs, stricter = designed
+    design, rules = designs[which], PilotRules() if which == "default" else stricter
+    assert design.rules == rules
+    maneuver = design.maneuver()
+    assert rules.violations(maneuver) == []
+    assert all(signal.kind in CLASSICAL_KINDS for _, _, signal in design.schedule)
+    maneuver.check_limits(amplitude=AMPLITUDE)
+    peaks = optimal.record_peaks(limited, maneuver)
+    for output, limit in EXCURSION.items():
+        assert peaks[output] <= limit * (1 + 1e-9), output
+    assert {c for _, c, _ in design.schedule} == {"da", "dr"}
+    assert np.all(design.crb / np.abs(limited.values) < 5.0)
+
+
+def test_refinement_raises_the_criterion_and_keeps_the_limits(designed):
+    limited, _, _ = designed
+    unit = [Placed(0.0, "da", Doublet(1.0, 1.0), AMPLITUDE["da"]), Placed(3.0, "dr", Multistep(1.0, 0.8), AMPLITUDE["dr"])]
+    start = np.array([0.5, 0.5]) * [p.limit for p in unit]
+    placed, amplitudes = refine(limited, unit, start, PilotRules(), "D", [])
+    before = optimal.record_information(limited, _maneuver(unit, start))
+    after = optimal.record_information(limited, _maneuver(placed, amplitudes))
+    assert np.linalg.slogdet(after)[1] > np.linalg.slogdet(before)[1] + 1.0
+    assert np.all(np.abs(amplitudes) <= [p.limit for p in placed])
+    assert all(PilotRules().on_grid(p.start) for p in placed)
+    peaks = optimal.record_peaks(limited, _maneuver(placed, amplitudes))
+    assert all(peaks[y] <= EXCURSION[y] * (1 + 1e-6) for y in EXCURSION)
+
+
+def _maneuver(placed, amplitudes):
+    return Maneuver(channels={p.channel: [(p.start, dataclasses.replace(p.unit, amplitude=float(a)))]
+                              for p, a in zip(placed, amplitudes)}, duration=12.0)
+
+
+def test_the_layout_that_informs_more_is_chosen(designed, setup):  # noqa: F811
+    limited, designs, _ = designed
+    band = linear.excitation_band(setup[4], ("da", "dr"))
+    by_layout = {layout: optimal.design_classical(limited, band, modes=setup[4], layouts=(layout,))
+                 for layout in optimal.LAYOUTS}
+    best = max(by_layout.values(), key=lambda d: d.log_det())
+    assert designs["default"].layout == best.layout and designs["default"].log_det() == pytest.approx(best.log_det())
+
+
+@pytest.fixture(scope="module")
+def classical_plan(tmp_path_factory):
+    experiment = Experiment.read(write_experiment(tmp_path_factory.mktemp("classical") / "exp.toml",
+                                                  targets="rel_crb = 0.10", limits=SEED_LIMITS, design=CLASSICAL))
+    return experiment, design(experiment)
+
+
+def test_the_loop_flies_classical_inputs_that_keep_the_rules(classical_plan):
+    experiment, plan = classical_plan
+    assert experiment.inputs == "classical" and len(plan.iterations) > 1
+    for iteration in plan.iterations[1:]:
+        assert "classical sequence" in iteration.change
+        assert PilotRules().violations(iteration.maneuver) == [], iteration.index
+        iteration.maneuver.check_limits(amplitude=experiment.limits.amplitude)
+    assert plan.to_json()["inputs"] == "classical"
+
+
+def test_the_classical_design_beats_the_baseline_of_hall_gupta_and_tyler_on_the_table_aircraft(classical_plan):
+    # on the parameters both identify: the designed flights also reveal alpha*beta terms the
+    # baseline's structure lacks, and the loop ranks its iterations over their own structures
+    experiment, plan = classical_plan
+    baseline = evaluate(load_maneuver(ROOT / "examples/lateral-baseline.toml"), experiment)
+    designed = [it.evaluation for it in plan.iterations[1:]]
+    common = [n for n in baseline.parameters if not is_constant(n) and all(n in e.parameters for e in designed)]
+    worst_baseline = max(baseline.parameters[n].rel for n in common)
+    worst_designed = min(max(e.parameters[n].rel for n in common) for e in designed)
+    assert worst_designed < worst_baseline / 1.4, (worst_designed, worst_baseline)
+
+
+def test_maneuver_toml_lists_the_signals_by_kind_and_reads_back_equal(tmp_path):
+    config = write_experiment(tmp_path / "exp.toml", targets="rel_crb = 0.5", limits=SEED_LIMITS,
+                              design='rate_hz = 25.0\niterations = 2\nmonte_carlo = 0\ninputs = "classical"')
+    out = tmp_path / "out"
+    result = CliRunner().invoke(app, ["design", str(config), "--out", str(out), "--report", "html"])
+    assert result.exit_code == 0, result.output
+    plan = json.loads((out / "plan.json").read_text())
+    text = (out / "maneuver.toml").read_text()
+    read = Maneuver.from_toml(out / "maneuver.toml")
+    assert read == Maneuver.from_dict(plan["maneuver"])
+    assert Maneuver.from_toml(read.to_toml()) == read
+    kinds = [seg.signal.kind for segs in read.channels.values() for seg in segs]
+    assert kinds and all(k in CLASSICAL_KINDS for k in kinds) and all(f'kind = "{k}"' in text for k in kinds)
+    assert plan["inputs"] == "classical"
+    assert "Sequence card" in (out / "report.html").read_text()
+
+
+def test_classical_inputs_on_a_channel_the_model_lacks_are_refused(experiment_file):
+    with pytest.raises(ConfigError, match=r"de, but the model 'lateral' has no term in de .*remove de from \[limits\]"):
+        Experiment.read(experiment_file(limits="duration = 10.0\nde = 0.1\nda = 0.1\ndr = 0.1", design=CLASSICAL))
+    # the same limits with multisines are not this check's business
+    assert Experiment.read(experiment_file(limits="duration = 10.0\nde = 0.1\nda = 0.1\ndr = 0.1")).inputs == "multisine"
+    with pytest.raises(ConfigError, match="inputs must be one of"):
+        Experiment.read(experiment_file(design='inputs = "sweep"'))
+
+
+def test_pilot_rules_are_read_from_the_design_table(experiment_file):
+    rules = Experiment.read(experiment_file(design=CLASSICAL + "\nmin_step_s = 0.5\nstep_grid_s = 0.25\n"
+                                                               "signals_per_channel = 2")).pilot_rules
+    assert rules == PilotRules(min_width_s=0.5, grid_s=0.25, max_signals=2)
+    assert Experiment.read(experiment_file(design=CLASSICAL)).pilot_rules == PilotRules()
+    assert Experiment.read(experiment_file(design=CLASSICAL + "\npilot_rules = false")).pilot_rules is None
+    with pytest.raises(ConfigError, match="min_step_s would be ignored"):
+        Experiment.read(experiment_file(design=CLASSICAL + "\npilot_rules = false\nmin_step_s = 0.5"))
+    with pytest.raises(ConfigError, match="signals_per_channel must be a whole number"):
+        Experiment.read(experiment_file(design=CLASSICAL + "\nsignals_per_channel = 0"))
