@@ -186,8 +186,11 @@ def _layout(problem: DesignProblem, layout: str, candidates: tuple[Candidate, ..
         used[group[j]] += slots[j]
     placed, amplitudes = refine(problem, placed, np.array([candidates[j].signal.amplitude for j in order]), rules,
                                 criterion, index)
+    # the largest signal stays, whatever its size: a maneuver needs one
+    keep = (np.abs(amplitudes) >= _FLYABLE * np.array([p.limit for p in placed])) | (
+        np.arange(len(placed)) == np.argmax(np.abs(amplitudes)))
     schedule = sorted(((p.start, p.channel, dataclasses.replace(p.unit, amplitude=float(a)))
-                      for p, a in zip(placed, amplitudes) if abs(a) >= _FLYABLE * p.limit), key=lambda s: (s[0], s[1]))
+                      for p, a, kept in zip(placed, amplitudes, keep) if kept), key=lambda s: (s[0], s[1]))
     schedule, scaled = _within_excursions(problem, schedule)
     M = record_information(problem, _scheduled(schedule, T))
     return ClassicalDesign(
