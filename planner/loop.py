@@ -104,7 +104,8 @@ def design(
         targets = [n for n in missing if n in problem.parameters] or None
         if experiment.inputs == "classical":
             optimal = design_classical(problem, band, modes=modes(sys, trim.state["V"]), criterion=criterion,
-                                       targets=targets if criterion == "worst" else None, rules=experiment.pilot_rules)
+                                       targets=targets if criterion == "worst" else None, rules=experiment.pilot_rules,
+                                       rate=limits.rate)
             maneuver = optimal.maneuver(name=f"optimal classical inputs {index}")
         else:
             optimal = design_multisine(problem, band, criterion=criterion, targets=targets if criterion == "worst" else None)

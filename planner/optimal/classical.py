@@ -33,6 +33,7 @@ LAYOUTS: tuple[str, ...] = ("sequence", "overlap")
 """``sequence``: every signal in a slot of its own, one channel after the other. ``overlap``: each
 channel's signals in sequence, the channels at the same time."""
 
+_STAIRCASES = ("pulse", "doublet", "3211", "211")
 _SUPPORT = 1e-3  # share of the duration below which the rounding ignores a candidate
 _FLYABLE = 0.05  # share of its amplitude limit below which a refined signal is left out: too small to fly
 
@@ -48,7 +49,8 @@ class Candidate:
     width_s : the step width of :data:`KIND_FACTORS` (s), on the pilot's grid.
     signal : the signal at the largest amplitude its channel's amplitude and excursion limits allow.
     slot_s : the time it takes in a schedule: its duration and the settling time after it, s.
-    limited_by : the limit that set its amplitude (``amplitude dr``, ``excursion beta``).
+    limited_by : the limit that set its amplitude (``amplitude dr``, ``excursion beta``, ``rate da``).
+    amplitude_limit : the largest amplitude its channel's amplitude and rate limits allow it, rad.
     """
 
     channel: str
@@ -57,6 +59,7 @@ class Candidate:
     signal: Signal
     slot_s: float
     limited_by: str
+    amplitude_limit: float
 
 
 @dataclasses.dataclass(frozen=True, repr=False)
@@ -124,6 +127,7 @@ def design_classical(
     targets: Sequence[str] | None = None,
     rules: PilotRules | None = PilotRules(),
     layouts: Sequence[str] = LAYOUTS,
+    rate: Mapping[str, float] | None = None,
 ) -> ClassicalDesign:
     """One classical input for the problem's limits and duration, optimal for ``criterion``.
 
@@ -144,6 +148,11 @@ def design_classical(
     overlap of responses from one signal to the next included; a signal refined to below 5 % of its
     amplitude limit is left out (too small to fly). The better layout is returned.
     ``rules=None`` lifts the pilot's rules: steps on the sample grid, any number of signals.
+
+    ``rate`` (channel -> rad/s) limits the surfaces' rates: a staircase's edges become ramps of
+    ``2 A / rate`` (``A`` the channel's amplitude limit, a full swing), rounded up to the grid, so
+    that only steps wider than the ramp are candidates; a sine shape of step width ``w`` peaks at
+    the rate ``a pi / w``, which caps its amplitude ``a``.
     """
     unknown = [kind for kind in kinds if kind not in KIND_FACTORS]
     if unknown:
@@ -156,7 +165,7 @@ def design_classical(
     index = target_index(problem, targets) if criterion != "D" else []
     axes = {CHANNEL_AXES[c] for c in problem.channels}
     omega = [m.omega_rad_s for m in modes if m.axis in axes and m.name not in SLOW_MODES]
-    candidates, slots, per_play = _candidates(problem, band_hz, omega, kinds, n_widths, settle, rules)
+    candidates, slots, per_play = _candidates(problem, band_hz, omega, kinds, n_widths, settle, rules, rate or {})
     designs = [_layout(problem, layout, candidates, slots, per_play, criterion, targets, index, rules)
                for layout in (layouts if len(problem.channels) > 1 else layouts[:1])]
     return max(designs, key=lambda d: float(score(problem, d.information, criterion, index)))
@@ -182,7 +191,7 @@ def _layout(problem: DesignProblem, layout: str, candidates: tuple[Candidate, ..
     for j in order:
         c = candidates[j]
         placed.append(Placed(rules.snap(used[group[j]]), c.channel, dataclasses.replace(c.signal, amplitude=1.0),
-                             problem.amplitude[c.channel]))
+                             c.amplitude_limit))
         used[group[j]] += slots[j]
     placed, amplitudes = refine(problem, placed, np.array([candidates[j].signal.amplitude for j in order]), rules,
                                 criterion, index)
@@ -203,8 +212,8 @@ def _layout(problem: DesignProblem, layout: str, candidates: tuple[Candidate, ..
 
 
 def _candidates(problem: DesignProblem, band_hz: tuple[float, float], modes_rad_s: Sequence[float],
-                kinds: Sequence[str], n_widths: int, settle: float,
-                rules: PilotRules) -> tuple[tuple[Candidate, ...], np.ndarray, np.ndarray]:
+                kinds: Sequence[str], n_widths: int, settle: float, rules: PilotRules,
+                rate: Mapping[str, float]) -> tuple[tuple[Candidate, ...], np.ndarray, np.ndarray]:
     """The candidates that fit the maneuver, their slots (s) and the information of one play of each
     (``(n, q, q)``), from their responses simulated on the linearised sensitivities."""
     T, dt = problem.duration, problem.dt
@@ -213,8 +222,15 @@ def _candidates(problem: DesignProblem, band_hz: tuple[float, float], modes_rad_
     shortest = math.ceil(rules.min_width_s / rules.grid_s - 1e-9) * rules.grid_s
     widths = {kind: sorted({rules.snap(max(KIND_FACTORS[kind] / w, shortest)) for w in omega if w > 0.0})
               for kind in kinds}
-    shapes = [(c, kind, width) for c in problem.channels for kind in kinds for width in widths[kind]]
-    slots = np.array([rules.snap(_signal(kind, width).duration + settle) for _, kind, width in shapes])
+    grid = rules.grid_s
+    rise = {c: math.ceil(2.0 * problem.amplitude[c] / rate[c] / grid - 1e-9) * grid if c in rate else 0.0
+            for c in problem.channels}
+    shapes = [(c, kind, width, rise[c] if kind in _STAIRCASES else 0.0) for c in problem.channels for kind in kinds
+              for width in widths[kind] if kind not in _STAIRCASES or width > rise[c] + 1e-9]
+    if not shapes:
+        raise ConfigError(f"rate limits: no step is wider than the ramps the rate limits ask of "
+                          f"{', '.join(c for c in rise if rise[c])}; raise the rate limits or allow wider signals")
+    slots = np.array([rules.snap(_signal(*shape[1:]).duration + settle) for shape in shapes])
     if not np.any(slots <= T):
         raise ConfigError(f"duration: no candidate signal with its {settle} s to settle fits the maneuver's "
                           f"{T} s; lengthen the maneuver or narrow the band to higher frequencies")
@@ -222,13 +238,14 @@ def _candidates(problem: DesignProblem, band_hz: tuple[float, float], modes_rad_
     slots = slots[slots <= T]
     t = np.arange(int(np.ceil(slots.max() / dt))) * dt
     u = np.zeros((len(shapes), len(t), len(problem.channels)))
-    for j, (channel, kind, width) in enumerate(shapes):
-        u[j, :, problem.channels.index(channel)] = _signal(kind, width).sample(t)
+    for j, (channel, kind, width, ramp) in enumerate(shapes):
+        u[j, :, problem.channels.index(channel)] = _signal(kind, width, ramp).sample(t)
     y, ds = problem.linear.simulate(u, dt)
     inside = t[None, :] < slots[:, None]  # (n, n_t): each candidate seen over its own slot
     ds = ds[..., : len(problem.outputs), :] * inside[:, :, None, None]
     unit = np.einsum("jtip,i,jtiq->jpq", ds, 1.0 / problem.variances, ds)
-    candidates = tuple(_candidate(problem, shape, slot, y[j, inside[j]]) for j, (shape, slot) in enumerate(zip(shapes, slots)))
+    candidates = tuple(_candidate(problem, shape, slot, y[j, inside[j]], rate)
+                       for j, (shape, slot) in enumerate(zip(shapes, slots)))
     per_play = unit * np.array([c.signal.amplitude for c in candidates])[:, None, None] ** 2
     return candidates, slots, per_play
 
@@ -255,31 +272,37 @@ def _within_excursions(problem: DesignProblem, schedule: list) -> tuple[list, tu
     return scaled, (f"excursion {worst} (schedule)",)
 
 
-def _candidate(problem: DesignProblem, shape: tuple[str, str, float], slot: float, response: np.ndarray) -> Candidate:
+def _candidate(problem: DesignProblem, shape: tuple[str, str, float, float], slot: float, response: np.ndarray,
+               rate: Mapping[str, float]) -> Candidate:
     """A candidate at the largest amplitude its limits allow, from its unit-amplitude ``response`` (``(n_t, n_y)``)."""
-    channel, kind, width = shape
+    channel, kind, width, ramp = shape
     allowed = {f"amplitude {channel}": problem.amplitude[channel]}
+    if channel in rate and kind not in _STAIRCASES:
+        allowed[f"rate {channel}"] = rate[channel] * width / math.pi
+    amplitude_limit = min(allowed.values())
     for output, i in zip(problem.excursion, problem.excursion_index()):
         peak = np.max(np.abs(response[:, i]))
         if peak > 0.0:
             allowed[f"excursion {output}"] = problem.excursion[output] / peak
     limit = min(allowed, key=allowed.get)
-    return Candidate(channel, kind, float(width), _signal(kind, width, allowed[limit]), float(slot), limit)
+    return Candidate(channel, kind, float(width), _signal(kind, width, ramp, allowed[limit]), float(slot), limit,
+                     float(amplitude_limit))
 
 
-def _signal(kind: str, width: float, amplitude: float = 1.0) -> Signal:
-    """The signal of ``kind`` whose step width (:data:`KIND_FACTORS`) is ``width`` (s)."""
+def _signal(kind: str, width: float, ramp: float = 0.0, amplitude: float = 1.0) -> Signal:
+    """The signal of ``kind`` whose step width (:data:`KIND_FACTORS`) is ``width`` (s), a staircase's
+    edges ramped over ``ramp`` s."""
     if kind == "doublet":
-        return Doublet(amplitude, width)
+        return Doublet(amplitude, width, ramp)
     if kind in ("3211", "211"):
-        return Multistep(amplitude, width, tuple(int(k) for k in kind))
+        return Multistep(amplitude, width, tuple(int(k) for k in kind), ramp)
     if kind == "half_sine_pulse":
         return HalfSinePulse(amplitude, width)
     if kind == "sine_doublet":
         return SineDoublet(amplitude, 2.0 * width)
     if kind == "sine":
         return Sine(amplitude, 0.5 / width, round(4.0 * width, 9))
-    return Pulse(amplitude, width)
+    return Pulse(amplitude, width, ramp)
 
 
 def _round(problem: DesignProblem, per_play: np.ndarray, slots: np.ndarray, group: np.ndarray, channel: np.ndarray,

@@ -51,6 +51,17 @@ def test_the_classical_design_keeps_the_limits_and_the_pilot_rules(designed, whi
     assert np.all(design.crb / np.abs(limited.values) < 5.0)
 
 
+def test_rate_limits_ramp_the_steps_and_cap_the_sines(designed, setup):  # noqa: F811
+    limited = designed[0]
+    rate = {"da": np.radians(20.0), "dr": np.radians(15.0)}
+    design = optimal.design_classical(limited, linear.excitation_band(setup[4], ("da", "dr")), modes=setup[4], rate=rate)
+    maneuver = design.maneuver()
+    maneuver.check_limits(amplitude=AMPLITUDE, rate=rate)
+    assert PilotRules().violations(maneuver) == []
+    with pytest.raises(Exception, match="rate limit"):
+        designed[1]["default"].maneuver().check_limits(rate=rate)
+
+
 def test_refinement_raises_the_criterion_and_keeps_the_limits(designed):
     limited, _, _ = designed
     unit = [Placed(0.0, "da", Doublet(1.0, 1.0), AMPLITUDE["da"]), Placed(3.0, "dr", Multistep(1.0, 0.8), AMPLITUDE["dr"])]
