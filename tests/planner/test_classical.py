@@ -16,6 +16,7 @@ from planner.evaluate import evaluate, is_constant
 from planner.loop import design
 from planner.optimal.placement import Placed, refine
 from sid.errors import ConfigError
+from sid.terms import parse_effect
 from tests.planner.conftest import ROOT, write_experiment
 from tests.planner.test_optimal import AMPLITUDE, EXCURSION, problem, setup  # noqa: F401 (fixture)
 
@@ -155,3 +156,21 @@ def test_pilot_rules_are_read_from_the_design_table(experiment_file):
         Experiment.read(experiment_file(design=CLASSICAL + "\npilot_rules = false\nmin_step_s = 0.5"))
     with pytest.raises(ConfigError, match="signals_per_channel must be a whole number"):
         Experiment.read(experiment_file(design=CLASSICAL + "\nsignals_per_channel = 0"))
+
+
+def test_the_linear_design_aims_at_the_terms_of_degree_one(setup):  # noqa: F811
+    truth, trim, spec, theta, modes = setup
+    richer = spec.with_effect(parse_effect("Cn: alpha*beta"))
+    values = np.append(theta, 0.02)[[list(spec.parameter_names).index(n) if n in spec.parameter_names else -1
+                                     for n in richer.parameter_names]]
+    options = {"channels": ("da", "dr"), "amplitude": AMPLITUDE, "duration": 12.0, "dt": 0.04}
+    default = optimal.DesignProblem(richer, values, truth.aircraft, trim, **options)
+    assert "Cn: alpha*beta" not in default.parameters and not any(n.endswith(": 1") for n in default.parameters)
+    assert set(default.parameters) == {n for n in spec.parameter_names if not n.endswith(": 1")}
+    band = linear.excitation_band(modes, ("da", "dr"))
+    # asked for alpha*beta, which the linearisation sees as a multiple of beta, the design refuses
+    every = optimal.DesignProblem(richer, values, truth.aircraft, trim, parameters=tuple(
+        n for n in richer.parameter_names if not n.endswith(": 1")), **options)
+    with pytest.raises(ConfigError, match="alpha\\*beta"):
+        optimal.design_classical(every, band, modes=modes)
+    assert np.isfinite(optimal.design_classical(default, band, modes=modes).log_det())
