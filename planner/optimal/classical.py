@@ -11,7 +11,7 @@ import cvxpy as cp
 import numpy as np
 
 from maneuvers import Doublet, HalfSinePulse, Maneuver, Multistep, Pulse, Signal, Sine, SineDoublet
-from maneuvers.flyable import PilotRules
+from maneuvers.flyable import PilotRules, sequence
 from planner.linear import CHANNEL_AXES, SLOW_MODES, Mode
 from planner.optimal.allocation import allocate, score, target_index
 from planner.optimal.placement import Placed, refine
@@ -35,7 +35,7 @@ channel's signals in sequence, the channels at the same time."""
 
 _STAIRCASES = ("pulse", "doublet", "3211", "211")
 _SUPPORT = 1e-3  # share of the duration below which the rounding ignores a candidate
-_FLYABLE = 0.05  # share of its amplitude limit below which a refined signal is left out: too small to fly
+_FLYABLE = 0.1  # share of its amplitude limit below which a refined signal is left out: too small to fly
 
 
 @dataclasses.dataclass(frozen=True)
@@ -107,7 +107,8 @@ class ClassicalDesign(Summarised):
     def summary(self) -> str:
         lines = [f"{self.criterion}-optimal schedule of {len(self.schedule)} classical signals ({self.layout}) over "
                  f"{self.duration:g} s, log det M = {self.log_det():.4g}; binding: {', '.join(self.binding) or 'none'}"]
-        lines += [f"  {s:6.2f} s  {c}  {signal.to_dict()['kind']}" for s, c, signal in self.schedule]
+        lines += [f"  {e.start_s:5.1f} s  {e.channel}  {e.shape}, {np.degrees(e.amplitude):+.1f} deg, width {e.width_s:.1f} s"
+                  for e in sequence(self.maneuver())]
         lines += [f"  CRB {n}: {b:.3g}" for n, b in zip(self.parameters, self.crb)]
         return "\n".join(lines)
 
@@ -132,8 +133,9 @@ def design_classical(
     """One classical input for the problem's limits and duration, optimal for ``criterion``.
 
     Candidates: for each channel and kind, step widths ``KIND_FACTORS[kind] / w`` for ``w`` at the
-    natural frequencies of the ``modes`` on the channels' axes (slow modes aside, as for the band) and at ``n_widths`` frequencies spaced geometrically over
-    ``band_hz`` (as rad/s), on the grid of ``rules`` and no narrower than its shortest step; each at
+    natural frequencies of the ``modes`` on the channels' axes (slow modes aside, as for the band)
+    and at ``n_widths`` frequencies spaced geometrically over ``band_hz`` (as rad/s), on the grid
+    of ``rules`` and no narrower than its shortest step; each at
     the largest amplitude that keeps its channel's amplitude limit and every excursion limit (peaks
     of its simulated linear response over its slot). A candidate's information ``M_j`` is that of
     one play, its response over its slot (duration plus ``settle`` s) simulated on the linearised
@@ -145,7 +147,7 @@ def design_classical(
     the criterion is convex. Rounding (:func:`_round`): a greedy fill from the relaxed support,
     then Fedorov exchanges, at most ``rules.max_signals`` per channel. Then the schedule's
     amplitudes and starts are refined on the linear model (:mod:`planner.optimal.placement`), the
-    overlap of responses from one signal to the next included; a signal refined to below 5 % of its
+    overlap of responses from one signal to the next included; a signal refined to below 10 % of its
     amplitude limit is left out (too small to fly). The better layout is returned.
     ``rules=None`` lifts the pilot's rules: steps on the sample grid, any number of signals.
 
