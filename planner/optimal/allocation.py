@@ -132,8 +132,16 @@ def target_index(problem: DesignProblem, targets: Sequence[str] | None) -> list[
 
 
 def score(problem: DesignProblem, M: np.ndarray, criterion: str, index: list[int]) -> np.ndarray:
-    """The criterion of information matrices ``M`` (``(..., q, q)``) as a number to maximise."""
+    """The criterion of information matrices ``M`` (``(..., q, q)``) as a number to maximise;
+    ``-inf`` where ``M`` is singular to working precision (a parameter the maneuver leaves unseen:
+    its determinant not positive, or its inverse with a diagonal that is not), as
+    :meth:`sid.information.Information.from_matrix` judges it."""
+    sign, log_det = np.linalg.slogdet(M)
     if criterion == "D":
-        return np.linalg.slogdet(M)[1]
-    relative = np.diagonal(np.linalg.inv(M), axis1=-2, axis2=-1)[..., index] / problem.values[index] ** 2
-    return -(relative.sum(axis=-1) if criterion == "A" else relative.max(axis=-1))
+        return np.where(sign > 0.0, log_det, -np.inf)
+    singular = sign <= 0.0
+    inverse = np.linalg.inv(np.where(singular[..., None, None], np.eye(M.shape[-1]), M))
+    diagonal = np.diagonal(inverse, axis1=-2, axis2=-1)
+    singular = singular | ~np.all(np.isfinite(diagonal) & (diagonal > 0.0), axis=-1)
+    relative = diagonal[..., index] / problem.values[index] ** 2
+    return np.where(singular, -np.inf, -(relative.sum(axis=-1) if criterion == "A" else relative.max(axis=-1)))

@@ -46,6 +46,10 @@ def refine(problem: DesignProblem, placed: Sequence[Placed], amplitudes: np.ndar
     placed = list(placed)
     amplitudes = np.asarray(amplitudes, dtype=float)
     Y, S = _responses(problem, placed)
+    if not np.isfinite(_value(problem, _information(problem, amplitudes, S), criterion, index)):
+        # the schedule leaves a parameter unseen whatever its amplitudes: nothing to optimise, and it loses
+        # to any schedule that sees them all
+        return placed, amplitudes
     best = -np.inf
     for _ in range(_ROUNDS):
         amplitudes = _amplitudes(problem, placed, amplitudes, Y, S, criterion, index)

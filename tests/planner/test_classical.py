@@ -14,6 +14,7 @@ from planner.cli.app import app
 from planner.config import Experiment
 from planner.evaluate import evaluate, is_constant
 from planner.loop import design
+from planner.optimal.allocation import score
 from planner.optimal.placement import Placed, refine
 from sid.errors import ConfigError
 from sid.terms import parse_effect
@@ -75,6 +76,39 @@ def test_refinement_raises_the_criterion_and_keeps_the_limits(designed):
     assert all(PilotRules().on_grid(p.start) for p in placed)
     peaks = optimal.record_peaks(limited, _maneuver(placed, amplitudes))
     assert all(peaks[y] <= EXCURSION[y] * (1 + 1e-6) for y in EXCURSION)
+
+
+def test_information_that_leaves_a_parameter_unseen_scores_minus_infinity(designed):
+    # the rounding may fill a sequence with one long rudder signal: Cl: da is then unseen, and the
+    # criterion must rank that schedule last rather than fail on its inverse
+    limited = designed[0]
+    index = list(range(len(limited.parameters)))
+    seen = optimal.record_information(limited, _maneuver(
+        [Placed(0.0, "dr", Multistep(1.0, 0.8), AMPLITUDE["dr"]), Placed(8.0, "da", Doublet(1.0, 1.0), AMPLITUDE["da"])],
+        0.5 * np.array([AMPLITUDE["dr"], AMPLITUDE["da"]])))
+    unseen = seen.copy()
+    k = limited.parameters.index("Cl: da")
+    unseen[k, :] = unseen[:, k] = 0.0
+    for criterion in optimal.CRITERIA:
+        both = score(limited, np.stack([unseen, seen]), criterion, index)
+        assert both[0] == score(limited, unseen, criterion, index) == -np.inf, criterion
+        assert np.isfinite(both[1]) and both[1] == pytest.approx(score(limited, seen, criterion, index)), criterion
+
+
+@pytest.mark.slow
+@pytest.mark.filterwarnings("error::RuntimeWarning")
+def test_the_classical_loop_on_the_table_aircraft_at_12_deg_runs_its_budget():
+    # there a worst-bound iteration rounds its sequence layout to one rudder signal, which sees no
+    # aileron derivative: that layout must lose to the overlapped one, not stop the design, nor be
+    # refined on a criterion that is infinite (the optimiser's differences of it are not numbers)
+    example = Experiment.read(ROOT / "examples/f16-lateral.toml")
+    experiment = dataclasses.replace(example, truth="table", pitch_hold=False, inputs="classical", condition=
+                                     dataclasses.replace(example.condition, alpha_rad=float(np.radians(12.0))))
+    plan = design(experiment, monte_carlo_draws=0)
+    assert len(plan.iterations) == experiment.iterations
+    for iteration in plan.iterations[1:]:
+        assert PilotRules().violations(iteration.maneuver) == [], iteration.index
+        assert {c for c in iteration.maneuver.channels} == {"da", "dr"}, iteration.index
 
 
 def _maneuver(placed, amplitudes):
