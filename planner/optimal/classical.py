@@ -313,12 +313,20 @@ def _round(problem: DesignProblem, per_play: np.ndarray, slots: np.ndarray, grou
     """Candidates to play within ``duration`` per ``group`` of slots: greedy fill, then Fedorov exchanges.
 
     Greedy: the candidate with the largest gain in the criterion per second of its slot that still
-    fits (its group's time, its channel's ``max_signals``), from the relaxed ``support`` first and
-    then from all. Exchange: replace one scheduled signal by the candidate that improves the
-    criterion most and still fits, until none does. Information adds over plays (tails are not
-    shared); ``base`` (the prior plus a little of the relaxed optimum) keeps the criterion of a
-    schedule that alone is singular finite, for ranking.
+    fits (its group's time, its channel's ``max_signals``, and the time its group must keep for the
+    shortest signal of each channel it has not flown yet: a channel without one leaves its
+    derivatives unseen), from the relaxed ``support`` first and then from all. Exchange: replace
+    one scheduled signal by the candidate that improves the criterion most and still fits, until
+    none does. Information adds over plays (tails are not shared); ``base`` (the prior plus a
+    little of the relaxed optimum) keeps the criterion of a schedule that alone is singular
+    finite, for ranking.
     """
+    shortest = np.full((group.max() + 1, channel.max() + 1), np.inf)
+    np.minimum.at(shortest, (group, channel), slots)
+    shortest[~np.isfinite(shortest)] = 0.0
+    # a group too short for one signal of each of its channels keeps no time for them
+    shortest[shortest.sum(axis=1) > duration + 1e-9] = 0.0
+
     def value(chosen: list[int]) -> float:
         return float(score(problem, base + per_play[chosen].sum(axis=0), criterion, index))
 
@@ -326,7 +334,9 @@ def _round(problem: DesignProblem, per_play: np.ndarray, slots: np.ndarray, grou
         """Which candidates still fit beside ``chosen``."""
         time = np.bincount(group[chosen], weights=slots[chosen], minlength=group.max() + 1)
         count = np.bincount(channel[chosen], minlength=channel.max() + 1)
-        return (slots <= duration - time[group] + 1e-9) & (count[channel] < max_signals)
+        unflown = shortest * (count == 0)
+        keep = unflown[group].sum(axis=1) - unflown[group, channel]
+        return (slots <= duration - time[group] - keep + 1e-9) & (count[channel] < max_signals)
 
     picks: list[int] = []
     for pool in (support, np.ones_like(support)):

@@ -46,23 +46,29 @@ def refine(problem: DesignProblem, placed: Sequence[Placed], amplitudes: np.ndar
     placed = list(placed)
     amplitudes = np.asarray(amplitudes, dtype=float)
     Y, S = _responses(problem, placed)
-    if not np.isfinite(_value(problem, _information(problem, amplitudes, S), criterion, index)):
-        # the schedule leaves a parameter unseen whatever its amplitudes: nothing to optimise, and it loses
-        # to any schedule that sees them all
-        return placed, amplitudes
+    value = _value(problem, _information(problem, amplitudes, S), criterion, index)
     best = -np.inf
     for _ in range(_ROUNDS):
-        amplitudes = _amplitudes(problem, placed, amplitudes, Y, S, criterion, index)
-        value = _value(problem, _information(problem, amplitudes, S), criterion, index)
+        # a schedule that leaves a parameter unseen has an infinite criterion, whose differences the
+        # optimiser cannot take: only moves (a doublet started a little later than the other
+        # channel's) can make it see them
+        if np.isfinite(value):
+            amplitudes = _amplitudes(problem, placed, amplitudes, Y, S, criterion, index)
+            value = _value(problem, _information(problem, amplitudes, S), criterion, index)
         while (move := _best_move(problem, placed, amplitudes, Y, S, rules, criterion, index, value)) is not None:
             i, start, Yi, Si, scale, value = move
             placed[i] = dataclasses.replace(placed[i], start=start)
             Y[i], S[i] = Yi, Si
             amplitudes = amplitudes * scale
-        if value <= best + _GAIN * max(abs(best), 1.0):
+        if not _better(value, best):
             break
         best = value
     return placed, amplitudes
+
+
+def _better(new: float, old: float) -> bool:
+    """Whether criterion value ``new`` is worth a change from ``old`` (any finite value is, from ``-inf``)."""
+    return bool(new > old) if np.isinf(old) else bool(new > old + _GAIN * max(abs(old), 1.0))
 
 
 def _value(problem: DesignProblem, M: np.ndarray, criterion: str, index: list[int]) -> np.ndarray:
@@ -141,7 +147,7 @@ def _best_move(problem: DesignProblem, placed: Sequence[Placed], amplitudes: np.
     scale = 1.0 / np.maximum(peaks, 1.0)
     values = _value(problem, _information(problem, amplitudes, Sall * scale[:, None, None, None, None]), criterion, index)
     k = int(np.argmax(values))
-    if not values[k] > value + _GAIN * max(abs(value), 1.0):
+    if not _better(values[k], value):
         return None
     return moved[k], trials[k][1], Yt[k], St[k], scale[k], float(values[k])
 

@@ -78,6 +78,16 @@ def test_refinement_raises_the_criterion_and_keeps_the_limits(designed):
     assert all(peaks[y] <= EXCURSION[y] * (1 + 1e-6) for y in EXCURSION)
 
 
+def test_a_sequence_flies_every_channel(setup):  # noqa: F811
+    # the rounding must keep time for a signal on each channel: one long rudder multistep filling
+    # the maneuver scores well per second but leaves the aileron derivatives unseen
+    short = problem(setup, excursion=EXCURSION, duration=6.0, dt=0.04)
+    band = linear.excitation_band(setup[4], ("da", "dr"))
+    design = optimal.design_classical(short, band, modes=setup[4], layouts=("sequence",))
+    assert {c for _, c, _ in design.schedule} == {"da", "dr"}
+    assert np.isfinite(design.log_det()) and np.all(design.crb / np.abs(short.values) < 5.0)
+
+
 def test_information_that_leaves_a_parameter_unseen_scores_minus_infinity(designed):
     # the rounding may fill a sequence with one long rudder signal: Cl: da is then unseen, and the
     # criterion must rank that schedule last rather than fail on its inverse
