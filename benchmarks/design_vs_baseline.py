@@ -7,10 +7,11 @@ worst relative bound, the D-efficiency ``(det M_design / det M_baseline)^(1/p)``
 scatter of the actual estimates against the bounds. Target: the worst relative bound at least 2x
 smaller, or the same bounds in at most half the time.
 
-Classical rows (``classical_rows``): at 12 and 17.5 deg, the worst relative bound of the classical
-design (``[design] inputs = "classical"``: pulses, doublets, multisteps and sines a pilot flies)
-against the baseline (itself a classical sequence) and against the multisine design, on the
-parameters all three share. Target: the classical design at least 2x the baseline.
+Classical rows (``classical_rows``): on JSBSim's F-16 and on the project's table aircraft, at 12
+and 17.5 deg, the worst relative bound of the classical design (``[design] inputs = "classical"``:
+pulses, doublets, multisteps and sines a pilot flies) against the baseline (itself a classical
+sequence) and against the multisine design, on the parameters all three share, for the example's
+targets and for targets out of reach. Target: the classical design at least 2x the baseline.
 
     .venv/bin/python benchmarks/design_vs_baseline.py [--draws 20] [--classical-only]
 """
@@ -26,10 +27,20 @@ from maneuvers import load_maneuver
 from maneuvers.flyable import sequence
 from planner.config import Experiment
 from planner.evaluate import evaluate, is_constant
-from planner.loop import design
+from planner.loop import design, peak_excursions
 from planner.parallel import monte_carlo
+from sid.truth import make_truth
 
 ROOT = Path(__file__).resolve().parents[1]
+
+
+TRUTHS = ("jsbsim:f16", "table")
+"""Third-party truth first (JSBSim's F-16), then the project's own table aircraft."""
+
+TARGETS = {"the example's 10 %": None, "out of reach, 1 %": 0.01}
+"""The targets the loop designs for: the example's (it stops at the first iteration that meets them),
+and out of reach, so that every iteration of the budget minimises the worst bound (the tightest
+bounds the limits allow)."""
 
 
 def _worst(evaluation, names) -> tuple[float, str]:
@@ -37,37 +48,60 @@ def _worst(evaluation, names) -> tuple[float, str]:
     return evaluation.parameters[name].rel, name
 
 
-def classical_rows(alphas_deg=(12.0, 17.5)) -> None:
-    """The classical design against the baseline and the multisine design, per trim angle of attack.
+def _flown(plan, trim) -> list:
+    """The plan's designed iterations that kept the excursion limits in the nonlinear flight."""
+    limits = plan.experiment.limits.excursion
+    return [it for it in plan.iterations[1:]
+            if all(peak <= limits[c] for c, peak in peak_excursions(it.evaluation, trim, limits).items())]
 
-    ``plan`` is the loop's chosen plan; ``best classical`` the best of its designed classical
-    iterations on the shared parameters (the loop chooses by the worst bound over its own structure,
-    which may hold terms the baseline's lacks)."""
-    base_experiment = Experiment.read(ROOT / "examples/f16-lateral.toml")
+
+def classical_rows(truths=TRUTHS, alphas_deg=(12.0, 17.5)) -> None:
+    """The classical design against the baseline and the multisine design, per truth, trim angle of
+    attack and targets.
+
+    ``plan`` is the loop's chosen classical plan; ``best`` the best of each form's designed
+    iterations that kept the limits, on the parameters shared with the baseline (the loop chooses by
+    the worst bound over its own structure, which may hold terms the baseline's lacks)."""
+    example = Experiment.read(ROOT / "examples/f16-lateral.toml")
     baseline_maneuver = load_maneuver(ROOT / "examples/lateral-baseline.toml")
-    print(f"{'alpha':>6} {'baseline %':>11} {'classical plan %':>17} {'x':>6} {'best classical %':>17} {'x':>6} "
-          f"{'multisine %':>12} {'x':>6} {'multisine / best classical':>27}")
-    for alpha in alphas_deg:
-        condition = dataclasses.replace(base_experiment.condition, alpha_rad=float(np.radians(alpha)))
-        experiment = dataclasses.replace(base_experiment, condition=condition)
-        base = evaluate(baseline_maneuver, experiment)
-        classical = design(dataclasses.replace(experiment, inputs="classical"), monte_carlo_draws=0)
-        multisine = design(experiment, monte_carlo_draws=0)
-        designed = [it.evaluation for it in classical.iterations[1:]]
-        common = [n for n in base.parameters if not is_constant(n) and n in multisine.final.evaluation.parameters
-                  and all(n in e.parameters for e in designed + [classical.final.evaluation])]
-        worst_b, _ = _worst(base, common)
-        worst_plan, _ = _worst(classical.final.evaluation, common)
-        worst_best, name = min(_worst(e, common) for e in designed)
-        worst_m, _ = _worst(multisine.final.evaluation, common)
-        print(f"{alpha:6.1f} {100 * worst_b:11.2f} {100 * worst_plan:17.2f} {worst_b / worst_plan:6.2f} "
-              f"{100 * worst_best:17.2f} {worst_b / worst_best:6.2f} {100 * worst_m:12.2f} {worst_b / worst_m:6.2f} "
-              f"{worst_best / worst_m:27.2f}")
-        print(f"       classical plan: iteration {classical.best}; {classical.message}; best classical worst: {name}")
-        for entry in sequence(classical.final.maneuver):
-            print(f"         {entry.start_s:5.1f} s  {entry.channel}  {entry.shape:<20} {np.degrees(entry.amplitude):+6.1f} deg  "
+    print(f"{'truth':>10} {'alpha':>6} {'targets':>18} {'baseline %':>11} {'classical plan %':>17} {'x':>6} "
+          f"{'best classical %':>17} {'x':>6} {'multisine plan %':>17} {'x':>6} {'best multisine %':>17} {'x':>6} "
+          f"{'multisine gain':>15}")
+    cards = []
+    for truth in truths:
+        for alpha in alphas_deg:
+            condition = dataclasses.replace(example.condition, alpha_rad=float(np.radians(alpha)))
+            # the table aircraft flies open loop, as an experiment file on it does by default
+            at = dataclasses.replace(example, truth=truth, condition=condition, pitch_hold=truth != "table")
+            trim = make_truth(truth, pitch_hold=at.pitch_hold).trim(condition)
+            base = evaluate(baseline_maneuver, at)
+            for label, target in TARGETS.items():
+                experiment = at if target is None else dataclasses.replace(at, targets={"*": target})
+                classical = design(dataclasses.replace(experiment, inputs="classical"), monte_carlo_draws=0)
+                multisine = design(experiment, monte_carlo_draws=0)
+                flown_c, flown_m = _flown(classical, trim), _flown(multisine, trim)
+                designed = [it.evaluation for it in flown_c + flown_m] + [classical.final.evaluation,
+                                                                          multisine.final.evaluation]
+                common = [n for n in base.parameters if not is_constant(n) and all(n in e.parameters for e in designed)]
+                worst_b, _ = _worst(base, common)
+                worst_plan, _ = _worst(classical.final.evaluation, common)
+                worst_mplan, _ = _worst(multisine.final.evaluation, common)
+                best = min(flown_c, key=lambda it: _worst(it.evaluation, common))
+                worst_c, name = _worst(best.evaluation, common)
+                worst_m, _ = min(_worst(it.evaluation, common) for it in flown_m)
+                print(f"{truth:>10} {alpha:6.1f} {label:>18} {100 * worst_b:11.2f} {100 * worst_plan:17.2f} "
+                      f"{worst_b / worst_plan:6.2f} {100 * worst_c:17.2f} {worst_b / worst_c:6.2f} {100 * worst_mplan:17.2f} "
+                      f"{worst_b / worst_mplan:6.2f} {100 * worst_m:17.2f} {worst_b / worst_m:6.2f} {worst_c / worst_m:15.2f}")
+                cards.append((f"{truth} at {alpha:g} deg, targets {label}: best classical is iteration {best.index} "
+                              f"(worst {name}); classical plan: {classical.message}; multisine plan: iteration "
+                              f"{multisine.best}", best.maneuver))
+    print("x: the baseline's worst relative bound over the design's (target for classical: 2x); multisine gain: the "
+          "best classical's worst bound over the best multisine's (above 1: the multisine is tighter)")
+    for title, maneuver in cards:
+        print(title)
+        for entry in sequence(maneuver):
+            print(f"    {entry.start_s:5.1f} s  {entry.channel}  {entry.shape:<20} {np.degrees(entry.amplitude):+6.1f} deg  "
                   f"width {entry.width_s:.1f} s")
-    print("x: the baseline's worst relative bound over the design's (target for classical: 2x)")
 
 
 def main() -> None:
