@@ -10,8 +10,8 @@ smaller, or the same bounds in at most half the time.
 Classical rows (``classical_rows``): on JSBSim's F-16 and on the project's table aircraft, at 12
 and 17.5 deg, the worst relative bound of the classical design (``[design] inputs = "classical"``:
 pulses, doublets, multisteps and sines a pilot flies) against the baseline (itself a classical
-sequence) and against the multisine design, on the parameters all three share, for the example's
-targets and for targets out of reach. Target: the classical design at least 2x the baseline.
+sequence) and against the multisine design, on the parameters of degree one all three share, for
+the example's targets and for targets out of reach. Target: the classical design at least 2x the baseline.
 
     .venv/bin/python benchmarks/design_vs_baseline.py [--draws 20] [--classical-only]
 """
@@ -29,6 +29,7 @@ from planner.config import Experiment
 from planner.evaluate import evaluate, is_constant
 from planner.loop import design, peak_excursions
 from planner.parallel import monte_carlo
+from sid.model.terms import parse_effect
 from sid.truth import make_truth
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -59,9 +60,10 @@ def classical_rows(truths=TRUTHS, alphas_deg=(12.0, 17.5)) -> None:
     """The classical design against the baseline and the multisine design, per truth, trim angle of
     attack and targets.
 
-    ``plan`` is the loop's chosen classical plan; ``best`` the best of each form's designed
-    iterations that kept the limits, on the parameters shared with the baseline (the loop chooses by
-    the worst bound over its own structure, which may hold terms the baseline's lacks)."""
+    ``plan`` is each form's plan as the loop chose it; ``best`` the best of each form's designed
+    iterations that kept the limits. Both on the parameters of degree one that every flight
+    identifies, which the linear design aims at: terms such as ``alpha*beta`` come with
+    large-amplitude flight, and the loop chooses by the worst bound over each flight's own structure."""
     example = Experiment.read(ROOT / "examples/f16-lateral.toml")
     baseline_maneuver = load_maneuver(ROOT / "examples/lateral-baseline.toml")
     print(f"{'truth':>10} {'alpha':>6} {'targets':>18} {'baseline %':>11} {'classical plan %':>17} {'x':>6} "
@@ -82,7 +84,8 @@ def classical_rows(truths=TRUTHS, alphas_deg=(12.0, 17.5)) -> None:
                 flown_c, flown_m = _flown(classical, trim), _flown(multisine, trim)
                 designed = [it.evaluation for it in flown_c + flown_m] + [classical.final.evaluation,
                                                                           multisine.final.evaluation]
-                common = [n for n in base.parameters if not is_constant(n) and all(n in e.parameters for e in designed)]
+                common = [n for n in base.parameters
+                          if parse_effect(n).term.degree == 1 and all(n in e.parameters for e in designed)]
                 worst_b, _ = _worst(base, common)
                 worst_plan, _ = _worst(classical.final.evaluation, common)
                 worst_mplan, _ = _worst(multisine.final.evaluation, common)

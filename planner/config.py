@@ -21,7 +21,7 @@ optional ``[noise]``); sidplan adds ``[design]``::
     [targets]
     rel_crb = 0.10              # or a table {"Cn: beta" = 0.05, ...}; for every parameter but the
                                 # constants "C: 1" (zero at trim by symmetry), which need their own
-    [noise]                     # sensor noise standard deviations, SI; defaults: sid.sensors.DEFAULT_NOISE
+    [noise]                     # sensor noise standard deviations, SI; defaults: sid.flight.sensors.DEFAULT_NOISE
     [design]
     rate_hz = 50.0              # sample rate of the record, Hz
     iterations = 6              # budget of the loop
@@ -44,12 +44,12 @@ from typing import Any
 import numpy as np
 
 from maneuvers.flyable import PilotRules
-from sid.condition import Condition
+from sid.flight.condition import Condition
 from sid.errors import ConfigError, ModelError
-from sid.files import read_toml
-from sid.model import ModelSpec
-from sid.sensors import DEFAULT_NOISE, SensorModel
-from sid.terms import parse_effect
+from sid.data.files import read_toml
+from sid.model.spec import ModelSpec
+from sid.flight.sensors import DEFAULT_NOISE, SensorModel
+from sid.model.terms import parse_effect
 
 CONTROLS = ("de", "da", "dr")
 INPUTS = ("multisine", "classical")
@@ -129,12 +129,21 @@ class Experiment:
         if unknown:
             raise ConfigError(f"{source}: unknown section(s) {', '.join(sorted(unknown))} (sections: {', '.join(sorted(_SECTIONS))})")
         for section in ("truth", "condition", "model"):
-            if not isinstance(data.get(section), Mapping):
+            if section not in data:
                 raise ConfigError(f"{source}: the [{section}] table is missing")
+        for section in set(data) & _SECTIONS:
+            if not isinstance(data[section], Mapping):
+                raise ConfigError(f"{source}: [{section}] must be a table, got {data[section]!r}")
         truth = data["truth"]
-        aircraft = truth.get("aircraft", "jsbsim:f16")
-        if not isinstance(aircraft, str):
-            raise ConfigError(f"{source}: [truth] aircraft must be a name such as \"jsbsim:f16\" or \"table\"")
+        unknown = set(truth) - {"aircraft", "pitch_hold"}
+        if unknown:
+            raise ConfigError(f"{source}: [truth] has unknown key(s) {', '.join(sorted(unknown))} (keys: aircraft, pitch_hold)")
+        # No default aircraft: a design flown on an aircraft the user did not name would prove nothing.
+        if "aircraft" not in truth:
+            raise ConfigError(f"{source}: [truth] aircraft is missing; name the truth to fly, such as \"jsbsim:f16\" or \"table\"")
+        aircraft = truth["aircraft"]
+        if not isinstance(aircraft, str) or not aircraft.strip():
+            raise ConfigError(f"{source}: [truth] aircraft must be a name such as \"jsbsim:f16\" or \"table\", got {aircraft!r}")
         condition = parse_condition(data["condition"], source)
         model_table = data["model"]
         if "file" not in model_table:
@@ -166,11 +175,17 @@ class Experiment:
             source=source, truth=aircraft, pitch_hold=pitch_hold, condition=condition, model=model, limits=limits,
             targets=targets, sensors=SensorModel(noise=noise),
             rate_hz=_number(design.get("rate_hz", 50.0), "[design] rate_hz", source),
-            iterations=int(_number(design.get("iterations", 6), "[design] iterations", source)),
-            seed=int(design.get("seed", 0)),
-            monte_carlo=int(_number(design.get("monte_carlo", 50), "[design] monte_carlo", source, positive=False)),
+            iterations=_integer(design.get("iterations", 6), "[design] iterations", source, least=1),
+            seed=_integer(design.get("seed", 0), "[design] seed", source, least=0),
+            monte_carlo=_integer(design.get("monte_carlo", 50), "[design] monte_carlo", source, least=0),
             inputs=inputs, pilot_rules=_pilot_rules(design, source),
         )
+
+
+def _integer(value: Any, key: str, source: str, *, least: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, int) or value < least:
+        raise ConfigError(f"{source}: {key} must be a number (whole, at least {least}), got {value!r}")
+    return value
 
 
 def _number(value: Any, key: str, source: str, *, positive: bool = True) -> float:
@@ -194,9 +209,7 @@ def _pilot_rules(design: Mapping[str, Any], source: str) -> PilotRules | None:
     rules = PilotRules()
     width = _number(design.get("min_step_s", rules.min_width_s), "[design] min_step_s", source)
     grid = _number(design.get("step_grid_s", rules.grid_s), "[design] step_grid_s", source)
-    count = design.get("signals_per_channel", rules.max_signals)
-    if isinstance(count, bool) or not isinstance(count, int) or count < 1:
-        raise ConfigError(f"{source}: [design] signals_per_channel must be a whole number of at least 1, got {count!r}")
+    count = _integer(design.get("signals_per_channel", rules.max_signals), "[design] signals_per_channel", source, least=1)
     return PilotRules(min_width_s=width, grid_s=grid, max_signals=count)
 
 

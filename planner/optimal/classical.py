@@ -18,7 +18,7 @@ from planner.optimal.placement import Placed, refine
 from planner.optimal.problem import DesignProblem, record_information, record_peaks
 from sid.display import Summarised
 from sid.errors import ConfigError
-from sid.information import Information
+from sid.estimation.information import Information
 
 KIND_FACTORS: Mapping[str, float] = {
     "pulse": math.pi, "half_sine_pulse": math.pi, "doublet": 2.3, "sine_doublet": 2.6,

@@ -14,9 +14,10 @@ from typing import Any
 
 import numpy as np
 
-from sid.information import Information
-from sid.model import ModelSpec
-from sid.record import FlightRecord
+from sid.estimation.information import Information
+from sid.model.spec import ModelSpec
+from sid.data.record import FlightRecord
+from sid.model.reference import Reference
 
 
 @dataclasses.dataclass(frozen=True)
@@ -65,7 +66,8 @@ class EstimationResult:
     method : ``"output-error"`` or ``"filter-error"``.
     message : why it stopped.
     sensitivities : per record ``(n, n_outputs, n_parameters)`` output sensitivities at the estimate.
-    extras : method-specific facts (reference speed, states assumed zero, ...).
+    extras : method-specific facts (reference speed, states assumed zero, ...); ``std_kind`` (str), when
+        given, says what ``std`` is, and ``json`` (a dict) adds method-specific keys to :meth:`to_json`.
     """
 
     spec: ModelSpec
@@ -122,7 +124,8 @@ class EstimationResult:
         return {
             "converged": bool(self.converged),
             "method": self.method,
-            "std_kind": "coloured-residual corrected Cramér-Rao bound (Morelli-Klein); std_plain is the plain bound",
+            "std_kind": self.extras.get("std_kind", "coloured-residual corrected Cramér-Rao bound (Morelli-Klein); "
+                                                    "std_plain is the plain bound"),
             "coefficients": coefficients,
             "other_parameters": others,
             "fit": {
@@ -132,7 +135,14 @@ class EstimationResult:
             },
             "iterations": len(self.iterations),
             "message": self.message,
+            "reference": self.reference.as_json(),
+            **self.extras.get("json", {}),
         }
+
+    @property
+    def reference(self) -> Reference:
+        """The point the model's terms were expanded about (:mod:`sid.model.reference`)."""
+        return self.extras.get("reference") or self.spec.reference_for([])
 
     def summary(self) -> str:
         """A table of estimates with both bounds, then the fit per output."""

@@ -4,7 +4,7 @@ The cost is ``det(R)`` with ``R`` the diagonal covariance of the residuals ``v =
 it is minimised by relaxation: with ``R`` fixed at the current residuals' covariance, a
 Gauss-Newton step on ``J = 1/2 sum v^T R^-1 v`` with Levenberg-Marquardt damping, then ``R``
 again. The outputs and their sensitivities come from Newton's method on the RK4 recursion over the
-whole record (:mod:`sid.tangent`), started from the last iterate's trajectory moved along its
+whole record (:mod:`sid.flight.tangent`), started from the last iterate's trajectory moved along its
 sensitivities, so an iteration needs no time loop over the equations; where that does not converge,
 central differences from ONE batched simulation of the 2p + 1 perturbed parameter sets per record
 take over. The line search flies its candidate step lengths as one batch.
@@ -19,14 +19,14 @@ from sid.errors import EstimationError
 from sid.estimation.base import EstimationResult, Estimator, IterationLog, output_fits
 from sid.estimation.parameters import LINE_SEARCH, ParameterLayout, levenberg_marquardt_step
 from sid.estimation.record_model import RecordModel
-from sid.information import Information, coloured_covariance
-from sid.model import ModelSpec
-from sid.record import FlightRecord
-from sid.tangent import NotConverged
+from sid.estimation.information import Information, coloured_covariance
+from sid.model.spec import ModelSpec
+from sid.data.record import FlightRecord
+from sid.flight.tangent import NotConverged
 
 
 class OutputError(Estimator):
-    """Output-error estimator of a :class:`~sid.model.ModelSpec`.
+    """Output-error estimator of a :class:`~sid.model.spec.ModelSpec`.
 
     Parameters
     ----------
@@ -92,8 +92,8 @@ class OutputError(Estimator):
         records = [records] if isinstance(records, FlightRecord) else list(records)
         if not records:
             raise EstimationError("no flight record to fit")
-        V_ref = self.spec.reference_V or float(np.mean(np.concatenate([r["V"] for r in records if "V" in r])))
-        models = [RecordModel(r, self.spec, V_ref=V_ref) for r in records]
+        reference = self.spec.reference_for(records)
+        models = [RecordModel(r, self.spec, reference=reference) for r in records]
         for m, given in zip(models, initial_states or []):
             unknown = set(given) - set(self.spec.states)
             if unknown:
@@ -111,6 +111,7 @@ class OutputError(Estimator):
         cost = float(np.prod(R))
         damping = 1e-4
         converged, message = False, "iteration limit reached"
+        change = np.inf
         for iteration in range(1, self.max_iter + 1):
             M = np.einsum("kip,kiq->pq", S / R[None, :, None], S)
             g = np.einsum("kip,ki->p", S / R[None, :, None], v)
@@ -138,9 +139,19 @@ class OutputError(Estimator):
                     break
                 damping *= 10.0
                 if damping > 1e8:
+                    break
+            if damping > 1e8:
+                if change >= self.tol:
                     raise EstimationError(f"the estimate cannot lower its cost from iteration {iteration} on "
                                           f"({', '.join(m.record.source for m in models)}): every step makes the fit worse "
                                           "or the model depart; check the model structure and start values")
+                # The cost is at its floor (it stopped changing) while a poorly identified parameter
+                # still wanders along a flat direction: the fit is done, its bounds say which
+                # parameter the data cannot settle.
+                message = (f"the cost reached its floor at iteration {iteration - 1} (det(R) changed by {change:.1e}) with "
+                           f"parameters still moving by {relative_step:.1e} bounds: {', '.join(n for n, _ in entry.moved)} "
+                           "poorly identified")
+                break
             step = trial - theta
             theta, S, v, point = trial, S_new, v_new, point_new
             R_new = _noise_of(v)
@@ -169,7 +180,7 @@ class OutputError(Estimator):
             spec=self.spec, names=tuple(names), values=theta, information=info, crb_coloured=crb_coloured, R=R,
             converged=converged, iterations=log, fits=output_fits(self.spec, measured, residuals),
             model_outputs=model_outputs, residuals=residuals, method=self.method, message=message, sensitivities=S_parts,
-            extras={"V_ref": V_ref, "records": [r.source for r in records],
+            extras={"V_ref": reference.V, "reference": reference, "records": [r.source for r in records],
                     "assumed_zero": sorted({s for m in models for s in m.assumed_zero})},
         )
         return self

@@ -3,7 +3,7 @@
 A truth simulator is the "real aircraft" of a simulated experiment: of higher order than the
 identification model (tables, not the polynomials being fitted), trimmed at a flight condition and
 flown with a maneuver given as deviations from trim. Implementations provide :meth:`trim` and
-:meth:`fly_clean`; :meth:`fly` adds the sensors and packs a :class:`~sid.record.FlightRecord`.
+:meth:`fly_clean`; :meth:`fly` adds the sensors and packs a :class:`~sid.data.record.FlightRecord`.
 """
 from __future__ import annotations
 
@@ -13,11 +13,11 @@ from typing import Any
 
 import numpy as np
 
-from sid.aircraft import Aircraft
+from sid.flight.aircraft import Aircraft
 from sid.errors import ConfigError
-from sid.condition import Condition, TrimPoint
-from sid.record import FlightRecord
-from sid.sensors import SensorModel
+from sid.flight.condition import Condition, TrimPoint
+from sid.data.record import FlightRecord
+from sid.flight.sensors import SensorModel
 
 CONTROL_CHANNELS = ("de", "da", "dr")
 
@@ -56,7 +56,7 @@ class TruthSimulator(abc.ABC):
         inputs : ``t`` (s, uniform, starting anywhere) and any of ``de``, ``da``, ``dr`` as
             deviations from the trim deflections (rad); a missing channel stays at trim.
         trim : where the flight starts.
-        turbulence : a turbulence model (:class:`sid.turbulence.Dryden`) or ``None``.
+        turbulence : a turbulence model (:class:`sid.flight.turbulence.Dryden`) or ``None``.
         rng : the generator for turbulence draws.
 
         Returns
@@ -65,6 +65,10 @@ class TruthSimulator(abc.ABC):
         absolute surface deflections actually flown, ``ax ay az`` (specific force, m/s^2),
         ``pdot qdot rdot``, ``thrust`` (N) and ``rho`` (kg/m^3).
         """
+
+    def record_meta(self) -> dict[str, Any]:
+        """What a record's sidecar tells of this truth besides its name (nothing here)."""
+        return {}
 
     def fly(
         self,
@@ -84,7 +88,7 @@ class TruthSimulator(abc.ABC):
         sensors = SensorModel() if sensors is None else sensors
         measured = sensors.apply(clean, rng)
         rho_column = measured.pop("rho", None)
-        meta = {"truth": self.name, "trim": trim.to_dict(), "seed": seed}
+        meta = {"truth": self.name, "trim": trim.to_dict(), "seed": seed, **self.record_meta()}
         if rho_column is not None and np.ptp(rho_column) > 1e-6 * rho_column.mean():
             measured["rho"] = rho_column
         return FlightRecord(

@@ -12,12 +12,12 @@ from maneuvers.flyable import CLASSICAL_KINDS, PilotRules
 from planner import linear, optimal
 from planner.cli.app import app
 from planner.config import Experiment
-from planner.evaluate import evaluate, is_constant
+from planner.evaluate import evaluate
 from planner.loop import design
 from planner.optimal.allocation import score
 from planner.optimal.placement import Placed, refine
 from sid.errors import ConfigError
-from sid.terms import parse_effect
+from sid.model.terms import parse_effect
 from tests.planner.conftest import ROOT, write_experiment
 from tests.planner.test_optimal import AMPLITUDE, EXCURSION, problem, setup  # noqa: F401 (fixture)
 
@@ -108,12 +108,13 @@ def test_information_that_leaves_a_parameter_unseen_scores_minus_infinity(design
 @pytest.mark.slow
 @pytest.mark.filterwarnings("error::RuntimeWarning")
 def test_the_classical_loop_on_the_table_aircraft_at_12_deg_runs_its_budget():
-    # there a worst-bound iteration rounds its sequence layout to one rudder signal, which sees no
-    # aileron derivative: that layout must lose to the overlapped one, not stop the design, nor be
-    # refined on a criterion that is infinite (the optimiser's differences of it are not numbers)
+    # there rounded schedules come out singular (one channel's signal alone, or the same multistep on
+    # both channels at once): they must not stop the design, nor go to the amplitude optimiser, whose
+    # differences of an infinite criterion are not numbers
     example = Experiment.read(ROOT / "examples/f16-lateral.toml")
-    experiment = dataclasses.replace(example, truth="table", pitch_hold=False, inputs="classical", condition=
-                                     dataclasses.replace(example.condition, alpha_rad=float(np.radians(12.0))))
+    # targets out of reach, so that every iteration of the budget is designed, most for the worst bound
+    experiment = dataclasses.replace(example, truth="table", pitch_hold=False, inputs="classical", targets={"*": 0.01},
+                                     condition=dataclasses.replace(example.condition, alpha_rad=float(np.radians(12.0))))
     plan = design(experiment, monte_carlo_draws=0)
     assert len(plan.iterations) == experiment.iterations
     for iteration in plan.iterations[1:]:
@@ -153,15 +154,18 @@ def test_the_loop_flies_classical_inputs_that_keep_the_rules(classical_plan):
 
 
 def test_the_classical_design_beats_the_baseline_of_hall_gupta_and_tyler_on_the_table_aircraft(classical_plan):
-    # on the parameters both identify: the designed flights also reveal alpha*beta terms the
-    # baseline's structure lacks, and the loop ranks its iterations over their own structures
+    # on the parameters of degree one both identify, which the linear design aims at (the designed
+    # flights also reveal terms such as alpha*beta that only large-amplitude flight pins down), by
+    # the factor of 2; the loop ranks its iterations over their own structures
     experiment, plan = classical_plan
     baseline = evaluate(load_maneuver(ROOT / "examples/lateral-baseline.toml"), experiment)
     designed = [it.evaluation for it in plan.iterations[1:]]
-    common = [n for n in baseline.parameters if not is_constant(n) and all(n in e.parameters for e in designed)]
+    common = [n for n in baseline.parameters
+              if parse_effect(n).term.degree == 1 and all(n in e.parameters for e in designed)]
+    assert len(common) >= 10
     worst_baseline = max(baseline.parameters[n].rel for n in common)
     worst_designed = min(max(e.parameters[n].rel for n in common) for e in designed)
-    assert worst_designed < worst_baseline / 1.4, (worst_designed, worst_baseline)
+    assert worst_designed < worst_baseline / 2.0, (worst_designed, worst_baseline)
 
 
 def test_maneuver_toml_lists_the_signals_by_kind_and_reads_back_equal(tmp_path):
@@ -198,7 +202,7 @@ def test_pilot_rules_are_read_from_the_design_table(experiment_file):
     assert Experiment.read(experiment_file(design=CLASSICAL + "\npilot_rules = false")).pilot_rules is None
     with pytest.raises(ConfigError, match="min_step_s would be ignored"):
         Experiment.read(experiment_file(design=CLASSICAL + "\npilot_rules = false\nmin_step_s = 0.5"))
-    with pytest.raises(ConfigError, match="signals_per_channel must be a whole number"):
+    with pytest.raises(ConfigError, match=r"signals_per_channel must be a number \(whole, at least 1\)"):
         Experiment.read(experiment_file(design=CLASSICAL + "\nsignals_per_channel = 0"))
 
 

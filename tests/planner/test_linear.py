@@ -5,10 +5,10 @@ import numpy as np
 import pytest
 
 from planner import linear
-from sid import dynamics
-from sid.condition import Condition
+from sid.flight import dynamics
+from sid.flight.condition import Condition
 from sid.errors import ConfigError
-from sid.model import STATES, ModelSpec
+from sid.model.spec import STATES, ModelSpec
 from sid.truth.base import TruthSimulator
 from sid.truth.tables import TableTruth
 
@@ -118,7 +118,7 @@ def test_identification_model_balances_trim_and_matches_the_truth(truth, trim, s
     qbar_s = 0.5 * trim.rho * trim.state["V"] ** 2 * truth.aircraft.S
     cy_dr = theta[spec.parameter_names.index("CY: dr")]
     assert sys.D[4, 1] == pytest.approx(qbar_s * cy_dr / truth.aircraft.mass, rel=1e-6)
-    # the batched central differences are sid.dynamics.linearise's
+    # the batched central differences are sid.flight.dynamics.linearise's
     reference = dynamics.linearise(aero, truth.aircraft, trim, states=("beta", "p", "r", "phi"), inputs=("da", "dr"))
     np.testing.assert_allclose(sys.A, reference.A, rtol=1e-9, atol=1e-12)
     np.testing.assert_allclose(sys.B, reference.B, rtol=1e-9, atol=1e-12)
@@ -188,13 +188,15 @@ class _NoAeroTruth(TruthSimulator):
         return self._inner.fly_clean(inputs, trim)
 
 
-def test_a_truth_without_aero_falls_back_to_the_model(truth, trim, spec, theta):
+def test_a_truth_without_aero_falls_back_to_the_model(truth, trim, spec, theta, truth_modes):
     opaque = _NoAeroTruth(truth)
     with pytest.raises(ConfigError, match="opaque"):
         linear.linearise_truth(opaque, trim)
     sys = linear.linearise_truth(opaque, trim, inputs=("da", "dr"), model=(spec, theta))
     assert list(sys.output_labels) == ["beta", "p", "r", "phi"]
-    assert by_name(linear.modes(sys), "dutch roll").omega_rad_s == pytest.approx(1.565, rel=0.03)
+    # The model was regressed on the truth's tables, so its modes are the truth's within the fit.
+    for name in ("dutch roll", "roll"):
+        assert by_name(linear.modes(sys), name).eigenvalue == pytest.approx(by_name(truth_modes, name).eigenvalue, rel=0.03)
 
 
 def test_unknown_outputs_are_refused(truth, trim, spec, theta):

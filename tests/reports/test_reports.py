@@ -4,6 +4,7 @@ and its text holds the estimates table, and report.json renders the same report 
 import dataclasses
 import json
 import math
+import os
 import re
 import shutil
 import subprocess
@@ -33,6 +34,20 @@ from reports.pdf import TEXT_W, Font, _width, wrap
 ROOT = Path(__file__).resolve().parents[2]
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 POPPLER = shutil.which("pdftotext") and shutil.which("pdfinfo")
+
+
+def needs(tool, reason: str):
+    """Skip without ``tool`` on a developer's machine; under CI (``.ci/run`` installs it) fail instead."""
+    if tool or not os.environ.get("CI"):
+        return pytest.mark.skipif(not tool, reason=f"{reason} is not installed")
+
+    def failing(test):
+        def run_without(*args, **kwargs):
+            pytest.fail(f"CI is set but {reason} is not installed (.ci/run installs it)")
+        run_without.__name__, run_without.__doc__ = test.__name__, test.__doc__
+        return run_without
+    return failing
+
 
 PLAN_SECTIONS = ["plan", "iterations", "bounds", "plan-maneuver", "monte-carlo", "structure", "estimates",
                  "time-histories"]
@@ -185,15 +200,19 @@ def test_pilot_card_reads_the_inputs_in_time_order():
 def test_diagnosis_section_shows_what_was_added(run):
     ev = run.evaluation
     after = dataclasses.replace(ev.estimate, residuals=[0.5 * r for r in ev.estimate.residuals])
-    # the attributes of sid.diagnosis.Diagnosis the section reads, with numbers of our choosing
+    # the attributes of sid.diagnosis.tracing.Diagnosis the section reads, with numbers of our choosing
     diagnosis = SimpleNamespace(
         before=ev.estimate, after=after, improvement=0.5, confidence=0.99, message="added Cl: alpha^2*beta",
         added=[SimpleNamespace(effect="Cl: alpha^2*beta", evidence="residual of p correlates 0.71 with alpha^2*beta",
                                gain=0.46, value=-0.2, statistic=55.25, likelihood="output-error")],
         corrections={"bias(ay)": 0.012}, analysis_before=SimpleNamespace(verdict=lambda: "not white in p"),
-        analysis_after=SimpleNamespace(verdict=lambda: "consistent with noise"))
+        analysis_after=SimpleNamespace(verdict=lambda: "consistent with noise"),
+        findings=[SimpleNamespace(effect="bias(p)", value=0.001, statistic=356.5, likelihood="flight-path reconstruction",
+                                  evidence="flight-path reconstruction: bias(p)", note="")])
     section = building.diagnosis_section(diagnosis, ev.record)
-    added, corrections = section.tables[:2]
+    added, corrections, findings = section.tables[:3]
+    assert findings.rows == (("bias(p)", "+0.057 deg/s", "356.5 (flight-path reconstruction)", "–",
+                              "flight-path reconstruction: bias(p)"),)
     assert added.rows == (("1", "Cl: alpha^2*beta", "-0.2 1/rad³", "55.2 (output-error)", "46",
                            "residual of p correlates 0.71 with alpha^2*beta"),)
     assert corrections.rows == (("bias(ay)", "+0.012 m/s^2"),)
@@ -204,8 +223,8 @@ def test_diagnosis_section_shows_what_was_added(run):
 
 @pytest.mark.slow
 def test_diagnosis_report_of_a_real_diagnosis(run):
-    from sid.diagnosis import diagnose
-    from sid.model import ModelSpec
+    from sid.diagnosis.tracing import diagnose
+    from sid.model.spec import ModelSpec
 
     poor = ModelSpec.from_dict({"model": {"name": "poor", "states": ["beta", "p", "r", "phi"],
                                           "outputs": ["beta", "p", "r", "phi", "ay"]},
@@ -296,7 +315,7 @@ def _chromium(args, tmp_path):
 
 
 @pytest.mark.slow
-@pytest.mark.skipif(CHROMIUM is None, reason="headless Chromium (Debian package chromium) is not installed")
+@needs(CHROMIUM, "headless Chromium (Debian package chromium)")
 def test_html_renders_in_headless_chromium_without_console_errors(run, html, tmp_path):
     page = tmp_path / "report.html"
     page.write_text(html, encoding="utf-8")
@@ -346,7 +365,7 @@ def _page_text(path: Path, page: int) -> str:
                           capture_output=True, text=True, check=True).stdout
 
 
-@pytest.mark.skipif(not POPPLER, reason="pdftotext and pdfinfo (Debian package poppler-utils) are not installed")
+@needs(POPPLER, "pdftotext and pdfinfo (Debian package poppler-utils)")
 def test_pdf_has_the_expected_pages_and_the_estimates_table(run, pdf):
     info = subprocess.run(["pdfinfo", str(pdf.path)], capture_output=True, text=True, check=True).stdout
     assert int(re.search(r"Pages:\s+(\d+)", info).group(1)) == len(pdf.pages)

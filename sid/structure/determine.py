@@ -1,0 +1,118 @@
+"""Model structure determination: stepwise regression of every coefficient of a model file.
+
+The seed's first step. For each declared coefficient, the equation-error dependent variable (the
+coefficient the record implies, :mod:`sid.structure.equation_error`) is regressed by stepwise regression on
+the model's ``terms`` (forced in) and ``candidates`` (offered); the selected model and its
+least-squares estimates are the start of maximum likelihood.
+"""
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+from sid.structure.equation_error import measured_coefficients, record_variables
+from sid.errors import ModelError
+from sid.model.spec import ModelSpec
+from sid.data.record import FlightRecord
+from sid.model.reference import Reference
+from sid.structure.regression import StepwiseResult, stepwise
+from sid.model.terms import regressor_matrix
+
+
+@dataclasses.dataclass(frozen=True)
+class StructureResult:
+    """Structure determination of a whole model.
+
+    Attributes
+    ----------
+    spec : the model with the selected terms (candidates not chosen stay candidates).
+    reference : the point the terms expand about (:mod:`sid.model.reference`).
+    steps : coefficient -> :class:`~sid.structure.regression.StepwiseResult`.
+    start : start values in the order of ``spec.parameter_names``.
+    std : equation-error standard errors, same order.
+    """
+
+    spec: ModelSpec
+    steps: Mapping[str, StepwiseResult]
+    start: np.ndarray
+    std: np.ndarray
+    reference: Reference = Reference()
+
+    def coefficients_json(self) -> dict[str, dict[str, dict[str, float]]]:
+        """``{coef: {term: {"value", "std"}}}`` as in the contract's ``identify`` output."""
+        out: dict[str, dict[str, dict[str, float]]] = {}
+        for name, value, std in zip(self.spec.parameter_names, self.start, self.std):
+            coef, term = name.split(": ", 1)
+            out.setdefault(coef, {})[term] = {"value": float(value), "std": float(std)}
+        return out
+
+    def history_json(self) -> dict[str, list[dict[str, Any]]]:
+        """Per coefficient, one entry per step: action, term, partial_f, total_f, r2 (and pse, n_params)."""
+        return {coef: [dict(h) for h in result.history] for coef, result in self.steps.items()}
+
+    def summary(self) -> str:
+        return "\n\n".join(f"== {coef} ==\n{result.summary()}" for coef, result in self.steps.items())
+
+
+def determine_structure(
+    record: FlightRecord,
+    spec: ModelSpec,
+    *,
+    confidence: float = 0.95,
+    criterion: str = "none",
+    prune: bool = False,
+    multiplicity: str = "sidak",
+) -> StructureResult:
+    """Stepwise regression of every coefficient of ``spec`` on ``record``.
+
+    Parameters
+    ----------
+    record : the flight record (its sidecar's aircraft and air density are needed).
+    spec : the model; ``terms`` are forced in, ``candidates`` offered.
+    confidence : of the partial-F thresholds (F-in and F-out), e.g. 0.95 or 0.99.
+    criterion : ``"none"`` (default) keeps the final model of the F-in/F-out procedure, every
+        significant term (why: :func:`sid.structure.regression.stepwise`); ``"total_f"`` the model at the
+        global maximum of the total F-ratio (the seed's rule), ``"pse"`` at the minimum predicted
+        square error.
+    prune : then search backwards on the same criterion (:func:`sid.structure.regression.stepwise`'s
+        ``prune``; ignored with ``"none"``). The forward path can pass a higher maximum of the total
+        F-ratio: a weak candidate that entered before a later term put the maximum after it stays
+        in. Pruning finds that maximum; it never removes the model's declared terms. After the
+        seed's per-test F-in it raises F1 on 200 randomised known truths from 0.978 to 0.992
+        (``benchmarks/structure.py``), but with model error (the table aircraft at 16 deg, the
+        pool of the seed's Fig. 3, 10 s at 20 Hz and 12 s at 25 Hz, noise seeds 0-9) it removes
+        ``Cm: alpha*de`` from 16 of the 17 models that had it, so it is not the default.
+    multiplicity : ``"sidak"`` (default) tests the best of the candidates offered at each step at
+        ``confidence``, ``"none"`` each candidate's partial F on its own (the seed)
+        (:func:`sid.structure.regression.stepwise`'s ``multiplicity``). Sidak keeps the spurious terms out
+        that the per-test F-in lets in (F1 0.994 on the same benchmark) and on those 20 table
+        records keeps ``Cm: alpha*de`` in 15 of the 17.
+    """
+    reference = spec.reference_for([record])
+    variables = record_variables(record, reference, reference_rates=spec.rate_speed == "reference")
+    measured = measured_coefficients(record, spec.coefficients)
+    steps: dict[str, StepwiseResult] = {}
+    chosen = {}
+    for name, coef in spec.coefficients.items():
+        pool = coef.terms + coef.candidates
+        X = regressor_matrix(pool, variables)
+        try:
+            steps[name] = stepwise(X, measured[name], [t.name for t in pool], forced=[t.name for t in coef.terms],
+                                   confidence=confidence, criterion=criterion, prune=prune and criterion != "none",
+                                   multiplicity=multiplicity)
+        except ModelError as err:
+            raise ModelError(f"{record.source}, coefficient {name}: {err}") from None
+        selected = set(steps[name].selected)
+        chosen[name] = [t for t in pool if t.name in selected and t not in coef.terms[:1]]
+    selected_spec = spec.with_terms(chosen)
+    start, std = [], []
+    for name, coef in selected_spec.coefficients.items():
+        fit = steps[name].fit
+        index = {n: i for i, n in enumerate(fit.names)}
+        for term in coef.terms:
+            start.append(fit.theta[index[term.name]])
+            std.append(fit.std[index[term.name]])
+    return StructureResult(selected_spec, steps, np.array(start), np.array(std), reference)
