@@ -11,7 +11,14 @@ should lie within 0.8-1.3.
 Targets: ``bounds``, the worst relative bound at least 3x smaller than the baseline's; ``time``,
 every target met in at most half the baseline's 10 s; the design itself within 60 s.
 
+Classical rows (``classical_rows``): on JSBSim's F-16 and on the project's table aircraft, at 12
+and 17.5 deg, the worst relative bound of the classical design (``[design] inputs = "classical"``:
+pulses, doublets, multisteps and sines a pilot flies) against the baseline (itself a classical
+sequence) and against the multisine design, on the parameters of degree one all three share, for
+the example's targets and for targets out of reach. Target: the classical design at least 2x the baseline.
+
     .venv/bin/python benchmarks/design_vs_baseline.py [--draws 20] [--alpha 12 17.5 25] [--truth jsbsim:f16 table]
+        [--classical-only | --no-classical]
 """
 from __future__ import annotations
 
@@ -24,14 +31,89 @@ from pathlib import Path
 import numpy as np
 
 from maneuvers import load_maneuver
+from maneuvers.flyable import sequence
 from planner.config import Experiment
 from planner.evaluate import evaluate, is_constant
-from planner.loop import design
+from planner.loop import design, peak_excursions
 from planner.parallel import monte_carlo
 from planner.plan import CONSISTENT
 from sid.flight.condition import Condition
+from sid.model.terms import parse_effect
+from sid.truth import make_truth
 
 ROOT = Path(__file__).resolve().parents[1]
+
+
+TRUTHS = ("jsbsim:f16", "table")
+"""Third-party truth first (JSBSim's F-16), then the project's own table aircraft."""
+
+TARGETS = {"the example's 10 %": None, "out of reach, 1 %": 0.01}
+"""The targets the loop designs for: the example's (it stops at the first iteration that meets them),
+and out of reach, so that every iteration of the budget minimises the worst bound (the tightest
+bounds the limits allow)."""
+
+
+def _worst(evaluation, names) -> tuple[float, str]:
+    name = max(names, key=lambda n: evaluation.parameters[n].rel)
+    return evaluation.parameters[name].rel, name
+
+
+def _flown(plan, trim) -> list:
+    """The plan's designed iterations that kept the excursion limits in the nonlinear flight."""
+    limits = plan.experiment.limits.excursion
+    return [it for it in plan.iterations[1:]
+            if all(peak <= limits[c] for c, peak in peak_excursions(it.evaluation, trim, limits).items())]
+
+
+def classical_rows(truths=TRUTHS, alphas_deg=(12.0, 17.5)) -> None:
+    """The classical design against the baseline and the multisine design, per truth, trim angle of
+    attack and targets.
+
+    ``plan`` is each form's plan as the loop chose it; ``best`` the best of each form's designed
+    iterations that kept the limits. Both on the parameters of degree one that every flight
+    identifies, which the linear design aims at: terms such as ``alpha*beta`` come with
+    large-amplitude flight, and the loop chooses by the worst bound over each flight's own structure."""
+    example = Experiment.read(ROOT / "examples/f16-lateral.toml")
+    baseline_maneuver = load_maneuver(ROOT / "examples/lateral-baseline.toml")
+    print(f"{'truth':>10} {'alpha':>6} {'targets':>18} {'baseline %':>11} {'classical plan %':>17} {'x':>6} "
+          f"{'best classical %':>17} {'x':>6} {'multisine plan %':>17} {'x':>6} {'best multisine %':>17} {'x':>6} "
+          f"{'multisine gain':>15}")
+    cards = []
+    for truth in truths:
+        for alpha in alphas_deg:
+            condition = dataclasses.replace(example.condition, alpha_rad=float(np.radians(alpha)))
+            # the table aircraft flies open loop, as an experiment file on it does by default
+            at = dataclasses.replace(example, truth=truth, condition=condition, pitch_hold=truth != "table")
+            trim = make_truth(truth, pitch_hold=at.pitch_hold).trim(condition)
+            base = evaluate(baseline_maneuver, at)
+            for label, target in TARGETS.items():
+                experiment = at if target is None else dataclasses.replace(at, targets={"*": target})
+                classical = design(dataclasses.replace(experiment, inputs="classical"), monte_carlo_draws=0)
+                multisine = design(experiment, monte_carlo_draws=0)
+                flown_c, flown_m = _flown(classical, trim), _flown(multisine, trim)
+                designed = [it.evaluation for it in flown_c + flown_m] + [classical.final.evaluation,
+                                                                          multisine.final.evaluation]
+                common = [n for n in base.parameters
+                          if parse_effect(n).term.degree == 1 and all(n in e.parameters for e in designed)]
+                worst_b, _ = _worst(base, common)
+                worst_plan, _ = _worst(classical.final.evaluation, common)
+                worst_mplan, _ = _worst(multisine.final.evaluation, common)
+                best = min(flown_c, key=lambda it: _worst(it.evaluation, common))
+                worst_c, name = _worst(best.evaluation, common)
+                worst_m, _ = min(_worst(it.evaluation, common) for it in flown_m)
+                print(f"{truth:>10} {alpha:6.1f} {label:>18} {100 * worst_b:11.2f} {100 * worst_plan:17.2f} "
+                      f"{worst_b / worst_plan:6.2f} {100 * worst_c:17.2f} {worst_b / worst_c:6.2f} {100 * worst_mplan:17.2f} "
+                      f"{worst_b / worst_mplan:6.2f} {100 * worst_m:17.2f} {worst_b / worst_m:6.2f} {worst_c / worst_m:15.2f}")
+                cards.append((f"{truth} at {alpha:g} deg, targets {label}: best classical is iteration {best.index} "
+                              f"(worst {name}); classical plan: {classical.message}; multisine plan: iteration "
+                              f"{multisine.best}", best.maneuver))
+    print("x: the baseline's worst relative bound over the design's (target for classical: 2x); multisine gain: the "
+          "best classical's worst bound over the best multisine's (above 1: the multisine is tighter)")
+    for title, maneuver in cards:
+        print(title)
+        for entry in sequence(maneuver):
+            print(f"    {entry.start_s:5.1f} s  {entry.channel}  {entry.shape:<20} {np.degrees(entry.amplitude):+6.1f} deg  "
+                  f"width {entry.width_s:.1f} s")
 
 
 def main() -> None:
@@ -40,7 +122,12 @@ def main() -> None:
     parser.add_argument("--alpha", type=float, nargs="+", default=[12.0, 17.5, 25.0], help="trim angles of attack, deg")
     parser.add_argument("--truth", nargs="+", default=["jsbsim:f16", "table"])
     parser.add_argument("--objective", nargs="+", default=["bounds", "time"])
+    parser.add_argument("--classical-only", action="store_true", help="only the classical rows")
+    parser.add_argument("--no-classical", action="store_true", help="without the classical rows")
     args = parser.parse_args()
+    if args.classical_only:
+        classical_rows()
+        return
     base_experiment = Experiment.read(ROOT / "examples/f16-lateral.toml")
     limits = base_experiment.limits
     print(f"limits: {limits.duration:g} s, " + ", ".join(f"{c} {math.degrees(a):.1f} deg" for c, a in limits.amplitude.items())
@@ -64,6 +151,8 @@ def main() -> None:
                 _row(truth, alpha, objective, plan.final.evaluation, base, plan.met, mc, wall,
                      time.perf_counter() - start)
                 print("    trade: " + ", ".join(f"{p.duration:.2f} s {100 * p.worst_rel:.1f} %" for p in plan.trade))
+    if not args.no_classical:
+        classical_rows()
 
 
 def _row(truth, alpha, label, evaluation, base, met, mc, wall, mc_wall) -> None:

@@ -28,6 +28,11 @@ optional ``[noise]``); sidplan adds ``[design]``::
     seed = 0
     monte_carlo = 50            # noise draws confirming the final plan (0: none)
     objective = "targets"       # or "bounds" (the smallest worst bound) or "time" (the shortest maneuver)
+    inputs = "multisine"        # or "classical": pulses, doublets, multisteps and sines a pilot flies
+    # pilot_rules = true        # classical inputs only: the rules below (false: steps on the samples)
+    # min_step_s = 0.3          # shortest step a pilot holds, s
+    # step_grid_s = 0.1         # starts and edges on multiples of this, s
+    # signals_per_channel = 3   # most signals on one channel
 """
 from __future__ import annotations
 
@@ -39,6 +44,7 @@ from typing import Any
 
 import numpy as np
 
+from maneuvers.flyable import PilotRules
 from sid.flight.condition import Condition
 from sid.errors import ConfigError, ModelError
 from sid.data.files import read_toml
@@ -47,6 +53,8 @@ from sid.flight.sensors import DEFAULT_NOISE, SensorModel
 from sid.model.terms import parse_effect
 
 CONTROLS = ("de", "da", "dr")
+INPUTS = ("multisine", "classical")
+_PILOT_KEYS = {"pilot_rules", "min_step_s", "step_grid_s", "signals_per_channel"}
 EXCURSIONS = ("alpha", "beta", "p", "q", "r", "phi")
 OBJECTIVES = ("targets", "bounds", "time")
 """``targets``: refine until every target is met. ``bounds``: the smallest worst relative bound the
@@ -93,6 +101,8 @@ class Experiment:
     sensors : the sensor model of the simulated records.
     rate_hz, iterations, seed, monte_carlo : the ``[design]`` settings.
     objective : what the design loop optimises, one of :data:`OBJECTIVES`.
+    inputs : ``multisine`` or ``classical`` (:data:`INPUTS`).
+    pilot_rules : the rules classical inputs keep (None: lifted by ``pilot_rules = false``).
     """
 
     source: str
@@ -108,6 +118,8 @@ class Experiment:
     seed: int = 0
     monte_carlo: int = 50
     objective: str = "targets"
+    inputs: str = "multisine"
+    pilot_rules: PilotRules | None = PilotRules()
 
     def target(self, parameter: str) -> float | None:
         """The relative bound asked of ``parameter`` (None when none is asked)."""
@@ -158,13 +170,18 @@ class Experiment:
         for channel, value in data.get("noise", {}).items():
             noise[channel] = _number(value, f"[noise] {channel}", source, positive=False)
         design = data.get("design", {})
-        unknown = set(design) - {"rate_hz", "iterations", "seed", "monte_carlo", "objective"}
+        unknown = set(design) - {"rate_hz", "iterations", "seed", "monte_carlo", "objective", "inputs"} - _PILOT_KEYS
         if unknown:
             raise ConfigError(f"{source}: [design] has unknown key(s) {', '.join(sorted(unknown))}")
         objective = design.get("objective", "targets")
         if objective not in OBJECTIVES:
             raise ConfigError(f"{source}: [design] objective must be one of {', '.join(repr(o) for o in OBJECTIVES)}, "
                               f"got {objective!r}")
+        inputs = design.get("inputs", "multisine")
+        if inputs not in INPUTS:
+            raise ConfigError(f"{source}: [design] inputs must be one of {', '.join(map(repr, INPUTS))}, got {inputs!r}")
+        if inputs == "classical" and limits is not None:
+            _check_classical_channels(limits, model, source)
         return cls(
             source=source, truth=aircraft, pitch_hold=pitch_hold, condition=condition, model=model, limits=limits,
             targets=targets, sensors=SensorModel(noise=noise),
@@ -173,6 +190,7 @@ class Experiment:
             seed=_integer(design.get("seed", 0), "[design] seed", source, least=0),
             monte_carlo=_integer(design.get("monte_carlo", 50), "[design] monte_carlo", source, least=0),
             objective=objective,
+            inputs=inputs, pilot_rules=_pilot_rules(design, source),
         )
 
 
@@ -188,6 +206,36 @@ def _number(value: Any, key: str, source: str, *, positive: bool = True) -> floa
     if positive and value <= 0.0 or value < 0.0:
         raise ConfigError(f"{source}: {key} must be {'positive' if positive else 'non-negative'}, got {value!r}")
     return float(value)
+
+
+def _pilot_rules(design: Mapping[str, Any], source: str) -> PilotRules | None:
+    on = design.get("pilot_rules", True)
+    if not isinstance(on, bool):
+        raise ConfigError(f"{source}: [design] pilot_rules must be true or false, got {on!r}")
+    given = sorted(_PILOT_KEYS & set(design) - {"pilot_rules"})
+    if not on:
+        if given:
+            raise ConfigError(f"{source}: [design] pilot_rules = false lifts the pilot's rules, so "
+                              f"{', '.join(given)} would be ignored; remove them or the switch")
+        return None
+    rules = PilotRules()
+    width = _number(design.get("min_step_s", rules.min_width_s), "[design] min_step_s", source)
+    grid = _number(design.get("step_grid_s", rules.grid_s), "[design] step_grid_s", source)
+    count = _integer(design.get("signals_per_channel", rules.max_signals), "[design] signals_per_channel", source, least=1)
+    return PilotRules(min_width_s=width, grid_s=grid, max_signals=count)
+
+
+def _check_classical_channels(limits: Limits, model: ModelSpec, source: str) -> None:
+    """Refuse classical inputs on a channel no term of the model (declared or candidate) holds."""
+    held = {v for c in model.coefficients.values() for term in c.terms + c.candidates for v in term.variables}
+    lacking = [c for c in limits.channels if c not in held]
+    if lacking:
+        names = ", ".join(lacking)
+        raise ConfigError(
+            f"{source}: [design] inputs = \"classical\" would put signals on {names}, but the model "
+            f"'{model.name}' has no term in {names} (neither declared nor a candidate), so they would identify "
+            f"nothing of it; remove {names} from [limits] or add {names} terms to the model"
+        )
 
 
 def parse_condition(table: Mapping[str, Any], source: str) -> Condition:

@@ -5,7 +5,8 @@
    and prior values.
 2. Each iteration linearises the identification model at those values about the trim (python-
    control, with the pitch hold's feedback where it flies), takes the band of its modes, and asks an
-   input designer (:data:`InputDesigner`: the optimised multisine by default) for an input of a
+   input designer (:data:`InputDesigner`: the optimised multisine by default; with ``[design] inputs =
+   "classical"`` a schedule of pulses, doublets, multisteps and sines a pilot can fly) for an input of a
    given duration under the limits. The input flies on the nonlinear truth with the sensors' noise;
    its bounds are recomputed there and the estimate becomes the next prior (re-linearising about
    the region flown). Where the nonlinear flight overshoots an excursion limit the amplitudes are
@@ -25,14 +26,14 @@
    The plan ends with the best admissible flight for the objective and, when a target is out of
    reach, the parameters that miss and the limits that bind.
 
-The objectives never look inside a designer: another form of input (classical signals) plugs in as
-another :data:`InputDesigner`.
+The objectives never look inside a designer: the multisine and the classical sequence are two
+:data:`InputDesigner`, and another form of input plugs in as a third.
 """
 from __future__ import annotations
 
 import dataclasses
 import time
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 
 import numpy as np
 
@@ -40,7 +41,7 @@ from maneuvers import Doublet, Maneuver
 from planner.config import Experiment
 from planner.evaluate import Evaluation, evaluate, is_constant
 from planner.linear import excitation_band, linearise_model, modes
-from planner.optimal import DesignProblem, design_multisine
+from planner.optimal import DesignProblem, design_classical, design_multisine
 from planner.parallel import monte_carlo
 from planner.plan import Iteration, Plan, TradePoint
 from sid.flight.condition import TrimPoint
@@ -109,6 +110,7 @@ class InputRequest:
     targets : the parameters whose worst relative bound ``"worst"`` minimises (None: all of the problem's).
     index : the iteration the input is for (names and phase seeds follow it).
     seed : the experiment's seed plus ``index``: deterministic inputs.
+    modes : the linear model's modes (:func:`planner.linear.modes`), whose periods size classical inputs.
     """
 
     problem: DesignProblem
@@ -117,6 +119,7 @@ class InputRequest:
     targets: tuple[str, ...] | None
     index: int
     seed: int
+    modes: Sequence = ()
 
 
 @dataclasses.dataclass(frozen=True)
@@ -143,12 +146,30 @@ InputDesigner = Callable[[InputRequest], DesignedInput]
 
 def multisine_input(request: InputRequest) -> DesignedInput:
     """The optimised multisine of :func:`planner.optimal.design_multisine`."""
+    optimal = design_multisine(request.problem, request.band_hz, criterion=request.criterion, targets=request.targets)
+    return _designed(request, optimal, optimal.maneuver(seed=request.seed, name=f"optimal multisine {request.index}"),
+                     "multisine")
+
+
+def classical_input(rules, rate: Mapping[str, float] | None = None) -> InputDesigner:
+    """A designer of the classical sequences of :func:`planner.optimal.design_classical` that keep
+    the pilot's ``rules`` (:class:`planner.optimal.classical.PilotRules`, None: none) and the
+    channels' ``rate`` limits (rad/s)."""
+
+    def designer(request: InputRequest) -> DesignedInput:
+        optimal = design_classical(request.problem, request.band_hz, modes=request.modes, criterion=request.criterion,
+                                   targets=request.targets, rules=rules, rate=rate)
+        return _designed(request, optimal, optimal.maneuver(name=f"optimal classical inputs {request.index}"),
+                         f"classical sequence ({optimal.layout})")
+
+    return designer
+
+
+def _designed(request: InputRequest, optimal, maneuver: Maneuver, form: str) -> DesignedInput:
     problem, band = request.problem, request.band_hz
-    optimal = design_multisine(problem, band, criterion=request.criterion, targets=request.targets)
-    maneuver = optimal.maneuver(seed=request.seed, name=f"optimal multisine {request.index}")
     predicted = {n: float(c / abs(v)) for n, c, v in zip(optimal.parameters, optimal.crb, problem.values) if v != 0.0}
     kind = "D-optimal" if request.criterion == "D" else "worst-bound"
-    return DesignedInput(maneuver, predicted, optimal.binding, f"{kind} multisine over {band[0]:.2f}-{band[1]:.2f} Hz")
+    return DesignedInput(maneuver, predicted, optimal.binding, f"{kind} {form} over {band[0]:.2f}-{band[1]:.2f} Hz")
 
 
 def peak_excursions(evaluation: Evaluation, trim: TrimPoint, channels) -> dict[str, float]:
@@ -201,12 +222,14 @@ class _Session:
                 feedback=self.feedback,
             )
             sys = linearise_model(spec, theta, self.truth.aircraft, self.trim, inputs=limits.channels)
-            low, high = excitation_band(modes(sys, self.trim.state["V"]), limits.channels, above=BAND_ABOVE)
+            found = modes(sys, self.trim.state["V"])
+            low, high = excitation_band(found, limits.channels, above=BAND_ABOVE)
             # A short maneuver's harmonics of 1/duration are sparse in the modes' band: widen it
             # upwards until each channel can have MIN_HARMONICS of them, or the parameters cannot separate.
             band = (low, max(high, (MIN_HARMONICS * len(limits.channels) + 0.5) / duration))
             chosen = tuple(t for t in targets if t in problem.parameters) if targets else None
-            designed = self.designer(InputRequest(problem, band, criterion, chosen or None, index, experiment.seed + index))
+            designed = self.designer(InputRequest(problem, band, criterion, chosen or None, index, experiment.seed + index,
+                                                  found))
         except ConfigError as err:
             self.say(f"no input of {duration:.2f} s: {err}")
             return None
@@ -257,11 +280,12 @@ def design(
     progress: Callable[[str], None] | None = None,
     monte_carlo_draws: int | None = None,
     scheduler: str | None = None,
-    designer: InputDesigner = multisine_input,
+    designer: InputDesigner | None = None,
 ) -> Plan:
     """Run the loop of the module docstring on ``experiment``; returns every iteration and the plan.
 
-    ``designer`` designs each input (default :func:`multisine_input`); ``progress`` receives a line
+    ``designer`` designs each input (default: :func:`multisine_input`, or :func:`classical_input` with
+    ``[design] inputs = "classical"``); ``progress`` receives a line
     per iteration and the Monte Carlo's progress.
     """
     if experiment.limits is None:
@@ -271,6 +295,9 @@ def design(
     clock = time.perf_counter()
     truth: TruthSimulator = make_truth(experiment.truth, pitch_hold=experiment.pitch_hold)
     trim = truth.trim(experiment.condition)
+    if designer is None:
+        designer = (classical_input(experiment.pilot_rules, experiment.limits.rate) if experiment.inputs == "classical"
+                    else multisine_input)
     session = _Session(experiment, truth, trim, designer, say, pitch_hold_feedback(experiment, truth, trim))
     timings["trim"] = time.perf_counter() - clock
 

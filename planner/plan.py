@@ -161,6 +161,7 @@ class Plan(Summarised):
             "met": self.met,
             "message": self.message,
             "objective": self.objective,
+            "inputs": self.experiment.inputs,
             "maneuver": final.maneuver.to_dict(),
             "duration": final.evaluation.duration,
             "reference": final.evaluation.estimate.reference.as_json(),
