@@ -194,7 +194,7 @@ def evaluate(
     # bound is what the instruments allow, whatever a given draw's residuals happened to be; the noise
     # on the channels the model reads rather than integrates counts too (errors in variables).
     responses = input_noise_responses(structure.spec, [record], estimate.values, experiment.sensors.noise,
-                                      seed=experiment.seed, V_ref=estimate.extras.get("V_ref"))
+                                      seed=experiment.seed, reference=estimate.reference)
     info = errors_in_variables(estimate.sensitivities, noise, responses, estimate.names)
     names = structure.spec.parameter_names
     weak = info.weak_directions(count=3)

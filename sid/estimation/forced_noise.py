@@ -29,6 +29,7 @@ import numpy as np
 from sid.estimation.parameters import ParameterLayout
 from sid.estimation.record_model import RecordModel
 from sid.estimation.information import Information
+from sid.model.reference import Reference
 from sid.model.spec import ModelSpec
 from sid.data.record import FlightRecord
 
@@ -52,16 +53,18 @@ def input_noise_responses(
     *,
     probes: int = PROBES,
     seed: int = 0,
-    V_ref: float | None = None,
+    reference: Reference | None = None,
 ) -> list[np.ndarray]:
     """Per record ``(probes, n, n_outputs)``: the model's output response ``J w_k`` to draws ``w_k`` of
     the sensors' noise (standard deviations ``noise``, SI) on the channels it reads (:func:`read_channels`).
 
     ``values`` is the estimate's full vector (aerodynamic parameters, initial states, biases in the
     layout of :class:`~sid.estimation.parameters.ParameterLayout`); the flights start from its initial states.
+    ``reference`` is the point the fit's terms expanded about (default: the records' own).
     """
     rng = np.random.default_rng(seed)
-    models = [RecordModel(r, spec, V_ref=V_ref) for r in records]
+    reference = spec.reference_for(records) if reference is None else reference
+    models = [RecordModel(r, spec, reference=reference) for r in records]
     layout = ParameterLayout(spec, models)
     out = []
     for record, model, (theta, x0, _) in zip(records, models, layout.split(values)):
@@ -71,7 +74,7 @@ def input_noise_responses(
             continue
         draws = rng.standard_normal((probes, len(channels), record.n)) * np.array([noise[c] for c in channels])[:, None]
         flown = [RecordModel(record.with_channels(**{c: record[c] + sign * w[i] for i, c in enumerate(channels)}),
-                             spec, V_ref=model.V_ref) for sign in (1.0, -1.0) for w in draws]
+                             spec, reference=reference) for sign in (1.0, -1.0) for w in draws]
         forced = {s: np.stack([m.forced[s] for m in flown]) for s in model.forced}
         extra = {e: np.stack([m.extra[e] for m in flown]) for e in model.extra}
         batch = len(flown)
