@@ -8,7 +8,7 @@ least-squares estimates are the start of maximum likelihood.
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -55,7 +55,7 @@ class StructureResult:
 
 
 def determine_structure(
-    record: FlightRecord,
+    records: FlightRecord | Sequence[FlightRecord],
     spec: ModelSpec,
     *,
     confidence: float = 0.95,
@@ -63,11 +63,13 @@ def determine_structure(
     prune: bool = False,
     multiplicity: str = "sidak",
 ) -> StructureResult:
-    """Stepwise regression of every coefficient of ``spec`` on ``record``.
+    """Stepwise regression of every coefficient of ``spec`` on ``records``.
 
     Parameters
     ----------
-    record : the flight record (its sidecar's aircraft and air density are needed).
+    records : the flight record, or several flown at one condition (their sidecars' aircraft and
+        air density are needed): their samples are regressed together, the nondimensional rates of
+        all on one reference airspeed (the model's, else the records' mean).
     spec : the model; ``terms`` are forced in, ``candidates`` offered.
     confidence : of the partial-F thresholds (F-in and F-out), e.g. 0.95 or 0.99.
     criterion : ``"total_f"`` keeps the model at the global maximum of the total F-ratio (the
@@ -86,8 +88,15 @@ def determine_structure(
         that the per-test F-in lets in (F1 0.994 on the same benchmark) and on those 20 table
         records keeps ``Cm: alpha*de`` in 15 of the 17.
     """
-    variables = record_variables(record, spec.reference_V, reference_rates=spec.rate_speed == "reference")
-    measured = measured_coefficients(record, spec.coefficients)
+    records = [records] if isinstance(records, FlightRecord) else list(records)
+    if not records:
+        raise ModelError(f"model '{spec.name}': structure determination needs at least one record")
+    V_ref = spec.reference_V
+    if V_ref is None and len(records) > 1:
+        V_ref = float(np.mean(np.concatenate([r["V"] for r in records if "V" in r])))
+    variables = _stacked([record_variables(r, V_ref, reference_rates=spec.rate_speed == "reference") for r in records])
+    measured = _stacked([measured_coefficients(r, spec.coefficients) for r in records])
+    sources = ", ".join(r.source for r in records)
     steps: dict[str, StepwiseResult] = {}
     chosen = {}
     for name, coef in spec.coefficients.items():
@@ -98,7 +107,7 @@ def determine_structure(
                                    confidence=confidence, criterion=criterion, prune=prune and criterion != "none",
                                    multiplicity=multiplicity)
         except ModelError as err:
-            raise ModelError(f"{record.source}, coefficient {name}: {err}") from None
+            raise ModelError(f"{sources}, coefficient {name}: {err}") from None
         selected = set(steps[name].selected)
         chosen[name] = [t for t in pool if t.name in selected and t not in coef.terms[:1]]
     selected_spec = spec.with_terms(chosen)
@@ -110,3 +119,8 @@ def determine_structure(
             start.append(fit.theta[index[term.name]])
             std.append(fit.std[index[term.name]])
     return StructureResult(selected_spec, steps, np.array(start), np.array(std))
+
+
+def _stacked(per_record: Sequence[Mapping[str, np.ndarray]]) -> dict[str, np.ndarray]:
+    """The records' series of each name, one after the other."""
+    return {name: np.concatenate([values[name] for values in per_record]) for name in per_record[0]}

@@ -5,41 +5,51 @@ from pathlib import Path
 
 import typer
 
-from planner.cli.app import app, user_errors, write_json
-from planner.cli.identification import JSON_OUT, MODEL, RECORD, REPORT_DIR
-from sid.diagnosis import diagnose
-from sid.errors import EstimationError
-from sid.model import ModelSpec
-from sid.record import FlightRecord
-from sid.structure import determine_structure
+from planner.cli.app import app, say, user_errors, write_json
+from planner.cli.choices import ReportFormat
+from planner.cli.identification import (CONFIDENCE_HELP, FORMATS, JSON_OUT, MAX_ITER, MODEL, RECORDS, REPORT_DIR,
+                                        read_records, write_report_files)
 
 
-@app.command("diagnose")
+@app.command("diagnose", epilog="Example: sidplan diagnose run1.csv run2.csv --model lateral.toml --holdout run3.csv "
+                                "--json diagnosis.json --report out/")
 def diagnose_command(
-    record_path: Path = RECORD,
+    record_paths: list[Path] = RECORDS,
     model: Path = MODEL,
     json_out: Path | None = JSON_OUT,
-    confidence: float = typer.Option(0.99, help="Confidence of the tests that add an effect (and of structure determination)."),
-    holdout: Path | None = typer.Option(None, "--holdout", help="A second record (segment or maneuver) that must confirm each addition."),
-    max_effects: int = typer.Option(3, help="Most effects added."),
-    max_iter: int = typer.Option(40, help="Gauss-Newton iterations at most per fit."),
+    confidence: float = typer.Option(
+        0.99, "--confidence", metavar="LEVEL",
+        help=CONFIDENCE_HELP + " Here also of the tests that add an effect: 0.99 by default, stricter than identify's "
+                               "0.95, since each effect is chosen from many examined."),
+    holdout: list[Path] = typer.Option([], "--holdout", metavar="RECORD.csv",
+                                       help="A record kept out of the fit (a segment or another maneuver) that must "
+                                            "confirm each addition; repeatable."),
+    max_effects: int = typer.Option(3, "--max-effects", metavar="N", help="Most effects added."),
+    max_iter: int = MAX_ITER,
     report: Path | None = REPORT_DIR,
+    formats: list[ReportFormat] = FORMATS,
 ) -> None:
     """Fit the model, analyse the residuals, trace them to missing effects, add them, fit again."""
+    from sid.diagnosis import diagnose
+    from sid.errors import EstimationError
+    from sid.model import ModelSpec
+    from sid.structure import determine_structure
+
     with user_errors():
-        record = FlightRecord.read(record_path)
-        held = [FlightRecord.read(holdout)] if holdout is not None else []
-        structure = determine_structure(record, ModelSpec.read(model), confidence=confidence)
-        result = diagnose(record, structure.spec, start=structure.start, confidence=confidence, holdout=held,
-                          max_effects=max_effects, max_iter=max_iter, log=lambda line: typer.echo(line, err=True))
+        records = read_records(record_paths)
+        held = read_records(holdout)
+        say("structure determination (stepwise regression) ...")
+        structure = determine_structure(records, ModelSpec.read(model), confidence=confidence)
+        result = diagnose(records, structure.spec, start=structure.start, confidence=confidence, holdout=held,
+                          max_effects=max_effects, max_iter=max_iter, log=say)
         typer.echo(result.summary())
         for label, fit in (("declared", result.before), ("augmented", result.after)):
             if not fit.converged:
-                raise EstimationError(f"{record_path}: the fit of the {label} model did not converge in {max_iter} iterations "
-                                      f"({fit.message}); raise --max-iter or check the model")
+                raise EstimationError(f"{', '.join(map(str, record_paths))}: the fit of the {label} model did not "
+                                      f"converge in {max_iter} iterations ({fit.message}); raise --max-iter or check "
+                                      "the model")
         write_json(json_out, result.to_json())
         if report is not None:
             from planner.reporting import diagnosis_report
-            from reports import write_report
 
-            write_report(diagnosis_report(record, result, structure), report)
+            write_report_files(diagnosis_report(records, result, structure), report, formats)

@@ -1,94 +1,132 @@
-"""``sidplan regress`` and ``sidplan identify``: a flight record analysed against a model."""
+"""``sidplan regress`` and ``sidplan identify``: flight records analysed against a model."""
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
 import typer
-from tqdm import tqdm
 
-from planner.cli.app import app, user_errors, write_json
-from sid.errors import ConfigError, EstimationError
-from sid.model import ModelSpec
-from sid.record import FlightRecord
-from sid.structure import determine_structure
+from planner.cli.app import app, json_target, progress, say, user_errors, write_json
+from planner.cli.choices import Criterion, Method, Multiplicity, ReportFormat, values
 
-RECORD = typer.Argument(..., help="Flight record RUN.csv (with its RUN.json sidecar).")
-MODEL = typer.Option(..., "--model", help="Identification model file (TOML).")
-JSON_OUT = typer.Option(None, "--json", help="Write the result as JSON (only on success).")
-REPORT_DIR = typer.Option(None, "--report", help="Write report.html, report.pdf and report.json into this directory.")
+RECORDS = typer.Argument(..., metavar="RECORD.csv...", show_default=False,
+                         help="One or more flight records (each RUN.csv with its RUN.json sidecar) of one model: "
+                              "several maneuvers are fitted together, with one set of aerodynamic parameters and, "
+                              "per record, their own initial states and output biases.")
+MODEL = typer.Option(..., "--model", metavar="MODEL.toml", help="Identification model file (TOML).")
+JSON_OUT = typer.Option(None, "--json", metavar="OUT.json", callback=json_target,
+                        help="Write the result as JSON (only on success; the folder must exist).")
+REPORT_DIR = typer.Option(None, "--report", metavar="DIR",
+                          help="Write the report (report.json and the --format renderings) into this directory.")
+FORMATS = typer.Option([ReportFormat.html, ReportFormat.pdf], "--format",
+                       help="Report rendering: html or pdf; repeat for both (the default).")
+CONFIDENCE_HELP = ("Confidence of structure determination's partial-F tests (F-in and F-out), e.g. 0.95 or 0.99; "
+                   "higher keeps fewer, stronger terms.")
+CONFIDENCE = typer.Option(0.95, "--confidence", metavar="LEVEL", help=CONFIDENCE_HELP)
+MAX_ITER = typer.Option(40, "--max-iter", metavar="N", help="Gauss-Newton iterations at most (per fit).")
 
 
-@app.command("regress")
+def read_records(paths: list[Path]):
+    """The flight records at ``paths``, in order."""
+    from sid.record import FlightRecord
+
+    return [FlightRecord.read(p) for p in paths]
+
+
+def write_report_files(report, out: Path, formats: list[ReportFormat]) -> None:
+    """Render ``report`` into ``out`` in ``formats``, saying so on stderr (it takes a few seconds)."""
+    from reports import write_report
+
+    say(f"writing the report into {out} ...")
+    written = write_report(report, out, values(formats) or ("html", "pdf"))
+    say("wrote " + ", ".join(str(p) for p in written.values()))
+
+
+@app.command("regress", epilog="Example: sidplan regress run1.csv run2.csv --model lateral.toml --json structure.json")
 def regress_command(
-    record_path: Path = RECORD,
+    record_paths: list[Path] = RECORDS,
     model: Path = MODEL,
     json_out: Path | None = JSON_OUT,
-    confidence: float = typer.Option(0.95, help="Confidence of the partial-F thresholds (e.g. 0.95, 0.99)."),
-    criterion: str = typer.Option("total_f", help="Model kept: total_f (seed: maximum total F), pse, or none."),
-    prune: bool = typer.Option(False, help="Then search backwards on the criterion for a higher maximum (keeps fewer, stronger terms)."),
-    multiplicity: str = typer.Option("sidak", help="F-in for the best of the candidates: sidak (the best at the confidence) or none (seed: each at it)."),
+    confidence: float = CONFIDENCE,
+    criterion: Criterion = typer.Option(
+        Criterion.total_f, "--criterion",
+        help="Model kept on the stepwise path: total_f (the maximum total F-ratio, Hall, Gupta and Tyler's rule), "
+             "pse (the least predicted square error) or none (the last step)."),
+    prune: bool = typer.Option(False, "--prune", help="Then search backwards on the criterion for a higher maximum "
+                                                      "(keeps fewer, stronger terms)."),
+    multiplicity: Multiplicity = typer.Option(
+        Multiplicity.sidak, "--multiplicity",
+        help="F-in for the best of the candidates offered: sidak (the best at the confidence, Sidak's correction) or "
+             "none (each candidate at it, as Hall, Gupta and Tyler)."),
 ) -> None:
     """Structure determination alone: stepwise regression of every coefficient (equation error)."""
+    from sid.model import ModelSpec
+    from sid.structure import determine_structure
+
     with user_errors():
-        record = FlightRecord.read(record_path)
-        result = determine_structure(record, ModelSpec.read(model), confidence=confidence, criterion=criterion, prune=prune,
-                                     multiplicity=multiplicity)
+        records = read_records(record_paths)
+        result = determine_structure(records, ModelSpec.read(model), confidence=confidence, criterion=criterion.value,
+                                     prune=prune, multiplicity=multiplicity.value)
         typer.echo(result.summary())
         write_json(json_out, {
             "coefficients": result.coefficients_json(),
             "history": result.history_json(),
             "pruned": {coef: [dict(h) for h in step.pruned] for coef, step in result.steps.items()},
             "confidence": confidence,
-            "criterion": criterion,
+            "criterion": criterion.value,
             "prune": prune,
-            "multiplicity": multiplicity,
+            "multiplicity": multiplicity.value,
         })
 
 
-METHODS = ("output-error", "filter-error")
+def estimate(records, spec, *, method: str, confidence: float, max_iter: int, quiet: bool = False):
+    """Structure determination, then maximum likelihood from its start values; returns both results."""
+    from sid.structure import determine_structure
 
+    if method not in {m.value for m in Method}:
+        from sid.errors import ConfigError
 
-def estimate(record: FlightRecord, spec: ModelSpec, *, method: str, confidence: float, max_iter: int, quiet: bool = False):
-    """Structure determination, then maximum likelihood from its start values; returns the estimator's result."""
-    if method not in METHODS:
-        raise ConfigError(f"--method '{method}' is unknown (methods: {', '.join(METHODS)})")
-    structure = determine_structure(record, spec, confidence=confidence)
-    start = dict(zip(structure.spec.parameter_names, structure.start))
+        raise ConfigError(f"--method '{method}' is unknown (methods: {', '.join(m.value for m in Method)})")
     if method == "output-error":
-        from sid.estimation.output_error import OutputError as Method
+        from sid.estimation.output_error import OutputError as Estimator
     else:
-        from sid.estimation.filter_error import FilterError as Method
-    with tqdm(total=max_iter, desc=f"{method}", unit="it", file=sys.stderr, disable=quiet, leave=False) as bar:
-        def log(line: str) -> None:
-            bar.write(line, file=sys.stderr)
-            bar.update(1)
+        from sid.estimation.filter_error import FilterError as Estimator
+    if not quiet:
+        say("structure determination (stepwise regression) ...")
+    structure = determine_structure(records, spec, confidence=confidence)
+    start = dict(zip(structure.spec.parameter_names, structure.start))
+    with progress(method, quiet) as log:
+        fitted = Estimator(structure.spec, max_iter=max_iter, log=log).fit(records, start)
+    return structure, fitted.result_
 
-        estimator = Method(structure.spec, max_iter=max_iter, log=log).fit(record, start)
-    return structure, estimator.result_
 
-
-@app.command("identify")
+@app.command("identify", epilog="Example: sidplan identify run1.csv run2.csv --model lateral.toml --json estimates.json "
+                                "--report out/")
 def identify_command(
-    record_path: Path = RECORD,
+    record_paths: list[Path] = RECORDS,
     model: Path = MODEL,
     json_out: Path | None = JSON_OUT,
-    method: str = typer.Option("output-error", help="output-error, or filter-error (with process noise)."),
-    confidence: float = typer.Option(0.95, help="Confidence of structure determination's partial-F thresholds."),
-    max_iter: int = typer.Option(40, help="Gauss-Newton iterations at most."),
+    method: Method = typer.Option(Method.output_error, "--method",
+                                  help="output-error (measurement noise only), or filter-error (process noise too: "
+                                       "turbulence, a model that misses dynamics; a Kalman filter)."),
+    confidence: float = CONFIDENCE,
+    max_iter: int = MAX_ITER,
     report: Path | None = REPORT_DIR,
+    formats: list[ReportFormat] = FORMATS,
 ) -> None:
     """Structure determination over the candidates, then maximum likelihood with Cramér-Rao bounds."""
+    from sid.errors import EstimationError
+    from sid.model import ModelSpec
+
     with user_errors():
-        record = FlightRecord.read(record_path)
-        structure, result = estimate(record, ModelSpec.read(model), method=method, confidence=confidence, max_iter=max_iter)
+        records = read_records(record_paths)
+        structure, result = estimate(records, ModelSpec.read(model), method=method.value, confidence=confidence,
+                                     max_iter=max_iter)
         typer.echo(result.summary())
         if not result.converged:
-            raise EstimationError(f"{record_path}: the estimate did not converge in {max_iter} iterations ({result.message}); "
-                                  "raise --max-iter or check the model")
+            raise EstimationError(f"{', '.join(map(str, record_paths))}: the estimate did not converge in {max_iter} "
+                                  f"iterations ({result.message}); raise --max-iter or check the model")
         write_json(json_out, result.to_json())
         if report is not None:
             from planner.reporting import identification_report
-            from reports import write_report
 
-            write_report(identification_report(record, result, structure), report)
+            write_report_files(identification_report(records, result, structure), report, formats)

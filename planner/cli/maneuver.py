@@ -11,35 +11,36 @@ import io
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated
 
-import numpy as np
 import typer
 
-from maneuvers.errors import ManeuverError
-from maneuvers.schedule import CHANNELS, Maneuver, load_maneuver
-from maneuvers.summary import ChannelSummary, summarise
 from planner.cli.app import app, user_errors
-from sid.files import atomic_write
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
+    from maneuvers.schedule import Maneuver
+    from maneuvers.summary import ChannelSummary
+
 maneuver_app = typer.Typer(help="Inspect, plot and export maneuvers.", no_args_is_help=True)
 app.add_typer(maneuver_app, name="maneuver")
 
-FileArgument = Annotated[Path, typer.Argument(help="Maneuver TOML file, or CSV of t,de,da,dr (rad).")]
+FileArgument = Annotated[Path, typer.Argument(metavar="FILE", show_default=False, help="Maneuver TOML file, or CSV of t,de,da,dr (rad).")]
 LimitOption = Annotated[list[str] | None, typer.Option(
-    "--limit", help="Amplitude limit CHANNEL=RAD (deflection from trim), e.g. da=0.122; repeatable.")]
+    "--limit", metavar="CHANNEL=RAD", help="Amplitude limit CHANNEL=RAD (deflection from trim), e.g. da=0.122; repeatable.")]
 RateLimitOption = Annotated[list[str] | None, typer.Option(
-    "--rate-limit", help="Rate limit CHANNEL=RAD_PER_S, e.g. da=1.0; repeatable.")]
+    "--rate-limit", metavar="CHANNEL=RAD/S", help="Rate limit CHANNEL=RAD_PER_S, e.g. da=1.0; repeatable.")]
 
 # Energy fractions that bound the reported band, and the sampling rate of every figure (Hz).
 _BAND = (0.05, 0.95)
 _RATE_HZ = 1000.0
 
 
-@maneuver_app.command("show")
+@maneuver_app.command("show", epilog="Example: sidplan maneuver show plan/maneuver.toml --limit da=0.122")
 def show(file: FileArgument, limit: LimitOption = None, rate_limit: RateLimitOption = None) -> None:
     """Summarise each channel: span, peak, RMS, relative peak factor, peak rate, energy band; check limits."""
+    from maneuvers.schedule import load_maneuver
+    from maneuvers.summary import summarise
+
     with user_errors():
         maneuver = load_maneuver(file)
         amplitude, rate = _parse_limits("--limit", limit), _parse_limits("--rate-limit", rate_limit)
@@ -49,10 +50,15 @@ def show(file: FileArgument, limit: LimitOption = None, rate_limit: RateLimitOpt
             typer.echo("limits: every channel within " + ", ".join(_limit_words(amplitude, rate)) + ".")
 
 
-@maneuver_app.command("plot")
+@maneuver_app.command("plot", epilog="Example: sidplan maneuver plot plan/maneuver.toml --out maneuver.png")
 def plot(file: FileArgument,
-         out: Annotated[Path, typer.Option("--out", help="Image to write (.png, or .pdf/.svg).")]) -> None:
+         out: Annotated[Path, typer.Option("--out", metavar="IMAGE", help="Image to write (.png, or .pdf/.svg).")]) -> None:
     """Plot each channel's time history and energy spectrum into one figure."""
+    from maneuvers.errors import ManeuverError
+    from maneuvers.schedule import load_maneuver
+    from maneuvers.summary import summarise
+    from sid.files import atomic_write
+
     with user_errors():
         maneuver = load_maneuver(file)
         image_format = out.suffix.lower().lstrip(".")
@@ -65,12 +71,15 @@ def plot(file: FileArgument,
         typer.echo(f"wrote {out}")
 
 
-@maneuver_app.command("export")
+@maneuver_app.command("export", epilog="Example: sidplan maneuver export plan/maneuver.toml --rate 50 --out inputs.csv")
 def export(file: FileArgument,
-           rate: Annotated[float, typer.Option("--rate", help="Sampling rate (Hz).")],
-           out: Annotated[Path, typer.Option("--out", help="CSV to write: t,de,da,dr (s, rad).")],
+           rate: Annotated[float, typer.Option("--rate", metavar="HZ", help="Sampling rate (Hz).")],
+           out: Annotated[Path, typer.Option("--out", metavar="OUT.csv", help="CSV to write: t,de,da,dr (s, rad).")],
            limit: LimitOption = None, rate_limit: RateLimitOption = None) -> None:
     """Sample the maneuver at --rate Hz and write t,de,da,dr (rad, deviations from trim) as CSV."""
+    from maneuvers.schedule import load_maneuver
+    from sid.files import atomic_write
+
     with user_errors():
         maneuver = load_maneuver(file)
         amplitude, rates = _parse_limits("--limit", limit), _parse_limits("--rate-limit", rate_limit)
@@ -83,6 +92,9 @@ def export(file: FileArgument,
 
 def _parse_limits(option: str, values: list[str] | None) -> dict[str, float]:
     """``["da=0.122", ...]`` as ``{"da": 0.122}``; the value's checks are the maneuver's own."""
+    from maneuvers.errors import ManeuverError
+    from maneuvers.schedule import CHANNELS
+
     limits: dict[str, float] = {}
     for text in values or ():
         channel, equals, number = text.partition("=")
@@ -120,6 +132,7 @@ def _describe(file: Path, maneuver: Maneuver, summaries: tuple[ChannelSummary, .
 
 def _figure(file: Path, maneuver: Maneuver, summaries: tuple[ChannelSummary, ...]) -> Figure:
     """One row per channel: time history (rad) on the left, energy spectrum (rad²·s²) on the right."""
+    import numpy as np
     from matplotlib.figure import Figure  # a Figure without pyplot renders with Agg and keeps no global state
 
     t = maneuver.times(_RATE_HZ)

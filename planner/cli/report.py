@@ -6,19 +6,22 @@ from pathlib import Path
 import typer
 
 from planner.cli.app import app, user_errors
+from planner.cli.choices import ReportFormat, values
 
 
-@app.command("report")
+@app.command("report", epilog="Example: sidplan report plan/ --format pdf")
 def report_command(
-    run_dir: Path = typer.Argument(..., help="Directory a run wrote its report.json into (sidplan design --out DIR)."),
-    formats: str = typer.Option("html,pdf", "--format", help="Formats to write, comma-separated: html, pdf."),
-    out: Path | None = typer.Option(None, "--out", help="Directory to write into (default: RUN_DIR)."),
+    run_dir: Path = typer.Argument(..., metavar="RUN_DIR", show_default=False,
+                                   help="Directory a run wrote its report.json into (design --out, identify --report)."),
+    formats: list[ReportFormat] = typer.Option([ReportFormat.html, ReportFormat.pdf], "--format",
+                                               help="Rendering: html or pdf; repeat for both (the default)."),
+    out: Path | None = typer.Option(None, "--out", metavar="DIR", help="Directory to write into (default: RUN_DIR)."),
 ) -> None:
     """Render report.html and report.pdf from RUN_DIR/report.json (the report's content as plain data)."""
-    from reports import parse_formats, read_report, write_report
+    from reports import read_report, write_report
 
     with user_errors():
-        chosen = parse_formats(formats)
+        chosen = values(formats)
         if not run_dir.is_dir():
             raise FileNotFoundError(2, "no such run directory", str(run_dir))
         report = read_report(run_dir / "report.json")

@@ -3,16 +3,16 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import numpy as np
+from typing import TYPE_CHECKING
+
 import typer
 
-from maneuvers import Tabulated, load_maneuver
-from planner.cli.app import app, user_errors
-from sid.condition import Condition
+from planner.cli.app import app, say, user_errors
 from sid.errors import ConfigError
-from sid.sensors import DEFAULT_NOISE, SensorModel
-from sid.truth import make_truth
-from sid.turbulence import Dryden
+
+if TYPE_CHECKING:
+    from sid.condition import Condition
+    from sid.sensors import SensorModel
 
 DEFAULT_ALTITUDE_M = 4572.0
 DEFAULT_AIRSPEED_MPS = 150.0
@@ -20,6 +20,10 @@ DEFAULT_RATE_HZ = 50.0
 
 
 def _condition(altitude: float, airspeed: float | None, alpha_deg: float | None, mach: float | None) -> Condition:
+    import numpy as np
+
+    from sid.condition import Condition
+
     given = [v for v in (airspeed, alpha_deg, mach) if v is not None]
     if len(given) > 1:
         raise ConfigError("give at most one of --airspeed, --alpha-deg and --mach")
@@ -29,6 +33,8 @@ def _condition(altitude: float, airspeed: float | None, alpha_deg: float | None,
 
 
 def _sensors(noise: list[str], noise_free: bool) -> SensorModel:
+    from sid.sensors import DEFAULT_NOISE, SensorModel
+
     table = {} if noise_free else dict(DEFAULT_NOISE)
     for item in noise:
         channel, sep, value = item.partition("=")
@@ -43,6 +49,10 @@ def _sensors(noise: list[str], noise_free: bool) -> SensorModel:
 
 def _rate(maneuver, rate: float | None) -> float:
     """The asked rate, else a tabulated (CSV) maneuver's own, else the default."""
+    import numpy as np
+
+    from maneuvers import Tabulated
+
     if rate is not None:
         return rate
     signals = [s.signal for segments in maneuver.channels.values() for s in segments]
@@ -51,28 +61,36 @@ def _rate(maneuver, rate: float | None) -> float:
     return DEFAULT_RATE_HZ
 
 
-@app.command("simulate")
+@app.command("simulate", epilog="Example: sidplan simulate --maneuver maneuver.toml --aircraft f16 --alpha-deg 12 "
+                                "--out run1.csv")
 def simulate_command(
-    maneuver_path: Path = typer.Option(..., "--maneuver", help="Maneuver file (TOML) or CSV t,de,da,dr of deviations from trim (rad)."),
-    out: Path = typer.Option(..., "--out", help="Flight record to write (RUN.csv and RUN.json)."),
-    aircraft: str = typer.Option("f16", help="Truth aircraft: f16 (JSBSim), table, or any JSBSim aircraft name."),
-    altitude: float = typer.Option(DEFAULT_ALTITUDE_M, help="Trim altitude, m."),
-    airspeed: float | None = typer.Option(None, help=f"Trim true airspeed, m/s (default {DEFAULT_AIRSPEED_MPS:g} when no other is given)."),
-    alpha_deg: float | None = typer.Option(None, help="Trim angle of attack, deg."),
-    mach: float | None = typer.Option(None, help="Trim Mach number."),
-    rate: float | None = typer.Option(None, help=f"Sample rate, Hz (default: a CSV's own, else {DEFAULT_RATE_HZ:g})."),
-    noise: list[str] = typer.Option([], help="Sensor noise CHANNEL=STD (SI), repeatable; overrides the defaults."),
-    noise_free: bool = typer.Option(False, help="No sensor noise except what --noise adds."),
-    turbulence: str | None = typer.Option(None, help="Dryden turbulence: light, moderate, severe or an RMS in m/s."),
-    pitch_hold: bool = typer.Option(False, help="Alpha-tracking elevator loop (JSBSim aircraft); de records the surface flown."),
-    seed: int = typer.Option(0, help="Seed of the sensor-noise and turbulence draws."),
+    maneuver_path: Path = typer.Option(..., "--maneuver", metavar="MANEUVER", help="Maneuver file (TOML) or CSV t,de,da,dr of deviations from trim (rad)."),
+    out: Path = typer.Option(..., "--out", metavar="RUN.csv", help="Flight record to write (RUN.csv and RUN.json)."),
+    aircraft: str = typer.Option("f16", "--aircraft", metavar="NAME", help="Truth aircraft: f16 (JSBSim), table, or any JSBSim aircraft name."),
+    altitude: float = typer.Option(DEFAULT_ALTITUDE_M, "--altitude", metavar="M", help="Trim altitude, m."),
+    airspeed: float | None = typer.Option(None, "--airspeed", metavar="M/S", help=f"Trim true airspeed, m/s (default {DEFAULT_AIRSPEED_MPS:g} when no other is given)."),
+    alpha_deg: float | None = typer.Option(None, "--alpha-deg", metavar="DEG", help="Trim angle of attack, deg."),
+    mach: float | None = typer.Option(None, "--mach", metavar="MACH", help="Trim Mach number."),
+    rate: float | None = typer.Option(None, "--rate", metavar="HZ", help=f"Sample rate, Hz (default: a CSV's own, else {DEFAULT_RATE_HZ:g})."),
+    noise: list[str] = typer.Option([], "--noise", metavar="CHANNEL=STD", help="Sensor noise CHANNEL=STD (SI), repeatable; overrides the defaults."),
+    noise_free: bool = typer.Option(False, "--noise-free", help="No sensor noise except what --noise adds."),
+    turbulence: str | None = typer.Option(None, "--turbulence", metavar="LEVEL", help="Dryden turbulence: light, moderate, severe or an RMS in m/s."),
+    pitch_hold: bool = typer.Option(False, "--pitch-hold", help="Alpha-tracking elevator loop (JSBSim aircraft); de records the surface flown."),
+    seed: int = typer.Option(0, "--seed", metavar="N", help="Random seed of the sensor-noise and turbulence draws (the same seed, the same record)."),
 ) -> None:
     """Fly a maneuver on a truth aircraft from trim and write a flight record (CSV and JSON sidecar)."""
+    import numpy as np
+
+    from maneuvers import load_maneuver
+    from sid.truth import make_truth
+    from sid.turbulence import Dryden
+
     with user_errors():
         maneuver = load_maneuver(maneuver_path)
         samples = maneuver.sample(_rate(maneuver, rate))
         truth = make_truth(aircraft if aircraft in ("table",) or ":" in aircraft else f"jsbsim:{aircraft}", pitch_hold=pitch_hold)
         condition = _condition(altitude, airspeed, alpha_deg, mach)
+        say(f"{truth.name}: trimming at {condition.describe()} and flying {maneuver.duration:g} s ...")
         trim = truth.trim(condition)
         gusts = None
         if turbulence is not None:

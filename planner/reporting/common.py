@@ -58,3 +58,21 @@ def stride(n: int) -> int:
 
 def none_nan(values: Iterable[float | None]) -> list[float]:
     return [np.nan if v is None else v for v in values]
+
+
+def flight_condition(records) -> str:
+    """The aircraft and the flight condition of ``records`` in words a flight-test engineer reads:
+    mean true airspeed, angle of attack and sideslip (deg), altitude when recorded, air density."""
+    first = records[0]
+    name = first.aircraft_data.name if first.aircraft_data is not None else "aircraft unnamed"
+    parts = []
+    for channel, label, digits in (("V", "V", 1), ("alpha", "alpha", 1), ("beta", "beta", 1), ("h", "altitude", 0)):
+        if all(channel in r for r in records):
+            scale, unit = display_unit(channel)
+            mean = float(np.mean(np.concatenate([r[channel] for r in records]))) * scale
+            parts.append(f"{label} {mean:.{digits}f} {unit}")
+    if first.rho is not None:
+        parts.append(f"rho {first.rho:.3g} kg/m³")
+    flown = sum(r.duration for r in records)
+    what = f"{len(records)} records, {flown:.1f} s" if len(records) > 1 else f"{flown:.1f} s"
+    return f"{name}; flight condition (mean over the {what}): " + ", ".join(parts)

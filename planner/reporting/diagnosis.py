@@ -2,11 +2,12 @@
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Sequence
 from typing import TYPE_CHECKING
 
 import numpy as np
 
-from planner.reporting.common import display_unit, parameter_unit, stride
+from planner.reporting.common import display_unit, flight_condition, parameter_unit, stride
 from planner.reporting.identification import estimates_section, structure_section, time_histories_section
 from reports.chart import BLUE, Chart, Panel, Series, floats
 from reports.document import Block, Figure, Paragraph, Report, Section, Table, num, percent
@@ -91,10 +92,11 @@ def residuals_chart(record, before, after, index: int = 0) -> Chart | None:
     return Chart(tuple(panels), rows=len(panels), sharex=True, height_in=1.2 * len(panels) + 0.5)
 
 
-def diagnosis_report(record: FlightRecord, diagnosis: Diagnosis, structure: StructureResult | None = None, *,
-                     title: str | None = None) -> Report:
+def diagnosis_report(records: FlightRecord | Sequence[FlightRecord], diagnosis: Diagnosis,
+                     structure: StructureResult | None = None, *, title: str | None = None) -> Report:
     """The report of ``sidplan diagnose``: the diagnosis, then the final model's structure, estimates and fit."""
-    return Report.of(title or f"Diagnosis of {record.source}", [
-        diagnosis_section(diagnosis, record), structure_section(structure),
-        estimates_section(diagnosis.after, record), time_histories_section(record, diagnosis.after),
-    ], f"model '{diagnosis.after.spec.name}', {diagnosis.after.method}")
+    records = [records] if hasattr(records, "data") else list(records)
+    return Report.of(title or f"Diagnosis of {', '.join(r.source for r in records)}", [
+        diagnosis_section(diagnosis, records[0]), structure_section(structure),
+        estimates_section(diagnosis.after, records), time_histories_section(records, diagnosis.after),
+    ], f"{flight_condition(records)}. Model '{diagnosis.after.spec.name}', {diagnosis.after.method}.")

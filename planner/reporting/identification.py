@@ -11,8 +11,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from planner.reporting.common import (DEG, CONTROL_NAMES, axis_label, display_unit, none_nan, parameter_unit, stride,
-                                      term_unit)
+from planner.reporting.common import (DEG, CONTROL_NAMES, axis_label, display_unit, flight_condition, none_nan,
+                                      parameter_unit, stride, term_unit)
 from reports.chart import BLACK, BLUE, CYCLE, GREEN, VERMILLION, Chart, Panel, Series, floats
 from reports.document import Block, Figure, Paragraph, Report, Section, Table, num, percent
 from sid.curves import coefficient_curves
@@ -69,7 +69,7 @@ def structure_section(structure: StructureResult | None, *, id: str = "structure
     return Section(id, "Model structure (stepwise regression)", tuple(blocks))
 
 
-def estimates_section(estimate: EstimationResult | None, record: FlightRecord | None = None, *,
+def estimates_section(estimate: EstimationResult | None, record: FlightRecord | Sequence[FlightRecord] | None = None, *,
                       id: str = "estimates") -> Section | None:
     """The maximum-likelihood estimates with both Cramér-Rao bounds, the fit of every output and,
     given the record (for the alpha range flown), the coefficients against alpha (Hall, Gupta and Tyler, Figs. 6, 9)."""
@@ -98,8 +98,9 @@ def estimates_section(estimate: EstimationResult | None, record: FlightRecord | 
               "Fit of each output: RMS of measured - model, NRMSE = RMS / std(measured), and the estimated noise "
               "standard deviation.", "llrrr"),
     ]
-    if record is not None and "alpha" in record:
-        alpha = np.asarray(record["alpha"])
+    records = [] if record is None else [record] if hasattr(record, "data") else list(record)
+    if records and all("alpha" in r for r in records):
+        alpha = np.concatenate([r["alpha"] for r in records])
         chart = coefficient_alpha_chart(estimate, (float(alpha.min()), float(alpha.max())))
         if chart is not None:
             blocks.append(Figure(chart, "Identified coefficients against alpha over the range flown, with ±2σ bands "
@@ -232,9 +233,10 @@ def coefficient_alpha_chart(estimate, alpha_range: tuple[float, float]) -> Chart
     return Chart(tuple(panels), rows=rows, cols=cols, height_in=2.3 * rows + 0.3)
 
 
-def identification_report(record: FlightRecord, estimate: EstimationResult, structure: StructureResult | None = None, *,
-                          title: str | None = None) -> Report:
-    """The report of ``sidplan identify``: structure, estimates, time histories."""
-    return Report.of(title or f"Identification of {record.source}", [
-        structure_section(structure), estimates_section(estimate, record), time_histories_section(record, estimate),
-    ], f"model '{estimate.spec.name}', {estimate.method}")
+def identification_report(records: FlightRecord | Sequence[FlightRecord], estimate: EstimationResult,
+                          structure: StructureResult | None = None, *, title: str | None = None) -> Report:
+    """The report of ``sidplan identify``: structure, estimates, time histories (one figure per record)."""
+    records = [records] if hasattr(records, "data") else list(records)
+    return Report.of(title or f"Identification of {', '.join(r.source for r in records)}", [
+        structure_section(structure), estimates_section(estimate, records), time_histories_section(records, estimate),
+    ], f"{flight_condition(records)}. Model '{estimate.spec.name}', {estimate.method}.")

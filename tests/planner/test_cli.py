@@ -84,7 +84,7 @@ def test_evaluate_json(experiment_file, tmp_path):
 def test_design_writes_the_plan(experiment_file, tmp_path):
     out = tmp_path / "plan"
     result = runner.invoke(app, ["design", str(experiment_file(design="rate_hz = 25.0\niterations = 2\nmonte_carlo = 0")),
-                                 "--out", str(out), "--report", ""])
+                                 "--out", str(out), "--no-report"])
     assert result.exit_code == 0, result.output
     plan = json.loads((out / "plan.json").read_text())
     assert {"maneuver", "parameters", "iterations"} <= set(plan)
