@@ -52,13 +52,34 @@ def write_report(report: Report, out_dir: str | os.PathLike[str], formats: str |
     written = {"json": out / "report.json"}
     payload = json.dumps(report.to_dict(), indent=1, ensure_ascii=False, allow_nan=False) + "\n"
     atomic_write(written["json"], payload.encode("utf-8"))
-    if "html" in chosen:
+    html, pdf = _render(report, "html" in chosen, "pdf" in chosen)
+    if html is not None:
         written["html"] = out / "report.html"
-        atomic_write(written["html"], render_html(report).encode("utf-8"))
-    if "pdf" in chosen:
+        atomic_write(written["html"], html.encode("utf-8"))
+    if pdf is not None:
         written["pdf"] = out / "report.pdf"
-        atomic_write(written["pdf"], render_pdf(report)[0])
+        atomic_write(written["pdf"], pdf)
     return written
+
+
+def _pdf_bytes(report: Report) -> bytes:
+    return render_pdf(report)[0]
+
+
+def _render(report: Report, html: bool, pdf: bool) -> tuple[str | None, bytes | None]:
+    """The HTML page and the PDF asked. Both asked, the PDF is rendered in a forked process while
+    this one renders the page: the two take about as long (matplotlib draws every chart for each),
+    so on two cores the report takes half the time."""
+    import multiprocessing
+
+    if html and pdf and "fork" in multiprocessing.get_all_start_methods() and (os.cpu_count() or 1) > 1:
+        import concurrent.futures
+
+        with concurrent.futures.ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("fork")) as pool:
+            future = pool.submit(_pdf_bytes, report)
+            page = render_html(report)
+            return page, future.result()
+    return (render_html(report) if html else None), (_pdf_bytes(report) if pdf else None)
 
 
 def read_report(path: str | os.PathLike[str]) -> Report:

@@ -23,6 +23,10 @@ PDF show figures at the same scale and their 8-9 pt text stays readable in print
 BLACK, ORANGE, SKY, GREEN, YELLOW, BLUE, VERMILLION, PURPLE = (
     "#000000", "#E69F00", "#56B4E9", "#009E73", "#F0E442", "#0072B2", "#D55E00", "#CC79A7")
 CYCLE = (BLUE, VERMILLION, GREEN, ORANGE, PURPLE, SKY, BLACK)
+MEASURED, MODEL = BLACK, VERMILLION
+"""Every report draws the measurement in black and the identified model in vermillion (dashed)."""
+INPUTS = {"de": GREEN, "da": PURPLE, "dr": SKY}
+"""Each control surface's colour, used for inputs only: never the measurement's or the model's."""
 MARKERS = ("o", "s", "^", "D", "v", "P", "X", "*")
 
 STYLE: Mapping[str, Any] = {
@@ -45,8 +49,9 @@ STYLE: Mapping[str, Any] = {
     # glyphs as paths: the SVG needs no font and looks the same in every browser
     "svg.fonttype": "path",
     "svg.hashsalt": "sidplan",
-    # TrueType in the PDF keeps its text extractable and sharp in print
-    "pdf.fonttype": 42,
+    # Type 3 glyphs in the PDF: vector outlines, sharp in print and extractable (pdftotext), and
+    # embedded a third faster than TrueType's subsetting (fontTools), the PDF's largest cost
+    "pdf.fonttype": 3,
 }
 
 
@@ -58,8 +63,11 @@ class Series:
     """One thing drawn on a panel.
 
     ``kind`` is ``line`` (x, y), ``points`` (markers only), ``band`` (filled between y and y2),
-    ``hline`` (a horizontal line at each y) or ``vline`` (a vertical line at each x). Missing values are None (drawn as gaps). ``style`` is
-    a matplotlib line style, ``marker`` a matplotlib marker, ``alpha`` the opacity.
+    ``hline`` (a horizontal line at each y), ``vline`` (a vertical line at each x), ``interval``
+    (a capped vertical bar from y to y2 at each x: error bars) or ``heatmap`` (``y`` the cells of
+    a matrix row by row, as many columns as the panel has ``categories``, rows labelled by its
+    ``ycategories``; values in -1..1, drawn on a diverging scale). Missing values are None (drawn
+    as gaps). ``style`` is a matplotlib line style, ``marker`` a matplotlib marker, ``alpha`` the opacity.
     """
 
     kind: str
@@ -80,7 +88,8 @@ class Series:
 class Panel:
     """One axes of a chart.
 
-    Labels carry their units. ``categories`` makes x categorical (labels at x = 0, 1, ...). A panel
+    Labels carry their units. ``categories`` makes x categorical (labels at x = 0, 1, ...), and
+    ``ycategories`` y (labels at y = 0, 1, ... from the top). A panel
     with ``text`` lines is a card of monospace text in a frame; one with neither series nor text is
     left blank.
     """
@@ -92,6 +101,7 @@ class Panel:
     xscale: str = "linear"
     yscale: str = "linear"
     categories: tuple[str, ...] = ()
+    ycategories: tuple[str, ...] = ()
     integer_x: bool = False
     xlim: tuple[float, ...] = ()
     ylim: tuple[float, ...] = ()

@@ -59,7 +59,7 @@ def _legend_entries(chart: Chart) -> list[Series]:
     seen: dict[str, Series] = {}
     for panel in chart.panels:
         for s in panel.series:
-            if s.label and s.label not in seen:
+            if s.label and s.kind != "heatmap" and s.label not in seen:
                 seen[s.label] = s
     return list(seen.values())
 
@@ -110,7 +110,10 @@ def _draw_panel(ax, panel: Panel, x_bins: int | str) -> None:
         ax.set_axis_off()
         return
     for s in panel.series:
-        _draw_series(ax, s)
+        if s.kind == "heatmap":
+            _draw_heatmap(ax, s, len(panel.categories))
+        else:
+            _draw_series(ax, s)
     ax.set_xscale(panel.xscale)
     ax.set_yscale(panel.yscale)
     if panel.title:
@@ -124,6 +127,10 @@ def _draw_panel(ax, panel: Panel, x_bins: int | str) -> None:
                       rotation=55, ha="right", rotation_mode="anchor")
         ax.set_xlim(-0.6, len(panel.categories) - 0.4)
         ax.grid(False, axis="x")
+    if panel.ycategories:
+        ax.set_yticks(range(len(panel.ycategories)), [_text(c) for c in panel.ycategories])
+        ax.set_ylim(len(panel.ycategories) - 0.5, -0.5)
+        ax.grid(False)
     if not panel.categories and panel.xscale == "linear":
         ax.xaxis.set_major_locator(matplotlib.ticker.MaxNLocator(nbins=x_bins, integer=panel.integer_x,
                                                                  steps=[1, 2, 2.5, 5, 10]))
@@ -145,12 +152,34 @@ def _draw_series(ax, s: Series) -> None:
     elif s.kind == "band":
         # under the lines, over the grid, whatever the order of the series
         ax.fill_between(x, y, _array(s.y2), color=s.color, alpha=s.alpha, linewidth=0.0, zorder=1.6)
+    elif s.kind == "interval":
+        low, high = _array(s.y), _array(s.y2)
+        ax.vlines(x, low, high, color=s.color, linewidth=s.width, alpha=s.alpha)
+        for end in (low, high):
+            ax.plot(x, end, linestyle="none", marker="_", markersize=s.size, color=s.color, alpha=s.alpha)
     elif s.kind in ("hline", "vline"):
         line = ax.axhline if s.kind == "hline" else ax.axvline
         for value in (y if s.kind == "hline" else x):
             line(value, color=s.color, linestyle=s.style, linewidth=s.width, alpha=s.alpha)
     else:
-        raise ValueError(f"unknown series kind {s.kind!r} (kinds: line, points, band, hline, vline)")
+        raise ValueError(f"unknown series kind {s.kind!r} (kinds: line, points, band, hline, vline, interval, heatmap)")
+
+
+HEATMAP_LABELLED = 0.5
+"""Cells of a heat map at least this large in magnitude carry their value as text."""
+
+
+def _draw_heatmap(ax, s: Series, cols: int) -> None:
+    """The matrix of ``s.y`` (row-major, ``cols`` columns) on a red-blue scale from -1 to 1, the
+    large cells labelled, with a colour bar."""
+    values = _array(s.y).reshape(-1, cols)
+    image = ax.imshow(values, cmap="RdBu_r", vmin=-1.0, vmax=1.0, aspect="auto", interpolation="nearest")
+    if values.size <= 400:
+        for (i, j), v in np.ndenumerate(values):
+            if abs(v) >= HEATMAP_LABELLED and i != j:
+                ax.text(j, i, f"{v:.2f}", ha="center", va="center", fontsize=6.5,
+                        color="white" if abs(v) > 0.8 else "black")
+    ax.figure.colorbar(image, ax=ax, shrink=0.9, label=_text(s.label) if s.label else None)
 
 
 _ID = re.compile(r'(id="|href="#|url\(#)([^")]+)')

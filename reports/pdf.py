@@ -1,10 +1,10 @@
 """A report as a PDF: the same sections as the HTML page, on A4 pages drawn with matplotlib.
 
 Text and tables are laid out by measuring every string in its font (so lines wrap inside the margins
-and nothing overlaps), figures are the report's charts drawn as vectors within the page, at most
-one per page and never split; a table longer than the page continues on the next with its header
+and nothing overlaps), figures are the report's charts drawn as vectors within the page, as many
+as fit on a page and never split; a table longer than the page continues on the next with its header
 repeated. The layout is computed first (:func:`layout`), then drawn, so the contents can give every
-section's page and every footer the page count. Fonts are embedded as TrueType, which keeps the
+section's page and every footer the page count. Fonts are embedded as Type 3 outlines, which keep the
 text extractable (``pdftotext``) and sharp in print. Nothing beyond matplotlib is needed.
 """
 from __future__ import annotations
@@ -249,8 +249,10 @@ def _place_figure(flow: _Flow, figure: Figure, label: str) -> None:
     caption_height = len(caption) * CAPTION.leading + 4.0
     full = LIMIT - TOP
     # a chart taller than a page is drawn shorter; constrained layout then packs its panels closer
-    height = min(_figure_height(figure.chart), full - caption_height)
-    if flow.page.has_drawing or height + caption_height > flow.room():
+    # (the caption's lines each need their leading below the figure; a little slack keeps the last one
+    # from spilling onto a page of its own)
+    height = min(_figure_height(figure.chart), full - caption_height - 2.0 * CAPTION.leading)
+    if height + caption_height + CAPTION.leading > flow.room():
         flow.new_page()
     flow.page.items.append(Drawing(figure.chart, flow.y, height))
     flow.page.labels.append(label)

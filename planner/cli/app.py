@@ -133,7 +133,10 @@ def progress(what: str, quiet: bool = False) -> Iterator[Callable[[str], None]]:
     stops when it converges, seldom at its iteration limit."""
     from tqdm import tqdm
 
-    with tqdm(desc=what, unit=" iterations", file=sys.stderr, disable=quiet, leave=False) as bar:
+    if quiet:
+        yield lambda line: None
+        return
+    with tqdm(desc=what, unit=" iterations", file=sys.stderr, leave=False) as bar:
         def log(line: str) -> None:
             bar.write(line, file=sys.stderr)
             bar.update(1)

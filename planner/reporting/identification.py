@@ -6,14 +6,16 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from typing import TYPE_CHECKING
 
 import numpy as np
 
 from planner.reporting.common import (DEG, CONTROL_NAMES, axis_label, display_unit, flight_condition, none_nan,
                                       parameter_unit, stride, term_unit)
-from reports.chart import BLACK, BLUE, CYCLE, GREEN, VERMILLION, Chart, Panel, Series, floats
+from planner.reporting.figures import (controls_used, convergence_chart, correlation_chart, input_spectra_chart,
+                                       parameters_chart, weak_directions_chart, whiteness_chart)
+from reports.chart import BLUE, GREEN, INPUTS, MEASURED, MODEL, VERMILLION, Chart, Panel, Series, floats
 from reports.document import Block, Figure, Paragraph, Report, Section, Table, num, percent
 from sid.curves import coefficient_curves
 
@@ -70,7 +72,7 @@ def structure_section(structure: StructureResult | None, *, id: str = "structure
 
 
 def estimates_section(estimate: EstimationResult | None, record: FlightRecord | Sequence[FlightRecord] | None = None, *,
-                      id: str = "estimates") -> Section | None:
+                      id: str = "estimates", targets: Mapping[str, float | None] | None = None) -> Section | None:
     """The maximum-likelihood estimates with both Cramér-Rao bounds, the fit of every output and,
     given the record (for the alpha range flown), the coefficients against alpha (Hall, Gupta and Tyler, Figs. 6, 9)."""
     if estimate is None or len(estimate.names) == 0:
@@ -98,6 +100,18 @@ def estimates_section(estimate: EstimationResult | None, record: FlightRecord | 
               "Fit of each output: RMS of measured - model, NRMSE = RMS / std(measured), and the estimated noise "
               "standard deviation.", "llrrr"),
     ]
+    n = estimate.n_aero
+    chart = parameters_chart(estimate.names[:n], estimate.values[:n], estimate.crb_coloured[:n], targets)
+    if chart is not None:
+        blocks.append(Figure(chart, "Every aerodynamic parameter with its ±2σ bar (the corrected bound), relative to "
+                                    "its magnitude: the point is the sign of the estimate, a bar that crosses zero a "
+                                    "parameter the data do not tell from zero"
+                                    + ("; grey, the ±2 × relative bound the target allows." if targets else ".")))
+    blocks += information_blocks(estimate.information, n)
+    chart = convergence_chart(estimate)
+    if chart is not None:
+        blocks.append(Figure(chart, "Convergence: the cost det(R) and the largest parameter step, in Cramér-Rao "
+                                    "bounds, at every Gauss-Newton iteration."))
     records = [] if record is None else [record] if hasattr(record, "data") else list(record)
     if records and all("alpha" in r for r in records):
         alpha = np.concatenate([r["alpha"] for r in records])
@@ -107,6 +121,44 @@ def estimates_section(estimate: EstimationResult | None, record: FlightRecord | 
                                         "from the parameter covariance, the inverse Fisher information (plain bounds; "
                                         "Hall, Gupta and Tyler, Figs. 6 and 9)."))
     return Section(id, "Parameter estimates", tuple(blocks))
+
+
+def information_blocks(information, count: int) -> list[Block]:
+    """The correlation heat map and the weakest directions of the first ``count`` parameters."""
+    blocks: list[Block] = []
+    chart = correlation_chart(information, count)
+    if chart is not None:
+        blocks.append(Figure(chart, "Correlations of the aerodynamic parameters (inverse Fisher information); "
+                                    "cells of |r| ≥ 0.5 carry their value. Near ±1, a pair the maneuver hardly "
+                                    "separates."))
+    chart = weak_directions_chart(information, count)
+    if chart is not None:
+        blocks.append(Figure(chart, "The weakest directions of the normalised information: each the weights of a "
+                                    "unit eigenvector by parameter. An eigenvalue near 0 is a combination the data "
+                                    "cannot separate; 1 an independent, well-excited parameter."))
+    return blocks
+
+
+def residuals_section(records: Sequence[FlightRecord], estimate: EstimationResult | None, *,
+                      id: str = "residuals") -> Section | None:
+    """Whether the residuals are white (autocorrelation and spectrum, per output) and the band the
+    inputs excite."""
+    if estimate is None or not estimate.residuals or not records:
+        return None
+    blocks: list[Block] = [Paragraph(
+        "Residuals of a model that lacks nothing are white: their autocorrelation stays within ±1.96/√n at every "
+        "lag but zero, and their spectrum is flat at the level of their variance. A peak in the spectrum, or an "
+        "autocorrelation that decays slowly, is dynamics the model misses.")]
+    chart = whiteness_chart(estimate, records[0].dt)
+    if chart is not None:
+        blocks.append(Figure(chart, f"Whiteness of the residuals of {records[0].source}: autocorrelation against lag "
+                                    "with the bounds of white noise, and power spectral density with white noise of "
+                                    "the same variance."))
+    chart = input_spectra_chart(records, controls_used(estimate.spec))
+    if chart is not None:
+        blocks.append(Figure(chart, "Power spectral density of the controls the model uses (deviations from trim): "
+                                    "the band the maneuvers excite."))
+    return Section(id, "Residuals and inputs", tuple(blocks)) if len(blocks) > 1 else None
 
 
 def time_histories_section(record: FlightRecord | Sequence[FlightRecord] | None, estimate: EstimationResult | None, *,
@@ -189,19 +241,20 @@ def time_history_chart(record, estimate, index: int = 0) -> Chart | None:
     for i, name in enumerate(estimate.spec.outputs):
         scale, _ = display_unit(name)
         series = (
-            Series("line", floats(t[::step]), floats(measured[::step, i] * scale), label="measured", color=BLACK, width=0.8),
+            Series("line", floats(t[::step]), floats(measured[::step, i] * scale), label="measured", color=MEASURED,
+                   width=0.8),
             Series("line", floats(t[::step]), floats(model[::step, i] * scale), label="identified model",
-                   color=VERMILLION, style="--", width=1.5),
+                   color=MODEL, style="--", width=1.5),
             Series("band", floats(t[::step]), floats((model[::step, i] - 2 * sigma[i]) * scale),
-                   floats((model[::step, i] + 2 * sigma[i]) * scale), label="model ± 2σ", color=VERMILLION, alpha=0.22),
+                   floats((model[::step, i] + 2 * sigma[i]) * scale), label="model ± 2σ", color=MODEL, alpha=0.22),
         )
         panels.append(Panel(series, ylabel=axis_label(name)))
-    controls = [c for c in ("de", "da", "dr") if c in record and np.ptp(record[c][: len(t)]) > 0.0]
+    controls = [c for c in controls_used(estimate.spec) if c in record and np.ptp(record[c][: len(t)]) > 0.0]
     if controls:
-        series = tuple(Series("line", floats(t[::step]), floats(record[c][: len(t)][::step] * DEG),
-                              label=f"{c} ({CONTROL_NAMES[c]})", color=CYCLE[k], style=("-", "--", "-.")[k])
+        series = tuple(Series("line", floats(t[::step]), floats((record[c][: len(t)][::step] - record[c][0]) * DEG),
+                              label=f"{c} ({CONTROL_NAMES[c]})", color=INPUTS[c], style=("-", "-.", ":")[k])
                        for k, c in enumerate(controls))
-        panels.append(Panel(series, ylabel="control (deg)"))
+        panels.append(Panel(series, ylabel="control from trim (deg)"))
     last = panels[-1]
     panels[-1] = dataclasses.replace(last, xlabel="time (s)")
     return Chart(tuple(panels), rows=len(panels), sharex=True, height_in=1.3 * len(panels) + 0.5)
@@ -239,4 +292,5 @@ def identification_report(records: FlightRecord | Sequence[FlightRecord], estima
     records = [records] if hasattr(records, "data") else list(records)
     return Report.of(title or f"Identification of {', '.join(r.source for r in records)}", [
         structure_section(structure), estimates_section(estimate, records), time_histories_section(records, estimate),
+        residuals_section(records, estimate),
     ], f"{flight_condition(records)}. Model '{estimate.spec.name}', {estimate.method}.")
