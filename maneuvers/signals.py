@@ -236,12 +236,12 @@ class Tabulated(_PiecewiseLinear):
         if len(t) < 2:
             raise ManeuverError("tabulated: needs at least two samples (t, u).")
         if t[0] < 0.0:
-            raise ManeuverError(f"tabulated: t must start at 0 s or later, got t[0] = {t[0]!r} s.")
+            raise ManeuverError(f"tabulated: t must start at 0 s or later, got t[0] = {float(t[0])!r} s.")
         steps = np.diff(t)
         if np.any(steps <= 0.0):
             i = int(np.argmax(steps <= 0.0)) + 1
-            raise ManeuverError(f"tabulated: t must increase strictly, but t[{i}] = {t[i]!r} s follows "
-                                f"t[{i - 1}] = {t[i - 1]!r} s.")
+            raise ManeuverError(f"tabulated: t must increase strictly, but t[{i}] = {float(t[i])!r} s follows "
+                                f"t[{i - 1}] = {float(t[i - 1])!r} s.")
         object.__setattr__(self, "t", t)
         object.__setattr__(self, "u", u)
 

@@ -130,7 +130,8 @@ def design(
     if draws > 0:
         clock = time.perf_counter()
         say(f"Monte Carlo: {draws} noise draws of the plan")
-        plan = dataclasses.replace(plan, monte_carlo=monte_carlo(experiment, best.evaluation, draws, truth=truth, scheduler=scheduler))
+        plan = dataclasses.replace(plan, monte_carlo=monte_carlo(experiment, best.evaluation, draws, truth=truth, scheduler=scheduler,
+                                                                     progress=say))
         timings["monte carlo"] = time.perf_counter() - clock
     return plan
 

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import concurrent.futures
 import os
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 
 import numpy as np
 
@@ -47,8 +47,10 @@ def monte_carlo(
     truth: TruthSimulator | None = None,
     scheduler: str | None = None,
     workers: int | None = None,
+    progress: Callable[[str], None] | None = None,
 ) -> MonteCarlo:
-    """Fit ``draws`` noisy copies of ``evaluation``'s flight and compare the scatter with its bounds."""
+    """Fit ``draws`` noisy copies of ``evaluation``'s flight and compare the scatter with its bounds;
+    ``progress`` gets a line as the draws are fitted."""
     truth = make_truth(experiment.truth, pitch_hold=experiment.pitch_hold) if truth is None else truth
     samples = evaluation.maneuver.sample(experiment.rate_hz)
     clean = truth.fly({"t": samples.t, "de": samples.de, "da": samples.da, "dr": samples.dr}, evaluation.trim,
@@ -56,7 +58,8 @@ def monte_carlo(
     spec = evaluation.structure.spec
     start = evaluation.estimate.values  # initial states too: every draw flies the same clean flight
     seeds = [experiment.seed + 1000 + k for k in range(draws)]
-    estimates = fit_draws(spec, clean, experiment.sensors.noise, seeds, start, scheduler=scheduler, workers=workers)
+    estimates = fit_draws(spec, clean, experiment.sensors.noise, seeds, start, scheduler=scheduler, workers=workers,
+                          progress=progress)
     good = np.all(np.isfinite(estimates), axis=1)
     if good.sum() < 2:
         raise EstimationError(f"the Monte Carlo fits failed for {draws - good.sum()} of {draws} draws")
@@ -74,16 +77,24 @@ def fit_draws(
     *,
     scheduler: str | None = None,
     workers: int | None = None,
+    progress: Callable[[str], None] | None = None,
 ) -> np.ndarray:
     """Output-error estimates ``(len(seeds), p)`` of ``spec`` on noisy copies of ``clean`` (NaN rows where a fit failed).
 
-    ``noise`` is channel -> standard deviation (SI); each seed draws one copy.
+    ``noise`` is channel -> standard deviation (SI); each seed draws one copy. ``progress`` gets a
+    line each time about a tenth of the draws more are fitted.
     """
     args = [(spec, clean, dict(noise), s, start) for s in seeds]
-    return np.array(_run(args, scheduler, workers))
+    results = []
+    every = max(1, len(args) // 10)
+    for k, estimate in enumerate(_run(args, scheduler, workers), 1):
+        results.append(estimate)
+        if progress is not None and (k % every == 0 or k == len(args)):
+            progress(f"Monte Carlo: {k} of {len(args)} draws fitted")
+    return np.array(results)
 
 
-def _run(args: Sequence[tuple], scheduler: str | None, workers: int | None) -> list[np.ndarray]:
+def _run(args: Sequence[tuple], scheduler: str | None, workers: int | None) -> Iterator[np.ndarray]:
     if scheduler is not None:
         try:
             from distributed import Client
@@ -91,9 +102,11 @@ def _run(args: Sequence[tuple], scheduler: str | None, workers: int | None) -> l
             raise ConfigError("--scheduler needs Dask: pip install 'sidplan[dask]'") from None
         with Client(scheduler) as client:
             futures = client.map(lambda a: _fit_draw(*a), list(args), pure=False)
-            return client.gather(futures)
+            yield from client.gather(futures)
+            return
     workers = workers or min(len(args), os.cpu_count() or 1)
     if workers <= 1:
-        return [_fit_draw(*a) for a in args]
+        yield from (_fit_draw(*a) for a in args)
+        return
     with concurrent.futures.ProcessPoolExecutor(max_workers=workers) as pool:
-        return list(pool.map(_fit_draw, *zip(*args)))
+        yield from pool.map(_fit_draw, *zip(*args))

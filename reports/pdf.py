@@ -341,9 +341,18 @@ def _draw_page(page: Page) -> MplFigure:
         elif isinstance(item, Rule):
             fig.add_artist(Line2D([item.x0 / PAGE_W, item.x1 / PAGE_W], [1.0 - item.y / PAGE_H] * 2,
                                   transform=fig.transFigure, linewidth=item.width, color="black"))
-        else:
-            bottom = 1.0 - (item.top + item.height) / PAGE_H
-            draw(item.chart, fig, rect=(LEFT / PAGE_W, bottom, TEXT_W / PAGE_W, item.height / PAGE_H))
+    drawings = [item for item in page.items if isinstance(item, Drawing)]
+    for k, item in enumerate(drawings):
+        bottom = 1.0 - (item.top + item.height) / PAGE_H
+        placed = set(fig.axes)
+        draw(item.chart, fig, rect=(LEFT / PAGE_W, bottom, TEXT_W / PAGE_W, item.height / PAGE_H))
+        if k < len(drawings) - 1:
+            # a figure has one layout engine: lay this chart out in its own rectangle now and take its
+            # axes out of the layout, so the next chart's layout (at savefig) moves only its own
+            fig.get_layout_engine().execute(fig)
+            for ax in fig.axes:
+                if ax not in placed:
+                    ax.set_in_layout(False)
     return fig
 
 

@@ -261,7 +261,7 @@ def _validate(data: Mapping[str, np.ndarray], source: str) -> None:
         row = int(np.argmax(step <= 0.0)) + 1
         kind = "repeats" if step[row - 1] == 0.0 else "decreases"
         raise RecordError(
-            f"{source}: time {kind} at line {row + 2} (t = {t[row]!r} s after {t[row - 1]!r} s); time must increase"
+            f"{source}: time {kind} at line {row + 2} (t = {float(t[row])!r} s after {float(t[row - 1])!r} s); time must increase"
         )
     # The median step, not the mean: one gap shifts the mean and would blame the wrong row.
     typical = float(np.median(step))

@@ -70,6 +70,7 @@ def flight_condition(records) -> str:
         if all(channel in r for r in records):
             scale, unit = display_unit(channel)
             mean = float(np.mean(np.concatenate([r[channel] for r in records]))) * scale
+            mean = 0.0 if round(mean, digits) == 0.0 else mean  # no "-0.0"
             parts.append(f"{label} {mean:.{digits}f} {unit}")
     if first.rho is not None:
         parts.append(f"rho {first.rho:.3g} kg/m³")

@@ -111,11 +111,12 @@ def convergence_chart(estimate: EstimationResult) -> Chart | None:
         return None
     it = [e.iteration for e in logs]
     cost = Panel((Series("line", floats(it), floats(e.cost for e in logs), label="cost det(R)", color=BLUE, marker="o"),),
-                 ylabel="det(R) (output units², product)", yscale="log", integer_x=True)
+                 xlabel="Gauss-Newton iteration (–)", ylabel="det(R) (output units², product)", yscale="log",
+                 integer_x=True)
     steps = [max(e.step, 1e-12) for e in logs]
     step = Panel((Series("line", floats(it), floats(steps), label="largest step", color=VERMILLION, marker="s"),
                   Series("hline", y=(1.0,), label="one bound", color=BLACK, style="--", width=0.8)),
-                 xlabel="Gauss-Newton iteration", ylabel="largest step (bounds)", yscale="log", integer_x=True)
+                 xlabel="Gauss-Newton iteration (–)", ylabel="largest step (bounds)", yscale="log", integer_x=True)
     return Chart((cost, step), rows=1, cols=2, height_in=2.6)
 
 

@@ -217,7 +217,7 @@ def stepwise_chart(structure) -> Chart | None:
             log = key == "total_f" and len(finite) > 1 and max(finite) / min(finite) > 30.0
             grid[row][c] = Panel(
                 tuple(series), title=coef if row == 2 * g else "", ylabel=label if c == 0 else "",
-                xlabel="number of parameters" if row == 2 * g + 1 else "", integer_x=True,
+                xlabel="number of parameters (–)" if row == 2 * g + 1 else "", integer_x=True,
                 yscale="log" if log else "linear")
     rows = 2 * groups
     return Chart(tuple(p for row in grid for p in row), rows=rows, cols=cols, height_in=2.0 * rows + 0.3)

@@ -8,6 +8,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from planner.reporting.common import DEG, display_unit, parameter_unit
+from planner.reporting.figures import parameters_chart
 from planner.reporting.identification import estimates_section, structure_section, time_histories_section
 from planner.reporting.maneuver import maneuver_section
 from reports.chart import BLACK, BLUE, CYCLE, MARKERS, VERMILLION, Chart, Panel, Series, floats
@@ -104,6 +105,14 @@ def _bounds_section(evaluation) -> Section:
     weak = [Paragraph(w.describe(), "mono") for w in evaluation.weak]
     blocks: list[Block] = [_bounds_table(evaluation, "Predicted bounds of the plan: CRB with the sensors' noise, "
                                                      "rel. bound = CRB / |value|.")]
+    names = list(evaluation.parameters)
+    chart = parameters_chart(names, [b.value for b in evaluation.parameters.values()],
+                             [b.crb for b in evaluation.parameters.values()],
+                             {n: b.target for n, b in evaluation.parameters.items()})
+    if chart is not None:
+        blocks.append(Figure(chart, "Every parameter's estimate from the plan's simulated flight with its predicted ±2σ "
+                                    "bar, relative to its magnitude, against the ±2 × relative bound its target allows "
+                                    "(grey); vermillion, a target missed."))
     if weak:
         blocks.append(Paragraph("Weakest directions of the information (unit eigenvectors of the normalised Fisher "
                                 "information, weights by parameter); a small eigenvalue is a combination the maneuver "
@@ -112,16 +121,32 @@ def _bounds_section(evaluation) -> Section:
     return Section("bounds", "Predicted bounds of the plan", tuple(blocks))
 
 
+def monte_carlo_band(draws: int) -> float:
+    """Half-width of the band ``1 ± 2 / sqrt(2 (N - 1))`` the ratio of a standard deviation of N
+    draws to the true one stays in (±2σ of its sampling spread)."""
+    return 2.0 / math.sqrt(2.0 * max(draws - 1, 1))
+
+
 def _monte_carlo_section(mc) -> Section | None:
     if mc is None:
         return None
-    rows = tuple((n, num(m), num(s, 3), num(c, 3), num(s / c, 3)) for n, m, s, c in zip(mc.names, mc.mean, mc.std, mc.crb))
+    spread = monte_carlo_band(mc.draws)
+    ratios = np.asarray(mc.std) / np.asarray(mc.crb)
+    outside = [n for n, r in zip(mc.names, ratios) if abs(r - 1.0) > spread]
+    rows = tuple((n, num(m), num(s, 3), num(c, 3), num(r, 3), "in band" if abs(r - 1.0) <= spread else "OUTSIDE")
+                 for n, m, s, c, r in zip(mc.names, mc.mean, mc.std, mc.crb, ratios))
+    verdict = (f"Outside the band 1 ± {spread:.2f} that {mc.draws} draws allow: " + ", ".join(
+        f"{n} ({num(r, 3)})" for n, r in zip(mc.names, ratios) if n in outside)
+        + "; above 1 the predicted bound is optimistic, below 1 pessimistic." if outside else
+        f"Every ratio lies within the band 1 ± {spread:.2f} that {mc.draws} draws allow.")
     return Section("monte-carlo", "Monte Carlo check of the bounds", (
         Paragraph(f"The plan's maneuver estimated again over {mc.draws} noise draws: maximum likelihood is efficient "
                   "when its scatter matches the Cramér-Rao bound (ratio 1); a ratio well above 1 means the "
                   "bounds are optimistic."),
-        Table(("parameter", "mean", "scatter (std)", "CRB", "scatter / CRB"), rows,
-              "Monte Carlo estimates against the predicted bounds.", "lrrrr"),
+        Paragraph(verdict),
+        Table(("parameter", "mean", "scatter (std)", "CRB", "scatter / CRB", f"1 ± {spread:.2f}"), rows,
+              "Monte Carlo estimates against the predicted bounds; OUTSIDE flags a ratio beyond the sampling spread "
+              "of the draws.", "lrrrrl"),
         Figure(monte_carlo_chart(mc), "Monte Carlo scatter of the estimates against the Cramér-Rao bounds."),
     ))
 
@@ -139,7 +164,8 @@ def monte_carlo_chart(mc) -> Chart:
         rel_std = np.where(mean > 0, np.asarray(mc.std) / mean, np.nan)
         rel_crb = np.where(mean > 0, np.asarray(mc.crb) / mean, np.nan)
         ratio = np.asarray(mc.std) / np.asarray(mc.crb)
-    spread = 2.0 / math.sqrt(2.0 * max(mc.draws - 1, 1))
+    spread = monte_carlo_band(mc.draws)
+    out = np.abs(ratio - 1.0) > spread
     top = Panel((
         Series("points", floats(x - 0.12), floats(rel_std), label=f"Monte Carlo scatter ({mc.draws} draws)",
                color=BLUE, marker="o"),
@@ -150,7 +176,10 @@ def monte_carlo_chart(mc) -> Chart:
         Series("band", floats([-0.6, len(names) - 0.4]), floats([1 - spread] * 2), floats([1 + spread] * 2),
                label=f"sampling spread of {mc.draws} draws (±2σ)", color="#999999", alpha=0.25),
         Series("hline", y=(1.0,), label="efficient (scatter = bound)", color=BLACK, style="--", width=1.0),
-        Series("points", floats(x), floats(ratio), label="scatter / bound", color=BLACK, marker="s", size=4.5),
+        Series("points", floats(x[~out]), floats(ratio[~out]), label="scatter / bound", color=BLACK, marker="s",
+               size=4.5),
+        Series("points", floats(x[out]), floats(ratio[out]), label="outside the band", color=VERMILLION, marker="X",
+               size=7),
     ), ylabel="scatter / bound (–)", categories=names)
     return Chart((top, bottom), rows=2, height_in=6.2, height_ratios=(1.0, 1.0))
 
@@ -194,7 +223,7 @@ def iterations_chart(plan) -> Chart:
         Series("line", floats(index), floats(worst), label="worst bound / its target", color=BLUE, marker="o"),
         Series("points", floats([final.index]), floats([final.evaluation.worst[1]]), label="the plan's iteration",
                color=VERMILLION, marker="*", size=12),
-    ), xlabel="iteration", ylabel="worst bound / target (–)",
+    ), xlabel="iteration (–)", ylabel="worst bound / target (–)",
         yscale="log" if max(finite) / min(finite) > 10.0 else "linear", integer_x=True)
     return Chart((top, bottom), rows=2, height_in=6.6, height_ratios=(1.7, 1.0))
 

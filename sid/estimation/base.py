@@ -16,7 +16,7 @@ import numpy as np
 
 from sid.information import Information
 from sid.model import ModelSpec
-from sid.record import FlightRecord
+from sid.record import CHANNELS, FlightRecord
 
 
 @dataclasses.dataclass(frozen=True)
@@ -147,8 +147,15 @@ class EstimationResult:
             lines.append(f"{name:<{width}}  {value:>12.5g}  {crb:>10.3g}  {col:>10.3g}  {rel:>7.2f}")
         lines.append(f"cost det(R) = {self.cost:.4e}; fit nrmse = {self.nrmse:.4f}")
         for name, fit in self.fits.items():
-            lines.append(f"  {name:>6}: rms {fit.rms:.4g}, nrmse {fit.nrmse:.4f}")
+            scale, unit = _shown_unit(name)
+            lines.append(f"  {name:>6}: rms {fit.rms * scale:.4g} {unit}, nrmse {fit.nrmse:.4f}")
         return "\n".join(lines)
+
+
+def _shown_unit(channel: str) -> tuple[float, str]:
+    """Scale and unit a person reads a channel's errors in: angles in degrees, the rest in SI."""
+    unit = CHANNELS.get(channel, "")
+    return (180.0 / np.pi, unit.replace("rad", "deg")) if unit.startswith("rad") else (1.0, unit)
 
 
 class Estimator(abc.ABC):

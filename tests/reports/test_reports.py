@@ -135,7 +135,7 @@ def test_stepwise_figure_follows_the_history(run):
         result = structure.steps[coef]
         path = [result.start, *result.history]
         r2, total_f = chart.panels[c], chart.panels[chart.cols + c]
-        assert r2.title == coef and r2.ylabel in ("R² (–)", "") and total_f.xlabel == "number of parameters"
+        assert r2.title == coef and r2.ylabel in ("R² (–)", "") and total_f.xlabel == "number of parameters (–)"
         assert r2.series[0].x == tuple(float(h["n_params"]) for h in path)
         assert np.allclose(r2.series[0].y, [h["r2"] for h in path], rtol=1e-6)
         kept = r2.series[-1]

@@ -1,0 +1,125 @@
+"""The figures an engineer judges an identification by: each is in the report, every axis that
+shows data is labelled with its unit, several figures share a PDF page without overlapping, and a
+Monte Carlo ratio outside its sampling band is flagged."""
+import io
+import re
+from types import SimpleNamespace
+
+import matplotlib
+import numpy as np
+import pytest
+from matplotlib.backends.backend_pdf import PdfPages
+
+import reports
+from planner.cli.identification import estimate
+from planner.reporting import identification_report
+from planner.reporting.figures import controls_used
+from planner.reporting.plan import _monte_carlo_section, monte_carlo_band
+from planner.plan import MonteCarlo
+from reports.chart import STYLE
+from reports.document import Figure
+from reports.pdf import PAGE_H, Drawing, _draw_page, layout
+from sid.sensors import SensorModel
+from tests.known_truth import fly, truth_spec
+
+UNIT = re.compile(r"\(.+\)$")
+"""An axis label ends with its unit in parentheses: "p (deg/s)", "R² (–)"."""
+
+
+@pytest.fixture(scope="module")
+def identified():
+    """Two records of the known truth (two noise draws of one maneuver), identified together."""
+    sensors = SensorModel(noise={"p": 0.002, "r": 0.002, "beta": 0.001, "ay": 0.05, "phi": 0.002})
+    records = [fly(seed=1, duration=8.0, rate_hz=25.0, sensors=sensors), fly(seed=2, duration=8.0, rate_hz=25.0,
+                                                                            sensors=sensors)]
+    structure, result = estimate(records, truth_spec(), method="output-error", confidence=0.95, max_iter=30,
+                                 quiet=True)
+    return SimpleNamespace(records=records, result=result, report=identification_report(records, result, structure))
+
+
+def _figures(report):
+    return [b for s in report.sections for b in s.blocks if isinstance(b, Figure)]
+
+
+def test_the_identification_report_draws_every_figure(identified):
+    captions = [f.caption for f in _figures(identified.report)]
+    for opening in ("Every aerodynamic parameter with its ±2σ bar", "Correlations of the aerodynamic parameters",
+                    "The weakest directions", "Convergence", "Whiteness of the residuals",
+                    "Power spectral density of the controls", "Measured and identified-model outputs"):
+        assert any(c.startswith(opening) for c in captions), opening
+    # one time-history figure per record, and the header names the aircraft and the flight condition
+    assert sum(c.startswith("Measured and identified-model outputs") for c in captions) == 2
+    assert "flight condition" in identified.report.subtitle and "alpha" in identified.report.subtitle
+    assert "2 records" in identified.report.subtitle
+
+
+def test_every_axis_showing_data_is_labelled_with_its_unit(identified):
+    for figure in _figures(identified.report):
+        chart = figure.chart
+        for n, panel in enumerate(chart.panels):
+            if not panel.series or panel.series[0].kind == "heatmap":
+                continue
+            row, col = divmod(n, chart.cols)
+            # a row of panels of one quantity labels it once, on the left
+            label = panel.ylabel or (chart.panels[row * chart.cols].ylabel if col else "")
+            assert UNIT.search(label), (figure.caption[:40], n, panel.ylabel)
+            below = [chart.panels[k] for k in range(n + chart.cols, len(chart.panels), chart.cols)]
+            if panel.categories or any(p.series for p in below):
+                continue  # categorical, or a panel below carries the shared x label
+            assert UNIT.search(panel.xlabel), (figure.caption[:40], n, panel.xlabel)
+
+
+def test_controls_are_drawn_from_trim_and_only_those_the_model_uses(identified):
+    history = next(f.chart for f in _figures(identified.report) if f.caption.startswith("Measured and"))
+    controls = history.panels[-1]
+    assert controls.ylabel == "control from trim (deg)"
+    record = identified.records[0]
+    assert [s.label.split()[0] for s in controls.series] == controls_used(identified.result.spec)
+    for series in controls.series:
+        channel = series.label.split()[0]
+        assert series.y[0] == 0.0
+        assert series.y[5] == pytest.approx(np.degrees(record[channel][5] - record[channel][0]), abs=1e-4)
+    measured = {s.color for p in history.panels[:-1] for s in p.series if s.label == "measured"}
+    model = {s.color for p in history.panels[:-1] for s in p.series if s.label == "identified model"}
+    assert len(measured | model) == 2 and not (measured | model) & {s.color for s in controls.series}
+
+
+def test_figures_sharing_a_pdf_page_keep_to_their_own_place(identified):
+    pages = layout(identified.report)
+    shared = [p for p in pages if sum(isinstance(i, Drawing) for i in p.items) > 1]
+    assert shared, "no page holds two figures"
+    for page in shared:
+        with matplotlib.rc_context(STYLE):
+            fig = _draw_page(page)
+            with PdfPages(io.BytesIO()) as pdf:
+                pdf.savefig(fig)  # the last chart is laid out as the page is saved
+        spans = [(1.0 - (d.top + d.height) / PAGE_H, 1.0 - d.top / PAGE_H) for d in page.items
+                 if isinstance(d, Drawing)]
+        holds = [0] * len(spans)
+        for ax in fig.axes:
+            box = ax.get_position()
+            inside = [k for k, (low, high) in enumerate(spans) if low - 1e-3 <= box.y0 and box.y1 <= high + 1e-3]
+            assert inside, f"axes at y {box.y0:.3f}-{box.y1:.3f} lie outside every figure's place"
+            holds[inside[0]] += 1
+        assert all(holds), holds
+
+
+def test_monte_carlo_ratios_outside_their_band_are_flagged():
+    crb = np.array([1.0, 1.0, 1.0])
+    mc = MonteCarlo(20, ("Cl: beta", "Cn: beta", "Cl: da"), np.array([-0.1, 0.05, 0.02]), crb * [1.0, 1.56, 0.8], crb)
+    section = _monte_carlo_section(mc)
+    table = section.tables[0]
+    flags = {row[0]: row[-1] for row in table.rows}
+    assert monte_carlo_band(20) == pytest.approx(2.0 / np.sqrt(38.0))
+    assert flags == {"Cl: beta": "in band", "Cn: beta": "OUTSIDE", "Cl: da": "in band"}
+    assert "Cn: beta (1.56)" in section.paragraphs[1].text
+    chart = section.figures[0].chart
+    flagged = [s for s in chart.panels[1].series if s.label == "outside the band"]
+    assert flagged and flagged[0].y == (1.56,)
+
+
+@pytest.mark.slow
+def test_the_report_renders_with_its_new_figures(identified, tmp_path):
+    written = reports.write_report(identified.report, tmp_path)
+    assert written["pdf"].read_bytes()[:5] == b"%PDF-"
+    assert written["html"].read_text(encoding="utf-8").count("<svg") == len(_figures(identified.report))
