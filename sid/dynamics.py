@@ -14,10 +14,9 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Mapping, Sequence
+from typing import TYPE_CHECKING
 
-import control
 import numpy as np
-from scipy.optimize import least_squares
 
 from sid.aero import AeroModel
 from sid.aircraft import G0, Aircraft, isa
@@ -25,6 +24,9 @@ from sid.condition import Condition, TrimPoint
 from sid.errors import ConfigError, SimulationError
 from sid.model import STATES
 from sid.terms import aero_variables
+
+if TYPE_CHECKING:
+    import control
 
 IDX = {name: i for i, name in enumerate(STATES)}
 N_STATES = len(STATES)
@@ -378,6 +380,8 @@ def trim(aero: AeroModel, aircraft: Aircraft, condition: Condition) -> TrimPoint
         z0 = np.array([guess_v, 0.0, 0.05 * aircraft.mass * G0, 0.0, 0.0])
     else:
         z0 = np.array([0.05, 0.0, 0.05 * aircraft.mass * G0, 0.0, 0.0])
+    from scipy.optimize import least_squares  # trim only: an estimate integrates, it never trims
+
     solution = least_squares(residual, z0, x_scale=np.maximum(np.abs(z0), [0.05, 0.05, 1000.0, 0.05, 0.05]), xtol=1e-14, ftol=1e-14, gtol=1e-14)
     V, alpha, (de, thrust, da, dr) = unpack(solution.x)
     worst = float(np.max(np.abs(solution.fun)))
@@ -455,6 +459,8 @@ def linearise(
     states left out (by default ``psi`` and ``h``) are held at trim. All ``2 (n_x + n_u)``
     perturbed evaluations are one batched call of :func:`derivatives`.
     """
+    import control  # python-control (and scipy.signal) only where a state-space system is asked for
+
     A, B, _, _ = linear_arrays(aero, aircraft, trim_point, states, inputs, (), step)
     nx, nu = len(states), len(inputs)
     return control.ss(A, B, np.eye(nx), np.zeros((nx, nu)), states=list(states), inputs=list(inputs), outputs=list(states))
