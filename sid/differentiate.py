@@ -16,16 +16,16 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.fft
-import scipy.ndimage
-import scipy.signal
-import scipy.stats
+import scipy.special
 
 from sid.errors import ModelError
 
 __all__ = ["Smoothed", "fourier_smooth", "savgol"]
 
-_CHI2_1_MEDIAN = float(scipy.stats.chi2.median(1))
+# Only numpy and scipy.special: scipy.signal, scipy.stats and scipy.ndimage would add about a second to the
+# start of every command that regresses, more than the regression takes on a 600-sample record.
+
+_CHI2_1_MEDIAN = float(scipy.special.chdtri(1, 0.5))
 """Median of chi-square with one degree of freedom: the power of one sine-series coefficient of
 white noise is its variance times a chi2(1) variable, so median / this is a robust variance."""
 
@@ -63,7 +63,7 @@ class Smoothed:
 
 
 def savgol(x, dt, window_s=None, order=3) -> Smoothed:
-    """Savitzky-Golay smoothing and differentiation (:func:`scipy.signal.savgol_filter`).
+    """Savitzky-Golay smoothing and differentiation (as :func:`scipy.signal.savgol_filter` with ``mode="interp"``).
 
     Each sample is replaced by the value (and slope) at its centre of a least-squares polynomial of
     degree ``order`` over a window of ``2M + 1`` samples; near the ends the polynomial fitted to the
@@ -110,12 +110,11 @@ def savgol(x, dt, window_s=None, order=3) -> Smoothed:
         half = np.full(n_ch, half_given)
     value = np.empty_like(X)
     derivative = np.empty_like(X)
-    # One filter call per distinct window, each over all the channels that share it.
+    # One filter per distinct window, each over all the channels that share it.
     for h in np.unique(half):
         cols = half == h
-        kw = dict(window_length=2 * h + 1, polyorder=order, axis=0, mode="interp")
-        value[:, cols] = scipy.signal.savgol_filter(X[:, cols], **kw)
-        derivative[:, cols] = scipy.signal.savgol_filter(X[:, cols], deriv=1, delta=dt, **kw)
+        value[:, cols] = _savgol_filter(X[:, cols], h, order, 0, dt)
+        derivative[:, cols] = _savgol_filter(X[:, cols], h, order, 1, dt)
     window = 2.0 * half * dt
     return Smoothed(
         value=value[:, 0] if one_d else value,
@@ -196,8 +195,8 @@ def fourier_smooth(x, dt, cutoff_hz=None) -> Smoothed:
     filtered = coef * gain
     length = 2 * (n - 1)
     omega = 2.0 * np.pi * freq[:, None]
-    value = scipy.fft.irfft(filtered, n=length, axis=0)[:n] + trend
-    derivative = scipy.fft.irfft(1j * omega * filtered, n=length, axis=0)[:n] + trend_rate
+    value = np.fft.irfft(filtered, n=length, axis=0)[:n] + trend
+    derivative = np.fft.irfft(1j * omega * filtered, n=length, axis=0)[:n] + trend_rate
     return Smoothed(
         value=value[:, 0] if one_d else value,
         derivative=derivative[:, 0] if one_d else derivative,
@@ -249,6 +248,35 @@ def _savgol_half_width(cutoff, dt, order, n):
     return np.rint(np.clip(half, _min_half_width(order), (n - 1) // 2)).astype(int)
 
 
+def _local_fit(half, order, deriv, dt, at):
+    """Weights ``(len(at), 2 half + 1)`` that give the ``deriv``-th derivative (per second^deriv), at
+    the offsets ``at`` (samples from the window's centre), of the degree-``order`` least-squares
+    polynomial through a window of ``2 half + 1`` samples."""
+    # in half-widths, so the powers stay near 1 and the fit well conditioned whatever the window
+    offsets = np.arange(-half, half + 1) / half
+    powers = np.arange(order + 1)
+    fit = np.linalg.pinv(offsets[:, None] ** powers)  # polynomial coefficients from the window's samples
+    at = np.asarray(at, dtype=float)[:, None] / half
+    kept = powers[deriv:]
+    basis = scipy.special.poch(kept - deriv + 1, deriv) * at ** (kept - deriv)  # d^deriv/du^deriv of u^k
+    return basis @ fit[deriv:] / (half * dt) ** deriv
+
+
+def _savgol_filter(X, half, order, deriv, dt):
+    """The Savitzky-Golay filter of ``X`` (samples x channels) along its samples: each interior
+    sample gets the fit centred on it, the first and last ``half`` the fit of the first and last
+    window evaluated at their places (scipy's ``mode="interp"``)."""
+    w = 2 * half + 1
+    centre = _local_fit(half, order, deriv, dt, [0.0])[0]
+    windows = np.lib.stride_tricks.sliding_window_view(X, w, axis=0)  # (n - w + 1, channels, w)
+    out = np.empty_like(X)
+    out[half:X.shape[0] - half] = windows @ centre
+    ends = _local_fit(half, order, deriv, dt, np.arange(-half, half + 1))
+    out[:half] = (ends @ X[:w])[:half]
+    out[X.shape[0] - half:] = (ends @ X[-w:])[half + 1:]
+    return out
+
+
 def _min_half_width(order):
     """Smallest half-width whose odd window ``2 M + 1`` exceeds the polynomial order."""
     return (order + 1) // 2
@@ -264,10 +292,9 @@ def _end_cubic(X, dt, half):
         cols = half == h
         w = 2 * h + 1
         for row, deriv in ((0, 0), (2, 2)):
-            kw = dict(window_length=w, polyorder=_END_ORDER, deriv=deriv, delta=dt, axis=0,
-                      mode="interp")
-            ends[row, cols] = scipy.signal.savgol_filter(X[:w, cols], **kw)[0]
-            ends[row + 1, cols] = scipy.signal.savgol_filter(X[-w:, cols], **kw)[-1]
+            first, last = _local_fit(h, _END_ORDER, deriv, dt, [-h, h])
+            ends[row, cols] = first @ X[:w, cols]
+            ends[row + 1, cols] = last @ X[-w:, cols]
     x0, x1, a0, a1 = ends
     T = (n - 1) * dt
     c2 = 0.5 * a0
@@ -282,7 +309,7 @@ def _odd_spectrum(xd, dt):
     signal that is zero at both ends, with the frequency of each line in Hz (0 to Nyquist)."""
     n = xd.shape[0]
     extended = np.concatenate([xd, -xd[-2:0:-1]], axis=0)
-    coef = scipy.fft.rfft(extended, axis=0)
+    coef = np.fft.rfft(extended, axis=0)
     freq = np.arange(coef.shape[0]) / (2 * (n - 1) * dt)
     return coef, freq
 
@@ -299,8 +326,12 @@ def _average_width(n_lines: int) -> int:
 
 
 def _average_lines(power):
-    return scipy.ndimage.uniform_filter1d(power, size=_average_width(power.shape[0]), axis=0,
-                                          mode="nearest")
+    """The running mean of ``power`` over ``_average_width`` lines, centred, the end lines repeated
+    beyond the band."""
+    half = _average_width(power.shape[0]) // 2
+    padded = np.concatenate([np.repeat(power[:1], half, axis=0), power, np.repeat(power[-1:], half, axis=0)])
+    total = np.concatenate([np.zeros((1, power.shape[1])), np.cumsum(padded, axis=0)])
+    return (total[2 * half + 1:] - total[:-2 * half - 1]) / (2 * half + 1)
 
 
 def _cutoff_from_floor(averaged, floor, freq):
@@ -311,7 +342,7 @@ def _cutoff_from_floor(averaged, floor, freq):
     """
     w = _average_width(averaged.shape[0])
     groups = max(1, averaged.shape[0] // w)
-    level = scipy.stats.chi2.isf(_FALSE_ALARM / groups, w) / w
+    level = scipy.special.chdtri(w, _FALSE_ALARM / groups) / w
     above = averaged[1:] > level * floor
     last = averaged.shape[0] - 1 - np.argmax(above[::-1], axis=0)
     return np.where(np.any(above, axis=0), freq[last], 0.0)

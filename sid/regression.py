@@ -31,7 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg
-import scipy.stats
+import scipy.special
 
 from sid.errors import ModelError
 
@@ -240,7 +240,7 @@ def f_threshold(confidence: float, dof: int, tests: int = 1) -> float:
         )
     if int(tests) != tests or tests < 1:
         raise ModelError(f"An F threshold is for one test or more; got tests = {tests!r}.")
-    return float(scipy.stats.f.ppf(confidence ** (1.0 / tests), 1, dof))
+    return float(scipy.special.fdtri(1, dof, confidence ** (1.0 / tests)))
 
 
 def _check_confidence(confidence) -> None:

@@ -112,3 +112,29 @@ def test_bad_input_is_refused(call, fragment):
     x, _ = _sum_of_sines()
     with pytest.raises(ModelError, match=fragment):
         call(x)
+
+
+@pytest.mark.parametrize("window_s, order", [(0.2, 3), (0.5, 2), (0.9, 5), (0.06, 1)])
+def test_savgol_is_scipys_filter_with_its_ends_interpolated(window_s, order):
+    # scipy's savgol_filter is the reference; ours avoids importing scipy.signal on every command
+    import scipy.signal
+
+    rng = np.random.default_rng(3)
+    x = np.column_stack([_sum_of_sines()[0], rng.normal(size=T.size).cumsum()])
+    got = savgol(x, DT, window_s=window_s, order=order)
+    kw = dict(window_length=2 * round(window_s / (2 * DT)) + 1, polyorder=order, axis=0, mode="interp")
+    np.testing.assert_allclose(got.value, scipy.signal.savgol_filter(x, **kw), rtol=0, atol=1e-10 * np.abs(x).max())
+    slope = scipy.signal.savgol_filter(x, deriv=1, delta=DT, **kw)
+    np.testing.assert_allclose(got.derivative, slope, rtol=0, atol=1e-10 * np.abs(slope).max())
+
+
+def test_structure_determination_and_estimation_load_no_slow_scipy_module():
+    # scipy.signal and scipy.stats take longer to import than a 600-sample identify takes to run
+    import subprocess
+    import sys
+
+    code = ("import sys, sid.structure, sid.estimation.output_error; "
+            "print(sorted(m for m in ('scipy.signal', 'scipy.stats', 'scipy.ndimage', 'scipy.optimize', 'control') "
+            "if m in sys.modules))")
+    loaded = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.strip()
+    assert loaded == "[]"
