@@ -1,19 +1,22 @@
-"""Drawing a :class:`reports.chart.Chart` with matplotlib (Agg, constrained layout), and as inline SVG."""
+"""Drawing a :class:`reports.chart.Chart` with matplotlib (Agg, panels placed by :class:`_Grid`), and as inline SVG."""
 from __future__ import annotations
 
+import functools
 import io
 import math
 import re
 from collections.abc import Sequence
+from typing import NamedTuple
 
 import matplotlib
 import matplotlib.ticker
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
-from matplotlib.layout_engine import ConstrainedLayoutEngine
+from matplotlib.font_manager import FontProperties
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
+from matplotlib.textpath import TextToPath
 
 from reports.chart import STYLE, Chart, Panel, Series
 
@@ -30,29 +33,188 @@ def draw(chart: Chart, figure: Figure | None = None, rect: tuple[float, float, f
         FigureCanvasAgg(fig)
     else:
         fig = figure
-    fig.set_layout_engine(ConstrainedLayoutEngine(rect=rect, h_pad=0.03, w_pad=0.03, hspace=0.03, wspace=0.03))
+    fig_w, fig_h = fig.get_size_inches()
+    box = _Box(rect[0] * fig_w, rect[1] * fig_h, rect[2] * fig_w, rect[3] * fig_h)
     entries = _legend_entries(chart)
     ncols = _legend_columns(entries, chart.width_in)
     legend_in = 0.2 * math.ceil(len(entries) / ncols) + 0.1 if entries else 0.0
-    ratios = list(chart.height_ratios) or [1.0] * chart.rows
-    # rows in inches, so the legend row keeps its height whatever the panels' ratios
-    ratios = [r * (chart.height_in - legend_in) / sum(ratios) for r in ratios]
-    offset = 1 if entries else 0
-    grid = fig.add_gridspec(chart.rows + offset, chart.cols, height_ratios=([legend_in] if entries else []) + ratios)
     if entries:
-        legend_axes = fig.add_subplot(grid[0, :])
+        legend_axes = fig.add_axes(box.fraction(fig, 0.0, box.h - legend_in, box.w, legend_in))
         legend_axes.set_axis_off()
         legend_axes.legend(handles=[_handle(s) for s in entries], loc="center", ncols=ncols, frameon=False,
                            borderaxespad=0.0, handlelength=2.4, columnspacing=1.6)
-    first = None
+    grid = _Grid(chart, box._replace(h=box.h - legend_in))
+    placed = []
     for n, panel in enumerate(chart.panels):
         row, col = divmod(n, chart.cols)
-        ax = fig.add_subplot(grid[row + offset, col], sharex=first if chart.sharex else None)
-        first = first or ax
-        _draw_panel(ax, panel, X_BINS.get(chart.cols, 3))
+        ax = fig.add_axes(grid.fraction(fig, row, col))
+        image = _draw_panel(ax, panel, X_BINS.get(chart.cols, 3))
         if chart.sharex and row < chart.rows - 1:
             ax.tick_params(labelbottom=False)
+        placed.append((ax, panel, image, row, col))
+    if chart.sharex:
+        _share_x([ax for ax, panel, *_ in placed if panel.series])
+    # margins from the tick labels the panels now have, then the panels moved to their places
+    grid.fit([(_margins(ax, panel, image is not None, x_labels=not (chart.sharex and row < chart.rows - 1),
+                        ylabel_lines=_fit_ylabel(ax, panel, grid.heights[row])), row, col)
+              for ax, panel, image, row, col in placed])
+    for ax, panel, image, row, col in placed:
+        ax.set_position(grid.fraction(fig, row, col))
+        if image is not None:
+            _colorbar(fig, ax, image, panel)
     return fig
+
+
+def _share_x(axes) -> None:
+    """One x range for all ``axes``, the union of theirs. Set once here rather than by matplotlib's
+    shared axes, which align every panel's tick labels with every other's at each draw."""
+    if axes:
+        limits = [ax.get_xlim() for ax in axes]
+        shared = (min(low for low, _ in limits), max(high for _, high in limits))
+        for ax in axes:
+            ax.set_xlim(*shared)
+
+
+class _Box(NamedTuple):
+    """A rectangle in inches from the figure's bottom-left corner."""
+
+    x: float
+    y: float
+    w: float
+    h: float
+
+    def fraction(self, fig: Figure, x: float, y: float, w: float, h: float) -> tuple[float, float, float, float]:
+        """The rectangle (x, y, w, h) in inches from this box's bottom-left, as a fraction of ``fig``."""
+        fig_w, fig_h = fig.get_size_inches()
+        return ((self.x + x) / fig_w, (self.y + y) / fig_h, max(w, 0.01) / fig_w, max(h, 0.01) / fig_h)
+
+
+PAD_IN = 0.04
+"""Space around the grid and between a panel's labels and its neighbour's, in."""
+
+
+class _Grid:
+    """Rows and columns of panels in a box: each column as wide as its widest tick labels and axis
+    label need on the left (and a colour bar on the right), each row as tall as its title and x labels
+    need; the rest is shared, by columns equally and by rows in the chart's height ratios.
+
+    Computed from the labels' text measured in its font, not from drawn extents as matplotlib's
+    constrained layout does: that drew every chart twice and took most of a report's time."""
+
+    def __init__(self, chart: Chart, box: _Box) -> None:
+        self.box = box
+        self.ratios = list(chart.height_ratios) or [1.0] * chart.rows
+        self.rows, self.cols = chart.rows, chart.cols
+        self.fit([(Margins(0.62, 0.12, 0.42, 0.22), r, c) for r in range(self.rows) for c in range(self.cols)])
+
+    def fit(self, margins: list[tuple[Margins, int, int]]) -> None:
+        left, right = [0.0] * self.cols, [0.0] * self.cols
+        bottom, top = [0.0] * self.rows, [0.0] * self.rows
+        for m, row, col in margins:
+            left[col], right[col] = max(left[col], m.left), max(right[col], m.right)
+            bottom[row], top[row] = max(bottom[row], m.bottom), max(top[row], m.top)
+        self.width = max((self.box.w - 2 * PAD_IN - sum(left) - sum(right)) / self.cols, 0.2)
+        height = max(self.box.h - 2 * PAD_IN - sum(bottom) - sum(top), 0.2 * self.rows)
+        heights = [height * r / sum(self.ratios) for r in self.ratios]
+        self.x = [PAD_IN + sum(left[:c + 1]) + sum(right[:c]) + c * self.width for c in range(self.cols)]
+        # rows from the top down: y of each panel's bottom edge
+        self.y, y = [], self.box.h - PAD_IN
+        for r in range(self.rows):
+            y -= top[r] + heights[r]
+            self.y.append(y)
+            y -= bottom[r]
+        self.heights = heights
+
+    def fraction(self, fig: Figure, row: int, col: int) -> tuple[float, float, float, float]:
+        return self.box.fraction(fig, self.x[col], self.y[row], self.width, self.heights[row])
+
+
+class Margins(NamedTuple):
+    """Room a panel's labels take around its axes, in."""
+
+    left: float
+    right: float
+    bottom: float
+    top: float
+
+
+@functools.lru_cache(maxsize=4096)
+def _text_size(text: str, points: float) -> tuple[float, float]:
+    """Width and height of ``text`` (matplotlib mathtext where it is between dollars) at ``points``
+    in the style's font, in."""
+    prop = FontProperties(family=matplotlib.rcParams["font.family"], size=points)
+    math_text = len(text) > 1 and text.startswith("$") and text.endswith("$")
+    w, h, _ = TextToPath().get_text_width_height_descent(text, prop, ismath=math_text)
+    return w / 72.0, h / 72.0
+
+
+def _points(key: str) -> float:
+    return FontProperties(size=matplotlib.rcParams[key]).get_size_in_points()
+
+
+def _tick_labels(axis) -> list[str]:
+    """The labels ``axis`` will draw at its major ticks within its view (empty where they are hidden)."""
+    low, high = sorted(axis.get_view_interval())
+    locs = [v for v in axis.get_majorticklocs() if low - 1e-9 * abs(high - low) <= v <= high + 1e-9 * abs(high - low)]
+    return [t for t in axis.get_major_formatter().format_ticks(locs) if t]
+
+
+def _fit_ylabel(ax, panel: Panel, height_in: float) -> int:
+    """Set ``ax``'s y label on two lines where one is longer than the panel is tall (a short strip of a
+    stacked chart); returns its number of lines."""
+    if not panel.ylabel:
+        return 0
+    label = _text(panel.ylabel)
+    if _text_size(label, _points("axes.labelsize"))[0] <= height_in or " " not in label:
+        return 1
+    middle = len(label) / 2
+    cut = min((k for k, c in enumerate(label) if c == " "), key=lambda k: abs(k - middle))
+    ax.set_ylabel(label[:cut] + "\n" + label[cut + 1:])
+    return 2
+
+
+def _margins(ax, panel: Panel, colorbar: bool, x_labels: bool, ylabel_lines: int) -> Margins:
+    """The room ``ax``'s tick labels (``x_labels``: whether it shows those of x), axis labels (the y
+    label in ``ylabel_lines``), title (and colour bar) take, in."""
+    rc = matplotlib.rcParams
+    pt = 1.0 / 72.0
+    tick_font, label_font, title_font = _points("xtick.labelsize"), _points("axes.labelsize"), _points("axes.titlesize")
+    tick_room = (rc["xtick.major.size"] + rc["xtick.major.pad"]) * pt
+    label_line = 1.25 * label_font * pt
+    label_room = rc["axes.labelpad"] * pt + label_line
+    y_labels = _tick_labels(ax.yaxis) if ax.axison else []
+    x_labels = _tick_labels(ax.xaxis) if x_labels and ax.axison else []
+    left = tick_room + max((_text_size(t, tick_font)[0] for t in y_labels), default=0.0)
+    if ylabel_lines:
+        left += label_room + (ylabel_lines - 1) * label_line
+    right = PAD_IN + 0.5 * (_text_size(x_labels[-1], tick_font)[0] if x_labels and not panel.categories else 0.0)
+    if panel.categories and x_labels:
+        slant = math.radians(55.0)
+        widest = max(_text_size(t, tick_font)[0] for t in x_labels)
+        bottom = tick_room + widest * math.sin(slant) + 1.25 * tick_font * pt * math.cos(slant)
+        # the first label leans left, past the axes' corner
+        left = max(left, _text_size(x_labels[0], tick_font)[0] * math.cos(slant) - 0.1)
+    else:
+        bottom = tick_room + 1.25 * tick_font * pt if x_labels else 2.0 * pt
+    if panel.xlabel:
+        bottom += label_room
+    top = (rc["axes.titlepad"] * pt + 1.3 * title_font * pt) if panel.title else 0.6 * tick_font * pt
+    if colorbar:
+        right += COLORBAR_GAP_IN + COLORBAR_IN + tick_room + _text_size("\u22120.75", tick_font)[0] + label_room
+    return Margins(left, right, bottom + PAD_IN, top + PAD_IN)
+
+
+COLORBAR_GAP_IN, COLORBAR_IN = 0.1, 0.12
+"""Gap between a heat map and its colour bar, and the bar's width, in."""
+
+
+def _colorbar(fig: Figure, ax, image, panel: Panel) -> None:
+    box = ax.get_position()
+    fig_w, fig_h = fig.get_size_inches()
+    cax = fig.add_axes((box.x1 + COLORBAR_GAP_IN / fig_w, box.y0 + 0.05 * box.height, COLORBAR_IN / fig_w,
+                        0.9 * box.height))
+    label = next((s.label for s in panel.series if s.kind == "heatmap" and s.label), None)
+    fig.colorbar(image, cax=cax, label=_text(label) if label else None)
 
 
 def _legend_entries(chart: Chart) -> list[Series]:
@@ -98,24 +260,31 @@ X_BINS = {1: "auto", 2: 5, 3: 4}
 values like 10.25 or -0.0922 in a third of the page's width are not."""
 
 
-def _draw_panel(ax, panel: Panel, x_bins: int | str) -> None:
+def _draw_panel(ax, panel: Panel, x_bins: int | str):
+    """Draw ``panel`` on ``ax``; returns a heat map's image (for its colour bar, placed once the
+    panel is), else None."""
     if panel.text:
         ax.set_xticks([])
         ax.set_yticks([])
         ax.grid(False)
         ax.text(0.02, 0.97, _text("\n".join(panel.text)), family="DejaVu Sans Mono", fontsize=8.0,
                 va="top", ha="left", transform=ax.transAxes, linespacing=1.35)
-        return
+        return None
     if not panel.series:
         ax.set_axis_off()
-        return
+        return None
+    image = None
     for s in panel.series:
         if s.kind == "heatmap":
-            _draw_heatmap(ax, s, len(panel.categories))
+            image = _draw_heatmap(ax, s, len(panel.categories))
         else:
             _draw_series(ax, s)
     ax.set_xscale(panel.xscale)
     ax.set_yscale(panel.yscale)
+    for axis, scale in ((ax.xaxis, panel.xscale), (ax.yaxis, panel.yscale)):
+        if scale == "log":
+            axis.set_major_formatter(matplotlib.ticker.FuncFormatter(_log_label))
+            axis.set_minor_formatter(matplotlib.ticker.NullFormatter())
     if panel.title:
         ax.set_title(_text(panel.title))
     if panel.xlabel:
@@ -138,6 +307,19 @@ def _draw_panel(ax, panel: Panel, x_bins: int | str) -> None:
         ax.set_xlim(*panel.xlim)
     if panel.ylim:
         ax.set_ylim(*panel.ylim)
+    return image
+
+
+_SUPERSCRIPT = str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹")
+
+
+def _log_label(value: float, _position=None) -> str:
+    """A log axis's tick label in plain text, ``10⁻³`` at a power of ten and ``0.002`` between: matplotlib's
+    own labels are mathtext, whose parsing took a tenth of a report's time."""
+    exponent = round(math.log10(value)) if value > 0 else 0
+    if value > 0 and math.isclose(value, 10.0**exponent, rel_tol=1e-9):
+        return "1" if exponent == 0 else "10" if exponent == 1 else "10" + str(exponent).translate(_SUPERSCRIPT)
+    return f"{value:.3g}"
 
 
 def _draw_series(ax, s: Series) -> None:
@@ -169,9 +351,9 @@ HEATMAP_LABELLED = 0.5
 """Cells of a heat map at least this large in magnitude carry their value as text."""
 
 
-def _draw_heatmap(ax, s: Series, cols: int) -> None:
+def _draw_heatmap(ax, s: Series, cols: int):
     """The matrix of ``s.y`` (row-major, ``cols`` columns) on a red-blue scale from -1 to 1, the
-    large cells labelled, with a colour bar."""
+    large cells labelled; returns the image, for its colour bar."""
     values = _array(s.y).reshape(-1, cols)
     image = ax.imshow(values, cmap="RdBu_r", vmin=-1.0, vmax=1.0, aspect="auto", interpolation="nearest")
     if values.size <= 400:
@@ -179,7 +361,7 @@ def _draw_heatmap(ax, s: Series, cols: int) -> None:
             if abs(v) >= HEATMAP_LABELLED and i != j:
                 ax.text(j, i, f"{v:.2f}", ha="center", va="center", fontsize=6.5,
                         color="white" if abs(v) > 0.8 else "black")
-    ax.figure.colorbar(image, ax=ax, shrink=0.9, label=_text(s.label) if s.label else None)
+    return image
 
 
 _ID = re.compile(r'(id="|href="#|url\(#)([^")]+)')

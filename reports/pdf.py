@@ -244,16 +244,24 @@ def _figure_height(chart: Chart) -> float:
     return chart.height_in * 72.0 * min(1.0, TEXT_W / (chart.width_in * 72.0))
 
 
+SHRINK = 0.75
+"""Least share of its height a figure is drawn at to end a page, rather than start the next page with it."""
+
+
 def _place_figure(flow: _Flow, figure: Figure, label: str) -> None:
     caption = wrap(f"{label}. {figure.caption}", CAPTION, TEXT_W)
     caption_height = len(caption) * CAPTION.leading + 4.0
     full = LIMIT - TOP
-    # a chart taller than a page is drawn shorter; constrained layout then packs its panels closer
+    # a chart taller than a page is drawn shorter; its panels then share less height
     # (the caption's lines each need their leading below the figure; a little slack keeps the last one
     # from spilling onto a page of its own)
     height = min(_figure_height(figure.chart), full - caption_height - 2.0 * CAPTION.leading)
-    if height + caption_height + CAPTION.leading > flow.room():
-        flow.new_page()
+    room = flow.room() - caption_height - CAPTION.leading
+    if height > room:
+        if flow.y > TOP and room >= SHRINK * height:
+            height = room  # finish this page with the figure a little shorter rather than leave it part empty
+        else:
+            flow.new_page()
     flow.page.items.append(Drawing(figure.chart, flow.y, height))
     flow.page.labels.append(label)
     flow.y += height + 4.0
@@ -272,7 +280,7 @@ def _lead_height(blocks) -> float:
             height += min(len(wrap(block.text, font, TEXT_W)), 4) * font.leading + 5.0
             continue
         if isinstance(block, Figure):
-            height += _figure_height(block.chart) + 3 * CAPTION.leading
+            height += SHRINK * _figure_height(block.chart) + 3 * CAPTION.leading
         else:
             height += 2 * CAPTION.leading + 3 * HEAD_CELL.leading
         break
@@ -341,18 +349,9 @@ def _draw_page(page: Page) -> MplFigure:
         elif isinstance(item, Rule):
             fig.add_artist(Line2D([item.x0 / PAGE_W, item.x1 / PAGE_W], [1.0 - item.y / PAGE_H] * 2,
                                   transform=fig.transFigure, linewidth=item.width, color="black"))
-    drawings = [item for item in page.items if isinstance(item, Drawing)]
-    for k, item in enumerate(drawings):
-        bottom = 1.0 - (item.top + item.height) / PAGE_H
-        placed = set(fig.axes)
-        draw(item.chart, fig, rect=(LEFT / PAGE_W, bottom, TEXT_W / PAGE_W, item.height / PAGE_H))
-        if k < len(drawings) - 1:
-            # a figure has one layout engine: lay this chart out in its own rectangle now and take its
-            # axes out of the layout, so the next chart's layout (at savefig) moves only its own
-            fig.get_layout_engine().execute(fig)
-            for ax in fig.axes:
-                if ax not in placed:
-                    ax.set_in_layout(False)
+        else:
+            bottom = 1.0 - (item.top + item.height) / PAGE_H
+            draw(item.chart, fig, rect=(LEFT / PAGE_W, bottom, TEXT_W / PAGE_W, item.height / PAGE_H))
     return fig
 
 

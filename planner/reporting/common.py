@@ -28,6 +28,20 @@ def display_unit(channel: str) -> tuple[float, str]:
             "m/s^2": (1.0, "m/s²"), "kg/m^3": (1.0, "kg/m³")}.get(unit, (1.0, unit or "–"))
 
 
+_SUPERSCRIPTS = {"": 1, "²": 2, "³": 3}
+
+
+def squared_unit(unit: str) -> str:
+    """``unit`` squared, each power doubled: ``deg/s²`` -> ``deg²/s⁴`` (the unit of a power spectrum per Hz)."""
+    if unit == "–":
+        return unit
+    parts = []
+    for part in unit.split("/"):
+        base, power = (part[:-1], part[-1]) if part[-1:] in _SUPERSCRIPTS and part[-1:] else (part, "")
+        parts.append(base + "²³⁴⁵⁶"[2 * _SUPERSCRIPTS[power] - 2])
+    return "/".join(parts)
+
+
 def axis_label(channel: str) -> str:
     return f"{channel} ({display_unit(channel)[1]})"
 

@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from planner.reporting.common import CONTROL_NAMES, DEG, display_unit
+from planner.reporting.common import CONTROL_NAMES, DEG, display_unit, squared_unit
 from reports.chart import BLACK, BLUE, CYCLE, INPUTS, MEASURED, VERMILLION, Chart, Panel, Series, floats
 
 if TYPE_CHECKING:
@@ -160,7 +160,7 @@ def whiteness_chart(estimate: EstimationResult, dt: float, index: int = 0, max_l
                    label="white noise of the same variance (95 %)", color=BLUE, alpha=0.18),
             Series("line", floats(f[1:]), floats(np.maximum(psd[1:, j] * scale**2, 1e-30)), label="residual spectrum",
                    color=VERMILLION),
-        ), ylabel=f"{name} ({unit}²/Hz)", xlabel="frequency (Hz)" if last else "", yscale="log",
+        ), ylabel=f"{name} ({squared_unit(unit)}/Hz)", xlabel="frequency (Hz)" if last else "", yscale="log",
             title="power spectral density" if j == 0 else ""))
     return Chart(tuple(panels), rows=len(outputs), cols=2, height_in=1.3 * len(outputs) + 0.8)
 

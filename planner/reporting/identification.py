@@ -117,7 +117,7 @@ def estimates_section(estimate: EstimationResult | None, record: FlightRecord | 
         alpha = np.concatenate([r["alpha"] for r in records])
         chart = coefficient_alpha_chart(estimate, (float(alpha.min()), float(alpha.max())))
         if chart is not None:
-            blocks.append(Figure(chart, "Identified coefficients against alpha over the range flown, with ±2σ bands "
+            blocks.append(Figure(chart, "Identified coefficients against alpha over the range flown, the other variables at zero, with ±2σ bands "
                                         "from the parameter covariance, the inverse Fisher information (plain bounds; "
                                         "Hall, Gupta and Tyler, Figs. 6 and 9)."))
     return Section(id, "Parameter estimates", tuple(blocks))
@@ -279,11 +279,12 @@ def coefficient_alpha_chart(estimate, alpha_range: tuple[float, float]) -> Chart
             Series("line", floats(curve.alpha * DEG), floats(curve.value), label="identified", color=BLUE),
             Series("band", floats(curve.alpha * DEG), floats(curve.value - spread), floats(curve.value + spread),
                    label="± 2σ (parameter covariance)", color=BLUE, alpha=0.22),
-        ), title=f"{coef}(alpha), other variables zero" if curve.static else f"{coef}: {rest.name}",
+        ), title=f"{coef}(alpha)" if curve.static else f"{coef}: {rest.name}",
             xlabel="alpha (deg)", ylabel=ylabel))
-    cols = min(len(panels), 2)
+    # three to a row: a flight condition's longitudinal or lateral curves take one row of the page
+    cols = min(len(panels), 3)
     rows = math.ceil(len(panels) / cols)
-    return Chart(tuple(panels), rows=rows, cols=cols, height_in=2.3 * rows + 0.3)
+    return Chart(tuple(panels), rows=rows, cols=cols, height_in=2.2 * rows + 0.3)
 
 
 def identification_report(records: FlightRecord | Sequence[FlightRecord], estimate: EstimationResult,

@@ -84,6 +84,37 @@ def test_controls_are_drawn_from_trim_and_only_those_the_model_uses(identified):
     assert len(measured | model) == 2 and not (measured | model) & {s.color for s in controls.series}
 
 
+def test_no_panel_s_labels_overlap_another_s_or_leave_the_figure(identified):
+    # the panels are placed from their labels' measured text, not from drawn extents: check the drawn ones
+    from reports.draw import draw
+
+    for figure in _figures(identified.report):
+        with matplotlib.rc_context(STYLE):
+            fig = draw(figure.chart)
+            renderer = fig.canvas.get_renderer()
+            boxes = [ax.get_tightbbox(renderer) for ax in fig.axes]
+        width, height = fig.get_size_inches() * fig.dpi
+        for k, box in enumerate(boxes):
+            assert box.x0 >= -1 and box.y0 >= -1 and box.x1 <= width + 1 and box.y1 <= height + 1, \
+                (figure.caption[:40], k, box.bounds, width, height)
+            for j in range(k):
+                other = boxes[j]
+                overlap_x = min(box.x1, other.x1) - max(box.x0, other.x0)
+                overlap_y = min(box.y1, other.y1) - max(box.y0, other.y0)
+                assert min(overlap_x, overlap_y) < 1.5, (figure.caption[:40], j, k, other.bounds, box.bounds)
+
+
+def test_a_y_label_longer_than_its_strip_goes_on_two_lines():
+    from reports.chart import Chart, Panel, Series
+    from reports.draw import draw
+
+    strips = tuple(Panel((Series("line", (0.0, 1.0), (0.0, 1.0)),), ylabel=label)
+                   for label in ("q (deg/s)", "control from trim (deg)"))
+    with matplotlib.rc_context(STYLE):
+        fig = draw(Chart(strips, rows=2, height_in=3.0))
+    assert [ax.get_ylabel() for ax in fig.axes] == ["q (deg/s)", "control from\ntrim (deg)"]
+
+
 def test_figures_sharing_a_pdf_page_keep_to_their_own_place(identified):
     pages = layout(identified.report)
     shared = [p for p in pages if sum(isinstance(i, Drawing) for i in p.items) > 1]

@@ -93,6 +93,9 @@ def test_plan_report_has_every_section_with_data(run):
     assert any("Figs. 5 and 8" in f.caption for f in report.section("time-histories").figures)
 
 
+ALPHA_CURVES = "Identified coefficients against alpha"
+
+
 def test_sections_without_data_are_left_out(run):
     plan = dataclasses.replace(run.plan, monte_carlo=None, timings={})
     ids = [s.id for s in building.plan_report(plan).sections]
@@ -105,14 +108,16 @@ def test_sections_without_data_are_left_out(run):
     assert building.plan_sections(None) == []
     assert building.diagnosis_section(None) is None
     # without the record there is no alpha range to draw the coefficients over
-    assert building.estimates_section(estimate).figures == []
+    captions = [f.caption for f in building.estimates_section(estimate).figures]
+    assert captions and not any(c.startswith(ALPHA_CURVES) for c in captions)
 
 
 def test_identification_report(run):
     ev = run.evaluation
     report = building.identification_report(ev.record, ev.estimate, ev.structure)
-    assert [s.id for s in report.sections] == ["structure", "estimates", "time-histories"]
-    assert [s.id for s in building.identification_report(ev.record, ev.estimate).sections] == ["estimates", "time-histories"]
+    assert [s.id for s in report.sections] == ["structure", "estimates", "time-histories", "residuals"]
+    assert [s.id for s in building.identification_report(ev.record, ev.estimate).sections] == \
+        ["estimates", "time-histories", "residuals"]
 
 
 def test_estimates_table_is_the_estimate(run):
@@ -146,7 +151,7 @@ def test_time_history_band_is_two_sigma_of_R(run):
     estimate = run.evaluation.estimate
     chart = run.report.section("time-histories").figures[0].chart
     assert [p.ylabel for p in chart.panels] == ["beta (deg)", "p (deg/s)", "r (deg/s)", "phi (deg)", "ay (m/s²)",
-                                                "control (deg)"]
+                                                "control from trim (deg)"]
     assert chart.panels[-1].xlabel == "time (s)"
     for i, name in enumerate(estimate.spec.outputs):
         measured, model, band = chart.panels[i].series
@@ -161,7 +166,7 @@ def test_time_history_band_is_two_sigma_of_R(run):
 
 def test_coefficient_band_is_two_sigma_of_the_covariance(run):
     estimate = run.evaluation.estimate
-    chart = next(f.chart for f in run.report.section("estimates").figures)
+    chart = next(f.chart for f in run.report.section("estimates").figures if f.caption.startswith(ALPHA_CURVES))
     panel = next(p for p in chart.panels if p.title == "Cn: beta")
     line, band = panel.series
     i = estimate.names.index("Cn: beta")
