@@ -67,7 +67,7 @@ def _summary_section(plan: Plan) -> Section:
         ("identification model", f"{experiment.model.name} ({len(experiment.model.parameter_names)} parameters declared)"),
         ("limits", _limits_text(experiment.limits)),
         ("targets (relative bound)", targets),
-        ("record", f"{experiment.rate_hz:g} Hz, sensor-noise seed {experiment.seed}"),
+        ("record", f"{experiment.rate_hz:g} Hz, sensor-noise draw {experiment.seed}"),
         ("iterations", f"{len(plan.iterations)}; the plan is iteration {final.index}"),
         ("plan's maneuver", f"{final.maneuver.name or 'unnamed'}, {final.evaluation.duration:.2f} s"),
     ]

@@ -8,6 +8,7 @@ import re
 import shutil
 import subprocess
 import sys
+from html import escape
 from pathlib import Path
 from types import SimpleNamespace
 
@@ -27,7 +28,7 @@ import planner.reporting as building
 from planner.reporting import common
 from reports.chart import STYLE, Chart, Panel, Series
 from reports.draw import draw
-from reports.document import Paragraph, Report, Section, Table, num
+from reports.document import Figure, Paragraph, Report, Section, Table, num
 from reports.pdf import TEXT_W, Font, _width, wrap
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -318,6 +319,11 @@ def test_html_renders_in_headless_chromium_without_console_errors(run, html, tmp
     assert dom.count("<svg") == html.count("<svg")
     for section in run.report.sections:
         assert section.title.replace("'", "&#39;") in dom or section.title in dom
+    # every axis the figures label is labelled in the page the browser shows, with its unit
+    shown = " ".join(re.findall(r"<text[^>]*>([^<]*)</text>", dom))
+    for figure in (b for s in run.report.sections for b in s.blocks if isinstance(b, Figure)):
+        for label in (lab for p in figure.chart.panels for lab in (p.xlabel, p.ylabel) if lab):
+            assert escape(label, quote=False) in shown, (figure.caption[:40], label)
 
 
 # --- PDF ------------------------------------------------------------------------------------
