@@ -72,24 +72,30 @@ def _width(text: str, font: Font) -> float:
 
 
 def wrap(text: str, font: Font, width: float) -> list[str]:
-    """Lines of ``text`` no wider than ``width`` pt (a word wider than that is cut)."""
+    """Lines of ``text`` no wider than ``width`` pt (a word wider than that is cut).
+
+    A line's width is its words' plus its spaces': each word is measured once, where measuring every
+    candidate line took most of the PDF's layout."""
+    space = _width(" ", font)
     lines: list[str] = []
     for paragraph in text.split("\n"):
-        line = ""
+        line, line_width = "", 0.0
         for word in paragraph.split(" "):
-            candidate = f"{line} {word}" if line else word
-            if _width(candidate, font) <= width + 0.01:
-                line = candidate
+            word_width = _width(word, font)
+            candidate = line_width + space + word_width if line else word_width
+            if candidate <= width + 0.01:
+                line, line_width = (f"{line} {word}" if line else word), candidate
                 continue
             if line:
                 lines.append(line)
-            while _width(word, font) > width:
+            while word_width > width:
                 cut = 1
                 while cut < len(word) and _width(word[: cut + 1], font) <= width:
                     cut += 1
                 lines.append(word[:cut])
                 word = word[cut:]
-            line = word
+                word_width = _width(word, font)
+            line, line_width = word, word_width
         lines.append(line)
     return lines
 
