@@ -105,9 +105,11 @@ class _Grid:
         self.box = box
         self.ratios = list(chart.height_ratios) or [1.0] * chart.rows
         self.rows, self.cols = chart.rows, chart.cols
-        self.fit([(Margins(0.62, 0.12, 0.42, 0.22), r, c) for r in range(self.rows) for c in range(self.cols)])
+        # a first guess of the labels' room, so that the tick locators see about the panels' final size
+        self.fit([(FIRST_GUESS, r, c) for r in range(self.rows) for c in range(self.cols)])
 
     def fit(self, margins: list[tuple[Margins, int, int]]) -> None:
+        """Place the panels for ``margins``, (margins, row, column) of each."""
         left, right = [0.0] * self.cols, [0.0] * self.cols
         bottom, top = [0.0] * self.rows, [0.0] * self.rows
         for m, row, col in margins:
@@ -138,6 +140,10 @@ class Margins(NamedTuple):
     top: float
 
 
+FIRST_GUESS = Margins(left=0.62, right=0.12, bottom=0.42, top=0.22)
+"""Room of a panel with a y label, tick labels of a few digits and an x label, in."""
+
+
 @functools.lru_cache(maxsize=4096)
 def _text_size(text: str, points: float) -> tuple[float, float]:
     """Width and height of ``text`` (matplotlib mathtext where it is between dollars) at ``points``
@@ -159,13 +165,18 @@ def _tick_labels(axis) -> list[str]:
     return [t for t in axis.get_major_formatter().format_ticks(locs) if t]
 
 
+LABEL_OVERHANG_IN = 0.25
+"""How far a y label may reach beyond its panel, in: about the gap between the strips of a stacked chart."""
+
+
 def _fit_ylabel(ax, panel: Panel, height_in: float) -> int:
-    """Set ``ax``'s y label on two lines where one is longer than the panel is tall (a short strip of a
-    stacked chart); returns its number of lines."""
+    """Set ``ax``'s y label on two lines where one would reach the label of the panel above or below
+    (a short strip of a stacked chart: the label may overhang its panel into the gap between rows, not
+    further); returns its number of lines."""
     if not panel.ylabel:
         return 0
     label = _text(panel.ylabel)
-    if _text_size(label, _points("axes.labelsize"))[0] <= height_in or " " not in label:
+    if _text_size(label, _points("axes.labelsize"))[0] <= height_in + LABEL_OVERHANG_IN or " " not in label:
         return 1
     middle = len(label) / 2
     cut = min((k for k, c in enumerate(label) if c == " "), key=lambda k: abs(k - middle))

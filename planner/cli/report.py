@@ -5,7 +5,7 @@ from pathlib import Path
 
 import typer
 
-from planner.cli.app import app, user_errors
+from planner.cli.app import app, say, user_errors
 from planner.cli.choices import ReportFormat, values
 
 
@@ -25,5 +25,6 @@ def report_command(
         if not run_dir.is_dir():
             raise FileNotFoundError(2, "no such run directory", str(run_dir))
         report = read_report(run_dir / "report.json")
+        say(f"rendering {' and '.join(chosen)} ...")
         written = write_report(report, out or run_dir, chosen)
         typer.echo(f"{report.title}: wrote " + ", ".join(str(written[f]) for f in chosen))

@@ -115,6 +115,24 @@ def test_a_y_label_longer_than_its_strip_goes_on_two_lines():
     assert [ax.get_ylabel() for ax in fig.axes] == ["q (deg/s)", "control from\ntrim (deg)"]
 
 
+def test_a_pdf_page_ends_early_only_for_a_figure_that_would_not_fit_even_shorter(identified):
+    # a figure that nearly fits ends its page a little shorter; a heading goes with what it introduces
+    from reports.pdf import LIMIT, SHRINK, TOP, Text, _figure_height
+
+    pages = layout(identified.report)
+    early = 0
+    for page, following in zip(pages, pages[1:]):
+        body = [i.baseline for i in page.items if isinstance(i, Text) and i.baseline <= LIMIT]
+        lowest = max(body + [i.top + i.height for i in page.items if isinstance(i, Drawing)])
+        if (lowest - TOP) / (LIMIT - TOP) > 0.75:
+            continue
+        early += 1
+        # what starts the next page (after a heading, its rule and opening lines) is a figure too tall for the room
+        first = next(i for i in following.items if isinstance(i, Drawing))
+        assert SHRINK * _figure_height(first.chart) > LIMIT - lowest, (pages.index(page), lowest)
+    assert early <= len(pages) // 3, early
+
+
 def test_figures_sharing_a_pdf_page_keep_to_their_own_place(identified):
     pages = layout(identified.report)
     shared = [p for p in pages if sum(isinstance(i, Drawing) for i in p.items) > 1]
