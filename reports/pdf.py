@@ -1,10 +1,10 @@
 """A report as a PDF: the same sections as the HTML page, on A4 pages drawn with matplotlib.
 
 Text and tables are laid out by measuring every string in its font (so lines wrap inside the margins
-and nothing overlaps), figures are the report's charts drawn as vectors within the page, at most
-one per page and never split; a table longer than the page continues on the next with its header
+and nothing overlaps), figures are the report's charts drawn as vectors within the page, as many
+as fit on a page and never split; a table longer than the page continues on the next with its header
 repeated. The layout is computed first (:func:`layout`), then drawn, so the contents can give every
-section's page and every footer the page count. Fonts are embedded as TrueType, which keeps the
+section's page and every footer the page count. Fonts are embedded as Type 3 outlines, which keep the
 text extractable (``pdftotext``) and sharp in print. Nothing beyond matplotlib is needed.
 """
 from __future__ import annotations
@@ -72,24 +72,30 @@ def _width(text: str, font: Font) -> float:
 
 
 def wrap(text: str, font: Font, width: float) -> list[str]:
-    """Lines of ``text`` no wider than ``width`` pt (a word wider than that is cut)."""
+    """Lines of ``text`` no wider than ``width`` pt (a word wider than that is cut).
+
+    A line's width is its words' plus its spaces': each word is measured once, where measuring every
+    candidate line took most of the PDF's layout."""
+    space = _width(" ", font)
     lines: list[str] = []
     for paragraph in text.split("\n"):
-        line = ""
+        line, line_width = "", 0.0
         for word in paragraph.split(" "):
-            candidate = f"{line} {word}" if line else word
-            if _width(candidate, font) <= width + 0.01:
-                line = candidate
+            word_width = _width(word, font)
+            candidate = line_width + space + word_width if line else word_width
+            if candidate <= width + 0.01:
+                line, line_width = (f"{line} {word}" if line else word), candidate
                 continue
             if line:
                 lines.append(line)
-            while _width(word, font) > width:
+            while word_width > width:
                 cut = 1
                 while cut < len(word) and _width(word[: cut + 1], font) <= width:
                     cut += 1
                 lines.append(word[:cut])
                 word = word[cut:]
-            line = word
+                word_width = _width(word, font)
+            line, line_width = word, word_width
         lines.append(line)
     return lines
 
@@ -244,14 +250,24 @@ def _figure_height(chart: Chart) -> float:
     return chart.height_in * 72.0 * min(1.0, TEXT_W / (chart.width_in * 72.0))
 
 
+SHRINK = 0.75
+"""Least share of its height a figure is drawn at to end a page, rather than start the next page with it."""
+
+
 def _place_figure(flow: _Flow, figure: Figure, label: str) -> None:
     caption = wrap(f"{label}. {figure.caption}", CAPTION, TEXT_W)
     caption_height = len(caption) * CAPTION.leading + 4.0
     full = LIMIT - TOP
-    # a chart taller than a page is drawn shorter; constrained layout then packs its panels closer
-    height = min(_figure_height(figure.chart), full - caption_height)
-    if flow.page.has_drawing or height + caption_height > flow.room():
-        flow.new_page()
+    # a chart taller than a page is drawn shorter; its panels then share less height
+    # (the caption's lines each need their leading below the figure; a little slack keeps the last one
+    # from spilling onto a page of its own)
+    height = min(_figure_height(figure.chart), full - caption_height - 2.0 * CAPTION.leading)
+    room = flow.room() - caption_height - CAPTION.leading
+    if height > room:
+        if flow.y > TOP and room >= SHRINK * height:
+            height = room  # finish this page with the figure a little shorter rather than leave it part empty
+        else:
+            flow.new_page()
     flow.page.items.append(Drawing(figure.chart, flow.y, height))
     flow.page.labels.append(label)
     flow.y += height + 4.0
@@ -270,7 +286,7 @@ def _lead_height(blocks) -> float:
             height += min(len(wrap(block.text, font, TEXT_W)), 4) * font.leading + 5.0
             continue
         if isinstance(block, Figure):
-            height += _figure_height(block.chart) + 3 * CAPTION.leading
+            height += SHRINK * _figure_height(block.chart) + 3 * CAPTION.leading
         else:
             height += 2 * CAPTION.leading + 3 * HEAD_CELL.leading
         break

@@ -1,31 +1,46 @@
-"""``sidplan regress`` and ``sidplan identify``: a flight record analysed against a model."""
+"""sidplan regress and identify: structure determination, then maximum likelihood."""
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
 import typer
-from tqdm import tqdm
 
-from planner.cli.app import app, json_target, user_errors, write_json
-from sid.errors import ConfigError, EstimationError
-from sid.model.spec import ModelSpec
-from sid.data.record import FlightRecord
-from sid.structure.determine import determine_structure
+from planner.cli.app import app, json_target, progress, say, user_errors, write_json
+from planner.cli.choices import Criterion, Domain, Method, Multiplicity, ReportFormat, values
 
-RECORD = typer.Argument(..., help="Flight record RUN.csv (with its RUN.json sidecar); several with the frequency domain.")
-MODEL = typer.Option(..., "--model", help="Identification model file (TOML).")
-JSON_OUT = typer.Option(None, "--json", help="Write the result as JSON (only on success).", callback=json_target)
-REPORT_DIR = typer.Option(None, "--report", help="Write report.html, report.pdf and report.json into this directory.")
-BAND = typer.Option(None, "--band", help="Frequency domain: the band LOW HIGH in Hz (default: the band the inputs excite).")
+RECORDS = typer.Argument(..., metavar="RECORD.csv...", show_default=False,
+                         help="One or more flight records (each RUN.csv with its RUN.json sidecar) of one model: "
+                              "several maneuvers are fitted together, with one set of aerodynamic parameters and, "
+                              "per record, their own initial states and output biases.")
+MODEL = typer.Option(..., "--model", metavar="MODEL.toml", help="Identification model file (TOML).")
+JSON_OUT = typer.Option(None, "--json", metavar="OUT.json", callback=json_target,
+                        help="Write the result as JSON (only on success; the folder must exist).")
+REPORT_DIR = typer.Option(None, "--report", metavar="DIR",
+                          help="Write the report (report.json and the --format renderings) into this directory.")
+FORMATS = typer.Option([ReportFormat.html, ReportFormat.pdf], "--format",
+                       help="Report rendering: html or pdf; repeat for both (the default).")
+CONFIDENCE_HELP = ("Confidence of structure determination's partial-F tests (F-in and F-out), e.g. 0.95 or 0.99; "
+                   "higher keeps fewer, stronger terms.")
+CONFIDENCE = typer.Option(0.95, "--confidence", metavar="LEVEL", help=CONFIDENCE_HELP)
+MAX_ITER = typer.Option(40, "--max-iter", metavar="N", help="Gauss-Newton iterations at most (per fit).")
+BAND = typer.Option(None, "--band", metavar="LOW HIGH",
+                    help="Frequency domain: the band in Hz (default: the band the inputs excite).")
 
 
-def _records(paths: list[Path], frequency: bool) -> list[FlightRecord]:
-    """The records to fit; several are fitted together in the frequency domain only (for now)."""
-    if len(paths) > 1 and not frequency:
-        raise ConfigError(f"{len(paths)} records given: several records are fitted together by the frequency domain "
-                          "(--method frequency, --domain frequency); the time domain takes one")
+def read_records(paths: list[Path]):
+    """The flight records at ``paths``, in order."""
+    from sid.data.record import FlightRecord
+
     return [FlightRecord.read(p) for p in paths]
+
+
+def write_report_files(report, out: Path, formats: list[ReportFormat]) -> None:
+    """Render ``report`` into ``out`` in ``formats``, saying so on stderr (it takes a few seconds)."""
+    from reports import write_report
+
+    say(f"writing the report into {out} ...")
+    written = write_report(report, out, values(formats) or ("html", "pdf"))
+    say("wrote " + ", ".join(str(p) for p in written.values()))
 
 
 def _band(band: tuple[float, float] | None):
@@ -34,34 +49,42 @@ def _band(band: tuple[float, float] | None):
     return None if band is None else Band(float(band[0]), float(band[1]))
 
 
-@app.command("regress")
+@app.command("regress", epilog="Example: sidplan regress run1.csv run2.csv --model lateral.toml --json structure.json")
 def regress_command(
-    record_paths: list[Path] = RECORD,
+    record_paths: list[Path] = RECORDS,
     model: Path = MODEL,
     json_out: Path | None = JSON_OUT,
-    confidence: float = typer.Option(0.95, help="Confidence of the partial-F thresholds (e.g. 0.95, 0.99)."),
-    criterion: str = typer.Option("none", help="Model kept: none (default: the F-in/F-out procedure to its end, every significant term), total_f (Hall, Gupta and Tyler: maximum total F), or pse."),
-    prune: bool = typer.Option(False, help="Then search backwards on the criterion for a higher maximum (keeps fewer, stronger terms)."),
-    multiplicity: str = typer.Option("sidak", help="F-in for the best of the candidates: sidak (the best at the confidence) or none (seed: each at it)."),
-    domain: str = typer.Option("time", help="time, or frequency (equation error of the linear terms on the excited band)."),
+    confidence: float = CONFIDENCE,
+    criterion: Criterion = typer.Option(
+        Criterion.none, "--criterion",
+        help="Model kept on the stepwise path: none (the default: the F-in/F-out procedure to its end, every "
+             "significant term), total_f (the maximum total F-ratio, Hall, Gupta and Tyler's rule) or pse (the least "
+             "predicted square error)."),
+    prune: bool = typer.Option(False, "--prune", help="Then search backwards on the criterion for a higher maximum "
+                                                      "(keeps fewer, stronger terms)."),
+    multiplicity: Multiplicity = typer.Option(
+        Multiplicity.sidak, "--multiplicity",
+        help="F-in for the best of the candidates offered: sidak (the best at the confidence, Sidak's correction) or "
+             "none (each candidate at it, as Hall, Gupta and Tyler)."),
+    domain: Domain = typer.Option(Domain.time, "--domain",
+                                  help="time, or frequency (equation error of the linear terms on the excited band)."),
     band: tuple[float, float] | None = BAND,
 ) -> None:
     """Structure determination alone: stepwise regression of every coefficient (equation error)."""
+    from sid.model.spec import ModelSpec
+    from sid.structure.determine import determine_structure
+
     with user_errors():
-        if domain not in ("time", "frequency"):
-            raise ConfigError(f"--domain '{domain}' is unknown (domains: time, frequency)")
-        records = _records(record_paths, domain == "frequency")
-        if domain == "frequency":
+        records = read_records(record_paths)
+        settings = {"confidence": confidence, "criterion": criterion.value, "multiplicity": multiplicity.value}
+        if domain is Domain.frequency:
             from sid.frequency.equation_error import frequency_regression
 
-            found = frequency_regression(records, ModelSpec.read(model), band=_band(band), confidence=confidence,
-                                         criterion=criterion, multiplicity=multiplicity)
+            found = frequency_regression(records, ModelSpec.read(model), band=_band(band), **settings)
             typer.echo(found.summary())
-            write_json(json_out, {**found.to_json(), "confidence": confidence, "criterion": criterion, "multiplicity": multiplicity})
+            write_json(json_out, {**found.to_json(), **settings})
             return
-        record = records[0]
-        result = determine_structure(record, ModelSpec.read(model), confidence=confidence, criterion=criterion, prune=prune,
-                                     multiplicity=multiplicity)
+        result = determine_structure(records, ModelSpec.read(model), prune=prune, **settings)
         typer.echo(result.summary())
         write_json(json_out, {
             "coefficients": result.coefficients_json(),
@@ -69,78 +92,80 @@ def regress_command(
             "reference": result.reference.as_json(),
             "pruned": {coef: [dict(h) for h in step.pruned] for coef, step in result.steps.items()},
             "confidence": confidence,
-            "criterion": criterion,
+            "criterion": criterion.value,
             "prune": prune,
-            "multiplicity": multiplicity,
+            "multiplicity": multiplicity.value,
         })
 
 
-METHODS = ("output-error", "filter-error", "frequency")
-
-
-def estimate(record: FlightRecord | list[FlightRecord], spec: ModelSpec, *, method: str, confidence: float, max_iter: int,
-             quiet: bool = False, band=None):
-    """Structure determination, then maximum likelihood from its start values; returns the estimator's result.
+def estimate(records, spec, *, method: str, confidence: float, max_iter: int, quiet: bool = False, band=None):
+    """Structure determination, then maximum likelihood from its start values; returns both results.
 
     ``method="frequency"`` determines the structure in the frequency domain too, on ``band``
-    (a :class:`sid.frequency.fourier.Band`, default the excited one), and fits every record given.
+    (a :class:`sid.frequency.fourier.Band`, default the excited one).
     """
-    if method not in METHODS:
-        raise ConfigError(f"--method '{method}' is unknown (methods: {', '.join(METHODS)})")
+    from sid.errors import ConfigError
+
+    if method not in {m.value for m in Method}:
+        raise ConfigError(f"--method '{method}' is unknown (methods: {', '.join(m.value for m in Method)})")
+    if not quiet:
+        say("structure determination (stepwise regression) ...")
+    options = {}
     if method == "frequency":
         from sid.frequency.equation_error import frequency_regression
-        from sid.frequency.output_error import FrequencyOutputError
+        from sid.frequency.output_error import FrequencyOutputError as Estimator
 
-        found = frequency_regression(record, spec, band=band, confidence=confidence)
-        structure = found.structure
-        options = {"band": found.band}
-        Method = FrequencyOutputError
+        found = frequency_regression(records, spec, band=band, confidence=confidence)
+        structure, options = found.structure, {"band": found.band}
     else:
-        structure = determine_structure(record, spec, confidence=confidence)
-        options = {}
+        from sid.structure.determine import determine_structure
+
+        if method == "output-error":
+            from sid.estimation.output_error import OutputError as Estimator
+        else:
+            from sid.estimation.filter_error import FilterError as Estimator
+        structure = determine_structure(records, spec, confidence=confidence)
     start = dict(zip(structure.spec.parameter_names, structure.start))
-    if method == "output-error":
-        from sid.estimation.output_error import OutputError as Method
-    elif method == "filter-error":
-        from sid.estimation.filter_error import FilterError as Method
-    with tqdm(total=max_iter, desc=f"{method}", unit="it", file=sys.stderr, disable=quiet, leave=False) as bar:
-        def log(line: str) -> None:
-            bar.write(line, file=sys.stderr)
-            bar.update(1)
-
-        estimator = Method(structure.spec, max_iter=max_iter, log=log, **options).fit(record, start)
-    return structure, estimator.result_
+    with progress(method, quiet) as log:
+        fitted = Estimator(structure.spec, max_iter=max_iter, log=log, **options).fit(records, start)
+    return structure, fitted.result_
 
 
-@app.command("identify")
+@app.command("identify", epilog="Example: sidplan identify run1.csv run2.csv --model lateral.toml --json estimates.json "
+                                "--report out/")
 def identify_command(
-    record_paths: list[Path] = RECORD,
+    record_paths: list[Path] = RECORDS,
     model: Path = MODEL,
     json_out: Path | None = JSON_OUT,
-    method: str = typer.Option("output-error", help="output-error, filter-error (with process noise), or frequency (the linear part on the excited band)."),
-    confidence: float = typer.Option(0.95, help="Confidence of structure determination's partial-F thresholds."),
-    max_iter: int = typer.Option(40, help="Gauss-Newton iterations at most."),
+    method: Method = typer.Option(Method.output_error, "--method",
+                                  help="output-error (measurement noise only), filter-error (process noise too: "
+                                       "turbulence, a model that misses dynamics; a Kalman filter), or frequency "
+                                       "(the model's linear part on the excited band)."),
+    confidence: float = CONFIDENCE,
+    max_iter: int = MAX_ITER,
     report: Path | None = REPORT_DIR,
+    formats: list[ReportFormat] = FORMATS,
     band: tuple[float, float] | None = BAND,
 ) -> None:
     """Structure determination over the candidates, then maximum likelihood with Cramér-Rao bounds."""
+    from sid.errors import EstimationError
+    from sid.model.spec import ModelSpec
+
     with user_errors():
-        records = _records(record_paths, method == "frequency")
-        record = records if method == "frequency" else records[0]
-        structure, result = estimate(record, ModelSpec.read(model), method=method, confidence=confidence, max_iter=max_iter,
-                                     band=_band(band))
+        records = read_records(record_paths)
+        structure, result = estimate(records, ModelSpec.read(model), method=method.value, confidence=confidence,
+                                     max_iter=max_iter, band=_band(band))
         typer.echo(result.summary())
         if not result.converged:
-            raise EstimationError(f"{', '.join(map(str, record_paths))}: the estimate did not converge in {max_iter} iterations ({result.message}); "
-                                  "raise --max-iter or check the model")
+            raise EstimationError(f"{', '.join(map(str, record_paths))}: the estimate did not converge in {max_iter} "
+                                  f"iterations ({result.message}); raise --max-iter or check the model")
         write_json(json_out, result.to_json())
         if report is not None:
             from planner.reporting import identification_report
-            from reports import write_report
 
             responses = ()
-            if method == "frequency":
+            if method is Method.frequency:
                 from sid.frequency.response import identified_responses
 
                 responses = identified_responses(result, records)
-            write_report(identification_report(records[0], result, structure, responses=responses), report)
+            write_report_files(identification_report(records, result, structure, responses=responses), report, formats)

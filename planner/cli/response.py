@@ -3,31 +3,37 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import numpy as np
 import typer
 
 from planner.cli.app import app, json_target, user_errors, write_json
-from sid.data.record import FlightRecord
-from sid.model.spec import ModelSpec
 
 CONTROLS = ("de", "da", "dr")
 
 
-@app.command("response")
+@app.command("response", epilog="Example: sidplan response run1.csv --input da --output p --model lateral.toml "
+                                "--json response.json")
 def response_command(
-    record_path: Path = typer.Argument(..., help="Flight record RUN.csv (with its RUN.json sidecar)."),
-    input: str = typer.Option(..., "--input", help="Input channel, e.g. da."),
-    output: str = typer.Option(..., "--output", help="Output channel, e.g. p."),
-    window: float | None = typer.Option(None, help="Welch window length, s (default a quarter of the record)."),
+    record_path: Path = typer.Argument(..., metavar="RECORD.csv", show_default=False,
+                                       help="Flight record RUN.csv (with its RUN.json sidecar)."),
+    input: str = typer.Option(..., "--input", metavar="CHANNEL", help="Input channel, e.g. da."),
+    output: str = typer.Option(..., "--output", metavar="CHANNEL", help="Output channel, e.g. p."),
+    window: float | None = typer.Option(None, "--window", metavar="S",
+                                        help="Welch window length, s (default a quarter of the record)."),
     condition: bool = typer.Option(True, help="Condition the spectra on the record's other moving controls (partial coherence)."),
-    model: Path | None = typer.Option(None, "--model", help="Also the response of this model's linear part, identified "
-                                                            "on the record in the frequency domain."),
-    json_out: Path | None = typer.Option(None, "--json", help="Write the responses as JSON (only on success).",
-                                          callback=json_target),
+    model: Path | None = typer.Option(None, "--model", metavar="MODEL.toml",
+                                      help="Also the response of this model's linear part, identified on the record in "
+                                           "the frequency domain."),
+    json_out: Path | None = typer.Option(None, "--json", metavar="OUT.json", callback=json_target,
+                                         help="Write the responses as JSON (only on success; the folder must exist)."),
 ) -> None:
     """Magnitude, phase and coherence of OUTPUT to INPUT from spectral estimates (overlapping windows)."""
+    import numpy as np
+
+    from sid.data.record import FlightRecord
+    from sid.frequency.response import model_response, record_response
+    from sid.model.spec import ModelSpec
+
     with user_errors():
-        from sid.frequency.response import model_response, record_response
 
         record = FlightRecord.read(record_path)
         # Read before the record's response is printed, so that a bad model file is all the output.

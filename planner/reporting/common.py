@@ -28,6 +28,20 @@ def display_unit(channel: str) -> tuple[float, str]:
             "m/s^2": (1.0, "m/s²"), "kg/m^3": (1.0, "kg/m³")}.get(unit, (1.0, unit or "–"))
 
 
+_SUPERSCRIPTS = {"": 1, "²": 2, "³": 3}
+
+
+def squared_unit(unit: str) -> str:
+    """``unit`` squared, each power doubled: ``deg/s²`` -> ``deg²/s⁴`` (the unit of a power spectrum per Hz)."""
+    if unit == "–":
+        return unit
+    parts = []
+    for part in unit.split("/"):
+        base, power = (part[:-1], part[-1]) if part[-1:] in _SUPERSCRIPTS and part[-1:] else (part, "")
+        parts.append(base + "²³⁴⁵⁶"[2 * _SUPERSCRIPTS[power] - 2])
+    return "/".join(parts)
+
+
 def axis_label(channel: str) -> str:
     return f"{channel} ({display_unit(channel)[1]})"
 
@@ -58,3 +72,22 @@ def stride(n: int) -> int:
 
 def none_nan(values: Iterable[float | None]) -> list[float]:
     return [np.nan if v is None else v for v in values]
+
+
+def flight_condition(records) -> str:
+    """The aircraft and the flight condition of ``records`` in words a flight-test engineer reads:
+    mean true airspeed, angle of attack and sideslip (deg), altitude when recorded, air density."""
+    first = records[0]
+    name = first.aircraft_data.name if first.aircraft_data is not None else "aircraft unnamed"
+    parts = []
+    for channel, label, digits in (("V", "V", 1), ("alpha", "alpha", 1), ("beta", "beta", 1), ("h", "altitude", 0)):
+        if all(channel in r for r in records):
+            scale, unit = display_unit(channel)
+            mean = float(np.mean(np.concatenate([r[channel] for r in records]))) * scale
+            mean = 0.0 if round(mean, digits) == 0.0 else mean  # no "-0.0"
+            parts.append(f"{label} {mean:.{digits}f} {unit}")
+    if first.rho is not None:
+        parts.append(f"rho {first.rho:.3g} kg/m³")
+    flown = sum(r.duration for r in records)
+    what = f"{len(records)} records, {flown:.1f} s" if len(records) > 1 else f"{flown:.1f} s"
+    return f"{name}; flight condition (mean over the {what}): " + ", ".join(parts)

@@ -5,8 +5,12 @@ JSBSim aircraft as a bare airframe.
 """
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 from sid.errors import ConfigError
-from sid.truth.base import TruthSimulator
+
+if TYPE_CHECKING:  # base needs numpy, which the defaults table of ``simulate --help`` does not
+    from sid.truth.base import TruthSimulator
 
 
 def make_truth(name: str, *, pitch_hold: bool = False) -> TruthSimulator:

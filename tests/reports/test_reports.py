@@ -9,6 +9,7 @@ import re
 import shutil
 import subprocess
 import sys
+from html import escape
 from pathlib import Path
 from types import SimpleNamespace
 
@@ -28,7 +29,7 @@ import planner.reporting as building
 from planner.reporting import common
 from reports.chart import STYLE, Chart, Panel, Series
 from reports.draw import draw
-from reports.document import Paragraph, Report, Section, Table, num
+from reports.document import Figure, Paragraph, Report, Section, Table, num
 from reports.pdf import TEXT_W, Font, _width, wrap
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -121,6 +122,7 @@ def test_a_plan_with_a_trade_table_reports_it_after_the_iterations(run):
     assert line.x == (5.0, 10.0) and line.y == (0.21, 0.08)
     verdict = report.section("monte-carlo").paragraphs[1].text
     assert verdict.startswith(f"Monte Carlo ({run.plan.monte_carlo.draws} draws)")
+ALPHA_CURVES = "Identified coefficients against alpha"
 
 
 def test_sections_without_data_are_left_out(run):
@@ -135,14 +137,16 @@ def test_sections_without_data_are_left_out(run):
     assert building.plan_sections(None) == []
     assert building.diagnosis_section(None) is None
     # without the record there is no alpha range to draw the coefficients over
-    assert building.estimates_section(estimate).figures == []
+    captions = [f.caption for f in building.estimates_section(estimate).figures]
+    assert captions and not any(c.startswith(ALPHA_CURVES) for c in captions)
 
 
 def test_identification_report(run):
     ev = run.evaluation
     report = building.identification_report(ev.record, ev.estimate, ev.structure)
-    assert [s.id for s in report.sections] == ["structure", "estimates", "time-histories"]
-    assert [s.id for s in building.identification_report(ev.record, ev.estimate).sections] == ["estimates", "time-histories"]
+    assert [s.id for s in report.sections] == ["structure", "estimates", "time-histories", "residuals"]
+    assert [s.id for s in building.identification_report(ev.record, ev.estimate).sections] == \
+        ["estimates", "time-histories", "residuals"]
 
 
 def test_estimates_table_is_the_estimate(run):
@@ -165,7 +169,7 @@ def test_stepwise_figure_follows_the_history(run):
         result = structure.steps[coef]
         path = [result.start, *result.history]
         r2, total_f = chart.panels[c], chart.panels[chart.cols + c]
-        assert r2.title == coef and r2.ylabel in ("R² (–)", "") and total_f.xlabel == "number of parameters"
+        assert r2.title == coef and r2.ylabel in ("R² (–)", "") and total_f.xlabel == "number of parameters (–)"
         assert r2.series[0].x == tuple(float(h["n_params"]) for h in path)
         assert np.allclose(r2.series[0].y, [h["r2"] for h in path], rtol=1e-6)
         kept = r2.series[-1]
@@ -176,7 +180,7 @@ def test_time_history_band_is_two_sigma_of_R(run):
     estimate = run.evaluation.estimate
     chart = run.report.section("time-histories").figures[0].chart
     assert [p.ylabel for p in chart.panels] == ["beta (deg)", "p (deg/s)", "r (deg/s)", "phi (deg)", "ay (m/s²)",
-                                                "control (deg)"]
+                                                "control from trim (deg)"]
     assert chart.panels[-1].xlabel == "time (s)"
     for i, name in enumerate(estimate.spec.outputs):
         measured, model, band = chart.panels[i].series
@@ -191,7 +195,7 @@ def test_time_history_band_is_two_sigma_of_R(run):
 
 def test_coefficient_band_is_two_sigma_of_the_covariance(run):
     estimate = run.evaluation.estimate
-    chart = next(f.chart for f in run.report.section("estimates").figures)
+    chart = next(f.chart for f in run.report.section("estimates").figures if f.caption.startswith(ALPHA_CURVES))
     panel = next(p for p in chart.panels if p.title == "Cn: beta")
     line, band = panel.series
     i = estimate.names.index("Cn: beta")
@@ -347,6 +351,11 @@ def test_html_renders_in_headless_chromium_without_console_errors(run, html, tmp
     assert dom.count("<svg") == html.count("<svg")
     for section in run.report.sections:
         assert section.title.replace("'", "&#39;") in dom or section.title in dom
+    # every axis the figures label is labelled in the page the browser shows, with its unit
+    shown = " ".join(re.findall(r"<text[^>]*>([^<]*)</text>", dom))
+    for figure in (b for s in run.report.sections for b in s.blocks if isinstance(b, Figure)):
+        for label in (lab for p in figure.chart.panels for lab in (p.xlabel, p.ylabel) if lab):
+            assert escape(label, quote=False) in shown, (figure.caption[:40], label)
 
 
 # --- PDF ------------------------------------------------------------------------------------

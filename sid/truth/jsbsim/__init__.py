@@ -4,11 +4,22 @@
 writes the bare-airframe copy; ``conditions`` gives each aircraft's default flight condition;
 ``trim`` trims; ``truth`` flies.
 """
-from sid.truth.jsbsim.airframe import FT, LBF, SLUG, SLUG_FT2, SLUG_FT3, installed_aircraft
-from sid.truth.jsbsim.conditions import DEFAULT_CONDITIONS, DefaultCondition
-from sid.truth.jsbsim.truth import INTEGRATORS, JSBSimTruth
+from __future__ import annotations
 
-__all__ = [
-    "DEFAULT_CONDITIONS", "DefaultCondition", "FT", "INTEGRATORS", "JSBSimTruth", "LBF", "SLUG", "SLUG_FT2",
-    "SLUG_FT3", "installed_aircraft",
-]
+import importlib
+from typing import Any
+
+_HOME = {
+    "FT": "airframe", "LBF": "airframe", "SLUG": "airframe", "SLUG_FT2": "airframe", "SLUG_FT3": "airframe",
+    "installed_aircraft": "airframe", "DEFAULT_CONDITIONS": "conditions", "DefaultCondition": "conditions",
+    "INTEGRATORS": "truth", "JSBSimTruth": "truth",
+}
+"""Loaded on first use, so the defaults table (``conditions``) reads without JSBSim or numpy."""
+
+__all__ = sorted(_HOME)
+
+
+def __getattr__(name: str) -> Any:
+    if name in _HOME:
+        return getattr(importlib.import_module(f"sid.truth.jsbsim.{_HOME[name]}"), name)
+    raise AttributeError(f"module 'sid.truth.jsbsim' has no attribute {name!r}")

@@ -11,8 +11,6 @@ from __future__ import annotations
 import dataclasses
 import math
 
-from sid.flight.aircraft import isa
-
 DEFAULT_CONDITIONS: dict[str, tuple[float, float, str]] = {
     "f16": (4572.0, 150.0, "Hall, Gupta and Tyler's altitude, 15 000 ft"),
     "f15": (6096.0, 200.0, "cruise at 20 000 ft"),
@@ -52,6 +50,8 @@ def default_condition(aircraft: str, mass_kg: float, wing_area_m2: float) -> Def
     if aircraft in DEFAULT_CONDITIONS:
         altitude, airspeed, source = DEFAULT_CONDITIONS[aircraft]
         return DefaultCondition(altitude, airspeed, f"sidplan's table: {source}")
+    from sid.flight.aircraft import isa  # numpy: not for the table, which ``sidplan simulate --help`` shows
+
     air = isa(_FALLBACK_ALTITUDE_M)
     speed = math.sqrt(2.0 * mass_kg * 9.80665 / (air.density * wing_area_m2 * _CRUISE_CL))
     speed = min(speed, _FALLBACK_MACH * air.speed_of_sound)
