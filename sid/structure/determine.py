@@ -125,5 +125,8 @@ def determine_structure(
 
 
 def _stacked(per_record: Sequence[Mapping[str, np.ndarray]]) -> dict[str, np.ndarray]:
-    """The records' series of each name, one after the other."""
-    return {name: np.concatenate([values[name] for values in per_record]) for name in per_record[0]}
+    """The records' series of each name, one after the other; a scalar (the reference angles that
+    ride along, :data:`sid.model.terms.REFERENCE_OFFSETS`) is the records' common one."""
+    first = per_record[0]
+    return {name: np.concatenate([values[name] for values in per_record]) if np.ndim(first[name]) else first[name]
+            for name in first}

@@ -110,4 +110,5 @@ def test_design_writes_the_plan(experiment_file, tmp_path, selection_criteria):
     # stdout ends with the plan's bounds and the Monte Carlo verdict
     last = result.stdout.strip().splitlines()
     assert last[-1] == "Monte Carlo: not run"
-    assert any(line.startswith("parameter") and "identifiable" in line for line in last[-20:])
+    wrote = next(i for i, line in enumerate(last) if line.startswith("wrote "))
+    assert any(line.startswith("parameter") and "identifiable" in line for line in last[wrote:])

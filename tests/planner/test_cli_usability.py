@@ -1,5 +1,6 @@
 """The CLI as a new user meets it: quick help with an example per command, a version, choice lists,
 usage errors as one paragraph with status 1, a --json folder that must exist, several records."""
+import dataclasses
 import json
 import subprocess
 import sys
@@ -81,7 +82,10 @@ def test_several_records_are_regressed_together(records, tmp_path):
     doubled = first.replace(data={k: np.concatenate([v, both[1][k]]) if k != "t" else
                                   np.arange(2 * first.n) * first.dt for k, v in first.data.items()})
     # the same numbers as one record of both series one after the other (the airspeeds' mean alike)
-    again = determine_structure(doubled, ModelSpec.read(LATERAL))
+    # about the same reference point: the stacked records' is the first record's mean alpha and beta
+    ref = stacked.reference
+    again = determine_structure(doubled, dataclasses.replace(ModelSpec.read(LATERAL), reference_alpha=ref.alpha,
+                                                             reference_beta=ref.beta, reference_V=ref.V))
     assert np.allclose(stacked.start, again.start, rtol=1e-6, atol=1e-10)
 
 
