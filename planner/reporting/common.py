@@ -2,13 +2,13 @@
 from __future__ import annotations
 
 import math
-import re
 from collections.abc import Iterable
 
 import numpy as np
 
 from sid.data.record import CHANNELS as RECORD_UNITS
-from sid.model.terms import Term, parse_term
+from sid.estimation.parameters import ParameterId
+from sid.model.terms import Term, parse_effect
 
 DEG = 180.0 / math.pi
 
@@ -38,17 +38,14 @@ def term_unit(term: Term) -> str:
     return "–" if power == 0 else "1/rad" if power == 1 else f"1/rad{'²³⁴⁵⁶⁷⁸⁹'[power - 2] if power <= 9 else f'^{power}'}"
 
 
-_STATE = re.compile(r"^x0\[(\w+)\]")
-_BIAS = re.compile(r"^bias\((\w+)\)")
-
-
-def parameter_unit(name: str) -> str:
-    """Unit of an estimated parameter: ``COEF: TERM`` per unit of the term, an initial state or a
-    bias in its channel's SI unit (``#k`` record suffixes ignored)."""
-    if ": " in name:
-        return term_unit(parse_term(name.split(": ", 1)[1].split(" #")[0]))
-    match = _STATE.match(name) or _BIAS.match(name)
-    return RECORD_UNITS.get(match.group(1), "–") if match else "–"
+def parameter_unit(parameter: ParameterId | str) -> str:
+    """Unit of an estimated parameter (or of an aerodynamic one given as ``"COEF: TERM"``): per unit
+    of the term, an initial state or a bias in its channel's SI unit, an estimator's own ``–``."""
+    if isinstance(parameter, str):
+        parameter = ParameterId("aero", parameter)
+    if parameter.kind == "aero":
+        return term_unit(parse_effect(parameter.name).term)
+    return RECORD_UNITS.get(parameter.name, "–") if parameter.kind in ("x0", "bias") else "–"
 
 
 def stride(n: int) -> int:

@@ -78,9 +78,9 @@ def estimates_section(estimate: EstimationResult | None, record: FlightRecord | 
         return None
     state = "converged" if estimate.converged else "did NOT converge"
     rows = []
-    for name, value, crb, col in zip(estimate.names, estimate.values, estimate.crb, estimate.crb_coloured):
+    for parameter, value, crb, col in zip(estimate.parameters, estimate.values, estimate.crb, estimate.crb_coloured):
         rel = abs(col / value) if value != 0.0 else math.inf
-        rows.append((name, num(value), num(crb, 3), num(col, 3), percent(rel), parameter_unit(name)))
+        rows.append((str(parameter), num(value), num(crb, 3), num(col, 3), percent(rel), parameter_unit(parameter)))
     sigma = np.sqrt(np.asarray(estimate.R, dtype=float))
     fit_rows = []
     for name, fit in estimate.fits.items():

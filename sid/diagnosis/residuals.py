@@ -66,23 +66,16 @@ class FittedTrajectory:
 
 
 def fitted_trajectories(result: EstimationResult, records: Sequence[FlightRecord]) -> list[FittedTrajectory]:
-    """Fly the estimate of ``result`` along each of the ``records`` it was fitted to.
-
-    The per-record parameters are found by the names :class:`~sid.estimation.base.EstimationResult`
-    documents: ``x0[STATE]`` and ``bias(OUT)``, suffixed ``#k`` when there are several records.
-    """
+    """Fly the estimate of ``result`` along each of the ``records`` it was fitted to, each from its
+    own estimated initial states and with its own output biases."""
     spec = result.spec
     reference = result.extras.get("reference") or spec.reference_for(records)
-    index = {name: i for i, name in enumerate(result.names)}
     aero = np.asarray(result.values[: result.n_aero], dtype=float)
     out = []
     for k, record in enumerate(records):
-        suffix = f" #{k + 1}" if len(records) > 1 else ""
         model = RecordModel(record, spec, reference=reference)
-        x0 = np.array([result.values[index[f"x0[{s}]{suffix}"]] if f"x0[{s}]{suffix}" in index else x
-                       for s, x in zip(spec.states, model.x0)])
-        bias = np.array([result.values[index[f"bias({o}){suffix}"]] if f"bias({o}){suffix}" in index else 0.0
-                         for o in spec.outputs])
+        x0 = result.initial_states(k, model.x0)
+        bias = result.output_biases(k)
         states = model.fly(aero, x0).states[0]
         out.append(FittedTrajectory(record, model, aero, x0, bias, states, _variables(states, model, record)))
     return out

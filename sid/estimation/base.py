@@ -10,7 +10,7 @@ from __future__ import annotations
 import abc
 import dataclasses
 from collections.abc import Mapping, Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -18,6 +18,9 @@ from sid.estimation.information import Information
 from sid.model.spec import ModelSpec
 from sid.data.record import FlightRecord
 from sid.model.reference import Reference
+
+if TYPE_CHECKING:
+    from sid.estimation.parameters import ParameterId
 
 
 @dataclasses.dataclass(frozen=True)
@@ -52,8 +55,8 @@ class EstimationResult:
     Attributes
     ----------
     spec : the model fitted.
-    names : every estimated parameter: the aerodynamic ones (``"COEF: TERM"``), then initial states
-        (``"x0[beta]"``) and output biases (``"bias(ay)"``), suffixed ``#k`` per record when several.
+    parameters : every estimated quantity (:class:`~sid.estimation.parameters.ParameterId`): the
+        aerodynamic ones, then each record's initial states and output biases, then the estimator's own.
     values : estimates, same order.
     information : Fisher information at the estimate (plain Cramér-Rao bounds in ``information.crb``).
     crb_coloured : bounds corrected for coloured residuals (Morelli and Klein).
@@ -71,7 +74,7 @@ class EstimationResult:
     """
 
     spec: ModelSpec
-    names: tuple[str, ...]
+    parameters: tuple[ParameterId, ...]
     values: np.ndarray
     information: Information
     crb_coloured: np.ndarray
@@ -85,6 +88,12 @@ class EstimationResult:
     message: str
     sensitivities: Sequence[np.ndarray] = ()
     extras: Mapping[str, Any] = dataclasses.field(default_factory=dict)
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        """The parameters' display names: ``"COEF: TERM"``, ``"x0[beta]"``, ``"bias(ay)"``, suffixed
+        ``#k`` per record when several."""
+        return tuple(str(p) for p in self.parameters)
 
     @property
     def crb(self) -> np.ndarray:
@@ -107,12 +116,32 @@ class EstimationResult:
     def value(self, name: str) -> float:
         return float(self.values[self.names.index(name)])
 
+    def initial_states(self, record: int, default: np.ndarray) -> np.ndarray:
+        """The integrated states (``spec.states`` order, their units) record ``record`` (from 0) starts
+        from: the estimates where the fit estimated them, else ``default``."""
+        x0 = np.array(default, dtype=float)
+        for p, value in zip(self.parameters, self.values):
+            if p.kind == "x0" and p.of_record(record):
+                x0[self.spec.states.index(p.name)] = value
+        return x0
+
+    def output_biases(self, record: int | None) -> np.ndarray:
+        """The output biases (``spec.outputs`` order, their units; zero where none is estimated) of
+        record ``record`` (from 0) of the fit. For a record the fit did not see (``None``), the
+        mean of the fitted records' biases: the instruments' error is the same from flight to flight."""
+        fitted = range(len(self.extras.get("records", ())) or 1) if record is None else [record]
+        bias = np.zeros(len(self.spec.outputs))
+        for k in fitted:
+            for p, value in zip(self.parameters, self.values):
+                if p.kind == "bias" and p.of_record(k):
+                    bias[self.spec.outputs.index(p.name)] += value
+        return bias / len(fitted)
+
     def to_json(self) -> dict[str, Any]:
         """The contract's ``identify`` output (plus the coloured bounds and the other parameters)."""
         coefficients: dict[str, dict[str, dict[str, float]]] = {}
-        for i, name in enumerate(self.names[: self.n_aero]):
-            coef, term = name.split(": ", 1)
-            coefficients.setdefault(coef, {})[term] = {
+        for i, parameter in enumerate(self.spec.parameters):
+            coefficients.setdefault(parameter.coefficient, {})[parameter.term.name] = {
                 "value": float(self.values[i]),
                 "std": float(self.crb_coloured[i]),
                 "std_plain": float(self.crb[i]),

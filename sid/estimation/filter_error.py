@@ -173,7 +173,8 @@ class FilterError(Estimator):
         reference = self.spec.reference_for(records)
         models = [RecordModel(r, self.spec, reference=reference) for r in records]
         filters = [_RecordFilter(m, [self.spec.states.index(s) for s in self.process_noise]) for m in models]
-        names, theta, low, high, delta = self._parameters(models, start)
+        ids, theta, low, high, delta = self._parameters(models, start)
+        names = [str(i) for i in ids]
         n_other = len(names) - self._n_log
         n_total = sum(m.n for m in models)
         log: list[IterationLog] = []
@@ -246,7 +247,7 @@ class FilterError(Estimator):
         residuals = np.split(nu[0], np.cumsum([m.n for m in models])[:-1])
         measured = [m.measured for m in models]
         self.result_ = EstimationResult(
-            spec=self.spec, names=tuple(names[:p]), values=values[:p], information=info, crb_coloured=info.crb,
+            spec=self.spec, parameters=tuple(ids[:p]), values=values[:p], information=info, crb_coloured=info.crb,
             R=values[p:], converged=converged, iterations=log, fits=output_fits(self.spec, measured, residuals),
             model_outputs=[z - v for z, v in zip(measured, residuals)], residuals=residuals, method=self.method,
             message=message,
@@ -268,7 +269,8 @@ class FilterError(Estimator):
         """
         layout = ParameterLayout(self.spec, models, self.bounds)
         n_other = len(layout.names)
-        noise_names = [f"process_noise[{s}]" for s in self.process_noise]
+        noise = [ParameterId("process_noise", s) for s in self.process_noise]
+        noise_names = [str(i) for i in noise]
         names = layout.names + noise_names
         # The F that spreads a state's white-noise level over one sample: the scale of its F.
         sigma_F = self._white_noise(models, list(self.process_noise)) / np.sqrt(np.mean([m.record.dt for m in models]))
@@ -290,7 +292,7 @@ class FilterError(Estimator):
         theta = np.clip(np.concatenate([theta[:n_other], np.log(F), np.log(R0)]), low, high)
         delta = np.concatenate([1e-5 * np.maximum(np.abs(theta[:n_other]), 0.1 * layout.scales),
                                 np.full(self._n_log, LOG_STEP)])
-        return names + [f"noise_variance[{o}]" for o in self.spec.outputs], theta, low, high, delta
+        return layout.ids + noise + [ParameterId("noise_variance", o) for o in self.spec.outputs], theta, low, high, delta
 
     def _physical(self, theta: np.ndarray) -> np.ndarray:
         """Parameters with the noise statistics ``F`` and ``R`` from the internal ``ln F`` and ``ln R``."""

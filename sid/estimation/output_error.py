@@ -166,7 +166,7 @@ class OutputError(Estimator):
         crb_coloured = np.sqrt(np.maximum(np.diag(coloured), info.crb**2))
         model_outputs = [z - vk for z, vk in zip(measured, residuals)]
         self.result_ = EstimationResult(
-            spec=self.spec, names=tuple(names), values=theta, information=info, crb_coloured=crb_coloured, R=R,
+            spec=self.spec, parameters=tuple(layout.ids), values=theta, information=info, crb_coloured=crb_coloured, R=R,
             converged=converged, iterations=log, fits=output_fits(self.spec, measured, residuals),
             model_outputs=model_outputs, residuals=residuals, method=self.method, message=message, sensitivities=S_parts,
             extras={"V_ref": reference.V, "reference": reference, "records": [r.source for r in records],

@@ -10,11 +10,14 @@ more records, in one order (:class:`ParameterLayout`):
    state's unit: m/s, rad, rad/s, m);
 3. each record's output biases ``bias(<output>)`` (the output's unit).
 
-Per-record names carry `` #k`` (k from 1) when there are several records. Filter-error appends its
-noise statistics after these, so the layout's methods take such trailing names as ``extra``.
+Each quantity is a :class:`ParameterId`; its string (``"Cm: alpha"``, ``"x0[q] #2"``, ``"bias(ay)"``)
+is for display and JSON only: per-record names carry `` #k`` (k from 1) when there are several
+records. Filter-error appends its noise statistics after these, so the layout's methods take such
+trailing names as ``extra``.
 """
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Mapping, Sequence
 
 import numpy as np
@@ -29,6 +32,49 @@ LINE_SEARCH = (1.0, 0.5, 0.25, 0.1)
 the quadratic model overshoots, and the shorter steps are flown together as one batch."""
 
 
+KINDS = ("aero", "x0", "bias", "process_noise", "noise_variance", "end_change")
+"""What an estimated quantity is: an aerodynamic parameter, a record's initial state or output bias,
+or an estimator's own (filter error's process noise and noise variances, the frequency domain's
+end change)."""
+
+
+@dataclasses.dataclass(frozen=True)
+class ParameterId:
+    """Which quantity a parameter vector's element is.
+
+    Attributes
+    ----------
+    kind : one of :data:`KINDS`.
+    name : ``"COEF: TERM"`` for an aerodynamic parameter, else the state or output it belongs to.
+    record : the record (from 0) a per-record quantity belongs to, None when the fit has one record
+        or the quantity is shared by all.
+    """
+
+    kind: str
+    name: str
+    record: int | None = None
+
+    def __str__(self) -> str:
+        """The name people read and JSON keys carry: ``"Cm: alpha"``, ``"x0[q] #2"``, ``"bias(ay)"``."""
+        if self.kind == "aero":
+            text = self.name
+        elif self.kind == "bias":
+            text = f"bias({self.name})"
+        else:
+            text = f"{self.kind}[{self.name}]"
+        return text if self.record is None else f"{text} #{self.record + 1}"
+
+    def of_record(self, k: int) -> bool:
+        """Whether the quantity applies to record ``k`` (from 0): a shared one applies to all."""
+        return self.record is None or self.record == k
+
+
+def per_record(kind: str, names: Sequence[str], n_records: int) -> list[ParameterId]:
+    """``kind`` quantities of ``names`` for each of ``n_records`` records, record by record (no
+    record index with one record, as its names carry no suffix)."""
+    return [ParameterId(kind, n, k if n_records > 1 else None) for k in range(n_records) for n in names]
+
+
 class ParameterLayout:
     """Where each estimated quantity of ``spec`` sits in the parameter vector over ``models``.
 
@@ -41,7 +87,8 @@ class ParameterLayout:
 
     Attributes
     ----------
-    names : every parameter's name, in the vector's order.
+    ids : every parameter's :class:`ParameterId`, in the vector's order.
+    names : their strings.
     scales : per parameter, its typical size (its unit), the floor of a relative difference step:
         1 for the aerodynamic parameters, ``max(|x0|, 0.01)`` for an initial state, and for a bias
         ``max(std(output), 1e-3)`` over the record (a parameter near zero still gets a step the
@@ -58,18 +105,16 @@ class ParameterLayout:
         self.spec = spec
         self.models = list(models)
         self.bounds = dict(bounds or {})
-        names = list(spec.parameter_names)
-        suffix = (lambda k: f" #{k + 1}") if len(self.models) > 1 else (lambda k: "")
-        scales = [1.0] * len(names)
+        ids = [ParameterId("aero", n) for n in spec.parameter_names]
+        scales = [1.0] * len(ids)
         if spec.fit_initial_state:
-            for k, m in enumerate(self.models):
-                names += [f"x0[{s}]{suffix(k)}" for s in spec.states]
-                scales += [max(abs(v), 0.01) for v in m.x0]
-        for k, m in enumerate(self.models):
-            for out in spec.output_bias:
-                names.append(f"bias({out}){suffix(k)}")
-                scales.append(max(float(np.std(m.measured[:, spec.outputs.index(out)])), 1e-3))
-        self.names = names
+            ids += per_record("x0", spec.states, len(self.models))
+            scales += [max(abs(v), 0.01) for m in self.models for v in m.x0]
+        ids += per_record("bias", spec.output_bias, len(self.models))
+        scales += [max(float(np.std(m.measured[:, spec.outputs.index(out)])), 1e-3)
+                   for m in self.models for out in spec.output_bias]
+        self.ids = ids
+        self.names = [str(i) for i in ids]
         self.scales = np.array(scales)
 
     def split(self, theta: np.ndarray) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:

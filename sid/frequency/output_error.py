@@ -22,7 +22,7 @@ from scipy import signal
 
 from sid.errors import EstimationError
 from sid.estimation.base import EstimationResult, Estimator, IterationLog, output_fits
-from sid.estimation.parameters import LINE_SEARCH, levenberg_marquardt_step
+from sid.estimation.parameters import LINE_SEARCH, ParameterId, levenberg_marquardt_step, per_record
 from sid.frequency.equation_error import constants, model_inputs
 from sid.frequency.fourier import Band, checked_band
 from sid.frequency.linear_model import LinearRecordModel
@@ -68,11 +68,11 @@ class FrequencyOutputError(Estimator):
         models = [LinearRecordModel(r, spec, band, reference=reference) for r in records]
         all_names = spec.parameter_names
         slope_of = [i for i, p in enumerate(spec.parameters) if p.term != CONSTANT]
-        suffix = (lambda k: f" #{k + 1}") if len(records) > 1 else (lambda k: "")
-        names = [all_names[i] for i in slope_of] + [f"end_change[{s}]{suffix(k)}" for k in range(len(records)) for s in spec.states]
+        ids = [ParameterId("aero", all_names[i]) for i in slope_of] + per_record("end_change", spec.states, len(records))
+        names = [str(i) for i in ids]
         theta = np.concatenate([_start_values(start, all_names)[slope_of]] + [_end_change(r, spec.states) for r in records])
         theta, M, R, converged, message, log = self._gauss_newton(models, theta, names, slope_of)
-        return self._result(records, models, theta, names, slope_of, M, R, converged, message, log, band, reference)
+        return self._result(records, models, theta, ids, slope_of, M, R, converged, message, log, band, reference)
 
     def _residuals(self, models, theta, slope_of, *, sensitivities=True):
         """Stacked real residuals ``(rows, n_out)`` and sensitivities ``(rows, n_out, P)`` of all records."""
@@ -136,14 +136,16 @@ class FrequencyOutputError(Estimator):
         M = np.einsum("kip,kiq->pq", S / R[None, :, None], S)
         return theta, M, R, converged, message, log
 
-    def _result(self, records, models, theta, names, slope_of, M, R, converged, message, log, band, reference):
+    def _result(self, records, models, theta, ids, slope_of, M, R, converged, message, log, band, reference):
         spec, ps = self.spec, len(slope_of)
+        names = [str(i) for i in ids]
         info = Information.from_matrix(M, names)
         slopes = {n: float(v) for n, v in zip(names[:ps], theta[:ps])}
         cov = {a: {b: float(info.covariance[i, j]) for j, b in enumerate(names[:ps])} for i, a in enumerate(names[:ps])}
         consts = constants(records, spec, slopes, cov)
         values_by_name = {**slopes, **{n: v for n, (v, _) in consts.items()}}
-        full_names = list(spec.parameter_names) + names[ps:]
+        full_ids = [ParameterId("aero", n) for n in spec.parameter_names] + ids[ps:]
+        full_names = [str(i) for i in full_ids]
         values = np.array([values_by_name[n] for n in spec.parameter_names] + list(theta[ps:]))
         # The constants' information is their equation-error bound's; they are not coupled to the slopes' fit.
         order = [names.index(n) if n in names else -1 for n in full_names]
@@ -159,7 +161,7 @@ class FrequencyOutputError(Estimator):
         simulated = [_fly_linear(m, aero) for m in models]
         residuals = [z - y for z, y in zip(measured, simulated)]
         self.result_ = EstimationResult(
-            spec=spec, names=tuple(full_names), values=values, information=information, crb_coloured=information.crb,
+            spec=spec, parameters=tuple(full_ids), values=values, information=information, crb_coloured=information.crb,
             R=R, converged=converged, iterations=log, fits=output_fits(spec, measured, residuals), model_outputs=simulated,
             residuals=residuals, method=self.method, message=message,
             extras={"V_ref": reference.V, "reference": reference, "records": [r.source for r in records], "band": band, "std_kind": STD_KIND,

@@ -44,9 +44,8 @@ class StructureResult:
     def coefficients_json(self) -> dict[str, dict[str, dict[str, float]]]:
         """``{coef: {term: {"value", "std"}}}`` as in the contract's ``identify`` output."""
         out: dict[str, dict[str, dict[str, float]]] = {}
-        for name, value, std in zip(self.spec.parameter_names, self.start, self.std):
-            coef, term = name.split(": ", 1)
-            out.setdefault(coef, {})[term] = {"value": float(value), "std": float(std)}
+        for parameter, value, std in zip(self.spec.parameters, self.start, self.std):
+            out.setdefault(parameter.coefficient, {})[parameter.term.name] = {"value": float(value), "std": float(std)}
         return out
 
     def history_json(self) -> dict[str, list[dict[str, Any]]]:

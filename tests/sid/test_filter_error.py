@@ -114,7 +114,8 @@ def test_scoring_gradient_is_the_likelihoods_derivative():
     estimator = FilterError(spec)
     model = RecordModel(record, spec)
     filters = [_RecordFilter(model, [0, 1, 2])]
-    names, theta, _, _, delta = estimator._parameters([model], _truth(spec))
+    ids, theta, _, _, delta = estimator._parameters([model], _truth(spec))
+    names = [str(i) for i in ids]
     nu, cov, departed, _ = estimator._innovations(np.vstack([theta[None], theta + np.diag(delta)]), filters)
     assert not departed.any()
     _, g, J = _scoring(nu, cov, delta)

@@ -23,6 +23,7 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 
 from sid.diagnosis.effects.base import OUTPUT_ERROR, Candidate, Detector, FitContext, noise_level
+from sid.estimation.parameters import per_record
 from sid.model.spec import ModelSpec
 from sid.errors import EstimationError, RecordError
 from sid.data.record import FlightRecord
@@ -108,10 +109,10 @@ class CorrectionCandidate(Candidate):
     def augment(self, spec: ModelSpec, records: Sequence[FlightRecord]) -> tuple[ModelSpec, list[FlightRecord], dict[str, float]]:
         fixed = [corrected(r, self.effect, self.estimate) for r in records]
         start = dict(self.start)
-        prefix = f"x0[{self.effect.channel}]"
-        for name, value in start.items():
-            if name.startswith(prefix) and self.effect.kind != "delay":
-                start[name] = value - self.estimate if self.effect.kind == "bias" else value / (1.0 + self.estimate)
+        initial = {str(p) for p in per_record("x0", [self.effect.channel], len(records))} & set(start)
+        for name in initial if self.effect.kind != "delay" else ():
+            value = start[name]
+            start[name] = value - self.estimate if self.effect.kind == "bias" else value / (1.0 + self.estimate)
         return spec, fixed, start
 
     def data_term(self, spec: ModelSpec, n_samples: int) -> float:
