@@ -506,8 +506,8 @@ def _guard(candidate: Candidate, current: EstimationResult, full: EstimationResu
     floor = 0.0 if candidate.likelihood != RECONSTRUCTION else -float(scipy.stats.chi2.isf(1.0 - confidence, candidate.dof))
     if held:
         n_held = sum(r.n for r in held)
-        lr = n_held * float(np.sum(np.log(_prediction_variance(current, _apply(held, corrections))))
-                            - np.sum(np.log(_prediction_variance(full, _apply(held, totals))))) - candidate.data_term(current.spec, n_held)
+        lr = n_held * float(np.sum(np.log(_prediction_variance(current, _apply(held, corrections), None)))
+                            - np.sum(np.log(_prediction_variance(full, _apply(held, totals), None)))) - candidate.data_term(current.spec, n_held)
         return "" if lr > floor else f"rejected by the held-out data (LR {lr:.1f} there)"
     if min(r.n for r in originals) >= FOLDS * MIN_BLOCK:
         try:
@@ -540,7 +540,11 @@ def _block_lr(current: EstimationResult, full: EstimationResult, old: tuple[list
               .fit(train, {name: result.value(name) for name in result.spec.parameter_names}).result_
               for result, (train, _) in ((current, old), (full, new))]
     n_test = sum(r.n for r in old[1])
-    return (n_test * float(np.sum(np.log(_prediction_variance(fitted[0], old[1]))) - np.sum(np.log(_prediction_variance(fitted[1], new[1]))))
+    # Each fit saw FOLDS - 1 blocks of every record, record by record (_folds): test block k is
+    # predicted with the output biases fitted on the first of record k's other blocks.
+    own = [k * (FOLDS - 1) for k in range(len(old[1]))]
+    return (n_test * float(np.sum(np.log(_prediction_variance(fitted[0], old[1], own)))
+                           - np.sum(np.log(_prediction_variance(fitted[1], new[1], own))))
             - candidate.data_term(current.spec, n_test))
 
 
@@ -550,14 +554,16 @@ def _pinned(result: EstimationResult) -> ModelSpec:
     return dataclasses.replace(result.spec, reference_V=reference.V, reference_alpha=reference.alpha, reference_beta=reference.beta)
 
 
-def _prediction_variance(result: EstimationResult, records: Sequence[FlightRecord]) -> np.ndarray:
-    """Residual variances of ``result``'s model predicting ``records`` (each from its first sample)."""
+def _prediction_variance(result: EstimationResult, records: Sequence[FlightRecord], fitted: Sequence[int] | None) -> np.ndarray:
+    """Residual variances of ``result``'s model predicting ``records`` (each from its first sample),
+    with the output biases of the fit's record ``fitted[k]`` on record ``k``, or with ``fitted`` None
+    (records the fit did not see) their mean (:meth:`~sid.estimation.base.EstimationResult.output_biases`)."""
     reference = result.extras["reference"]
     aero = result.values[: result.n_aero]
-    bias = np.array([result.value(f"bias({o})") if f"bias({o})" in result.names else 0.0 for o in result.spec.outputs])
     residuals = []
-    for record in records:
+    for k, record in enumerate(records):
         model = RecordModel(record, result.spec, reference=reference)
+        bias = result.output_biases(None if fitted is None else fitted[k])
         residuals.append(model.measured - model.fly(aero).outputs[0] - bias)
     return np.maximum(np.mean(np.concatenate(residuals) ** 2, axis=0), 1e-30)
 
