@@ -25,14 +25,11 @@ from pathlib import Path
 import numpy as np
 
 from sid.flight.condition import Condition
-from sid.estimation.output_error import OutputError
-from sid.frequency.equation_error import frequency_regression
 from sid.frequency.fourier import RecursiveFourier
-from sid.frequency.output_error import FrequencyOutputError
 from sid.frequency.response import record_response
 from sid.model.spec import ModelSpec
 from sid.flight.sensors import DEFAULT_NOISE, SensorModel
-from sid.structure.determine import determine_structure
+from sid.identification import identify
 from sid.truth.jsbsim import JSBSimTruth
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -99,13 +96,11 @@ def hfb320_record(path: str):
 
 def compare(label, record, spec, pair) -> None:
     start = time.perf_counter()
-    structure = determine_structure(record, spec)
-    time_domain = OutputError(spec).fit(record, dict(zip(spec.parameter_names, structure.start))).result_
+    time_domain = identify(record, spec).estimate
     t_time = time.perf_counter() - start
     start = time.perf_counter()
-    found = frequency_regression(record, spec)
-    frequency = FrequencyOutputError(spec, band=found.band).fit(record, dict(zip(found.structure.spec.parameter_names,
-                                                                                 found.structure.start))).result_
+    found = identify(record, spec, method="frequency")
+    frequency = found.estimate
     t_freq = time.perf_counter() - start
     band = found.band
     others = [ch for ch in ("de", "da", "dr") if ch != pair[0] and ch in record and np.ptp(record[ch]) > 0.0]

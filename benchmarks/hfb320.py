@@ -18,10 +18,9 @@ import tempfile
 import time
 from pathlib import Path
 
-from sid.estimation.output_error import OutputError
 from sid.model.spec import ModelSpec
 from sid.data.record import FlightRecord
-from sid.structure.determine import determine_structure
+from sid.identification import identify
 
 ROOT = Path(__file__).resolve().parents[1]
 REFERENCE = {
@@ -45,14 +44,10 @@ def main(path: str) -> None:
     record = record.replace(data={k: v for k, v in record.data.items() if k not in LATERAL})
     spec = ModelSpec.read(ROOT / "examples/models/hfb320-longitudinal.toml")
     start = time.perf_counter()
-    structure = determine_structure(record, spec)
-    t_regress = time.perf_counter() - start
-    start = time.perf_counter()
-    est = OutputError(spec, log=print).fit(record, dict(zip(spec.parameter_names, structure.start)), initial_states=[X0])
+    r = identify(record, spec, initial_states=[X0], log=print).estimate
     t_fit = time.perf_counter() - start
-    r = est.result_
     print(r.summary())
-    print(f"\nregression {t_regress:.2f} s; output-error fit {t_fit:.2f} s, {len(r.iterations)} iterations "
+    print(f"\nregression and output-error fit {t_fit:.2f} s, {len(r.iterations)} iterations "
           f"(reference: {REFERENCE['iterations']})")
     print(f"cost det(R) = {r.cost:.4e} (reference {REFERENCE['cost']:.4e}, ratio {r.cost / REFERENCE['cost']:.4f})")
     print(f"{'output':>6} {'rms':>10} {'reference':>10}")

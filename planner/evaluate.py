@@ -19,13 +19,16 @@ from sid.flight.condition import TrimPoint
 from sid.display import Summarised
 from sid.errors import ConfigError, EstimationError
 from sid.estimation.base import EstimationResult
-from sid.estimation.output_error import OutputError
 from sid.estimation.information import Information, WeakDirection
 from sid.data.record import FlightRecord
-from sid.structure.determine import StructureResult, determine_structure
+from sid.identification import identify
+from sid.structure.determine import StructureResult
 from sid.model.terms import parse_effect
 from sid.truth import make_truth
 from sid.truth.base import TruthSimulator
+
+FIT_ITERATIONS = 25
+"""Gauss-Newton iterations at most of an evaluation's fit (each maneuver the planner tries is one)."""
 
 IDENTIFIABLE_REL = 0.5
 """Where no target is asked, a parameter counts as identifiable when its bound is below half its value."""
@@ -169,12 +172,11 @@ def evaluate(
         raise ConfigError(f"maneuver '{maneuver.name or 'unnamed'}' deflects no control surface (de, da and dr are zero "
                           "throughout); it cannot inform any parameter. Give it at least one input away from trim")
     record, trim = fly(experiment, maneuver, truth=truth, trim=trim, seed=seed)
-    structure = determine_structure(record, experiment.model)
-    start = dict(zip(structure.spec.parameter_names, structure.start))
     try:
-        estimate = OutputError(structure.spec, max_iter=25).fit(record, start).result_
+        identification = identify(record, experiment.model, max_iter=FIT_ITERATIONS)
     except EstimationError as err:
         raise EstimationError(f"maneuver '{maneuver.name or 'unnamed'}' on {experiment.truth}: {err}") from None
+    structure, estimate = identification.structure, identification.estimate
     noise = np.array([experiment.sensors.noise.get(o, 0.0) ** 2 for o in structure.spec.outputs])
     if np.any(noise <= 0.0):
         silent = [o for o, v in zip(structure.spec.outputs, noise) if v <= 0.0]

@@ -17,6 +17,7 @@ _HOME = {
     "FlightRecord": "sid.data.record", "ColumnMap": "sid.data.convert", "convert": "sid.data.convert",
     "ModelSpec": "sid.model.spec", "read_model": "sid.model.spec",
     "StructureResult": "sid.structure.determine", "determine_structure": "sid.structure.determine",
+    "Identification": "sid.identification", "identify": "sid.identification",
     "EstimationResult": "sid.estimation.base", "OutputError": "sid.estimation.output_error",
     "FilterError": "sid.estimation.filter_error",
     "Information": "sid.estimation.information", "WeakDirection": "sid.estimation.information",

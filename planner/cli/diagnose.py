@@ -13,7 +13,6 @@ from sid.errors import EstimationError, ModelError
 from sid.data.files import read_toml
 from sid.model.spec import ModelSpec
 from sid.data.record import FlightRecord
-from sid.structure.determine import determine_structure
 
 
 @app.command("diagnose")
@@ -33,8 +32,7 @@ def diagnose_command(
         held = [FlightRecord.read(holdout)] if holdout is not None else []
         spec = ModelSpec.read(model)
         plausible = Plausibility.from_model_file(read_toml(model, "model file", ModelError), str(model))
-        structure = determine_structure(record, spec, confidence=confidence)
-        result = diagnose(record, structure.spec, start=structure.start, confidence=confidence, holdout=held, plausible=plausible,
+        result = diagnose(record, spec, confidence=confidence, holdout=held, plausible=plausible,
                           max_effects=max_effects, max_iter=max_iter, log=lambda line: typer.echo(line, err=True))
         typer.echo(result.summary())
         for label, fit in (("declared", result.before), ("augmented", result.after)):
@@ -46,4 +44,4 @@ def diagnose_command(
             from planner.reporting import diagnosis_report
             from reports import write_report
 
-            write_report(diagnosis_report(record, result, structure), report)
+            write_report(diagnosis_report(record, result, result.structure), report)

@@ -11,6 +11,7 @@ from planner.cli.app import app, json_target, user_errors, write_json
 from sid.errors import ConfigError, EstimationError
 from sid.model.spec import ModelSpec
 from sid.data.record import FlightRecord
+from sid.identification import METHODS, Identification, identify
 from sid.structure.determine import determine_structure
 
 RECORD = typer.Argument(..., help="Flight record RUN.csv (with its RUN.json sidecar); several with the frequency domain.")
@@ -75,41 +76,17 @@ def regress_command(
         })
 
 
-METHODS = ("output-error", "filter-error", "frequency")
-
-
-def estimate(record: FlightRecord | list[FlightRecord], spec: ModelSpec, *, method: str, confidence: float, max_iter: int,
-             quiet: bool = False, band=None):
-    """Structure determination, then maximum likelihood from its start values; returns the estimator's result.
-
-    ``method="frequency"`` determines the structure in the frequency domain too, on ``band``
-    (a :class:`sid.frequency.fourier.Band`, default the excited one), and fits every record given.
-    """
+def estimate(records: list[FlightRecord], spec: ModelSpec, *, method: str, confidence: float, max_iter: int,
+             quiet: bool = False, band=None) -> Identification:
+    """:func:`sid.identify` with its iterations shown under a progress bar on stderr."""
     if method not in METHODS:
         raise ConfigError(f"--method '{method}' is unknown (methods: {', '.join(METHODS)})")
-    if method == "frequency":
-        from sid.frequency.equation_error import frequency_regression
-        from sid.frequency.output_error import FrequencyOutputError
-
-        found = frequency_regression(record, spec, band=band, confidence=confidence)
-        structure = found.structure
-        options = {"band": found.band}
-        Method = FrequencyOutputError
-    else:
-        structure = determine_structure(record, spec, confidence=confidence)
-        options = {}
-    start = dict(zip(structure.spec.parameter_names, structure.start))
-    if method == "output-error":
-        from sid.estimation.output_error import OutputError as Method
-    elif method == "filter-error":
-        from sid.estimation.filter_error import FilterError as Method
     with tqdm(total=max_iter, desc=f"{method}", unit="it", file=sys.stderr, disable=quiet, leave=False) as bar:
         def log(line: str) -> None:
             bar.write(line, file=sys.stderr)
             bar.update(1)
 
-        estimator = Method(structure.spec, max_iter=max_iter, log=log, **options).fit(record, start)
-    return structure, estimator.result_
+        return identify(records, spec, method=method, confidence=confidence, max_iter=max_iter, band=band, log=log)
 
 
 @app.command("identify")
@@ -126,14 +103,14 @@ def identify_command(
     """Structure determination over the candidates, then maximum likelihood with Cramér-Rao bounds."""
     with user_errors():
         records = _records(record_paths, method == "frequency")
-        record = records if method == "frequency" else records[0]
-        structure, result = estimate(record, ModelSpec.read(model), method=method, confidence=confidence, max_iter=max_iter,
-                                     band=_band(band))
-        typer.echo(result.summary())
+        identification = estimate(records, ModelSpec.read(model), method=method, confidence=confidence, max_iter=max_iter,
+                                  band=_band(band))
+        result = identification.estimate
+        typer.echo(identification.summary())
         if not result.converged:
             raise EstimationError(f"{', '.join(map(str, record_paths))}: the estimate did not converge in {max_iter} iterations ({result.message}); "
                                   "raise --max-iter or check the model")
-        write_json(json_out, result.to_json())
+        write_json(json_out, identification.to_json())
         if report is not None:
             from planner.reporting import identification_report
             from reports import write_report
@@ -143,4 +120,4 @@ def identify_command(
                 from sid.frequency.response import identified_responses
 
                 responses = identified_responses(result, records)
-            write_report(identification_report(records[0], result, structure, responses=responses), report)
+            write_report(identification_report(records[0], result, identification.structure, responses=responses), report)

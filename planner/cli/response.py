@@ -36,7 +36,7 @@ def response_command(
             from planner.cli.identification import estimate
             from sid.model.spec import ModelSpec
 
-            _, result = estimate([record], ModelSpec.read(model), method="frequency", confidence=0.95, max_iter=40, quiet=True)
+            result = estimate([record], ModelSpec.read(model), method="frequency", confidence=0.95, max_iter=40, quiet=True).estimate
             linear = result.extras["linear_models"][0]
             A, B, C, D = linear.arrays(result.values[: result.n_aero])
             fitted = model_response(A, B, C, D, linear.inputs, list(result.spec.outputs), input, output, measured.frequency_hz)

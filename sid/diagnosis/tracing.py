@@ -68,10 +68,11 @@ from sid.errors import ConfigError, SidplanError
 from sid.estimation.base import EstimationResult
 from sid.estimation.output_error import OutputError
 from sid.estimation.record_model import RecordModel
+from sid.identification import identify
 from sid.model.spec import ModelSpec
 from sid.data.record import FlightRecord
 from sid.diagnosis.residuals import ResidualAnalysis, analyse
-from sid.structure.determine import determine_structure
+from sid.structure.determine import StructureResult
 from sid.model.terms import AeroEffect, SensorEffect, parse_effect, regressor_matrix
 
 FOLDS = 2
@@ -187,6 +188,7 @@ class Diagnosis:
     confidence : of the tests.
     message : the verdict in one sentence.
     findings : data-compatibility findings on channels the model neither reads nor fits.
+    structure : the structure step that selected the declared model's terms, when the diagnosis ran it.
     """
 
     before: EstimationResult
@@ -199,6 +201,7 @@ class Diagnosis:
     confidence: float
     message: str
     findings: tuple[Finding, ...] = ()
+    structure: StructureResult | None = None
 
     @property
     def improvement(self) -> float:
@@ -281,9 +284,11 @@ def diagnose(
     plausible = plausible if isinstance(plausible, Plausibility) else Plausibility.from_table(plausible or {})
     screens = _Screens(plausible, model_channels(spec))
     if start is None:
-        structure = determine_structure(originals[0], spec, confidence=confidence)
-        spec, start = structure.spec, structure.start
-    before = OutputError(spec, max_iter=max_iter).fit(originals, start).result_
+        identification = identify(originals, spec, confidence=confidence, max_iter=max_iter)
+        structure, before = identification.structure, identification.estimate
+        spec = structure.spec
+    else:
+        structure, before = None, OutputError(spec, max_iter=max_iter).fit(originals, start).result_
     analysis_before = analysis = analyse(before, originals, confidence=confidence)
     say(f"declared model: fit nrmse {before.nrmse:.4f}; {analysis.verdict()}")
     n = sum(r.n for r in originals)
@@ -345,7 +350,7 @@ def diagnose(
     message = _message(added, analysis, rounds)
     say(message)
     return Diagnosis(before, current, tuple(added), analysis_before, analysis, totals, tuple(rounds), confidence, message,
-                     tuple(findings.values()))
+                     tuple(findings.values()), structure)
 
 
 @dataclasses.dataclass(frozen=True)
