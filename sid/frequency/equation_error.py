@@ -80,8 +80,8 @@ class FrequencyStructure:
 
 
 def _series(records: Sequence[FlightRecord], spec: ModelSpec) -> list[tuple[dict[str, np.ndarray], dict[str, np.ndarray]]]:
-    rates, reference = spec.rate_speed == "reference", spec.reference_for(records)
-    return [(record_variables(r, reference, reference_rates=rates), measured_coefficients(r, spec.coefficients))
+    reference = spec.reference_for(records)
+    return [(record_variables(r, reference, rate_speed=spec.rate_speed_for(reference.V)), measured_coefficients(r, spec.coefficients))
             for r in records]
 
 

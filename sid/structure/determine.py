@@ -91,7 +91,7 @@ def determine_structure(
         records keeps ``Cm: alpha*de`` in 15 of the 17.
     """
     reference = spec.reference_for([record])
-    variables = record_variables(record, reference, reference_rates=spec.rate_speed == "reference")
+    variables = record_variables(record, reference, rate_speed=spec.rate_speed_for(reference.V))
     measured = measured_coefficients(record, spec.coefficients)
     steps: dict[str, StepwiseResult] = {}
     chosen = {}

@@ -81,13 +81,14 @@ def measured_coefficients(record: FlightRecord, coefficients: Iterable[str]) -> 
     return out
 
 
-def record_variables(record: FlightRecord, reference: Reference | None = None, *, reference_rates: bool = False
+def record_variables(record: FlightRecord, reference: Reference | None = None, *, rate_speed: float | None = None
                      ) -> dict[str, np.ndarray]:
     """The grammar's base variables from a record (alpha-dot differentiated from alpha).
 
     Channels the record lacks are zero, except ``V``, which every nondimensional rate needs.
-    ``reference`` (:mod:`sid.model.reference`) defaults to the record's means; with ``reference_rates``
-    the nondimensional rates divide by its speed instead of the airspeed.
+    ``reference`` (:mod:`sid.model.reference`) defaults to the record's means; the nondimensional
+    rates divide by ``rate_speed`` (m/s, :meth:`sid.model.spec.ModelSpec.rate_speed_for`) when given,
+    else by the airspeed.
     """
     record.require(["V"], "the nondimensional rates")
     zero = np.zeros(record.n)
@@ -100,5 +101,5 @@ def record_variables(record: FlightRecord, reference: Reference | None = None, *
     return aero_variables(
         alpha=get("alpha"), beta=get("beta"), p=get("p"), q=get("q"), r=get("r"), V=V,
         de=get("de"), da=get("da"), dr=get("dr"), b=record.aircraft.b, cbar=record.aircraft.cbar,
-        reference=reference, alphadot=alphadot, rate_speed=reference.V if reference_rates else None,
+        reference=reference, alphadot=alphadot, rate_speed=rate_speed,
     )
