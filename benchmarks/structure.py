@@ -1,6 +1,6 @@
 """Model-structure determination on two families: a third-party truth (JSBSim's F-16) and randomised known truths.
 
-The rules measured (:data:`RULES`): :func:`sid.structure.regression.stepwise` at 95 % confidence, the
+The rules measured (:data:`RULES`): :func:`sid.structure.stepwise.stepwise` at 95 % confidence, the
 constant forced: the F-in/F-out procedure run to its end with the Sidak thresholds (the default),
 Hall, Gupta and Tyler's total-F maximum with the Sidak F-in (the old default) and with its own per-test F-in,
 and the minimum predicted square error with sigma_max^2 the pool's residual variance or Klein &
@@ -50,7 +50,7 @@ import numpy as np
 
 # Measure the sid of this checkout, not whichever one an editable install elsewhere points at.
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from sid.structure.regression import stepwise  # noqa: E402
+from sid.structure.stepwise import stepwise  # noqa: E402
 
 SIGNALS = ("alpha", "beta", "p", "q", "r", "de", "da", "dr")
 SNR_BANDS = ((5.0, 10.0), (10.0, 20.0), (20.0, 50.0))
@@ -245,7 +245,8 @@ def dominant_terms(X, y, names, r2=0.999, most=12):
     """The terms that dominate the noise-free coefficient ``y``: the truth's flight fit is the forward
     path (every candidate let in, the best first) stopped where it explains ``r2`` of the variation;
     a term of it is dominant when its contribution is at least DOMINANT_SHARE of the RMS variation."""
-    from sid.structure.regression import least_squares, stepwise
+    from sid.structure.least_squares import least_squares
+    from sid.structure.stepwise import stepwise
 
     path = stepwise(X, y, names, f_in=0.0, f_out=0.0, criterion="none", max_steps=most).history
     steps = next((k + 1 for k, h in enumerate(path) if h["r2"] >= r2), len(path))

@@ -6,7 +6,7 @@ Morelli's frequency-domain equation error: the coefficient each record implies
 taken as deviations from their record means and transformed on the band's frequencies
 (:mod:`sid.frequency.fourier`). ``C~ = X~ theta`` is complex; least squares on its real and
 imaginary parts stacked is ``theta = Re(X~^H X~)^-1 Re(X~^H C~)``, so the project's stepwise
-regression (:func:`sid.structure.regression.stepwise`) runs on the stacked rows unchanged, with the partial
+regression (:func:`sid.structure.stepwise.stepwise`) runs on the stacked rows unchanged, with the partial
 F-ratios, history and standard errors ``s^2 [(X^T X)^-1]_ii`` it gives in the time domain. The
 constant terms lie at zero frequency, outside every band: each is the mean equation error at the
 estimate, ``C0 = mean(C - X theta)`` over all samples, with its standard error from the
@@ -25,7 +25,7 @@ from sid.errors import ModelError
 from sid.frequency.fourier import Band, checked_band, fourier
 from sid.model.spec import ModelSpec
 from sid.data.record import FlightRecord
-from sid.structure.regression import StepwiseResult, stepwise
+from sid.structure.stepwise import StepwiseResult, stepwise
 from sid.structure.determine import StructureResult
 from sid.model.terms import CONSTANT, Term, regressor_matrix
 

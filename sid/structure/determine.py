@@ -18,7 +18,7 @@ from sid.errors import ModelError
 from sid.model.spec import ModelSpec
 from sid.data.record import FlightRecord
 from sid.model.reference import Reference
-from sid.structure.regression import StepwiseResult, stepwise
+from sid.structure.stepwise import StepwiseResult, stepwise
 from sid.model.terms import regressor_matrix
 
 
@@ -30,7 +30,7 @@ class StructureResult:
     ----------
     spec : the model with the selected terms (candidates not chosen stay candidates).
     reference : the point the terms expand about (:mod:`sid.model.reference`).
-    steps : coefficient -> :class:`~sid.structure.regression.StepwiseResult`.
+    steps : coefficient -> :class:`~sid.structure.stepwise.StepwiseResult`.
     start : start values in the order of ``spec.parameter_names``.
     std : equation-error standard errors, same order.
     """
@@ -73,10 +73,10 @@ def determine_structure(
     spec : the model; ``terms`` are forced in, ``candidates`` offered.
     confidence : of the partial-F thresholds (F-in and F-out), e.g. 0.95 or 0.99.
     criterion : ``"none"`` (default) keeps the final model of the F-in/F-out procedure, every
-        significant term (why: :func:`sid.structure.regression.stepwise`); ``"total_f"`` the model at the
+        significant term (why: :func:`sid.structure.stepwise.stepwise`); ``"total_f"`` the model at the
         global maximum of the total F-ratio (the seed's rule), ``"pse"`` at the minimum predicted
         square error.
-    prune : then search backwards on the same criterion (:func:`sid.structure.regression.stepwise`'s
+    prune : then search backwards on the same criterion (:func:`sid.structure.stepwise.stepwise`'s
         ``prune``; ignored with ``"none"``). The forward path can pass a higher maximum of the total
         F-ratio: a weak candidate that entered before a later term put the maximum after it stays
         in. Pruning finds that maximum; it never removes the model's declared terms. After the
@@ -86,7 +86,7 @@ def determine_structure(
         ``Cm: alpha*de`` from 16 of the 17 models that had it, so it is not the default.
     multiplicity : ``"sidak"`` (default) tests the best of the candidates offered at each step at
         ``confidence``, ``"none"`` each candidate's partial F on its own (the seed)
-        (:func:`sid.structure.regression.stepwise`'s ``multiplicity``). Sidak keeps the spurious terms out
+        (:func:`sid.structure.stepwise.stepwise`'s ``multiplicity``). Sidak keeps the spurious terms out
         that the per-test F-in lets in (F1 0.994 on the same benchmark) and on those 20 table
         records keeps ``Cm: alpha*de`` in 15 of the 17.
     """

@@ -8,7 +8,8 @@ import scipy.stats
 import statsmodels.api as sm
 
 from sid.errors import ModelError
-from sid.structure.regression import f_threshold, least_squares, stepwise
+from sid.structure.least_squares import f_threshold, least_squares
+from sid.structure.stepwise import stepwise
 
 
 def _random_design(rng, m, n):

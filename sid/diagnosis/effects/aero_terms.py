@@ -43,7 +43,7 @@ ANGLES = ("alpha", "beta")
 
 COLLINEAR = 1e-10
 """A candidate whose part orthogonal to the coefficient's terms is below this fraction of its norm
-duplicates them (as in :mod:`sid.structure.regression`)."""
+duplicates them (as in :mod:`sid.structure.least_squares`)."""
 
 
 def seed_pool(variables: Sequence[str], order: int) -> list[Term]:
