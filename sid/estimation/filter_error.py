@@ -53,7 +53,7 @@ from sid.model.aero import PolynomialAero
 from sid.flight.dynamics import ALPHA_LIMIT, IDX, in_envelope
 from sid.errors import EstimationError
 from sid.estimation.base import EstimationResult, Estimator, IterationLog, output_fits
-from sid.estimation.parameters import LINE_SEARCH, ParameterLayout, levenberg_marquardt_step
+from sid.estimation.parameters import LINE_SEARCH, ParameterId, ParameterLayout, levenberg_marquardt_step
 from sid.estimation.record_model import RecordModel
 from sid.estimation.information import Information
 from sid.model.spec import STATES, ModelSpec
@@ -203,34 +203,15 @@ class FilterError(Estimator):
                 break
             if iteration > self.max_iter:
                 break
-            # Parameters on a bound that the gradient pushes outwards are held (bounded-variable
-            # Gauss-Newton); so is a process noise driven down to negligible.
-            free = ~((theta <= low) & (g < 0.0) | (theta >= high) & (g > 0.0))
-            while True:
-                direction = np.zeros_like(theta)
-                direction[free] = levenberg_marquardt_step(M[np.ix_(free, free)], g[free], damping)
-                direction[n_other:] = np.clip(direction[n_other:], -MAX_LOG_STEP, MAX_LOG_STEP)
-                candidates = np.clip(theta[None] + np.outer(LINE_SEARCH, direction), low, high)
-                trial_nu, trial_cov, lost, where = self._innovations(candidates, filters)
-                J = np.where(lost, np.inf, _neg_log_likelihood(trial_nu, trial_cov))
-                best = int(np.argmin(J))
-                if J[best] <= J0:
-                    break
-                damping *= 10.0
-                if damping > 1e8:
-                    raise EstimationError(
-                        f"no step from iteration {iteration} lowers the likelihood cost"
-                        + (f"; every one makes the filter diverge along {where}" if lost.all() else "")
-                        + " (the estimate is at the edge of what the model can fly)"
-                    )
+            trial, trial_nu, damping = self._step(theta, M, g, J0, low, high, damping, filters, n_other, iteration)
             scale = np.sqrt(np.maximum(np.diag(M), 1e-300))
             crb = np.sqrt(np.maximum(np.diag(np.linalg.pinv(M / np.outer(scale, scale))), 0.0)) / scale
-            in_bounds = np.abs(candidates[best] - theta) / crb
-            step = self._physical(candidates[best]) - self._physical(theta)
-            theta = candidates[best]
+            in_bounds = np.abs(trial - theta) / crb
+            step = self._physical(trial) - self._physical(theta)
+            theta = trial
             relative_step = float(np.max(in_bounds))
             order = np.argsort(-in_bounds)[:3]
-            entry = IterationLog(iteration, float(np.prod(np.mean(trial_nu[best] ** 2, axis=0))), relative_step, damping,
+            entry = IterationLog(iteration, float(np.prod(np.mean(trial_nu ** 2, axis=0))), relative_step, damping,
                                  tuple((names[i], float(step[i])) for i in order))
             log.append(entry)
             if self.log:
@@ -258,8 +239,32 @@ class FilterError(Estimator):
         )
         return self
 
+    def _step(self, theta, M, g, J0, low, high, damping, filters, n_other, iteration):
+        """The damped, line-searched Gauss-Newton step from ``theta`` that lowers the cost below ``J0``:
+        the new parameters, their innovations and the damping that found it."""
+        # Parameters on a bound that the gradient pushes outwards are held (bounded-variable
+        # Gauss-Newton); so is a process noise driven down to negligible.
+        free = ~((theta <= low) & (g < 0.0) | (theta >= high) & (g > 0.0))
+        while True:
+            direction = np.zeros_like(theta)
+            direction[free] = levenberg_marquardt_step(M[np.ix_(free, free)], g[free], damping)
+            direction[n_other:] = np.clip(direction[n_other:], -MAX_LOG_STEP, MAX_LOG_STEP)
+            candidates = np.clip(theta[None] + np.outer(LINE_SEARCH, direction), low, high)
+            trial_nu, trial_cov, lost, where = self._innovations(candidates, filters)
+            J = np.where(lost, np.inf, _neg_log_likelihood(trial_nu, trial_cov))
+            best = int(np.argmin(J))
+            if J[best] <= J0:
+                return candidates[best], trial_nu[best], damping
+            damping *= 10.0
+            if damping > 1e8:
+                raise EstimationError(
+                    f"no step from iteration {iteration} lowers the likelihood cost"
+                    + (f"; every one makes the filter diverge along {where}" if lost.all() else "")
+                    + " (the estimate is at the edge of what the model can fly)"
+                )
+
     def _parameters(self, models: Sequence[RecordModel], start: Mapping[str, float] | np.ndarray | None):
-        """Names, internal start values, box and difference steps of every estimated quantity.
+        """Identities, internal start values, box and difference steps of every estimated quantity.
 
         Internally ``theta = [aerodynamic, x0, biases, ln F, ln R]`` (the shared
         :class:`~sid.estimation.parameters.ParameterLayout`, then the

@@ -235,8 +235,61 @@ def stepwise(
     """
     # A candidate that is zero throughout (a control never moved) is simply never entered.
     X, y, names = _check_design(X, y, names, allow_zero=True)
-    m, n = X.shape
+    m = X.shape[0]
     index = {name: j for j, name in enumerate(names)}
+    _check_options(names, index, forced, criterion, multiplicity, prune, f_in, f_out, confidence, max_steps)
+    forced_idx = list(dict.fromkeys(index[name] for name in forced))
+    if len(forced_idx) >= m:
+        raise ModelError(
+            f"{len(forced_idx)} forced terms leave no residual degree of freedom with m = {m} samples."
+        )
+    norms = np.linalg.norm(X, axis=0)
+    norms[norms == 0.0] = 1.0
+    _pivoted_qr(X[:, forced_idx] / norms[forced_idx], [names[j] for j in forced_idx],
+                norms[forced_idx])  # raises on collinear or zero forced terms
+    if sigma2_max is None:
+        sigma2_max = _pool_residual_variance(X / norms, y)
+    elif not (np.isfinite(sigma2_max) and sigma2_max > 0):
+        raise ModelError(f"sigma2_max must be a positive variance; got {sigma2_max!r}.")
+    scorer = _Scorer(y, index.get(CONSTANT), float(sigma2_max), confidence, multiplicity)
+    basis = _Basis(X / norms, y, forced_idx)
+    start = scorer.stats(basis.model, basis.sse())
+    history = _search(basis, names, set(forced_idx), scorer, f_in, f_out, max_steps)
+
+    best_step = _best_step(start, history, criterion)
+    selected = [names[j] for j in forced_idx]
+    for h in history[:best_step]:
+        if h["action"] == "enter":
+            selected.append(h["term"])
+        else:
+            selected.remove(h["term"])
+    pruned = []
+    # The selected model's own basis: pruning starts from it, and Sidak's reported thresholds count
+    # the candidates outside it.
+    basis = None
+    if prune or multiplicity == "sidak":
+        basis = _Basis(X / norms, y, [index[name] for name in selected])
+    if prune:
+        pruned = _prune(basis, names, selected, set(forced_idx), scorer, [start, *history][best_step], criterion)
+    cols = [index[name] for name in selected]
+    fit = least_squares(X[:, cols], y, selected, sigma2_max=scorer.sigma2_max)
+    return StepwiseResult(
+        selected=tuple(selected),
+        fit=fit,
+        history=history,
+        start=start,
+        best_step=best_step,
+        pruned=pruned,
+        f_in=scorer.threshold(f_in, fit.p, basis),
+        f_out=scorer.threshold(f_out, fit.p, basis, 1),
+        criterion=criterion,
+        sigma2_max=scorer.sigma2_max,
+        multiplicity=multiplicity,
+    )
+
+
+def _check_options(names, index, forced, criterion, multiplicity, prune, f_in, f_out, confidence, max_steps) -> None:
+    """Refuse :func:`stepwise`'s options that name no column or contradict one another."""
     unknown = [name for name in forced if name not in index]
     if unknown:
         raise ModelError(
@@ -266,29 +319,29 @@ def stepwise(
     if max_steps is not None and (int(max_steps) != max_steps or max_steps < 0):
         raise ModelError(f"max_steps must be a non-negative integer; got {max_steps!r}.")
 
-    forced_idx = list(dict.fromkeys(index[name] for name in forced))
-    if len(forced_idx) >= m:
-        raise ModelError(
-            f"{len(forced_idx)} forced terms leave no residual degree of freedom with m = {m} samples."
-        )
-    norms = np.linalg.norm(X, axis=0)
-    norms[norms == 0.0] = 1.0
-    _pivoted_qr(X[:, forced_idx] / norms[forced_idx], [names[j] for j in forced_idx],
-                norms[forced_idx])  # raises on collinear or zero forced terms
-    if sigma2_max is None:
-        sigma2_max = _pool_residual_variance(X / norms, y)
-    elif not (np.isfinite(sigma2_max) and sigma2_max > 0):
-        raise ModelError(f"sigma2_max must be a positive variance; got {sigma2_max!r}.")
-    sigma2_max = float(sigma2_max)
-    basis = _Basis(X / norms, y, forced_idx)
-    const_idx = index.get(CONSTANT)
-    tss_c = float(np.sum((y - y.mean()) ** 2))
-    tss_u = float(y @ y)
 
-    def stats(model, sse):
-        k = len(model)
-        has_constant = const_idx in model
-        tss = tss_c if has_constant else tss_u
+class _Scorer:
+    """The statistics of a model of :func:`stepwise` and the thresholds its terms face.
+
+    ``y`` is the dependent variable, ``const_idx`` the constant's column (None without one),
+    ``sigma2_max`` the PSE's bound; ``confidence`` and ``multiplicity`` as :func:`stepwise`'s.
+    """
+
+    def __init__(self, y: np.ndarray, const_idx: int | None, sigma2_max: float, confidence: float,
+                 multiplicity: str) -> None:
+        self.m = len(y)
+        self.const_idx = const_idx
+        self.sigma2_max = sigma2_max
+        self.confidence = confidence
+        self.multiplicity = multiplicity
+        self.tss_c = float(np.sum((y - y.mean()) ** 2))
+        self.tss_u = float(y @ y)
+
+    def stats(self, model, sse: float) -> dict:
+        """``total_f``, ``r2``, ``pse`` and ``n_params`` of the model of columns ``model`` with residual ``sse``."""
+        m, k = self.m, len(model)
+        has_constant = self.const_idx in model
+        tss = self.tss_c if has_constant else self.tss_u
         n_regressors = k - 1 if has_constant else k
         if n_regressors == 0:
             total_f = None
@@ -298,19 +351,23 @@ def stepwise(
             total_f = float(((tss - sse) / n_regressors) / (sse / (m - k)))
         # A least-squares R^2 is never negative; clipping removes round-off at the constant-only model.
         return {"total_f": total_f, "r2": max(0.0, 1.0 - sse / tss),
-                "pse": sse / m + sigma2_max * k / m, "n_params": k}
+                "pse": sse / m + self.sigma2_max * k / m, "n_params": k}
 
-    def threshold(given, p, basis, also_offered=0):
+    def threshold(self, given: float | None, p: int, basis: _Basis | None, also_offered: int = 0) -> float:
+        """The F a term must pass with ``p`` parameters in the model: ``given``, else from the confidence."""
         if given is not None:
             return float(given)
         # With no candidate left to offer nothing enters whatever the bar; one test is its limit.
-        tests = max(1, basis.n_candidates() + also_offered) if multiplicity == "sidak" else 1
-        return f_threshold(confidence, m - p, tests)
+        tests = max(1, basis.n_candidates() + also_offered) if self.multiplicity == "sidak" else 1
+        return f_threshold(self.confidence, self.m - p, tests)
 
-    start = stats(basis.model, basis.sse())
-    history = []
+
+def _search(basis: _Basis, names, forced_set: set[int], scorer: _Scorer, f_in, f_out, max_steps) -> list[dict]:
+    """The F-in/F-out procedure from ``basis``'s model (updated in place) to its end: the history of
+    :attr:`StepwiseResult.history`."""
+    m = scorer.m
+    history: list[dict] = []
     visited = {frozenset(basis.model)}
-    forced_set = set(forced_idx)
     while max_steps is None or len(history) < max_steps:
         changed = False
         k = len(basis.model)
@@ -318,11 +375,11 @@ def stepwise(
             f_cand = basis.candidate_f()
             j = int(np.argmax(np.where(np.isnan(f_cand), -np.inf, f_cand)))
             state = frozenset([*basis.model, j])
-            if f_cand[j] > threshold(f_in, k + 1, basis) and state not in visited:
+            if f_cand[j] > scorer.threshold(f_in, k + 1, basis) and state not in visited:
                 basis.enter(j)
                 visited.add(state)
                 history.append({"action": "enter", "term": names[j], "partial_f": float(f_cand[j]),
-                                **stats(basis.model, basis.sse())})
+                                **scorer.stats(basis.model, basis.sse())})
                 changed = True
         if max_steps is not None and len(history) >= max_steps:
             break
@@ -333,64 +390,43 @@ def stepwise(
             j = basis.model[pos]
             state = frozenset(basis.model) - {j}
             # The term is tested as it would be if offered again, as one more candidate: F-out = F-in.
-            if f_model.min() < threshold(f_out, len(basis.model), basis, 1) and state not in visited:
+            if f_model.min() < scorer.threshold(f_out, len(basis.model), basis, 1) and state not in visited:
                 basis.remove(pos)
                 visited.add(state)
                 history.append({"action": "remove", "term": names[j],
-                                "partial_f": float(f_model.min()), **stats(basis.model, basis.sse())})
+                                "partial_f": float(f_model.min()), **scorer.stats(basis.model, basis.sse())})
                 changed = True
         if not changed:
             break
+    return history
 
-    best_step = _best_step(start, history, criterion)
-    selected = [names[j] for j in forced_idx]
-    for h in history[:best_step]:
-        if h["action"] == "enter":
-            selected.append(h["term"])
-        else:
-            selected.remove(h["term"])
+
+def _prune(basis: _Basis, names, selected: list[str], forced_set: set[int], scorer: _Scorer, state: dict,
+           criterion: str) -> list[dict]:
+    """Delete from ``basis``'s model (and ``selected``, both in place) the term of smallest partial F
+    while that improves ``criterion`` over ``state``; the deletions, as :attr:`StepwiseResult.pruned`."""
+    # Deleting term i adds theta_i^2 / [(X^T X)^-1]_ii = F_i s^2 to the SSE, so the deletion that
+    # helps a criterion most is always that of the smallest partial F.
+    m = scorer.m
     pruned = []
-    # The selected model's own basis: pruning starts from it, and Sidak's reported thresholds count
-    # the candidates outside it.
-    basis = None
-    if prune or multiplicity == "sidak":
-        basis = _Basis(X / norms, y, [index[name] for name in selected])
-    if prune:
-        # Deleting term i adds theta_i^2 / [(X^T X)^-1]_ii = F_i s^2 to the SSE, so the deletion that
-        # helps a criterion most is always that of the smallest partial F.
-        state = [start, *history][best_step]
-        while True:
-            removable = [pos for pos, j in enumerate(basis.model) if j not in forced_set]
-            if not removable:
-                break
-            f_model = basis.model_f()[removable]
-            pos = removable[int(np.argmin(f_model))]
-            j = basis.model[pos]
-            k = len(basis.model)
-            sse = basis.sse() * (1.0 + f_model.min() / (m - k))
-            trial = stats([i for i in basis.model if i != j], sse)
-            if not _improves(trial, state, criterion):
-                break
-            basis.remove(pos)
-            selected.remove(names[j])
-            state = stats(basis.model, basis.sse())
-            pruned.append({"action": "remove", "term": names[j], "partial_f": float(f_model.min()),
-                           **state})
-    cols = [index[name] for name in selected]
-    fit = least_squares(X[:, cols], y, selected, sigma2_max=sigma2_max)
-    return StepwiseResult(
-        selected=tuple(selected),
-        fit=fit,
-        history=history,
-        start=start,
-        best_step=best_step,
-        pruned=pruned,
-        f_in=threshold(f_in, fit.p, basis),
-        f_out=threshold(f_out, fit.p, basis, 1),
-        criterion=criterion,
-        sigma2_max=sigma2_max,
-        multiplicity=multiplicity,
-    )
+    while True:
+        removable = [pos for pos, j in enumerate(basis.model) if j not in forced_set]
+        if not removable:
+            break
+        f_model = basis.model_f()[removable]
+        pos = removable[int(np.argmin(f_model))]
+        j = basis.model[pos]
+        k = len(basis.model)
+        sse = basis.sse() * (1.0 + f_model.min() / (m - k))
+        trial = scorer.stats([i for i in basis.model if i != j], sse)
+        if not _improves(trial, state, criterion):
+            break
+        basis.remove(pos)
+        selected.remove(names[j])
+        state = scorer.stats(basis.model, basis.sse())
+        pruned.append({"action": "remove", "term": names[j], "partial_f": float(f_model.min()),
+                       **state})
+    return pruned
 
 
 class _Basis:
