@@ -50,7 +50,7 @@ def write_report(report: Report, out_dir: str | os.PathLike[str], formats: str |
     chosen = parse_formats(formats)
     out = Path(out_dir)
     written = {"json": out / "report.json"}
-    payload = json.dumps(report.to_dict(), indent=1, ensure_ascii=False, allow_nan=False) + "\n"
+    payload = json.dumps(report.to_json(), indent=1, ensure_ascii=False, allow_nan=False) + "\n"
     atomic_write(written["json"], payload.encode("utf-8"))
     if "html" in chosen:
         written["html"] = out / "report.html"
@@ -71,4 +71,4 @@ def read_report(path: str | os.PathLike[str]) -> Report:
                           "directory, from which sidplan report renders again") from None
     except (json.JSONDecodeError, UnicodeDecodeError) as err:
         raise ReportError(f"{path}: not valid JSON ({err})") from None
-    return Report.from_dict(data, source=str(path))
+    return Report.from_json(data, source=str(path))

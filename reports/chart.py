@@ -114,12 +114,12 @@ class Chart:
     sharex: bool = False
     height_ratios: tuple[float, ...] = ()
 
-    def to_dict(self) -> dict[str, Any]:
+    def to_json(self) -> dict[str, Any]:
         return dataclasses.asdict(self)
 
     @classmethod
-    def from_dict(cls, data: Mapping[str, Any]) -> Chart:
-        """The chart of :meth:`to_dict`'s plain data; unknown keys raise ``ValueError``."""
+    def from_json(cls, data: Mapping[str, Any]) -> Chart:
+        """The chart of :meth:`to_json`'s plain data; unknown keys raise ``ValueError``."""
         return _build(cls, data)
 
 

@@ -2,7 +2,7 @@
 
 A :class:`Report` is a title and a list of :class:`Section`; a section is an ordered list of
 blocks: :class:`Paragraph`, :class:`Table` (a header and rows of text) and :class:`Figure` (a
-caption and a :class:`reports.chart.Chart`). :meth:`Report.to_dict` and :meth:`Report.from_dict`
+caption and a :class:`reports.chart.Chart`). :meth:`Report.to_json` and :meth:`Report.from_json`
 round-trip it through ``report.json``, from which :mod:`reports.html` and :mod:`reports.pdf`
 render the same report, so ``sidplan report RUN_DIR`` can render again without the run's Python
 objects.
@@ -134,7 +134,7 @@ class Report:
             yield section, blocks
 
     # -- plain data ---------------------------------------------------------------------------
-    def to_dict(self) -> dict[str, Any]:
+    def to_json(self) -> dict[str, Any]:
         """The ``report.json`` payload: text, tables and charts as plain values."""
         def block(b: Block) -> dict[str, Any]:
             if isinstance(b, Paragraph):
@@ -142,7 +142,7 @@ class Report:
             if isinstance(b, Table):
                 return {"type": "table", "caption": b.caption, "header": list(b.header),
                         "rows": [list(r) for r in b.rows], "align": b.align}
-            return {"type": "figure", "caption": b.caption, "chart": b.chart.to_dict()}
+            return {"type": "figure", "caption": b.caption, "chart": b.chart.to_json()}
 
         return {
             "format": FORMAT, "version": VERSION, "title": self.title, "subtitle": self.subtitle,
@@ -150,8 +150,8 @@ class Report:
         }
 
     @classmethod
-    def from_dict(cls, data: Mapping[str, Any], source: str = "report.json") -> Report:
-        """The report of :meth:`to_dict`'s payload; a :class:`ReportError` naming what is wrong."""
+    def from_json(cls, data: Mapping[str, Any], source: str = "report.json") -> Report:
+        """The report of :meth:`to_json`'s payload; a :class:`ReportError` naming what is wrong."""
         if not isinstance(data, Mapping) or data.get("format") != FORMAT:
             raise ReportError(f"{source}: not a sidplan report (no \"format\": \"{FORMAT}\")")
         if data.get("version") != VERSION:
@@ -167,7 +167,7 @@ class Report:
                         blocks.append(Table(tuple(b["header"]), tuple(tuple(r) for r in b["rows"]), b.get("caption", ""),
                                             b.get("align", "")))
                     elif b["type"] == "figure":
-                        blocks.append(Figure(Chart.from_dict(b["chart"]), b.get("caption", "")))
+                        blocks.append(Figure(Chart.from_json(b["chart"]), b.get("caption", "")))
                     else:
                         raise ValueError(f"unknown block type {b['type']!r}")
                 sections.append(Section(s["id"], s["title"], tuple(blocks)))

@@ -280,7 +280,7 @@ def test_content_model_refuses_inconsistent_tables_and_repeated_ids():
 
 def test_sidplan_report_renders_a_run_directory_again(run, tmp_path):
     (tmp_path / "run").mkdir()
-    (tmp_path / "run" / "report.json").write_text(json.dumps(run.report.to_dict()), encoding="utf-8")
+    (tmp_path / "run" / "report.json").write_text(json.dumps(run.report.to_json()), encoding="utf-8")
     result = CliRunner().invoke(app, ["report", str(tmp_path / "run"), "--format", "pdf", "--out", str(tmp_path / "again")])
     assert result.exit_code == 0, result.output
     assert (tmp_path / "again" / "report.pdf").read_bytes()[:5] == b"%PDF-"
