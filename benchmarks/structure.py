@@ -184,7 +184,7 @@ class FlightCase:
 
 
 def eq1_pool():
-    """The seed's Eq. (1) to cubic order in alpha and beta, times one rate or control at most."""
+    """Hall, Gupta and Tyler's Eq. (1) to cubic order in alpha and beta, times one rate or control at most."""
     from sid.model.terms import parse_term
 
     angles = ["*".join(["alpha"] * i + ["beta"] * j) for i in range(4) for j in range(4) if 1 <= i + j <= 3]
@@ -323,7 +323,7 @@ def print_f16(rows, rules):
 RULES = {
     "to the end, Sidak (default)": lambda X, y, names: stepwise(X, y, names, criterion="none"),
     "total F, Sidak (old default)": lambda X, y, names: stepwise(X, y, names, criterion="total_f"),
-    "total F, per-test (seed)": lambda X, y, names: stepwise(X, y, names, criterion="total_f", multiplicity="none"),
+    "total F, per-test (Hall, Gupta and Tyler)": lambda X, y, names: stepwise(X, y, names, criterion="total_f", multiplicity="none"),
     "min PSE, pool variance": lambda X, y, names: stepwise(X, y, names, criterion="pse"),
     "min PSE, var(y) (Morelli)": lambda X, y, names: stepwise(X, y, names, criterion="pse", sigma2_max=np.var(y)),
 }

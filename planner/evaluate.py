@@ -43,8 +43,8 @@ def is_constant(name: str) -> bool:
 
 def outside_blanket_target(name: str) -> bool:
     """A parameter a target for every parameter (``rel_crb = 0.1``) leaves out: a constant
-    (:func:`is_constant`), or a term of degree two or more, which, expanded about the reference (the
-    seed's Eq. (1)), is second order in the deviations a maneuver about the trim makes: large-amplitude
+    (:func:`is_constant`), or a term of degree two or more, which, expanded about the reference (Hall,
+    Gupta and Tyler's Eq. (1)), is second order in the deviations a maneuver about the trim makes: large-amplitude
     flight identifies it, and the design (linearised about the trim) cannot aim at it. Either counts as
     identifiable when the data can separate it; a target naming it applies."""
     return is_constant(name) or parse_effect(name).term.degree >= 2

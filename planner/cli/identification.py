@@ -43,7 +43,7 @@ def regress_command(
     confidence: float = typer.Option(0.95, help="Confidence of the partial-F thresholds (e.g. 0.95, 0.99)."),
     criterion: str = typer.Option("none", help="Model kept: none (default: the F-in/F-out procedure to its end, every significant term), total_f (Hall, Gupta and Tyler: maximum total F), or pse."),
     prune: bool = typer.Option(False, help="Then search backwards on the criterion for a higher maximum (keeps fewer, stronger terms)."),
-    multiplicity: str = typer.Option("sidak", help="F-in for the best of the candidates: sidak (the best at the confidence) or none (seed: each at it)."),
+    multiplicity: str = typer.Option("sidak", help="F-in for the best of the candidates: sidak (the best at the confidence) or none (Hall, Gupta and Tyler: each at it)."),
     domain: str = typer.Option("time", help="time, or frequency (equation error of the linear terms on the excited band)."),
     band: tuple[float, float] | None = BAND,
 ) -> None:

@@ -138,7 +138,7 @@ class EstimationResult:
         return bias / len(fitted)
 
     def to_json(self) -> dict[str, Any]:
-        """The contract's ``identify`` output (plus the coloured bounds and the other parameters)."""
+        """``sidplan identify``'s output (``docs/outputs.md``; the coloured bounds and the other parameters besides)."""
         coefficients: dict[str, dict[str, dict[str, float]]] = {}
         for i, parameter in enumerate(self.spec.parameters):
             coefficients.setdefault(parameter.coefficient, {})[parameter.term.name] = {

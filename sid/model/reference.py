@@ -1,4 +1,4 @@
-"""The reference point of the seed's Eq. (1): the condition a model's polynomials expand about.
+"""The reference point of Hall, Gupta and Tyler's Eq. (1): the condition a model's polynomials expand about.
 
 In every term of degree two or more, ``alpha`` and ``beta`` are deviations from the reference
 (``alpha*da`` is ``(alpha - alpha_ref)*da``), so a linear term's coefficient is the local derivative
@@ -7,7 +7,7 @@ are unchanged (the constant absorbs the offset). ``vhat`` divides by the referen
 
 The model file may set the point (``[model] reference = {alpha = 0.21, beta = 0.0, V = 104.67}``,
 rad and m/s); what it leaves out is decided here, once, from the records: alpha and beta are the
-mean of the first record (``shared/spec/interface.md`` section 2), V the mean airspeed over all of
+mean of the first record (``docs/models.md``), V the mean airspeed over all of
 them (the records share one ``vhat``).
 """
 from __future__ import annotations

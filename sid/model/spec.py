@@ -47,7 +47,7 @@ class ModelSpec:
     outputs : channels the likelihood fits.
     coefficients : coefficient name -> :class:`CoefficientSpec`, in file order.
     reference_V : the speed ``vhat`` divides by, m/s; ``None`` means the record's mean airspeed.
-    reference_alpha, reference_beta : the point the polynomials expand about (rad; the seed's
+    reference_alpha, reference_beta : the point the polynomials expand about (rad; Hall, Gupta and Tyler's
         Eq. (1), :mod:`sid.model.reference`); ``None`` means the mean of the (first) record.
     rate_speed : what the nondimensional rates ``phat qhat rhat alphadot_hat`` divide by: the
         airspeed ``V`` (``"airspeed"``, the definition of ``docs/models.md``) or, as some classical models

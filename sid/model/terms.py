@@ -1,4 +1,4 @@
-"""The term grammar of ``shared/spec/interface.md`` section 2: parse, order, evaluate.
+"""The term grammar of ``docs/models.md`` ("Term names"): parse, order, evaluate.
 
 A term is a product of base variables with integer powers, written with ``*`` and ``^`` and its
 factors in the order of :data:`BASE_VARIABLES`: ``alpha^2*beta``, ``alpha*qhat``, ``beta*dr``. The
@@ -31,7 +31,7 @@ SENSOR_EFFECTS: tuple[str, ...] = ("bias", "scale", "delay")
 
 REFERENCE_OFFSETS: dict[str, str] = {"alpha": "alpha_ref", "beta": "beta_ref"}
 """Base variable -> the key of a variables mapping holding its reference value (rad): in a term of
-degree two or more the variable enters as its deviation from it (the seed's Eq. (1),
+degree two or more the variable enters as its deviation from it (Hall, Gupta and Tyler's Eq. (1),
 :mod:`sid.model.reference`). A mapping without the key expands about zero."""
 
 _ORDER = {name: i for i, name in enumerate(BASE_VARIABLES)}

@@ -1,6 +1,6 @@
 """Model structure determination: stepwise regression of every coefficient of a model file.
 
-The seed's first step. For each declared coefficient, the equation-error dependent variable (the
+Hall, Gupta and Tyler's first step. For each declared coefficient, the equation-error dependent variable (the
 coefficient the record implies, :mod:`sid.structure.equation_error`) is regressed by stepwise regression on
 the model's ``terms`` (forced in) and ``candidates`` (offered); the selected model and its
 least-squares estimates are the start of maximum likelihood.
@@ -42,7 +42,7 @@ class StructureResult:
     reference: Reference = Reference()
 
     def coefficients_json(self) -> dict[str, dict[str, dict[str, float]]]:
-        """``{coef: {term: {"value", "std"}}}`` as in the contract's ``identify`` output."""
+        """``{coef: {term: {"value", "std"}}}`` as in ``identify``'s output (``docs/outputs.md``)."""
         out: dict[str, dict[str, dict[str, float]]] = {}
         for parameter, value, std in zip(self.spec.parameters, self.start, self.std):
             out.setdefault(parameter.coefficient, {})[parameter.term.name] = {"value": float(value), "std": float(std)}
@@ -74,18 +74,18 @@ def determine_structure(
     confidence : of the partial-F thresholds (F-in and F-out), e.g. 0.95 or 0.99.
     criterion : ``"none"`` (default) keeps the final model of the F-in/F-out procedure, every
         significant term (why: :func:`sid.structure.stepwise.stepwise`); ``"total_f"`` the model at the
-        global maximum of the total F-ratio (the seed's rule), ``"pse"`` at the minimum predicted
+        global maximum of the total F-ratio (Hall, Gupta and Tyler's rule), ``"pse"`` at the minimum predicted
         square error.
     prune : then search backwards on the same criterion (:func:`sid.structure.stepwise.stepwise`'s
         ``prune``; ignored with ``"none"``). The forward path can pass a higher maximum of the total
         F-ratio: a weak candidate that entered before a later term put the maximum after it stays
         in. Pruning finds that maximum; it never removes the model's declared terms. After the
-        seed's per-test F-in it raises F1 on 200 randomised known truths from 0.978 to 0.992
+        per-test F-in of Hall, Gupta and Tyler it raises F1 on 200 randomised known truths from 0.978 to 0.992
         (``benchmarks/structure.py``), but with model error (the table aircraft at 16 deg, the
-        pool of the seed's Fig. 3, 10 s at 20 Hz and 12 s at 25 Hz, noise seeds 0-9) it removes
+        pool of Hall, Gupta and Tyler's Fig. 3, 10 s at 20 Hz and 12 s at 25 Hz, noise seeds 0-9) it removes
         ``Cm: alpha*de`` from 16 of the 17 models that had it, so it is not the default.
     multiplicity : ``"sidak"`` (default) tests the best of the candidates offered at each step at
-        ``confidence``, ``"none"`` each candidate's partial F on its own (the seed)
+        ``confidence``, ``"none"`` each candidate's partial F on its own (Hall, Gupta and Tyler)
         (:func:`sid.structure.stepwise.stepwise`'s ``multiplicity``). Sidak keeps the spurious terms out
         that the per-test F-in lets in (F1 0.994 on the same benchmark) and on those 20 table
         records keeps ``Cm: alpha*de`` in 15 of the 17.

@@ -10,7 +10,7 @@ the model is :mod:`sid.structure.stepwise`'s question.
 Statistics, with m samples, p parameters (constant included) and SSE the residual sum of squares:
 
 * residual variance ``s^2 = SSE / (m - p)``;
-* standard errors ``s_i = s sqrt([(X^T X)^-1]_ii)`` (seed, Eq. A5), ``t_i = theta_i / s_i``;
+* standard errors ``s_i = s sqrt([(X^T X)^-1]_ii)`` (Hall, Gupta and Tyler, Eq. A5), ``t_i = theta_i / s_i``;
 * partial F-ratio of a term in the model ``F_i = theta_i^2 / s_i^2 = t_i^2`` (Eq. A7);
 * partial F-ratio of a candidate j not in the model
   ``F_j = r_j^2 (m - p) / (1 - r_j^2)`` (Eq. A9), p counted with j in and ``r_j`` the partial

@@ -49,7 +49,7 @@ class StepwiseResult:
         None for a model with no regressor besides the constant), ready for ``json.dumps``.
     start : dict
         The same statistics (``total_f``, ``r2``, ``pse``, ``n_params``) for the starting model of
-        forced terms only, so a plot of the history (the seed's Fig. 3) can begin there.
+        forced terms only, so a plot of the history (Hall, Gupta and Tyler's Fig. 3) can begin there.
     best_step : int
         How many steps of ``history`` the selected model keeps: it is the model after
         ``history[best_step - 1]``; 0 is the starting model.
@@ -126,7 +126,7 @@ def stepwise(
 ) -> StepwiseResult:
     """Stepwise (subset) regression: choose which candidate regressors belong in the model.
 
-    Starting from the ``forced`` terms, every step (seed, Fig. 2 and Appendix):
+    Starting from the ``forced`` terms, every step (Hall, Gupta and Tyler, Fig. 2 and Appendix):
 
     1. computes for every candidate j not in the model its partial F-ratio
        ``F_j = r_j^2 (m - p) / (1 - r_j^2)``, with p the parameter count once j is in and r_j the
@@ -140,8 +140,8 @@ def stepwise(
 
     * ``"none"`` (the default): the final model of the stepwise procedure, every term whose partial
       F passed the Sidak F-in and stayed above F-out;
-    * ``"total_f"`` (the seed's rule): the model at the global maximum of the total F-ratio over the
-      history; terms entered after it are deleted (the seed's Fig. 3: R^2 keeps rising, the total F
+    * ``"total_f"`` (Hall, Gupta and Tyler's rule): the model at the global maximum of the total F-ratio over the
+      history; terms entered after it are deleted (Hall, Gupta and Tyler's Fig. 3: R^2 keeps rising, the total F
       peaks at the right size);
     * ``"pse"``: the model at the minimum predicted square error.
 
@@ -158,14 +158,14 @@ def stepwise(
     on the randomised truths (F1 0.975). The F-16's terms it still misses are mostly in CX and CY,
     whose variation in these small maneuvers is near the accelerometers' noise.
 
-    With ``prune=True`` (not in the seed), the chosen model is then searched backwards on the same
+    With ``prune=True`` (not in Hall, Gupta and Tyler), the chosen model is then searched backwards on the same
     criterion: the term with the smallest partial F is deleted while that raises the total F-ratio
     (lowers the PSE). A weak term that entered before a later removal put the maximum after it
-    survives the seed's rule; pruning deletes it. For the total F-ratio a term goes when its partial
+    survives Hall, Gupta and Tyler's rule; pruning deletes it. For the total F-ratio a term goes when its partial
     F is below roughly ``(m - p) / (p - 2)``, so pruning keeps only effects that each explain a
     sizeable share of the residual: the dominant terms, not every term that is significant.
 
-    With ``multiplicity="none"`` (the seed's thresholds), F-in is the ``confidence`` quantile of a
+    With ``multiplicity="none"`` (Hall, Gupta and Tyler's thresholds), F-in is the ``confidence`` quantile of a
     single partial F-ratio, yet the term tested is the best of all k candidates offered: were they
     all noise, the largest would pass with probability ``1 - confidence ** k``, 0.64 for 20
     candidates at 95 %, however high the signal-to-noise ratio. Once the real terms are in, the
@@ -179,7 +179,7 @@ def stepwise(
     of 50): a real term whose partial F falls between the two is left out. On 200 randomised known
     truths (``benchmarks/structure.py``, seed 0) it cuts the false positives from 41 to 3 and raises
     F1 from 0.978 to 0.994; with weak true effects (``--weak``) recall stays what the total-F rule
-    already allowed (0.825 against 0.828). The seed's rule with pruning gets nearly as high an F1 (0.992)
+    already allowed (0.825 against 0.828). Hall, Gupta and Tyler's rule with pruning gets nearly as high an F1 (0.992)
     but with model error also deletes real effects (:func:`sid.structure.determine.determine_structure`).
 
     The model is held as an orthonormal basis (Gram-Schmidt with re-orthogonalisation) of its
@@ -221,7 +221,7 @@ def stepwise(
     multiplicity : {"none", "sidak"}
         How the thresholds derived from ``confidence`` allow for the entry test picking the best of
         many candidates (above): ``"sidak"`` (default) tests the best of the k candidates at
-        ``confidence``, ``"none"`` each partial F on its own (the seed). Fixed ``f_in`` and ``f_out``
+        ``confidence``, ``"none"`` each partial F on its own (Hall, Gupta and Tyler). Fixed ``f_in`` and ``f_out``
         are used as given.
 
     Returns

@@ -62,7 +62,7 @@ def test_identify_json(record, tmp_path):
 
 
 def _assert_reference_is_the_records_mean(data, record):
-    # Without [model] reference the terms expand about the record's mean (the seed's Eq. (1)).
+    # Without [model] reference the terms expand about the record's mean (Hall, Gupta and Tyler's Eq. (1)).
     table = np.genfromtxt(record, delimiter=",", names=True)
     assert data["reference"] == pytest.approx({"alpha": table["alpha"].mean(), "beta": table["beta"].mean(), "V": table["V"].mean()})
 

@@ -34,7 +34,7 @@ from sid.diagnosis.effects.base import Detector
 from sid.diagnosis.effects.plausibility import Plausibility, model_channels, term_implausible
 from sid.diagnosis.effects.sensors import CorrectionCandidate
 from sid.errors import EstimationError, ModelError
-from sid.diagnosis.effects.aero_terms import TermCandidate, partial_f, seed_pool, symmetric
+from sid.diagnosis.effects.aero_terms import TermCandidate, eq1_pool, partial_f, symmetric
 from sid.diagnosis.effects.compatibility import reconstruct
 from sid.diagnosis.effects.base import noise_level
 from sid.diagnosis.effects.sensors import advance, corrected
@@ -64,7 +64,7 @@ def assert_found(result, name):
 
 
 def test_pool_is_the_expansion_of_hall_gupta_and_tyler_and_keeps_parity():
-    pool = seed_pool(("alpha", "beta", "de", "rhat"), 3)
+    pool = eq1_pool(("alpha", "beta", "de", "rhat"), 3)
     # alpha^i beta^j up to degree 3 (9), and each of de, rhat times alpha^i beta^j up to degree 2 (2 x 6)
     assert len(pool) == 9 + 2 * 6 and len(set(pool)) == len(pool)
     assert parse_term("alpha^2*beta") in pool and parse_term("beta*alpha*alpha") in pool

@@ -17,7 +17,7 @@ import pytest
 from sid.flight.condition import Condition
 from sid.data.convert import ColumnMap, convert
 from sid.diagnosis.tracing import diagnose
-from sid.diagnosis.effects.aero_terms import STEADY_VARIABLES, seed_pool
+from sid.diagnosis.effects.aero_terms import STEADY_VARIABLES, eq1_pool
 from sid.diagnosis.effects.plausibility import Plausibility, model_channels
 from sid.model.spec import ModelSpec
 from sid.flight.sensors import SensorModel
@@ -72,7 +72,7 @@ def fly(f16, inputs, alpha_deg, seed=1):
 
 def assert_nothing_false(result):
     """No sensor error on a clean record, every added term of the expansion's form."""
-    pool = set(seed_pool(STEADY_VARIABLES, 3))
+    pool = set(eq1_pool(STEADY_VARIABLES, 3))
     for a in result.added:
         effect = parse_effect(a.effect)
         assert not isinstance(effect, SensorEffect), result.summary()

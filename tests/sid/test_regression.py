@@ -97,7 +97,7 @@ def test_stepwise_recovers_a_polynomial_in_alpha_and_beta(seed):
 
 def test_total_f_keeps_the_interior_maximum_while_r2_keeps_rising():
     # Three strong effects and two weak ones: the weak ones pass F-in (R^2 still rises) but each
-    # lowers the total F-ratio, so the seed's rule stops at three regressors (its Fig. 3).
+    # lowers the total F-ratio, so Hall, Gupta and Tyler's rule stops at three regressors (its Fig. 3).
     rng = np.random.default_rng(3)
     m = 2000
     X, names = _random_design(rng, m, 5)
@@ -126,17 +126,17 @@ def test_total_f_keeps_the_interior_maximum_while_r2_keeps_rising():
 
 
 @pytest.mark.parametrize("seed", [0, 6, 18])
-def test_pruning_removes_a_weak_term_that_survives_the_seed_rule(seed):
+def test_pruning_removes_a_weak_term_that_survives_the_total_f_rule(seed):
     # In these cases a spurious term enters (partial F just above F-in) before a later removal moves
     # the total-F maximum past it; the backward pass on the total F deletes it.
     X, y, names, truth = _cubic_pool_case(seed)
-    seed_rule = stepwise(X, y, names, criterion="total_f", multiplicity="none")
-    assert set(seed_rule.selected) - {"1"} > truth
+    total_f_rule = stepwise(X, y, names, criterion="total_f", multiplicity="none")
+    assert set(total_f_rule.selected) - {"1"} > truth
     pruned = stepwise(X, y, names, criterion="total_f", prune=True, multiplicity="none")
     assert set(pruned.selected) - {"1"} == truth
-    assert pruned.history == seed_rule.history and pruned.best_step == seed_rule.best_step
-    assert pruned.fit.total_f > seed_rule.fit.total_f
-    model = list(seed_rule.selected)
+    assert pruned.history == total_f_rule.history and pruned.best_step == total_f_rule.best_step
+    assert pruned.fit.total_f > total_f_rule.fit.total_f
+    model = list(total_f_rule.selected)
     col = {name: j for j, name in enumerate(names)}
     for h in pruned.pruned:
         before = least_squares(X[:, [col[n] for n in model]], y, model)
@@ -315,7 +315,7 @@ def test_forced_terms_are_never_removed():
 
 
 def test_thresholds_follow_the_f_distribution():
-    # F(1, n) is the square of Student's t with n degrees of freedom (seed, Appendix).
+    # F(1, n) is the square of Student's t with n degrees of freedom (Hall, Gupta and Tyler, Appendix).
     assert f_threshold(0.95, 100) == pytest.approx(scipy.stats.t.ppf(0.975, 100) ** 2, rel=1e-10)
     assert f_threshold(0.99, 100) == pytest.approx(6.8953, abs=1e-4)
     rng = np.random.default_rng(5)

@@ -1,4 +1,4 @@
-"""Structure determination on simulated records: known truth, and the seed's Fig. 3 on the table aircraft."""
+"""Structure determination on simulated records: known truth, and Hall, Gupta and Tyler's Fig. 3 on the table aircraft."""
 import tomllib
 
 import numpy as np
@@ -53,9 +53,9 @@ def test_known_truth_terms_are_recovered(seed, multiplicity):
     rec = fly(seed=seed, sensors=sensors)
     result = determine_structure(rec, _spec(LONGITUDINAL), confidence=0.99, multiplicity=multiplicity)
     assert all(step.multiplicity == multiplicity for step in result.steps.values())
-    seed_rule = determine_structure(rec, _spec(LONGITUDINAL), confidence=0.99, multiplicity=multiplicity, criterion="total_f")
+    total_f_rule = determine_structure(rec, _spec(LONGITUDINAL), confidence=0.99, multiplicity=multiplicity, criterion="total_f")
     for coef in ("Cm", "CZ"):
-        assert set(seed_rule.steps[coef].selected) == {"1", "alpha", "qhat", "de"}
+        assert set(total_f_rule.steps[coef].selected) == {"1", "alpha", "qhat", "de"}
         # The final model keeps every true term; what it adds besides moves the coefficient by little.
         step = result.steps[coef]
         assert set(step.selected) >= {"1", "alpha", "qhat", "de"}
@@ -83,15 +83,15 @@ def test_table_aircraft_history_has_an_f_maximum_while_r2_rises():
     assert len(entered) >= 4
     assert all(b >= a - 1e-12 for a, b in zip(r2, r2[1:])) or any(h["action"] == "remove" for h in history)
     best = int(np.argmax(total_f))
-    assert 0 < best < len(total_f) - 1  # an interior maximum, as in the seed's Fig. 3
+    assert 0 < best < len(total_f) - 1  # an interior maximum, as in Hall, Gupta and Tyler's Fig. 3
     kept = determine_structure(rec, spec, confidence=0.95, criterion="total_f").steps["Cm"]
     assert kept.best_step == best + 1
 
 
 def test_table_aircraft_at_16_deg_keeps_alpha_de_without_pruning():
-    # With model error the tables' alpha-de coupling shows as Cm: alpha*de. The seed's per-test F-in
+    # With model error the tables' alpha-de coupling shows as Cm: alpha*de. Hall, Gupta and Tyler's per-test F-in
     # finds it in most of these records; Sidak's F-in keeps it in nearly all of those (7 of 8 when
-    # written), while pruning the seed's models deletes it (0 of 8): why Sidak, not pruning, is the
+    # written), while pruning those models deletes it (0 of 8): why Sidak, not pruning, is the
     # default.
     truth = TableTruth()
     trim = truth.trim(Condition(4572.0, alpha_rad=np.radians(16.0)))
@@ -99,18 +99,18 @@ def test_table_aircraft_at_16_deg_keeps_alpha_de_without_pruning():
     # Measured with the terms expanded about zero alpha, as when written (the model file's reference).
     spec = _spec(LONGITUDINAL.replace('"beta^2"]', '"beta^2", "alpha^4", "alpha^2*de", "alpha*qhat"]')
                  .replace("[model]", "[model]\nreference = {alpha = 0.0, beta = 0.0}"))
-    kept = {"seed": 0, "sidak": 0, "pruned": 0}
+    kept = {"per_test": 0, "sidak": 0, "pruned": 0}
     for seed in range(10):
         rec = truth.fly(maneuver(t, scale=1.5), trim, seed=seed)
         if "alpha*de" not in determine_structure(rec, spec, criterion="total_f", multiplicity="none").steps["Cm"].selected:
             continue
-        kept["seed"] += 1
+        kept["per_test"] += 1
         kept["sidak"] += "alpha*de" in determine_structure(rec, spec, criterion="total_f", multiplicity="sidak").steps["Cm"].selected
         kept["pruned"] += "alpha*de" in determine_structure(rec, spec, criterion="total_f", multiplicity="none",
                                                             prune=True).steps["Cm"].selected
-    assert kept["seed"] >= 5
-    assert kept["sidak"] >= 0.75 * kept["seed"]
-    assert kept["pruned"] <= 0.25 * kept["seed"]
+    assert kept["per_test"] >= 5
+    assert kept["sidak"] >= 0.75 * kept["per_test"]
+    assert kept["pruned"] <= 0.25 * kept["per_test"]
 
 
 def test_history_json_is_the_contract_shape():
@@ -138,12 +138,12 @@ candidates = [{pool}, "qhat"]
 terms = ["qhat"]
 candidates = [{pool}]
 """)
-    # The seed's per-test F-in lets in the weak term that pruning is for.
-    seed_rule = determine_structure(rec, spec, confidence=0.95, criterion="total_f", multiplicity="none")
+    # Hall, Gupta and Tyler's per-test F-in lets in the weak term that pruning is for.
+    total_f_rule = determine_structure(rec, spec, confidence=0.95, criterion="total_f", multiplicity="none")
     pruned = determine_structure(rec, spec, confidence=0.95, criterion="total_f", prune=True, multiplicity="none")
     for coef in ("CZ", "Cm"):
-        before, after = seed_rule.steps[coef], pruned.steps[coef]
-        assert seed_rule.steps[coef].pruned == []
+        before, after = total_f_rule.steps[coef], pruned.steps[coef]
+        assert total_f_rule.steps[coef].pruned == []
         assert after.fit.total_f >= before.fit.total_f
         assert set(after.selected) <= set(before.selected)
         assert len(after.selected) == len(before.selected) - len(after.pruned)

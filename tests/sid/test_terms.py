@@ -65,7 +65,7 @@ def test_effects():
 
 
 def test_terms_of_degree_two_or_more_expand_about_the_reference():
-    # The seed's Eq. (1): alpha*da is (alpha - alpha_ref)*da; alpha and da alone are unchanged.
+    # Hall, Gupta and Tyler's Eq. (1): alpha*da is (alpha - alpha_ref)*da; alpha and da alone are unchanged.
     v = aero_variables(alpha=np.array([0.20, 0.25]), beta=np.array([0.01, -0.02]), p=0.0, q=0.0, r=0.0, V=100.0,
                        de=0.0, da=np.array([0.1, -0.1]), dr=0.0, b=10.0, cbar=2.0,
                        reference=Reference(alpha=0.2, beta=0.01, V=100.0))

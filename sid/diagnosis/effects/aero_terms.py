@@ -1,7 +1,7 @@
 """Missing aerodynamic terms of Hall, Gupta and Tyler's expansion, and unsteady ``alphadot_hat``.
 
 The pool of each declared coefficient is the form of Hall, Gupta and Tyler's Eq. (1) and Table 1
-(:func:`seed_pool`): powers of alpha and beta (deviations from the reference point wherever terms
+(:func:`eq1_pool`): powers of alpha and beta (deviations from the reference point wherever terms
 are evaluated) up to ``order``, alone or times one rate or control to the first power, and besides
 them the candidates the model file offers for the coefficient (its ``candidates`` and ``pool``),
 less the terms it holds. Products of two rates or controls (``rhat^2*da``) are tried only when the
@@ -46,7 +46,7 @@ COLLINEAR = 1e-10
 duplicates them (as in :mod:`sid.structure.least_squares`)."""
 
 
-def seed_pool(variables: Sequence[str], order: int) -> list[Term]:
+def eq1_pool(variables: Sequence[str], order: int) -> list[Term]:
     """The terms of Eq. (1) and Table 1 built of ``variables`` up to degree ``order``: ``alpha^i beta^j``
     (``1 <= i + j <= order``) and ``alpha^i beta^j`` times one other variable (a rate or a control,
     ``i + j <= order - 1``), in canonical spelling."""
@@ -112,7 +112,7 @@ class AeroTerms(Detector):
         # A term of a control the records lack cannot be flown.
         missing = [v for v in CONTROLS if not all(v in r for r in context.records)]
         usable = [v for v in self.variables if v not in missing]
-        terms = seed_pool(usable, self.order)
+        terms = eq1_pool(usable, self.order)
         pools = {}
         for coef in context.analysis.coefficients:
             declared = context.spec.coefficients[coef]

@@ -19,7 +19,7 @@ so pitch attitude and altitude grow by ``V t / R`` and ``(V t)^2 / 2R`` (3e-4 ra
 rectangular Euler for the rotational rates is about 7 % RMS off in roll rate at 100 Hz against a
 1000 Hz reference, AB3 about 1e-4 (``benchmarks/jsbsim_truth.py``, smooth inputs).
 
-Contract signs (``shared/spec/interface.md`` section 1) are found once per simulator by probing the
+The record's signs (``docs/records.md``) are found once per simulator by probing the
 aerodynamic moments of each surface, so any aircraft whose tables read the usual surface
 properties maps onto them; for the F-16 all three are JSBSim's own signs.
 """
