@@ -65,10 +65,7 @@ def regress_command(
                                      multiplicity=multiplicity)
         typer.echo(result.summary())
         write_json(json_out, {
-            "coefficients": result.coefficients_json(),
-            "history": result.history_json(),
-            "reference": result.reference.as_json(),
-            "pruned": {coef: [dict(h) for h in step.pruned] for coef, step in result.steps.items()},
+            **result.to_json(),
             "confidence": confidence,
             "criterion": criterion,
             "prune": prune,

@@ -28,6 +28,7 @@ import numpy as np
 import scipy.signal
 import scipy.stats
 
+from sid.display import Summarised
 from sid.data.differentiate import savgol
 from sid.structure.equation_error import measured_coefficients
 from sid.estimation.base import EstimationResult
@@ -179,8 +180,8 @@ class CoefficientResidual:
         return {k: (v if np.isfinite(v) else None) for k, v in values.items()}
 
 
-@dataclasses.dataclass(frozen=True)
-class ResidualAnalysis:
+@dataclasses.dataclass(frozen=True, repr=False)
+class ResidualAnalysis(Summarised):
     """Residual analysis of one fit.
 
     Attributes

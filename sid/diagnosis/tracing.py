@@ -71,6 +71,7 @@ from sid.estimation.record_model import RecordModel
 from sid.identification import identify
 from sid.model.spec import ModelSpec
 from sid.data.record import FlightRecord
+from sid.display import Summarised
 from sid.diagnosis.residuals import ResidualAnalysis, analyse
 from sid.structure.determine import StructureResult
 from sid.model.terms import AeroEffect, SensorEffect, parse_effect, regressor_matrix
@@ -174,8 +175,8 @@ class Round:
                 "trials": [t.to_json() for t in self.trials]}
 
 
-@dataclasses.dataclass(frozen=True)
-class Diagnosis:
+@dataclasses.dataclass(frozen=True, repr=False)
+class Diagnosis(Summarised):
     """The declared model's fit, the effects traced and added, and the fit with them.
 
     Attributes

@@ -17,6 +17,7 @@ import numpy as np
 from sid.estimation.information import Information
 from sid.model.spec import ModelSpec
 from sid.data.record import FlightRecord
+from sid.display import Summarised
 from sid.model.reference import Reference
 
 if TYPE_CHECKING:
@@ -48,8 +49,8 @@ class IterationLog:
         return f"iteration {self.iteration:2d}: det(R) = {self.cost:.4e}, step {self.step:.3g} bounds, LM {self.damping:.1e}; moved {moved}"
 
 
-@dataclasses.dataclass(frozen=True)
-class EstimationResult:
+@dataclasses.dataclass(frozen=True, repr=False)
+class EstimationResult(Summarised):
     """A maximum-likelihood estimate.
 
     Attributes

@@ -20,6 +20,7 @@ from typing import Any
 
 import numpy as np
 
+from sid.display import Summarised
 from sid.structure.equation_error import measured_coefficients, record_variables
 from sid.errors import ModelError
 from sid.frequency.fourier import Band, checked_band, fourier
@@ -43,8 +44,8 @@ def model_inputs(spec: ModelSpec) -> list[str]:
     return [ch for ch in CONTROLS if ch in used] or list(CONTROLS)
 
 
-@dataclasses.dataclass(frozen=True)
-class FrequencyStructure:
+@dataclasses.dataclass(frozen=True, repr=False)
+class FrequencyStructure(Summarised):
     """Structure determination in the frequency domain.
 
     Attributes

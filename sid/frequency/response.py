@@ -17,6 +17,7 @@ import control
 import numpy as np
 from scipy import signal
 
+from sid.display import Summarised
 from sid.errors import RecordError
 from sid.data.record import FlightRecord
 
@@ -24,8 +25,8 @@ WINDOWS = 4
 """Default segments per record length: with half overlap, 7 averages, a resolution of 4 / T."""
 
 
-@dataclasses.dataclass(frozen=True)
-class FrequencyResponse:
+@dataclasses.dataclass(frozen=True, repr=False)
+class FrequencyResponse(Summarised):
     """A frequency response of ``output`` to ``input``.
 
     Attributes

@@ -17,13 +17,14 @@ from sid.structure.equation_error import measured_coefficients, record_variables
 from sid.errors import ModelError
 from sid.model.spec import ModelSpec
 from sid.data.record import FlightRecord
+from sid.display import Summarised
 from sid.model.reference import Reference
 from sid.structure.stepwise import StepwiseResult, stepwise
 from sid.model.terms import regressor_matrix
 
 
-@dataclasses.dataclass(frozen=True)
-class StructureResult:
+@dataclasses.dataclass(frozen=True, repr=False)
+class StructureResult(Summarised):
     """Structure determination of a whole model.
 
     Attributes
@@ -52,8 +53,19 @@ class StructureResult:
         """Per coefficient, one entry per step: action, term, partial_f, total_f, r2 (and pse, n_params)."""
         return {coef: [dict(h) for h in result.history] for coef, result in self.steps.items()}
 
+    def to_json(self) -> dict[str, Any]:
+        """``sidplan regress``'s output without its options (``docs/outputs.md``)."""
+        return {
+            "coefficients": self.coefficients_json(),
+            "history": self.history_json(),
+            "reference": self.reference.as_json(),
+            "pruned": {coef: [dict(h) for h in step.pruned] for coef, step in self.steps.items()},
+        }
+
     def summary(self) -> str:
-        return "\n\n".join(f"== {coef} ==\n{result.summary()}" for coef, result in self.steps.items())
+        """The selected terms, then each coefficient's stepwise history and fit."""
+        head = f"structure of model '{self.spec.name}': {len(self.start)} parameters selected; {self.reference.summary()}"
+        return head + "\n\n" + "\n\n".join(f"== {coef} ==\n{result.summary()}" for coef, result in self.steps.items())
 
 
 def determine_structure(

@@ -29,6 +29,7 @@ import numpy as np
 import scipy.linalg
 import scipy.stats
 
+from sid.display import Summarised
 from sid.errors import ModelError
 
 __all__ = ["CONSTANT", "RegressionResult", "f_threshold", "least_squares"]
@@ -45,8 +46,8 @@ error. :func:`least_squares` refuses such a design and :func:`~sid.structure.ste
 """
 
 
-@dataclass(frozen=True)
-class RegressionResult:
+@dataclass(frozen=True, repr=False)
+class RegressionResult(Summarised):
     """Ordinary (or weighted) least-squares fit of ``y = X theta + eps`` with its statistics.
 
     Attributes
@@ -106,6 +107,14 @@ class RegressionResult:
     def s(self) -> float:
         """Residual standard deviation ``sqrt(s2)``, in the units of y."""
         return float(np.sqrt(self.s2))
+
+    def to_json(self) -> dict:
+        """Per term its estimate, standard error and partial F; the fit's statistics (units of y)."""
+        terms = {n: {"value": float(v), "std": float(s), "partial_f": float(f)}
+                 for n, v, s, f in zip(self.names, self.theta, self.std, self.partial_f)}
+        return {"terms": terms, "s2": self.s2, "sse": self.sse, "r2": self.r2,
+                "total_f": None if np.isnan(self.total_f) else self.total_f,
+                "pse": self.pse, "sigma2_max": self.sigma2_max, "m": self.m, "p": self.p}
 
     def summary(self) -> str:
         """A table of the estimates and their statistics, followed by the fit statistics."""

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 
+from sid.display import Summarised
 from sid.errors import ModelError
 from sid.structure.least_squares import (
     _COLLINEAR_TOL,
@@ -32,8 +33,8 @@ _CRITERIA = ("total_f", "pse", "none")
 _MULTIPLICITY = ("none", "sidak")
 
 
-@dataclass(frozen=True)
-class StepwiseResult:
+@dataclass(frozen=True, repr=False)
+class StepwiseResult(Summarised):
     """Outcome of :func:`stepwise`: the selected model, its fit and the whole history.
 
     Attributes
@@ -82,6 +83,15 @@ class StepwiseResult:
     criterion: str
     sigma2_max: float
     multiplicity: str
+
+    def to_json(self) -> dict:
+        """The selection, its thresholds, the history and the selected model's fit, as plain values."""
+        return {
+            "selected": list(self.selected), "criterion": self.criterion, "multiplicity": self.multiplicity,
+            "f_in": self.f_in, "f_out": self.f_out, "sigma2_max": self.sigma2_max, "best_step": self.best_step,
+            "start": dict(self.start), "history": [dict(h) for h in self.history],
+            "pruned": [dict(h) for h in self.pruned], "fit": self.fit.to_json(),
+        }
 
     def summary(self) -> str:
         """The step-by-step history (the best step starred) and the fit of the selected model."""

@@ -45,7 +45,9 @@ def plan():
 
 def test_results_have_short_reprs_and_full_summaries(plan):
     evaluation = plan.final.evaluation
-    objects = [plan, plan.final, plan.monte_carlo, evaluation, evaluation.information, evaluation.record]
+    step = next(iter(evaluation.structure.steps.values()))
+    objects = [plan, plan.final, plan.monte_carlo, evaluation, evaluation.information, evaluation.record,
+               evaluation.estimate, evaluation.structure, step, step.fit]
     for obj in objects:
         text = repr(obj)
         assert text.startswith(f"<{type(obj).__name__}: ") and len(text) <= 200, text
@@ -62,7 +64,9 @@ def test_results_have_short_reprs_and_full_summaries(plan):
 
 def test_to_json_is_plain_data_that_round_trips_through_json(plan):
     evaluation = plan.final.evaluation
-    for obj in (plan, plan.final, plan.monte_carlo, evaluation, evaluation.information, evaluation.estimate):
+    step = next(iter(evaluation.structure.steps.values()))
+    for obj in (plan, plan.final, plan.monte_carlo, evaluation, evaluation.information, evaluation.estimate,
+                evaluation.structure, step, step.fit):
         data = obj.to_json()
         assert json.loads(json.dumps(data, allow_nan=False)) == data
     info = evaluation.information.to_json()
