@@ -304,7 +304,7 @@ def print_f16(rows, rules):
             cells.append(f"{len(chosen):>3} / {', '.join(missed) or '-':<28}")
         print(f"{row['case'].label:<24} {row['coef']:<4} {len(row['dominant']):>8}  " + "  ".join(cells))
     print()
-    print(f"{'rule':<28} {'dominant found':>14} {'records all found':>17} {'local within 15 %':>17} "
+    print(f"{'rule':<{NAME_WIDTH}} {'dominant found':>14} {'records all found':>17} {'local within 15 %':>17} "
           f"{'worst local':>11} {'ms / coefficient':>16}")
     for rule in rules:
         found = sum(len(r["dominant"] & r["rules"][rule]["selected"]) for r in rows)
@@ -312,7 +312,7 @@ def print_f16(rows, rules):
         complete = sum(r["dominant"] <= r["rules"][rule]["selected"] for r in rows)
         local = [e for r in rows for e in r["rules"][rule]["local"].values()]
         times = [1e3 * r["rules"][rule]["seconds"] for r in rows]
-        print(f"{rule:<28} {found:>6} of {total:<5} {complete:>8} of {len(rows):<6} "
+        print(f"{rule:<{NAME_WIDTH}} {found:>6} of {total:<5} {complete:>8} of {len(rows):<6} "
               f"{sum(e <= 0.15 for e in local):>8} of {len(local):<6} {100 * max(local, default=0.0):>10.1f}% {np.median(times):>7.1f} median, {max(times):.1f} max")
     first = next(iter(rules))
     off = [f"{r['case'].label} {r['coef']}: {term} {100 * e:.0f} %" for r in rows for term, e in r["rules"][first]["local"].items() if e > 0.15]
@@ -328,6 +328,9 @@ RULES = {
     "min PSE, var(y) (Morelli)": lambda X, y, names: stepwise(X, y, names, criterion="pse", sigma2_max=np.var(y)),
 }
 """The selection rules measured: stepwise at 95 % confidence, the constant forced."""
+
+NAME_WIDTH = max(len(name) for name in RULES)
+"""Width of the rule column of the printed tables."""
 
 
 def main(argv=None) -> int:
@@ -371,7 +374,7 @@ def main(argv=None) -> int:
           f"{np.mean([c.X.shape[1] - 1 for c in cases]):.0f} candidates, "
           f"{np.mean([len(c.truth) for c in cases]):.1f} true terms, "
           f"{np.mean([c.X.shape[0] for c in cases]):.0f} samples on average")
-    header = f"{'SNR band':<10} {'cases':>5}  {'method':<28} {'precision':>9} {'recall':>7} {'F1':>6} {'exact':>6}"
+    header = f"{'SNR band':<10} {'cases':>5}  {'method':<{NAME_WIDTH}} {'precision':>9} {'recall':>7} {'F1':>6} {'exact':>6}"
     print(header)
     print("-" * len(header))
     bands = [(f"{lo:g}-{hi:g}", (snr >= lo) & (snr < hi)) for lo, hi in SNR_BANDS]
@@ -381,11 +384,11 @@ def main(argv=None) -> int:
             chosen = [s for s, keep in zip(selections[name], mask) if keep]
             truth = [c.truth for c, keep in zip(cases, mask) if keep]
             p, r, f1, exact = scores(chosen, truth)
-            print(f"{label:<10} {int(mask.sum()):>5}  {name:<28} {p:>9.3f} {r:>7.3f} {f1:>6.3f} {exact:>6.2f}")
+            print(f"{label:<10} {int(mask.sum()):>5}  {name:<{NAME_WIDTH}} {p:>9.3f} {r:>7.3f} {f1:>6.3f} {exact:>6.2f}")
         print()
     print("time per selection:")
     for name in methods:
-        print(f"  {name:<28} {1e3 * seconds[name] / len(cases):8.2f} ms")
+        print(f"  {name:<{NAME_WIDTH}} {1e3 * seconds[name] / len(cases):8.2f} ms")
     if "STLSQ, 5-fold CV" in methods:
         print(f"  (STLSQ: {STLSQ_GRID.size} thresholds x {STLSQ_FOLDS} folds + 1 refit per selection)")
     return 0
