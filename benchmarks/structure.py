@@ -1,6 +1,6 @@
 """Model-structure determination on two families: a third-party truth (JSBSim's F-16) and randomised known truths.
 
-The rules measured (:data:`RULES`): :func:`sid.structure.regression.stepwise` at 95 % confidence, the
+The rules measured (:data:`RULES`): :func:`sid.structure.stepwise.stepwise` at 95 % confidence, the
 constant forced: the F-in/F-out procedure run to its end with the Sidak thresholds (the default),
 Hall, Gupta and Tyler's total-F maximum with the Sidak F-in (the old default) and with its own per-test F-in,
 and the minimum predicted square error with sigma_max^2 the pool's residual variance or Klein &
@@ -54,7 +54,8 @@ import numpy as np
 
 # Measure the sid of this checkout, not whichever one an editable install elsewhere points at.
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from sid.structure.regression import least_squares, stepwise  # noqa: E402
+from sid.structure.least_squares import least_squares  # noqa: E402
+from sid.structure.stepwise import stepwise  # noqa: E402
 
 SIGNALS = ("alpha", "beta", "p", "q", "r", "de", "da", "dr")
 SNR_BANDS = ((5.0, 10.0), (10.0, 20.0), (20.0, 50.0))
@@ -188,7 +189,7 @@ class FlightCase:
 
 
 def eq1_pool():
-    """The seed's Eq. (1) to cubic order in alpha and beta, times one rate or control at most."""
+    """Hall, Gupta and Tyler's Eq. (1) to cubic order in alpha and beta, times one rate or control at most."""
     from sid.model.terms import parse_term
 
     angles = ["*".join(["alpha"] * i + ["beta"] * j) for i in range(4) for j in range(4) if 1 <= i + j <= 3]
@@ -317,7 +318,7 @@ def print_f16(rows, rules):
             cells.append(f"{len(chosen):>3} / {', '.join(missed) or '-':<28}")
         print(f"{row['case'].label:<24} {row['coef']:<4} {len(row['dominant']):>8}  " + "  ".join(cells))
     print()
-    print(f"{'rule':<28} {'dominant found':>14} {'records all found':>17} {'local within 15 %':>17} "
+    print(f"{'rule':<{NAME_WIDTH}} {'dominant found':>14} {'records all found':>17} {'local within 15 %':>17} "
           f"{'worst local':>11} {'CPU ms / coefficient':>20}")
     for rule in rules:
         found = sum(len(r["dominant"] & r["rules"][rule]["selected"]) for r in rows)
@@ -325,7 +326,7 @@ def print_f16(rows, rules):
         complete = sum(r["dominant"] <= r["rules"][rule]["selected"] for r in rows)
         local = [e for r in rows for e in r["rules"][rule]["local"].values()]
         times = [1e3 * r["rules"][rule]["seconds"] for r in rows]
-        print(f"{rule:<28} {found:>6} of {total:<5} {complete:>8} of {len(rows):<6} "
+        print(f"{rule:<{NAME_WIDTH}} {found:>6} of {total:<5} {complete:>8} of {len(rows):<6} "
               f"{sum(e <= 0.15 for e in local):>8} of {len(local):<6} {100 * max(local, default=0.0):>10.1f}% {np.median(times):>7.1f} median, {max(times):.1f} max")
     first = next(iter(rules))
     off = [f"{r['case'].label} {r['coef']}: {term} {100 * e:.0f} % (regressor SNR {r['snr'][term]:.1f})"
@@ -345,11 +346,14 @@ def print_f16(rows, rules):
 RULES = {
     "to the end, Sidak (default)": lambda X, y, names: stepwise(X, y, names, criterion="none"),
     "total F, Sidak (old default)": lambda X, y, names: stepwise(X, y, names, criterion="total_f"),
-    "total F, per-test (seed)": lambda X, y, names: stepwise(X, y, names, criterion="total_f", multiplicity="none"),
+    "total F, per-test (Hall, Gupta and Tyler)": lambda X, y, names: stepwise(X, y, names, criterion="total_f", multiplicity="none"),
     "min PSE, pool variance": lambda X, y, names: stepwise(X, y, names, criterion="pse"),
     "min PSE, var(y) (Morelli)": lambda X, y, names: stepwise(X, y, names, criterion="pse", sigma2_max=np.var(y)),
 }
 """The selection rules measured: stepwise at 95 % confidence, the constant forced."""
+
+NAME_WIDTH = max(len(name) for name in RULES)
+"""Width of the rule column of the printed tables."""
 
 
 def main(argv=None) -> int:
@@ -395,7 +399,7 @@ def main(argv=None) -> int:
           f"{np.mean([c.X.shape[1] - 1 for c in cases]):.0f} candidates, "
           f"{np.mean([len(c.truth) for c in cases]):.1f} true terms, "
           f"{np.mean([c.X.shape[0] for c in cases]):.0f} samples on average")
-    header = f"{'SNR band':<10} {'cases':>5}  {'method':<28} {'precision':>9} {'recall':>7} {'F1':>6} {'exact':>6}"
+    header = f"{'SNR band':<10} {'cases':>5}  {'method':<{NAME_WIDTH}} {'precision':>9} {'recall':>7} {'F1':>6} {'exact':>6}"
     print(header)
     print("-" * len(header))
     bands = [(f"{lo:g}-{hi:g}", (snr >= lo) & (snr < hi)) for lo, hi in SNR_BANDS]
@@ -405,11 +409,11 @@ def main(argv=None) -> int:
             chosen = [s for s, keep in zip(selections[name], mask) if keep]
             truth = [c.truth for c, keep in zip(cases, mask) if keep]
             p, r, f1, exact = scores(chosen, truth)
-            print(f"{label:<10} {int(mask.sum()):>5}  {name:<28} {p:>9.3f} {r:>7.3f} {f1:>6.3f} {exact:>6.2f}")
+            print(f"{label:<10} {int(mask.sum()):>5}  {name:<{NAME_WIDTH}} {p:>9.3f} {r:>7.3f} {f1:>6.3f} {exact:>6.2f}")
         print()
     print("CPU time per selection:")
     for name in methods:
-        print(f"  {name:<28} {1e3 * seconds[name] / len(cases):8.2f} ms")
+        print(f"  {name:<{NAME_WIDTH}} {1e3 * seconds[name] / len(cases):8.2f} ms")
     if "STLSQ, 5-fold CV" in methods:
         print(f"  (STLSQ: {STLSQ_GRID.size} thresholds x {STLSQ_FOLDS} folds + 1 refit per selection)")
     return 0

@@ -21,13 +21,16 @@ from sid.display import Summarised
 from sid.errors import ConfigError, EstimationError
 from sid.estimation.base import EstimationResult
 from sid.estimation.forced_noise import errors_in_variables, input_noise_responses
-from sid.estimation.output_error import OutputError
 from sid.estimation.information import Information, WeakDirection
 from sid.data.record import FlightRecord
-from sid.structure.determine import StructureResult, determine_structure
+from sid.identification import identify
+from sid.structure.determine import StructureResult
 from sid.model.terms import parse_effect
 from sid.truth import make_truth
 from sid.truth.base import TruthSimulator
+
+FIT_ITERATIONS = 25
+"""Gauss-Newton iterations at most of an evaluation's fit (each maneuver the planner tries is one)."""
 
 IDENTIFIABLE_REL = 0.5
 """Where no target is asked, a parameter counts as identifiable when its bound is below half its value."""
@@ -42,8 +45,8 @@ def is_constant(name: str) -> bool:
 
 def outside_blanket_target(name: str) -> bool:
     """A parameter a target for every parameter (``rel_crb = 0.1``) leaves out: a constant
-    (:func:`is_constant`), or a term of degree two or more, which, expanded about the reference (the
-    seed's Eq. (1)), is second order in the deviations a maneuver about the trim makes: large-amplitude
+    (:func:`is_constant`), or a term of degree two or more, which, expanded about the reference (Hall,
+    Gupta and Tyler's Eq. (1)), is second order in the deviations a maneuver about the trim makes: large-amplitude
     flight identifies it, and the design (linearised about the trim) cannot aim at it. Either counts as
     identifiable when the data can separate it; a target naming it applies."""
     return is_constant(name) or parse_effect(name).term.degree >= 2
@@ -179,12 +182,11 @@ def evaluate(
         raise ConfigError(f"maneuver '{maneuver.name or 'unnamed'}' deflects no control surface (de, da and dr are zero "
                           "throughout); it cannot inform any parameter. Give it at least one input away from trim")
     record, trim = fly(experiment, maneuver, truth=truth, trim=trim, seed=seed)
-    structure = determine_structure(record, experiment.model)
-    start = dict(zip(structure.spec.parameter_names, structure.start))
     try:
-        estimate = OutputError(structure.spec, max_iter=25).fit(record, start).result_
+        identification = identify(record, experiment.model, max_iter=FIT_ITERATIONS)
     except EstimationError as err:
         raise EstimationError(f"maneuver '{maneuver.name or 'unnamed'}' on {experiment.truth}: {err}") from None
+    structure, estimate = identification.structure, identification.estimate
     noise = np.array([experiment.sensors.noise.get(o, 0.0) ** 2 for o in structure.spec.outputs])
     if np.any(noise <= 0.0):
         silent = [o for o, v in zip(structure.spec.outputs, noise) if v <= 0.0]

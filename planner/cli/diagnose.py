@@ -35,17 +35,15 @@ def diagnose_command(
     from sid.diagnosis.tracing import diagnose
     from sid.errors import EstimationError, ModelError
     from sid.model.spec import ModelSpec
-    from sid.structure.determine import determine_structure
 
     with user_errors():
         records = read_records(record_paths)
         held = read_records(holdout)
         spec = ModelSpec.read(model)
         plausible = Plausibility.from_model_file(read_toml(model, "model file", ModelError), str(model))
-        say("structure determination (stepwise regression) ...")
-        structure = determine_structure(records, spec, confidence=confidence)
-        result = diagnose(records, structure.spec, start=structure.start, confidence=confidence, holdout=held,
-                          plausible=plausible, max_effects=max_effects, max_iter=max_iter, log=say)
+        say("structure determination (stepwise regression), then the fits ...")
+        result = diagnose(records, spec, confidence=confidence, holdout=held, plausible=plausible,
+                          max_effects=max_effects, max_iter=max_iter, log=say)
         typer.echo(result.summary())
         for label, fit in (("declared", result.before), ("augmented", result.after)):
             if not fit.converged:
@@ -56,4 +54,4 @@ def diagnose_command(
         if report is not None:
             from planner.reporting import diagnosis_report
 
-            write_report_files(diagnosis_report(records, result, structure), report, formats)
+            write_report_files(diagnosis_report(records, result, result.structure), report, formats)

@@ -87,10 +87,7 @@ def regress_command(
         result = determine_structure(records, ModelSpec.read(model), prune=prune, **settings)
         typer.echo(result.summary())
         write_json(json_out, {
-            "coefficients": result.coefficients_json(),
-            "history": result.history_json(),
-            "reference": result.reference.as_json(),
-            "pruned": {coef: [dict(h) for h in step.pruned] for coef, step in result.steps.items()},
+            **result.to_json(),
             "confidence": confidence,
             "criterion": criterion.value,
             "prune": prune,
@@ -99,36 +96,17 @@ def regress_command(
 
 
 def estimate(records, spec, *, method: str, confidence: float, max_iter: int, quiet: bool = False, band=None):
-    """Structure determination, then maximum likelihood from its start values; returns both results.
-
-    ``method="frequency"`` determines the structure in the frequency domain too, on ``band``
-    (a :class:`sid.frequency.fourier.Band`, default the excited one).
-    """
+    """:func:`sid.identify` (structure determination, then maximum likelihood) with its iterations
+    shown under a progress bar on stderr; returns the :class:`sid.Identification`."""
     from sid.errors import ConfigError
+    from sid.identification import identify
 
     if method not in {m.value for m in Method}:
         raise ConfigError(f"--method '{method}' is unknown (methods: {', '.join(m.value for m in Method)})")
     if not quiet:
         say("structure determination (stepwise regression) ...")
-    options = {}
-    if method == "frequency":
-        from sid.frequency.equation_error import frequency_regression
-        from sid.frequency.output_error import FrequencyOutputError as Estimator
-
-        found = frequency_regression(records, spec, band=band, confidence=confidence)
-        structure, options = found.structure, {"band": found.band}
-    else:
-        from sid.structure.determine import determine_structure
-
-        if method == "output-error":
-            from sid.estimation.output_error import OutputError as Estimator
-        else:
-            from sid.estimation.filter_error import FilterError as Estimator
-        structure = determine_structure(records, spec, confidence=confidence)
-    start = dict(zip(structure.spec.parameter_names, structure.start))
     with progress(method, quiet) as log:
-        fitted = Estimator(structure.spec, max_iter=max_iter, log=log, **options).fit(records, start)
-    return structure, fitted.result_
+        return identify(records, spec, method=method, confidence=confidence, max_iter=max_iter, band=band, log=log)
 
 
 @app.command("identify", epilog="Example: sidplan identify run1.csv run2.csv --model lateral.toml --json estimates.json "
@@ -153,13 +131,14 @@ def identify_command(
 
     with user_errors():
         records = read_records(record_paths)
-        structure, result = estimate(records, ModelSpec.read(model), method=method.value, confidence=confidence,
-                                     max_iter=max_iter, band=_band(band))
-        typer.echo(result.summary())
+        identification = estimate(records, ModelSpec.read(model), method=method.value, confidence=confidence,
+                                  max_iter=max_iter, band=_band(band))
+        result = identification.estimate
+        typer.echo(identification.summary())
         if not result.converged:
             raise EstimationError(f"{', '.join(map(str, record_paths))}: the estimate did not converge in {max_iter} "
                                   f"iterations ({result.message}); raise --max-iter or check the model")
-        write_json(json_out, result.to_json())
+        write_json(json_out, identification.to_json())
         if report is not None:
             from planner.reporting import identification_report
 
@@ -168,4 +147,5 @@ def identify_command(
                 from sid.frequency.response import identified_responses
 
                 responses = identified_responses(result, records)
-            write_report_files(identification_report(records, result, structure, responses=responses), report, formats)
+            write_report_files(identification_report(records, result, identification.structure, responses=responses),
+                               report, formats)

@@ -414,7 +414,7 @@ def linear_arrays(
     """``A, B, C, D`` by central differences, batched over the aerodynamic model's parameter sets.
 
     For a model with ``(batch, p)`` parameters give ``batch``: the arrays then carry that leading
-    axis, and all ``batch * 2 (n_x + n_u)`` evaluations are one call of :func:`sid.derivatives`.
+    axis, and all ``batch * 2 (n_x + n_u)`` evaluations are one call of :func:`derivatives`.
     """
     idx = [IDX[s] for s in states]
     missing = [y for y in outputs if y not in states and y not in LINEAR_MEASUREMENTS]

@@ -6,7 +6,7 @@ Morelli's frequency-domain equation error: the coefficient each record implies
 taken as deviations from their record means and transformed on the band's frequencies
 (:mod:`sid.frequency.fourier`). ``C~ = X~ theta`` is complex; least squares on its real and
 imaginary parts stacked is ``theta = Re(X~^H X~)^-1 Re(X~^H C~)``, so the project's stepwise
-regression (:func:`sid.structure.regression.stepwise`) runs on the stacked rows unchanged, with the partial
+regression (:func:`sid.structure.stepwise.stepwise`) runs on the stacked rows unchanged, with the partial
 F-ratios, history and standard errors ``s^2 [(X^T X)^-1]_ii`` it gives in the time domain. The
 constant terms lie at zero frequency, outside every band: each is the mean equation error at the
 estimate, ``C0 = mean(C - X theta)`` over all samples, with its standard error from the
@@ -20,12 +20,13 @@ from typing import Any
 
 import numpy as np
 
+from sid.display import Summarised
 from sid.structure.equation_error import measured_coefficients, record_variables
 from sid.errors import ModelError
 from sid.frequency.fourier import Band, checked_band, fourier
 from sid.model.spec import ModelSpec
 from sid.data.record import FlightRecord
-from sid.structure.regression import StepwiseResult, stepwise
+from sid.structure.stepwise import StepwiseResult, stepwise
 from sid.structure.determine import StructureResult
 from sid.model.terms import CONSTANT, Term, regressor_matrix
 
@@ -43,8 +44,8 @@ def model_inputs(spec: ModelSpec) -> list[str]:
     return [ch for ch in CONTROLS if ch in used] or list(CONTROLS)
 
 
-@dataclasses.dataclass(frozen=True)
-class FrequencyStructure:
+@dataclasses.dataclass(frozen=True, repr=False)
+class FrequencyStructure(Summarised):
     """Structure determination in the frequency domain.
 
     Attributes
@@ -80,8 +81,8 @@ class FrequencyStructure:
 
 
 def _series(records: Sequence[FlightRecord], spec: ModelSpec) -> list[tuple[dict[str, np.ndarray], dict[str, np.ndarray]]]:
-    rates, reference = spec.rate_speed == "reference", spec.reference_for(records)
-    return [(record_variables(r, reference, reference_rates=rates), measured_coefficients(r, spec.coefficients))
+    reference = spec.reference_for(records)
+    return [(record_variables(r, reference, rate_speed=spec.rate_speed_for(reference.V)), measured_coefficients(r, spec.coefficients))
             for r in records]
 
 

@@ -1,6 +1,6 @@
 """Model structure determination: stepwise regression of every coefficient of a model file.
 
-The seed's first step. For each declared coefficient, the equation-error dependent variable (the
+Hall, Gupta and Tyler's first step. For each declared coefficient, the equation-error dependent variable (the
 coefficient the record implies, :mod:`sid.structure.equation_error`) is regressed by stepwise regression on
 the model's ``terms`` (forced in) and ``candidates`` (offered); the selected model and its
 least-squares estimates are the start of maximum likelihood.
@@ -17,20 +17,21 @@ from sid.structure.equation_error import measured_coefficients, record_variables
 from sid.errors import ModelError
 from sid.model.spec import ModelSpec
 from sid.data.record import FlightRecord
+from sid.display import Summarised
 from sid.model.reference import Reference
-from sid.structure.regression import StepwiseResult, stepwise
+from sid.structure.stepwise import StepwiseResult, stepwise
 from sid.model.terms import regressor_matrix
 
 
-@dataclasses.dataclass(frozen=True)
-class StructureResult:
+@dataclasses.dataclass(frozen=True, repr=False)
+class StructureResult(Summarised):
     """Structure determination of a whole model.
 
     Attributes
     ----------
     spec : the model with the selected terms (candidates not chosen stay candidates).
     reference : the point the terms expand about (:mod:`sid.model.reference`).
-    steps : coefficient -> :class:`~sid.structure.regression.StepwiseResult`.
+    steps : coefficient -> :class:`~sid.structure.stepwise.StepwiseResult`.
     start : start values in the order of ``spec.parameter_names``.
     std : equation-error standard errors, same order.
     """
@@ -42,19 +43,29 @@ class StructureResult:
     reference: Reference = Reference()
 
     def coefficients_json(self) -> dict[str, dict[str, dict[str, float]]]:
-        """``{coef: {term: {"value", "std"}}}`` as in the contract's ``identify`` output."""
+        """``{coef: {term: {"value", "std"}}}`` as in ``identify``'s output (``docs/outputs.md``)."""
         out: dict[str, dict[str, dict[str, float]]] = {}
-        for name, value, std in zip(self.spec.parameter_names, self.start, self.std):
-            coef, term = name.split(": ", 1)
-            out.setdefault(coef, {})[term] = {"value": float(value), "std": float(std)}
+        for parameter, value, std in zip(self.spec.parameters, self.start, self.std):
+            out.setdefault(parameter.coefficient, {})[parameter.term.name] = {"value": float(value), "std": float(std)}
         return out
 
     def history_json(self) -> dict[str, list[dict[str, Any]]]:
         """Per coefficient, one entry per step: action, term, partial_f, total_f, r2 (and pse, n_params)."""
         return {coef: [dict(h) for h in result.history] for coef, result in self.steps.items()}
 
+    def to_json(self) -> dict[str, Any]:
+        """``sidplan regress``'s output without its options (``docs/outputs.md``)."""
+        return {
+            "coefficients": self.coefficients_json(),
+            "history": self.history_json(),
+            "reference": self.reference.as_json(),
+            "pruned": {coef: [dict(h) for h in step.pruned] for coef, step in self.steps.items()},
+        }
+
     def summary(self) -> str:
-        return "\n\n".join(f"== {coef} ==\n{result.summary()}" for coef, result in self.steps.items())
+        """The selected terms, then each coefficient's stepwise history and fit."""
+        head = f"structure of model '{self.spec.name}': {len(self.start)} parameters selected; {self.reference.summary()}"
+        return head + "\n\n" + "\n\n".join(f"== {coef} ==\n{result.summary()}" for coef, result in self.steps.items())
 
 
 def determine_structure(
@@ -76,20 +87,20 @@ def determine_structure(
     spec : the model; ``terms`` are forced in, ``candidates`` offered.
     confidence : of the partial-F thresholds (F-in and F-out), e.g. 0.95 or 0.99.
     criterion : ``"none"`` (default) keeps the final model of the F-in/F-out procedure, every
-        significant term (why: :func:`sid.structure.regression.stepwise`); ``"total_f"`` the model at the
-        global maximum of the total F-ratio (the seed's rule), ``"pse"`` at the minimum predicted
+        significant term (why: :func:`sid.structure.stepwise.stepwise`); ``"total_f"`` the model at the
+        global maximum of the total F-ratio (Hall, Gupta and Tyler's rule), ``"pse"`` at the minimum predicted
         square error.
-    prune : then search backwards on the same criterion (:func:`sid.structure.regression.stepwise`'s
+    prune : then search backwards on the same criterion (:func:`sid.structure.stepwise.stepwise`'s
         ``prune``; ignored with ``"none"``). The forward path can pass a higher maximum of the total
         F-ratio: a weak candidate that entered before a later term put the maximum after it stays
         in. Pruning finds that maximum; it never removes the model's declared terms. After the
-        seed's per-test F-in it raises F1 on 200 randomised known truths from 0.978 to 0.992
+        per-test F-in of Hall, Gupta and Tyler it raises F1 on 200 randomised known truths from 0.978 to 0.992
         (``benchmarks/structure.py``), but with model error (the table aircraft at 16 deg, the
-        pool of the seed's Fig. 3, 10 s at 20 Hz and 12 s at 25 Hz, noise seeds 0-9) it removes
+        pool of Hall, Gupta and Tyler's Fig. 3, 10 s at 20 Hz and 12 s at 25 Hz, noise seeds 0-9) it removes
         ``Cm: alpha*de`` from 16 of the 17 models that had it, so it is not the default.
     multiplicity : ``"sidak"`` (default) tests the best of the candidates offered at each step at
-        ``confidence``, ``"none"`` each candidate's partial F on its own (the seed)
-        (:func:`sid.structure.regression.stepwise`'s ``multiplicity``). Sidak keeps the spurious terms out
+        ``confidence``, ``"none"`` each candidate's partial F on its own (Hall, Gupta and Tyler)
+        (:func:`sid.structure.stepwise.stepwise`'s ``multiplicity``). Sidak keeps the spurious terms out
         that the per-test F-in lets in (F1 0.994 on the same benchmark) and on those 20 table
         records keeps ``Cm: alpha*de`` in 15 of the 17.
     """
@@ -97,7 +108,7 @@ def determine_structure(
     if not records:
         raise ModelError(f"model '{spec.name}': structure determination needs at least one record")
     reference = spec.reference_for(records)
-    variables = _stacked([record_variables(r, reference, reference_rates=spec.rate_speed == "reference") for r in records])
+    variables = _stacked([record_variables(r, reference, rate_speed=spec.rate_speed_for(reference.V)) for r in records])
     measured = _stacked([measured_coefficients(r, spec.coefficients) for r in records])
     sources = ", ".join(r.source for r in records)
     steps: dict[str, StepwiseResult] = {}
