@@ -120,14 +120,14 @@ def run(case: dict) -> dict:
     clean = record(case["inputs"], case["alpha"], extra=case["extra"], sensors=SensorModel(noise={}, **case["errors"]), seed=case["seed"])
     model = spec(case["model"])
     snr = float(np.median([np.std(clean[o]) / noise[o] for o in model.outputs]))
-    start = time.perf_counter()
+    start, phases = time.perf_counter(), {}
     try:
         result = diagnose(rec, model, confidence=0.99)
-        found = [a.effect for a in result.added]
+        found, phases = [a.effect for a in result.added], dict(result.seconds)
         improvement, message = result.improvement, ""
     except Exception as err:  # noqa: BLE001 - a failed case is counted as a miss and reported, not hidden
         found, improvement, message = [], float("nan"), f"{type(err).__name__}: {err}"
-    return dict(case, snr=snr, found=found, improvement=improvement, seconds=time.perf_counter() - start, error=message)
+    return dict(case, snr=snr, found=found, improvement=improvement, seconds=time.perf_counter() - start, phases=phases, error=message)
 
 
 F16_LONGITUDINAL = """
@@ -183,6 +183,29 @@ def jsbsim_cases() -> list[dict]:
     return cases
 
 
+def truth_errors(truth, trim, case: dict, result) -> dict[str, tuple[float, float]]:
+    """Per coefficient an effect was added to, the RMS error of the model's coefficient against the
+    F-16's own (JSBSim's aerodynamics at the noise-free flown states and controls), before and after
+    the diagnosis: an added term the truth has brings the model closer to it."""
+    from sid.model.terms import AeroEffect, parse_effect, regressor_matrix
+    from sid.structure.equation_error import record_variables
+
+    coefficients = {e.coefficient for e in map(parse_effect, (a.effect for a in result.added)) if isinstance(e, AeroEffect)}
+    if not coefficients:
+        return {}
+    flown = truth.fly(case["inputs"], trim, sensors=SensorModel(noise={}), seed=1)
+    own = truth.aero_coefficients(trim, {k: flown[k] for k in ("V", "alpha", "beta", "p", "q", "r")},
+                                  {k: flown[k] for k in ("de", "da", "dr")})
+
+    def error(fit, coefficient: str) -> float:
+        terms = fit.spec.coefficients[coefficient].terms
+        X = regressor_matrix(terms, record_variables(flown, fit.reference))
+        model = X @ np.array([fit.value(f"{coefficient}: {t.name}") for t in terms])
+        return float(np.sqrt(np.mean((model - own[coefficient]) ** 2)))
+
+    return {c: (error(result.before, c), error(result.after, c)) for c in sorted(coefficients)}
+
+
 def run_jsbsim(case: dict) -> dict:
     from sid.flight.condition import Condition
     from sid.model.terms import SensorEffect, parse_effect
@@ -192,42 +215,56 @@ def run_jsbsim(case: dict) -> dict:
     trim = truth.trim(Condition(4572.0, alpha_rad=np.radians(case["alpha"])))
     rec = truth.fly(case["inputs"], trim, sensors=SensorModel(**case["errors"]), seed=1)
     model = spec(F16_LONGITUDINAL if case["model"] == "lon" else F16_LATERAL)
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.process_time()
     value = float("nan")
+    errors: dict[str, tuple[float, float]] = {}
+    phases: dict[str, float] = {}
     try:
         result = diagnose(rec, model, confidence=0.99)
+        seconds, cpu, phases = time.perf_counter() - start, time.process_time() - cpu, dict(result.seconds)
         found = [a.effect for a in result.added]
         if case["family"] == "sensor" and result.added and found[0] == case["effect"]:
             value = result.added[0].value
+        errors = truth_errors(truth, trim, case, result)
         message = ""
     except Exception as err:  # noqa: BLE001 - a crash is counted and reported, not hidden
         found, message = [], f"{type(err).__name__}: {err}"
+        seconds, cpu = time.perf_counter() - start, time.process_time() - cpu
     right = bool(found) and (found[0] in (NONLINEAR_LONGITUDINAL | NONLINEAR_LATERAL) if case["effect"] == "nonlinear"
                              else found[0] == case["effect"])
+    # Not in the truth: a sensor error the record was not given, or a term that takes the model's
+    # coefficient away from the F-16's.
+    false = [f for f in found if f != case["effect"] and (isinstance(parse_effect(f), SensorEffect)
+                                                          or errors[parse_effect(f).coefficient][1] >= errors[parse_effect(f).coefficient][0])]
     truth_value = None
     if case["family"] == "sensor":
         effect = parse_effect(case["effect"])
         assert isinstance(effect, SensorEffect)
         truth_value = case["errors"][effect.kind][effect.channel]
-    return dict(case, inputs=None, found=found, right=right, value=value, truth=truth_value,
-                seconds=time.perf_counter() - start, error=message)
+    return dict(case, inputs=None, found=found, right=right, value=value, truth=truth_value, false=false, truth_errors=errors,
+                seconds=seconds, cpu=cpu, phases=phases, samples=rec.n, error=message)
 
 
 def main_jsbsim(jobs: int) -> None:
     with ProcessPoolExecutor(max_workers=jobs) as pool:
         results = list(pool.map(run_jsbsim, jsbsim_cases()))
-    print(f"{'family':<10} {'alpha':>5} {'model':<4} {'effect':<12} {'found':<40} {'value':>10} {'truth':>8} {'s':>5}")
+    print(f"{'family':<10} {'alpha':>5} {'model':<4} {'effect':<12} {'found':<40} {'value':>10} {'truth':>8} {'s':>5}  "
+          "coefficient error against the F-16's, before -> after")
     for r in results:
+        against = "; ".join(f"{c} {b:.4f} -> {a:.4f}" for c, (b, a) in r["truth_errors"].items())
         print(f"{r['family']:<10} {r['alpha']:>5.1f} {r['model']:<4} {r['effect'] or '-':<12} {', '.join(r['found']) or '-':<40} "
-              f"{r['value']:>10.4g} {r['truth'] if r['truth'] is not None else float('nan'):>8.4g} {r['seconds']:>5.1f} {r['error']}")
+              f"{r['value']:>10.4g} {r['truth'] if r['truth'] is not None else float('nan'):>8.4g} {r['seconds']:>5.1f}  {against} {r['error']}")
     for family in ("clean", "sensor", "nonlinear"):
         group = [r for r in results if r["family"] == family]
+        false = [r for r in group if r["false"]]
+        not_there = (f"additions not in the truth (a sensor error not applied, or a term taking its coefficient away from "
+                     f"the F-16's) on {len(false)} of {len(group)} records ({len(false) / len(group):.0%})"
+                     + (": " + "; ".join(", ".join(r["false"]) for r in false) if false else ""))
         if family == "clean":
-            false = [r for r in group if r["found"]]
-            print(f"clean: false additions on {len(false)} of {len(group)} records ({len(false) / len(group):.0%})"
-                  + (": " + "; ".join(", ".join(r["found"]) for r in false) if false else ""))
+            added = [r for r in group if r["found"]]
+            print(f"clean: anything added on {len(added)} of {len(group)} records ({len(added) / len(group):.0%}); {not_there}")
             continue
-        print(f"{family}: right effect first in {sum(r['right'] for r in group)} of {len(group)} ({np.mean([r['right'] for r in group]):.0%})")
+        print(f"{family}: right effect first in {sum(r['right'] for r in group)} of {len(group)} ({np.mean([r['right'] for r in group]):.0%}); {not_there}")
         if family == "sensor":
             close = [r for r in group if r["right"] and (abs(r["value"] - r["truth"]) <= 0.02 if r["effect"].startswith("delay")
                                                            else abs(r["value"] - r["truth"]) <= 0.25 * abs(r["truth"]))]
@@ -235,7 +272,17 @@ def main_jsbsim(jobs: int) -> None:
     effects = [r for r in results if r["family"] != "clean"]
     print(f"overall: right effect first in {np.mean([r['right'] for r in effects]):.0%} of {len(effects)} effect cases; "
           f"crashes {sum(bool(r['error']) for r in results)} of {len(results)}; "
-          f"mean time per diagnosis {np.mean([r['seconds'] for r in results]):.1f} s (max {max(r['seconds'] for r in results):.1f} s)")
+          f"mean time per diagnosis {np.mean([r['seconds'] for r in results]):.1f} s (max {max(r['seconds'] for r in results):.1f} s), "
+          f"CPU {np.mean([r['cpu'] for r in results]):.1f} s (max {max(r['cpu'] for r in results):.1f} s), "
+          f"{results[0]['samples']} samples a record")
+    print_phases(results)
+
+
+def print_phases(results: list[dict]) -> None:
+    """Where the time goes: mean wall-clock seconds per phase of a diagnosis (:class:`sid.diagnosis.tracing.Clock`)."""
+    phases = sorted({p for r in results for p in r["phases"]}, key=lambda p: -np.mean([r["phases"].get(p, 0.0) for r in results]))
+    print("where the time goes (mean s per diagnosis): " + ", ".join(
+        f"{p} {np.mean([r['phases'].get(p, 0.0) for r in results]):.1f}" for p in phases))
 
 
 def main() -> None:
@@ -276,6 +323,7 @@ def main() -> None:
           + (": " + ", ".join(a for r in alarms for a in r["found"]) if alarms else ""))
     print(f"mean improvement of the effect cases: {np.nanmean([r['improvement'] for r in effects]):.3f}; "
           f"mean time per diagnosis {np.mean([r['seconds'] for r in results]):.1f} s")
+    print_phases(results)
 
 
 if __name__ == "__main__":

@@ -52,8 +52,10 @@ the corrections are kept as totals and applied once to the records as given.
 """
 from __future__ import annotations
 
+import contextlib
 import dataclasses
-from collections.abc import Callable, Mapping, Sequence
+import time
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -187,6 +189,8 @@ class Diagnosis:
     confidence : of the tests.
     message : the verdict in one sentence.
     findings : data-compatibility findings on channels the model neither reads nor fits.
+    seconds : where the time went, wall-clock seconds by phase (:class:`Clock`); kept out of the JSON
+        and the summary, which are reproducible.
     """
 
     before: EstimationResult
@@ -199,6 +203,7 @@ class Diagnosis:
     confidence: float
     message: str
     findings: tuple[Finding, ...] = ()
+    seconds: Mapping[str, float] = dataclasses.field(default_factory=dict, compare=False)
 
     @property
     def improvement(self) -> float:
@@ -280,11 +285,15 @@ def diagnose(
     detectors = default_detectors() if detectors is None else list(detectors)
     plausible = plausible if isinstance(plausible, Plausibility) else Plausibility.from_table(plausible or {})
     screens = _Screens(plausible, model_channels(spec))
+    clock = Clock()
     if start is None:
-        structure = determine_structure(originals[0], spec, confidence=confidence)
+        with clock("structure determination"):
+            structure = determine_structure(originals[0], spec, confidence=confidence)
         spec, start = structure.spec, structure.start
-    before = OutputError(spec, max_iter=max_iter).fit(originals, start).result_
-    analysis_before = analysis = analyse(before, originals, confidence=confidence)
+    with clock("full fits"):
+        before = OutputError(spec, max_iter=max_iter).fit(originals, start).result_
+    with clock("residual analyses"):
+        analysis_before = analysis = analyse(before, originals, confidence=confidence)
     say(f"declared model: fit nrmse {before.nrmse:.4f}; {analysis.verdict()}")
     n = sum(r.n for r in originals)
     current, current_spec, current_records = before, spec, originals
@@ -296,7 +305,7 @@ def diagnose(
         if len({a.effect for a in added}) >= max_effects:
             break
         context = FitContext(current_spec, current_records, current, analysis, confidence)
-        step = _round(context, detectors, quick, quick_iterations, confidence, screens, say)
+        step = _round(context, detectors, quick, quick_iterations, confidence, screens, say, clock)
         findings.update(step.findings)
         chosen = None
         trials = list(step.trials)
@@ -309,15 +318,17 @@ def diagnose(
                 new_records = _apply(originals, totals)
                 if quick_fit is not None:
                     new_start = dict(zip(quick_fit.names, quick_fit.values))
-                full = OutputError(new_spec, max_iter=max_iter).fit(new_records, new_start).result_
+                with clock("full fits"):
+                    full = OutputError(new_spec, max_iter=max_iter).fit(new_records, new_start).result_
             except SidplanError as err:
                 verdict = f"candidate {candidate.name}: the model departs in the full fit ({err})"
                 say(verdict)
                 trials[step.index[candidate.name]] = dataclasses.replace(trials[step.index[candidate.name]], verdict=verdict)
                 continue
-            verdict = (screens.after(candidate, full, totals, analysis)
-                       or screens.agree(candidate, current, full, current_records, new_records, n, confidence)
-                       or _guard(candidate, current, full, held, originals, corrections, totals, before.R, n, confidence))
+            with clock("guards"):
+                verdict = (screens.after(candidate, full, totals, analysis)
+                           or screens.agree(candidate, current, full, current_records, new_records, n, confidence)
+                           or _guard(candidate, current, full, held, originals, corrections, totals, before.R, n, confidence))
             if verdict:
                 say(f"  {candidate.name}: {verdict}")
                 trials[step.index[candidate.name]] = dataclasses.replace(trials[step.index[candidate.name]], verdict=verdict)
@@ -339,13 +350,29 @@ def diagnose(
         rounds[-1] = dataclasses.replace(rounds[-1], trials=tuple(trials))
         say(f"{verb} {candidate.name} (statistic {statistic:.1f} > {step.threshold:.1f}): fit nrmse {current.nrmse:.4f} -> {full.nrmse:.4f}")
         current = full
-        analysis = analyse(current, current_records, confidence=confidence)
+        with clock("residual analyses"):
+            analysis = analyse(current, current_records, confidence=confidence)
     totals = {effect.name: value for effect, value in corrections.items()}
     added = [dataclasses.replace(a, value=totals[a.effect] if a.effect in totals else current.value(a.effect)) for a in added]
     message = _message(added, analysis, rounds)
     say(message)
     return Diagnosis(before, current, tuple(added), analysis_before, analysis, totals, tuple(rounds), confidence, message,
-                     tuple(findings.values()))
+                     tuple(findings.values()), clock.seconds)
+
+
+class Clock:
+    """Wall-clock seconds spent per phase of a diagnosis, summed over its rounds."""
+
+    def __init__(self) -> None:
+        self.seconds: dict[str, float] = {}
+
+    @contextlib.contextmanager
+    def __call__(self, phase: str) -> Iterator[None]:
+        start = time.perf_counter()
+        try:
+            yield
+        finally:
+            self.seconds[phase] = self.seconds.get(phase, 0.0) + time.perf_counter() - start
 
 
 @dataclasses.dataclass(frozen=True)
@@ -419,11 +446,15 @@ class _Screens:
 
 
 def _round(context: FitContext, detectors: Sequence[Detector], quick: int, quick_iterations: int, confidence: float,
-           screens: _Screens, say: Callable[[str], None]) -> _Step:
+           screens: _Screens, say: Callable[[str], None], clock: Clock) -> _Step:
     """Collect the candidates, screen them, quick-fit the most promising, rank them by the statistic they are judged on."""
     examined = max(1, sum(d.pool_size(context) for d in detectors))
     threshold = float(scipy.stats.chi2.isf((1.0 - confidence) / examined, 1))
-    found = sorted(((d.name, c) for d in detectors for c in d.candidates(context)), key=lambda dc: -dc[1].statistic)
+    found = []
+    for d in detectors:
+        with clock(f"detector: {d.name}"):
+            found += [(d.name, c) for c in d.candidates(context)]
+    found.sort(key=lambda dc: -dc[1].statistic)
     best: dict[str, tuple[str, Candidate]] = {}
     for detector, candidate in found:
         best.setdefault(candidate.name, (detector, candidate))
@@ -459,7 +490,8 @@ def _round(context: FitContext, detectors: Sequence[Detector], quick: int, quick
         fitted += 1
         try:
             spec, records, start = candidate.augment(context.spec, context.records)
-            fit = OutputError(spec, max_iter=quick_iterations, check_identifiable=False).fit(records, start).result_
+            with clock("quick fits"):
+                fit = OutputError(spec, max_iter=quick_iterations, check_identifiable=False).fit(records, start).result_
         except SidplanError as err:
             # An internal failure of the augmented model, not the user's: noted, and the diagnosis goes on.
             trials.append(Trial(candidate.name, detector, candidate.statistic, None, f"candidate {candidate.name}: the model departs ({err})"))
