@@ -37,11 +37,16 @@ derivatives (every term of the linear expansion; its start values from the regre
   flown during the rudder doublet at 10 deg (right: ``alpha*beta`` in Cl or Cn, or the alpha
   dependence of the roll or yaw damping).
 
-Which of the F-16's terms dominate is not taken from a truth-derivative probe (none was in the
-project when this family was written): the nonlinear family counts a first effect right when it
-is one of the alpha-dependent terms named above. It prints, per family and overall: the right effect
-first, sensor values within 25 % (delays within 20 ms), false additions on clean records, crashes
-and the time per diagnosis.
+The nonlinear family counts a first effect right when it is one of the alpha-dependent terms named
+above. Every added term is also judged by the F-16's own aerodynamics: JSBSim's coefficients at the
+noise-free flown states and controls (:meth:`sid.truth.jsbsim.JSBSimTruth.aero_coefficients`)
+against the model's coefficient before and after the diagnosis. A term that does not bring the
+model's coefficient closer to the F-16's, or a sensor error the record was not given, is an
+addition not in the truth. On a "clean" record the F-16's own curvature is there to be found (its
+Cm over a 3-2-1-1 at 5 deg is not linear), so the line for clean records gives both counts: anything
+added, and additions not in the truth. It prints, per family and overall: the right effect first,
+sensor values within 25 % (delays within 20 ms), false additions, crashes, the time per diagnosis
+(wall clock and CPU of the worker; the machine is shared) and where it goes, by phase.
 
     python -m benchmarks.diagnose [--cases 35] [--seed 0] [--jobs 2]
     python -m benchmarks.diagnose --family jsbsim [--jobs 2]

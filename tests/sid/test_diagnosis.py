@@ -289,6 +289,19 @@ def test_an_implausible_estimate_is_not_added():
     assert verdicts and verdicts[0].startswith("implausible: model error?")
 
 
+@pytest.mark.slow
+def test_a_rate_gyro_bias_of_15_deg_per_s_is_never_added():
+    # Issue 13's F-16 diagnosis added bias(r) = -15.4 deg/s to a clean record: no rate gyro is that far
+    # off, so a fit asking for it is absorbing model error. Here the yaw-rate channel really is offset by
+    # that much, so both detectors ask for it with overwhelming evidence; the range still keeps it out.
+    rec = record(lateral_inputs(), 6.0, sensors=SensorModel(bias={"r": np.radians(-15.4)}), seed=3)
+    result = run(LATERAL, rec, max_effects=1)
+    assert "bias(r)" not in [a.effect for a in result.added], result.summary()
+    assert all(not Plausibility().sensor(parse_effect(a.effect), a.value) for a in result.added), result.summary()
+    verdicts = [t.verdict for t in result.rounds[0].trials if t.effect == "bias(r)"]
+    assert verdicts and all(v.startswith("implausible: model error? bias(r) = -15.") for v in verdicts), verdicts
+
+
 class Planted(Detector):
     """A detector whose one candidate wrecks the records: a -95 % scale error of the roll gyro."""
 

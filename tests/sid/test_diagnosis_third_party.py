@@ -5,6 +5,12 @@ The failures issue 13 lists, each reproduced: on clean records nothing that is n
 controls with an absurd coefficient), a departing candidate does not end the diagnosis, and on the
 real HFB-320 record with its classical model no term and no error of a channel it does not use is added. The HFB-320 check needs the shared
 flight data and is skipped without it.
+
+On these records the diagnosis from before the guards (commit 8cdab2d's parent) adds ``Cm: alpha^2``
+and ``CX: alpha^2`` to the clean longitudinal record, which the F-16 has, and no rate-gyro bias: the
+issue's ``bias(r) = -15.4 deg/s`` came from a record that is not reproduced here. That a fit asking for
+a rate-gyro bias of that size is refused is ``test_a_rate_gyro_bias_of_15_deg_per_s_is_never_added``
+in ``test_diagnosis.py``, which fails without the plausible ranges.
 """
 from __future__ import annotations
 
