@@ -208,6 +208,15 @@ def test_json_is_the_contract_shape(beta_cubed):
     assert out["improvement"] == pytest.approx(1.0 - out["after"]["fit"]["nrmse"] / out["before"]["fit"]["nrmse"])
 
 
+def test_where_the_time_goes_is_kept_out_of_the_reproducible_output(beta_cubed):
+    seconds = beta_cubed.seconds
+    # Given start values there is no structure determination; every fit, analysis and detector ran.
+    assert "structure determination" not in seconds
+    assert {"full fits", "quick fits", "residual analyses", "guards", "detector: aero terms", "detector: sensors"} <= set(seconds)
+    assert all(s > 0.0 for s in seconds.values())
+    assert "seconds" not in beta_cubed.to_json() and "full fits" not in beta_cubed.summary()
+
+
 def test_cli_writes_the_diagnosis(tmp_path):
     rec = record(longitudinal_inputs(), 8.0, extra={"Cm: alpha*de": -2.0})
     rec.write(tmp_path / "run.csv")
