@@ -208,6 +208,15 @@ def test_json_is_the_contract_shape(beta_cubed):
     assert out["improvement"] == pytest.approx(1.0 - out["after"]["fit"]["nrmse"] / out["before"]["fit"]["nrmse"])
 
 
+def test_where_the_time_goes_is_kept_out_of_the_reproducible_output(beta_cubed):
+    seconds = beta_cubed.seconds
+    # Given start values there is no structure determination; every fit, analysis and detector ran.
+    assert "structure determination" not in seconds
+    assert {"full fits", "quick fits", "residual analyses", "guards", "detector: aero terms", "detector: sensors"} <= set(seconds)
+    assert all(s > 0.0 for s in seconds.values())
+    assert "seconds" not in beta_cubed.to_json() and "full fits" not in beta_cubed.summary()
+
+
 def test_cli_writes_the_diagnosis(tmp_path, selection_criteria):
     rec = record(longitudinal_inputs(), 8.0, extra={"Cm: alpha*de": -2.0})
     rec.write(tmp_path / "run.csv")
@@ -288,6 +297,19 @@ def test_an_implausible_estimate_is_not_added():
     assert result.added == (), result.summary()
     verdicts = [t.verdict for r in result.rounds for t in r.trials if t.effect == "bias(alpha)"]
     assert verdicts and verdicts[0].startswith("implausible: model error?")
+
+
+@pytest.mark.slow
+def test_a_rate_gyro_bias_of_15_deg_per_s_is_never_added():
+    # Issue 13's F-16 diagnosis added bias(r) = -15.4 deg/s to a clean record: no rate gyro is that far
+    # off, so a fit asking for it is absorbing model error. Here the yaw-rate channel really is offset by
+    # that much, so both detectors ask for it with overwhelming evidence; the range still keeps it out.
+    rec = record(lateral_inputs(), 6.0, sensors=SensorModel(bias={"r": np.radians(-15.4)}), seed=3)
+    result = run(LATERAL, rec, max_effects=1)
+    assert "bias(r)" not in [a.effect for a in result.added], result.summary()
+    assert all(not Plausibility().sensor(parse_effect(a.effect), a.value) for a in result.added), result.summary()
+    verdicts = [t.verdict for t in result.rounds[0].trials if t.effect == "bias(r)"]
+    assert verdicts and all(v.startswith("implausible: model error? bias(r) = -15.") for v in verdicts), verdicts
 
 
 class Planted(Detector):
