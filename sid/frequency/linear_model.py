@@ -8,7 +8,10 @@ the controls, the states the model reads from the record and the body coefficien
 accelerometers. The polynomial model is linear in its parameters, so ``A B C D`` are affine in them:
 ``A(theta) = A_0 + sum_i theta_i A_i``, and one batched evaluation of the equations at the
 ``p + 1`` parameter sets ``0, e_1 .. e_p`` gives them for every ``theta`` (alpha-dot terms, whose
-one fixed-point pass is not exactly affine, excepted to second order).
+one fixed-point pass is not exactly affine, excepted to second order). The constants are not
+parameters of the linear part: each coefficient's value at the operating point is the record's mean
+measured coefficient, which the speed derivatives of the forces need (:meth:`LinearRecordModel._tie_constants`),
+so the arrays depend on the slopes alone.
 
 On the record's harmonics the finite Fourier transform of ``xdot`` is ``j w x~ + (x(T) - x(0))``, so
 
@@ -26,6 +29,8 @@ from sid.flight.dynamics import IDX
 from sid.estimation.record_model import RecordModel
 from sid.frequency.fourier import Band, fourier
 from sid.model.spec import STATES, ModelSpec
+from sid.model.terms import CONSTANT, aero_variables, regressor_matrix
+from sid.structure.equation_error import measured_coefficients
 from sid.data.record import FlightRecord
 from sid.model.reference import Reference
 
@@ -99,10 +104,39 @@ class LinearRecordModel:
         f = np.concatenate([d.xdot[..., idx], y], axis=-1)  # (p + 1, 2 cols, nx + ny)
         jac = np.swapaxes((f[:, :cols] - f[:, cols:]) / (2.0 * scale)[:, None], -1, -2)  # (p + 1, nx + ny, cols)
         jac[1:] -= jac[:1]  # the parts proportional to each parameter
+        self._tie_constants(jac, x_ref, aero)
         return jac[:, :nx, :nx], jac[:, :nx, nx:], jac[:, nx:, :nx], jac[:, nx:, nx:]
 
+    def _tie_constants(self, jac: np.ndarray, x_ref: np.ndarray, aero: PolynomialAero) -> None:
+        """Replace each constant's part of ``jac`` by the record's mean coefficient, in place.
+
+        The forces' derivatives by the speed (and the attitude's through the axes) scale with the
+        coefficients' values at the operating point, ``C_op = C0 + sum theta_i x_i(op)``: the speed
+        derivative of the normal force holds the lift of trim (``-2 g / V`` of the phugoid). The
+        constants lie at zero frequency, outside the band, so the fit cannot find them; left at zero
+        they made ``C_op`` the slopes' share alone. ``C_op`` is the record's mean measured coefficient
+        instead, so ``C0 = Cbar - sum theta_i x_i(op)``, which keeps ``A B C D`` affine in the slopes.
+        """
+        spec, record = self.spec, self.record
+        states = dict(zip(STATES, x_ref))
+        point = {ch: np.array([self.operating_point.get(ch, states.get(ch, 0.0))]) for ch in ("alpha", "beta", "p", "q", "r", "V", "de", "da", "dr")}
+        variables = aero_variables(**point, b=record.aircraft.b, cbar=record.aircraft.cbar, reference=aero.reference,
+                                   alphadot=self.operating_point.get("alphadot", 0.0), rate_speed=aero.rate_speed)
+        regressors = regressor_matrix([p.term for p in spec.parameters], variables)[0]
+        means = {c: float(np.mean(v)) for c, v in measured_coefficients(record, spec.coefficients).items()}
+        for j, constant in enumerate(spec.parameters):
+            if constant.term != CONSTANT:
+                continue
+            part = jac[1 + j].copy()
+            jac[0] += means[constant.coefficient] * part
+            for i, slope in enumerate(spec.parameters):
+                if slope.coefficient == constant.coefficient and slope.term != CONSTANT:
+                    jac[1 + i] -= regressors[i] * part
+            jac[1 + j] = 0.0
+
     def arrays(self, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """``A B C D`` at the aerodynamic parameters ``theta`` (``spec.parameter_names`` order)."""
+        """``A B C D`` at the aerodynamic parameters ``theta`` (``spec.parameter_names`` order; the constants'
+        entries are not read, the record's mean coefficients stand for them)."""
         weights = np.concatenate([[1.0], theta])
         return tuple(np.tensordot(weights, part, axes=1) for part in self._affine)
 

@@ -24,6 +24,18 @@ terms = ["beta", "phat", "rhat", "da", "dr"]
 [coefficients.Cn]
 terms = ["beta", "rhat", "da", "dr"]
 """
+LINEAR_LONGITUDINAL = """
+[model]
+name = "longitudinal-linear"
+states = ["V", "alpha", "q", "theta"]
+outputs = ["V", "alpha", "q", "theta", "az"]
+[coefficients.CX]
+terms = ["alpha", "de"]
+[coefficients.CZ]
+terms = ["alpha", "qhat", "de"]
+[coefficients.Cm]
+terms = ["alpha", "qhat", "de"]
+"""
 NOISE = {"beta": 0.004, "p": 0.008, "r": 0.004, "phi": 0.006, "ay": 0.15}
 DRAWS = 60
 
@@ -40,16 +52,33 @@ def test_recursive_transform_equals_batch_to_round_off():
     assert np.max(np.abs(recursive.transform - batch)) < 1e-11 * np.max(np.abs(batch))
 
 
-def _linear_truth():
-    """A record whose outputs are exactly the linear model's (python-control-free: lsim of its A B C D)."""
-    spec = model_spec(LINEAR_LATERAL)
+def _linear_truth(text: str = LINEAR_LATERAL, inputs=("da", "dr")):
+    """A record whose outputs are exactly the linear model's (python-control-free: lsim of its A B C D).
+
+    The outputs keep the base record's means (a constant lies outside the band, so the transforms
+    do not change): the fit linearises about the record's means, and the truth must be the linear
+    model about the same point, or the dynamic pressure's 0.5 % between them shows as bias."""
+    spec = model_spec(text)
     base = fly(seed=0, duration=16.0, rate_hz=50.0)
     truth = np.array([VALUES.get(n, 0.0) for n in spec.parameter_names])
-    truth[spec.parameter_names.index("Cl: beta")] += VALUES["Cl: alpha*beta"] * float(np.mean(base["alpha"]))
-    band = excited_band([base], ["da", "dr"])
+    if "Cl: beta" in spec.parameter_names:
+        truth[spec.parameter_names.index("Cl: beta")] += VALUES["Cl: alpha*beta"] * float(np.mean(base["alpha"]))
+    band = excited_band([base], list(inputs))
     linear = LinearRecordModel(base, spec, band)
     y = _fly_linear(linear, truth)
+    y += linear.base.measured.mean(axis=0) - y.mean(axis=0)
     return spec, base.with_channels(**{o: y[:, i] for i, o in enumerate(spec.outputs)}), truth, band
+
+
+def test_noise_free_linear_longitudinal_system_is_recovered():
+    # The speed derivatives of the forces hold the coefficients at the operating point (the lift of
+    # trim in the phugoid's -2 g / V); with the constants left at zero they were the slopes' share
+    # alone, and CX: alpha came out 67 % low, CZ: qhat 8 % high from noise-free data.
+    spec, clean, truth, band = _linear_truth(LINEAR_LONGITUDINAL, ["de"])
+    result = FrequencyOutputError(spec, band=band).fit(clean, truth).result_
+    slopes = [i for i, n in enumerate(spec.parameter_names) if not n.endswith(": 1")]
+    error = np.abs(result.values[slopes] / truth[slopes] - 1.0)
+    assert np.all(error < 0.005), dict(zip(np.array(spec.parameter_names)[slopes], error))
 
 
 def test_known_linear_system_estimates_scatter_as_their_bounds():
