@@ -9,7 +9,10 @@ given; and the known polynomial truth of ``tests/known_truth.py`` at 6 deg, flow
 and by frequency-domain output error (from frequency-domain regression), and the table prints each
 slope with both bounds and their difference in time-domain standard deviations, the wall times and
 their ratio, the band, and the coherence of the main input-output pair over the band (partial
-coherence, conditioned on the record's other moving controls). Also the
+coherence, conditioned on the record's other moving controls) beside the input's own power there (a
+3-2-1-1 has nulls in its spectrum, where no estimator sees a response). For the F-16 the JSBSim
+aircraft's own local derivatives at the trim (:mod:`sid.truth.probe`, central differences of its
+forces and moments, no flight) stand beside both estimates as the third-party truth. Also the
 recursive Fourier transform's cost per sample. The HFB-320 data are not part of the project;
 without the path that part says so and is skipped.
 """
@@ -29,11 +32,14 @@ from sid.estimation.output_error import OutputError
 from sid.frequency.equation_error import frequency_regression
 from sid.frequency.fourier import RecursiveFourier
 from sid.frequency.output_error import FrequencyOutputError
+from scipy import signal
+
 from sid.frequency.response import record_response
 from sid.model.spec import ModelSpec
 from sid.flight.sensors import DEFAULT_NOISE, SensorModel
 from sid.structure.determine import determine_structure
 from sid.truth.jsbsim import JSBSimTruth
+from sid.truth.probe import probe_derivatives
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))  # the known polynomial truth lives with the tests
@@ -73,16 +79,18 @@ def multistep(t: np.ndarray, start: float, unit: float, amplitude: float) -> np.
 
 
 def flown_records(truth, condition: Condition, name: str):
-    """The lateral and longitudinal records of ``truth`` trimmed at ``condition``, with their models."""
+    """The lateral and longitudinal records of ``truth`` trimmed at ``condition``, with their models and,
+    for JSBSim, its local derivatives at the trim."""
     t = np.arange(0.0, 20.0 + 1e-9, 0.02)
     trim = truth.trim(condition)
+    local = probe_derivatives(truth, trim) if isinstance(truth, JSBSimTruth) else None
     sensors = SensorModel(noise=dict(DEFAULT_NOISE))
     lateral = truth.fly({"t": t, "da": multistep(t, 1.0, 0.6, 0.05), "dr": multistep(t, 10.0, 0.7, 0.05)}, trim,
                         sensors=sensors, seed=1)
     longitudinal = truth.fly({"t": t, "de": multistep(t, 1.0, 0.5, 0.005)}, trim, sensors=sensors, seed=2)
     spec = lambda text, name: ModelSpec.from_dict(tomllib.loads(text), source=name)  # noqa: E731
-    return [(f"{name} lateral", lateral, spec(LATERAL, "lateral"), ("da", "p")),
-            (f"{name} longitudinal", longitudinal, spec(LONGITUDINAL, "longitudinal"), ("de", "q"))]
+    return [(f"{name} lateral", lateral, spec(LATERAL, "lateral"), ("da", "p"), local),
+            (f"{name} longitudinal", longitudinal, spec(LONGITUDINAL, "longitudinal"), ("de", "q"), local)]
 
 
 def hfb320_record(path: str):
@@ -97,7 +105,7 @@ def hfb320_record(path: str):
     return ("HFB-320 (flight data)", record, ModelSpec.read(ROOT / "examples/models/hfb320-longitudinal.toml"), ("de", "q"))
 
 
-def compare(label, record, spec, pair) -> None:
+def compare(label, record, spec, pair, local=None) -> None:
     start = time.perf_counter()
     structure = determine_structure(record, spec)
     time_domain = OutputError(spec).fit(record, dict(zip(spec.parameter_names, structure.start))).result_
@@ -111,7 +119,8 @@ def compare(label, record, spec, pair) -> None:
     others = [ch for ch in ("de", "da", "dr") if ch != pair[0] and ch in record and np.ptp(record[ch]) > 0.0]
     response = record_response(record, *pair, others=others).within(band.low_hz, band.high_hz)
     print(f"\n== {label}: {record.duration:.1f} s at {1.0 / record.dt:.3g} Hz; band {band.describe([record])}")
-    print(f"{'parameter':<12} {'time OE':>11} {'CRB':>9} {'freq OE':>11} {'CRB':>9} {'diff/sd':>8}")
+    print(f"{'parameter':<12} {'time OE':>11} {'CRB':>9} {'freq OE':>11} {'CRB':>9} {'diff/sd':>8}"
+          + (f" {'JSBSim':>10} {'time/sd':>8} {'freq/sd':>8}" if local else ""))
     worst = 0.0
     for name in spec.parameter_names:
         if name.endswith(": 1"):
@@ -119,7 +128,11 @@ def compare(label, record, spec, pair) -> None:
         vt, st = time_domain.value(name), time_domain.crb_coloured[time_domain.names.index(name)]
         vf, sf = frequency.value(name), frequency.crb[frequency.names.index(name)]
         worst = max(worst, abs(vf - vt) / st)
-        print(f"{name:<12} {vt:>11.5g} {st:>9.2g} {vf:>11.5g} {sf:>9.2g} {(vf - vt) / st:>8.2f}")
+        row = f"{name:<12} {vt:>11.5g} {st:>9.2g} {vf:>11.5g} {sf:>9.2g} {(vf - vt) / st:>8.2f}"
+        if local:
+            true = local.derivative(*name.split(": "))
+            row += f" {true:>10.5g} {(vt - true) / st:>8.2f} {(vf - true) / sf:>8.2f}"
+        print(row)
     print(f"largest difference {worst:.2f} time-domain sd (target <= 2); converged: time {time_domain.converged}, "
           f"frequency {frequency.converged}")
     print(f"wall time: time domain {t_time:.2f} s, frequency domain {t_freq:.3f} s, ratio {t_freq / t_time:.3f} (target <= 0.2)")
@@ -128,6 +141,13 @@ def compare(label, record, spec, pair) -> None:
     print(f"coherence {pair[1]}/{pair[0]} over the band (Welch, {response.window_s:.3g} s windows{given}): median "
           f"{np.median(response.coherence):.3f}, minimum {np.min(response.coherence):.3f}, "
           f"share above 0.8 {np.mean(response.coherence > 0.8):.2f}")
+    f, power = signal.welch(record[pair[0]] - np.mean(record[pair[0]]), 1.0 / record.dt, nperseg=int(round(response.window_s / record.dt)))
+    power_db = 10.0 * np.log10(np.interp(response.frequency_hz, f, power) / np.max(np.interp(response.frequency_hz, f, power)))
+    weakest = int(np.argmin(response.coherence))
+    strong = power_db > -10.0
+    print(f"  {pair[0]}'s power at the lowest coherence ({response.frequency_hz[weakest]:.2f} Hz): {power_db[weakest]:.1f} dB "
+          f"below its in-band peak; share above 0.8 where it is within 10 dB of the peak "
+          f"({np.mean(strong):.0%} of the band): {np.mean(response.coherence[strong] > 0.8):.2f}")
 
 
 def recursive_cost(samples: int = 2000, frequencies: int = 50, channels: int = 10) -> float:
