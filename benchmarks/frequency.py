@@ -27,15 +27,19 @@ from pathlib import Path
 
 import numpy as np
 
+from sid.errors import EstimationError
 from sid.flight.condition import Condition
 from sid.estimation.output_error import OutputError
 from sid.frequency.equation_error import frequency_regression
 from sid.frequency.fourier import RecursiveFourier
+from sid.frequency.realtime import RecursiveEquationError
 from sid.frequency.output_error import FrequencyOutputError
 from scipy import signal
 
 from sid.frequency.response import record_response
 from sid.model.spec import ModelSpec
+from sid.model.terms import regressor_matrix
+from sid.structure.equation_error import measured_coefficients, record_variables
 from sid.flight.sensors import DEFAULT_NOISE, SensorModel
 from sid.structure.determine import determine_structure
 from sid.truth.jsbsim import JSBSimTruth
@@ -161,6 +165,36 @@ def recursive_cost(samples: int = 2000, frequencies: int = 50, channels: int = 1
     return (time.perf_counter() - start) / samples
 
 
+def real_time(label, record, spec, coefficient: str = "Cl") -> None:
+    """Replays ``record`` sample by sample through the real-time equation error of ``coefficient``:
+    the cost of an update and of an estimate, and the estimate at each quarter of the record beside
+    the batch frequency-domain regression."""
+    batch = frequency_regression(record, spec)
+    values = dict(zip(batch.structure.spec.parameter_names, batch.structure.start))
+    terms = list(spec.coefficients[coefficient].terms[1:])
+    X = regressor_matrix(terms, record_variables(record, spec.reference_for([record]), reference_rates=spec.rate_speed == "reference"))
+    C = measured_coefficients(record, [coefficient])[coefficient]
+    online = RecursiveEquationError([t.name for t in terms], batch.band.omega(record), record.dt)
+    quarters, updating, solving = {}, 0.0, []
+    for k in range(record.n):
+        start = time.perf_counter()
+        online.update(X[k], C[k])
+        updating += time.perf_counter() - start
+        if (k + 1) % (record.n // 4) == 0 or k == record.n - 1:
+            start = time.perf_counter()
+            try:
+                quarters[round(100 * (k + 1) / record.n)] = online.estimate()
+            except EstimationError:  # a control not yet moved: the estimator says so rather than guess
+                quarters[round(100 * (k + 1) / record.n)] = None
+            solving.append(time.perf_counter() - start)
+    print(f"\n== real-time equation error of {coefficient}, {label}, {len(terms)} terms at {len(online.transform.omega)} "
+          f"frequencies: {1e6 * updating / record.n:.1f} us per sample update, {1e6 * np.median(solving):.0f} us per estimate "
+          f"(sample interval {1e3 * record.dt:.0f} ms)")
+    print(f"{'term':<8} " + " ".join(f"{q:>9}%" for q in quarters) + f" {'batch':>10}")
+    for i, t in enumerate(terms):
+        print(f"{t.name:<8} " + " ".join(f"{e.values[i]:>10.4g}" if e else f"{'-':>10}" for e in quarters.values()) + f" {values[f'{coefficient}: {t.name}']:>10.4g}")
+
+
 def main(argv: list[str]) -> None:
     cases = flown_records(JSBSimTruth(), Condition(altitude_m=4572.0, mach=0.6), "F-16 (JSBSim)")
     cases += flown_records(polynomial_truth(), Condition(altitude_m=4572.0, alpha_rad=np.radians(6.0)),
@@ -174,6 +208,7 @@ def main(argv: list[str]) -> None:
         print("no HFB-320 path given (benchmarks/frequency.py PATH/TO/hfb320_1_10.asc); that part is skipped")
     for case in cases:
         compare(*case)
+    real_time(*cases[0][:3])
     print(f"\nrecursive Fourier transform: {1e6 * recursive_cost():.1f} us per sample (50 frequencies x 10 channels)")
 
 

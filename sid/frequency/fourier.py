@@ -102,7 +102,8 @@ class RecursiveFourier:
 
     def __init__(self, omega: np.ndarray, dt: float, n_channels: int) -> None:
         self.dt = float(dt)
-        self._step = np.exp(-1j * np.asarray(omega, dtype=float) * self.dt)
+        self.omega = np.asarray(omega, dtype=float)
+        self._step = np.exp(-1j * self.omega * self.dt)
         self._kernel = np.ones(len(self._step), dtype=complex)
         self._sums = np.zeros((len(self._step), n_channels), dtype=complex)
         self._first = np.zeros(n_channels)

@@ -147,3 +147,28 @@ def test_transform_of_a_derivative_is_j_omega_times_the_transform_plus_the_end_c
     xddot = np.gradient(xdot, 0.02)
     ends = 2.0 * omega * abs(xdot[-1] - xdot[0]) + omega**2 * abs(x[-1] - x[0]) + abs(xddot[-1] - xddot[0])
     assert np.all(np.abs(left - right) < 1.5 * 0.02**2 / 12.0 * ends)
+
+
+def test_real_time_equation_error_ends_at_the_batch_estimate():
+    from sid.frequency.realtime import RecursiveEquationError
+    from sid.model.terms import regressor_matrix
+    from sid.structure.equation_error import measured_coefficients, record_variables
+
+    spec = model_spec(LINEAR_LATERAL)
+    record = fly(seed=2, duration=16.0)
+    batch = frequency_regression(record, spec)
+    values = dict(zip(batch.structure.spec.parameter_names, batch.structure.start))
+    terms = list(spec.coefficients["Cl"].terms[1:])
+    variables = record_variables(record, spec.reference_for([record]), reference_rates=spec.rate_speed == "reference")
+    X = regressor_matrix(terms, variables)
+    C = measured_coefficients(record, ["Cl"])["Cl"]
+    online = RecursiveEquationError([t.name for t in terms], batch.band.omega(record), record.dt)
+    for k in range(record.n):
+        online.update(X[k], C[k])
+        if k == record.n // 2:
+            halfway = online.estimate()
+    final = online.estimate()
+    expected = np.array([values[f"Cl: {t.name}"] for t in terms])
+    assert final.samples == record.n and halfway.samples == record.n // 2 + 1
+    assert np.max(np.abs(final.values - expected) / np.abs(expected)) < 1e-9
+    assert np.all(final.std < halfway.std)
