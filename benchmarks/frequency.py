@@ -12,7 +12,10 @@ their ratio, the band, and the coherence of the main input-output pair over the 
 coherence, conditioned on the record's other moving controls) beside the input's own power there (a
 3-2-1-1 has nulls in its spectrum, where no estimator sees a response). For the F-16 the JSBSim
 aircraft's own local derivatives at the trim (:mod:`sid.truth.probe`, central differences of its
-forces and moments, no flight) stand beside both estimates as the third-party truth. Also the
+forces and moments, no flight) stand beside both estimates as the third-party truth, for the
+polynomial truth its own derivatives at the trim (``truth``; ``time/sd`` and ``freq/sd`` the
+misses in each estimate's own bounds). The benchmark's models lack terms either truth has (CZ: qhat,
+CY: rhat, Cn: phat), so both estimates may miss it. Also the
 recursive Fourier transform's cost per sample. The HFB-320 data are not part of the project;
 without the path that part says so and is skipped.
 """
@@ -47,7 +50,7 @@ from sid.truth.probe import probe_derivatives
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))  # the known polynomial truth lives with the tests
-from tests.known_truth import polynomial_truth  # noqa: E402
+from tests.known_truth import VALUES, polynomial_truth  # noqa: E402
 LATERAL = """
 [model]
 name = "f16-lateral-linear"
@@ -82,12 +85,24 @@ def multistep(t: np.ndarray, start: float, unit: float, amplitude: float) -> np.
     return u
 
 
+class PolynomialLocal:
+    """The known polynomial truth's local derivatives at the trim angle of attack ``alpha`` (rad): its
+    values of degree one plus the share of its ``alpha*x`` and ``alpha^2`` terms there."""
+
+    def __init__(self, alpha: float) -> None:
+        self.alpha = alpha
+
+    def derivative(self, coefficient: str, variable: str) -> float:
+        value = VALUES.get(f"{coefficient}: {variable}", 0.0) + VALUES.get(f"{coefficient}: alpha*{variable}", 0.0) * self.alpha
+        return value + (2.0 * VALUES.get(f"{coefficient}: alpha^2", 0.0) * self.alpha if variable == "alpha" else 0.0)
+
+
 def flown_records(truth, condition: Condition, name: str):
     """The lateral and longitudinal records of ``truth`` trimmed at ``condition``, with their models and,
     for JSBSim, its local derivatives at the trim."""
     t = np.arange(0.0, 20.0 + 1e-9, 0.02)
     trim = truth.trim(condition)
-    local = probe_derivatives(truth, trim) if isinstance(truth, JSBSimTruth) else None
+    local = probe_derivatives(truth, trim) if isinstance(truth, JSBSimTruth) else PolynomialLocal(trim.state["alpha"])
     sensors = SensorModel(noise=dict(DEFAULT_NOISE))
     lateral = truth.fly({"t": t, "da": multistep(t, 1.0, 0.6, 0.05), "dr": multistep(t, 10.0, 0.7, 0.05)}, trim,
                         sensors=sensors, seed=1)
@@ -124,7 +139,7 @@ def compare(label, record, spec, pair, local=None) -> None:
     response = record_response(record, *pair, others=others).within(band.low_hz, band.high_hz)
     print(f"\n== {label}: {record.duration:.1f} s at {1.0 / record.dt:.3g} Hz; band {band.describe([record])}")
     print(f"{'parameter':<12} {'time OE':>11} {'CRB':>9} {'freq OE':>11} {'CRB':>9} {'diff/sd':>8}"
-          + (f" {'JSBSim':>10} {'time/sd':>8} {'freq/sd':>8}" if local else ""))
+          + (f" {'truth':>10} {'time/sd':>8} {'freq/sd':>8}" if local else ""))
     worst = 0.0
     for name in spec.parameter_names:
         if name.endswith(": 1"):
