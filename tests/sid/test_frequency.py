@@ -24,6 +24,18 @@ terms = ["beta", "phat", "rhat", "da", "dr"]
 [coefficients.Cn]
 terms = ["beta", "rhat", "da", "dr"]
 """
+LINEAR_LONGITUDINAL = """
+[model]
+name = "longitudinal-linear"
+states = ["V", "alpha", "q", "theta"]
+outputs = ["V", "alpha", "q", "theta", "az"]
+[coefficients.CX]
+terms = ["alpha", "de"]
+[coefficients.CZ]
+terms = ["alpha", "qhat", "de"]
+[coefficients.Cm]
+terms = ["alpha", "qhat", "de"]
+"""
 NOISE = {"beta": 0.004, "p": 0.008, "r": 0.004, "phi": 0.006, "ay": 0.15}
 DRAWS = 60
 
@@ -40,16 +52,33 @@ def test_recursive_transform_equals_batch_to_round_off():
     assert np.max(np.abs(recursive.transform - batch)) < 1e-11 * np.max(np.abs(batch))
 
 
-def _linear_truth():
-    """A record whose outputs are exactly the linear model's (python-control-free: lsim of its A B C D)."""
-    spec = model_spec(LINEAR_LATERAL)
+def _linear_truth(text: str = LINEAR_LATERAL, inputs=("da", "dr")):
+    """A record whose outputs are exactly the linear model's (python-control-free: lsim of its A B C D).
+
+    The outputs keep the base record's means (a constant lies outside the band, so the transforms
+    do not change): the fit linearises about the record's means, and the truth must be the linear
+    model about the same point, or the dynamic pressure's 0.5 % between them shows as bias."""
+    spec = model_spec(text)
     base = fly(seed=0, duration=16.0, rate_hz=50.0)
     truth = np.array([VALUES.get(n, 0.0) for n in spec.parameter_names])
-    truth[spec.parameter_names.index("Cl: beta")] += VALUES["Cl: alpha*beta"] * float(np.mean(base["alpha"]))
-    band = excited_band([base], ["da", "dr"])
+    if "Cl: beta" in spec.parameter_names:
+        truth[spec.parameter_names.index("Cl: beta")] += VALUES["Cl: alpha*beta"] * float(np.mean(base["alpha"]))
+    band = excited_band([base], list(inputs))
     linear = LinearRecordModel(base, spec, band)
     y = _fly_linear(linear, truth)
+    y += linear.base.measured.mean(axis=0) - y.mean(axis=0)
     return spec, base.with_channels(**{o: y[:, i] for i, o in enumerate(spec.outputs)}), truth, band
+
+
+def test_noise_free_linear_longitudinal_system_is_recovered():
+    # The speed derivatives of the forces hold the coefficients at the operating point (the lift of
+    # trim in the phugoid's -2 g / V); with the constants left at zero they were the slopes' share
+    # alone, and CX: alpha came out 67 % low, CZ: qhat 8 % high from noise-free data.
+    spec, clean, truth, band = _linear_truth(LINEAR_LONGITUDINAL, ["de"])
+    result = FrequencyOutputError(spec, band=band).fit(clean, truth).result_
+    slopes = [i for i, n in enumerate(spec.parameter_names) if not n.endswith(": 1")]
+    error = np.abs(result.values[slopes] / truth[slopes] - 1.0)
+    assert np.all(error < 0.005), dict(zip(np.array(spec.parameter_names)[slopes], error))
 
 
 def test_known_linear_system_estimates_scatter_as_their_bounds():
@@ -118,3 +147,28 @@ def test_transform_of_a_derivative_is_j_omega_times_the_transform_plus_the_end_c
     xddot = np.gradient(xdot, 0.02)
     ends = 2.0 * omega * abs(xdot[-1] - xdot[0]) + omega**2 * abs(x[-1] - x[0]) + abs(xddot[-1] - xddot[0])
     assert np.all(np.abs(left - right) < 1.5 * 0.02**2 / 12.0 * ends)
+
+
+def test_real_time_equation_error_ends_at_the_batch_estimate():
+    from sid.frequency.realtime import RecursiveEquationError
+    from sid.model.terms import regressor_matrix
+    from sid.structure.equation_error import measured_coefficients, record_variables
+
+    spec = model_spec(LINEAR_LATERAL)
+    record = fly(seed=2, duration=16.0)
+    batch = frequency_regression(record, spec)
+    values = dict(zip(batch.structure.spec.parameter_names, batch.structure.start))
+    terms = list(spec.coefficients["Cl"].terms[1:])
+    variables = record_variables(record, spec.reference_for([record]), reference_rates=spec.rate_speed == "reference")
+    X = regressor_matrix(terms, variables)
+    C = measured_coefficients(record, ["Cl"])["Cl"]
+    online = RecursiveEquationError([t.name for t in terms], batch.band.omega(record), record.dt)
+    for k in range(record.n):
+        online.update(X[k], C[k])
+        if k == record.n // 2:
+            halfway = online.estimate()
+    final = online.estimate()
+    expected = np.array([values[f"Cl: {t.name}"] for t in terms])
+    assert final.samples == record.n and halfway.samples == record.n // 2 + 1
+    assert np.max(np.abs(final.values - expected) / np.abs(expected)) < 1e-9
+    assert np.all(final.std < halfway.std)
