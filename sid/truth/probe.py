@@ -55,6 +55,12 @@ class TruthDerivatives:
     def derivative(self, coefficient: str, variable: str) -> float:
         return float(self.derivatives[coefficient][variable])
 
+    @property
+    def parameters(self) -> dict[str, float]:
+        """The derivatives named as a model's first-order parameters (``"CY: phat"``), the truth values
+        their estimates are judged against."""
+        return {f"{c}: {v}": float(d) for c, by_variable in self.derivatives.items() for v, d in by_variable.items()}
+
     def predict(self, variables: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
         """The coefficients the linear expansion gives for the grammar's base variables."""
         at_trim = self._trim_variables()

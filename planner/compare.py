@@ -1,0 +1,124 @@
+"""Two maneuvers compared on the same model: which gives the tighter bounds.
+
+Each record's structure determination selects its own terms, and a richer record selects more: the
+F-16 designed input found ``CY: rhat`` and ``CY: da`` beside ``CY: phat``, the baseline only
+``CY: phat``, which then stood in for ``rhat`` as well (0.60 against the truth's 0.28). Bounds from
+two different models, each relative to its own (there, biased) estimate, do not compare. Here both
+records are fitted on one model, every term either structure selected, and each bound is taken
+relative to one value for both: the truth's where it is known (the JSBSim derivative probe), else
+the mean magnitude of the two estimates. The ratio of two relative bounds is then the ratio of the
+Cramér-Rao bounds themselves.
+"""
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Mapping
+
+import numpy as np
+
+from maneuvers import Maneuver
+from planner.config import Experiment
+from planner.evaluate import Evaluation, evaluate, outside_blanket_target
+from sid.display import Summarised
+from sid.flight.condition import TrimPoint
+from sid.model.spec import CoefficientSpec, ModelSpec
+from sid.truth.base import TruthSimulator
+
+
+def shared_model(evaluations: list[Evaluation]) -> ModelSpec:
+    """The model holding every term the structure determination selected on any of ``evaluations``,
+    in the order first met, with no candidates left: fitting it involves no selection."""
+    first = evaluations[0].structure.spec
+    coefficients = {}
+    for coef in first.coefficients:
+        terms: list = []
+        for evaluation in evaluations:
+            terms += [t for t in evaluation.structure.spec.coefficients[coef].terms if t not in terms]
+        coefficients[coef] = CoefficientSpec(coef, tuple(terms), ())
+    return dataclasses.replace(first, coefficients=coefficients)
+
+
+@dataclasses.dataclass(frozen=True, repr=False)
+class Comparison(Summarised):
+    """A baseline and a design fitted on the same model (see the module docstring).
+
+    Attributes
+    ----------
+    baseline, design : the two evaluations on :attr:`model`.
+    model : the shared model.
+    values : parameter -> the value both bounds are relative to (units of the parameter).
+    truth : the parameters whose value is the truth's.
+    own : the two evaluations on the terms each record's own structure determination selected.
+    """
+
+    baseline: Evaluation
+    design: Evaluation
+    model: ModelSpec
+    values: Mapping[str, float]
+    truth: frozenset[str]
+    own: tuple[Evaluation, Evaluation]
+
+    @property
+    def names(self) -> list[str]:
+        """The aerodynamic parameters compared: every one but the constants."""
+        return [n for n in self.model.parameter_names if not n.endswith(": 1")]
+
+    def rel(self, which: str) -> dict[str, float]:
+        """``"baseline"`` or ``"design"``: parameter -> CRB / |value| (dimensionless)."""
+        params = getattr(self, which).parameters
+        return {n: params[n].crb / abs(self.values[n]) for n in self.names}
+
+    def worst(self, which: str) -> tuple[str, float]:
+        """The largest relative bound among the parameters a blanket target covers (first-order
+        terms: :func:`planner.evaluate.outside_blanket_target`): (name, relative bound)."""
+        rel = self.rel(which)
+        name = max((n for n in rel if not outside_blanket_target(n)), key=rel.get)
+        return name, rel[name]
+
+    @property
+    def ratio(self) -> float:
+        """The baseline's worst relative bound over the design's: how many times smaller the design's is."""
+        return self.worst("baseline")[1] / self.worst("design")[1]
+
+    @property
+    def d_efficiency(self) -> float:
+        """``(det Cov_baseline / det Cov_design)^(1/p)`` over the compared parameters."""
+        covs = []
+        for evaluation in (self.baseline, self.design):
+            idx = [evaluation.information.names.index(n) for n in self.names]
+            covs.append(evaluation.information.covariance[np.ix_(idx, idx)])
+        return float(np.exp((np.linalg.slogdet(covs[0])[1] - np.linalg.slogdet(covs[1])[1]) / len(self.names)))
+
+    def summary(self) -> str:
+        """The table, parameter by parameter, then the worst bounds and the D-efficiency."""
+        base, design = self.rel("baseline"), self.rel("design")
+        width = max(len(n) for n in self.names)
+        lines = [f"{'parameter':>{width}} {'relative to':>12} {'baseline %':>11} {'designed %':>11} {'ratio':>7}"]
+        for n in self.names:
+            against = f"{'truth' if n in self.truth else 'estimates'} {self.values[n]:.3g}"
+            mark = "" if not outside_blanket_target(n) else "  (no blanket target)"
+            lines.append(f"{n:>{width}} {against:>12} {100 * base[n]:11.2f} {100 * design[n]:11.2f} "
+                         f"{base[n] / design[n]:7.2f}{mark}")
+        for label, evaluation in (("baseline", self.own[0]), ("designed", self.own[1])):
+            lacked = [n for n in self.names if n not in evaluation.parameters]
+            lines.append(f"the {label} record's own structure lacked: {', '.join(lacked) or 'none'}")
+        (nb, wb), (nd, wd) = self.worst("baseline"), self.worst("design")
+        lines.append(f"worst relative bound: baseline {nb} {100 * wb:.2f} %, designed {nd} {100 * wd:.2f} % "
+                     f"({self.ratio:.2f}x smaller)")
+        lines.append(f"D-efficiency of the design over the baseline: {self.d_efficiency:.2f}")
+        return "\n".join(lines)
+
+
+def compare(baseline: Maneuver, design: Maneuver, experiment: Experiment, *, truth: TruthSimulator | None = None,
+            trim: TrimPoint | None = None, truth_values: Mapping[str, float] | None = None) -> Comparison:
+    """Fly both maneuvers on ``experiment``, select each record's structure, then fit both on the
+    :func:`shared_model` with the same sensors and noise; ``truth_values`` (parameter -> value) gives
+    the values the bounds are relative to where known."""
+    own = [evaluate(m, experiment, truth=truth, trim=trim) for m in (baseline, design)]
+    model = shared_model(own)
+    fixed = dataclasses.replace(experiment, model=model)
+    on_base, on_design = (evaluate(m, fixed, truth=truth, trim=trim) for m in (baseline, design))
+    known = {n: v for n, v in (truth_values or {}).items() if n in model.parameter_names and v != 0.0}
+    values = {n: known.get(n, 0.5 * (abs(on_base.parameters[n].value) + abs(on_design.parameters[n].value)))
+              for n in model.parameter_names}
+    return Comparison(on_base, on_design, model, values, frozenset(known), (own[0], own[1]))
