@@ -1,0 +1,69 @@
+"""Two maneuvers compared on one model, on the table aircraft (no JSBSim)."""
+import dataclasses
+from types import SimpleNamespace
+
+import pytest
+
+from maneuvers import Doublet, Maneuver
+from planner.compare import compare, shared_model
+from planner.config import Experiment
+from planner.evaluate import outside_blanket_target
+from sid.model.spec import CoefficientSpec
+from sid.model.terms import parse_term
+from tests.planner.conftest import write_experiment
+
+
+def doublets(amplitude: float) -> Maneuver:
+    """An aileron then a rudder doublet, ``amplitude`` rad each."""
+    return Maneuver(channels={"da": [(0.5, Doublet(amplitude=amplitude, dt=1.0))],
+                              "dr": [(4.0, Doublet(amplitude=amplitude, dt=1.0))]}, duration=8.0, name="doublets")
+
+
+def first_order(path) -> Experiment:
+    """The planner tests' experiment with the lateral model's first-order candidates only: a model
+    linear in the states, whose noise-limited bounds scale as 1 / amplitude."""
+    experiment = Experiment.read(write_experiment(path))
+    coefficients = {c: CoefficientSpec(c, s.terms, tuple(t for t in s.candidates if t.degree == 1))
+                    for c, s in experiment.model.coefficients.items()}
+    return dataclasses.replace(experiment, model=dataclasses.replace(experiment.model, coefficients=coefficients))
+
+
+@pytest.fixture(scope="module")
+def doubled(tmp_path_factory):
+    """The same doublets at 0.03 and 0.06 rad, with a truth value for one parameter."""
+    experiment = first_order(tmp_path_factory.mktemp("compare") / "experiment.toml")
+    return compare(doublets(0.03), doublets(0.06), experiment, truth_values={"Cl: da": 0.05})
+
+
+def test_both_records_are_fitted_on_every_term_either_structure_selected(doubled):
+    selected = set(doubled.own[0].parameters) | set(doubled.own[1].parameters)
+    assert set(doubled.model.parameter_names) == selected
+    assert list(doubled.baseline.parameters) == list(doubled.design.parameters) == doubled.model.parameter_names
+    assert all(not c.candidates for c in doubled.model.coefficients.values())
+
+
+def test_the_shared_model_holds_the_terms_of_both_structures_and_no_candidates(tmp_path):
+    model = Experiment.read(write_experiment(tmp_path / "experiment.toml")).model
+    cn = model.coefficients["Cn"].terms[1:]
+    one, other = (SimpleNamespace(structure=SimpleNamespace(spec=model.with_terms({"Cn": cn + (parse_term(t),)})))
+                  for t in ("phat", "da"))
+    shared = shared_model([one, other])
+    assert [t.name for t in shared.coefficients["Cn"].terms] == ["1", "beta", "rhat", "dr", "phat", "da"]
+    assert shared.coefficients["Cl"].terms == model.coefficients["Cl"].terms
+    assert all(not c.candidates for c in shared.coefficients.values())
+
+
+def test_bounds_are_relative_to_one_value_for_both(doubled):
+    base, design = doubled.rel("baseline"), doubled.rel("design")
+    assert base["Cl: da"] == pytest.approx(doubled.baseline.parameters["Cl: da"].crb / 0.05)
+    assert doubled.truth == {"Cl: da"}
+    for n in doubled.names:
+        assert base[n] / design[n] == pytest.approx(doubled.baseline.parameters[n].crb / doubled.design.parameters[n].crb)
+
+
+def test_twice_the_amplitude_halves_the_worst_bound(doubled):
+    name, _ = doubled.worst("design")
+    assert not outside_blanket_target(name)
+    assert 1.9 < doubled.ratio < 2.1
+    assert 3.6 < doubled.d_efficiency < 4.4  # information units: the bounds squared
+
