@@ -17,8 +17,16 @@ pulses, doublets, multisteps and sines a pilot flies) against the baseline (itse
 sequence) and against the multisine design, on the parameters of degree one all three share, for
 the example's targets and for targets out of reach. Target: the classical design at least 2x the baseline.
 
+Shared-model rows (``shared_model_row``, :mod:`planner.compare`): the baseline and the designed
+input fitted on one model, every term either record's structure determination selected, with the
+same sensors and noise, each bound relative to the same value (the JSBSim derivative probe's where
+it has one). On each record's own terms the F-16 baseline's ``CY: phat`` stood in for ``CY: rhat``
+too, and its bound relative to that biased value looked better than the design's. Printed: the
+bounds, the worst relative bound over the first-order terms, the D-efficiency and the Monte Carlo
+scatter against the bounds. Target: 2x.
+
     .venv/bin/python benchmarks/design_vs_baseline.py [--draws 20] [--alpha 12 17.5 25] [--truth jsbsim:f16 table]
-        [--classical-only | --no-classical]
+        [--classical-only | --no-classical] [--no-shared]
 """
 from __future__ import annotations
 
@@ -40,6 +48,8 @@ from planner.plan import CONSISTENT
 from sid.flight.condition import Condition
 from sid.model.terms import parse_effect
 from sid.truth import make_truth
+from planner.compare import compare
+from sid.truth.probe import probe_derivatives
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -124,6 +134,7 @@ def main() -> None:
     parser.add_argument("--objective", nargs="+", default=["bounds", "time"])
     parser.add_argument("--classical-only", action="store_true", help="only the classical rows")
     parser.add_argument("--no-classical", action="store_true", help="without the classical rows")
+    parser.add_argument("--no-shared", action="store_true", help="without the shared-model rows")
     args = parser.parse_args()
     if args.classical_only:
         classical_rows()
@@ -151,8 +162,31 @@ def main() -> None:
                 _row(truth, alpha, objective, plan.final.evaluation, base, plan.met, mc, wall,
                      time.perf_counter() - start)
                 print("    trade: " + ", ".join(f"{p.duration:.2f} s {100 * p.worst_rel:.1f} %" for p in plan.trade))
+    if not args.no_shared and "jsbsim:f16" in args.truth:
+        for alpha in args.alpha:
+            shared_model_row(base_experiment, alpha, args.draws)
     if not args.no_classical:
         classical_rows()
+
+
+def shared_model_row(example, alpha: float, draws: int) -> None:
+    """The example's plan against the baseline at ``alpha`` (deg) on one shared model (:func:`planner.compare.compare`)."""
+    experiment = dataclasses.replace(example, condition=dataclasses.replace(example.condition, alpha_rad=math.radians(alpha)))
+    truth = make_truth(experiment.truth, pitch_hold=experiment.pitch_hold)
+    trim = truth.trim(experiment.condition)
+    plan = design(experiment, monte_carlo_draws=0)
+    result = compare(load_maneuver(ROOT / "examples/lateral-baseline.toml"), plan.final.maneuver, experiment,
+                     truth=truth, trim=trim, truth_values=probe_derivatives(truth, trim).parameters)
+    print(f"shared model: F-16 at {experiment.condition.describe()}, {experiment.limits.duration:g} s, limits "
+          + ", ".join(f"{c} {np.degrees(a):.1f} deg" for c, a in experiment.limits.amplitude.items()))
+    print(result.summary())
+    print(f"target 2x; design: {plan.message}")
+    fixed = dataclasses.replace(experiment, model=result.model)
+    for label, evaluation in (("baseline", result.baseline), ("designed", result.design)):
+        mc = monte_carlo(fixed, evaluation, draws, truth=truth)
+        keep = [i for i, n in enumerate(mc.names) if n in result.names]
+        print(f"Monte Carlo ({mc.draws} draws) {label}: scatter/bound median {np.median(mc.ratio[keep]):.2f}, "
+              f"range {mc.ratio[keep].min():.2f}-{mc.ratio[keep].max():.2f}")
 
 
 def _row(truth, alpha, label, evaluation, base, met, mc, wall, mc_wall) -> None:

@@ -34,7 +34,7 @@ from sid.errors import EstimationError
 from sid.flight.condition import Condition
 from sid.frequency.fourier import RecursiveFourier
 from sid.frequency.realtime import RecursiveEquationError
-from sid.frequency.output_error import FrequencyOutputError
+from sid.frequency.equation_error import frequency_regression
 from scipy import signal
 
 from sid.frequency.response import record_response
