@@ -137,7 +137,7 @@ class Evaluation(Summarised):
             "parameters": {n: b.to_json() for n, b in self.parameters.items()},
             "duration": self.duration,
             "weak_directions": [w.describe() for w in self.weak],
-            "reference": self.estimate.reference.as_json(),
+            "reference": self.estimate.reference.to_json(),
         }
 
     def summary(self) -> str:

@@ -164,7 +164,7 @@ class Plan(Summarised):
             "inputs": self.experiment.inputs,
             "maneuver": final.maneuver.to_dict(),
             "duration": final.evaluation.duration,
-            "reference": final.evaluation.estimate.reference.as_json(),
+            "reference": final.evaluation.estimate.reference.to_json(),
             "parameters": final.bounds_json(),
             "iterations": [it.to_json() for it in self.iterations],
             "best_iteration": self.best,

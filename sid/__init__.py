@@ -21,7 +21,7 @@ _HOME = {
     "EstimationResult": "sid.estimation.base", "OutputError": "sid.estimation.output_error",
     "FilterError": "sid.estimation.filter_error",
     "Information": "sid.estimation.information", "WeakDirection": "sid.estimation.information",
-    "Diagnosis": "sid.diagnosis.tracing", "diagnose": "sid.diagnosis.tracing",
+    "Diagnosis": "sid.diagnosis.result", "diagnose": "sid.diagnosis.tracing",
     "CoefficientCurve": "sid.estimation.curves", "coefficient_curves": "sid.estimation.curves",
     "TruthSimulator": "sid.truth.base", "make_truth": "sid.truth",
     "atomic_write": "sid.data.files",

@@ -13,7 +13,7 @@ from reports.chart import BLUE, Chart, Panel, Series, floats
 from reports.document import Block, Figure, Paragraph, Report, Section, Table, num, percent
 
 if TYPE_CHECKING:
-    from sid.diagnosis.tracing import Diagnosis
+    from sid.diagnosis.result import Diagnosis
     from sid.data.record import FlightRecord
     from sid.structure.determine import StructureResult
 

@@ -3,7 +3,7 @@
 An estimator is built with its model and options and fitted to one or more records
 (``OutputError(spec).fit(records, start)``); the fitted estimator keeps its
 :class:`EstimationResult` as ``result_``, which has a readable :meth:`~EstimationResult.summary`
-and the contract's JSON (:meth:`~EstimationResult.to_json`).
+and the JSON of docs/outputs.md (:meth:`~EstimationResult.to_json`).
 """
 from __future__ import annotations
 
@@ -165,7 +165,7 @@ class EstimationResult(Summarised):
             },
             "iterations": len(self.iterations),
             "message": self.message,
-            "reference": self.reference.as_json(),
+            "reference": self.reference.to_json(),
             **self.extras.get("json", {}),
         }
 

@@ -118,29 +118,8 @@ class OutputError(Estimator):
             if iteration == 1 and self.check_identifiable:
                 layout.require_identifiable(M, theta)
             J0 = 0.5 * float(np.sum(v**2 / R))
-            # The full step is tried with its sensitivities in one batch: when it lowers the cost, as
-            # it mostly does, the iteration costs one simulation. Otherwise shorter steps are flown
-            # together, then more damping.
-            while True:
-                direction = levenberg_marquardt_step(M, g, damping)
-                trial = np.clip(theta + direction, low, high)
-                try:
-                    S_new, v_new, point_new = self._sensitivities(trial, layout, measured, point)
-                    J_new = 0.5 * float(np.sum(v_new**2 / R))
-                except EstimationError:
-                    J_new = np.inf
-                if J_new <= J0:
-                    break
-                shorter = np.clip(theta[None] + np.outer(LINE_SEARCH[1:], direction), low, high)
-                J = self._costs(shorter, layout, measured, R)
-                if np.min(J) <= J0:
-                    trial = shorter[int(np.argmin(J))]
-                    S_new, v_new, point_new = self._sensitivities(trial, layout, measured, point)
-                    break
-                damping *= 10.0
-                if damping > 1e8:
-                    break
-            if damping > 1e8:
+            found, damping = self._step(theta, M, g, J0, damping, layout, measured, point, R, low, high)
+            if found is None:
                 if change >= self.tol or entry is None:
                     raise EstimationError(f"the estimate cannot lower its cost from iteration {iteration} on "
                                           f"({', '.join(m.record.source for m in models)}): every step makes the fit worse "
@@ -152,6 +131,7 @@ class OutputError(Estimator):
                            f"parameters still moving by {relative_step:.1e} bounds: {', '.join(n for n, _ in entry.moved)} "
                            "poorly identified")
                 break
+            trial, S_new, v_new, point_new = found
             step = trial - theta
             theta, S, v, point = trial, S_new, v_new, point_new
             R_new = _noise_of(v)
@@ -184,6 +164,31 @@ class OutputError(Estimator):
                     "assumed_zero": sorted({s for m in models for s in m.assumed_zero})},
         )
         return self
+
+    def _step(self, theta, M, g, J0, damping, layout, measured, point, R, low, high):
+        """A Levenberg-Marquardt step that does not raise the cost ``J0``: ``((trial, S, v, point),
+        damping)``, or ``(None, damping)`` when even the largest damping finds none.
+
+        The full step is tried with its sensitivities in one batch: when it lowers the cost, as it
+        mostly does, the iteration costs one simulation. Otherwise shorter steps are flown together,
+        then more damping.
+        """
+        while damping <= 1e8:
+            direction = levenberg_marquardt_step(M, g, damping)
+            trial = np.clip(theta + direction, low, high)
+            try:
+                S_new, v_new, point_new = self._sensitivities(trial, layout, measured, point)
+                if 0.5 * float(np.sum(v_new**2 / R)) <= J0:
+                    return (trial, S_new, v_new, point_new), damping
+            except EstimationError:
+                pass
+            shorter = np.clip(theta[None] + np.outer(LINE_SEARCH[1:], direction), low, high)
+            J = self._costs(shorter, layout, measured, R)
+            if np.min(J) <= J0:
+                trial = shorter[int(np.argmin(J))]
+                return (trial, *self._sensitivities(trial, layout, measured, point)), damping
+            damping *= 10.0
+        return None, damping
 
     def _costs(self, candidates, layout, measured, R) -> np.ndarray:
         """``J = 1/2 sum v^T R^-1 v`` of each candidate parameter set (inf where the model departs)."""

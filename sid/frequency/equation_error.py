@@ -67,7 +67,7 @@ class FrequencyStructure(Summarised):
             "coefficients": self.structure.coefficients_json(),
             "history": self.structure.history_json(),
             "band": self.band.to_json(self.records),
-            "reference": self.structure.reference.as_json(),
+            "reference": self.structure.reference.to_json(),
             "excluded_terms": {c: list(t) for c, t in self.excluded.items() if t},
             "constants": "mean equation error at the record means (zero frequency lies outside the band)",
         }

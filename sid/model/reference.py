@@ -29,7 +29,7 @@ class Reference:
     beta: float = 0.0
     V: float = 1.0
 
-    def as_json(self) -> dict[str, float]:
+    def to_json(self) -> dict[str, float]:
         """``{"alpha", "beta", "V"}`` as every command's JSON states it (rad, rad, m/s)."""
         return {"alpha": float(self.alpha), "beta": float(self.beta), "V": float(self.V)}
 

@@ -58,7 +58,7 @@ class StructureResult(Summarised):
         return {
             "coefficients": self.coefficients_json(),
             "history": self.history_json(),
-            "reference": self.reference.as_json(),
+            "reference": self.reference.to_json(),
             "pruned": {coef: [dict(h) for h in step.pruned] for coef, step in self.steps.items()},
         }
 

@@ -1,4 +1,4 @@
-"""The four contract commands through the CLI: exit codes, one-paragraph errors, JSON shapes."""
+"""The four commands of the interface through the CLI: exit codes, one-paragraph errors, JSON shapes."""
 import json
 
 import numpy as np

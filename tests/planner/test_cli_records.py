@@ -12,7 +12,7 @@ from tests.planner.conftest import ROOT
 runner = CliRunner()
 
 
-def test_simulate_f16_writes_a_contract_record(tmp_path):
+def test_simulate_f16_writes_a_record_of_the_interface(tmp_path):
     out = tmp_path / "f16.csv"
     result = runner.invoke(app, ["simulate", "--aircraft", "f16", "--maneuver", str(ROOT / "examples/lateral-baseline.toml"),
                                  "--out", str(out), "--seed", "3"])

@@ -6,7 +6,7 @@ from planner.config import Experiment
 from sid.errors import ConfigError
 
 
-def test_reads_the_contract_keys(experiment_file):
+def test_reads_the_interface_keys(experiment_file):
     exp = Experiment.read(experiment_file())
     assert exp.truth == "table" and not exp.pitch_hold
     assert exp.condition.alpha_rad == pytest.approx(np.radians(10.0))

@@ -195,7 +195,7 @@ def test_clean_records_get_nothing(model, inputs, alpha_deg, seed):
     assert "consistent with noise" in result.message
 
 
-def test_json_is_the_contract_shape(beta_cubed):
+def test_json_is_the_interface_shape(beta_cubed):
     out = json.loads(json.dumps(beta_cubed.to_json(), allow_nan=False))
     assert set(out) >= {"before", "after", "added", "improvement"}
     assert (out["reference"]["alpha"], out["reference"]["beta"]) == (0.0, 0.0) and out["reference"]["V"] > 50.0  # the model file's

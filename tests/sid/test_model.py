@@ -1,4 +1,4 @@
-"""The identification model file (TOML) of the contract."""
+"""The identification model file (TOML) of the interface."""
 import numpy as np
 import pytest
 
@@ -28,7 +28,7 @@ def _spec(text, tmp_path):
     return ModelSpec.read(path)
 
 
-def test_contract_example_reads(tmp_path):
+def test_interface_example_reads(tmp_path):
     spec = _spec(LATERAL, tmp_path)
     assert spec.states == ("beta", "p", "r", "phi")
     assert spec.parameter_names == ["CY: 1", "CY: beta", "CY: dr", "Cl: 1", "Cl: beta", "Cl: phat", "Cl: rhat", "Cl: da"]
@@ -103,7 +103,7 @@ def test_reference_point_is_read_and_completed_from_the_first_record(tmp_path):
     assert spec.reference_for([first, second]) == Reference(alpha=0.21, beta=0.02, V=104.67)
     # Without the key: alpha and beta of the first record, V over all of them.
     assert _spec(LATERAL, tmp_path).reference_for([first, second]) == Reference(alpha=0.3, beta=0.02, V=110.0)
-    assert Reference(0.21, 0.0, 104.67).as_json() == {"alpha": 0.21, "beta": 0.0, "V": 104.67}
+    assert Reference(0.21, 0.0, 104.67).to_json() == {"alpha": 0.21, "beta": 0.0, "V": 104.67}
 
 
 @pytest.mark.parametrize("table, message", [

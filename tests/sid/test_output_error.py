@@ -125,7 +125,7 @@ def test_diverging_start_gives_a_clear_message(record):
         OutputError(spec).fit(record, start)
 
 
-def test_json_is_the_contract_shape(fitted):
+def test_json_is_the_interface_shape(fitted):
     out = json.loads(json.dumps(fitted.to_json()))
     assert out["converged"] is True
     assert set(out["coefficients"]) == {"CY", "Cl", "Cn"}

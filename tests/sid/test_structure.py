@@ -113,7 +113,7 @@ def test_table_aircraft_at_16_deg_keeps_alpha_de_without_pruning():
     assert kept["pruned"] <= 0.25 * kept["per_test"]
 
 
-def test_history_json_is_the_contract_shape():
+def test_history_json_is_the_interface_shape():
     rec = fly(seed=1)
     result = determine_structure(rec, _spec(LONGITUDINAL))
     history = result.history_json()

@@ -46,7 +46,7 @@ def test_pitch_up_region():
     assert cm_alpha[(alpha > np.radians(14)) & (alpha < np.radians(22))].max() > 0.0  # pitch-up
 
 
-def test_controls_follow_the_contract_signs():
+def test_controls_follow_the_records_signs():
     tables = example_fighter()
     alpha = np.radians([5.0])
     base = _coefficients(tables, alpha)

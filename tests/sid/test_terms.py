@@ -1,4 +1,4 @@
-"""The term grammar of the contract: parse, canonical order, evaluate, effects."""
+"""The term grammar of the interface: parse, canonical order, evaluate, effects."""
 import numpy as np
 import pytest
 

@@ -1,4 +1,4 @@
-"""The JSBSim bridge: trim, units, contract signs, determinism and departures on the F-16."""
+"""The JSBSim bridge: trim, units, the record's signs, determinism and departures on the F-16."""
 from __future__ import annotations
 
 import math
@@ -131,7 +131,7 @@ def test_specific_force_agrees_with_the_flight_path(f16: JSBSimTruth, level) -> 
     ("control", "acceleration", "sign"),
     [("de", "qdot", -1.0), ("da", "pdot", 1.0), ("dr", "rdot", -1.0)],
 )
-def test_contract_control_signs(f16: JSBSimTruth, level, control: str, acceleration: str, sign: float) -> None:
+def test_control_signs_of_the_record(f16: JSBSimTruth, level, control: str, acceleration: str, sign: float) -> None:
     t = times(1.0)
     step = np.where(t >= 0.5, 0.02, 0.0)  # rad
     out = f16.fly_clean({"t": t, control: step}, level)

@@ -103,7 +103,7 @@ def file_mass_properties(aircraft: str) -> dict[str, float]:
 
 @pytest.mark.slow
 @pytest.mark.parametrize("aircraft", ["c172p", "DHC6", "737"])
-def test_trims_and_flies_at_its_default_with_contract_signs(aircraft: str, tmp_path) -> None:
+def test_trims_and_flies_at_its_default_with_the_records_signs(aircraft: str, tmp_path) -> None:
     sim = JSBSimTruth(aircraft)
     default = sim.default_condition
     trim = sim.trim(Condition(default.altitude_m, airspeed_mps=default.airspeed_mps))

@@ -3,7 +3,7 @@
 A :class:`Detector` looks at a fit (a :class:`FitContext`: the model, the records, the estimate and
 its residual analysis) and proposes :class:`Candidate` effects. Each candidate carries
 
-- ``effect``: its name in the contract's grammar (``"Cl: alpha^2*beta"``, ``"delay(de)"``);
+- ``effect``: its name in the term grammar of docs/models.md (``"Cl: alpha^2*beta"``, ``"delay(de)"``);
 - ``score``: the detector's own screening statistic (a partial F, a correlation test);
 - ``statistic``: the likelihood it is predicted to gain, in chi-square units with ``dof`` degrees
   of freedom, in the likelihood named by ``likelihood`` (the output-error fit, or the flight-path

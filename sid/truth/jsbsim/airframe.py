@@ -1,6 +1,6 @@
 """Reading a JSBSim aircraft's own XML files and writing its bare-airframe copy.
 
-The control channels are found from the properties the aerodynamic tables read: each contract
+The control channels are found from the properties the aerodynamic tables read: each record
 control (``de``, ``da``, ``dr``) drives every surface property of :data:`CHANNEL_BASES` the tables
 read (elevator or stabilator, ailerons or flaperons, rudder; ruddervators take part in both ``de``
 and ``dr``), in its ``-rad``, ``-deg`` or ``-norm`` form. A property the tables read that the
@@ -53,7 +53,7 @@ CHANNEL_BASES: Mapping[str, Mapping[str, float]] = {
     "fcs/right-ruddervator-pos": {"de": 1.0, "dr": -1.0},
 }
 """Surface property (without its ``-rad``/``-deg``/``-norm`` ending) -> the factor from each
-contract control's deflection (rad, JSBSim's sign) to the surface's own. JSBSim's convention moves
+control's deflection (rad, JSBSim's sign) to the surface's own. JSBSim's convention moves
 the right aileron (flaperon) opposite to the left one; a ruddervator moves with the elevator and,
 differentially, with the rudder."""
 
@@ -64,12 +64,12 @@ _LINKAGE_TAGS = ("summer", "pure_gain")  # static gearing only: no actuator, lag
 
 @dataclasses.dataclass(frozen=True)
 class SurfaceWrite:
-    """One property the bare airframe writes from the contract controls.
+    """One property the bare airframe writes from the record's controls.
 
     Attributes
     ----------
     prop : the JSBSim property (``fcs/elevator-pos-rad``).
-    mix : contract control -> factor from its deflection (rad, JSBSim sign) to this property's
+    mix : control -> factor from its deflection (rad, JSBSim sign) to this property's
         surface deflection (rad).
     norm : written normalised: the deflection divided by the surface's largest one of its sign.
     limits : (min, max) deflection of the surface, rad, from the aircraft's flight controls.
@@ -81,7 +81,7 @@ class SurfaceWrite:
     limits: tuple[float, float]
 
     def value(self, jsb: Mapping[str, float]) -> float:
-        """The value to write for contract deflections ``jsb`` (rad, JSBSim signs)."""
+        """The value to write for the record's deflections ``jsb`` (rad, JSBSim signs)."""
         rad = sum(gain * jsb[ch] for ch, gain in self.mix.items())
         if self.norm:
             return rad / (self.limits[1] if rad >= 0.0 else -self.limits[0])
@@ -95,7 +95,7 @@ class Airframe:
     Attributes
     ----------
     name : the aircraft's folder name.
-    writes : the surface properties the contract controls drive.
+    writes : the surface properties the record's controls drive.
     channel_limits : control -> (min, max) deflection, rad, JSBSim sign.
     held : control properties the tables read that are held fixed (value 0).
     declared : the properties the bare flight-control section declares.

@@ -104,7 +104,7 @@ class Trimming:
     def pitch_hold_gains(self, trim: TrimPoint) -> tuple[float, float]:
         """Gains ``(k_alpha, k_q)`` of the pitch hold at ``trim``: ``de = k_alpha (alpha - alpha_trim) + k_q q``.
 
-        rad/rad and rad/(rad/s), contract signs (positive: more alpha or pitch rate gives more
+        rad/rad and rad/(rad/s), the record's signs (positive: more alpha or pitch rate gives more
         nose-down elevator). Placed by Ackermann's formula on JSBSim's alpha-q short-period
         linearisation at ``trim`` for the poles ``s^2 + 2 zeta wn s + wn^2``.
         """

@@ -57,9 +57,9 @@ _INTEGRATOR_PROPERTIES = tuple(
 _IC_REPEATS = 8
 """Most extra IC runs :meth:`JSBSimTruth._run_ic` makes for the models to settle."""
 _MOMENT = {"de": "moments/m-aero-lbsft", "da": "moments/l-aero-lbsft", "dr": "moments/n-aero-lbsft"}
-# Contract: +de gives a nose-down (negative) pitching moment, +da a positive rolling moment, +dr a
+# The record's signs: +de gives a nose-down (negative) pitching moment, +da a positive rolling moment, +dr a
 # negative yawing moment.
-_CONTRACT_MOMENT_SIGN = {"de": -1.0, "da": 1.0, "dr": -1.0}
+_MOMENT_SIGN = {"de": -1.0, "da": 1.0, "dr": -1.0}
 
 _PLANET_XML = """<?xml version="1.0"?>
 <planet name="Earth, not rotating">
@@ -128,7 +128,7 @@ class JSBSimTruth(Trimming, TruthSimulator):
         (:func:`sid.truth.jsbsim.airframe.table_range`); leaving them is a departure.
     airframe : what the bare airframe is made of (:class:`sid.truth.jsbsim.airframe.Airframe`).
     default_condition : where the aircraft trims unless told (:mod:`sid.truth.jsbsim.conditions`).
-    control_limits : control -> (min, max) deflection, rad, contract signs (from the aircraft's own
+    control_limits : control -> (min, max) deflection, rad, the record's signs (from the aircraft's own
         flight-control ranges; infinite where it gives none).
     """
 
@@ -254,7 +254,7 @@ class JSBSimTruth(Trimming, TruthSimulator):
                           ) -> dict[str, np.ndarray]:
         """JSBSim's own body-axis aerodynamic coefficients ``CX CY CZ Cl Cm Cn`` about the CG, at the
         trim's altitude, for each of the points ``states`` (``V alpha beta p q r``, m/s, rad, rad/s)
-        and ``controls`` (``de da dr``, rad, contract signs) give; arrays of one length, no integration."""
+        and ``controls`` (``de da dr``, rad, the record's signs) give; arrays of one length, no integration."""
         fdm = self._fdm
         h_ft = trim.state["h"] / FT
         out = []
@@ -463,7 +463,7 @@ class JSBSimTruth(Trimming, TruthSimulator):
         ])
 
     def _probe_signs(self) -> dict[str, float]:
-        """Contract sign of each control: +1 where JSBSim's positive deflection already gives the contract's moment."""
+        """The record's sign of each control: +1 where JSBSim's positive deflection already gives the record's moment."""
         fdm = self._fdm
         signs = {}
         for ch in ("de", "da", "dr"):
@@ -479,7 +479,7 @@ class JSBSimTruth(Trimming, TruthSimulator):
                     f"({', '.join(self.airframe.surface_props(ch))}) move no aerodynamic moment; "
                     "its tables read the control through properties the bare airframe does not drive"
                 )
-            signs[ch] = 1.0 if slope * _CONTRACT_MOMENT_SIGN[ch] > 0.0 else -1.0
+            signs[ch] = 1.0 if slope * _MOMENT_SIGN[ch] > 0.0 else -1.0
         self._set_controls({"de": 0.0, "da": 0.0, "dr": 0.0}, 0.5 * self._throttle_max)
         return signs
 
@@ -521,7 +521,7 @@ class JSBSimTruth(Trimming, TruthSimulator):
             raise SimulationError(f"the aircraft hit the ground at t = {t:.3f} s")
 
     def _channels(self, t: np.ndarray, out: np.ndarray) -> dict[str, np.ndarray]:
-        """The contract's channels (SI, rad) from the recorded JSBSim columns."""
+        """The record's channels (SI, rad) from the recorded JSBSim columns."""
         col = {p: out[:, i] for i, p in enumerate(_RECORDED)}
         mass_slugs = self.aircraft.mass / SLUG
         psi = np.unwrap(col["attitude/psi-rad"])
