@@ -68,6 +68,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the known truth 
 from sid.diagnosis.tracing import diagnose  # noqa: E402
 from sid.flight.sensors import DEFAULT_NOISE, SensorModel  # noqa: E402
 from tests.known_truth import LATERAL_MODEL as LATERAL  # noqa: E402
+from tests.known_truth import LINEAR_LATERAL, LINEAR_LONGITUDINAL  # noqa: E402
 from tests.known_truth import LONGITUDINAL_MODEL as LONGITUDINAL  # noqa: E402
 from tests.known_truth import model_spec as spec  # noqa: E402
 from tests.known_truth import banked_pitch_inputs, lateral_inputs, longitudinal_inputs  # noqa: E402
@@ -135,34 +136,6 @@ def run(case: dict) -> dict:
     return dict(case, snr=snr, found=found, improvement=improvement, seconds=time.perf_counter() - start, phases=phases, error=message)
 
 
-F16_LONGITUDINAL = """
-[model]
-name = "f16 linear longitudinal"
-states = ["V", "alpha", "q", "theta"]
-outputs = ["V", "alpha", "q", "theta", "ax", "az"]
-fit_initial_state = true
-[coefficients.CX]
-terms = ["alpha", "qhat", "de"]
-[coefficients.CZ]
-terms = ["alpha", "qhat", "de"]
-[coefficients.Cm]
-terms = ["alpha", "qhat", "de"]
-"""
-
-F16_LATERAL = """
-[model]
-name = "f16 linear lateral"
-states = ["beta", "p", "r", "phi"]
-outputs = ["beta", "p", "r", "phi", "ay"]
-fit_initial_state = true
-[coefficients.CY]
-terms = ["beta", "phat", "rhat", "da", "dr"]
-[coefficients.Cl]
-terms = ["beta", "phat", "rhat", "da", "dr"]
-[coefficients.Cn]
-terms = ["beta", "phat", "rhat", "da", "dr"]
-"""
-
 NONLINEAR_LONGITUDINAL = {f"{c}: {t}" for c in ("CZ", "Cm") for t in ("alpha^2", "alpha^3")} | {"Cm: alpha*qhat", "CZ: alpha*qhat"}
 NONLINEAR_LATERAL = {"Cl: alpha*beta", "Cn: alpha*beta", "Cl: alpha*phat", "Cn: alpha*rhat", "Cl: alpha*rhat", "Cn: alpha*phat"}
 
@@ -219,7 +192,7 @@ def run_jsbsim(case: dict) -> dict:
     truth = JSBSimTruth()
     trim = truth.trim(Condition(4572.0, alpha_rad=np.radians(case["alpha"])))
     rec = truth.fly(case["inputs"], trim, sensors=SensorModel(**case["errors"]), seed=1)
-    model = spec(F16_LONGITUDINAL if case["model"] == "lon" else F16_LATERAL)
+    model = spec(LINEAR_LONGITUDINAL if case["model"] == "lon" else LINEAR_LATERAL)
     start, cpu = time.perf_counter(), time.process_time()
     value = float("nan")
     errors: dict[str, tuple[float, float]] = {}

@@ -72,6 +72,36 @@ terms = ["alpha", "qhat", "de"]
 """
 """The truth's longitudinal terms, with the other states read from the record, about the truth's reference (zero)."""
 
+LINEAR_LONGITUDINAL = """
+[model]
+name = "linear longitudinal"
+states = ["V", "alpha", "q", "theta"]
+outputs = ["V", "alpha", "q", "theta", "ax", "az"]
+fit_initial_state = true
+[coefficients.CX]
+terms = ["alpha", "qhat", "de"]
+[coefficients.CZ]
+terms = ["alpha", "qhat", "de"]
+[coefficients.Cm]
+terms = ["alpha", "qhat", "de"]
+"""
+
+LINEAR_LATERAL = """
+[model]
+name = "linear lateral"
+states = ["beta", "p", "r", "phi"]
+outputs = ["beta", "p", "r", "phi", "ay"]
+fit_initial_state = true
+[coefficients.CY]
+terms = ["beta", "phat", "rhat", "da", "dr"]
+[coefficients.Cl]
+terms = ["beta", "phat", "rhat", "da", "dr"]
+[coefficients.Cn]
+terms = ["beta", "phat", "rhat", "da", "dr"]
+"""
+"""Linear models of a third-party aircraft (the JSBSim F-16): each coefficient's derivatives in
+alpha (beta), the rate and the controls, the initial state fitted."""
+
 
 def model_spec(text: str) -> ModelSpec:
     """A model file's text as a :class:`ModelSpec`."""

@@ -28,40 +28,13 @@ from sid.diagnosis.effects.plausibility import Plausibility, model_channels
 from sid.model.spec import ModelSpec
 from sid.flight.sensors import SensorModel
 from sid.model.terms import AeroEffect, SensorEffect, parse_effect
-from tests.known_truth import lateral_inputs, longitudinal_inputs, model_spec, multistep
+from tests.known_truth import LINEAR_LATERAL, LINEAR_LONGITUDINAL, lateral_inputs, longitudinal_inputs, model_spec, multistep
 
 pytestmark = pytest.mark.slow
 
 ROOT = Path(__file__).resolve().parents[2]
 HFB320 = Path(os.environ.get("SIDPLAN_HFB320", ROOT.parent / "shared/data/hfb320/hfb320_1_10.asc"))
 
-LINEAR_LONGITUDINAL = """
-[model]
-name = "linear longitudinal"
-states = ["V", "alpha", "q", "theta"]
-outputs = ["V", "alpha", "q", "theta", "ax", "az"]
-fit_initial_state = true
-[coefficients.CX]
-terms = ["alpha", "qhat", "de"]
-[coefficients.CZ]
-terms = ["alpha", "qhat", "de"]
-[coefficients.Cm]
-terms = ["alpha", "qhat", "de"]
-"""
-
-LINEAR_LATERAL = """
-[model]
-name = "linear lateral"
-states = ["beta", "p", "r", "phi"]
-outputs = ["beta", "p", "r", "phi", "ay"]
-fit_initial_state = true
-[coefficients.CY]
-terms = ["beta", "phat", "rhat", "da", "dr"]
-[coefficients.Cl]
-terms = ["beta", "phat", "rhat", "da", "dr"]
-[coefficients.Cn]
-terms = ["beta", "phat", "rhat", "da", "dr"]
-"""
 
 
 @pytest.fixture(scope="module")
