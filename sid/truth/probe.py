@@ -15,6 +15,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
+from sid.display import Summarised
 from sid.flight.condition import TrimPoint
 from sid.structure.equation_error import measured_coefficients, record_variables
 from sid.data.record import FlightRecord
@@ -32,8 +33,8 @@ STEPS: Mapping[str, float] = {
 the tables' breakpoints (the F-16's alpha grid is 5 deg), large against JSBSim's round-off."""
 
 
-@dataclasses.dataclass(frozen=True)
-class TruthDerivatives:
+@dataclasses.dataclass(frozen=True, repr=False)
+class TruthDerivatives(Summarised):
     """Local derivatives of a truth's coefficients at a trim.
 
     Attributes
@@ -54,6 +55,11 @@ class TruthDerivatives:
 
     def derivative(self, coefficient: str, variable: str) -> float:
         return float(self.derivatives[coefficient][variable])
+
+    def to_json(self) -> dict[str, object]:
+        """The trim's reference point, each coefficient's value and its derivatives (per rad, per unit rate)."""
+        return {"reference": self.reference.to_json(), "values": {c: float(v) for c, v in self.values.items()},
+                "derivatives": {c: {x: float(d) for x, d in per.items()} for c, per in self.derivatives.items()}}
 
     @property
     def parameters(self) -> dict[str, float]:

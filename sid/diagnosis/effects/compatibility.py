@@ -32,6 +32,7 @@ import numpy as np
 from sid.flight.aircraft import G0
 from sid.diagnosis.effects.base import RECONSTRUCTION, Candidate, Detector, FitContext, noise_level, project_out
 from sid.diagnosis.effects.sensors import CorrectionCandidate, describe_value, excited
+from sid.display import Summarised
 from sid.errors import RecordError
 from sid.estimation.parameters import levenberg_marquardt_step
 from sid.estimation.information import coloured_covariance
@@ -89,8 +90,8 @@ def _integrate(t: np.ndarray, inputs: np.ndarray, x0: np.ndarray) -> np.ndarray:
     return X
 
 
-@dataclasses.dataclass(frozen=True)
-class Reconstruction:
+@dataclasses.dataclass(frozen=True, repr=False)
+class Reconstruction(Summarised):
     """A maximum-likelihood flight-path reconstruction of one record.
 
     Attributes
@@ -120,6 +121,12 @@ class Reconstruction:
     @property
     def rms(self) -> dict[str, float]:
         return dict(zip(self.outputs, np.sqrt(np.mean(self.residuals**2, axis=0)).tolist()))
+
+    def to_json(self) -> dict[str, object]:
+        """Estimates with their (coloured) standard deviations and the residuals' RMS, SI units."""
+        std = np.sqrt(np.diag(self.coloured))
+        return {"parameters": {n: {"value": float(v), "std": float(s)} for n, v, s in zip(self.parameters, self.values, std)},
+                "rms": self.rms}
 
     def error(self, effect: SensorEffect) -> tuple[float, float]:
         """Estimate of an error and its coloured-residual standard deviation."""
