@@ -183,7 +183,8 @@ def real_time(label, record, spec, coefficient: str = "Cl") -> None:
     batch = frequency_regression(record, spec)
     values = dict(zip(batch.structure.spec.parameter_names, batch.structure.start))
     terms = list(spec.coefficients[coefficient].terms[1:])
-    X = regressor_matrix(terms, record_variables(record, spec.reference_for([record]), reference_rates=spec.rate_speed == "reference"))
+    reference = spec.reference_for([record])
+    X = regressor_matrix(terms, record_variables(record, reference, rate_speed=spec.rate_speed_for(reference.V)))
     C = measured_coefficients(record, [coefficient])[coefficient]
     online = RecursiveEquationError([t.name for t in terms], batch.band.omega(record), record.dt)
     quarters, updating, solving = {}, 0.0, []

@@ -11,8 +11,8 @@ from maneuvers import Doublet, Maneuver, Multistep, load_maneuver
 from maneuvers.flyable import CLASSICAL_KINDS, PilotRules
 from planner import linear, optimal
 from planner.cli.app import app
+from planner.compare import compare
 from planner.config import Experiment
-from planner.evaluate import evaluate
 from planner.loop import design
 from planner.optimal.allocation import score
 from planner.optimal.placement import Placed, refine
@@ -154,18 +154,15 @@ def test_the_loop_flies_classical_inputs_that_keep_the_rules(classical_plan):
 
 
 def test_the_classical_design_beats_the_baseline_of_hall_gupta_and_tyler_on_the_table_aircraft(classical_plan):
-    # on the parameters of degree one both identify, which the linear design aims at (the designed
-    # flights also reveal terms such as alpha*beta that only large-amplitude flight pins down), by
-    # the factor of 2; the loop ranks its iterations over their own structures
+    # Both inputs fitted on one model (every term either record's structure step selected), each bound
+    # relative to one value per parameter (planner.compare): on each record's own terms a poorer
+    # record's estimate stands in for the terms it lacks and its bounds do not compare. By the issue's
+    # factor of 2, over the terms of degree one a blanket target covers.
     experiment, plan = classical_plan
-    baseline = evaluate(load_maneuver(ROOT / "examples/lateral-baseline.toml"), experiment)
-    designed = [it.evaluation for it in plan.iterations[1:]]
-    common = [n for n in baseline.parameters
-              if parse_effect(n).term.degree == 1 and all(n in e.parameters for e in designed)]
-    assert len(common) >= 10
-    worst_baseline = max(baseline.parameters[n].rel for n in common)
-    worst_designed = min(max(e.parameters[n].rel for n in common) for e in designed)
-    assert worst_designed < worst_baseline / 2.0, (worst_designed, worst_baseline)
+    baseline = load_maneuver(ROOT / "examples/lateral-baseline.toml")
+    results = [compare(baseline, it.maneuver, experiment) for it in plan.iterations[1:]]
+    best = max(results, key=lambda r: r.ratio)
+    assert best.ratio > 2.0, best.summary()
 
 
 def test_maneuver_toml_lists_the_signals_by_kind_and_reads_back_equal(tmp_path):

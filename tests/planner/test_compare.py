@@ -65,5 +65,7 @@ def test_twice_the_amplitude_halves_the_worst_bound(doubled):
     name, _ = doubled.worst("design")
     assert not outside_blanket_target(name)
     assert 1.9 < doubled.ratio < 2.1
-    assert 3.6 < doubled.d_efficiency < 4.4  # information units: the bounds squared
+    # information units, the bounds squared: 4 for a linear response, a little less with the sensor
+    # noise on the channels the model reads, whose share of the bounds does not scale with the input
+    assert 3.3 < doubled.d_efficiency < 4.4
 

@@ -15,9 +15,11 @@ def refused(args, *words):
     result = runner.invoke(app, [str(a) for a in args])
     assert result.exit_code == 1, result.output
     assert result.exception is None or isinstance(result.exception, SystemExit), repr(result.exception)
-    assert "Traceback" not in result.output and result.output.startswith("sidplan: ")
-    assert result.output.strip().count("\n\n") == 0
-    text = " ".join(result.output.split())  # the paragraph is wrapped at 100 columns
+    # progress lines on stderr may come first ("flying ... and estimating ..."); the error is the rest
+    assert "Traceback" not in result.output and "sidplan: " in result.output, result.output
+    error = result.output[result.output.index("sidplan: "):]
+    assert error.strip().count("\n\n") == 0
+    text = " ".join(error.split())  # the paragraph is wrapped at 100 columns
     for word in words:
         assert word in text, result.output
     return text
@@ -116,6 +118,7 @@ def test_every_command_refuses_a_garbled_file_as_one_paragraph(record, tmp_path)
     run_dir = tmp_path / "rundir"
     run_dir.mkdir()
     garbled(run_dir, "report.json")
+    bad_global = garbled(tmp_path, "global.json")
     maneuver = ROOT / "examples/lateral-baseline.toml"
     experiment = write_experiment(tmp_path / "experiment.toml")
     out = tmp_path / "out"
@@ -131,6 +134,8 @@ def test_every_command_refuses_a_garbled_file_as_one_paragraph(record, tmp_path)
         "convert": [(bad_csv, [bad_csv, "--map", ROOT / "examples/hfb320-map.toml", "--out", out / "c.csv"]),
                     (bad_toml, [bad_csv, "--map", bad_toml, "--out", out / "c.csv"])],
         "report": [(run_dir / "report.json", [run_dir])],
+        "campaign": [(bad_toml, [bad_toml, "--out", out])],
+        "derivatives": [(bad_global, [bad_global, "--alpha-deg", "10"])],
         "response": [(bad_csv, [bad_csv, "--input", "da", "--output", "p"]),
                      (bad_toml, [record, "--input", "da", "--output", "p", "--model", bad_toml])],
         "simulate": [(bad_toml, ["--aircraft", "table", "--maneuver", bad_toml, "--out", out / "s.csv"]),

@@ -32,9 +32,10 @@ def identified():
     sensors = SensorModel(noise={"p": 0.002, "r": 0.002, "beta": 0.001, "ay": 0.05, "phi": 0.002})
     records = [fly(seed=1, duration=8.0, rate_hz=25.0, sensors=sensors), fly(seed=2, duration=8.0, rate_hz=25.0,
                                                                             sensors=sensors)]
-    structure, result = estimate(records, truth_spec(), method="output-error", confidence=0.95, max_iter=30,
-                                 quiet=True)
-    return SimpleNamespace(records=records, result=result, report=identification_report(records, result, structure))
+    identification = estimate(records, truth_spec(), method="output-error", confidence=0.95, max_iter=30, quiet=True)
+    result = identification.estimate
+    return SimpleNamespace(records=records, result=result,
+                           report=identification_report(records, result, identification.structure))
 
 
 def _figures(report):

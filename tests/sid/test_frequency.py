@@ -159,7 +159,8 @@ def test_real_time_equation_error_ends_at_the_batch_estimate():
     batch = frequency_regression(record, spec)
     values = dict(zip(batch.structure.spec.parameter_names, batch.structure.start))
     terms = list(spec.coefficients["Cl"].terms[1:])
-    variables = record_variables(record, spec.reference_for([record]), reference_rates=spec.rate_speed == "reference")
+    reference = spec.reference_for([record])
+    variables = record_variables(record, reference, rate_speed=spec.rate_speed_for(reference.V))
     X = regressor_matrix(terms, variables)
     C = measured_coefficients(record, ["Cl"])["Cl"]
     online = RecursiveEquationError([t.name for t in terms], batch.band.omega(record), record.dt)
