@@ -48,16 +48,21 @@ def coloured_covariance(S: np.ndarray, residuals: np.ndarray, R: np.ndarray, M_i
     autocorrelation estimate ``r(tau) = (1/n) sum_k v_k v_(k+tau)`` the sum equals
     ``(1/L) sum_f |V(f)|^2/n  conj(A(f)) A(f)^T`` over an FFT of length ``L >= 2n``.
     """
-    n = S.shape[0]
+    R = np.asarray(R, dtype=float)
+    n, n_out, p = S.shape
     L = 1 << int(np.ceil(np.log2(2 * n)))
-    A = np.fft.rfft(S / np.asarray(R)[None, :, None], n=L, axis=0)  # (nf, n_out, p)
-    power = np.abs(np.fft.rfft(residuals, n=L, axis=0)) ** 2 / n  # (nf, n_out)
     # rfft keeps half the spectrum: interior bins stand for two, DC and Nyquist for one.
-    weight = np.full(A.shape[0], 2.0)
+    weight = np.full(L // 2 + 1, 2.0)
     weight[0] = 1.0
     if L % 2 == 0:
         weight[-1] = 1.0
-    middle = np.einsum("f,fi,fip,fiq->pq", weight, power, np.conj(A), A).real / L
+    # One output at a time: the spectra of all outputs' sensitivities at once, (L/2, n_out, p)
+    # complex, were the largest arrays of a 100,000-sample fit.
+    middle = np.zeros((p, p))
+    for i in range(n_out):
+        A = np.fft.rfft(S[:, i, :] / R[i], n=L, axis=0)  # (nf, p)
+        power = np.abs(np.fft.rfft(residuals[:, i], n=L)) ** 2 / n  # (nf,)
+        middle += ((weight * power)[:, None] * np.conj(A)).T.dot(A).real / L
     return M_inverse @ middle @ M_inverse
 
 

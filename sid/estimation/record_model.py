@@ -181,18 +181,24 @@ class RecordModel:
         states = solved.states[:: self.substeps]
         d_states = solved.sensitivities[:: self.substeps]
         nx, p = len(self.state_index), len(theta)
-        # The measurement equations' derivatives at every sample in one evaluation: nominal rows,
-        # each integrated state stepped, each parameter stepped.
+        # The measurement equations' derivatives, block by block of samples (bounded temporaries, as
+        # in the solver): nominal rows, each integrated state stepped, each parameter stepped.
         d_x, d_theta, _ = tangent.difference_steps(states[:, self.state_index], theta)
-        rows = np.tile(states, (1 + nx + p, 1, 1))
-        rows[1 + np.arange(nx), :, self.state_index] += d_x[:, None]
         params = np.tile(theta, (1 + nx + p, 1))
         params[1 + nx:] += np.diag(d_theta)
-        measured = dynamics.measure(rows, self.controls, self._aero.with_parameters(params), self.record.aircraft,
-                                    rho=self.rho, extra=self.extra)
-        y = np.stack([measured[o] for o in self.spec.outputs], axis=-1)  # (rows, n, n_out)
-        by_state = np.moveaxis((y[1:1 + nx] - y[0]) / d_x[:, None, None], 0, -1)  # (n, n_out, nx)
-        by_param = np.moveaxis((y[1 + nx:] - y[0]) / d_theta[:, None, None], 0, -1)  # (n, n_out, p)
-        S = by_state @ d_states
-        S[..., :p] += by_param
-        return Linearised(y[0], S, solved)
+        aero_rows = self._aero.with_parameters(params)
+        outputs = np.empty(self.measured.shape)
+        S = np.empty(self.measured.shape + (p + nx,))
+        for a in range(0, self.n, tangent.BLOCK_STEPS):
+            b = min(a + tangent.BLOCK_STEPS, self.n)
+            rows = np.tile(states[a:b], (1 + nx + p, 1, 1))
+            rows[1 + np.arange(nx), :, self.state_index] += d_x[:, None]
+            measured = dynamics.measure(rows, {k: v[a:b] for k, v in self.controls.items()}, aero_rows,
+                                        self.record.aircraft, rho=self.rho[a:b], extra={k: v[a:b] for k, v in self.extra.items()})
+            y = np.stack([measured[o] for o in self.spec.outputs], axis=-1)  # (rows, block, n_out)
+            by_state = np.moveaxis((y[1:1 + nx] - y[0]) / d_x[:, None, None], 0, -1)  # (block, n_out, nx)
+            by_param = np.moveaxis((y[1 + nx:] - y[0]) / d_theta[:, None, None], 0, -1)  # (block, n_out, p)
+            S[a:b] = by_state @ d_states[a:b]
+            S[a:b, :, :p] += by_param
+            outputs[a:b] = y[0]
+        return Linearised(outputs, S, solved)

@@ -31,6 +31,8 @@ over the record (plus a floor of its unit): the remaining error is then round-of
 _RELATIVE_STEP = 1e-7  # forward differences: about sqrt(eps), enlarged for the round-off of the equations
 _STATE_FLOOR = 1e-2  # rad, rad/s, m/s, m: a state that stays near zero still gets a step its rate notices
 _PARAMETER_FLOOR = 0.1  # per unit of the term: a parameter near zero still gets a step the outputs notice
+BLOCK_STEPS = 2048
+"""Steps evaluated together: (rows x block) temporaries of a few hundred kB, which stay in cache."""
 
 
 class NotConverged(SimulationError):
@@ -98,18 +100,25 @@ def solve(
     aero_rows = aero.with_parameters(rows)
     start = np.zeros((nx, 1 + p + nx))
     start[:, 1 + p:] = np.eye(nx)
+    Z = np.empty((M + 1, nx, 1 + p + nx))
     # A guess far off can overflow on its way out of the envelope; that is detected below, not warned of.
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
         for sweep in range(1, max_sweeps + 1):
             d_x, _, scale = difference_steps(X[:, integrated], theta)
-            step_map, mapped, by_theta = _steps(aero_rows, aircraft, series, X[:-1], integrated, d_x, d_theta)
-            # Forward substitution of the linearised recursion: the Newton correction (column 0) and
-            # the sensitivities to the parameters and initial states (the rest) in one pass.
-            forcing = np.concatenate([(mapped - X[1:, integrated])[..., None], by_theta, np.zeros((M, nx, nx))], axis=-1)
-            Z = np.empty((M + 1, nx, 1 + p + nx))
+            # Block by block of steps: the equations' temporaries over (rows, block) stay in cache and
+            # their memory is bounded, where whole-record arrays grew past the cache (and past 2 GB at
+            # 100,000 samples). Each block's forcing is written into Z, then the forward substitution
+            # of the linearised recursion adds the propagated part: the Newton correction (column 0)
+            # and the sensitivities to the parameters and initial states (the rest) in one pass.
             Z[0] = start
-            for s in range(M):
-                Z[s + 1] = step_map[s] @ Z[s] + forcing[s]
+            for a in range(0, M, BLOCK_STEPS):
+                b = min(a + BLOCK_STEPS, M)
+                step_map, mapped, by_theta = _steps(aero_rows, aircraft, series, X[a:b], integrated, d_x, d_theta, a)
+                Z[a + 1:b + 1, :, 0] = mapped - X[a + 1:b + 1, integrated]
+                Z[a + 1:b + 1, :, 1:1 + p] = by_theta
+                Z[a + 1:b + 1, :, 1 + p:] = 0.0
+                for s in range(a, b):
+                    Z[s + 1] += step_map[s - a] @ Z[s]
             if not np.all(np.isfinite(Z)):
                 break
             change = Z[..., 0]
@@ -131,10 +140,10 @@ def difference_steps(states: np.ndarray, theta: np.ndarray) -> tuple[np.ndarray,
 
 
 def _steps(aero_rows: PolynomialAero, aircraft: Aircraft, series: StageSeries, base: np.ndarray,
-           integrated: np.ndarray, d_x: np.ndarray, d_theta: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Every RK4 step from the states ``base`` (``(M, N_STATES)``) at once: the step's derivative
-    with respect to its start state (``(M, n_x, n_x)``), where it lands (``(M, n_x)``) and its
-    derivative with respect to the parameters (``(M, n_x, p)``).
+           integrated: np.ndarray, d_x: np.ndarray, d_theta: np.ndarray, first: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The RK4 steps ``first``, ``first + 1``, ... from the states ``base`` (``(m, N_STATES)``, one
+    per step) at once: each step's derivative with respect to its start state (``(m, n_x, n_x)``),
+    where it lands (``(m, n_x)``) and its derivative with respect to the parameters (``(m, n_x, p)``).
 
     ``aero_rows`` holds the nominal parameters, then as many copies again as there are integrated
     states, then one per parameter stepped by ``d_theta``; the integrated states are stepped by
@@ -149,7 +158,7 @@ def _steps(aero_rows: PolynomialAero, aircraft: Aircraft, series: StageSeries, b
     slopes, A, B = [], [], []
     for d in (0.0, 0.5, 0.5, 1.0):
         point = base if not slopes else base + (d * h) * slopes[-1]
-        f = series.rate(aero_rows, aircraft, point[None] + perturb, series.stages[d][:, 0])
+        f = series.rate(aero_rows, aircraft, point[None] + perturb, series.stages[d][:, 0, first:first + len(base)])
         slopes.append(f[0])
         fi = f[..., integrated]
         A.append(np.moveaxis((fi[1:1 + nx] - fi[0]) / d_x[:, None, None], 0, -1))
