@@ -183,18 +183,33 @@ class OutputError(Estimator):
             except EstimationError:
                 pass
             shorter = np.clip(theta[None] + np.outer(LINE_SEARCH[1:], direction), low, high)
-            J = self._costs(shorter, layout, measured, R)
+            J = self._costs(shorter, layout, measured, R, point)
             if np.min(J) <= J0:
                 trial = shorter[int(np.argmin(J))]
                 return (trial, *self._sensitivities(trial, layout, measured, point)), damping
             damping *= 10.0
         return None, damping
 
-    def _costs(self, candidates, layout, measured, R) -> np.ndarray:
-        """``J = 1/2 sum v^T R^-1 v`` of each candidate parameter set (inf where the model departs)."""
-        y = self._outputs(candidates, layout, departures=True)
+    def _costs(self, candidates, layout, measured, R, point=None) -> np.ndarray:
+        """``J = 1/2 sum v^T R^-1 v`` of each candidate parameter set (inf where the model departs),
+        flown by Newton's method from ``point`` (as :meth:`_sensitivities` returns it) where it
+        converges, else by the time loop."""
+        try:
+            y = self._outputs_near(candidates, layout, point)
+        except NotConverged:
+            y = self._outputs(candidates, layout, departures=True)
         J = sum(0.5 * np.sum((z[None] - yy) ** 2 / R, axis=(1, 2)) for z, yy in zip(measured, y))
         return np.where(np.isfinite(J), J, np.inf)
+
+    def _outputs_near(self, candidates, layout, point) -> list[np.ndarray]:
+        """What :meth:`_outputs` gives, by :meth:`RecordModel.fly_near` from ``point``."""
+        if point is None:
+            raise NotConverged("no trajectory to start from")
+        result = []
+        for m, (aero, x0, bias), (before, trajectory) in zip(layout.models, layout.split(candidates), point):
+            change = np.hstack([aero, x0]) - before
+            result.append(np.stack([m.fly_near(aero[b], x0[b], trajectory, change[b]) for b in range(len(aero))]) + bias[:, None, :])
+        return result
 
     def _sensitivities(self, theta, layout, measured, around=None, *, start=False):
         """Sensitivities ``(n_total, n_out, P)`` and residuals ``(n_total, n_out)`` at ``theta``, and

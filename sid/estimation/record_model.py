@@ -157,6 +157,21 @@ class RecordModel:
         outputs = np.stack([traj.outputs[o] for o in self.spec.outputs], axis=-1)
         return Flight(outputs, traj.states, traj.diverged)
 
+    def fly_near(self, theta: np.ndarray, x0: np.ndarray, around: tangent.Tangent, change: np.ndarray) -> np.ndarray:
+        """Outputs ``(n, n_outputs)`` of one parameter set ``theta`` (``(p,)``) from ``x0``
+        (``(n_states,)``) by :func:`sid.flight.tangent.solve` without sensitivities, from the
+        trajectory ``around`` moved by ``change``: the same flight as :meth:`fly` without its time
+        loop, which at 100,000 samples took longer than a whole fit's Newton sweeps.
+
+        Raises :class:`sid.flight.tangent.NotConverged` where the loop of :meth:`fly` must decide.
+        """
+        solved = tangent.solve(self._aero.with_parameters(theta), self.record.aircraft, self._series,
+                               self.initial_states(x0)[0], np.array(self.state_index),
+                               around.predict(self.state_index, change), sensitivities=False)
+        measured = dynamics.measure(solved.states[None, :: self.substeps], self.controls, self._aero.with_parameters(theta),
+                                    self.record.aircraft, rho=self.rho, extra=self.extra)
+        return np.stack([measured[o][0] for o in self.spec.outputs], axis=-1)
+
     def linearise(self, theta: np.ndarray, x0: np.ndarray, around: tangent.Tangent | None = None,
                   change: np.ndarray | None = None) -> Linearised:
         """Outputs and sensitivities of one parameter set ``theta`` (``(p,)``) from ``x0``

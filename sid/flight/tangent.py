@@ -76,10 +76,13 @@ def solve(
     *,
     max_sweeps: int = MAX_SWEEPS,
     tol: float = TOLERANCE,
+    sensitivities: bool = True,
 ) -> Tangent:
     """The RK4 trajectory of ``aero`` (one parameter set, ``(p,)``) from ``x0`` (``(N_STATES,)``)
     over ``series`` (built with ``batch=1``), integrating the states ``integrated`` (indices), and
-    its sensitivities, by Newton's method from ``guess`` (``(M + 1, N_STATES)``).
+    its sensitivities, by Newton's method from ``guess`` (``(M + 1, N_STATES)``). Without
+    ``sensitivities`` only the trajectory is solved for (a line search's candidates), which needs
+    the equations at the state steps alone, not at the parameter steps: fewer than half the rows.
 
     Raises :class:`NotConverged` when ``max_sweeps`` sweeps do not bring the largest change below
     ``tol`` of the states' scale, or the trajectory leaves the envelope.
@@ -88,19 +91,21 @@ def solve(
     if theta.ndim != 1:
         raise SimulationError("the tangent solver flies one parameter set at a time")
     integrated = np.asarray(integrated, dtype=int)
-    nx, p, M = len(integrated), len(theta), series.n_steps
+    nx, M = len(integrated), series.n_steps
+    p = len(theta) if sensitivities else 0
     X = np.array(guess, dtype=float)
     if X.shape != (M + 1, N_STATES):
         raise SimulationError(f"the guess has shape {X.shape}, expected {(M + 1, N_STATES)}")
     X[0] = x0
     # Rows of every evaluation: the nominal point, each integrated state stepped, each parameter stepped.
-    _, d_theta, _ = difference_steps(X[:, integrated], theta)
+    d_theta = difference_steps(X[:, integrated], theta)[1][:p]
     rows = np.tile(theta, (1 + nx + p, 1))
-    rows[1 + nx:] += np.diag(d_theta)
+    rows[1 + nx + np.arange(p), np.arange(p)] += d_theta
     aero_rows = aero.with_parameters(rows)
-    start = np.zeros((nx, 1 + p + nx))
-    start[:, 1 + p:] = np.eye(nx)
-    Z = np.empty((M + 1, nx, 1 + p + nx))
+    start = np.zeros((nx, 1 + p + (nx if sensitivities else 0)))
+    if sensitivities:
+        start[:, 1 + p:] = np.eye(nx)
+    Z = np.empty((M + 1,) + start.shape)
     # A guess far off can overflow on its way out of the envelope; that is detected below, not warned of.
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
         for sweep in range(1, max_sweeps + 1):

@@ -1,8 +1,12 @@
 """Newton's method on the RK4 recursion: the loop's trajectory to round-off, and its sensitivities."""
+import tracemalloc
+
 import numpy as np
 import pytest
 
 from sid.estimation.record_model import RecordModel
+from sid.flight import tangent
+from sid.flight.dynamics import N_STATES
 from sid.flight.tangent import NotConverged
 from tests.known_truth import LATERAL_MODEL, LONGITUDINAL_MODEL, VALUES, fly, model_spec
 
@@ -57,3 +61,40 @@ def test_a_departing_model_is_left_to_the_loop():
     assert model.fly(theta[None]).diverged[0]
     with pytest.raises(NotConverged):
         model.linearise(theta, model.x0)
+
+
+def test_a_trajectory_alone_is_the_loops():
+    # The line search flies its candidates this way: no time loop, no parameter rows.
+    record = fly(seed=3, rate_hz=25.0)
+    spec = model_spec(LATERAL_MODEL)
+    model = RecordModel(record, spec)
+    theta = np.array([VALUES.get(n, 0.0) for n in spec.parameter_names])
+    first = model.linearise(theta, model.x0)
+    change = np.concatenate([0.05 * theta, np.zeros(len(model.x0))])
+    near = model.fly_near(theta + change[:len(theta)], model.x0, first.tangent, change)
+    looped = model.fly((theta + change[:len(theta)])[None]).outputs[0]
+    assert np.max(np.abs(near - looped) / np.max(np.abs(looped), axis=0)) < 1e-9
+
+
+def _peak_bytes(model, theta):
+    tracemalloc.start()
+    try:
+        model.linearise(theta, model.x0)
+        return tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+
+
+def test_memory_grows_by_the_results_alone(monkeypatch):
+    # Blocks of 50 steps, so records of 12 and 24 s at 25 Hz span several: a longer record adds its
+    # results (trajectory, sensitivities, outputs), not whole-record temporaries of the equations
+    # over every perturbed row, which took 2 GB at 100,000 samples.
+    monkeypatch.setattr(tangent, "BLOCK_STEPS", 50)
+    spec = model_spec(LATERAL_MODEL)
+    theta = np.array([VALUES.get(n, 0.0) for n in spec.parameter_names])
+    short, long = (RecordModel(fly(seed=3, rate_hz=25.0, duration=d), spec) for d in (12.0, 24.0))
+    p, nx, n_out = len(theta), len(spec.states), len(spec.outputs)
+    # Per sample: the Tangent (states, Newton column and sensitivities), the guess, outputs and sensitivities.
+    results = 8 * (2 * N_STATES + nx * (1 + p + nx) + n_out * (1 + p + nx))
+    grown = (_peak_bytes(long, theta) - _peak_bytes(short, theta)) / (long.n - short.n)
+    assert grown < 2.0 * results
