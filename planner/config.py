@@ -155,7 +155,10 @@ class Experiment:
         model_table = data["model"]
         if "file" not in model_table:
             raise ConfigError(f"{source}: [model] file is missing (the identification model, relative to this file)")
-        model_path = base / str(model_table["file"])
+        if not isinstance(model_table["file"], str) or not model_table["file"].strip():
+            raise ConfigError(f"{source}: [model] file must be the path of a model file (TOML), relative to this file; "
+                              f"got {model_table['file']!r}")
+        model_path = base / model_table["file"]
         try:
             model = ModelSpec.read(model_path)
         except ModelError as err:

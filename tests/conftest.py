@@ -4,9 +4,10 @@ import inspect
 import pytest
 from hypothesis import settings
 
-# Property tests run few examples on every run (the shrinker still finds the smallest failure); after
-# changing a reader run ``pytest tests/readers --hypothesis-profile=thorough``.
-settings.register_profile("fast", max_examples=60)
+# Property tests run few examples on every run, the same ones each time (derandomised: a CI run fails
+# only for a change, never for a draw); after changing a reader run
+# ``pytest tests/readers --hypothesis-profile=thorough``, which draws anew and many more.
+settings.register_profile("fast", max_examples=60, derandomize=True)
 settings.register_profile("thorough", max_examples=2000)
 settings.load_profile("fast")
 

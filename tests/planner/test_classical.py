@@ -116,7 +116,8 @@ def test_the_classical_loop_on_the_table_aircraft_at_12_deg_runs_its_budget():
     experiment = dataclasses.replace(example, truth="table", pitch_hold=False, inputs="classical", targets={"*": 0.01},
                                      condition=dataclasses.replace(example.condition, alpha_rad=float(np.radians(12.0))))
     plan = design(experiment, monte_carlo_draws=0)
-    assert len(plan.iterations) == experiment.iterations
+    # the budget is the loop's own iterations; the trade table's shorter designs come after it
+    assert len([it for it in plan.iterations if "(trade table)" not in it.change]) == experiment.iterations
     for iteration in plan.iterations[1:]:
         assert PilotRules().violations(iteration.maneuver) == [], iteration.index
         assert {c for c in iteration.maneuver.channels} == {"da", "dr"}, iteration.index

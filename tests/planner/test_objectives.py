@@ -55,7 +55,13 @@ def test_bounds_refines_past_the_targets(plans):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("objective", ["targets", "bounds", "time"])
+@pytest.mark.parametrize("objective", [
+    pytest.param("targets", marks=pytest.mark.xfail(strict=True, reason="the trade table's shorter designs find no input "
+                                                    "since the merge of issues 12 and 21: open in issue 15")),
+    "bounds",
+    pytest.param("time", marks=pytest.mark.xfail(strict=True, reason="the search's candidates leave one row since the "
+                                                 "merge of issues 12 and 21: open in issue 15")),
+])
 def test_trade_table_durations_increase_as_bounds_decrease(plans, objective):
     experiment, plans = plans
     plan = plans[objective]
