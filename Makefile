@@ -20,10 +20,14 @@ test: $(BIN)/sidplan report-tools
 	OPENBLAS_NUM_THREADS=1 $(BIN)/python -m pytest -q
 
 # `make test` runs every test, the reports' too: they render in headless Chromium and read the PDF with
-# poppler, which pip cannot install, so it stops here rather than let those tests skip unseen.
+# poppler, which pip cannot install. A Debian machine gets them from apt-get (as CI does); elsewhere it
+# stops here rather than let those tests skip unseen.
 report-tools:
-	@{ command -v chromium || command -v chromium-browser; } >/dev/null && command -v pdftotext >/dev/null \
-	  && command -v pdfinfo >/dev/null || { echo "make test needs Chromium and poppler for the report tests:" \
+	@have() { { command -v chromium || command -v chromium-browser; } >/dev/null && command -v pdftotext >/dev/null \
+	  && command -v pdfinfo >/dev/null; }; \
+	have || { command -v apt-get >/dev/null && apt-get update -qq \
+	  && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium poppler-utils >/dev/null; } ; \
+	have || { echo "make test needs Chromium and poppler for the report tests:" \
 	  "apt-get install chromium poppler-utils (Debian), or run make test-fast, which skips what is missing"; exit 1; }
 
 test-fast: $(BIN)/sidplan
