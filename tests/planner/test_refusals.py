@@ -57,7 +57,8 @@ def test_an_all_zero_maneuver_is_refused(experiment_file, tmp_path):
 
 
 def test_json_into_a_missing_folder_is_refused_before_the_run(record, tmp_path):
-    out = tmp_path / "no" / "such" / "out.json"
+    out = tmp_path / "no" / "such-a-long-folder-name-with-hyphens-to-wrap-the-message" / "out.json"
+    # The path comes back whole: the paragraph is never broken at its hyphens.
     refused(["identify", record, "--model", LATERAL, "--json", out], "does not exist", str(out.parent))
     refused(["regress", record, "--model", LATERAL, "--json", tmp_path], "directory")
     refused(["evaluate", ROOT / "examples/lateral-baseline.toml", "--config", write_experiment(tmp_path / "e.toml"),
