@@ -16,8 +16,10 @@ demo: $(BIN)/sidplan
 	$(BIN)/sidplan design examples/f16-lateral.toml --out demo
 
 # One BLAS thread: the suite's matrices are small, and threads made LAPACK calls 10x slower here.
+# One test process per core (at most 4: a process holds up to 1 GB), a module's tests in one process
+# so that a module's flights (its fixtures) are flown once.
 test: $(BIN)/sidplan report-tools
-	OPENBLAS_NUM_THREADS=1 $(BIN)/python -m pytest -q
+	OPENBLAS_NUM_THREADS=1 $(BIN)/python -m pytest -q -n auto --maxprocesses=4 --dist loadscope
 
 # `make test` runs every test, the reports' too: they render in headless Chromium and read the PDF with
 # poppler, which pip cannot install. A Debian machine gets them from apt-get (as CI does); elsewhere it
@@ -31,7 +33,7 @@ report-tools:
 	  "apt-get install chromium poppler-utils (Debian), or run make test-fast, which skips what is missing"; exit 1; }
 
 test-fast: $(BIN)/sidplan
-	OPENBLAS_NUM_THREADS=1 $(BIN)/python -m pytest -q -m "not slow"
+	OPENBLAS_NUM_THREADS=1 $(BIN)/python -m pytest -q -n auto --maxprocesses=4 --dist loadscope -m "not slow"
 
 clean:
 	rm -rf $(VENV) demo *.egg-info
