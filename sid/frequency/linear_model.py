@@ -21,6 +21,8 @@ with ``d = x(T) - x(0)`` of the integrated states, estimated per record.
 """
 from __future__ import annotations
 
+import copy
+
 import numpy as np
 
 from sid.flight import dynamics
@@ -63,12 +65,22 @@ class LinearRecordModel:
         states = {s: record[s] if s in record else np.zeros(record.n) for s in spec.states}
         self.operating_point = {ch: float(np.mean(v)) for ch, v in {**series, **states}.items()}
         self.rho = float(np.mean(base.rho))
-        self.omega = band.omega(record)
-        dt = record.dt
-        self.measured = fourier(base.measured - base.measured.mean(axis=0), dt, self.omega)
-        self.W = fourier(np.column_stack([series[ch] - self.operating_point[ch] for ch in self.inputs]) if self.inputs
-                         else np.zeros((record.n, 0)), dt, self.omega)
+        self._transform(band)
         self._affine = self._linearise()
+
+    def _transform(self, band: Band) -> None:
+        record, base = self.record, self.base
+        series = {**base.controls, **base.forced, **base.extra}
+        self.band, self.omega = band, band.omega(record)
+        self.measured = fourier(base.measured - base.measured.mean(axis=0), record.dt, self.omega)
+        self.W = fourier(np.column_stack([series[ch] - self.operating_point[ch] for ch in self.inputs]) if self.inputs
+                         else np.zeros((record.n, 0)), record.dt, self.omega)
+
+    def on(self, band: Band) -> LinearRecordModel:
+        """The same linear model (no new linearisation) with the record's transforms on ``band``'s frequencies."""
+        other = copy.copy(self)
+        other._transform(band)
+        return other
 
     @property
     def n_states(self) -> int:

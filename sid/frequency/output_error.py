@@ -3,10 +3,13 @@
 Per record, :class:`~sid.frequency.linear_model.LinearRecordModel` gives the model's output
 transforms ``y~(w)`` on the band's harmonics; the residuals ``v~ = z~ - y~`` of all records, real
 and imaginary parts stacked, are fitted by Gauss-Newton with Levenberg-Marquardt damping and the
-noise relaxed as in the time domain (``R`` the residuals' mean square per output). On the harmonics
+noise relaxed as in the time domain (``R`` the residuals' mean square per output, over the harmonics
+up to :data:`NOISE_CEILING` of the sample rate, the noise's, not the band's alone). On the harmonics
 the real and imaginary parts of white noise are independent with half the complex variance each,
 so the stacked residuals are white and the Cramér-Rao bounds are ``M^-1`` with
-``M = sum S^T R^-1 S`` over the stacked rows (``= 2 Re sum S~^H R~^-1 S~`` in complex form).
+``M = sum S^T R^-1 S`` over the stacked rows (``= 2 Re sum S~^H R~^-1 S~`` in complex form); the
+bounds reported (``crb_coloured``) take the residuals' own spectrum in the band instead of ``R``
+(:func:`_coloured`), as the time domain's take their autocorrelation.
 Estimated are the aerodynamic parameters of degree one and, per record, the integrated states'
 change over the record ``x(T) - x(0)``; the constants lie at zero frequency and come from the
 equation error at the record means at the final slopes (:func:`sid.frequency.equation_error.constants`),
@@ -31,8 +34,22 @@ from sid.model.spec import ModelSpec
 from sid.data.record import FlightRecord
 from sid.model.terms import CONSTANT
 
-STD_KIND = ("frequency-domain Cramér-Rao bound (white residuals on the band's harmonics); the constants' are "
-            "equation-error standard errors at the record means")
+STD_KIND = ("frequency-domain Cramér-Rao bound corrected for the residuals' spectrum in the band; the constants' "
+            "are equation-error standard errors at the record means")
+
+NOISE_CEILING = 0.2
+"""``R`` is estimated on the harmonics from the band's low edge up to this fraction of the sample
+rate (10 Hz at 50 Hz), not on the band's alone. ``R`` is the measurement noise's covariance, and in
+the band the residuals also hold the model's misfit: from the band alone (as before) the F-16's
+``az``, whose misfit is 17 times its noise there, was weighted ten times less against the rates than
+the time domain weights it, and Cm: de came 3.8 of its time-domain bounds from the time domain's
+estimate on the same record. Above the band the outputs are noise and the residual spectrum is flat,
+as the time domain's mean square over all frequencies assumes. Higher up the model's own mismatch of
+sampled and continuous transforms (:data:`~sid.frequency.fourier.BAND_CEILING`) shows: at 0.4 of
+the sample rate it outweighed the noise-free longitudinal system's residual in the band."""
+
+SMOOTHING = 2
+"""The residuals' cross-spectrum at a harmonic is averaged over this many harmonics either side."""
 
 
 class FrequencyOutputError(Estimator):
@@ -71,8 +88,13 @@ class FrequencyOutputError(Estimator):
         ids = [ParameterId("aero", all_names[i]) for i in slope_of] + per_record("end_change", spec.states, len(records))
         names = [str(i) for i in ids]
         theta = np.concatenate([_start_values(start, all_names)[slope_of]] + [_end_change(r, spec.states) for r in records])
-        theta, M, R, converged, message, log = self._gauss_newton(models, theta, names, slope_of)
-        return self._result(records, models, theta, ids, slope_of, M, R, converged, message, log, band, reference)
+        wide = [m.on(noise_band(band, m.record)) for m in models]
+        theta, M, coloured, R, converged, message, log = self._gauss_newton(models, wide, theta, names, slope_of)
+        return self._result(records, models, theta, ids, slope_of, (M, coloured), R, converged, message, log, band, reference)
+
+    def _noise(self, wide, theta, slope_of) -> np.ndarray:
+        """``R``: the residuals' mean square per output over the noise band's harmonics (:func:`noise_band`)."""
+        return np.maximum(np.mean(self._residuals(wide, theta, slope_of, sensitivities=False)[0] ** 2, axis=0), 1e-300)
 
     def _residuals(self, models, theta, slope_of, *, sensitivities=True):
         """Stacked real residuals ``(rows, n_out)`` and sensitivities ``(rows, n_out, P)`` of all records."""
@@ -91,9 +113,9 @@ class FrequencyOutputError(Estimator):
                 S += [Sk.real, Sk.imag]
         return np.concatenate(v), (np.concatenate(S) if sensitivities else None)
 
-    def _gauss_newton(self, models, theta, names, slope_of):
+    def _gauss_newton(self, models, wide, theta, names, slope_of):
         v, S = self._residuals(models, theta, slope_of)
-        R = np.maximum(np.mean(v**2, axis=0), 1e-300)
+        R = self._noise(wide, theta, slope_of)
         damping, converged, message, log = 1e-6, False, "iteration limit reached", []
         for iteration in range(1, self.max_iter + 1):
             M = np.einsum("kip,kiq->pq", S / R[None, :, None], S)
@@ -119,7 +141,7 @@ class FrequencyOutputError(Estimator):
             step = trials[best] - theta
             theta = trials[best]
             v, S = self._residuals(models, theta, slope_of)
-            R_new = np.maximum(np.mean(v**2, axis=0), 1e-300)
+            R_new = self._noise(wide, theta, slope_of)
             in_bounds = np.abs(step) / np.sqrt(np.maximum(np.diag(np.linalg.pinv(M)), 1e-300))
             order = np.argsort(-in_bounds)[:3]
             entry = IterationLog(iteration, float(np.prod(R_new)), float(np.max(in_bounds)), damping,
@@ -134,14 +156,14 @@ class FrequencyOutputError(Estimator):
                 converged, message = True, f"det(R) changed by {change:.1e}, parameters by {entry.step:.1e} bounds"
                 break
         M = np.einsum("kip,kiq->pq", S / R[None, :, None], S)
-        return theta, M, R, converged, message, log
+        return theta, M, _coloured(models, v, S, R, M), R, converged, message, log
 
-    def _result(self, records, models, theta, ids, slope_of, M, R, converged, message, log, band, reference):
+    def _result(self, records, models, theta, ids, slope_of, information, R, converged, message, log, band, reference):
+        M, coloured = information
         spec, ps = self.spec, len(slope_of)
         names = [str(i) for i in ids]
-        info = Information.from_matrix(M, names)
         slopes = {n: float(v) for n, v in zip(names[:ps], theta[:ps])}
-        cov = {a: {b: float(info.covariance[i, j]) for j, b in enumerate(names[:ps])} for i, a in enumerate(names[:ps])}
+        cov = {a: {b: float(coloured[i, j]) for j, b in enumerate(names[:ps])} for i, a in enumerate(names[:ps])}
         consts = constants(records, spec, slopes, cov)
         values_by_name = {**slopes, **{n: v for n, (v, _) in consts.items()}}
         full_ids = [ParameterId("aero", n) for n in spec.parameter_names] + ids[ps:]
@@ -156,12 +178,14 @@ class FrequencyOutputError(Estimator):
             if n in consts:
                 full[i, i] = 1.0 / max(consts[n][1], 1e-300) ** 2
         information = Information.from_matrix(full, full_names)
+        spread = np.sqrt(np.maximum(np.diag(coloured), 0.0))
+        crb_coloured = np.array([spread[o] if o >= 0 else consts[n][1] for n, o in zip(full_names, order)])
         aero = np.array([values_by_name[n] for n in spec.parameter_names])
         measured = [m.base.measured for m in models]
         simulated = [_fly_linear(m, aero) for m in models]
         residuals = [z - y for z, y in zip(measured, simulated)]
         self.result_ = EstimationResult(
-            spec=spec, parameters=tuple(full_ids), values=values, information=information, crb_coloured=information.crb,
+            spec=spec, parameters=tuple(full_ids), values=values, information=information, crb_coloured=crb_coloured,
             R=R, converged=converged, iterations=log, fits=output_fits(spec, measured, residuals), model_outputs=simulated,
             residuals=residuals, method=self.method, message=message,
             extras={"V_ref": reference.V, "reference": reference, "records": [r.source for r in records], "band": band, "std_kind": STD_KIND,
@@ -170,6 +194,40 @@ class FrequencyOutputError(Estimator):
                     "linear_models": models},
         )
         return self
+
+
+def noise_band(band: Band, record: FlightRecord) -> Band:
+    """The harmonics ``R`` is estimated on: from the band's low edge to :data:`NOISE_CEILING` of the
+    sample rate (the band's own high edge if that is higher), at the band's resolution."""
+    return Band(band.low_hz, max(band.high_hz, NOISE_CEILING / record.dt), band.resolution_hz)
+
+
+def _coloured(models, v, S, R, M) -> np.ndarray:
+    """The parameters' covariance with the residuals' own spectrum in the band.
+
+    ``M^-1 (sum_k S_k^T R^-1 P_k R^-1 S_k) M^-1`` over the stacked rows ``k``, ``P_k`` the residuals'
+    cross-spectrum at row ``k``'s frequency: the mean of ``v v^T`` over the real and imaginary rows
+    of the record's harmonics within :data:`SMOOTHING` of it. Stationary residuals are uncorrelated
+    between harmonics whatever their colour, so this is their covariance (the frequency-domain form
+    of Morelli and Klein's correction): white noise of covariance ``R`` gives ``P = R`` and ``M^-1``
+    back, the model's misfit in the band a larger ``P`` where it lies.
+    """
+    weighted = S / R[None, :, None]
+    middle = np.zeros_like(M)
+    kernel = np.ones(2 * SMOOTHING + 1)
+    start = 0
+    for m in models:
+        n = len(m.omega)
+        rows = slice(start, start + 2 * n)
+        parts = v[rows].reshape(2, n, -1)
+        outer = np.einsum("cfi,cfj->fij", parts, parts).reshape(n, -1)
+        counts = 2.0 * np.convolve(np.ones(n), kernel, mode="same")
+        P = np.column_stack([np.convolve(col, kernel, mode="same") for col in outer.T]) / counts[:, None]
+        Wk = weighted[rows].reshape(2, n, *weighted.shape[1:])
+        middle += np.einsum("cfip,fij,cfjq->pq", Wk, P.reshape(n, parts.shape[2], parts.shape[2]), Wk)
+        start += 2 * n
+    inverse = np.linalg.pinv(M)
+    return inverse @ middle @ inverse
 
 
 def _start_values(start, names: Sequence[str]) -> np.ndarray:

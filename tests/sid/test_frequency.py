@@ -85,19 +85,21 @@ def test_known_linear_system_estimates_scatter_as_their_bounds():
     spec, clean, truth, band = _linear_truth()
     rng = np.random.default_rng(11)
     slopes = [i for i, n in enumerate(spec.parameter_names) if not n.endswith(": 1")]
-    estimates, bounds = [], []
+    estimates, bounds, coloured = [], [], []
     for _ in range(DRAWS):
         noisy = clean.with_channels(**{o: clean[o] + NOISE[o] * rng.standard_normal(clean.n) for o in spec.outputs})
         result = FrequencyOutputError(spec, band=band).fit(noisy, truth).result_
         assert result.converged
         estimates.append(result.values[slopes])
         bounds.append(result.crb[slopes])
-    estimates, bounds = np.array(estimates), np.array(bounds)
-    within = np.abs(estimates - truth[slopes]) < 2.0 * bounds
-    assert within.mean() > 0.9
-    ratio = bounds.mean(axis=0) / estimates.std(axis=0, ddof=1)
-    assert 0.8 < np.sqrt(np.mean(ratio**2)) < 1.25, ratio
-    assert np.all((ratio > 0.6) & (ratio < 1.6)), ratio
+        coloured.append(result.crb_coloured[slopes])
+    estimates = np.array(estimates)
+    for bound in (np.array(bounds), np.array(coloured)):  # white noise: the residual spectrum is R's, flat
+        within = np.abs(estimates - truth[slopes]) < 2.0 * bound
+        assert within.mean() > 0.9
+        ratio = bound.mean(axis=0) / estimates.std(axis=0, ddof=1)
+        assert 0.8 < np.sqrt(np.mean(ratio**2)) < 1.25, ratio
+        assert np.all((ratio > 0.6) & (ratio < 1.6)), ratio
 
 
 def test_equation_error_recovers_the_linear_terms_and_states_the_band():
@@ -173,3 +175,19 @@ def test_real_time_equation_error_ends_at_the_batch_estimate():
     assert final.samples == record.n and halfway.samples == record.n // 2 + 1
     assert np.max(np.abs(final.values - expected) / np.abs(expected)) < 1e-9
     assert np.all(final.std < halfway.std)
+
+
+def test_a_misfit_in_the_band_widens_the_bounds_by_the_residual_spectrum():
+    # The same noise twice, once with a wave in the band on p that the model cannot produce: R is
+    # the noise's (the residuals' mean square up to NOISE_CEILING of the sample rate), so only the
+    # bounds taken with the residuals' own spectrum see the misfit, where it lies.
+    spec, clean, truth, band = _linear_truth()
+    rng = np.random.default_rng(5)
+    noisy = clean.with_channels(**{o: clean[o] + NOISE[o] * rng.standard_normal(clean.n) for o in spec.outputs})
+    t = np.arange(clean.n) * clean.dt
+    wave = 3.0 * NOISE["p"] * np.sin(2.0 * np.pi * band.frequencies_hz(clean)[8] * t)
+    slopes = [i for i, n in enumerate(spec.parameter_names) if n.startswith("Cl: ") and not n.endswith(": 1")]
+    white = FrequencyOutputError(spec, band=band).fit(noisy, truth).result_
+    misfit = FrequencyOutputError(spec, band=band).fit(noisy.with_channels(p=noisy["p"] + wave), truth).result_
+    assert np.all(np.abs(white.crb_coloured[slopes] / white.crb[slopes] - 1.0) < 0.2)
+    assert np.median(misfit.crb_coloured[slopes] / misfit.crb[slopes]) > 1.3
