@@ -24,6 +24,14 @@ from sid.data.record import FlightRecord
 WINDOWS = 4
 """Default segments per record length: with half overlap, 7 averages, a resolution of 4 / T."""
 
+EXCITED_DB = 10.0
+"""The excited band: the frequencies where the input's auto-spectrum is within this many dB of its
+peak (over the frequencies the response is given at). A 3-2-1-1 has nulls between its lobes, where
+no estimator sees a response and the coherence falls with the input's power; there it is not asked of."""
+
+COHERENT = 0.8
+"""The coherence above which an output is taken as linearly explained by the input."""
+
 
 @dataclasses.dataclass(frozen=True, repr=False)
 class FrequencyResponse(Summarised):
@@ -37,6 +45,7 @@ class FrequencyResponse(Summarised):
     coherence : ``(n,)`` in [0, 1] from a record's spectra; None for a model's response.
     window_s : the Welch segment length, s (None for a model).
     conditioned_on : the other inputs the spectra were conditioned on (partial coherence).
+    input_power : ``(n,)`` the input's own auto-spectrum (before any conditioning), unit^2/Hz; None for a model.
     """
 
     input: str
@@ -46,6 +55,28 @@ class FrequencyResponse(Summarised):
     coherence: np.ndarray | None = None
     window_s: float | None = None
     conditioned_on: tuple[str, ...] = ()
+    input_power: np.ndarray | None = None
+
+    @property
+    def excited(self) -> np.ndarray:
+        """``(n,)`` True where the input's auto-spectrum is within :data:`EXCITED_DB` of its peak."""
+        if self.input_power is None:
+            raise RecordError(f"the response {self.output}/{self.input} is a model's; only a record's has an excited band")
+        peak = np.max(self.input_power) if len(self.input_power) else 0.0
+        return self.input_power >= peak * 10.0 ** (-EXCITED_DB / 10.0) if peak > 0.0 else np.zeros(len(self.input_power), bool)
+
+    def excited_band(self) -> dict[str, Any]:
+        """The excited band as intervals (Hz) of adjacent excited frequencies, and the coherence over it."""
+        mask = self.excited
+        edges = np.flatnonzero(np.diff(np.concatenate([[0], mask.astype(int), [0]])))
+        intervals = [[float(self.frequency_hz[a]), float(self.frequency_hz[b - 1])] for a, b in zip(edges[::2], edges[1::2])]
+        inside = self.coherence[mask]
+        return {"definition": f"{self.input}'s auto-spectrum within {EXCITED_DB:g} dB of its peak",
+                "within_db": EXCITED_DB, "intervals_hz": intervals, "frequencies": int(mask.sum()),
+                "share_of_frequencies": float(mask.mean()) if len(mask) else 0.0,
+                "coherence_median": float(np.median(inside)) if len(inside) else None,
+                "coherence_minimum": float(np.min(inside)) if len(inside) else None,
+                f"share_coherence_above_{COHERENT:g}": float(np.mean(inside > COHERENT)) if len(inside) else None}
 
     @property
     def magnitude_db(self) -> np.ndarray:
@@ -59,7 +90,8 @@ class FrequencyResponse(Summarised):
         """The part from ``low_hz`` to ``high_hz``."""
         keep = (self.frequency_hz >= low_hz) & (self.frequency_hz <= high_hz)
         return dataclasses.replace(self, frequency_hz=self.frequency_hz[keep], response=self.response[keep],
-                                   coherence=None if self.coherence is None else self.coherence[keep])
+                                   coherence=None if self.coherence is None else self.coherence[keep],
+                                   input_power=None if self.input_power is None else self.input_power[keep])
 
     def to_json(self) -> dict[str, Any]:
         out: dict[str, Any] = {"input": self.input, "output": self.output, "frequency_hz": self.frequency_hz.tolist(),
@@ -69,6 +101,8 @@ class FrequencyResponse(Summarised):
             out["window_s"] = self.window_s
             out["overlap"] = 0.5
             out["conditioned_on"] = list(self.conditioned_on)
+            out["input_power_db"] = (10.0 * np.log10(np.maximum(self.input_power, 1e-300))).tolist()
+            out["excited_band"] = self.excited_band()
         return out
 
     def summary(self, rows: int = 12) -> str:
@@ -81,6 +115,11 @@ class FrequencyResponse(Summarised):
             if self.coherence is not None:
                 line += f"  {self.coherence[i]:>9.3f}"
             lines.append(line)
+        if self.coherence is not None and np.any(self.excited):
+            band = self.excited_band()
+            spans = ", ".join(f"{a:.3g}-{b:.3g}" for a, b in band["intervals_hz"])
+            lines.append(f"excited band ({band['definition']}): {spans} Hz; coherence there median "
+                         f"{band['coherence_median']:.3f}, above {COHERENT:g} at {band[f'share_coherence_above_{COHERENT:g}']:.0%}")
         return "\n".join(lines)
 
 
@@ -115,6 +154,7 @@ def record_response(record: FlightRecord, input: str, output: str, *, others: Se
             G[:, b, a] = np.conj(G[:, a, b])
     keep = f > 0.0
     G, f = G[keep], f[keep]
+    power = G[:, 0, 0].real.copy()
     if others:
         o = slice(1, 1 + len(others))
         G = G[:, [0, -1]][:, :, [0, -1]] - G[:, [0, -1], o] @ np.linalg.solve(G[:, o, o], G[:, o][:, :, [0, -1]])
@@ -122,7 +162,7 @@ def record_response(record: FlightRecord, input: str, output: str, *, others: Se
         uu, uy, yy = G[:, 0, 0].real, G[:, 0, -1], G[:, -1, -1].real
         H = np.where(uu > 0.0, uy / uu, 0.0)
         coherence = np.where(uu * yy > 0.0, np.abs(uy) ** 2 / (uu * yy), 0.0)
-    return FrequencyResponse(input, output, f, H, np.clip(coherence, 0.0, 1.0), nperseg / fs, tuple(others))
+    return FrequencyResponse(input, output, f, H, np.clip(coherence, 0.0, 1.0), nperseg / fs, tuple(others), power)
 
 
 def model_response(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray, inputs: list[str], outputs: list[str],

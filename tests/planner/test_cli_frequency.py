@@ -58,3 +58,5 @@ def test_response_gives_magnitude_phase_coherence_and_the_models(records, tmp_pa
     coherent = (np.array(measured["coherence"]) > 0.9) & (f >= model["band"]["low_hz"]) & (f <= model["band"]["high_hz"])
     gap = np.abs(np.array(measured["magnitude_db"]) - np.array(model["magnitude_db"]))[coherent]
     assert coherent.sum() >= 3 and np.median(gap) < 3.0
+    excited = measured["excited_band"]
+    assert excited["within_db"] == 10.0 and excited["intervals_hz"] and "excited band" in result.output

@@ -130,6 +130,20 @@ def test_record_response_has_high_coherence_where_the_input_drives_the_output():
     assert np.all(np.isfinite(response.magnitude_db))
 
 
+def test_excited_band_is_where_the_input_has_its_power_and_is_stated():
+    # An aileron input with power between 0.5 and 1.5 Hz only: the excited band is that, whatever
+    # the output does elsewhere.
+    record = fly(seed=0, duration=32.0)
+    t = np.arange(record.n) * record.dt
+    da = sum(0.01 * np.cos(2.0 * np.pi * f * t + f) for f in np.arange(0.5, 1.51, 0.125))
+    response = record_response(record.with_channels(da=da), "da", "p", window_s=8.0)
+    band = response.to_json()["excited_band"]
+    # one interval, one Welch bin (0.125 Hz) wider each side: the Hann window's main lobe
+    assert band["intervals_hz"] == [[pytest.approx(0.375), pytest.approx(1.625)]], band["intervals_hz"]
+    assert band["within_db"] == 10.0 and band["frequencies"] == int(np.sum(response.excited))
+    assert "excited band (da's auto-spectrum within 10 dB of its peak)" in response.summary()
+
+
 def test_conditioning_on_the_other_inputs_raises_the_coherence_of_a_linear_output():
     record = fly(seed=0, duration=16.0)
     alone = record_response(record, "da", "p").within(0.3, 2.0)
