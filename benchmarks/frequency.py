@@ -1,16 +1,34 @@
 """Frequency-domain output error beside time-domain output error, on the JSBSim F-16 and the HFB-320.
 
 Run as ``.venv/bin/python benchmarks/frequency.py [PATH/TO/hfb320_1_10.asc]``. For each record
-(the F-16 bare airframe flown with aileron and rudder 3-2-1-1s, then with an elevator 3-2-1-1, at
+(the F-16 bare airframe flown with aileron and rudder 3-2-1-1s, then with an elevator 3-2-1-1, then
+both again with multisines of the same peaks over 0.1-2 Hz (harmonics of 1/20 s, Schroeder phases,
+aileron and rudder on alternate harmonics, 60 s lateral and 20 s longitudinal: :data:`LATERAL_PERIODS`),
+which put power all over the band where a 3-2-1-1 has nulls; at
 Mach 0.6 and 4572 m, 50 Hz, the default sensor noise; the elevator's 0.3 deg keeps the unstable
 airframe within 1.5 % of its speed and 3 deg of its pitch attitude for 20 s, where a model linear
 about the reference holds, while 1.1 deg dives it 12 deg in that time; and the real HFB-320 record when its path is
 given; and the known polynomial truth of ``tests/known_truth.py`` at 6 deg, flown alike) the same linear model is fitted by time-domain output error (from time-domain regression)
 and by frequency-domain output error (from frequency-domain regression), and the table prints each
-slope with both bounds and their difference in time-domain standard deviations, the wall times and
-their ratio, the band, and the coherence of the main input-output pair over the band (partial
-coherence, conditioned on the record's other moving controls) beside the input's own power there (a
-3-2-1-1 has nulls in its spectrum, where no estimator sees a response). For the F-16 the JSBSim
+slope with both bounds (each estimator's own, corrected for coloured residuals: Morelli and Klein's
+in time, the residual spectrum's in frequency) and their difference in time-domain standard
+deviations, the wall times and their ratio, the band, and the coherence of the main input-output
+pair (partial coherence, conditioned on the record's other moving controls) over the excited band:
+where the input's auto-spectrum is within 10 dB of its peak (:data:`sid.frequency.response.EXCITED_DB`;
+a 3-2-1-1 has nulls in its spectrum, where no estimator sees a response). One JSON line per record
+states the band, the excited band and the figures.
+
+The two estimates are fitted to the same structure: the frequency domain frees each integrated
+state's change over the record (the transient the record starts and ends in) and drops every
+output's mean, so the time domain fits the initial state (``fit_initial_state``); without it, the
+noisy first sample is held as the initial state and the F-16 longitudinal Cm: alpha moved by three
+of its bounds. (Output biases besides, the time domain's fit took five times as long, and the
+HFB-320's drag slopes swung by five of their bounds.) The yardstick is the time-domain standard
+deviation ``s_t`` of each parameter, as the issue words it, not the combined ``sqrt(s_t^2 + s_f^2)``:
+both estimates are made from the same noise, so their errors are correlated and that sum overstates
+the spread of their difference (for an efficient time estimate and one using the band's share of
+the same information the difference's variance is ``s_f^2 - s_t^2``, Hausman's argument), and
+would loosen the target where the two estimators ought to agree more closely than either's bound. For the F-16 the JSBSim
 aircraft's own local derivatives at the trim (:mod:`sid.truth.probe`, central differences of its
 forces and moments, no flight) stand beside both estimates as the third-party truth, for the
 polynomial truth its own derivatives at the trim (``truth``; ``time/sd`` and ``freq/sd`` the
@@ -21,6 +39,8 @@ without the path that part says so and is skipped.
 """
 from __future__ import annotations
 
+import dataclasses
+import json
 import subprocess
 import sys
 import tempfile
@@ -35,9 +55,8 @@ from sid.flight.condition import Condition
 from sid.frequency.fourier import RecursiveFourier
 from sid.frequency.realtime import RecursiveEquationError
 from sid.frequency.equation_error import frequency_regression
-from scipy import signal
-
-from sid.frequency.response import record_response
+from maneuvers.multisine import design_multisines
+from sid.frequency.response import COHERENT, record_response
 from sid.model.spec import ModelSpec
 from sid.model.terms import regressor_matrix
 from sid.structure.equation_error import measured_coefficients, record_variables
@@ -74,6 +93,31 @@ terms = ["alpha", "qhat", "de"]
 HFB_LATERAL = ("beta", "p", "r", "phi", "ay", "pdot", "rdot", "da", "dr")
 
 
+MULTISINE_PERIOD = 20.0
+"""s; the multisines' harmonics are of 1 / 20 s, and the spectra's Welch windows are one period long."""
+
+LATERAL_PERIODS = 3
+"""Periods of the lateral multisines, whose spectra take windows of one period (five half-overlapping
+averages): 5 s windows (0.2 Hz resolution) smear the lightly damped Dutch roll, and p/da's partial
+coherence fell to 0.4 at 0.4-0.6 Hz, where the aileron has its full power, on a 20 s record as on
+a 60 s one; 20 s windows resolve it. The longitudinal multisine plays one period, its spectra with
+the default 5 s windows (the short period is well damped): over 60 s the unstable airframe drifts
+2.4 % in speed and 3.5 deg in pitch, beyond the linear model, and the two estimates of Cm: qhat
+part by seven time-domain bounds, each two to fourteen of its own from JSBSim's."""
+
+
+def multisines(t: np.ndarray, channels: int, peak: float) -> list[np.ndarray]:
+    """``channels`` orthogonal multisines over harmonics 2-40 of 1 / :data:`MULTISINE_PERIOD` (0.1-2 Hz),
+    repeated over ``t``, each scaled to ``peak`` rad."""
+    out = []
+    periods = int(np.ceil(t[-1] / MULTISINE_PERIOD - 1e-9))
+    for signal_ in design_multisines(MULTISINE_PERIOD, np.arange(2, 41), 1.0, n_channels=channels, optimise=False,
+                                     periods=periods):
+        x = signal_.sample(t)
+        out.append(peak * x / np.max(np.abs(x)))
+    return out
+
+
 def multistep(t: np.ndarray, start: float, unit: float, amplitude: float) -> np.ndarray:
     """A 3-2-1-1 of ``unit`` s from ``start`` s, ``amplitude`` rad."""
     u, edge = np.zeros_like(t), start
@@ -95,9 +139,10 @@ class PolynomialLocal:
         return value + (2.0 * VALUES.get(f"{coefficient}: alpha^2", 0.0) * self.alpha if variable == "alpha" else 0.0)
 
 
-def flown_records(truth, condition: Condition, name: str):
-    """The lateral and longitudinal records of ``truth`` trimmed at ``condition``, with their models and,
-    for JSBSim, its local derivatives at the trim."""
+def flown_records(truth, condition: Condition, name: str, *, multisine: bool = False):
+    """The lateral and longitudinal records of ``truth`` trimmed at ``condition`` (3-2-1-1s, and with
+    ``multisine`` multisines of the same peaks too), with their models and, for JSBSim, its local
+    derivatives at the trim."""
     t = np.arange(0.0, 20.0 + 1e-9, 0.02)
     trim = truth.trim(condition)
     local = probe_derivatives(truth, trim) if isinstance(truth, JSBSimTruth) else PolynomialLocal(trim.state["alpha"])
@@ -106,8 +151,17 @@ def flown_records(truth, condition: Condition, name: str):
                         sensors=sensors, seed=1)
     longitudinal = truth.fly({"t": t, "de": multistep(t, 1.0, 0.5, 0.005)}, trim, sensors=sensors, seed=2)
     spec = lambda text, name: ModelSpec.from_dict(tomllib.loads(text), source=name)  # noqa: E731
-    return [(f"{name} lateral", lateral, spec(LATERAL, "lateral"), ("da", "p"), local),
-            (f"{name} longitudinal", longitudinal, spec(LONGITUDINAL, "longitudinal"), ("de", "q"), local)]
+    cases = [(f"{name} lateral", lateral, spec(LATERAL, "lateral"), ("da", "p"), local),
+             (f"{name} longitudinal", longitudinal, spec(LONGITUDINAL, "longitudinal"), ("de", "q"), local)]
+    if multisine:
+        long = np.arange(0.0, LATERAL_PERIODS * MULTISINE_PERIOD + 1e-9, 0.02)
+        da, dr = multisines(long, 2, 0.05)
+        (de,) = multisines(t, 1, 0.005)
+        cases += [(f"{name} lateral, multisines", truth.fly({"t": long, "da": da, "dr": dr}, trim, sensors=sensors, seed=3),
+                   spec(LATERAL, "lateral"), ("da", "p"), local, MULTISINE_PERIOD),
+                  (f"{name} longitudinal, multisine", truth.fly({"t": t, "de": de}, trim, sensors=sensors, seed=4),
+                   spec(LONGITUDINAL, "longitudinal"), ("de", "q"), local)]
+    return cases
 
 
 def hfb320_record(path: str):
@@ -122,9 +176,9 @@ def hfb320_record(path: str):
     return ("HFB-320 (flight data)", record, ModelSpec.read(ROOT / "examples/models/hfb320-longitudinal.toml"), ("de", "q"))
 
 
-def compare(label, record, spec, pair, local=None) -> None:
+def compare(label, record, spec, pair, local=None, window_s=None) -> None:
     start = time.perf_counter()
-    time_domain = identify(record, spec).estimate
+    time_domain = identify(record, dataclasses.replace(spec, fit_initial_state=True)).estimate
     t_time = time.perf_counter() - start
     start = time.perf_counter()
     found = identify(record, spec, method="frequency")
@@ -132,7 +186,7 @@ def compare(label, record, spec, pair, local=None) -> None:
     t_freq = time.perf_counter() - start
     band = found.band
     others = [ch for ch in ("de", "da", "dr") if ch != pair[0] and ch in record and np.ptp(record[ch]) > 0.0]
-    response = record_response(record, *pair, others=others).within(band.low_hz, band.high_hz)
+    response = record_response(record, *pair, others=others, window_s=window_s).within(band.low_hz, band.high_hz)
     print(f"\n== {label}: {record.duration:.1f} s at {1.0 / record.dt:.3g} Hz; band {band.describe([record])}")
     print(f"{'parameter':<12} {'time OE':>11} {'CRB':>9} {'freq OE':>11} {'CRB':>9} {'diff/sd':>8}"
           + (f" {'truth':>10} {'time/sd':>8} {'freq/sd':>8}" if local else ""))
@@ -141,7 +195,7 @@ def compare(label, record, spec, pair, local=None) -> None:
         if name.endswith(": 1"):
             continue
         vt, st = time_domain.value(name), time_domain.crb_coloured[time_domain.names.index(name)]
-        vf, sf = frequency.value(name), frequency.crb[frequency.names.index(name)]
+        vf, sf = frequency.value(name), frequency.crb_coloured[frequency.names.index(name)]
         worst = max(worst, abs(vf - vt) / st)
         row = f"{name:<12} {vt:>11.5g} {st:>9.2g} {vf:>11.5g} {sf:>9.2g} {(vf - vt) / st:>8.2f}"
         if local:
@@ -153,16 +207,16 @@ def compare(label, record, spec, pair, local=None) -> None:
     print(f"wall time: time domain {t_time:.2f} s, frequency domain {t_freq:.3f} s, ratio {t_freq / t_time:.3f} (target <= 0.2)")
     print(f"fit nrmse: time {time_domain.nrmse:.4f}, frequency (its linear model flown in time) {frequency.nrmse:.4f}")
     given = f", conditioned on {', '.join(others)}" if others else ""
-    print(f"coherence {pair[1]}/{pair[0]} over the band (Welch, {response.window_s:.3g} s windows{given}): median "
-          f"{np.median(response.coherence):.3f}, minimum {np.min(response.coherence):.3f}, "
-          f"share above 0.8 {np.mean(response.coherence > 0.8):.2f}")
-    f, power = signal.welch(record[pair[0]] - np.mean(record[pair[0]]), 1.0 / record.dt, nperseg=int(round(response.window_s / record.dt)))
-    power_db = 10.0 * np.log10(np.interp(response.frequency_hz, f, power) / np.max(np.interp(response.frequency_hz, f, power)))
-    weakest = int(np.argmin(response.coherence))
-    strong = power_db > -10.0
-    print(f"  {pair[0]}'s power at the lowest coherence ({response.frequency_hz[weakest]:.2f} Hz): {power_db[weakest]:.1f} dB "
-          f"below its in-band peak; share above 0.8 where it is within 10 dB of the peak "
-          f"({np.mean(strong):.0%} of the band): {np.mean(response.coherence[strong] > 0.8):.2f}")
+    excited = response.excited_band()
+    share = excited[f"share_coherence_above_{COHERENT:g}"]
+    print(f"coherence {pair[1]}/{pair[0]} (Welch, {response.window_s:.3g} s windows{given}): over the band median "
+          f"{np.median(response.coherence):.3f}, above {COHERENT:g} at {np.mean(response.coherence > COHERENT):.0%}; "
+          f"over the excited band ({excited['definition']}, {excited['share_of_frequencies']:.0%} of the band's "
+          f"frequencies: {', '.join(f'{a:.3g}-{b:.3g}' for a, b in excited['intervals_hz'])} Hz) median "
+          f"{excited['coherence_median']:.3f}, minimum {excited['coherence_minimum']:.3f}, above {COHERENT:g} at {share:.0%} "
+          f"(target 100%)")
+    print(json.dumps({"record": label, "band": band.to_json([record]), "pair": f"{pair[1]}/{pair[0]}", "excited_band": excited,
+                      "largest_difference_time_sd": worst, "wall_s": {"time": t_time, "frequency": t_freq}}))
 
 
 def recursive_cost(samples: int = 2000, frequencies: int = 50, channels: int = 10) -> float:
@@ -208,7 +262,7 @@ def real_time(label, record, spec, coefficient: str = "Cl") -> None:
 
 
 def main(argv: list[str]) -> None:
-    cases = flown_records(JSBSimTruth(), Condition(altitude_m=4572.0, mach=0.6), "F-16 (JSBSim)")
+    cases = flown_records(JSBSimTruth(), Condition(altitude_m=4572.0, mach=0.6), "F-16 (JSBSim)", multisine=True)
     cases += flown_records(polynomial_truth(), Condition(altitude_m=4572.0, alpha_rad=np.radians(6.0)),
                            "known polynomial truth (tests/known_truth.py)")
     if argv:

@@ -82,10 +82,23 @@ class Band:
 
 def fourier(x: np.ndarray, dt: float, omega: np.ndarray) -> np.ndarray:
     """Finite Fourier transform ``dt sum_k c_k x_k exp(-j w t_k)`` of ``x`` (``(n, ...)``, time first)
-    at ``omega`` (rad/s), ``c_k`` the trapezoidal weights (1/2 at both ends, else 1): ``(n_omega, ...)``,
-    by the direct sum (one matrix product)."""
+    at ``omega`` (rad/s), ``c_k`` the trapezoidal weights (1/2 at both ends, else 1): ``(n_omega, ...)``.
+
+    On the record's harmonics ``2 pi l / ((n - 1) dt)`` the kernel is 1 at both ends, so the sum is
+    the FFT of the ``n - 1`` samples with the first replaced by the ends' mean; elsewhere the direct
+    sum (one matrix product), whose ``n_omega x n`` exponentials cost 0.7 s for the 600 harmonics to
+    10 Hz of a 60 s record at 50 Hz."""
     x = np.asarray(x, dtype=float)
-    kernel = np.exp(-1j * np.outer(omega, np.arange(x.shape[0]) * dt))
+    omega = np.asarray(omega, dtype=float)
+    n = x.shape[0]
+    bins = omega * (n - 1) * dt / (2.0 * np.pi)
+    index = np.rint(bins).astype(int)
+    if n > 2 and omega.size and np.all(np.abs(bins - index) < 1e-9 * max(1.0, float(np.max(np.abs(bins))))) \
+            and np.all((index >= 0) & (index <= (n - 1) // 2)):
+        folded = x[:-1].copy()
+        folded[0] = 0.5 * (x[0] + x[-1])
+        return dt * np.fft.rfft(folded, axis=0)[index]
+    kernel = np.exp(-1j * np.outer(omega, np.arange(n) * dt))
     kernel[:, [0, -1]] *= 0.5
     return dt * np.tensordot(kernel, x, axes=(1, 0))
 

@@ -52,6 +52,19 @@ def test_recursive_transform_equals_batch_to_round_off():
     assert np.max(np.abs(recursive.transform - batch)) < 1e-11 * np.max(np.abs(batch))
 
 
+def test_transform_on_the_harmonics_by_fft_equals_the_direct_sum():
+    rng = np.random.default_rng(4)
+    x = rng.standard_normal((1001, 2))
+    dt = 0.02
+    harmonic = 2.0 * np.pi / (1000 * dt)
+    on = harmonic * np.arange(1, 120)
+    direct = dt * np.tensordot(np.exp(-1j * np.outer(on, np.arange(1001) * dt)) * np.r_[0.5, np.ones(999), 0.5], x, axes=(1, 0))
+    assert np.max(np.abs(fourier(x, dt, on) - direct)) < 1e-10 * np.max(np.abs(direct))
+    off = on + 0.3 * harmonic  # not harmonics: the direct sum
+    shifted = dt * np.tensordot(np.exp(-1j * np.outer(off, np.arange(1001) * dt)) * np.r_[0.5, np.ones(999), 0.5], x, axes=(1, 0))
+    assert np.max(np.abs(fourier(x, dt, off) - shifted)) < 1e-12 * np.max(np.abs(shifted))
+
+
 def _linear_truth(text: str = LINEAR_LATERAL, inputs=("da", "dr")):
     """A record whose outputs are exactly the linear model's (python-control-free: lsim of its A B C D).
 
@@ -133,7 +146,7 @@ def test_record_response_has_high_coherence_where_the_input_drives_the_output():
 def test_excited_band_is_where_the_input_has_its_power_and_is_stated():
     # An aileron input with power between 0.5 and 1.5 Hz only: the excited band is that, whatever
     # the output does elsewhere.
-    record = fly(seed=0, duration=32.0)
+    record = fly(seed=0, duration=16.0)
     t = np.arange(record.n) * record.dt
     da = sum(0.01 * np.cos(2.0 * np.pi * f * t + f) for f in np.arange(0.5, 1.51, 0.125))
     response = record_response(record.with_channels(da=da), "da", "p", window_s=8.0)
