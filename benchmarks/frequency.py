@@ -22,7 +22,7 @@ The two estimates are fitted to the same structure: the frequency domain frees e
 state's change over the record (the transient the record starts and ends in) and drops every
 output's mean, so the time domain fits the initial state (``fit_initial_state``); without it, the
 noisy first sample is held as the initial state and the F-16 longitudinal Cm: alpha moved by three
-of its bounds. (Output biases besides, the time domain's fit took five times as long, and the
+of its bounds (the difference against that fit is printed too). (Output biases besides, the time domain's fit took five times as long, and the
 HFB-320's drag slopes swung by five of their bounds.) The yardstick is the time-domain standard
 deviation ``s_t`` of each parameter, as the issue words it, not the combined ``sqrt(s_t^2 + s_f^2)``:
 both estimates are made from the same noise, so their errors are correlated and that sum overstates
@@ -204,6 +204,11 @@ def compare(label, record, spec, pair, local=None, window_s=None) -> None:
         print(row)
     print(f"largest difference {worst:.2f} time-domain sd (target <= 2); converged: time {time_domain.converged}, "
           f"frequency {frequency.converged}")
+    held = identify(record, spec).estimate
+    held_worst = max(abs(frequency.value(n) - held.value(n)) / held.crb_coloured[held.names.index(n)]
+                     for n in spec.parameter_names if not n.endswith(": 1"))
+    print(f"  against time-domain output error from the record's first sample (initial state not fitted): largest "
+          f"difference {held_worst:.2f} of its sd; converged {held.converged}")
     print(f"wall time: time domain {t_time:.2f} s, frequency domain {t_freq:.3f} s, ratio {t_freq / t_time:.3f} (target <= 0.2)")
     print(f"fit nrmse: time {time_domain.nrmse:.4f}, frequency (its linear model flown in time) {frequency.nrmse:.4f}")
     given = f", conditioned on {', '.join(others)}" if others else ""
