@@ -52,6 +52,19 @@ def test_recursive_transform_equals_batch_to_round_off():
     assert np.max(np.abs(recursive.transform - batch)) < 1e-11 * np.max(np.abs(batch))
 
 
+def test_transform_on_the_harmonics_by_fft_equals_the_direct_sum():
+    rng = np.random.default_rng(4)
+    x = rng.standard_normal((1001, 2))
+    dt = 0.02
+    harmonic = 2.0 * np.pi / (1000 * dt)
+    on = harmonic * np.arange(1, 120)
+    direct = dt * np.tensordot(np.exp(-1j * np.outer(on, np.arange(1001) * dt)) * np.r_[0.5, np.ones(999), 0.5], x, axes=(1, 0))
+    assert np.max(np.abs(fourier(x, dt, on) - direct)) < 1e-10 * np.max(np.abs(direct))
+    off = on + 0.3 * harmonic  # not harmonics: the direct sum
+    shifted = dt * np.tensordot(np.exp(-1j * np.outer(off, np.arange(1001) * dt)) * np.r_[0.5, np.ones(999), 0.5], x, axes=(1, 0))
+    assert np.max(np.abs(fourier(x, dt, off) - shifted)) < 1e-12 * np.max(np.abs(shifted))
+
+
 def _linear_truth(text: str = LINEAR_LATERAL, inputs=("da", "dr")):
     """A record whose outputs are exactly the linear model's (python-control-free: lsim of its A B C D).
 
@@ -85,19 +98,21 @@ def test_known_linear_system_estimates_scatter_as_their_bounds():
     spec, clean, truth, band = _linear_truth()
     rng = np.random.default_rng(11)
     slopes = [i for i, n in enumerate(spec.parameter_names) if not n.endswith(": 1")]
-    estimates, bounds = [], []
+    estimates, bounds, coloured = [], [], []
     for _ in range(DRAWS):
         noisy = clean.with_channels(**{o: clean[o] + NOISE[o] * rng.standard_normal(clean.n) for o in spec.outputs})
         result = FrequencyOutputError(spec, band=band).fit(noisy, truth).result_
         assert result.converged
         estimates.append(result.values[slopes])
         bounds.append(result.crb[slopes])
-    estimates, bounds = np.array(estimates), np.array(bounds)
-    within = np.abs(estimates - truth[slopes]) < 2.0 * bounds
-    assert within.mean() > 0.9
-    ratio = bounds.mean(axis=0) / estimates.std(axis=0, ddof=1)
-    assert 0.8 < np.sqrt(np.mean(ratio**2)) < 1.25, ratio
-    assert np.all((ratio > 0.6) & (ratio < 1.6)), ratio
+        coloured.append(result.crb_coloured[slopes])
+    estimates = np.array(estimates)
+    for bound in (np.array(bounds), np.array(coloured)):  # white noise: the residual spectrum is R's, flat
+        within = np.abs(estimates - truth[slopes]) < 2.0 * bound
+        assert within.mean() > 0.9
+        ratio = bound.mean(axis=0) / estimates.std(axis=0, ddof=1)
+        assert 0.8 < np.sqrt(np.mean(ratio**2)) < 1.25, ratio
+        assert np.all((ratio > 0.6) & (ratio < 1.6)), ratio
 
 
 def test_equation_error_recovers_the_linear_terms_and_states_the_band():
@@ -126,6 +141,20 @@ def test_record_response_has_high_coherence_where_the_input_drives_the_output():
     response = record_response(record, "de", "q").within(0.3, 2.0)
     assert np.median(response.coherence) > 0.9
     assert np.all(np.isfinite(response.magnitude_db))
+
+
+def test_excited_band_is_where_the_input_has_its_power_and_is_stated():
+    # An aileron input with power between 0.5 and 1.5 Hz only: the excited band is that, whatever
+    # the output does elsewhere.
+    record = fly(seed=0, duration=16.0)
+    t = np.arange(record.n) * record.dt
+    da = sum(0.01 * np.cos(2.0 * np.pi * f * t + f) for f in np.arange(0.5, 1.51, 0.125))
+    response = record_response(record.with_channels(da=da), "da", "p", window_s=8.0)
+    band = response.to_json()["excited_band"]
+    # one interval, one Welch bin (0.125 Hz) wider each side: the Hann window's main lobe
+    assert band["intervals_hz"] == [[pytest.approx(0.375), pytest.approx(1.625)]], band["intervals_hz"]
+    assert band["within_db"] == 10.0 and band["frequencies"] == int(np.sum(response.excited))
+    assert "excited band (da's auto-spectrum within 10 dB of its peak)" in response.summary()
 
 
 def test_conditioning_on_the_other_inputs_raises_the_coherence_of_a_linear_output():
@@ -173,3 +202,19 @@ def test_real_time_equation_error_ends_at_the_batch_estimate():
     assert final.samples == record.n and halfway.samples == record.n // 2 + 1
     assert np.max(np.abs(final.values - expected) / np.abs(expected)) < 1e-9
     assert np.all(final.std < halfway.std)
+
+
+def test_a_misfit_in_the_band_widens_the_bounds_by_the_residual_spectrum():
+    # The same noise twice, once with a wave in the band on p that the model cannot produce: R is
+    # the noise's (the residuals' mean square up to NOISE_CEILING of the sample rate), so only the
+    # bounds taken with the residuals' own spectrum see the misfit, where it lies.
+    spec, clean, truth, band = _linear_truth()
+    rng = np.random.default_rng(5)
+    noisy = clean.with_channels(**{o: clean[o] + NOISE[o] * rng.standard_normal(clean.n) for o in spec.outputs})
+    t = np.arange(clean.n) * clean.dt
+    wave = 3.0 * NOISE["p"] * np.sin(2.0 * np.pi * band.frequencies_hz(clean)[8] * t)
+    slopes = [i for i, n in enumerate(spec.parameter_names) if n.startswith("Cl: ") and not n.endswith(": 1")]
+    white = FrequencyOutputError(spec, band=band).fit(noisy, truth).result_
+    misfit = FrequencyOutputError(spec, band=band).fit(noisy.with_channels(p=noisy["p"] + wave), truth).result_
+    assert np.all(np.abs(white.crb_coloured[slopes] / white.crb[slopes] - 1.0) < 0.2)
+    assert np.median(misfit.crb_coloured[slopes] / misfit.crb[slopes]) > 1.3
