@@ -162,16 +162,25 @@ def scores(selections, truths):
 
 # ---------------------------------------------------------------- the third-party family: jsbsim:f16
 
-F16_TRIMS_DEG = (5.0, 12.0, 20.0, 30.0)
-F16_SWEEPS = ((5.0, -16.0), (20.0, 9.0))
-"""(trim alpha deg, elevator ramp deg): the large-amplitude records, a slow ramp out and back with the
-pitch hold, which carries alpha from about 5 to 25 deg and from 20 down to about 8 deg."""
+F16_TRIMS_DEG = (7.5, 12.5, 17.5, 22.5, 27.5)
+F16_SWEEPS = ((5.0, 20.0), (20.0, 8.0))
+"""(trim alpha, alpha at the top of the ramp), deg: the large-amplitude records, a slow elevator ramp
+out and back (:func:`_swept` sizes it) with 3-2-1-1s and lateral doublets on it."""
+F16_PITCH_HOLD_WN = 1.5
+"""Short-period frequency the pitch hold places, rad/s: about 1.5 times the bare airframe's at 5 deg
+alpha. The truth's default of 2.5 rad/s asks 6 deg of elevator per degree of alpha at 30 deg; the
+elevator then moves with alpha and q (the loop) far more than with the maneuver, which makes ``de``
+a near-twin of ``alpha`` and ``qhat`` in every longitudinal record."""
 F16_RATE_HZ = 50.0
 LATERAL_COEFFICIENTS, LONGITUDINAL_COEFFICIENTS = ("CY", "Cl", "Cn"), ("CX", "CZ", "Cm")
 LOCAL_TERMS = {"CY": ("beta", "phat", "rhat", "da", "dr"), "Cl": ("beta", "phat", "rhat", "da", "dr"),
                "Cn": ("beta", "phat", "rhat", "da", "dr"), "CX": ("alpha", "qhat", "de"),
                "CZ": ("alpha", "qhat", "de"), "Cm": ("alpha", "qhat", "de")}
 DOMINANT_SHARE = 0.05
+import os
+SMOOTH = bool(os.environ.get('SMOOTH'))
+COLLINEAR_VIF = 10.0
+"""Variance inflation above which a dominant term is reported as collinear with the record's others."""
 EXCITED = {"alpha": np.radians(0.1), "beta": np.radians(0.1), "phat": 1e-4, "qhat": 1e-4, "rhat": 1e-4,
            "de": np.radians(0.1), "da": np.radians(0.1), "dr": np.radians(0.1)}
 """Standard deviation a base variable must reach in the noise-free flight for its terms to be offered:
@@ -186,6 +195,10 @@ class FlightCase:
     record: object
     clean: object
     probe: object
+    design: dict
+    """The truth's aerodynamic coefficients (``CX`` ...) on the record's own values of each state and
+    surface shuffled independently (``alpha`` ...: rad, rad/s, m/s), and along the noise-free record
+    (``along``)."""
 
 
 def eq1_pool():
@@ -210,6 +223,50 @@ def _multistep(t, start, unit, amplitude_deg):
     return u
 
 
+LOCAL_PEAKS = {"de": ("alpha", np.radians(2.0)), "da": ("p", np.radians(20.0)), "dr": ("beta", np.radians(2.0))}
+"""Surface -> (response, peak deviation) a local record's input is sized for: +-2 deg alpha from the
+elevator 3-2-1-1, 20 deg/s roll rate from the aileron doublet, 2 deg sideslip from the rudder
+doublet. These are the amplitudes a flight-test card asks of a small-perturbation maneuver: large
+against the 0.1 deg and 0.1 deg/s of the instruments' noise, small enough to stay linear. A fixed
+surface amplitude would not do: the pitch hold's gains grow fivefold from 5 to 30 deg alpha, and
+1.5 deg of elevator moved alpha by 0.08 deg RMS at 30 deg, less than the vane's noise."""
+
+
+def _sized(f16, trim, t, surface, shape):
+    """``shape`` (a unit-amplitude input of ``surface``) scaled so that the noise-free response
+    reaches its :data:`LOCAL_PEAKS` peak, within the surface's travel from the trim."""
+    from sid.flight.sensors import SensorModel
+
+    response, peak = LOCAL_PEAKS[surface]
+    clean = f16.fly({"t": t, surface: shape}, trim, sensors=SensorModel.noiseless())
+    moved = np.max(np.abs(clean[response] - clean[response][0]))
+    lo, hi = f16.control_limits[surface]
+    room = min(trim.controls[surface] - lo, hi - trim.controls[surface])
+    return shape * min(peak / moved, 0.9 * room / np.max(np.abs(shape)))
+
+
+def _swept(f16, trim, t, ramp, to_alpha):
+    """The elevator ramp (``ramp`` scaled, rad) whose noise-free flight reaches ``to_alpha`` (rad) on
+    its plateau, by the secant method from a 2 deg ramp (each step at most 1.5 times the last ramp: the
+    tables' stall region lies beyond)."""
+    from sid.flight.sensors import SensorModel
+
+    plateau = (t >= 9.0) & (t <= 11.0)
+
+    def miss(amplitude):
+        clean = f16.fly({"t": t, "de": amplitude * ramp}, trim, sensors=SensorModel.noiseless())
+        return np.mean(clean["alpha"][plateau]) - to_alpha
+
+    a0, a1 = 0.0, -np.sign(to_alpha - trim.state["alpha"]) * np.radians(2.0)
+    m0, m1 = trim.state["alpha"] - to_alpha, miss(a1)
+    for _ in range(4):
+        a0, a1, m0 = a1, np.clip(a1 - m1 * (a1 - a0) / (m1 - m0), *sorted((0.5 * a1, 1.5 * a1))), m1
+        m1 = miss(a1)
+        if abs(m1) < np.radians(0.5):
+            break
+    return a1 * ramp
+
+
 def f16_cases():
     """Records flown on JSBSim's F-16 (pitch hold on), each with its noise-free twin and the probe at its trim."""
     from sid.flight.condition import Condition
@@ -217,27 +274,42 @@ def f16_cases():
     from sid.truth.jsbsim import JSBSimTruth
     from sid.truth.probe import probe_derivatives
 
-    f16 = JSBSimTruth(pitch_hold=True)
+    f16 = JSBSimTruth(pitch_hold=True, pitch_hold_wn=F16_PITCH_HOLD_WN)
     cases = []
 
     def fly(label, kind, inputs, trim):
-        cases.append(FlightCase(label, kind, f16.fly(inputs, trim, seed=len(cases)),
-                                f16.fly(inputs, trim, sensors=SensorModel.noiseless()), probe_derivatives(f16, trim)))
+        clean = f16.fly(inputs, trim, sensors=SensorModel.noiseless())
+        cases.append(FlightCase(label, kind, f16.fly(inputs, trim, seed=len(cases)), clean, probe_derivatives(f16, trim),
+                                truth_design(f16, trim, clean, np.random.default_rng(len(cases)))))
 
     for alpha in F16_TRIMS_DEG:
         trim = f16.trim(Condition(4572.0, alpha_rad=np.radians(alpha)))
         t = np.arange(0.0, 12.0 + 1e-9, 1.0 / F16_RATE_HZ)
-        fly(f"{alpha:g} deg lateral", "lateral", {"t": t, "da": _doublet(t, 1.0, 1.0, 4.0), "dr": _doublet(t, 5.0, 1.2, 4.0)}, trim)
+        fly(f"{alpha:g} deg lateral", "lateral", {"t": t, "da": _sized(f16, trim, t, "da", _doublet(t, 1.0, 1.0, 1.0)),
+                                                  "dr": _sized(f16, trim, t, "dr", _doublet(t, 5.0, 1.2, 1.0))}, trim)
         t = np.arange(0.0, 10.0 + 1e-9, 1.0 / F16_RATE_HZ)
-        fly(f"{alpha:g} deg longitudinal", "longitudinal", {"t": t, "de": _multistep(t, 1.0, 0.5, 1.5)}, trim)
-    for alpha, ramp_deg in F16_SWEEPS:
+        fly(f"{alpha:g} deg longitudinal", "longitudinal", {"t": t, "de": _sized(f16, trim, t, "de", _multistep(t, 1.0, 0.5, 1.0))}, trim)
+    for alpha, to_deg in F16_SWEEPS:
         trim = f16.trim(Condition(4572.0, alpha_rad=np.radians(alpha)))
         t = np.arange(0.0, 20.0 + 1e-9, 1.0 / F16_RATE_HZ)
         ramp = np.interp(t, [0.0, 1.0, 9.0, 11.0, 19.0, 20.0], [0.0, 0.0, 1.0, 1.0, 0.0, 0.0])
-        de = np.radians(ramp_deg) * ramp + _multistep(t, 2.0, 0.5, 1.5) + _multistep(t, 11.5, 0.5, 1.5)
-        fly(f"sweep from {alpha:g} deg", "sweep", {"t": t, "de": de, "da": _doublet(t, 4.0, 0.8, 3.0) + _doublet(t, 13.0, 0.8, 3.0),
-                                                    "dr": _doublet(t, 7.0, 1.0, 3.0) + _doublet(t, 16.0, 1.0, 3.0)}, trim)
+        de = _swept(f16, trim, t, ramp, np.radians(to_deg)) + _multistep(t, 2.0, 0.5, 1.5) + _multistep(t, 11.5, 0.5, 1.5)
+        fly(f"sweep {alpha:g} to {to_deg:g} deg", "sweep", {"t": t, "de": de, "da": _doublet(t, 4.0, 0.8, 3.0) + _doublet(t, 13.0, 0.8, 3.0),
+                                                            "dr": _doublet(t, 7.0, 1.0, 3.0) + _doublet(t, 16.0, 1.0, 3.0)}, trim)
     return cases
+
+
+def truth_design(f16, trim, clean, rng, copies=2):
+    """JSBSim's coefficients where the record's variables move independently: ``copies`` shuffles of
+    the noise-free record's values of each state and surface, each shuffled on its own. The design
+    covers the record's region with the record's own spread of each variable but none of the
+    correlation the flight puts between them (the pitch hold ties ``de`` to ``alpha`` and ``q``,
+    the short period ties ``q`` to ``alpha``), so a fit to it separates what the record cannot."""
+    states, controls = ("V", "alpha", "beta", "p", "q", "r"), ("de", "da", "dr")
+    design = {k: np.concatenate([clean[k][rng.permutation(clean.n)] for _ in range(copies)]) for k in states + controls}
+    along = f16.aero_coefficients(trim, {k: clean[k] for k in states}, {k: clean[k] for k in controls})
+    coefficients = f16.aero_coefficients(trim, {k: design[k] for k in states}, {k: design[k] for k in controls})
+    return {**design, **coefficients, "along": along}
 
 
 def offered(pool, clean_variables):
@@ -246,23 +318,39 @@ def offered(pool, clean_variables):
     return [t for t in pool if set(t.variables) <= moving]
 
 
-def dominant_terms(X, y, names, r2=0.999, most=12):
-    """The terms that dominate the noise-free coefficient ``y``: the truth's flight fit is the forward
-    path (every candidate let in, the best first) stopped where it explains ``r2`` of the variation;
-    a term of it is dominant when its contribution is at least DOMINANT_SHARE of the RMS variation."""
-    path = stepwise(X, y, names, f_in=0.0, f_out=0.0, criterion="none", max_steps=most).history
+def dominant_terms(X_design, y_design, X_flown, y_flown, names, r2=0.999, most=12):
+    """The terms that dominate the truth's coefficient along the record.
+
+    The truth's flight fit is the forward path on :func:`truth_design` (every candidate let in,
+    the best first) stopped where it explains ``r2`` of the variation there; a term of it is
+    dominant when its contribution along the noise-free record (``X_flown``) is at least
+    DOMINANT_SHARE of the RMS variation of the truth's coefficient there (``y_flown``). Returns
+    term -> its coefficient in that fit."""
+    path = stepwise(X_design, y_design, names, f_in=0.0, f_out=0.0, criterion="none", max_steps=most).history
     steps = next((k + 1 for k, h in enumerate(path) if h["r2"] >= r2), len(path))
     terms = ["1"] + [h["term"] for h in path[:steps]]
-    fit = least_squares(X[:, [names.index(n) for n in terms]], y, terms)
-    return {n for n, theta in zip(terms, fit.theta) if n != "1"
-            and np.std(theta * X[:, names.index(n)]) >= DOMINANT_SHARE * np.std(y)}
+    fit = least_squares(X_design[:, [names.index(n) for n in terms]], y_design, terms)
+    return {n: theta for n, theta in zip(terms, fit.theta) if n != "1"
+            and np.std(theta * X_flown[:, names.index(n)]) >= DOMINANT_SHARE * np.std(y_flown)}
+
+
+def inflation(X, names, terms):
+    """Variance inflation factor of each of ``terms`` among them all (and the constant) in ``X``:
+    1 / (1 - R^2) of its regressor on the others'. Above 10 the record hardly tells it from them."""
+    out = {}
+    for term in terms:
+        others = [names.index("1")] + [names.index(n) for n in terms if n != term]
+        x = X[:, names.index(term)]
+        residual = x - X[:, others] @ np.linalg.lstsq(X[:, others], x, rcond=None)[0]
+        out[term] = float(np.var(x) / max(np.var(residual), 1e-300))
+    return out
 
 
 def f16_family(rules):
     """Per record and coefficient: the dominant terms, and per rule what it selected and how long it took."""
     from sid.structure.equation_error import measured_coefficients, record_variables
     from sid.model.reference import decide_reference
-    from sid.model.terms import CONSTANT, regressor_matrix
+    from sid.model.terms import CONSTANT, aero_variables, regressor_matrix
 
     rows = []
     for case in f16_cases():
@@ -272,16 +360,21 @@ def f16_family(rules):
         clean_variables = record_variables(case.clean, reference)
         pool = [CONSTANT] + offered(eq1_pool(), clean_variables)
         names = [t.name for t in pool]
-        X, X_clean = regressor_matrix(pool, record_variables(case.record, reference)), regressor_matrix(pool, clean_variables)
-        y, y_clean = measured_coefficients(case.record, coefficients), measured_coefficients(case.clean, coefficients)
+        X, X_clean = regressor_matrix(pool, record_variables(case.record, reference, smooth=SMOOTH)), regressor_matrix(pool, clean_variables)
+        y = measured_coefficients(case.record, coefficients)
+        d = case.design
+        X_design = regressor_matrix(pool, aero_variables(alpha=d["alpha"], beta=d["beta"], p=d["p"], q=d["q"], r=d["r"], V=d["V"],
+                                                         de=d["de"], da=d["da"], dr=d["dr"], b=case.record.aircraft.b,
+                                                         cbar=case.record.aircraft.cbar, reference=reference))
         # How far each measured regressor stands above what the sensors' noise adds to it: an
         # equation-error estimate on a regressor at a signal-to-noise of 2 is biased low by about 20 %
         # (errors in the variables), and a term whose regressor is mostly noise no rule can find.
         noise = np.std(X - X_clean, axis=0)
         regressor_snr = dict(zip(names, np.where(noise > 0.0, np.std(X_clean, axis=0) / np.where(noise > 0.0, noise, 1.0), np.inf)))
         for coef in coefficients:
-            row = {"case": case, "coef": coef, "dominant": dominant_terms(X_clean, y_clean[coef], names), "rules": {},
-                   "snr": regressor_snr}
+            dominant = dominant_terms(X_design, case.design[coef], X_clean, case.design["along"][coef], names)
+            row = {"case": case, "coef": coef, "dominant": set(dominant), "rules": {}, "snr": regressor_snr,
+                   "vif": inflation(X_clean, names, sorted(dominant))}
             for rule, select in rules.items():
                 start = time.process_time()
                 result = select(X, y[coef], names)
@@ -314,7 +407,7 @@ def print_f16(rows, rules):
         cells = []
         for rule in rules:
             chosen = row["rules"][rule]["selected"]
-            missed = sorted(row["dominant"] - chosen)
+            missed = [t + ("~" if row["vif"][t] > COLLINEAR_VIF else "") for t in sorted(row["dominant"] - chosen)]
             cells.append(f"{len(chosen):>3} / {', '.join(missed) or '-':<28}")
         print(f"{row['case'].label:<24} {row['coef']:<4} {len(row['dominant']):>8}  " + "  ".join(cells))
     print()
@@ -336,7 +429,10 @@ def print_f16(rows, rules):
     print(f"least squares on the probe's terms (no selection, the floor the records allow): {sum(e <= 0.15 for e in linear)} "
           f"of {len(linear)} local estimates within 15 %, worst {100 * max(linear, default=0.0):.1f} %")
     missed = [(r["snr"][term], term) for r in rows for term in r["dominant"] - r["rules"][first]["selected"]]
-    print(f"dominant terms '{first}' missed: {len(missed)}, of which {sum(snr < 1.0 for snr, _ in missed)} have a measured "
+    collinear = sum(r["vif"][term] > COLLINEAR_VIF for r in rows for term in r["dominant"] - r["rules"][first]["selected"])
+    print(f"dominant terms '{first}' missed: {len(missed)}, of which {collinear} (marked ~) are collinear with the record's "
+          f"other dominant terms (variance inflation above {COLLINEAR_VIF:g} in the noise-free record) and "
+          f"{sum(snr < 1.0 for snr, _ in missed)} have a measured "
           f"regressor that is more noise than signal (SNR < 1); median regressor SNR of the missed "
           f"{np.median([snr for snr, _ in missed]) if missed else float('nan'):.2f}, of all dominant terms "
           f"{np.median([r['snr'][t] for r in rows for t in r['dominant']]):.2f}")

@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from sid.structure.equation_error import measured_coefficients, record_variables
+from sid.structure.equation_error import excitation, measured_coefficients, record_variables
 from sid.errors import ModelError
 from sid.model.spec import ModelSpec
 from sid.data.record import FlightRecord
@@ -21,6 +21,11 @@ from sid.display import Summarised
 from sid.model.reference import Reference
 from sid.structure.stepwise import StepwiseResult, stepwise
 from sid.model.terms import regressor_matrix
+
+
+EXCITATION_FLOOR = 1.0
+"""Default ``least_excitation``: a variable must move at least as much as its noise (a signal-to-noise
+ratio of 1) for its products to be candidates."""
 
 
 @dataclasses.dataclass(frozen=True, repr=False)
@@ -34,6 +39,8 @@ class StructureResult(Summarised):
     steps : coefficient -> :class:`~sid.structure.stepwise.StepwiseResult`.
     start : start values in the order of ``spec.parameter_names``.
     std : equation-error standard errors, same order.
+    unexcited : coefficient -> the candidates not offered because a variable of theirs hardly moves
+        beyond its noise in the records (:func:`determine_structure`'s ``least_excitation``).
     """
 
     spec: ModelSpec
@@ -41,6 +48,7 @@ class StructureResult(Summarised):
     start: np.ndarray
     std: np.ndarray
     reference: Reference = Reference()
+    unexcited: Mapping[str, tuple[str, ...]] = dataclasses.field(default_factory=dict)
 
     def coefficients_json(self) -> dict[str, dict[str, dict[str, float]]]:
         """``{coef: {term: {"value", "std"}}}`` as in ``identify``'s output (``docs/outputs.md``)."""
@@ -60,12 +68,15 @@ class StructureResult(Summarised):
             "history": self.history_json(),
             "reference": self.reference.to_json(),
             "pruned": {coef: [dict(h) for h in step.pruned] for coef, step in self.steps.items()},
+            "unexcited": {coef: list(terms) for coef, terms in self.unexcited.items()},
         }
 
     def summary(self) -> str:
         """The selected terms, then each coefficient's stepwise history and fit."""
         head = f"structure of model '{self.spec.name}': {len(self.start)} parameters selected; {self.reference.summary()}"
-        return head + "\n\n" + "\n\n".join(f"== {coef} ==\n{result.summary()}" for coef, result in self.steps.items())
+        unexcited = "".join(f"\n{coef}: not offered, a variable hardly moves beyond its noise: {', '.join(terms)}"
+                            for coef, terms in self.unexcited.items())
+        return head + unexcited + "\n\n" + "\n\n".join(f"== {coef} ==\n{result.summary()}" for coef, result in self.steps.items())
 
 
 def determine_structure(
@@ -76,6 +87,8 @@ def determine_structure(
     criterion: str = "none",
     prune: bool = False,
     multiplicity: str = "sidak",
+    smooth: bool = False,
+    least_excitation: float = EXCITATION_FLOOR,
 ) -> StructureResult:
     """Stepwise regression of every coefficient of ``spec`` on ``records``.
 
@@ -103,18 +116,34 @@ def determine_structure(
         (:func:`sid.structure.stepwise.stepwise`'s ``multiplicity``). Sidak keeps the spurious terms out
         that the per-test F-in lets in (F1 0.994 on the same benchmark) and on those 20 table
         records keeps ``Cm: alpha*de`` in 15 of the 17.
+    smooth : regress on the smoothed states (:func:`sid.structure.equation_error.record_variables`):
+        noise on a regressor biases the slopes on it and on everything correlated with it. Not the
+        default: on the JSBSim F-16 records of ``benchmarks/structure.py`` (0.1 deg and 0.1 deg/s
+        of noise) it finds more of the dominant terms, but where the states' noise is already small
+        what the smoothing takes from the signal costs more than the noise it removes (on the
+        known polynomial truth of ``tests/sid/test_structure.py``, 0.03 deg of alpha noise, the
+        total-F rule then admits ``alpha^3``).
+    least_excitation : a candidate is offered only if each of its variables moves at least this
+        many times its noise over the records (:func:`sid.structure.equation_error.excitation`).
+        A variable held constant under noise makes its products regressors of noise alone: a
+        lateral record flown at constant alpha otherwise admits ``Cl: alpha^2*beta`` on the
+        square of the alpha vane's noise. Declared ``terms`` are always kept; the candidates left
+        out are :attr:`StructureResult.unexcited`.
     """
     records = [records] if isinstance(records, FlightRecord) else list(records)
     if not records:
         raise ModelError(f"model '{spec.name}': structure determination needs at least one record")
     reference = spec.reference_for(records)
-    variables = _stacked([record_variables(r, reference, rate_speed=spec.rate_speed_for(reference.V)) for r in records])
+    variables = _stacked([record_variables(r, reference, rate_speed=spec.rate_speed_for(reference.V), smooth=smooth)
+                          for r in records])
+    moving = excitation(records)
     measured = _stacked([measured_coefficients(r, spec.coefficients) for r in records])
     sources = ", ".join(r.source for r in records)
     steps: dict[str, StepwiseResult] = {}
-    chosen = {}
+    chosen, unexcited = {}, {}
     for name, coef in spec.coefficients.items():
-        pool = coef.terms + coef.candidates
+        unexcited[name] = [t for t in coef.candidates if any(moving[v] < least_excitation for v in t.variables)]
+        pool = list(coef.terms) + [t for t in coef.candidates if t not in unexcited[name]]
         X = regressor_matrix(pool, variables)
         try:
             steps[name] = stepwise(X, measured[name], [t.name for t in pool], forced=[t.name for t in coef.terms],
@@ -132,7 +161,8 @@ def determine_structure(
         for term in coef.terms:
             start.append(fit.theta[index[term.name]])
             std.append(fit.std[index[term.name]])
-    return StructureResult(selected_spec, steps, np.array(start), np.array(std), reference)
+    return StructureResult(selected_spec, steps, np.array(start), np.array(std), reference,
+                           {name: tuple(t.name for t in terms) for name, terms in unexcited.items() if terms})
 
 
 def _stacked(per_record: Sequence[Mapping[str, np.ndarray]]) -> dict[str, np.ndarray]:

@@ -14,11 +14,11 @@ differentiated from the smoothed rates.
 """
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping, Sequence
 
 import numpy as np
 
-from sid.data.differentiate import savgol
+from sid.data.differentiate import fourier_smooth, savgol
 from sid.errors import RecordError
 from sid.data.record import FlightRecord
 from sid.model.reference import Reference, decide_reference
@@ -81,22 +81,78 @@ def measured_coefficients(record: FlightRecord, coefficients: Iterable[str]) -> 
     return out
 
 
-def record_variables(record: FlightRecord, reference: Reference | None = None, *, rate_speed: float | None = None
-                     ) -> dict[str, np.ndarray]:
+SMOOTHED = ("V", "alpha", "beta", "p", "q", "r")
+"""The measured channels :func:`record_variables` smooths when asked: the surfaces are recorded
+without noise worth the name, the states with the instruments' noise."""
+
+
+def smoothed_channels(record: FlightRecord) -> dict[str, np.ndarray]:
+    """Each of :data:`SMOOTHED` the record has, smoothed by global Fourier smoothing with the
+    cut-off chosen from its own noise floor (:func:`sid.data.differentiate.fourier_smooth`)."""
+    present = [ch for ch in SMOOTHED if ch in record]
+    if not present:
+        return {}
+    raw = np.column_stack([record[ch] for ch in present])
+    cutoff = fourier_smooth(raw, record.dt).cutoff_hz
+    # A channel in which nothing stands out of the noise keeps its samples (cut-off 0 would flatten it).
+    cutoff = np.where(cutoff > 0.0, cutoff, 0.5 / record.dt)
+    value = fourier_smooth(raw, record.dt, cutoff_hz=cutoff).value
+    return {ch: value[:, k] for k, ch in enumerate(present)}
+
+
+EXCITATION_CHANNELS: Mapping[str, str] = {
+    "alpha": "alpha", "beta": "beta", "phat": "p", "qhat": "q", "rhat": "r", "de": "de", "da": "da", "dr": "dr",
+    "alphadot_hat": "alpha", "vhat": "V",
+}
+"""Base variable -> the channel whose motion it carries."""
+
+
+def excitation(records: Sequence[FlightRecord]) -> dict[str, float]:
+    """Per base variable of :data:`EXCITATION_CHANNELS`, how far its channel moves beyond its noise
+    over ``records``: the standard deviation of the channel smoothed by
+    :func:`sid.data.differentiate.fourier_smooth` (about the records' common mean) over the RMS of
+    what the smoothing took away. About 0 for a channel held constant under noise; infinite for one
+    recorded without noise that moves; 0 for one that does not move at all (or is missing)."""
+    channels = sorted(set(EXCITATION_CHANNELS.values()))
+    smooth, removed = {ch: [] for ch in channels}, {ch: [] for ch in channels}
+    for record in records:
+        present = [ch for ch in channels if ch in record]
+        if not present:
+            continue
+        raw = np.column_stack([record[ch] for ch in present])
+        value = fourier_smooth(raw, record.dt).value
+        for k, ch in enumerate(present):
+            smooth[ch].append(value[:, k])
+            removed[ch].append(raw[:, k] - value[:, k])
+    ratio = {}
+    for ch in channels:
+        if not smooth[ch]:
+            ratio[ch] = 0.0
+            continue
+        signal, noise = np.std(np.concatenate(smooth[ch])), np.sqrt(np.mean(np.concatenate(removed[ch]) ** 2))
+        ratio[ch] = float(signal / noise) if noise > 0.0 else (np.inf if signal > 0.0 else 0.0)
+    return {variable: ratio[ch] for variable, ch in EXCITATION_CHANNELS.items()}
+
+
+def record_variables(record: FlightRecord, reference: Reference | None = None, *, rate_speed: float | None = None,
+                     smooth: bool = False) -> dict[str, np.ndarray]:
     """The grammar's base variables from a record (alpha-dot differentiated from alpha).
 
     Channels the record lacks are zero, except ``V``, which every nondimensional rate needs.
     ``reference`` (:mod:`sid.model.reference`) defaults to the record's means; the nondimensional
     rates divide by ``rate_speed`` (m/s, :meth:`sid.model.spec.ModelSpec.rate_speed_for`) when given,
-    else by the airspeed.
+    else by the airspeed. With ``smooth`` the states are :func:`smoothed_channels`: a regressor's
+    noise biases every least-squares slope on it towards zero (errors in the variables, by the
+    factor ``1 / (1 + 1/SNR^2)``) and spreads that bias onto the regressors correlated with it.
     """
     record.require(["V"], "the nondimensional rates")
     zero = np.zeros(record.n)
-    get = lambda ch: record[ch] if ch in record else zero  # noqa: E731
-    V = record["V"]
-    if np.any(V <= 0.0):
-        raise RecordError(f"{record.source}: airspeed 'V' must be positive (row {int(np.argmax(V <= 0.0)) + 2})")
-    alphadot = savgol(record["alpha"], record.dt).derivative if "alpha" in record else zero
+    channels = smoothed_channels(record) if smooth else {}
+    get = lambda ch: channels[ch] if ch in channels else record[ch] if ch in record else zero  # noqa: E731
+    V = get("V")
+    if np.any(record["V"] <= 0.0):
+        raise RecordError(f"{record.source}: airspeed 'V' must be positive (row {int(np.argmax(record['V'] <= 0.0)) + 2})")
+    alphadot = savgol(get("alpha"), record.dt).derivative if "alpha" in record else zero
     reference = decide_reference(None, None, None, [record]) if reference is None else reference
     return aero_variables(
         alpha=get("alpha"), beta=get("beta"), p=get("p"), q=get("q"), r=get("r"), V=V,
