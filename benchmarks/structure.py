@@ -7,21 +7,38 @@ and the minimum predicted square error with sigma_max^2 the pool's residual vari
 Morelli's variance of y. STLSQ (PySINDy, sequentially thresholded least squares, threshold by 5-fold
 cross-validation) joins the randomised family when PySINDy is installed.
 
-**Third-party family.** Ten records flown on ``jsbsim:f16`` with its pitch hold at 4572 m: at trims
-of 5, 12, 20 and 30 deg alpha a lateral record (aileron and rudder doublets, 4 deg) and a
-longitudinal one (an elevator 3-2-1-1, 1.5 deg), and two alpha sweeps (a slow elevator ramp out and
-back with 3-2-1-1s and lateral doublets on it: 5 to about 20 deg, and 20 down to about 8 deg), with
-the default sensor noise. Each coefficient is offered the pool of Hall, Gupta and Tyler's Eq. (1) to cubic order
-in alpha and beta, times one rate or control at most, over the variables the record moves
-(:func:`offered`), up to 69 terms. A term is dominant when its contribution to the noise-free
-coefficient (the truth's flight fit: the forward path on the noise-free record, stopped at R^2 =
-0.999) is at least 5 % of the coefficient's RMS variation. Printed: per record and coefficient, how
-many terms each rule kept and which dominant ones it missed; then per rule the dominant terms found,
-the coefficients with all found, the local records' linear estimates within 15 % of the
-truth-derivative probe (:mod:`sid.truth.probe`), and the CPU time per coefficient (process time: the
-machine is shared, and wall time would measure the other jobs too); then the local estimates off by
-more than 15 % with the signal-to-noise ratio of their measured regressor, and how many of the missed
-dominant terms have a measured regressor that is more noise than signal.
+**Third-party family.** Twelve records flown on ``jsbsim:f16`` at 4572 m with its pitch hold at
+1.5 rad/s (:data:`F16_PITCH_HOLD_WN`): at trims of 7.5, 12.5, 17.5, 22.5 and 27.5 deg alpha, the
+middles of the tables' 5 deg cells (at a breakpoint the slopes on either side differ, by 30 to 170 %
+for Cm_alpha at 5, 15, 20 and 30 deg, and no local derivative describes the truth), a lateral record
+(aileron and rudder doublets) and a longitudinal one (an elevator 3-2-1-1), each input sized as a
+flight-test card asks of a small-perturbation maneuver (:data:`LOCAL_PEAKS`: 2 deg alpha, 20 deg/s
+roll rate, 2 deg sideslip, within the surface's travel); and two alpha sweeps (a slow elevator ramp
+out and back, sized to carry alpha from 5 to 20 deg and from 20 to 8 deg, with 3-2-1-1s and lateral
+doublets on it). The sensors add their default noise (0.1 deg on the angles, 0.1 deg/s on the rates,
+0.05 m/s^2 on the accelerometers: typical of flight-test instrumentation). Each coefficient is
+offered the pool of Hall, Gupta and Tyler's Eq. (1) to cubic order in alpha and beta, times one
+rate or control at most, over the variables the record moves (:func:`offered`, and sidplan's
+excitation guard on the measured record), up to 69 terms.
+
+A term is dominant when its contribution along the noise-free record is at least 5 % of the RMS
+variation of JSBSim's own coefficient there, in the truth's flight fit: the forward path, stopped at
+R^2 = 0.999, on JSBSim's coefficients evaluated where the record's variables move independently
+(:func:`truth_design`: the record's own values of each variable, shuffled one by one). A fit to the
+flight itself would split the truth among whatever the flight made collinear (the pitch hold ties
+``de`` to ``alpha`` and ``q``), and call offsetting twins dominant. A dominant term collinear with
+the record's other dominant ones (variance inflation above 10 in the noise-free record) is marked:
+no rule can be expected to separate it from them.
+
+Printed: per record and coefficient, how many terms the default rule, the default rule on smoothed
+states and the old default kept, and which dominant ones each missed; then per rule the dominant
+terms found, the coefficients with all found, the local records' linear estimates within 15 % of
+the truth-derivative probe (:mod:`sid.truth.probe`), and the CPU time per coefficient (process time:
+the machine is shared, and wall time would measure the other jobs too); then the local estimates
+off by more than 15 % with their standard errors and the signal-to-noise ratio of their measured
+regressor, least squares on the probe's terms alone on the measured and on the noise-free record
+(how much the records allow any rule), the compared derivatives at which the probe's one-sided
+differences disagree, and how many of the missed dominant terms are collinear or mostly noise.
 
 **Randomised family.** Each case builds a candidate pool of polynomial terms (up to degree 3) in a
 few flight-like signals (sums of low-frequency sines, mixed so that they are correlated, around a
@@ -38,7 +55,7 @@ overall, the fraction of cases recovered exactly, and the CPU time per selection
     OPENBLAS_NUM_THREADS=1 python benchmarks/structure.py [--cases 200] [--seed 0] [--weak] [--no-f16] [--no-stlsq]
 
 About four minutes of CPU, most of it STLSQ's cross-validation (``--no-stlsq`` leaves it out); the F-16's
-records are flown afresh (about 5 s).
+records are flown afresh, their inputs sized by flying them first (about 20 s).
 """
 from __future__ import annotations
 
@@ -168,7 +185,7 @@ F16_SWEEPS = ((5.0, 20.0), (20.0, 8.0))
 out and back (:func:`_swept` sizes it) with 3-2-1-1s and lateral doublets on it."""
 F16_PITCH_HOLD_WN = 1.5
 """Short-period frequency the pitch hold places, rad/s: about 1.5 times the bare airframe's at 5 deg
-alpha. The truth's default of 2.5 rad/s asks 6 deg of elevator per degree of alpha at 30 deg; the
+alpha (where placing 1 rad/s at 0.7 damping takes almost no gain). The truth's default of 2.5 rad/s asks 6 deg of elevator per degree of alpha at 30 deg; the
 elevator then moves with alpha and q (the loop) far more than with the maneuver, which makes ``de``
 a near-twin of ``alpha`` and ``qhat`` in every longitudinal record."""
 F16_RATE_HZ = 50.0
@@ -177,8 +194,6 @@ LOCAL_TERMS = {"CY": ("beta", "phat", "rhat", "da", "dr"), "Cl": ("beta", "phat"
                "Cn": ("beta", "phat", "rhat", "da", "dr"), "CX": ("alpha", "qhat", "de"),
                "CZ": ("alpha", "qhat", "de"), "Cm": ("alpha", "qhat", "de")}
 DOMINANT_SHARE = 0.05
-import os
-SMOOTH = bool(os.environ.get('SMOOTH'))
 COLLINEAR_VIF = 10.0
 """Variance inflation above which a dominant term is reported as collinear with the record's others."""
 EXCITED = {"alpha": np.radians(0.1), "beta": np.radians(0.1), "phat": 1e-4, "qhat": 1e-4, "rhat": 1e-4,
@@ -348,7 +363,8 @@ def inflation(X, names, terms):
 
 def f16_family(rules):
     """Per record and coefficient: the dominant terms, and per rule what it selected and how long it took."""
-    from sid.structure.equation_error import measured_coefficients, record_variables
+    from sid.structure.determine import EXCITATION_FLOOR
+    from sid.structure.equation_error import excitation, measured_coefficients, record_variables
     from sid.model.reference import decide_reference
     from sid.model.terms import CONSTANT, aero_variables, regressor_matrix
 
@@ -358,10 +374,13 @@ def f16_family(rules):
             case.kind, LATERAL_COEFFICIENTS + LONGITUDINAL_COEFFICIENTS)
         reference = decide_reference(None, None, None, [case.record])  # the record's mean, as sidplan's default
         clean_variables = record_variables(case.clean, reference)
-        pool = [CONSTANT] + offered(eq1_pool(), clean_variables)
+        # sidplan's excitation guard on the measured record, as determine_structure applies it.
+        moving = excitation([case.record])
+        pool = [CONSTANT] + [t for t in offered(eq1_pool(), clean_variables) if all(moving[v] >= EXCITATION_FLOOR for v in t.variables)]
         names = [t.name for t in pool]
-        X, X_clean = regressor_matrix(pool, record_variables(case.record, reference, smooth=SMOOTH)), regressor_matrix(pool, clean_variables)
-        y = measured_coefficients(case.record, coefficients)
+        X, X_clean = regressor_matrix(pool, record_variables(case.record, reference)), regressor_matrix(pool, clean_variables)
+        X_smooth = regressor_matrix(pool, record_variables(case.record, reference, smooth=True))
+        y, y_clean = measured_coefficients(case.record, coefficients), measured_coefficients(case.clean, coefficients)
         d = case.design
         X_design = regressor_matrix(pool, aero_variables(alpha=d["alpha"], beta=d["beta"], p=d["p"], q=d["q"], r=d["r"], V=d["V"],
                                                          de=d["de"], da=d["da"], dr=d["dr"], b=case.record.aircraft.b,
@@ -377,65 +396,79 @@ def f16_family(rules):
                    "vif": inflation(X_clean, names, sorted(dominant))}
             for rule, select in rules.items():
                 start = time.process_time()
-                result = select(X, y[coef], names)
+                result = select(X_smooth if rule in SMOOTHED_RULES else X, y[coef], names)
                 seconds = time.process_time() - start
                 row["rules"][rule] = {"selected": set(result.selected) - {"1"}, "seconds": seconds,
                                       "local": local_errors(case, coef, row["dominant"], result.fit)}
-            # The floor the record allows: least squares on the probe's own terms, no selection.
+            # The floor the record allows: least squares on the probe's own terms, no selection, on
+            # the measured record and on its noise-free twin (what the truth's curvature and the
+            # record's correlations leave of a linear model with no noise at all).
             linear = ["1"] + [n for n in LOCAL_TERMS[coef] if n in names]
-            row["linear"] = local_errors(case, coef, row["dominant"], least_squares(X[:, [names.index(n) for n in linear]], y[coef], linear))
+            columns = [names.index(n) for n in linear]
+            row["linear"] = local_errors(case, coef, row["dominant"], least_squares(X[:, columns], y[coef], linear))
+            row["linear_clean"] = local_errors(case, coef, row["dominant"], least_squares(X_clean[:, columns], y_clean[coef], linear))
             rows.append(row)
     return rows
 
 
 def local_errors(case, coef, dominant, fit):
-    """Relative error against the probe of each dominant linear term ``fit`` estimates (local records only)."""
-    estimates = dict(zip(fit.names, fit.theta))
+    """Per dominant linear term ``fit`` estimates (local records only): (relative error against the
+    probe, the fit's standard error relative to the probe's value)."""
     if case.kind == "sweep":
         return {}
-    return {term: abs(estimates[term] - case.probe.derivative(coef, term)) / abs(case.probe.derivative(coef, term))
-            for term in LOCAL_TERMS[coef] if term in dominant and term in estimates}
+    out = {}
+    for term in LOCAL_TERMS[coef]:
+        if term in dominant and term in fit.names:
+            k, truth = fit.names.index(term), case.probe.derivative(coef, term)
+            out[term] = (abs(fit.theta[k] - truth) / abs(truth), fit.std[k] / abs(truth))
+    return out
 
 
 def print_f16(rows, rules):
     print("Third-party truth: JSBSim F-16 (jsbsim:f16, pitch hold), "
           f"{len({id(r['case']) for r in rows})} records, the Eq. (1) pool of the variables each moves "
-          f"(up to {len(eq1_pool())} terms); dominant: >= {100 * DOMINANT_SHARE:g} % of the coefficient's RMS "
-          "variation in the noise-free flight's fit")
-    print(f"{'record':<24} {'coef':<4} {'dominant':>8}  " + "  ".join(f"{r + ': kept / missed':<34}" for r in rules))
+          f"(up to {len(eq1_pool())} terms); dominant: >= {100 * DOMINANT_SHARE:g} % of the truth's RMS "
+          "variation along the record, in the truth's fit on the record's variables decorrelated")
+    shown = [r for r in rules if r in TABLE_RULES]
+    print(f"{'record':<24} {'coef':<4} {'dominant':>8}  " + "  ".join(f"{r + ': kept / missed':<40}" for r in shown))
     for row in rows:
         cells = []
-        for rule in rules:
+        for rule in shown:
             chosen = row["rules"][rule]["selected"]
             missed = [t + ("~" if row["vif"][t] > COLLINEAR_VIF else "") for t in sorted(row["dominant"] - chosen)]
-            cells.append(f"{len(chosen):>3} / {', '.join(missed) or '-':<28}")
+            cells.append(f"{len(chosen):>3} / {', '.join(missed) or '-':<34}")
         print(f"{row['case'].label:<24} {row['coef']:<4} {len(row['dominant']):>8}  " + "  ".join(cells))
+    print("(~: collinear with the record's other dominant terms, variance inflation above "
+          f"{COLLINEAR_VIF:g} in the noise-free record)")
     print()
-    print(f"{'rule':<{NAME_WIDTH}} {'dominant found':>14} {'records all found':>17} {'local within 15 %':>17} "
+    print(f"{'rule':<{NAME_WIDTH}} {'dominant found':>14} {'coefficients all found':>22} {'local within 15 %':>17} "
           f"{'worst local':>11} {'CPU ms / coefficient':>20}")
     for rule in rules:
         found = sum(len(r["dominant"] & r["rules"][rule]["selected"]) for r in rows)
         total = sum(len(r["dominant"]) for r in rows)
         complete = sum(r["dominant"] <= r["rules"][rule]["selected"] for r in rows)
-        local = [e for r in rows for e in r["rules"][rule]["local"].values()]
+        local = [e for r in rows for e, _ in r["rules"][rule]["local"].values()]
         times = [1e3 * r["rules"][rule]["seconds"] for r in rows]
-        print(f"{rule:<{NAME_WIDTH}} {found:>6} of {total:<5} {complete:>8} of {len(rows):<6} "
+        print(f"{rule:<{NAME_WIDTH}} {found:>6} of {total:<5} {complete:>11} of {len(rows):<8} "
               f"{sum(e <= 0.15 for e in local):>8} of {len(local):<6} {100 * max(local, default=0.0):>10.1f}% {np.median(times):>7.1f} median, {max(times):.1f} max")
     first = next(iter(rules))
-    off = [f"{r['case'].label} {r['coef']}: {term} {100 * e:.0f} % (regressor SNR {r['snr'][term]:.1f})"
-           for r in rows for term, e in r["rules"][first]["local"].items() if e > 0.15]
+    off = [f"{r['case'].label} {r['coef']}: {term} {100 * e:.0f} % (standard error {100 * sd:.0f} %, regressor SNR {r['snr'][term]:.1f})"
+           for r in rows for term, (e, sd) in r["rules"][first]["local"].items() if e > 0.15]
     print(f"local estimates of '{first}' off the probe by more than 15 %: {'; '.join(off) or 'none'}")
-    linear = [e for r in rows for e in r["linear"].values()]
-    print(f"least squares on the probe's terms (no selection, the floor the records allow): {sum(e <= 0.15 for e in linear)} "
-          f"of {len(linear)} local estimates within 15 %, worst {100 * max(linear, default=0.0):.1f} %")
+    for key, what in (("linear", "measured record"), ("linear_clean", "noise-free record")):
+        errors = [e for r in rows for e, _ in r[key].values()]
+        print(f"least squares on the probe's terms, no selection, on the {what}: {sum(e <= 0.15 for e in errors)} "
+              f"of {len(errors)} local estimates within 15 %, worst {100 * max(errors, default=0.0):.1f} %")
+    kinked = [f"{r['case'].label} {r['coef']}: {t}" for r in rows for t in r["rules"][first]["local"]
+              if r["case"].probe.asymmetry(r["coef"], t) > 0.1]
+    print(f"probe derivatives compared whose one-sided differences differ by more than 10 % (a breakpoint or strong curvature at the trim): "
+          f"{', '.join(kinked) or 'none'}")
     missed = [(r["snr"][term], term) for r in rows for term in r["dominant"] - r["rules"][first]["selected"]]
     collinear = sum(r["vif"][term] > COLLINEAR_VIF for r in rows for term in r["dominant"] - r["rules"][first]["selected"])
-    print(f"dominant terms '{first}' missed: {len(missed)}, of which {collinear} (marked ~) are collinear with the record's "
-          f"other dominant terms (variance inflation above {COLLINEAR_VIF:g} in the noise-free record) and "
-          f"{sum(snr < 1.0 for snr, _ in missed)} have a measured "
-          f"regressor that is more noise than signal (SNR < 1); median regressor SNR of the missed "
-          f"{np.median([snr for snr, _ in missed]) if missed else float('nan'):.2f}, of all dominant terms "
-          f"{np.median([r['snr'][t] for r in rows for t in r['dominant']]):.2f}")
+    print(f"dominant terms '{first}' missed: {len(missed)}, of which {collinear} collinear (~) and "
+          f"{sum(snr < 1.0 for snr, _ in missed)} with a measured regressor that is more noise than signal (SNR < 1); "
+          f"median regressor SNR of the missed {np.median([snr for snr, _ in missed]) if missed else float('nan'):.2f}, "
+          f"of all dominant terms {np.median([r['snr'][t] for r in rows for t in r['dominant']]):.2f}")
     print()
 
 
@@ -448,7 +481,13 @@ RULES = {
 }
 """The selection rules measured: stepwise at 95 % confidence, the constant forced."""
 
-NAME_WIDTH = max(len(name) for name in RULES)
+F16_RULES = {**RULES, "to the end, Sidak, smoothed states": RULES["to the end, Sidak (default)"]}
+"""On the F-16's records also the default rule on the smoothed states (``determine_structure(smooth=True)``)."""
+SMOOTHED_RULES = {"to the end, Sidak, smoothed states"}
+TABLE_RULES = ("to the end, Sidak (default)", "to the end, Sidak, smoothed states", "total F, Sidak (old default)")
+"""The rules the per-record table shows (the summary shows all)."""
+
+NAME_WIDTH = max(len(name) for name in F16_RULES)
 """Width of the rule column of the printed tables."""
 
 
@@ -469,7 +508,7 @@ def main(argv=None) -> int:
     except ImportError:
         print("(threadpoolctl is not installed: run with OPENBLAS_NUM_THREADS=1 for single-threaded timings)")
     if not args.no_f16:
-        print_f16(f16_family(RULES), RULES)
+        print_f16(f16_family(F16_RULES), F16_RULES)
 
     methods = {name: (lambda c, rule=rule: set(rule(c.X, c.y, c.names).selected) - {"1"}) for name, rule in RULES.items()}
     try:

@@ -42,11 +42,21 @@ class TruthDerivatives(Summarised):
     trim : the point they hold at.
     values : coefficient -> its value at the trim.
     derivatives : coefficient -> variable -> ``dC/dx`` (per rad, or per unit nondimensional rate).
+    one_sided : coefficient -> variable -> (forward, backward) differences over the same steps.
     """
 
     trim: TrimPoint
     values: Mapping[str, float]
     derivatives: Mapping[str, Mapping[str, float]]
+    one_sided: Mapping[str, Mapping[str, tuple[float, float]]] = dataclasses.field(default_factory=dict)
+
+    def asymmetry(self, coefficient: str, variable: str) -> float:
+        """|forward - backward| / max(|forward|, |backward|) of the one-sided differences: about 0
+        where the coefficient is smooth at the trim, large at a table breakpoint, where the slopes
+        on either side differ and no single local derivative describes the truth."""
+        forward, backward = self.one_sided[coefficient][variable]
+        scale = max(abs(forward), abs(backward))
+        return abs(forward - backward) / scale if scale > 0.0 else 0.0
 
     @property
     def reference(self) -> Reference:
@@ -107,7 +117,9 @@ def probe_derivatives(truth: JSBSimTruth, trim: TrimPoint, steps: Mapping[str, f
     C = truth.aero_coefficients(trim, states, controls)
     derivatives = {c: {v: float((C[c][1 + 2 * i] - C[c][2 + 2 * i]) / (2.0 * steps[v])) for i, v in enumerate(VARIABLES)}
                    for c in COEFFICIENTS}
-    return TruthDerivatives(trim, {c: float(C[c][0]) for c in COEFFICIENTS}, derivatives)
+    one_sided = {c: {v: (float((C[c][1 + 2 * i] - C[c][0]) / steps[v]), float((C[c][0] - C[c][2 + 2 * i]) / steps[v]))
+                     for i, v in enumerate(VARIABLES)} for c in COEFFICIENTS}
+    return TruthDerivatives(trim, {c: float(C[c][0]) for c in COEFFICIENTS}, derivatives, one_sided)
 
 
 def flight_agreement(derivatives: TruthDerivatives, record: FlightRecord) -> dict[str, float]:

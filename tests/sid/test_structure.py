@@ -5,13 +5,13 @@ import numpy as np
 import pytest
 
 from sid.flight.condition import Condition
-from sid.structure.equation_error import measured_coefficients, record_variables
+from sid.structure.equation_error import excitation, measured_coefficients, record_variables
 from sid.model.spec import ModelSpec
 from sid.flight.sensors import SensorModel
 from sid.structure.determine import determine_structure
 from sid.model.terms import parse_term
 from sid.truth.tables import TableTruth
-from tests.known_truth import VALUES, fly, maneuver
+from tests.known_truth import VALUES, fly, fly_inputs, longitudinal_inputs, maneuver
 
 LONGITUDINAL = """
 [model]
@@ -183,3 +183,27 @@ def test_the_same_maneuver_at_two_trims_gives_the_same_alpha_da_coefficient():
     for values, std, alpha_ref in ((v8, s8, a8), (v11, s11, a11)):
         assert abs(values["Cl: da"] - (0.075 - 0.3 * alpha_ref)) < 4.0 * std["Cl: da"] + 0.002
     assert v11["Cl: da"] < v8["Cl: da"] - 0.01  # 3 deg apart the local roll power differs by 0.016
+
+
+def test_a_candidate_whose_variable_only_moves_by_noise_is_not_offered():
+    # A longitudinal record: sideslip stays at zero under the vane's noise (0.1 deg).
+    rec = fly_inputs(longitudinal_inputs(), 6.0, seed=1)
+    moving = excitation([rec])
+    assert moving["beta"] < 1.0 < 10.0 < moving["alpha"] and moving["qhat"] > 10.0
+    spec = _spec(LONGITUDINAL.replace('"beta^2"]', '"beta^2", "alpha*beta"]'))
+    result = determine_structure(rec, spec)
+    assert result.unexcited == {"CZ": ("beta^2", "alpha*beta"), "Cm": ("beta^2", "alpha*beta")}
+    assert result.to_json()["unexcited"] == {"CZ": ["beta^2", "alpha*beta"], "Cm": ["beta^2", "alpha*beta"]}
+    assert "not offered" in result.summary()
+    assert all({"beta^2", "alpha*beta"}.isdisjoint(h["term"] for h in step.history) for step in result.steps.values())
+    assert determine_structure(rec, spec, least_excitation=0.0).unexcited == {}
+
+
+def test_smoothed_regressors_carry_less_noise_and_keep_the_signal():
+    rec = fly(seed=2)
+    clean = fly(seed=2, sensors=SensorModel.noiseless())
+    raw, smoothed, true = (record_variables(r, smooth=s) for r, s in ((rec, False), (rec, True), (clean, False)))
+    for name in ("alpha", "qhat"):
+        noise, left = np.std(raw[name] - true[name]), np.std(smoothed[name] - true[name])
+        assert left < 0.7 * noise, (name, left, noise)
+    np.testing.assert_array_equal(smoothed["de"], raw["de"])  # surfaces are not smoothed

@@ -57,6 +57,16 @@ def test_probe_derivatives_reproduce_the_flights_coefficients(f16, trim12):
     assert agreement["CX"] < 0.15, agreement
 
 
+def test_probe_tells_a_table_breakpoint_from_a_smooth_trim(f16, trim12):
+    # The F-16's tables break every 5 deg of alpha: at 15 deg the pitching moment's slope below
+    # the trim is not the slope above it, and the central difference is neither.
+    assert probe_derivatives(f16, trim12).asymmetry("Cm", "alpha") < 0.1
+    at_breakpoint = probe_derivatives(f16, f16.trim(Condition(ALTITUDE, alpha_rad=np.radians(15.0))))
+    forward, backward = at_breakpoint.one_sided["Cm"]["alpha"]
+    assert at_breakpoint.asymmetry("Cm", "alpha") > 0.5
+    assert at_breakpoint.derivative("Cm", "alpha") == pytest.approx(0.5 * (forward + backward))
+
+
 LATERAL_POOL = """
 [model]
 states = ["beta", "p", "r", "phi"]
