@@ -8,14 +8,6 @@ with a fresh noise draw and identifies it (structure determination, then maximum
 :func:`planner.evaluate.evaluate` does). The local estimates and their bounds are joined per
 parameter by :func:`sid.estimation.global_model.fit_global`.
 
-Before the join every identified point's flight is fitted once more, by output error, on one common
-model: every term structure determination selected at any point. Eq. (1) is one model over the
-envelope, and a term significant somewhere is a function of alpha everywhere; joined from the few
-trims that selected it, it rests on those trims' estimates alone, which are the ones that happened to
-stand out from the noise (or to soak up a neighbouring effect), with too few points to measure their
-scatter: on the table aircraft CY: phat, selected at two trims, was joined 3.5 of its bounds off the
-truth. Fitted at every trim it is measured where it is small too, and the join sees all of them.
-
 A point that cannot be trimmed, departs, leaves its excursion limits on every design, or cannot
 be identified is kept with its status and the reason; only identified points enter the global
 model. The pitch hold: as the file says; where it says nothing and the design may use the
@@ -25,20 +17,18 @@ scheduler address is given), or one after another in this process with ``workers
 """
 from __future__ import annotations
 
-import contextlib
 import dataclasses
 import json
 import math
 import os
 import tempfile
 import time
-from collections.abc import Callable, Iterator, Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from planner.compare import union_model
 from planner.config import Experiment
 from planner.evaluate import evaluate, fly
 from planner.loop import baseline, design, peak_excursions
@@ -48,9 +38,6 @@ from sid.display import Summarised
 from sid.errors import ConfigError, SidplanError, SimulationError
 from sid.data.files import atomic_write, read_toml
 from sid.estimation.global_model import GlobalModel, fit_global
-from sid.data.record import FlightRecord
-from sid.identification import identify
-from sid.model.spec import ModelSpec
 from sid.truth import make_truth
 
 STATUSES = ("identified", "untrimmable", "departed", "outside limits", "not identified")
@@ -121,9 +108,6 @@ class CampaignPoint:
         (std the coloured-residual Cramér-Rao bound, as ``identify`` gives it).
     peaks : response channel -> largest excursion from trim on the campaign flight (rad, rad/s).
     probe : where the truth is JSBSim, its local derivatives at the trim (coefficient -> variable -> value).
-    selected : the parameters the point's own structure determination selected (``estimates`` are on
-        the campaign's common model once it is fitted: module docstring).
-    record, model : the campaign flight's record and the model selected on it (in memory only).
     """
 
     alpha_deg: float
@@ -137,9 +121,6 @@ class CampaignPoint:
     estimates: Mapping[str, tuple[float, float]] = dataclasses.field(default_factory=dict)
     peaks: Mapping[str, float] = dataclasses.field(default_factory=dict)
     probe: Mapping[str, Mapping[str, float]] | None = None
-    selected: tuple[str, ...] = ()
-    record: FlightRecord | None = dataclasses.field(default=None, repr=False, compare=False)
-    model: ModelSpec | None = dataclasses.field(default=None, repr=False, compare=False)
 
     @property
     def alpha(self) -> float:
@@ -156,8 +137,7 @@ class CampaignPoint:
             "condition": self.trim.to_dict() if self.trim is not None else None,
             "pitch_hold": self.pitch_hold,
             "maneuver": {"duration": self.duration, "toml": self.maneuver} if self.maneuver else None,
-            "design": dict(self.design), "coefficients": coefficients, "selected": list(self.selected),
-            "peaks": dict(self.peaks), "probe": self.probe,
+            "design": dict(self.design), "coefficients": coefficients, "peaks": dict(self.peaks), "probe": self.probe,
         }
 
 
@@ -290,24 +270,9 @@ def fly_point(config: CampaignConfig, index: int) -> CampaignPoint:
         worst = max(over, key=over.get)
         return CampaignPoint(alpha_deg, "outside limits", f"the campaign flight overshot {worst} by {100 * (over[worst] - 1):.0f} %",
                              peaks=peaks, **common)
-    return CampaignPoint(alpha_deg, "identified", "", estimates=_estimates(flight.estimate), peaks=peaks,
-                         probe=_probe(truth, trim), selected=tuple(flight.structure.spec.parameter_names),
-                         record=flight.record, model=flight.structure.spec, **common)
-
-
-def _estimates(estimate) -> dict[str, tuple[float, float]]:
-    """Aerodynamic parameter -> (value, coloured-residual Cramér-Rao bound), as ``identify`` gives them."""
-    return {n: (float(v), float(s)) for n, v, s in zip(estimate.names[: estimate.n_aero], estimate.values, estimate.crb_coloured)}
-
-
-def refit_point(point: CampaignPoint, model: ModelSpec) -> CampaignPoint:
-    """``point``'s campaign flight fitted by output error on the campaign's common ``model``."""
-    try:
-        estimate = identify(point.record, model).estimate
-    except SidplanError as err:
-        return dataclasses.replace(point, status="not identified", estimates={},
-                                   reason=f"the campaign's common model could not be fitted to its flight: {err}")
-    return dataclasses.replace(point, estimates=_estimates(estimate))
+    estimate = flight.estimate
+    estimates = {n: (float(v), float(s)) for n, v, s in zip(estimate.names[: estimate.n_aero], estimate.values, estimate.crb_coloured)}
+    return CampaignPoint(alpha_deg, "identified", "", estimates=estimates, peaks=peaks, probe=_probe(truth, trim), **common)
 
 
 def _probe(truth, trim: TrimPoint) -> dict[str, dict[str, float]] | None:
@@ -330,56 +295,23 @@ def run_campaign(config: CampaignConfig, *, scheduler: str | None = None, worker
     say = progress or (lambda line: None)
     clock = time.perf_counter()
     indices = list(range(len(config.alpha_deg)))
-    serial = workers == 0 and scheduler is None
-    used = 0 if serial else workers or min(len(indices), os.cpu_count() or 1)
-    with contextlib.nullcontext() if serial else dask_client(scheduler, workers=used) as client:
+    if workers == 0 and scheduler is None:
         points = []
-        for point in _map(client, fly_point, [config] * len(indices), indices):
-            points.append(point)
-            say(_line(point))
-        model = _join(config, points, client, say)
+        for i in indices:
+            points.append(fly_point(config, i))
+            say(_line(points[-1]))
+        used = 0
+    else:
+        used = workers or min(len(indices), os.cpu_count() or 1)
+        with dask_client(scheduler, workers=used) as client:
+            futures = client.map(fly_point, [config] * len(indices), indices, pure=False)
+            points = []
+            for future in futures:
+                points.append(future.result())
+                say(_line(points[-1]))
+    identified = [p for p in points if p.status == "identified"]
+    model = fit_global([(p.alpha, p.estimates) for p in identified]) if identified else None
     return Campaign(config, tuple(points), model, time.perf_counter() - clock, used)
-
-
-JOIN_ROUNDS = 3
-"""Fits on the common model at most: the union, then without what the join left out (module docstring)."""
-
-
-def _join(config: CampaignConfig, points: list[CampaignPoint], client, say: Callable[[str], None]) -> GlobalModel | None:
-    """The global model of the identified ``points``, each refitted (in place) on the common model:
-    the union of their structures, less the parameters the join finds nowhere away from zero, which
-    would otherwise widen the bounds of the terms they correlate with at every trim."""
-    kept = config.experiment.model.parameter_names
-    indices = [i for i, p in enumerate(points) if p.status == "identified"]
-    if len(indices) < 2:
-        return fit_global([(points[i].alpha, points[i].estimates) for i in indices], kept=kept) if indices else None
-    common, dropped = union_model([points[i].model for i in indices]), ()
-    for _ in range(JOIN_ROUNDS):
-        say(f"fitting the {len(indices)} identified points on one model of {len(common.parameter_names)} parameters")
-        for i, point in zip(indices, _map(client, refit_point, [points[i] for i in indices], [common] * len(indices))):
-            points[i] = point
-            if point.status != "identified":
-                say(_line(point))
-        indices = [i for i in indices if points[i].status == "identified"]
-        model = fit_global([(points[i].alpha, points[i].estimates) for i in indices], kept=kept)
-        dropped += model.dropped
-        if not model.dropped or len(indices) < 2:
-            break
-        common = _without(common, set(model.dropped))
-    return dataclasses.replace(model, dropped=dropped)
-
-
-def _without(spec: ModelSpec, names: set[str]) -> ModelSpec:
-    """``spec`` without the parameters ``names`` (``"COEF: TERM"``)."""
-    return spec.with_terms({coef: [t for t in c.terms if f"{coef}: {t}" not in names] for coef, c in spec.coefficients.items()})
-
-
-def _map(client, function, *arguments) -> Iterator:
-    """``function`` over ``arguments`` on the Dask ``client``'s workers, or in this process where it is
-    None; the results in order, each as it comes."""
-    if client is None:
-        return map(function, *arguments)
-    return (future.result() for future in client.map(function, *arguments, pure=False))
 
 
 def write_outputs(campaign: Campaign, out: Path, formats: Sequence[str] = ("html", "pdf")) -> None:

@@ -28,19 +28,14 @@ from sid.truth.base import TruthSimulator
 def shared_model(evaluations: list[Evaluation]) -> ModelSpec:
     """The model holding every term the structure determination selected on any of ``evaluations``,
     in the order first met, with no candidates left: fitting it involves no selection."""
-    return union_model([evaluation.structure.spec for evaluation in evaluations])
-
-
-def union_model(specs: list[ModelSpec]) -> ModelSpec:
-    """The model holding every term of any of ``specs`` (models of the same coefficients), in the order
-    first met, with no candidates left."""
+    first = evaluations[0].structure.spec
     coefficients = {}
-    for coef in specs[0].coefficients:
+    for coef in first.coefficients:
         terms: list = []
-        for spec in specs:
-            terms += [t for t in spec.coefficients[coef].terms if t not in terms]
+        for evaluation in evaluations:
+            terms += [t for t in evaluation.structure.spec.coefficients[coef].terms if t not in terms]
         coefficients[coef] = CoefficientSpec(coef, tuple(terms), ())
-    return dataclasses.replace(specs[0], coefficients=coefficients)
+    return dataclasses.replace(first, coefficients=coefficients)
 
 
 @dataclasses.dataclass(frozen=True, repr=False)

@@ -41,12 +41,6 @@ def _points_section(campaign: Campaign) -> Section:
     if campaign.reported:
         blocks.append(Paragraph("Points not identified do not enter the global model: "
                                 + "; ".join(f"{p.alpha_deg:.1f} deg ({p.status})" for p in campaign.reported) + "."))
-    if len(campaign.identified) > 1:
-        blocks.append(Paragraph("Every identified point is fitted on one model: every term that structure determination "
-                                "selected at any point."))
-    if campaign.global_model is not None and campaign.global_model.dropped:
-        blocks.append(Paragraph("Left out of the global model, since no polynomial in alpha holds them significantly away "
-                                f"from zero over the points: {', '.join(campaign.global_model.dropped)}."))
     blocks.append(Table(("alpha (deg)", "status", "V trim (m/s)", "pitch hold", "maneuver (s)", "parameters", "reason"),
                         tuple(rows), "Every trim point of the campaign.", "rlrlrrl"))
     return Section("points", "Trim points", tuple(blocks))

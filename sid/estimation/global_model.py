@@ -22,20 +22,12 @@ asked over all the higher orders tried (Sidak). Testing every
 higher order, not only the next, keeps a hump without a linear trend (the F-16's Cl_beta rises to 15
 deg and falls past 25) from hiding the quadratic, as a forward test of the next power would. The covariance of the polynomial's coefficients is
 ``(A^T W A)^-1``, so the band ``sqrt(a^T P a)`` holds both the bounds and the scatter.
-
-A parameter the model file does not hold at every trim (a candidate structure determination
-selected somewhere) must first earn its place in the global model: the same test, from "absent"
-(zero everywhere) against every order. Where no polynomial in alpha differs significantly from zero
-it is left out, and named in ``dropped``: one trim's selection is one draw's, and the trims that
-did not select it measured it as zero within their bounds. On the table aircraft ``CY: phat``, selected at one trim of
-six, came out 1-3 of its bounds below the truth at every trim (the model has no ``CY: rhat``, which
-the truth holds at 0.5), and joined it would have claimed -0.03 +- 0.03 where the truth is 0.06.
 """
 from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Collection, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -157,8 +149,6 @@ def _weighted_fit(A: NDArray, y: NDArray, w: NDArray) -> tuple[NDArray, NDArray,
 
 
 def _rss(A: NDArray, y: NDArray, w: NDArray) -> float:
-    if A.shape[1] == 0:  # the parameter absent: zero everywhere
-        return float(np.sum(w * y**2))
     sw = np.sqrt(w)
     coefficients, *_ = np.linalg.lstsq(A * sw[:, None], y * sw, rcond=None)
     return float(np.sum(w * (y - A @ coefficients) ** 2))
@@ -182,8 +172,7 @@ def _scatter(A: NDArray, y: NDArray, std: NDArray) -> float:
 
 
 def _order_test(basis: NDArray, value: NDArray, w: NDArray, lower: int, order: int, confidence: float) -> OrderStep:
-    """Partial F of the powers ``lower + 1 .. order`` against the residual of ``order`` (``lower = -1``:
-    against the parameter absent)."""
+    """Partial F of the powers ``lower + 1 .. order`` against the residual of ``order``."""
     rss_lower = _rss(basis[:, : lower + 1], value, w)
     rss = _rss(basis[:, : order + 1], value, w)
     added, dof = order - lower, len(value) - (order + 1)
@@ -195,11 +184,10 @@ def _order_test(basis: NDArray, value: NDArray, w: NDArray, lower: int, order: i
 
 
 def fit_term(name: str, alpha: ArrayLike, value: ArrayLike, std: ArrayLike, *, max_order: int = MAX_ORDER,
-             confidence: float = CONFIDENCE, optional: bool = False) -> TermFit | None:
+             confidence: float = CONFIDENCE) -> TermFit:
     """The global polynomial of one parameter from its local estimates (see the module docstring).
 
     ``alpha`` in rad, ``value`` and ``std`` (positive) in the parameter's units, one entry per point.
-    ``optional``: the parameter may be absent; None when no order differs significantly from zero.
     """
     alpha, value, std = (np.asarray(v, dtype=float).ravel() for v in (alpha, value, std))
     if not (len(alpha) == len(value) == len(std)) or len(alpha) == 0:
@@ -217,8 +205,7 @@ def fit_term(name: str, alpha: ArrayLike, value: ArrayLike, std: ArrayLike, *, m
     basis = np.vander(x, top + 1, increasing=True)
     taus = [_scatter(basis[:, : k + 1], value, std) for k in range(top + 1)]
     steps: list[OrderStep] = []
-    # One point leaves no residual to test "absent" against: it stays.
-    for order in range(-1 if optional and n > 1 else 0, top + 1):
+    for order in range(top + 1):
         for k in range(order + 1, top + 1):
             # Sidak over the higher orders tried: a constant truth gains a power at most 1 - confidence of the time.
             level = confidence ** (1.0 / (top - order))
@@ -227,8 +214,6 @@ def fit_term(name: str, alpha: ArrayLike, value: ArrayLike, std: ArrayLike, *, m
                 break
         else:  # no higher order improves on this one
             break
-    if order < 0:
-        return None
     tau = taus[order]
     coefficients, covariance, _ = _weighted_fit(np.vander(x, order + 1, increasing=True), value, 1.0 / (std**2 + tau**2))
     return TermFit(name, alpha, value, std, center, scale, coefficients, covariance, float(tau), tuple(steps))
@@ -240,8 +225,6 @@ class GlobalModel:
 
     terms: Mapping[str, TermFit]
     alpha_range: tuple[float, float]
-    dropped: tuple[str, ...] = ()
-    """Parameters some point estimated that no polynomial in alpha holds significantly away from zero."""
 
     def extrapolated(self, alpha: float) -> bool:
         """True where ``alpha`` (rad) lies outside the flown points."""
@@ -257,14 +240,12 @@ class GlobalModel:
         return out
 
     def to_json(self) -> dict[str, Any]:
-        return {"alpha_range_rad": list(self.alpha_range), "terms": {n: f.to_json() for n, f in self.terms.items()},
-                "dropped": list(self.dropped)}
+        return {"alpha_range_rad": list(self.alpha_range), "terms": {n: f.to_json() for n, f in self.terms.items()}}
 
     @classmethod
     def from_json(cls, data: Mapping[str, Any]) -> GlobalModel:
         low, high = data["alpha_range_rad"]
-        return cls({n: TermFit.from_json(n, f) for n, f in data["terms"].items()}, (float(low), float(high)),
-                   tuple(data.get("dropped", ())))
+        return cls({n: TermFit.from_json(n, f) for n, f in data["terms"].items()}, (float(low), float(high)))
 
     def summary(self) -> str:
         low, high = (math.degrees(a) for a in self.alpha_range)
@@ -272,18 +253,15 @@ class GlobalModel:
         lines = [f"global model over alpha {low:.1f}-{high:.1f} deg: {len(self.terms)} parameters",
                  f"{'parameter':<{width}}  points  order  scatter beyond bounds"]
         lines += [f"{n:<{width}}  {len(f.alpha):>6}  {f.order:>5}  {f.scatter:>21.3g}" for n, f in self.terms.items()]
-        if self.dropped:
-            lines.append(f"left out, nowhere significantly away from zero: {', '.join(self.dropped)}")
         return "\n".join(lines)
 
 
 def fit_global(estimates: Sequence[tuple[float, Mapping[str, tuple[float, float]]]], *, max_order: int = MAX_ORDER,
-               confidence: float = CONFIDENCE, kept: Collection[str] | None = None) -> GlobalModel:
+               confidence: float = CONFIDENCE) -> GlobalModel:
     """Join local estimates: ``[(alpha_rad, {parameter: (value, std)}), ...]``, one entry per point.
 
     A parameter is fitted on the points that estimated it (structure determination may keep a
-    term at some trims only). ``kept``: the parameters the model holds at every trim; any other
-    must differ significantly from zero to enter (module docstring). None: every one is kept.
+    term at some trims only).
     """
     if not estimates:
         raise ModelError("the global model needs at least one identified point")
@@ -294,8 +272,6 @@ def fit_global(estimates: Sequence[tuple[float, Mapping[str, tuple[float, float]
     for name in names:
         rows = [(a, *local[name]) for a, local in estimates if name in local]
         a, v, s = (np.array(c) for c in zip(*rows))
-        terms[name] = fit_term(name, a, v, s, max_order=max_order, confidence=confidence,
-                               optional=kept is not None and name not in kept)
+        terms[name] = fit_term(name, a, v, s, max_order=max_order, confidence=confidence)
     alphas = [a for a, _ in estimates]
-    return GlobalModel({n: f for n, f in terms.items() if f is not None}, (float(min(alphas)), float(max(alphas))),
-                       tuple(n for n, f in terms.items() if f is None))
+    return GlobalModel(terms, (float(min(alphas)), float(max(alphas))))

@@ -104,22 +104,3 @@ def test_bad_local_estimates_are_refused_by_name():
         fit_term("Cl: beta", [0.1, 0.2], [1.0, 2.0], [0.1, 0.0])
     with pytest.raises(ModelError, match="at least one identified point"):
         fit_global([])
-
-
-def test_a_candidate_nowhere_away_from_zero_is_left_out_and_one_that_is_stays():
-    std = np.full(ALPHA.size, 0.01)
-    dropped = kept_zero = stays = 0
-    for seed in range(40):
-        rng = np.random.default_rng(seed)
-        noise = std * rng.standard_normal(ALPHA.size)
-        local = [(a, {"CY: phat": (float(n), 0.01), "CY: beta": (float(n), 0.01),
-                      "Cn: beta": (float(truth(a) + n), 0.01)}) for a, n in zip(ALPHA, noise)]
-        model = fit_global(local, kept={"CY: beta"})
-        dropped += "CY: phat" in model.dropped and "CY: phat" not in model.terms
-        kept_zero += "CY: beta" in model.terms  # held by the model at every trim: never left out
-        stays += "Cn: beta" in model.terms  # crosses zero at 18 deg, far from zero elsewhere
-    # A zero truth is left out but for the test's 5 % false entries; a real curve always stays.
-    assert dropped >= 34 and kept_zero == 40 and stays == 40
-    assert GlobalModel.from_json(model.to_json()).dropped == model.dropped
-    # A single point leaves nothing to test against: it stays.
-    assert "CY: phat" in fit_global([(0.2, {"CY: phat": (0.001, 0.01)})], kept=()).terms
