@@ -197,23 +197,21 @@ class RecordModel:
         d_states = solved.sensitivities[:: self.substeps]
         nx, p = len(self.state_index), len(theta)
         # The measurement equations' derivatives, block by block of samples (bounded temporaries, as
-        # in the solver): nominal rows, each integrated state stepped, each parameter stepped.
+        # in the solver), over the solver's kind of rows.
         d_x, d_theta, _ = tangent.difference_steps(states[:, self.state_index], theta)
-        params = np.tile(theta, (1 + nx + p, 1))
-        params[1 + nx:] += np.diag(d_theta)
-        aero_rows = self._aero.with_parameters(params)
+        rows = tangent.Rows.of(self._aero.with_parameters(theta), nx, d_theta, solves_alphadot="alphadot" not in self.extra)
         outputs = np.empty(self.measured.shape)
         S = np.empty(self.measured.shape + (p + nx,))
         for a in range(0, self.n, tangent.BLOCK_STEPS):
             b = min(a + tangent.BLOCK_STEPS, self.n)
-            rows = np.tile(states[a:b], (1 + nx + p, 1, 1))
-            rows[1 + np.arange(nx), :, self.state_index] += d_x[:, None]
-            measured = dynamics.measure(rows, {k: v[a:b] for k, v in self.controls.items()}, aero_rows,
-                                        self.record.aircraft, rho=self.rho[a:b], extra={k: v[a:b] for k, v in self.extra.items()})
+            points = np.tile(states[a:b], (1 + nx + len(rows.steps), 1, 1))
+            points[1 + np.arange(nx), :, self.state_index] += d_x[:, None]
+            measured, evaluated = dynamics.measure_derivatives(
+                points, {k: v[a:b] for k, v in self.controls.items()}, rows.aero, self.record.aircraft,
+                rho=self.rho[a:b], extra={k: v[a:b] for k, v in self.extra.items()})
             y = np.stack([measured[o] for o in self.spec.outputs], axis=-1)  # (rows, block, n_out)
             by_state = np.moveaxis((y[1:1 + nx] - y[0]) / d_x[:, None, None], 0, -1)  # (block, n_out, nx)
-            by_param = np.moveaxis((y[1 + nx:] - y[0]) / d_theta[:, None, None], 0, -1)  # (block, n_out, p)
             S[a:b] = by_state @ d_states[a:b]
-            S[a:b, :, :p] += by_param
+            S[a:b, :, :p] += rows.by_parameters(y, evaluated.variables)
             outputs[a:b] = y[0]
         return Linearised(outputs, S, solved)

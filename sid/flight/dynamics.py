@@ -58,12 +58,14 @@ class Derivatives:
     specific_force : body-axis specific force ``(ax, ay, az)``, m/s^2, each ``(...)``.
     air : air-relative ``(V, alpha, beta)`` (equal to the state's without wind).
     coefficients : the six body-axis coefficients.
+    variables : what the aerodynamic model was evaluated at (:func:`sid.model.terms.aero_variables`).
     """
 
     xdot: np.ndarray
     specific_force: tuple[np.ndarray, np.ndarray, np.ndarray]
     air: tuple[np.ndarray, np.ndarray, np.ndarray]
     coefficients: Mapping[str, np.ndarray]
+    variables: Mapping[str, np.ndarray]
 
 
 def derivatives(
@@ -118,17 +120,17 @@ def derivatives(
         udot = r * v - q * w + fx / m + gx
         vdot = p * w - r * u + fy / m + gy
         wdot = q * u - p * v + fz / m + gz
-        return c, (fx, fy, fz), (udot, vdot, wdot)
+        return variables, c, (fx, fy, fz), (udot, vdot, wdot)
 
     if aero.uses_alphadot and "alphadot" in extra:
-        c, force, vel_dot = evaluate(extra["alphadot"])
+        variables, c, force, vel_dot = evaluate(extra["alphadot"])
     else:
-        c, force, vel_dot = evaluate(0.0)
+        variables, c, force, vel_dot = evaluate(0.0)
         if aero.uses_alphadot:
             # alpha-dot enters the forces that determine it; one fixed-point pass is accurate to the
             # square of the (small) alpha-dot derivative's share of the normal force.
             udot, _, wdot = vel_dot
-            c, force, vel_dot = evaluate((u * wdot - w * udot) / (u**2 + w**2))
+            variables, c, force, vel_dot = evaluate((u * wdot - w * udot) / (u**2 + w**2))
     fx, fy, fz = force
     udot, vdot, wdot = vel_dot
 
@@ -157,7 +159,7 @@ def derivatives(
     xdot = np.empty(np.shape(V) + (N_STATES,))
     for i, value in enumerate((V_dot, alpha_dot, beta_dot, p_dot, q_dot, r_dot, phi_dot, theta_dot, psi_dot, h_dot)):
         xdot[..., i] = value
-    return Derivatives(xdot, (fx / m, fy / m, fz / m), (V_air, alpha_air, beta_air), c)
+    return Derivatives(xdot, (fx / m, fy / m, fz / m), (V_air, alpha_air, beta_air), c, variables)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -291,16 +293,26 @@ class StageSeries:
     def rate(self, aero: AeroModel, aircraft: Aircraft, xs: np.ndarray, values: np.ndarray) -> np.ndarray:
         """``xdot`` at states ``xs`` (``(..., N_STATES)``) and stage ``values`` (``(n_series, ...)``):
         forced states replaced by their series, their derivatives zero."""
+        return self.derivatives(aero, aircraft, xs, values).xdot
+
+    @property
+    def solves_alphadot(self) -> bool:
+        """Whether a model reading ``alphadot_hat`` gets alpha-dot from the forces it enters, not
+        from a series (the record's, when alpha is not integrated)."""
+        return "alphadot" not in self._groups[1]
+
+    def derivatives(self, aero: AeroModel, aircraft: Aircraft, xs: np.ndarray, values: np.ndarray) -> Derivatives:
+        """:func:`derivatives` as :meth:`rate` takes them (``xdot`` of the forced states zero)."""
         cuts = self._cuts
         u = dict(zip(self._groups[0], values[: cuts[0]]))
         e = dict(zip(self._groups[1], values[cuts[0]: cuts[1]]))
         if len(self.forced_idx):
             xs = xs.copy()
             xs[..., self.forced_idx] = np.moveaxis(self.forced(values), 0, -1)
-        xdot = derivatives(xs, u, aero, aircraft, values[-1], e).xdot
+        d = derivatives(xs, u, aero, aircraft, values[-1], e)
         if len(self.forced_idx):
-            xdot[..., self.forced_idx] = 0.0
-        return xdot
+            d.xdot[..., self.forced_idx] = 0.0
+        return d
 
 
 def in_envelope(x: np.ndarray) -> np.ndarray:
@@ -328,6 +340,19 @@ def measure(
     (air data relative to the air), ``ax ay az`` as body-axis specific force at the CG (m/s^2) and
     ``pdot qdot rdot`` (rad/s^2).
     """
+    return measure_derivatives(states, inputs, aero, aircraft, rho=rho, extra=extra)[0]
+
+
+def measure_derivatives(
+    states: np.ndarray,
+    inputs: Mapping[str, np.ndarray],
+    aero: AeroModel,
+    aircraft: Aircraft,
+    *,
+    rho: np.ndarray | float,
+    extra: Mapping[str, np.ndarray] | None = None,
+) -> tuple[dict[str, np.ndarray], Derivatives]:
+    """:func:`measure` and the equations' :class:`Derivatives` it read them from."""
     shape = states.shape[:2]
     u = {k: np.broadcast_to(np.asarray(v, dtype=float), shape) for k, v in inputs.items()}
     e = {k: np.broadcast_to(np.asarray(v, dtype=float), shape) for k, v in (extra or {}).items()}
@@ -337,7 +362,7 @@ def measure(
     out["ax"], out["ay"], out["az"] = d.specific_force
     out["pdot"], out["qdot"], out["rdot"] = d.xdot[..., 3], d.xdot[..., 4], d.xdot[..., 5]
     out.update(u)
-    return out
+    return out, d
 
 
 def level_state(V: float, alpha: float, altitude: float) -> np.ndarray:

@@ -5,7 +5,9 @@ steps from a given ``x_0``. Stepping it in a Python loop evaluates the equations
 step: about 2400 calls for a 60 s record at 10 Hz, whatever the batch, and the interpreter's cost
 per call (about 0.2 ms) sets the time of every output-error iteration. Newton's method on the
 recursion evaluates the equations at one stage of EVERY step in one call, four calls a sweep, with
-the state and parameter perturbations that give the stage Jacobians in the same calls; the loop
+the state and coefficient perturbations that give the stage Jacobians in the same calls (a
+parameter's derivative is its coefficient's times its term: a lateral model's 19 parameters take 3
+rows, not 19, of the 8 each call evaluates); the loop
 left is the forward substitution of the linearised recursion, one small matrix product per step.
 From a guess near the solution (the measured states, or the last iterate's trajectory moved along
 its sensitivities) it converges quadratically to the trajectory the loop would give, and the
@@ -31,6 +33,9 @@ over the record (plus a floor of its unit): the remaining error is then round-of
 _RELATIVE_STEP = 1e-7  # forward differences: about sqrt(eps), enlarged for the round-off of the equations
 _STATE_FLOOR = 1e-2  # rad, rad/s, m/s, m: a state that stays near zero still gets a step its rate notices
 _PARAMETER_FLOOR = 0.1  # per unit of the term: a parameter near zero still gets a step the outputs notice
+_COEFFICIENT_STEP = 1e-7
+"""Step of the declared coefficients (nondimensional, of order 0.01 to 1): the equations are affine
+in them, so it sets the round-off alone."""
 BLOCK_STEPS = 2048
 """Steps evaluated together: (rows x block) temporaries of a few hundred kB, which stay in cache."""
 
@@ -66,6 +71,61 @@ class Tangent:
         return guess
 
 
+@dataclasses.dataclass(frozen=True)
+class Rows:
+    """The parameter sets one evaluation of the equations carries to give their derivatives: the
+    nominal, one per integrated state (the caller steps the states), then the steps whose differences
+    give the derivatives by the parameters.
+
+    Those steps are the declared coefficients' (three for a lateral model), chained to the
+    parameters by the terms' values (:meth:`~sid.model.aero.PolynomialAero.by_parameters`): the
+    parameters enter the equations through the coefficients alone, and linearly. Where alpha-dot
+    is solved from the forces it enters, the terms of ``alphadot_hat`` depend on the parameters as
+    well, and the steps are the parameters' own, one row each.
+
+    Attributes
+    ----------
+    aero : the model with one parameter set per row.
+    n_x : integrated states.
+    steps : the steps of the rows after the states' (none without sensitivities).
+    chained : whether those are the coefficients' steps.
+    nominal : the model at the nominal parameters, one set.
+    """
+
+    aero: PolynomialAero
+    n_x: int
+    steps: np.ndarray
+    chained: bool
+    nominal: PolynomialAero
+
+    @classmethod
+    def of(cls, aero: PolynomialAero, n_x: int, d_theta: np.ndarray, *, solves_alphadot: bool,
+           sensitivities: bool = True) -> Rows:
+        """Rows about ``aero`` (one parameter set), with parameter steps ``d_theta`` where they are
+        needed; ``solves_alphadot`` as :attr:`sid.flight.dynamics.StageSeries.solves_alphadot`."""
+        theta = np.asarray(aero.theta, dtype=float)
+        chained = not (aero.uses_alphadot and solves_alphadot)
+        if chained:
+            n_c = len(aero.coefficient_names) if sensitivities else 0
+            steps = np.full(n_c, _COEFFICIENT_STEP)
+            shifts = np.zeros((1 + n_x + n_c, len(aero.coefficient_names)))
+            shifts[1 + n_x + np.arange(n_c), np.arange(n_c)] = steps
+            return cls(aero.shifted(shifts), n_x, steps, True, aero)
+        steps = d_theta if sensitivities else d_theta[:0]
+        rows = np.tile(theta, (1 + n_x + len(steps), 1))
+        rows[1 + n_x + np.arange(len(steps)), np.arange(len(steps))] += steps
+        return cls(aero.with_parameters(rows), n_x, steps, False, aero)
+
+    def by_parameters(self, f: np.ndarray, variables) -> np.ndarray:
+        """Derivatives ``(..., k, p)`` by the parameters of ``f`` evaluated over the rows
+        (``(rows, ..., k)``) at ``variables`` (the evaluation's :attr:`Derivatives.variables`)."""
+        by_steps = np.moveaxis((f[1 + self.n_x:] - f[0]) / self.steps[:, None, None], 0, -1)
+        if not self.chained or not len(self.steps):
+            return by_steps
+        nominal = {k: v[0] if np.ndim(v) == f.ndim - 1 else v for k, v in variables.items()}
+        return self.nominal.by_parameters(by_steps, nominal)
+
+
 def solve(
     aero: PolynomialAero,
     aircraft: Aircraft,
@@ -82,7 +142,7 @@ def solve(
     over ``series`` (built with ``batch=1``), integrating the states ``integrated`` (indices), and
     its sensitivities, by Newton's method from ``guess`` (``(M + 1, N_STATES)``). Without
     ``sensitivities`` only the trajectory is solved for (a line search's candidates), which needs
-    the equations at the state steps alone, not at the parameter steps: fewer than half the rows.
+    the equations at the state steps alone, not at the coefficient steps (:class:`Rows`).
 
     Raises :class:`NotConverged` when ``max_sweeps`` sweeps do not bring the largest change below
     ``tol`` of the states' scale, or the trajectory leaves the envelope.
@@ -97,11 +157,8 @@ def solve(
     if X.shape != (M + 1, N_STATES):
         raise SimulationError(f"the guess has shape {X.shape}, expected {(M + 1, N_STATES)}")
     X[0] = x0
-    # Rows of every evaluation: the nominal point, each integrated state stepped, each parameter stepped.
-    d_theta = difference_steps(X[:, integrated], theta)[1][:p]
-    rows = np.tile(theta, (1 + nx + p, 1))
-    rows[1 + nx + np.arange(p), np.arange(p)] += d_theta
-    aero_rows = aero.with_parameters(rows)
+    rows = Rows.of(aero, nx, difference_steps(X[:, integrated], theta)[1], solves_alphadot=series.solves_alphadot,
+                   sensitivities=sensitivities)
     start = np.zeros((nx, 1 + p + (nx if sensitivities else 0)))
     if sensitivities:
         start[:, 1 + p:] = np.eye(nx)
@@ -118,7 +175,7 @@ def solve(
             Z[0] = start
             for a in range(0, M, BLOCK_STEPS):
                 b = min(a + BLOCK_STEPS, M)
-                step_map, mapped, by_theta = _steps(aero_rows, aircraft, series, X[a:b], integrated, d_x, d_theta, a)
+                step_map, mapped, by_theta = _steps(rows, aircraft, series, X[a:b], integrated, d_x, a)
                 Z[a + 1:b + 1, :, 0] = mapped - X[a + 1:b + 1, integrated]
                 Z[a + 1:b + 1, :, 1:1 + p] = by_theta
                 Z[a + 1:b + 1, :, 1 + p:] = 0.0
@@ -144,30 +201,28 @@ def difference_steps(states: np.ndarray, theta: np.ndarray) -> tuple[np.ndarray,
     return _RELATIVE_STEP * scale, _RELATIVE_STEP * np.maximum(np.abs(theta), _PARAMETER_FLOOR), scale
 
 
-def _steps(aero_rows: PolynomialAero, aircraft: Aircraft, series: StageSeries, base: np.ndarray,
-           integrated: np.ndarray, d_x: np.ndarray, d_theta: np.ndarray, first: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _steps(rows: Rows, aircraft: Aircraft, series: StageSeries, base: np.ndarray,
+           integrated: np.ndarray, d_x: np.ndarray, first: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The RK4 steps ``first``, ``first + 1``, ... from the states ``base`` (``(m, N_STATES)``, one
     per step) at once: each step's derivative with respect to its start state (``(m, n_x, n_x)``),
     where it lands (``(m, n_x)``) and its derivative with respect to the parameters (``(m, n_x, p)``).
 
-    ``aero_rows`` holds the nominal parameters, then as many copies again as there are integrated
-    states, then one per parameter stepped by ``d_theta``; the integrated states are stepped by
-    ``d_x``. The stage Jacobians ``A_i``, ``B_i`` (forward differences at the nominal stage points)
+    The integrated states of ``rows``' state rows are stepped by ``d_x``. The stage Jacobians ``A_i``, ``B_i`` (forward differences at the nominal stage points)
     chain as the stages do: ``dk_i = A_i (dx + c_i h dk_{i-1}) + B_i dtheta``.
     """
     nx = len(integrated)
     eye = np.eye(nx)
-    perturb = np.zeros((len(aero_rows.theta), 1, N_STATES))
+    perturb = np.zeros((1 + nx + len(rows.steps), 1, N_STATES))
     perturb[1 + np.arange(nx), 0, integrated] = d_x
     h = series.h
     slopes, A, B = [], [], []
     for d in (0.0, 0.5, 0.5, 1.0):
         point = base if not slopes else base + (d * h) * slopes[-1]
-        f = series.rate(aero_rows, aircraft, point[None] + perturb, series.stages[d][:, 0, first:first + len(base)])
-        slopes.append(f[0])
-        fi = f[..., integrated]
+        evaluated = series.derivatives(rows.aero, aircraft, point[None] + perturb, series.stages[d][:, 0, first:first + len(base)])
+        slopes.append(evaluated.xdot[0])
+        fi = evaluated.xdot[..., integrated]
         A.append(np.moveaxis((fi[1:1 + nx] - fi[0]) / d_x[:, None, None], 0, -1))
-        B.append(np.moveaxis((fi[1 + nx:] - fi[0]) / d_theta[:, None, None], 0, -1))
+        B.append(rows.by_parameters(fi, evaluated.variables))
     K, L = [A[0]], [B[0]]
     for i, c in ((1, 0.5), (2, 0.5), (3, 1.0)):
         K.append(A[i] @ (eye + c * h * K[-1]))

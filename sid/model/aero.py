@@ -92,6 +92,8 @@ class PolynomialAero(AeroModel):
         cols = [k for k, c in enumerate(spec.coefficients.values()) for _ in c.terms]
         self._weights = np.zeros(self.theta.shape[:-1] + (len(self._terms), len(self._coefficients)))
         self._weights[..., rows, cols] = self.theta
+        self._term_of, self._coefficient_of = np.array(rows, dtype=int), np.array(cols, dtype=int)
+        self._shifts: np.ndarray | None = None
         used = {v for t in self._terms for v in t.variables}
         self._used = sorted(used) or ["alpha"]
         self.uses_alphadot = "alphadot_hat" in used
@@ -108,6 +110,32 @@ class PolynomialAero(AeroModel):
         """The same model with other parameter values (``(p,)`` or ``(batch, p)``)."""
         return PolynomialAero(self.spec, theta, self.reference)
 
+    def shifted(self, shifts: np.ndarray) -> PolynomialAero:
+        """This model (one parameter set) evaluated as rows on the first axis of the variables, row
+        ``k`` with its declared coefficients (:attr:`coefficient_names`) shifted by ``shifts[k]``
+        (``(rows, n_coefficients)``): the steps that give derivatives by the coefficients, from
+        which :meth:`by_parameters` gives those by the parameters."""
+        if self.theta.ndim != 1:
+            raise ModelError(f"{self.spec.source}: only one parameter set can be shifted")
+        model = PolynomialAero(self.spec, self.theta, self.reference)
+        model._shifts = np.asarray(shifts, dtype=float)
+        return model
+
+    @property
+    def coefficient_names(self) -> list[str]:
+        """The declared coefficients, in the model file's order (``CD``/``CL`` before conversion)."""
+        return list(self._coefficients)
+
+    def by_parameters(self, by_coefficients: np.ndarray, variables: Mapping[str, np.ndarray]) -> np.ndarray:
+        """Derivatives ``(..., k, p)`` by the parameters from those by the declared coefficients
+        (``(..., k, n_coefficients)``) at ``variables`` (shape ``...``): each coefficient is linear in
+        its parameters, so a parameter's derivative is its coefficient's times its term's value.
+        (Exact where the variables do not depend on the parameters themselves, as ``alphadot_hat``
+        does when alpha-dot is solved from the forces.)"""
+        shape = by_coefficients.shape[:-2]
+        X = regressor_matrix(self._terms, variables, shape)
+        return by_coefficients[..., self._coefficient_of] * X[..., None, self._term_of]
+
     def __call__(self, variables: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
         shape = np.broadcast_shapes(np.shape(variables["alpha"]), *(np.shape(variables[v]) for v in self._used))
         X = regressor_matrix(self._terms, variables, shape)
@@ -115,6 +143,8 @@ class PolynomialAero(AeroModel):
             values = np.einsum("b...u,buc->b...c", X, self._weights)
         else:
             values = X @ self._weights
+        if self._shifts is not None:
+            values = values + self._shifts.reshape(self._shifts.shape[:1] + (1,) * (values.ndim - 2) + self._shifts.shape[1:])
         declared = {name: values[..., k] for k, name in enumerate(self._coefficients)}
         if "CD" in declared or "CL" in declared:
             zero = np.zeros_like(values[..., 0])

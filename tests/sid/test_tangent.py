@@ -22,13 +22,19 @@ def _central_differences(model, theta, x0, delta_theta, delta_x0):
     return np.concatenate([by_theta, by_x0], axis=-1)
 
 
-@pytest.mark.parametrize("text, rate_hz", [(LATERAL_MODEL, 25.0), (LONGITUDINAL_MODEL, 5.0)])
+# Alpha-dot solved from the forces it enters makes the terms depend on the parameters: their
+# derivatives are then not chained through the coefficients but taken parameter by parameter.
+ALPHADOT_MODEL = LONGITUDINAL_MODEL.replace('terms = ["alpha", "qhat", "de"]\n[coefficients.Cm]',
+                                            'terms = ["alpha", "qhat", "alphadot_hat", "de"]\n[coefficients.Cm]')
+
+
+@pytest.mark.parametrize("text, rate_hz", [(LATERAL_MODEL, 25.0), (LONGITUDINAL_MODEL, 5.0), (ALPHADOT_MODEL, 25.0)])
 def test_newton_gives_the_loops_trajectory_and_its_sensitivities(text, rate_hz):
     # 5 Hz is coarser than the longest RK4 step, so the record is integrated with two sub-steps.
     record = fly(seed=3, rate_hz=rate_hz)
     spec = model_spec(text)
     model = RecordModel(record, spec)
-    theta = np.array([VALUES.get(n, 0.0) for n in spec.parameter_names]) * 0.9
+    theta = np.array([VALUES.get(n, -20.0 if "alphadot" in n else 0.0) for n in spec.parameter_names]) * 0.9
     linearised = model.linearise(theta, model.x0)
     looped = model.fly(theta[None]).outputs[0]
     scale = np.max(np.abs(looped), axis=0)
