@@ -29,7 +29,8 @@ from sid.errors import SimulationError
 MAX_SWEEPS = 12
 TOLERANCE = 1e-10
 """Newton stops when no integrated state moves by more than this fraction of its largest value
-over the record (plus a floor of its unit): the remaining error is then round-off."""
+over the record (plus a floor of its unit), or would not in the next sweep (:func:`solve`): the
+remaining error is then round-off."""
 _RELATIVE_STEP = 1e-7  # forward differences: about sqrt(eps), enlarged for the round-off of the equations
 _STATE_FLOOR = 1e-2  # rad, rad/s, m/s, m: a state that stays near zero still gets a step its rate notices
 _PARAMETER_FLOOR = 0.1  # per unit of the term: a parameter near zero still gets a step the outputs notice
@@ -38,6 +39,8 @@ _COEFFICIENT_STEP = 1e-7
 in them, so it sets the round-off alone."""
 BLOCK_STEPS = 2048
 """Steps evaluated together: (rows x block) temporaries of a few hundred kB, which stay in cache."""
+_CHUNK = 64
+"""Steps of the forward substitution stepped together, one chunk after the other (:func:`_substitute`)."""
 
 
 class NotConverged(SimulationError):
@@ -164,6 +167,7 @@ def solve(
         start[:, 1 + p:] = np.eye(nx)
     Z = np.empty((M + 1,) + start.shape)
     # A guess far off can overflow on its way out of the envelope; that is detected below, not warned of.
+    previous = 0.0
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
         for sweep in range(1, max_sweeps + 1):
             d_x, _, scale = difference_steps(X[:, integrated], theta)
@@ -179,17 +183,22 @@ def solve(
                 Z[a + 1:b + 1, :, 0] = mapped - X[a + 1:b + 1, integrated]
                 Z[a + 1:b + 1, :, 1:1 + p] = by_theta
                 Z[a + 1:b + 1, :, 1 + p:] = 0.0
-                for s in range(a, b):
-                    Z[s + 1] += step_map[s - a] @ Z[s]
+                _substitute(step_map, Z[a:b + 1])
             if not np.all(np.isfinite(Z)):
                 break
             change = Z[..., 0]
             X[:, integrated] += change
             if not in_envelope(X).all():
                 break
-            if np.max(np.abs(change) / scale) < tol:
+            size = float(np.max(np.abs(change) / scale))
+            # Newton converges quadratically: the next sweep would change the states by about
+            # size^3 / previous^2. When that is below tol, and the trajectory this sweep's Jacobians
+            # (so the sensitivities) were taken at was already within the forward differences' own
+            # relative error, the confirming sweep would change neither: a third of the sweeps.
+            if size < tol or (size < _RELATIVE_STEP and size**3 < tol * previous**2):
                 _fill_forced(X, series)
                 return Tangent(X, Z[..., 1:], sweep)
+            previous = size
     raise NotConverged(f"Newton's method on the RK4 recursion did not converge in {max_sweeps} sweeps")
 
 
@@ -231,6 +240,30 @@ def _steps(rows: Rows, aircraft: Aircraft, series: StageSeries, base: np.ndarray
     by_theta = (h / 6.0) * (L[0] + 2.0 * L[1] + 2.0 * L[2] + L[3])
     mapped = base[:, integrated] + (h / 6.0) * (slopes[0] + 2.0 * slopes[1] + 2.0 * slopes[2] + slopes[3])[:, integrated]
     return step_map, mapped, by_theta
+
+
+def _substitute(step_map: np.ndarray, Z: np.ndarray) -> None:
+    """The forward substitution ``Z[s + 1] += step_map[s] @ Z[s]``, in place (``Z``: ``(m + 1, n_x,
+    k)``, the start then the forcing), chunk by chunk: within every chunk of :data:`_CHUNK` steps
+    from a zero start, all chunks together, then the chunks' starts one after the other, then each
+    chunk's start carried in. Some 100 vector operations a block instead of a Python loop over its
+    2048 steps, which took a fifth of a sweep; the sums are the same up to their order."""
+    m, nx = step_map.shape[:2]
+    chunks = -(-m // _CHUNK)
+    pad = chunks * _CHUNK - m  # identity maps and zero forcing past the end
+    maps = np.concatenate([step_map, np.broadcast_to(np.eye(nx), (pad, nx, nx))]).reshape(chunks, _CHUNK, nx, nx)
+    local = np.concatenate([Z[1:], np.zeros((pad,) + Z.shape[1:])]).reshape((chunks, _CHUNK) + Z.shape[1:])
+    through = np.empty_like(maps)  # each step's map from its chunk's start
+    through[:, 0] = maps[:, 0]
+    for j in range(1, _CHUNK):
+        local[:, j] += maps[:, j] @ local[:, j - 1]
+        through[:, j] = maps[:, j] @ through[:, j - 1]
+    starts = np.empty((chunks,) + Z.shape[1:])
+    starts[0] = Z[0]
+    for k in range(1, chunks):
+        starts[k] = local[k - 1, -1] + through[k - 1, -1] @ starts[k - 1]
+    local += through @ starts[:, None]
+    Z[1:] = local.reshape((-1,) + Z.shape[1:])[:m]
 
 
 def _fill_forced(X: np.ndarray, series: StageSeries) -> None:

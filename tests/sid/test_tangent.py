@@ -56,6 +56,11 @@ def test_the_predicted_guess_converges_to_the_new_trajectory():
     looped = model.fly((theta + change[:len(theta)])[None]).outputs[0]
     assert np.max(np.abs(second.outputs - looped) / np.max(np.abs(looped), axis=0)) < 1e-9
     assert second.tangent.sweeps <= first.tangent.sweeps
+    # Newton stops a sweep early when the next would change nothing: the sensitivities are still
+    # those of the trajectory itself, as solved from the record's states.
+    fresh = model.linearise(theta + change[:len(theta)], model.x0)
+    scale = np.max(np.abs(fresh.sensitivities), axis=0) + 1e-12
+    assert np.max(np.abs(second.sensitivities - fresh.sensitivities) / scale) < 1e-6
 
 
 def test_a_departing_model_is_left_to_the_loop():
