@@ -91,7 +91,7 @@ def derivatives(
     V, alpha, beta = x[..., 0], x[..., 1], x[..., 2]
     p, q, r = x[..., 3], x[..., 4], x[..., 5]
     phi, theta = x[..., 6], x[..., 7]
-    ca, sa, cb, sb = np.cos(alpha), np.sin(alpha), np.cos(beta), np.sin(beta)
+    (sa, ca), (sb, cb) = _sin_cos(alpha), _sin_cos(beta)
     u, v, w = V * ca * cb, V * sb, V * sa * cb
     if any(g in extra for g in GUSTS):
         ua, va, wa = (u - extra.get("gust_u", 0.0), v - extra.get("gust_v", 0.0), w - extra.get("gust_w", 0.0))
@@ -103,7 +103,7 @@ def derivatives(
     qbar_s = 0.5 * rho * V_air**2 * aircraft.S
     thrust = inputs.get("thrust", 0.0)
     ct, st = np.cos(aircraft.thrust_angle), np.sin(aircraft.thrust_angle)
-    sphi, cphi, sth, cth = np.sin(phi), np.cos(phi), np.sin(theta), np.cos(theta)
+    (sphi, cphi), (sth, cth) = _sin_cos(phi), _sin_cos(theta)
     gx, gy, gz = -G0 * sth, G0 * cth * sphi, G0 * cth * cphi
 
     def evaluate(alphadot: np.ndarray | float):
@@ -160,6 +160,23 @@ def derivatives(
     for i, value in enumerate((V_dot, alpha_dot, beta_dot, p_dot, q_dot, r_dot, phi_dot, theta_dot, psi_dot, h_dot)):
         xdot[..., i] = value
     return Derivatives(xdot, (fx / m, fy / m, fz / m), (V_air, alpha_air, beta_air), c, variables)
+
+
+def _sin_cos(angle: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``sin`` and ``cos`` of ``angle``, those of the rows (first axis) equal to the first taken from
+    it: the rows of a derivative's evaluation (:class:`sid.flight.tangent.Rows`) repeat the nominal
+    angles but in one row or none, and numpy's float64 sine costs about 100 times a product, most
+    of an evaluation. The values are those of ``np.sin`` and ``np.cos`` exactly."""
+    if np.ndim(angle) < 2 or len(angle) < 2:
+        return np.sin(angle), np.cos(angle)
+    same = np.all(angle == angle[0], axis=tuple(range(1, angle.ndim)))
+    if not same[1:].any():
+        return np.sin(angle), np.cos(angle)
+    sin, cos = np.empty_like(angle), np.empty_like(angle)
+    sin[same], cos[same] = np.sin(angle[0]), np.cos(angle[0])
+    other = ~same
+    sin[other], cos[other] = np.sin(angle[other]), np.cos(angle[other])
+    return sin, cos
 
 
 @dataclasses.dataclass(frozen=True)

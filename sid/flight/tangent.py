@@ -39,6 +39,8 @@ _COEFFICIENT_STEP = 1e-7
 in them, so it sets the round-off alone."""
 BLOCK_STEPS = 2048
 """Steps evaluated together: (rows x block) temporaries of a few hundred kB, which stay in cache."""
+_OFFSETS = (0.0, 0.5, 0.5, 1.0)
+"""The RK4 stages' offsets ``c_i`` within a step, of the step ``h``."""
 _CHUNK = 64
 """Steps of the forward substitution stepped together, one chunk after the other (:func:`_substitute`)."""
 
@@ -122,10 +124,18 @@ class Rows:
     def by_parameters(self, f: np.ndarray, variables) -> np.ndarray:
         """Derivatives ``(..., k, p)`` by the parameters of ``f`` evaluated over the rows
         (``(rows, ..., k)``) at ``variables`` (the evaluation's :attr:`Derivatives.variables`)."""
-        by_steps = np.moveaxis((f[1 + self.n_x:] - f[0]) / self.steps[:, None, None], 0, -1)
+        return self.to_parameters(self.by_steps(f), variables)
+
+    def by_steps(self, f: np.ndarray) -> np.ndarray:
+        """Derivatives ``(..., k, len(steps))`` of ``f`` (``(rows, ..., k)``) by the steps' rows."""
+        return np.moveaxis((f[1 + self.n_x:] - f[0]) / self.steps[:, None, None], 0, -1)
+
+    def to_parameters(self, by_steps: np.ndarray, variables) -> np.ndarray:
+        """Derivatives ``(..., k, p)`` by the parameters from ``by_steps`` (or any linear map of
+        them along ``k``) at the evaluation's ``variables``."""
         if not self.chained or not len(self.steps):
             return by_steps
-        nominal = {k: v[0] if np.ndim(v) == f.ndim - 1 else v for k, v in variables.items()}
+        nominal = {k: v[0] if np.ndim(v) == by_steps.ndim - 1 else v for k, v in variables.items()}
         return self.nominal.by_parameters(by_steps, nominal)
 
 
@@ -216,28 +226,38 @@ def _steps(rows: Rows, aircraft: Aircraft, series: StageSeries, base: np.ndarray
     per step) at once: each step's derivative with respect to its start state (``(m, n_x, n_x)``),
     where it lands (``(m, n_x)``) and its derivative with respect to the parameters (``(m, n_x, p)``).
 
-    The integrated states of ``rows``' state rows are stepped by ``d_x``. The stage Jacobians ``A_i``, ``B_i`` (forward differences at the nominal stage points)
-    chain as the stages do: ``dk_i = A_i (dx + c_i h dk_{i-1}) + B_i dtheta``.
+    The integrated states of ``rows``' state rows are stepped by ``d_x``. The stage Jacobians
+    ``A_i``, ``B_i`` (forward differences at the nominal stage points) chain as the stages do:
+    ``dk_i = A_i (dx + c_i h dk_{i-1}) + B_i dtheta``.
     """
     nx = len(integrated)
     eye = np.eye(nx)
     perturb = np.zeros((1 + nx + len(rows.steps), 1, N_STATES))
     perturb[1 + np.arange(nx), 0, integrated] = d_x
     h = series.h
-    slopes, A, B = [], [], []
-    for d in (0.0, 0.5, 0.5, 1.0):
+    slopes, A, G, at = [], [], [], []
+    for d in _OFFSETS:
         point = base if not slopes else base + (d * h) * slopes[-1]
         evaluated = series.derivatives(rows.aero, aircraft, point[None] + perturb, series.stages[d][:, 0, first:first + len(base)])
         slopes.append(evaluated.xdot[0])
         fi = evaluated.xdot[..., integrated]
         A.append(np.moveaxis((fi[1:1 + nx] - fi[0]) / d_x[:, None, None], 0, -1))
-        B.append(rows.by_parameters(fi, evaluated.variables))
-    K, L = [A[0]], [B[0]]
-    for i, c in ((1, 0.5), (2, 0.5), (3, 1.0)):
-        K.append(A[i] @ (eye + c * h * K[-1]))
-        L.append(B[i] + A[i] @ (c * h * L[-1]))
-    step_map = eye + (h / 6.0) * (K[0] + 2.0 * K[1] + 2.0 * K[2] + K[3])
-    by_theta = (h / 6.0) * (L[0] + 2.0 * L[1] + 2.0 * L[2] + L[3])
+        G.append(rows.by_steps(fi))
+        at.append(evaluated.variables)
+    K = [A[0]]
+    for i in (1, 2, 3):
+        K.append(A[i] @ (eye + _OFFSETS[i] * h * K[-1]))
+    weights = (h / 6.0) * np.array([1.0, 2.0, 2.0, 1.0])
+    step_map = eye + sum(w * k for w, k in zip(weights, K))
+    # by_theta = sum_i w_i L_i with L_i = B_i + c_i h A_i L_{i-1} (B_i = rows.to_parameters(G_i)),
+    # summed backwards: sum_j V_j B_j with V_3 = w_3 and V_j = w_j + c_{j+1} h V_{j+1} A_{j+1}. The
+    # products stay as narrow as the steps (a few coefficients), not the parameters, until each
+    # stage's terms chain them to the parameters.
+    V = weights[3] * eye
+    by_theta = rows.to_parameters(V @ G[3], at[3])
+    for j in (2, 1, 0):
+        V = weights[j] * eye + (_OFFSETS[j + 1] * h) * (V @ A[j + 1])
+        by_theta = by_theta + rows.to_parameters(V @ G[j], at[j])
     mapped = base[:, integrated] + (h / 6.0) * (slopes[0] + 2.0 * slopes[1] + 2.0 * slopes[2] + slopes[3])[:, integrated]
     return step_map, mapped, by_theta
 
