@@ -1,7 +1,7 @@
 """Fisher information, Cramér-Rao bounds and identifiability.
 
 For output sensitivities ``S_k = d y_k / d theta`` (``(n_samples, n_outputs, p)``) and a
-measurement-noise covariance ``R``, the information is ``M = sum_k S_k^T R^-1 S_k`` (one einsum)
+measurement-noise covariance ``R``, the information is ``M = sum_k S_k^T R^-1 S_k`` (one matrix product)
 and the Cramér-Rao bounds are ``sqrt(diag(M^-1))``. With coloured residuals the plain bound is
 optimistic; :func:`coloured_covariance` gives Morelli and Klein's corrected covariance
 ``M^-1 [sum_i sum_j S_i^T R^-1 Rvv(i - j) R^-1 S_j] M^-1`` from the residual autocorrelation,
@@ -29,7 +29,9 @@ def fisher_information(S: np.ndarray, R: np.ndarray) -> np.ndarray:
     """``M = sum_k S_k^T R^-1 S_k`` for sensitivities ``S`` (``(n, n_out, p)``), ``R`` (``(n_out,)`` diagonal or full)."""
     R = np.asarray(R, dtype=float)
     if R.ndim == 1:
-        return np.einsum("kip,kiq->pq", S / R[None, :, None], S)
+        # One matrix product (BLAS) of the whitened sensitivities, not an einsum's loop over samples.
+        W = (S / np.sqrt(R)[None, :, None]).reshape(-1, S.shape[-1])
+        return W.T @ W
     return np.einsum("kip,ij,kjq->pq", S, np.linalg.inv(R), S)
 
 

@@ -113,8 +113,11 @@ class OutputError(Estimator):
         converged, message = False, "iteration limit reached"
         change, relative_step, entry = np.inf, np.inf, None
         for iteration in range(1, self.max_iter + 1):
-            M = np.einsum("kip,kiq->pq", S / R[None, :, None], S)
-            g = np.einsum("kip,ki->p", S / R[None, :, None], v)
+            # One product (BLAS) of the whitened sensitivities gives both: an einsum's loop over
+            # 100,000 samples took half a second an iteration.
+            W = (S / np.sqrt(R)[None, :, None]).reshape(-1, S.shape[-1])
+            M, g = W.T @ W, W.T @ (v / np.sqrt(R)).ravel()
+            del W  # 100 MB at 100,000 samples, freed before the step makes its own
             if iteration == 1 and self.check_identifiable:
                 layout.require_identifiable(M, theta)
             J0 = 0.5 * float(np.sum(v**2 / R))
@@ -251,7 +254,8 @@ class OutputError(Estimator):
             S.append(Sk)
             v.append(measured[k] - lin.outputs - bias[0])
             point.append((here, lin.tangent))
-        return np.concatenate(S), np.concatenate(v), point
+        # One record (the usual case): its arrays as they are, not a copy of 100 MB.
+        return (S[0], v[0], point) if len(S) == 1 else (np.concatenate(S), np.concatenate(v), point)
 
     def _differences(self, theta, layout, measured):
         """Central-difference sensitivities from ONE batched simulation of the 2P + 1 perturbed sets."""
