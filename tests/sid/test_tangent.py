@@ -45,20 +45,26 @@ def test_newton_gives_the_loops_trajectory_and_its_sensitivities(text, rate_hz):
     assert np.max(worst) < 1e-4
 
 
-def test_the_predicted_guess_converges_to_the_new_trajectory():
-    record = fly(seed=3, rate_hz=25.0)
+def _step_from_the_truth():
+    """The lateral model at the truth's values solved by Newton, a step of 5 % of every parameter
+    from there, and the loop's outputs at the stepped parameters: ``(model, stepped, first, change, looped)``."""
     spec = model_spec(LATERAL_MODEL)
-    model = RecordModel(record, spec)
+    model = RecordModel(fly(seed=3, rate_hz=25.0), spec)
     theta = np.array([VALUES.get(n, 0.0) for n in spec.parameter_names])
     first = model.linearise(theta, model.x0)
     change = np.concatenate([0.05 * theta, np.zeros(len(model.x0))])
-    second = model.linearise(theta + change[:len(theta)], model.x0, first.tangent, change)
-    looped = model.fly((theta + change[:len(theta)])[None]).outputs[0]
+    stepped = theta + change[:len(theta)]
+    return model, stepped, first, change, model.fly(stepped[None]).outputs[0]
+
+
+def test_the_predicted_guess_converges_to_the_new_trajectory():
+    model, stepped, first, change, looped = _step_from_the_truth()
+    second = model.linearise(stepped, model.x0, first.tangent, change)
     assert np.max(np.abs(second.outputs - looped) / np.max(np.abs(looped), axis=0)) < 1e-9
     assert second.tangent.sweeps <= first.tangent.sweeps
     # Newton stops a sweep early when the next would change nothing: the sensitivities are still
     # those of the trajectory itself, as solved from the record's states.
-    fresh = model.linearise(theta + change[:len(theta)], model.x0)
+    fresh = model.linearise(stepped, model.x0)
     scale = np.max(np.abs(fresh.sensitivities), axis=0) + 1e-12
     assert np.max(np.abs(second.sensitivities - fresh.sensitivities) / scale) < 1e-6
 
@@ -75,15 +81,9 @@ def test_a_departing_model_is_left_to_the_loop():
 
 
 def test_a_trajectory_alone_is_the_loops():
-    # The line search flies its candidates this way: no time loop, no parameter rows.
-    record = fly(seed=3, rate_hz=25.0)
-    spec = model_spec(LATERAL_MODEL)
-    model = RecordModel(record, spec)
-    theta = np.array([VALUES.get(n, 0.0) for n in spec.parameter_names])
-    first = model.linearise(theta, model.x0)
-    change = np.concatenate([0.05 * theta, np.zeros(len(model.x0))])
-    near = model.fly_near(theta + change[:len(theta)], model.x0, first.tangent, change)
-    looped = model.fly((theta + change[:len(theta)])[None]).outputs[0]
+    # The line search flies its candidates this way: no time loop, no coefficient rows.
+    model, stepped, first, change, looped = _step_from_the_truth()
+    near = model.fly_near(stepped, model.x0, first.tangent, change)
     assert np.max(np.abs(near - looped) / np.max(np.abs(looped), axis=0)) < 1e-9
 
 
