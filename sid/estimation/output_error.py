@@ -246,11 +246,14 @@ class OutputError(Estimator):
             else:
                 before, trajectory = around[k]
                 lin = m.linearise(aero[0], x0[0], trajectory, here - before)
-            Sk = np.zeros(lin.outputs.shape + (len(theta),))
-            Sk[..., :p] = lin.sensitivities[..., :p]
-            if len(x0_cols):
-                Sk[..., x0_cols] = lin.sensitivities[..., p:]
-            Sk[:, bias_of, bias_cols] = 1.0
+            if len(theta) == lin.sensitivities.shape[-1] and np.array_equal(x0_cols, np.arange(p, len(theta))):
+                Sk = lin.sensitivities  # already in the layout's order (no biases): no copy of 100 MB
+            else:
+                Sk = np.zeros(lin.outputs.shape + (len(theta),))
+                Sk[..., :p] = lin.sensitivities[..., :p]
+                if len(x0_cols):
+                    Sk[..., x0_cols] = lin.sensitivities[..., p:]
+                Sk[:, bias_of, bias_cols] = 1.0
             S.append(Sk)
             v.append(measured[k] - lin.outputs - bias[0])
             point.append((here, lin.tangent))
