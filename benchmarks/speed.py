@@ -124,6 +124,7 @@ def at_scale(sizes: tuple[int, ...]) -> None:
     print("sidplan identify against samples (100 Hz, examples/models/lateral.toml, polynomial truth):")
     print(f"  {'samples':>8}  {'wall s':>7}  {'CPU s':>7}  {'peak MB':>8}  {'iterations':>10}  {'CPU us / sample / iteration':>28}")
     sidplan = Path(sys.executable).with_name("sidplan")
+    largest = None
     with tempfile.TemporaryDirectory() as tmp:
         for n in sizes:
             path = Path(tmp) / f"run{n}.csv"
@@ -140,6 +141,11 @@ def at_scale(sizes: tuple[int, ...]) -> None:
             peak_mb = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024.0
             iterations = json.loads(out.read_text())["iterations"]
             print(f"  {n:>8}  {wall:>7.1f}  {cpu:>7.1f}  {peak_mb:>8.0f}  {iterations:>10}  {1e6 * cpu / n / max(iterations, 1):>28.2f}")
+            largest = (n, cpu, peak_mb)
+    if largest and largest[0] >= 100_000:
+        n, cpu, peak_mb = largest
+        met = "met" if cpu <= 60.0 and peak_mb <= 2048.0 else "NOT met"
+        print(f"  target {n:,} samples in at most 60 CPU s and 2 GB: {met} ({cpu:.1f} s, {peak_mb:.0f} MB)")
 
 
 if __name__ == "__main__":

@@ -113,11 +113,7 @@ class OutputError(Estimator):
         converged, message = False, "iteration limit reached"
         change, relative_step, entry = np.inf, np.inf, None
         for iteration in range(1, self.max_iter + 1):
-            # One product (BLAS) of the whitened sensitivities gives both: an einsum's loop over
-            # 100,000 samples took half a second an iteration.
-            W = (S / np.sqrt(R)[None, :, None]).reshape(-1, S.shape[-1])
-            M, g = W.T @ W, W.T @ (v / np.sqrt(R)).ravel()
-            del W  # 100 MB at 100,000 samples, freed before the step makes its own
+            M, g = _normal_equations(S, v, R)
             if iteration == 1 and self.check_identifiable:
                 layout.require_identifiable(M, theta)
             J0 = 0.5 * float(np.sum(v**2 / R))
@@ -278,6 +274,21 @@ class OutputError(Estimator):
 class _Diverged(Exception):
     def __init__(self, rows: np.ndarray, model: RecordModel) -> None:
         self.rows, self.model = rows, model
+
+
+def _normal_equations(S: np.ndarray, v: np.ndarray, R: np.ndarray, block: int = 4096) -> tuple[np.ndarray, np.ndarray]:
+    """``M = sum S^T R^-1 S`` and ``g = sum S^T R^-1 v`` (sensitivities ``(n, n_out, P)``, residuals
+    ``(n, n_out)``, diagonal ``R``) by BLAS products of the whitened sensitivities, ``block``
+    samples at a time: an einsum's loop over 100,000 samples took half a second an iteration, and
+    the whitened copy of the whole record 100 MB."""
+    scale = 1.0 / np.sqrt(R)
+    P = S.shape[-1]
+    M, g = np.zeros((P, P)), np.zeros(P)
+    for a in range(0, len(S), block):
+        W = (S[a:a + block] * scale[None, :, None]).reshape(-1, P)
+        M += W.T @ W
+        g += W.T @ (v[a:a + block] * scale).ravel()
+    return M, g
 
 
 def _noise_of(v: np.ndarray) -> np.ndarray:
