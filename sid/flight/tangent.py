@@ -194,7 +194,9 @@ def solve(
                 Z[a + 1:b + 1, :, 1:1 + p] = by_theta
                 Z[a + 1:b + 1, :, 1 + p:] = 0.0
                 _substitute(step_map, Z[a:b + 1])
-            if not np.all(np.isfinite(Z)):
+            # A value that is not finite carries to every later step of its column (0 * nan is nan),
+            # so the last step tells, without a pass over the whole record.
+            if not np.isfinite(Z[-1]).all():
                 break
             change = Z[..., 0]
             X[:, integrated] += change
