@@ -113,8 +113,7 @@ class OutputError(Estimator):
         converged, message = False, "iteration limit reached"
         change, relative_step, entry = np.inf, np.inf, None
         for iteration in range(1, self.max_iter + 1):
-            M = np.einsum("kip,kiq->pq", S / R[None, :, None], S)
-            g = np.einsum("kip,ki->p", S / R[None, :, None], v)
+            M, g = _normal_equations(S, v, R)
             if iteration == 1 and self.check_identifiable:
                 layout.require_identifiable(M, theta)
             J0 = 0.5 * float(np.sum(v**2 / R))
@@ -243,15 +242,19 @@ class OutputError(Estimator):
             else:
                 before, trajectory = around[k]
                 lin = m.linearise(aero[0], x0[0], trajectory, here - before)
-            Sk = np.zeros(lin.outputs.shape + (len(theta),))
-            Sk[..., :p] = lin.sensitivities[..., :p]
-            if len(x0_cols):
-                Sk[..., x0_cols] = lin.sensitivities[..., p:]
-            Sk[:, bias_of, bias_cols] = 1.0
+            if len(theta) == lin.sensitivities.shape[-1] and np.array_equal(x0_cols, np.arange(p, len(theta))):
+                Sk = lin.sensitivities  # already in the layout's order (no biases): no copy of 100 MB
+            else:
+                Sk = np.zeros(lin.outputs.shape + (len(theta),))
+                Sk[..., :p] = lin.sensitivities[..., :p]
+                if len(x0_cols):
+                    Sk[..., x0_cols] = lin.sensitivities[..., p:]
+                Sk[:, bias_of, bias_cols] = 1.0
             S.append(Sk)
             v.append(measured[k] - lin.outputs - bias[0])
             point.append((here, lin.tangent))
-        return np.concatenate(S), np.concatenate(v), point
+        # One record (the usual case): its arrays as they are, not a copy of 100 MB.
+        return (S[0], v[0], point) if len(S) == 1 else (np.concatenate(S), np.concatenate(v), point)
 
     def _differences(self, theta, layout, measured):
         """Central-difference sensitivities from ONE batched simulation of the 2P + 1 perturbed sets."""
@@ -271,6 +274,21 @@ class OutputError(Estimator):
 class _Diverged(Exception):
     def __init__(self, rows: np.ndarray, model: RecordModel) -> None:
         self.rows, self.model = rows, model
+
+
+def _normal_equations(S: np.ndarray, v: np.ndarray, R: np.ndarray, block: int = 4096) -> tuple[np.ndarray, np.ndarray]:
+    """``M = sum S^T R^-1 S`` and ``g = sum S^T R^-1 v`` (sensitivities ``(n, n_out, P)``, residuals
+    ``(n, n_out)``, diagonal ``R``) by BLAS products of the whitened sensitivities, ``block``
+    samples at a time: an einsum's loop over 100,000 samples took half a second an iteration, and
+    the whitened copy of the whole record 100 MB."""
+    scale = 1.0 / np.sqrt(R)
+    P = S.shape[-1]
+    M, g = np.zeros((P, P)), np.zeros(P)
+    for a in range(0, len(S), block):
+        W = (S[a:a + block] * scale[None, :, None]).reshape(-1, P)
+        M += W.T @ W
+        g += W.T @ (v[a:a + block] * scale).ravel()
+    return M, g
 
 
 def _noise_of(v: np.ndarray) -> np.ndarray:
