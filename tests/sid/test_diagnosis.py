@@ -65,11 +65,12 @@ def assert_found(result, name):
 
 def test_pool_is_the_expansion_of_hall_gupta_and_tyler_and_keeps_parity():
     pool = eq1_pool(("alpha", "beta", "de", "rhat"), 3)
-    # alpha^i beta^j up to degree 3 (9), and each of de, rhat times alpha^i beta^j up to degree 2 (2 x 6)
-    assert len(pool) == 9 + 2 * 6 and len(set(pool)) == len(pool)
+    # alpha^i beta^j up to degree 3 (9), and each of de, rhat alone and times alpha (2 x 2): the paper
+    # expands control effectiveness and damping to first order in alpha only
+    assert len(pool) == 9 + 2 * 2 and len(set(pool)) == len(pool)
     assert parse_term("alpha^2*beta") in pool and parse_term("beta*alpha*alpha") in pool
-    assert parse_term("alpha*beta*de") in pool and parse_term("rhat") in pool
-    for product in ("de^2", "rhat*de", "rhat^2*de", "alpha^3*de"):
+    assert parse_term("alpha*de") in pool and parse_term("rhat") in pool and parse_term("alpha*rhat") in pool
+    for product in ("de^2", "rhat*de", "rhat^2*de", "alpha^3*de", "alpha*beta*de", "alpha^2*rhat", "beta*de"):
         assert parse_term(product) not in pool
     assert symmetric("Cl", parse_term("alpha^2*beta")) and not symmetric("Cl", parse_term("alpha^2"))
     assert symmetric("Cm", parse_term("alpha*de")) and not symmetric("Cm", parse_term("beta*de"))

@@ -1,25 +1,38 @@
 """Missing aerodynamic terms of Hall, Gupta and Tyler's expansion, and unsteady ``alphadot_hat``.
 
 The pool of each declared coefficient is the form of Hall, Gupta and Tyler's Eq. (1) and Table 1
-(:func:`eq1_pool`): powers of alpha and beta (deviations from the reference point wherever terms
-are evaluated) up to ``order``, alone or times one rate or control to the first power, and besides
-them the candidates the model file offers for the coefficient (its ``candidates`` and ``pool``),
-less the terms it holds. Products of two rates or controls (``rhat^2*da``) are tried only when the
-model file offers them: a real aircraft's residual has structure that such a term, nearly zero
-but for a few peaks, fits with an absurd coefficient. By default the pool keeps the symmetric
-aircraft's parity: the lateral coefficients ``CY Cl Cn`` are odd in
-the lateral variables ``beta phat rhat da dr``, the longitudinal ones even (a term of the wrong
-parity would make a symmetric aircraft roll in symmetric flight).
+(:func:`eq1_pool`): the static coefficient's powers of alpha and beta (deviations from the
+reference point wherever terms are evaluated) up to ``order``, and the control-effectiveness and
+dynamic coefficients (a rate or a control, to the first power) expanded to first order in alpha
+only, as the paper limits them ("control effectiveness coefficients and dynamic coefficients were
+generally limited to first-order expansions in alpha only"); besides them the candidates the model
+file offers for the coefficient (its ``candidates`` and ``pool``), less the terms it holds. Other
+products (``alpha*beta*de``, ``alpha^2*qhat``, ``rhat^2*da``) are tried only when the model file
+offers them: a real aircraft's residual has structure that such a term fits with an absurd
+coefficient, and on a maneuver where the control drives alpha, ``alpha*beta*de`` is ``alpha*beta``
+times the trim elevator plus a near copy of ``alpha^2*beta``, a term the data cannot tell from the
+static ones it mimics. By default the pool keeps the symmetric aircraft's parity: the lateral
+coefficients ``CY Cl Cn`` are odd in the lateral variables ``beta phat rhat da dr``, the
+longitudinal ones even (a term of the wrong parity would make a symmetric aircraft roll in
+symmetric flight).
 
-Screening is equation-error and costs no simulation: the coefficient residual ``dC`` of
-:mod:`sid.diagnosis.residuals` (what the fit leaves of the record's coefficient along the fitted trajectory)
-is regressed on each candidate ``x_c`` (evaluated along the same trajectory) after both are adjusted
-for the coefficient's terms ``X``, and the partial F-ratio
+Screening is equation-error and costs no simulation: a coefficient residual ``dC`` is regressed on
+each candidate ``x_c`` after both are adjusted for the coefficient's terms ``X``, and the partial
+F-ratio
 
     F = r^2 (m - p - 1) / (1 - r^2),   r = x_c_perp^T dC_perp / (|x_c_perp| |dC_perp|)
 
-(``m`` samples, ``p`` terms held, ``_perp`` orthogonal to the columns of ``X``) ranks them. The best
-``shortlist`` of each coefficient then get the output-error score test
+(``m`` samples, ``p`` terms held, ``_perp`` orthogonal to the columns of ``X``) ranks them, twice:
+
+- along the fitted trajectory: ``dC`` of :mod:`sid.diagnosis.residuals` (what the fit leaves of
+  the record's coefficient, the model's integrated states standing in for the flown ones), the
+  terms evaluated there; it sees what the output-error residual sees;
+- on the record: the record's coefficient regressed on the terms evaluated at the recorded states
+  (the structure determination's own step). A model that lacks a large effect flies a trajectory
+  that strays from the flown one, and the missing term's shape along the strayed states is not its
+  shape along the flown ones, where the effect acted; the record keeps it.
+
+The best ``shortlist`` of each coefficient by either ranking then get the output-error score test
 (:meth:`sid.diagnosis.effects.base.FitContext.score`) from their sensitivities, flown in one batch.
 """
 from __future__ import annotations
@@ -34,6 +47,7 @@ from sid.diagnosis.effects.base import OUTPUT_ERROR, Candidate, Detector, FitCon
 from sid.model.spec import ModelSpec
 from sid.data.record import FlightRecord
 from sid.model.terms import AeroEffect, Term, parse_term, regressor_matrix
+from sid.structure.equation_error import record_variables
 
 LATERAL_VARIABLES = ("beta", "phat", "rhat", "da", "dr")
 LATERAL_COEFFICIENTS = ("CY", "Cl", "Cn")
@@ -47,14 +61,15 @@ duplicates them (as in :mod:`sid.structure.least_squares`)."""
 
 
 def eq1_pool(variables: Sequence[str], order: int) -> list[Term]:
-    """The terms of Eq. (1) and Table 1 built of ``variables`` up to degree ``order``: ``alpha^i beta^j``
-    (``1 <= i + j <= order``) and ``alpha^i beta^j`` times one other variable (a rate or a control,
-    ``i + j <= order - 1``), in canonical spelling."""
+    """The terms of Eq. (1) and Table 1 built of ``variables``: the static ``alpha^i beta^j``
+    (``1 <= i + j <= order``), and each other variable (a rate or a control) alone and times alpha,
+    the first-order expansion in alpha of its derivative (module docstring), in canonical spelling."""
     angles = [v for v in variables if v in ANGLES]
     others = [v for v in variables if v not in ANGLES]
-    powers = [()] + [combo for degree in range(1, order + 1) for combo in itertools.combinations_with_replacement(angles, degree)]
-    terms = [parse_term("*".join(combo)) for combo in powers[1:]]
-    terms += [parse_term("*".join(combo + (other,))) for other in others for combo in powers if len(combo) < order]
+    powers = [combo for degree in range(1, order + 1) for combo in itertools.combinations_with_replacement(angles, degree)]
+    terms = [parse_term("*".join(combo)) for combo in powers]
+    along = [("alpha",)] if "alpha" in angles and order >= 2 else []
+    terms += [parse_term("*".join(combo + (other,))) for other in others for combo in [()] + along]
     return list(dict.fromkeys(terms))
 
 
@@ -77,6 +92,11 @@ def partial_f(y: np.ndarray, X: np.ndarray, candidates: np.ndarray) -> tuple[np.
     bad = cc <= COLLINEAR**2 * np.einsum("ij,ij->j", candidates, candidates)
     F[bad], r[bad] = np.nan, np.nan
     return F, r
+
+
+def _stacked(terms: Sequence[Term], variables: Sequence[Mapping[str, np.ndarray]]) -> np.ndarray:
+    """The regressors of ``terms`` along each record's ``variables``, stacked."""
+    return np.concatenate([regressor_matrix(terms, v) for v in variables])
 
 
 @dataclasses.dataclass(frozen=True)
@@ -126,30 +146,35 @@ class AeroTerms(Detector):
 
     def candidates(self, context: FitContext) -> list[Candidate]:
         trajectories = context.analysis.trajectories
-        chosen: list[tuple[AeroEffect, float, float, float]] = []
+        flown = [record_variables(t.record, t.model.reference, rate_speed=context.spec.rate_speed_for(t.model.reference.V))
+                 for t in trajectories]
+        chosen: list[tuple[AeroEffect, tuple[float, float], float, float]] = []
         for coef, pool in self._pool(context).items():
             if not pool:
                 continue
-            y = np.concatenate(context.analysis.coefficients[coef].residual)
-            X = np.concatenate([regressor_matrix(context.spec.coefficients[coef].terms, t.variables) for t in trajectories])
-            Xc = np.concatenate([regressor_matrix(pool, t.variables) for t in trajectories])
-            F, r = partial_f(y, X, Xc)
-            order = [j for j in np.argsort(-np.nan_to_num(F, nan=-1.0)) if np.isfinite(F[j])][: self.shortlist]
-            chosen += [(AeroEffect(coef, pool[j]), float(F[j]), float(r[j]), float(np.sqrt(np.mean(Xc[:, j] ** 2)))) for j in order]
+            residual = context.analysis.coefficients[coef]
+            terms = context.spec.coefficients[coef].terms
+            along = [t.variables for t in trajectories]
+            F, r = partial_f(np.concatenate(residual.residual), _stacked(terms, along), _stacked(pool, along))
+            F_flown, _ = partial_f(np.concatenate(residual.measured), _stacked(terms, flown), _stacked(pool, flown))
+            ranked = [[j for j in np.argsort(-np.nan_to_num(f, nan=-1.0)) if np.isfinite(f[j])][: self.shortlist] for f in (F, F_flown)]
+            size = np.sqrt(np.mean(_stacked(pool, along) ** 2, axis=0))
+            chosen += [(AeroEffect(coef, pool[j]), (float(F[j]), float(F_flown[j])), float(r[j]), float(size[j]))
+                       for j in dict.fromkeys(ranked[0] + ranked[1])]
         if not chosen:
             return []
         # A step of 1e-4 in the coefficient's own units keeps the flight linear in it.
         sensitivities = context.term_sensitivities([c[0] for c in chosen], [1e-4 / size for *_, size in chosen])
         out = []
-        for (effect, F, r, _), dv in zip(chosen, sensitivities):
+        for (effect, (F, F_flown), r, _), dv in zip(chosen, sensitivities):
             score = context.score(dv)
             if score.statistic <= 0.0:
                 continue
             out.append(TermCandidate(
-                effect=effect, score=F, statistic=score.statistic, estimate=score.estimate,
+                effect=effect, score=float(np.nanmax([F, F_flown])), statistic=score.statistic, estimate=score.estimate,
                 evidence=(f"residual of {score.output} correlates {score.correlation:+.2f} with the response to "
                           f"{effect.term.name}; the {effect.coefficient} residual correlates {r:+.2f} with it "
-                          f"(partial F {F:.1f}); {effect.name} estimated {score.estimate:.4g}"),
+                          f"(partial F {F:.1f} along the fit, {F_flown:.1f} on the record); {effect.name} estimated {score.estimate:.4g}"),
                 likelihood=OUTPUT_ERROR, inflation=score.inflation, direction=score.direction,
                 start=context.start()))
         return sorted(out, key=lambda c: -c.statistic)

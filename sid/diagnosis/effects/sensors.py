@@ -33,6 +33,13 @@ CONTROLS = ("de", "da", "dr")
 SENSORS = ("V", "alpha", "beta", "p", "q", "r", "phi", "theta", "ax", "ay", "az")
 ANGLES = ("alpha", "beta", "phi", "theta", "psi", "de", "da", "dr")
 RATES = ("p", "q", "r")
+ATTITUDES = ("phi", "theta", "psi")
+"""Attitude angles have no scale-factor error: an inertial platform or AHRS takes them from gyros it
+keeps aligned with gravity, and its errors are misalignments, offsets of the angle (the error model
+of flight-path reconstruction, :mod:`sid.diagnosis.effects.compatibility`, gives them a bias only).
+A scale of an attitude is the same correction in output error as a scale of the rate gyro it
+integrates (a model fitted to a rate read 4 % high integrates an attitude 4 % high), so offering it
+would let the fit name the wrong instrument."""
 
 EXCITATION = 10.0
 """A channel is excited when its standard deviation exceeds this many times its noise: a scale or a
@@ -144,7 +151,8 @@ class SensorErrors(Detector):
             if not all(channel in r for r in context.records):
                 continue
             moving = all(excited(r[channel]) for r in context.records)
-            pool += [SensorEffect(kind, channel) for kind in self.kinds if kind == "bias" or moving]
+            pool += [SensorEffect(kind, channel) for kind in self.kinds
+                     if kind == "bias" or (moving and not (kind == "scale" and channel in ATTITUDES))]
         return pool
 
     def pool_size(self, context: FitContext) -> int:
