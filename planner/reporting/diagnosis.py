@@ -57,8 +57,8 @@ def diagnosis_section(diagnosis: Diagnosis | None, record: FlightRecord | None =
         blocks.append(Table(("finding", "value", "statistic", "note", "evidence"),
                             tuple((f.effect, _effect_value(f.effect, f.value), f"{f.statistic:.1f} ({f.likelihood})", f.note or "–",
                                    f.evidence) for f in diagnosis.findings),
-                            "Data-compatibility findings: instrument errors on channels the model neither reads nor "
-                            "fits. They are not added to the model and have no gain.", "llrll"))
+                            "Findings, not added to the model: instrument errors on channels the model neither reads nor "
+                            "fits, and effects too small a share of the model error to be told from it (the note says which).", "llrll"))
     rows = tuple((name, num(before.fits[name].nrmse, 3) if name in before.fits else "–", num(fit.nrmse, 3))
                  for name, fit in after.fits.items())
     blocks.append(Table(("output", "NRMSE before", "NRMSE after"), rows, "Fit of each output before and after.", "lrr"))

@@ -12,7 +12,7 @@ from sid.diagnosis.effects.sensors import describe_value
 from sid.diagnosis.residuals import ResidualAnalysis
 from sid.display import Summarised
 from sid.estimation.base import EstimationResult
-from sid.model.terms import parse_effect
+from sid.model.terms import SensorEffect, parse_effect
 from sid.structure.determine import StructureResult
 
 
@@ -44,18 +44,23 @@ class Added:
 
 @dataclasses.dataclass(frozen=True)
 class Finding:
-    """A data-compatibility finding: a significant instrument error on a channel the declared model
-    neither reads nor fits. It is not added (the model's fit does not depend on the channel, so it has
-    no gain); the record's user may want to know of it.
+    """A significant effect that is not added, which the record's user may want to know of.
+
+    - ``kind = "compatibility"``: an instrument error on a channel the declared model neither reads
+      nor fits (the model's fit does not depend on the channel, so it has no gain);
+    - ``kind = "immaterial"``: an output-error effect that passed every test but explains too small a
+      share of the model error to be told from it (:data:`sid.diagnosis.tracing.MATERIAL`); ``note``
+      gives the share.
 
     Attributes
     ----------
     effect : its name (``"bias(p)"``).
-    value : its estimate (SI; scale a fraction; delay s).
+    value : its estimate (SI; scale a fraction; delay s; a term's coefficient).
     statistic : the statistic it was significant on, in ``likelihood``.
     likelihood : which likelihood.
     evidence : what pointed at it.
-    note : a plausibility note ('' when its value is plausible).
+    note : a plausibility note, or why it is not added ('' when there is nothing to say).
+    kind : ``"compatibility"`` or ``"immaterial"``.
     """
 
     effect: str
@@ -64,6 +69,7 @@ class Finding:
     likelihood: str
     evidence: str
     note: str = ""
+    kind: str = "compatibility"
 
     def to_json(self) -> dict[str, Any]:
         return dataclasses.asdict(self)
@@ -148,9 +154,11 @@ class Diagnosis(Summarised):
         lines.append(self.message)
         for f in self.findings:
             effect = parse_effect(f.effect)
-            lines.append(f"data-compatibility finding (not added; the model neither reads nor fits {effect.channel}): "
-                         f"{f.effect} = {describe_value(effect, f.value)}, statistic {f.statistic:.1f} ({f.likelihood})"
-                         + (f"; {f.note}" if f.note else ""))
+            value = describe_value(effect, f.value) if isinstance(effect, SensorEffect) else f"{f.value:.4g}"
+            why = (f"the model neither reads nor fits {effect.channel}" if f.kind == "compatibility"
+                   else "too small a share of the model error")
+            lines.append(f"{'data-compatibility ' if f.kind == 'compatibility' else ''}finding (not added; {why}): "
+                         f"{f.effect} = {value}, statistic {f.statistic:.1f} ({f.likelihood})" + (f"; {f.note}" if f.note else ""))
         return "\n".join(lines)
 
     def to_json(self) -> dict[str, Any]:

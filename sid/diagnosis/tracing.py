@@ -39,6 +39,14 @@ One round, from the current output-error fit (:class:`~sid.estimation.output_err
    - *relevance*: an instrument error on a channel the declared model neither reads nor fits
      (:func:`~sid.diagnosis.effects.plausibility.model_channels`) is a data-compatibility finding, listed with
      its value, not an addition;
+   - *materiality* (:func:`_explained`): an output-error addition must explain at least
+     :data:`MATERIAL` of the model error, the residual variance beyond the outputs' noise. With
+     hundreds of samples and residuals full of an error the library cannot name, an effect that
+     reshapes a sliver of that error passes the tests of significance and of held-out blocks alike
+     (the error is there in every block), yet it is as likely the model's error in the effect's
+     shape as the effect. It is listed as a finding with its value and evidence, not added. A
+     fixed least gain in fit would not do: a true effect on a noisy record gains little fit (the
+     noise stays), but it explains most of what is not noise;
 
 5. the augmented model is fitted to convergence and the round repeats, until nothing significant
    remains or ``max_effects`` are in.
@@ -60,7 +68,7 @@ import numpy as np
 import scipy.stats
 
 from sid.diagnosis.effects import default_detectors
-from sid.diagnosis.effects.base import RECONSTRUCTION, Candidate, Detector, FitContext, dispersion
+from sid.diagnosis.effects.base import RECONSTRUCTION, Candidate, Detector, FitContext, dispersion, noise_level
 from sid.diagnosis.effects.compatibility import REQUIRED, reconstruct
 from sid.diagnosis.effects.plausibility import Plausibility, model_channels, term_implausible
 from sid.diagnosis.effects.sensors import corrected, describe_value
@@ -84,6 +92,12 @@ MIN_BLOCK = 50
 
 BLOCK_ITERATIONS = 3
 """Gauss-Newton iterations of a fit to the other blocks, from the full fit's estimate."""
+
+MATERIAL = 0.1
+"""Least share of the model error (:func:`_explained`) an output-error addition must explain. A
+missing effect the library holds is most of the model error, or the largest part of it when several
+are missing; a tenth keeps an effect among three or four of like size and leaves out one that
+explains a few per cent, the shape of an error it does not name."""
 
 QUICK_FRACTION = 0.25
 """Candidates predicted to gain less than this fraction of the significance threshold get no quick
@@ -172,6 +186,13 @@ def diagnose(
                 verdict = (screens.after(candidate, full, totals, analysis)
                            or screens.agree(candidate, current, full, current_records, new_records, n, confidence)
                            or _guard(candidate, current, full, held, originals, corrections, totals, before.R, n, confidence))
+            share = _explained(candidate, current, full, current_records)
+            if not verdict and share < MATERIAL:
+                verdict = (f"not added: significant and confirmed on held-out data, but it explains {share:.1%} of the "
+                           f"model error (residual variance beyond the noise), less than the {MATERIAL:.0%} an addition must")
+                value = totals[candidate.effect] if isinstance(candidate.effect, SensorEffect) else full.value(candidate.name)
+                findings[candidate.name] = Finding(candidate.name, value, statistic, candidate.likelihood, candidate.evidence,
+                                                   verdict, kind="immaterial")
             if verdict:
                 say(f"  {candidate.name}: {verdict}")
                 trials[step.index[candidate.name]] = dataclasses.replace(trials[step.index[candidate.name]], verdict=verdict)
@@ -394,6 +415,31 @@ def _guard(candidate: Candidate, current: EstimationResult, full: EstimationResu
     return "" if pse(full) < pse(current) else f"rejected by PSE ({pse(full):.4f} against {pse(current):.4f})"
 
 
+def _explained(candidate: Candidate, current: EstimationResult, full: EstimationResult, records: Sequence[FlightRecord]) -> float:
+    """The share of the model error that an addition explains; ``inf`` when there is none to explain.
+
+    Per output ``j``, the model error is the residual variance beyond the noise, ``e_j = R0_j - s_j^2``
+    (``s_j`` the recorded channel's white-noise level, :func:`~sid.diagnosis.effects.base.noise_level`),
+    and the share is ``sum_j (R0_j - R1_j) / R0_j`` over ``sum_j max(e_j, 0) / R0_j`` (each output in
+    its own residual's units, as the likelihood weighs them). A rescaled fitted output has its residual
+    variance compared at the recorded scale. A data correction found by the flight-path reconstruction
+    has its evidence in the kinematics, not in the output-error fit, and is not judged by it. When the
+    residual variances exceed the noise by a tenth or less on average, what is left is the noise and
+    the estimates' scatter, no model error to soak up: ``inf``."""
+    if candidate.likelihood == RECONSTRUCTION:
+        return float("inf")
+    outputs = current.spec.outputs
+    noise = np.array([np.mean([noise_level(r[o]) ** 2 for r in records]) for o in outputs])
+    R0, R1 = current.R, np.array(full.R, dtype=float)
+    effect = candidate.effect
+    if isinstance(effect, SensorEffect) and effect.kind == "scale" and effect.channel in outputs:
+        R1[outputs.index(effect.channel)] *= (1.0 + candidate.estimate) ** 2
+    error = float(np.sum(np.maximum(R0 - noise, 0.0) / R0))
+    if error <= 0.1 * len(outputs):
+        return float("inf")
+    return float(np.sum((R0 - R1) / R0)) / error
+
+
 def _folds(records: Sequence[FlightRecord]) -> list[tuple[list[FlightRecord], list[FlightRecord]]]:
     """Per fold, the blocks to fit (all but one of every record) and the blocks to predict."""
     blocks = []
@@ -446,6 +492,9 @@ def _message(added: Sequence[Added], analysis: ResidualAnalysis, rounds: Sequenc
     remaining = (f"best remaining candidate {best.effect}: {best.statistic:.1f} against {last.threshold:.1f}" if best
                  else "no candidate came near significance")
     if not added:
+        if any(t.verdict.startswith("not added") for t in judged):
+            return (f"nothing is added: the significant candidates explain too small a share of the model error "
+                    f"(listed as findings), and {analysis.verdict()}")
         if analysis.white:
             return f"nothing is missing: {analysis.verdict()}; no candidate effect is significant ({remaining})"
         return (f"no candidate effect is significant ({remaining}), but {analysis.verdict()}: "
