@@ -43,8 +43,11 @@ noise-free flown states and controls (:meth:`sid.truth.jsbsim.JSBSimTruth.aero_c
 against the model's coefficient before and after the diagnosis. A term that does not bring the
 model's coefficient closer to the F-16's, or a sensor error the record was not given, is an
 addition not in the truth. On a "clean" record the F-16's own curvature is there to be found (its
-Cm over a 3-2-1-1 at 5 deg is not linear), so the line for clean records gives both counts: anything
-added, and additions not in the truth. It prints, per family and overall: the right effect first,
+Cm over a 3-2-1-1 at 5 deg is not linear), so clean records are read twice: strictly (anything
+added is false) and against the F-16's own coefficients (a sensor error is false, a term the F-16
+has is not; the terms that bring its coefficient closer are listed). Each case also lists its
+findings, the significant effects not added (a channel the model does not use, or too small a share
+of the model error). It prints, per family and overall: the right effect first,
 sensor values within 25 % (delays within 20 ms), false additions, crashes, the time per diagnosis
 (wall clock and CPU of the worker; the machine is shared) and where it goes, by phase.
 
@@ -201,12 +204,13 @@ def run_jsbsim(case: dict) -> dict:
         result = diagnose(rec, model, confidence=0.99)
         seconds, cpu, phases = time.perf_counter() - start, time.process_time() - cpu, dict(result.seconds)
         found = [a.effect for a in result.added]
+        findings = [f"{f.effect} ({f.kind})" for f in result.findings]
         if case["family"] == "sensor" and result.added and found[0] == case["effect"]:
             value = result.added[0].value
         errors = truth_errors(truth, trim, case, result)
         message = ""
     except Exception as err:  # noqa: BLE001 - a crash is counted and reported, not hidden
-        found, message = [], f"{type(err).__name__}: {err}"
+        found, findings, message = [], [], f"{type(err).__name__}: {err}"
         seconds, cpu = time.perf_counter() - start, time.process_time() - cpu
     right = bool(found) and (found[0] in (NONLINEAR_LONGITUDINAL | NONLINEAR_LATERAL) if case["effect"] == "nonlinear"
                              else found[0] == case["effect"])
@@ -219,7 +223,9 @@ def run_jsbsim(case: dict) -> dict:
         effect = parse_effect(case["effect"])
         assert isinstance(effect, SensorEffect)
         truth_value = case["errors"][effect.kind][effect.channel]
-    return dict(case, inputs=None, found=found, right=right, value=value, truth=truth_value, false=false, truth_errors=errors,
+    truth_terms = [f for f in found if f != case["effect"] and f not in false]
+    return dict(case, inputs=None, found=found, right=right, value=value, truth=truth_value, false=false, truth_terms=truth_terms,
+                findings=findings, truth_errors=errors,
                 seconds=seconds, cpu=cpu, phases=phases, samples=rec.n, error=message)
 
 
@@ -231,7 +237,8 @@ def main_jsbsim(jobs: int) -> None:
     for r in results:
         against = "; ".join(f"{c} {b:.4f} -> {a:.4f}" for c, (b, a) in r["truth_errors"].items())
         print(f"{r['family']:<10} {r['alpha']:>5.1f} {r['model']:<4} {r['effect'] or '-':<12} {', '.join(r['found']) or '-':<40} "
-              f"{r['value']:>10.4g} {r['truth'] if r['truth'] is not None else float('nan'):>8.4g} {r['seconds']:>5.1f}  {against} {r['error']}")
+              f"{r['value']:>10.4g} {r['truth'] if r['truth'] is not None else float('nan'):>8.4g} {r['seconds']:>5.1f}  {against} {r['error']}"
+              + (f"  findings: {', '.join(r['findings'])}" if r["findings"] else ""))
     for family in ("clean", "sensor", "nonlinear"):
         group = [r for r in results if r["family"] == family]
         false = [r for r in group if r["false"]]
@@ -240,7 +247,11 @@ def main_jsbsim(jobs: int) -> None:
                      + (": " + "; ".join(", ".join(r["false"]) for r in false) if false else ""))
         if family == "clean":
             added = [r for r in group if r["found"]]
-            print(f"clean: anything added on {len(added)} of {len(group)} records ({len(added) / len(group):.0%}); {not_there}")
+            has = [r for r in group if r["truth_terms"]]
+            print(f"clean, read strictly: anything added on {len(added)} of {len(group)} records ({len(added) / len(group):.0%})")
+            print(f"clean, read against the F-16's own coefficients: terms the F-16 has (its coefficient comes closer) on "
+                  f"{len(has)} of {len(group)} records" + (": " + "; ".join(", ".join(r["truth_terms"]) for r in has) if has else "")
+                  + f"; {not_there}")
             continue
         print(f"{family}: right effect first in {sum(r['right'] for r in group)} of {len(group)} ({np.mean([r['right'] for r in group]):.0%}); {not_there}")
         if family == "sensor":

@@ -28,11 +28,11 @@ from typer.testing import CliRunner
 
 import planner.cli.diagnose  # noqa: F401  (registers the command)
 from planner.cli.app import app
-from sid.diagnosis.tracing import _block_lr, _folds, _Screens, diagnose
+from sid.diagnosis.tracing import MATERIAL, _block_lr, _explained, _folds, _Screens, diagnose
 from sid.estimation.output_error import OutputError
 from sid.diagnosis.effects.base import Detector
 from sid.diagnosis.effects.plausibility import Plausibility, model_channels, term_implausible
-from sid.diagnosis.effects.sensors import CorrectionCandidate
+from sid.diagnosis.effects.sensors import CorrectionCandidate, SensorErrors
 from sid.errors import EstimationError, ModelError
 from sid.diagnosis.effects.aero_terms import TermCandidate, eq1_pool, partial_f, symmetric
 from sid.diagnosis.effects.compatibility import reconstruct
@@ -368,3 +368,34 @@ def test_an_effect_is_judged_on_blocks_of_the_record_it_was_not_fitted_on():
     assert min(gains) > 20.0  # the true term predicts each half it was not fitted on
     # The other way round, the model without it predicts worse.
     assert max(_block_lr(cubic, current, fold, fold, candidate) for fold in _folds([rec])) < -20.0
+
+
+def test_an_attitude_has_no_scale_factor_but_its_gyro_has():
+    rec = record(lateral_inputs(), 6.0, seed=2)
+    pool = SensorErrors()._pool(types.SimpleNamespace(records=[rec]))
+    names = {e.name for e in pool}
+    assert {"scale(p)", "scale(r)", "bias(phi)", "delay(phi)"} <= names
+    assert not names & {"scale(phi)", "scale(theta)"}
+
+
+def _share(R0, R1, *, likelihood="output-error", effect=SensorEffect("delay", "alpha"), estimate=0.05, noise=0.1):
+    rng = np.random.default_rng(4)
+    t = np.linspace(0.0, 40.0, 4000)
+    records = [{o: np.sin(0.3 * t + k) + noise * rng.standard_normal(t.size) for k, o in enumerate(("alpha", "q"))}]
+    spec = types.SimpleNamespace(outputs=("alpha", "q"))
+    fit = lambda R: types.SimpleNamespace(spec=spec, R=np.array(R, dtype=float))  # noqa: E731
+    candidate = types.SimpleNamespace(likelihood=likelihood, effect=effect, estimate=estimate)
+    return _explained(candidate, fit(R0), fit(R1), records)
+
+
+def test_an_addition_is_judged_by_its_share_of_the_model_error_beyond_the_noise():
+    # noise variance 0.01 on both outputs; model error 0.1 and 0.5
+    assert _share([0.11, 0.51], [0.105, 0.51]) == pytest.approx((0.005 / 0.11) / (0.1 / 0.11 + 0.5 / 0.51), rel=0.05)
+    assert _share([0.11, 0.51], [0.105, 0.51]) < MATERIAL < _share([0.11, 0.51], [0.02, 0.3])
+    # residuals at the noise: nothing to soak up, so significance alone judges
+    assert _share([0.0105, 0.0101], [0.0104, 0.0101]) == float("inf")
+    # the reconstruction's evidence is kinematic
+    assert _share([0.11, 0.51], [0.11, 0.51], likelihood="flight-path reconstruction") == float("inf")
+    # a rescaled fitted output is compared at the recorded scale: dividing alpha by 1.1 shrinks its
+    # residual variance by 1.21 without explaining anything
+    assert _share([0.11, 0.51], [0.11 / 1.21, 0.51], effect=SensorEffect("scale", "alpha"), estimate=0.1) == pytest.approx(0.0, abs=1e-9)

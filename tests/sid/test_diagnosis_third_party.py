@@ -3,8 +3,9 @@
 The failures issue 13 lists, each reproduced: on clean records nothing that is not there is added
 (no rate-gyro bias soaking up model error, no accelerometer bias for a gain of 0, no product of two
 controls with an absurd coefficient), a departing candidate does not end the diagnosis, and on the
-real HFB-320 record with its classical model no term and no error of a channel it does not use is added. The HFB-320 check needs the shared
-flight data and is skipped without it.
+real HFB-320 record with its classical model nothing is added. Two effect cases of the benchmark's
+F-16 family that went wrong are kept right: the alpha dependence of the dihedral and a roll-gyro
+scale error. The HFB-320 check needs the shared flight data and is skipped without it.
 
 On these records the diagnosis from before the guards (commit 8cdab2d's parent) adds ``Cm: alpha^2``
 and ``CX: alpha^2`` to the clean longitudinal record, which the F-16 has, and no rate-gyro bias: the
@@ -24,7 +25,6 @@ from sid.flight.condition import Condition
 from sid.data.convert import ColumnMap, convert
 from sid.diagnosis.tracing import diagnose
 from sid.diagnosis.effects.aero_terms import STEADY_VARIABLES, eq1_pool
-from sid.diagnosis.effects.plausibility import Plausibility, model_channels
 from sid.model.spec import ModelSpec
 from sid.flight.sensors import SensorModel
 from sid.model.terms import AeroEffect, SensorEffect, parse_effect
@@ -84,17 +84,38 @@ def test_an_alpha_sweep_whose_candidates_depart_still_ends_in_a_diagnosis(f16):
     assert_nothing_false(result)
 
 
+def test_lateral_maneuver_with_elevator_finds_the_alpha_dependence_of_the_dihedral(f16):
+    # The F-16's Cl(alpha, beta) table: dCl/dbeta goes from -0.14 at 5 deg to -0.25 at 15 deg. Before the
+    # pool kept the paper's form, Cl: alpha*beta*de (alpha*beta times the trim elevator) came first;
+    # before the terms were screened on the record too, alpha*beta was not even shortlisted.
+    result = diagnose(fly(f16, lateral_inputs(de=3.0), 10.0), model_spec(LINEAR_LATERAL))
+    assert result.added and result.added[0].effect == "Cl: alpha*beta", result.summary()
+    assert result.after.value("Cl: alpha*beta") < 0.0
+
+
+def test_a_roll_gyro_scale_error_is_named_as_the_gyro_not_the_bank_angle(f16):
+    # Output error cannot tell scale(p) from scale(phi); before attitudes lost their scale factor,
+    # scale(phi) = -3.9 % was added.
+    trim = f16.trim(Condition(4572.0, alpha_rad=np.radians(5.0)))
+    rec = f16.fly(lateral_inputs(), trim, sensors=SensorModel(scale={"p": 0.04}), seed=1)
+    result = diagnose(rec, model_spec(LINEAR_LATERAL))
+    assert result.added and result.added[0].effect == "scale(p)", result.summary()
+    assert result.added[0].value == pytest.approx(0.04, rel=0.25)
+
+
 @pytest.mark.skipif(not HFB320.is_file(), reason=f"the HFB-320 flight record is not at {HFB320} (set SIDPLAN_HFB320)")
 def test_real_hfb320_record_with_its_classical_model_gets_nothing_added():
     rec = convert(HFB320, ColumnMap.read(ROOT / "examples/hfb320-map.toml"))
     spec = ModelSpec.read(ROOT / "examples/models/hfb320-longitudinal.toml")
     result = diagnose(rec, spec)
-    # Before the guards: bias(p) and bias(ay), channels this model neither reads nor fits. What is added
-    # now (a delay of the alpha vane, which the flight-path reconstruction supports as well) is a
-    # plausible sensor error of a channel the model fits, and no aerodynamic term.
-    for added in result.added:
-        effect = parse_effect(added.effect)
-        assert isinstance(effect, SensorEffect) and effect.channel in model_channels(spec), result.summary()
-        assert not Plausibility().sensor(effect, added.value), result.summary()
-    for finding in result.findings:  # compatibility findings may be listed, on channels the model does not use
-        assert parse_effect(finding.effect).channel in ("p", "r", "beta", "phi", "ay", "da", "dr")
+    # Before the guards: bias(p) and bias(ay), channels this model neither reads nor fits. Before the
+    # materiality guard: delay(alpha) = 70.6 ms, significant and confirmed on the blocks, but 3 % of a
+    # model error the library does not name; it is listed as a finding.
+    assert result.added == (), result.summary()
+    for finding in result.findings:
+        effect = parse_effect(finding.effect)
+        if finding.kind == "compatibility":  # on channels the model does not use
+            assert effect.channel in ("p", "r", "beta", "phi", "ay", "da", "dr")
+        else:
+            assert finding.kind == "immaterial" and "model error" in finding.note
+    assert "delay(alpha)" in {f.effect for f in result.findings if f.kind == "immaterial"}, result.summary()
