@@ -12,14 +12,16 @@ import matplotlib
 import matplotlib.ticker
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.collections import LineCollection
 from matplotlib.figure import Figure
 from matplotlib.font_manager import FontProperties
-from matplotlib.lines import Line2D
-from matplotlib.patches import Patch
+from matplotlib.lines import TICKDOWN, TICKLEFT, Line2D
+from matplotlib.patches import Rectangle
+from matplotlib.text import Text
 from matplotlib.textpath import TextToPath
+from matplotlib.transforms import offset_copy
 
 from reports.chart import STYLE, Chart, Panel, Series
-
 
 
 def draw(chart: Chart, figure: Figure | None = None, rect: tuple[float, float, float, float] = (0.0, 0.0, 1.0, 1.0)) -> Figure:
@@ -39,18 +41,13 @@ def draw(chart: Chart, figure: Figure | None = None, rect: tuple[float, float, f
     ncols = _legend_columns(entries, chart.width_in)
     legend_in = 0.2 * math.ceil(len(entries) / ncols) + 0.1 if entries else 0.0
     if entries:
-        legend_axes = fig.add_axes(box.fraction(fig, 0.0, box.h - legend_in, box.w, legend_in))
-        legend_axes.set_axis_off()
-        legend_axes.legend(handles=[_handle(s) for s in entries], loc="center", ncols=ncols, frameon=False,
-                           borderaxespad=0.0, handlelength=2.4, columnspacing=1.6)
+        _draw_legend(fig, entries, ncols, box._replace(y=box.y + box.h - legend_in, h=legend_in))
     grid = _Grid(chart, box._replace(h=box.h - legend_in))
     placed = []
     for n, panel in enumerate(chart.panels):
         row, col = divmod(n, chart.cols)
         ax = fig.add_axes(grid.fraction(fig, row, col))
         image = _draw_panel(ax, panel, X_BINS.get(chart.cols, 3))
-        if chart.sharex and row < chart.rows - 1:
-            ax.tick_params(labelbottom=False)
         placed.append((ax, panel, image, row, col))
     if chart.sharex:
         _share_x([ax for ax, panel, *_ in placed if panel.series])
@@ -60,6 +57,8 @@ def draw(chart: Chart, figure: Figure | None = None, rect: tuple[float, float, f
               for ax, panel, image, row, col in placed])
     for ax, panel, image, row, col in placed:
         ax.set_position(grid.fraction(fig, row, col))
+        if panel.series:
+            _draw_ticks(fig, ax, panel, x_labels=not (chart.sharex and row < chart.rows - 1))
         if image is not None:
             _colorbar(fig, ax, image, panel)
     return fig
@@ -158,11 +157,24 @@ def _points(key: str) -> float:
     return FontProperties(size=matplotlib.rcParams[key]).get_size_in_points()
 
 
-def _tick_labels(axis) -> list[str]:
-    """The labels ``axis`` will draw at its major ticks within its view (empty where they are hidden)."""
+class _Ticks(NamedTuple):
+    """An axis's ticks within its view: major positions with their labels (empty where hidden), minor
+    positions, and the formatter's offset or multiplier text (usually empty)."""
+
+    major: list[float]
+    labels: list[str]
+    minor: list[float]
+    offset: str
+
+
+def _ticks(axis) -> _Ticks:
+    """The ticks ``axis``'s locators and formatter place at its present size and view."""
     low, high = sorted(axis.get_view_interval())
-    locs = [v for v in axis.get_majorticklocs() if low - 1e-9 * abs(high - low) <= v <= high + 1e-9 * abs(high - low)]
-    return [t for t in axis.get_major_formatter().format_ticks(locs) if t]
+    slack = 1e-9 * abs(high - low)
+    major = [v for v in axis.get_majorticklocs() if low - slack <= v <= high + slack]
+    minor = [v for v in axis.get_minorticklocs() if low - slack <= v <= high + slack]
+    formatter = axis.get_major_formatter()
+    return _Ticks(major, list(formatter.format_ticks(major)), minor, formatter.get_offset())
 
 
 LABEL_OVERHANG_IN = 0.25
@@ -184,35 +196,102 @@ def _fit_ylabel(ax, panel: Panel, height_in: float) -> int:
     return 2
 
 
+def _tick_room(panel: Panel, x_labels: list[str], y_labels: list[str]) -> tuple[float, float]:
+    """How far the tick marks and tick labels reach left of a panel (``y_labels``) and below it
+    (``x_labels``, slanted when categorical), in: where its axis labels start."""
+    pt = 1.0 / 72.0
+    tick_font = _points("xtick.labelsize")
+    rc = matplotlib.rcParams
+    tick_room = (rc["xtick.major.size"] + rc["xtick.major.pad"]) * pt
+    left = tick_room + max((_text_size(t, tick_font)[0] for t in y_labels), default=0.0)
+    if panel.categories and x_labels:
+        slant = math.radians(CATEGORY_SLANT_DEG)
+        widest = max(_text_size(t, tick_font)[0] for t in x_labels)
+        return left, tick_room + widest * math.sin(slant) + 1.25 * tick_font * pt * math.cos(slant)
+    return left, (tick_room + 1.25 * tick_font * pt) if x_labels else 2.0 * pt
+
+
+CATEGORY_SLANT_DEG = 55.0
+"""Slant of categorical x labels: names like "Cn: beta" side by side would run into each other."""
+
+
 def _margins(ax, panel: Panel, colorbar: bool, x_labels: bool, ylabel_lines: int) -> Margins:
     """The room ``ax``'s tick labels (``x_labels``: whether it shows those of x), axis labels (the y
     label in ``ylabel_lines``), title (and colour bar) take, in."""
     rc = matplotlib.rcParams
     pt = 1.0 / 72.0
     tick_font, label_font, title_font = _points("xtick.labelsize"), _points("axes.labelsize"), _points("axes.titlesize")
-    tick_room = (rc["xtick.major.size"] + rc["xtick.major.pad"]) * pt
     label_line = 1.25 * label_font * pt
     label_room = rc["axes.labelpad"] * pt + label_line
-    y_labels = _tick_labels(ax.yaxis) if ax.axison else []
-    x_labels = _tick_labels(ax.xaxis) if x_labels and ax.axison else []
-    left = tick_room + max((_text_size(t, tick_font)[0] for t in y_labels), default=0.0)
+    y_labels = [t for t in _ticks(ax.yaxis).labels if t] if ax.axison else []
+    x_labels = [t for t in _ticks(ax.xaxis).labels if t] if x_labels and ax.axison else []
+    left, bottom = _tick_room(panel, x_labels, y_labels)
     if ylabel_lines:
         left += label_room + (ylabel_lines - 1) * label_line
     right = PAD_IN + 0.5 * (_text_size(x_labels[-1], tick_font)[0] if x_labels and not panel.categories else 0.0)
     if panel.categories and x_labels:
-        slant = math.radians(55.0)
-        widest = max(_text_size(t, tick_font)[0] for t in x_labels)
-        bottom = tick_room + widest * math.sin(slant) + 1.25 * tick_font * pt * math.cos(slant)
         # the first label leans left, past the axes' corner
-        left = max(left, _text_size(x_labels[0], tick_font)[0] * math.cos(slant) - 0.1)
-    else:
-        bottom = tick_room + 1.25 * tick_font * pt if x_labels else 2.0 * pt
+        left = max(left, _text_size(x_labels[0], tick_font)[0] * math.cos(math.radians(CATEGORY_SLANT_DEG)) - 0.1)
     if panel.xlabel:
         bottom += label_room
     top = (rc["axes.titlepad"] * pt + 1.3 * title_font * pt) if panel.title else 0.6 * tick_font * pt
     if colorbar:
+        tick_room = (rc["xtick.major.size"] + rc["xtick.major.pad"]) * pt
         right += COLORBAR_GAP_IN + COLORBAR_IN + tick_room + _text_size("\u22120.75", tick_font)[0] + label_room
     return Margins(left, right, bottom + PAD_IN, top + PAD_IN)
+
+
+def _draw_ticks(fig: Figure, ax, panel: Panel, x_labels: bool) -> None:
+    """Draw ``ax``'s ticks, tick labels and grid lines as a few artists of its own, its axis labels
+    beside them, and leave matplotlib no ticks to draw.
+
+    matplotlib makes every tick five artists (two marks, a grid line, two labels) and positions the
+    axis labels from the drawn tick labels' extents: that took half of a report's time. Here an
+    axis is a line of tick marks per size, one collection of grid lines and a text per label, as
+    matplotlib would draw them."""
+    rc = matplotlib.rcParams
+    ax.set_autoscale_on(False)
+    grid = {"x": rc["axes.grid"] and not panel.categories and not panel.ycategories,
+            "y": rc["axes.grid"] and not panel.ycategories}
+    shown: dict[str, list[str]] = {}
+    for name, axis, transform in (("x", ax.xaxis, ax.get_xaxis_transform()), ("y", ax.yaxis, ax.get_yaxis_transform())):
+        ticks = _ticks(axis)
+
+        def points(values: list[float], across: float) -> tuple[list[float], list[float]]:
+            return (values, [across] * len(values)) if name == "x" else ([across] * len(values), values)
+
+        for locs, size in ((ticks.major, "major"), (ticks.minor, "minor")):
+            if locs:
+                ax.add_artist(Line2D(*points(locs, 0.0), transform=transform, linestyle="none",
+                                     marker=TICKDOWN if name == "x" else TICKLEFT,
+                                     markersize=rc[f"{name}tick.{size}.size"], markeredgewidth=rc[f"{name}tick.{size}.width"],
+                                     color=rc[f"{name}tick.color"], clip_on=False, zorder=2.5))
+        if grid[name] and ticks.major:
+            ends = [[(v, 0.0), (v, 1.0)] if name == "x" else [(0.0, v), (1.0, v)] for v in ticks.major]
+            ax.add_artist(LineCollection(ends, transform=transform, colors=rc["grid.color"], linewidths=rc["grid.linewidth"],
+                                         linestyles=rc["grid.linestyle"], alpha=rc["grid.alpha"], zorder=1.5))
+        axis.set_major_locator(matplotlib.ticker.NullLocator())
+        axis.set_minor_locator(matplotlib.ticker.NullLocator())
+        shown[name] = [t for t in ticks.labels if t] if name == "y" or x_labels else []
+        if not shown[name]:
+            continue
+        pad = rc[f"{name}tick.major.size"] + rc[f"{name}tick.major.pad"]
+        at = offset_copy(transform, fig, *((0.0, -pad) if name == "x" else (-pad, 0.0)), units="points")
+        style = (dict(ha="right", va="top", rotation=CATEGORY_SLANT_DEG, rotation_mode="anchor") if name == "x" and panel.categories
+                 else dict(ha="center", va="top") if name == "x" else dict(ha="right", va="center_baseline"))
+        for value, label in zip(ticks.major, ticks.labels):
+            if label:
+                ax.add_artist(Text(*(value, 0.0)[::1 if name == "x" else -1], label, transform=at, fontsize=rc[f"{name}tick.labelsize"],
+                                   color=rc[f"{name}tick.color"], clip_on=False, **style))
+        if ticks.offset:
+            corner = (0.0, 1.0, 0.0, 2.0, "left", "bottom") if name == "y" else (1.0, 0.0, 0.0, -pad - 12.0, "right", "top")
+            ax.add_artist(Text(corner[0], corner[1], ticks.offset, fontsize=rc[f"{name}tick.labelsize"], ha=corner[4],
+                               va=corner[5], transform=offset_copy(ax.transAxes, fig, corner[2], corner[3], units="points"),
+                               clip_on=False))
+    left, bottom = _tick_room(panel, shown["x"], shown["y"])
+    labelpad = rc["axes.labelpad"] / 72.0
+    ax.xaxis.set_label_coords(0.5, 0.0, transform=offset_copy(ax.transAxes, fig, 0.0, -(bottom + labelpad), units="inches"))
+    ax.yaxis.set_label_coords(0.0, 0.5, transform=offset_copy(ax.transAxes, fig, -(left + labelpad), 0.0, units="inches"))
 
 
 COLORBAR_GAP_IN, COLORBAR_IN = 0.1, 0.12
@@ -246,15 +325,54 @@ def _legend_columns(entries: Sequence[Series], width_in: float) -> int:
     return max(1, min(len(entries), 4, int(width_in * 72.0 // entry_pt)))
 
 
-def _handle(s: Series):
+HANDLE_EM, HANDLE_GAP_EM, COLUMN_GAP_EM, ROW_EM = 2.4, 0.8, 1.6, 1.5
+"""A legend entry's sample line and the gap to its label, the gap between columns and the distance
+between rows, in legend font sizes."""
+
+
+def _draw_legend(fig: Figure, entries: Sequence[Series], ncols: int, box: _Box) -> None:
+    """The entries centred in ``box``, in ``ncols`` columns filled top to bottom (the first ones a row
+    longer), each a short sample of the series then its label.
+
+    Drawn as plain lines and text placed from the labels' measured widths: matplotlib's legend
+    packs its boxes at every draw and wanted an axes of its own, a tenth of a report's time."""
+    size = _points("legend.fontsize")
+    em = size / 72.0
+    rows, longer = divmod(len(entries), ncols)
+    counts = [rows + 1] * longer + [rows] * (ncols - longer)
+    rows += bool(longer)
+    columns, first = [], 0
+    for count in counts:
+        columns.append(entries[first:first + count])
+        first += count
+    widths = [max((HANDLE_EM + HANDLE_GAP_EM) * em + _text_size(_text(e.label), size)[0] for e in column)
+              for column in columns]
+    x = box.x + 0.5 * (box.w - sum(widths) - COLUMN_GAP_EM * em * (ncols - 1))
+    inches = fig.dpi_scale_trans
+    for column, width in zip(columns, widths):
+        for row, entry in enumerate(column):
+            y = box.y + 0.5 * box.h + ROW_EM * em * (0.5 * (rows - 1) - row)
+            for artist in _sample(entry, x, y, HANDLE_EM * em, em):
+                artist.set_transform(inches)
+                fig.add_artist(artist)
+            fig.text(x + (HANDLE_EM + HANDLE_GAP_EM) * em, y, _text(entry.label), transform=inches, fontsize=size,
+                     ha="left", va="center_baseline")
+        x += width + COLUMN_GAP_EM * em
+
+
+def _sample(s: Series, x: float, y: float, length: float, em: float) -> list:
+    """What stands for ``s`` in a legend, from (``x``, ``y``) ``length`` to the right, in."""
     face = s.color if s.filled else "white"
     if s.kind == "band":
-        return Patch(facecolor=s.color, alpha=s.alpha, linewidth=0.0, label=_text(s.label))
+        return [Rectangle((x, y - 0.35 * em), length, 0.7 * em, facecolor=s.color, alpha=s.alpha, linewidth=0.0)]
     if s.kind == "points":
-        return Line2D([], [], linestyle="none", color=s.color, marker=s.marker or "o", markersize=s.size,
-                      markerfacecolor=face, markeredgewidth=s.width, label=_text(s.label))
-    return Line2D([], [], color=s.color, linestyle=s.style, linewidth=s.width, marker=s.marker or None,
-                  markersize=s.size, markerfacecolor=face, label=_text(s.label))
+        return [Line2D([x + 0.5 * length], [y], linestyle="none", color=s.color, marker=s.marker or "o",
+                       markersize=s.size, markerfacecolor=face, markeredgewidth=s.width, alpha=s.alpha)]
+    line = Line2D([x, x + length], [y, y], color=s.color, linestyle=s.style, linewidth=s.width, alpha=s.alpha)
+    # a line's marker once, in the middle, as matplotlib's legend shows it
+    marks = [Line2D([x + 0.5 * length], [y], linestyle="none", color=s.color, marker=s.marker, markersize=s.size,
+                    markerfacecolor=face, alpha=s.alpha)] if s.marker else []
+    return [line, *marks]
 
 
 def _text(s: str) -> str:
@@ -303,14 +421,11 @@ def _draw_panel(ax, panel: Panel, x_bins: int | str):
     if panel.ylabel:
         ax.set_ylabel(_text(panel.ylabel))
     if panel.categories:
-        ax.set_xticks(range(len(panel.categories)), [_text(c) for c in panel.categories],
-                      rotation=55, ha="right", rotation_mode="anchor")
+        ax.set_xticks(range(len(panel.categories)), [_text(c) for c in panel.categories])
         ax.set_xlim(-0.6, len(panel.categories) - 0.4)
-        ax.grid(False, axis="x")
     if panel.ycategories:
         ax.set_yticks(range(len(panel.ycategories)), [_text(c) for c in panel.ycategories])
         ax.set_ylim(len(panel.ycategories) - 0.5, -0.5)
-        ax.grid(False)
     if not panel.categories and panel.xscale == "linear":
         ax.xaxis.set_major_locator(matplotlib.ticker.MaxNLocator(nbins=x_bins, integer=panel.integer_x,
                                                                  steps=[1, 2, 2.5, 5, 10]))
