@@ -18,8 +18,6 @@ from pathlib import Path
 
 from reports.chart import Chart, Panel, Series
 from reports.document import Figure, Paragraph, Report, ReportError, Section, Table
-from reports.html import render_html
-from reports.pdf import render_pdf
 from sid.data.files import atomic_write
 
 FORMATS = ("html", "pdf")
@@ -29,6 +27,20 @@ __all__ = [
     "FORMATS", "Chart", "Figure", "Panel", "Paragraph", "Report", "ReportError", "Section", "Series", "Table",
     "parse_formats", "read_report", "render_html", "render_pdf", "write_report",
 ]
+
+
+def __getattr__(name: str):
+    # the renderers import matplotlib's PDF backend (and fontTools) and Jinja2, which a run that
+    # writes no report, or only one rendering, need not wait for
+    if name == "render_html":
+        from reports.html import render_html
+
+        return render_html
+    if name == "render_pdf":
+        from reports.pdf import render_pdf
+
+        return render_pdf
+    raise AttributeError(f"module 'reports' has no attribute {name!r}")
 
 
 def parse_formats(formats: str | Iterable[str]) -> tuple[str, ...]:
@@ -62,24 +74,34 @@ def write_report(report: Report, out_dir: str | os.PathLike[str], formats: str |
     return written
 
 
-def _pdf_bytes(report: Report) -> bytes:
+def _html(report: Report) -> str:
+    from reports.html import render_html
+
+    return render_html(report)
+
+
+def _pdf(report: Report) -> bytes:
+    from reports.pdf import render_pdf
+
     return render_pdf(report)[0]
 
 
 def _render(report: Report, html: bool, pdf: bool) -> tuple[str | None, bytes | None]:
     """The HTML page and the PDF asked. Both asked, the PDF is rendered in a forked process while
-    this one renders the page: the two take about as long (matplotlib draws every chart for each),
-    so on two cores the report takes half the time."""
+    this one renders the page: matplotlib draws every chart for each, so on two cores the report
+    takes about the PDF's time. What only one of them uses is imported after the fork, by it."""
     import multiprocessing
 
     if html and pdf and "fork" in multiprocessing.get_all_start_methods() and (os.cpu_count() or 1) > 1:
         import concurrent.futures
 
+        import reports.draw  # noqa: F401  (what both draw with: imported once, shared by the fork)
+
         with concurrent.futures.ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("fork")) as pool:
-            future = pool.submit(_pdf_bytes, report)
-            page = render_html(report)
+            future = pool.submit(_pdf, report)
+            page = _html(report)
             return page, future.result()
-    return (render_html(report) if html else None), (_pdf_bytes(report) if pdf else None)
+    return (_html(report) if html else None), (_pdf(report) if pdf else None)
 
 
 def read_report(path: str | os.PathLike[str]) -> Report:

@@ -14,6 +14,7 @@ import functools
 import io
 
 import matplotlib
+from matplotlib.artist import Artist
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.backends.backend_pdf import PdfPages
 from matplotlib.figure import Figure as MplFigure
@@ -48,7 +49,9 @@ class Font:
         """Distance between baselines, pt."""
         return 1.32 * self.size
 
+    @functools.cache
     def properties(self) -> FontProperties:
+        # one object per font: matplotlib looks its file up by the properties' hash, once
         return FontProperties(family=self.family, size=self.size, weight=self.weight, style=self.style)
 
 
@@ -345,14 +348,35 @@ def layout(report: Report) -> list[Page]:
 # --- drawing ---------------------------------------------------------------------------------
 
 
+class _Lines(Artist):
+    """The page's text lines, each drawn where the layout put its baseline, right-aligned ones by
+    their measured width.
+
+    A matplotlib ``Text`` per line measured every line again (through the PDF backend, glyph by
+    glyph) to align what :func:`layout` had already placed: a sixth of the PDF's time."""
+
+    def __init__(self, lines: list[Text]) -> None:
+        super().__init__()
+        self.lines = lines
+
+    def draw(self, renderer) -> None:
+        gc = renderer.new_gc()
+        gc.set_foreground("black")
+        scale = renderer.points_to_pixels(1.0)
+        for line in self.lines:
+            x = line.x - (_width(line.text, line.font) if line.align == "right" else 0.0)
+            renderer.draw_text(gc, x * scale, (PAGE_H - line.baseline) * scale, line.text, line.font.properties(), 0.0)
+        gc.restore()
+
+
 def _draw_page(page: Page) -> MplFigure:
     fig = MplFigure(figsize=(PAGE_W / 72.0, PAGE_H / 72.0))
     FigureCanvasAgg(fig)
+    fig.add_artist(_Lines([item for item in page.items if isinstance(item, Text)]))
     for item in page.items:
         if isinstance(item, Text):
-            fig.text(item.x / PAGE_W, 1.0 - item.baseline / PAGE_H, item.text.replace("$", r"\$"),
-                     fontproperties=item.font.properties(), ha=item.align, va="baseline")
-        elif isinstance(item, Rule):
+            continue
+        if isinstance(item, Rule):
             fig.add_artist(Line2D([item.x0 / PAGE_W, item.x1 / PAGE_W], [1.0 - item.y / PAGE_H] * 2,
                                   transform=fig.transFigure, linewidth=item.width, color="black"))
         else:
