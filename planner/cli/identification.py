@@ -17,7 +17,7 @@ JSON_OUT = typer.Option(None, "--json", metavar="OUT.json", callback=json_target
                         help="Write the result as JSON (only on success; the folder must exist).")
 REPORT_DIR = typer.Option(None, "--report", metavar="DIR",
                           help="Write the report (report.json and the --format renderings) into this directory.")
-FORMATS = typer.Option([ReportFormat.html, ReportFormat.pdf], "--format",
+FORMATS = typer.Option([ReportFormat.html, ReportFormat.pdf], "--format", metavar="html|pdf",
                        help="Report rendering: html or pdf; repeat for both (the default).")
 CONFIDENCE_HELP = ("Confidence of structure determination's partial-F tests (F-in and F-out), e.g. 0.95 or 0.99; "
                    "higher keeps fewer, stronger terms.")

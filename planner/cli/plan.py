@@ -52,7 +52,7 @@ def design_command(
                                                 "[design] monte_carlo; 0 for none)."),
     scheduler: str | None = typer.Option(None, "--scheduler", metavar="ADDRESS",
                                          help="Dask scheduler address for the Monte Carlo (default: local processes)."),
-    formats: list[ReportFormat] = typer.Option([ReportFormat.html, ReportFormat.pdf], "--format",
+    formats: list[ReportFormat] = typer.Option([ReportFormat.html, ReportFormat.pdf], "--format", metavar="html|pdf",
                                                help="Report rendering: html or pdf; repeat for both (the default)."),
     no_report: bool = typer.Option(False, "--no-report", help="Write no report."),
     report: str | None = typer.Option(None, "--report", hidden=True,

@@ -13,7 +13,7 @@ from planner.cli.choices import ReportFormat, values
 def report_command(
     run_dir: Path = typer.Argument(..., metavar="RUN_DIR", show_default=False,
                                    help="Directory a run wrote its report.json into (design --out, identify --report)."),
-    formats: list[ReportFormat] = typer.Option([ReportFormat.html, ReportFormat.pdf], "--format",
+    formats: list[ReportFormat] = typer.Option([ReportFormat.html, ReportFormat.pdf], "--format", metavar="html|pdf",
                                                help="Rendering: html or pdf; repeat for both (the default)."),
     out: Path | None = typer.Option(None, "--out", metavar="DIR", help="Directory to write into (default: RUN_DIR)."),
 ) -> None:

@@ -36,6 +36,8 @@ def test_version_and_an_example_in_every_help():
         assert f"Example: sidplan {' '.join(command)} " in " ".join(shown.output.split()), command
         # metavars, not Python types, on the options
         assert "<bool>" not in shown.output and "<list[str]>" not in shown.output and "<str>" not in shown.output
+        options = [line for line in shown.output.splitlines() if line.lstrip().startswith("--")]
+        assert not [line for line in options if "<list[" in line], command
 
 
 @pytest.mark.parametrize("option, value, choices", [("--method", "newton", "'output-error', 'filter-error'"),
