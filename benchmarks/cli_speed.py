@@ -1,11 +1,14 @@
 """How long the commands a new user runs first take, end to end as a separate process each.
 
-``sidplan --help``; ``sidplan identify`` on a 600-sample record (the real HFB-320 flight record when
-its path is given, else the lateral baseline maneuver flown on the table aircraft at 60 Hz), with
-and without its report; and ``sidplan report`` rendering that report again (HTML and PDF). Prints
-wall time and the CPU time of the process and its children beside the targets (help 0.5 s,
-identify 1.5 s, report 3 s), and the load average, since the machine may be shared: wall time
-on a busy machine is not the commands'.
+``sidplan --help``; ``sidplan identify`` on two 600-sample records, the lateral baseline maneuver
+flown on the table aircraft at 60 Hz and the real HFB-320 flight record (read from
+``../shared/data/hfb320/hfb320_1_10.asc`` or the path given; skipped, and said so, when absent),
+with and without its report; ``sidplan report`` rendering that report again (HTML and PDF); and
+the report's two renderings alone, each timed inside a fresh process from the same
+``report.json``, so that their share of ``sidplan report`` shows. Prints wall time and the CPU
+time of the process and its children beside the targets (help 0.5 s, identify 1.5 s, report
+3 s), and the load average, since the machine may be shared: wall time on a busy machine is not
+the commands'.
 
     .venv/bin/python benchmarks/cli_speed.py [PATH/TO/hfb320_1_10.asc]
 """
@@ -21,51 +24,69 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 SIDPLAN = str(Path(sys.executable).with_name("sidplan"))
-TARGETS = {"help": 0.5, "identify": 1.5, "identify --report": None, "report": 3.0}
+HFB320 = ROOT.parent / "shared/data/hfb320/hfb320_1_10.asc"
+TARGETS = {"help": 0.5, "identify": 1.5, "report": 3.0}
+RENDER = """import sys, time
+import reports
+report = reports.read_report(sys.argv[1])
+start = time.process_time()
+reports.render_{0}(report)
+print(time.process_time() - start)
+"""
 
 
-def run(args: list[str]) -> tuple[float, float]:
-    """Wall and CPU (user + system, children included) seconds of ``sidplan ARGS``."""
+def run(args: list[str], program: str = SIDPLAN) -> tuple[float, float, str]:
+    """Wall and CPU (user + system, children included) seconds of ``program ARGS``, and its output."""
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.perf_counter()
-    subprocess.run([SIDPLAN, *args], check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    done = subprocess.run([program, *args], check=True, capture_output=True, text=True)
     wall = time.perf_counter() - start
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
-    return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime), done.stdout
 
 
-def record(folder: Path, hfb320: str | None) -> tuple[Path, Path]:
-    """A 600-sample record and its model."""
-    out = folder / "run.csv"
-    if hfb320:
-        subprocess.run([SIDPLAN, "convert", hfb320, "--map", str(ROOT / "examples/hfb320-map.toml"), "--out", str(out)],
-                       check=True, stdout=subprocess.DEVNULL)
-        return out, ROOT / "examples/models/hfb320-longitudinal.toml"
+def records(folder: Path, hfb320: Path | None) -> dict[str, tuple[Path, Path]]:
+    """The 600-sample records and their models, by name."""
+    table = folder / "table.csv"
     subprocess.run([SIDPLAN, "simulate", "--aircraft", "table", "--alpha-deg", "10", "--rate", "60", "--maneuver",
-                    str(ROOT / "examples/lateral-baseline.toml"), "--out", str(out)], check=True, stdout=subprocess.DEVNULL)
-    return out, ROOT / "examples/models/lateral.toml"
+                    str(ROOT / "examples/lateral-baseline.toml"), "--out", str(table)], check=True, capture_output=True)
+    found = {"table aircraft, lateral": (table, ROOT / "examples/models/lateral.toml")}
+    if hfb320 is not None:
+        flight = folder / "hfb320.csv"
+        subprocess.run([SIDPLAN, "convert", str(hfb320), "--map", str(ROOT / "examples/hfb320-map.toml"),
+                        "--out", str(flight)], check=True, capture_output=True)
+        found["HFB-320 flight"] = (flight, ROOT / "examples/models/hfb320-longitudinal.toml")
+    return found
 
 
-def main(hfb320: str | None) -> None:
+def show(name: str, times: list[tuple[float, float, str]], target: float | None) -> None:
+    wall, cpu = min(t[0] for t in times), min(t[1] for t in times)
+    print(f"{name:<44} {wall:7.2f} {cpu:7.2f} {'' if target is None else f'{target:9.1f}'}")
+
+
+def main(hfb320: Path | None) -> None:
+    print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
+    if hfb320 is None:
+        print(f"(no HFB-320 record at {HFB320}: its rows are skipped)")
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
-        path, model = record(folder, hfb320)
-        runs = {
-            "help": ["--help"],
-            "identify": ["identify", str(path), "--model", str(model), "--json", str(folder / "out.json")],
-            "identify --report": ["identify", str(path), "--model", str(model), "--report", str(folder / "report")],
-            "report": ["report", str(folder / "report")],
-        }
-        print(f"record: {'HFB-320 flight' if hfb320 else 'table aircraft, lateral baseline'} ({path.name}); "
-              f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
-        print(f"{'command':<18} {'wall s':>7} {'CPU s':>7} {'target s':>9}")
-        for name, args in runs.items():
-            times = [run(args) for _ in range(3)]
-            wall, cpu = min(t[0] for t in times), min(t[1] for t in times)
-            target = TARGETS[name]
-            print(f"{name:<18} {wall:7.2f} {cpu:7.2f} {'' if target is None else f'{target:9.1f}'}")
-        print(f"load average after: {os.getloadavg()[0]:.1f}")
+        print(f"{'command (best of 3)':<44} {'wall s':>7} {'CPU s':>7} {'target s':>9}")
+        show("help", [run(["--help"]) for _ in range(3)], TARGETS["help"])
+        report = folder / "report"
+        for name, (path, model) in records(folder, hfb320).items():
+            show(f"identify ({name})", [run(["identify", str(path), "--model", str(model), "--json",
+                                             str(folder / "out.json")]) for _ in range(3)], TARGETS["identify"])
+            show(f"identify --report ({name})", [run(["identify", str(path), "--model", str(model), "--report",
+                                                      str(report)])], None)
+        # the last record's report: the flight record's when there is one
+        show("report (HTML and PDF)", [run(["report", str(report)]) for _ in range(3)], TARGETS["report"])
+        for rendering in ("html", "pdf"):
+            cpu = [float(run(["-c", RENDER.format(rendering), str(report / "report.json")], sys.executable)[2])
+                   for _ in range(3)]
+            print(f"{'  render_' + rendering + ' alone (CPU in process)':<44} {'':>7} {min(cpu):7.2f}")
+    print(f"load average after: {os.getloadavg()[0]:.1f}")
 
 
 if __name__ == "__main__":
-    main(sys.argv[1] if len(sys.argv) > 1 else None)
+    given = Path(sys.argv[1]) if len(sys.argv) > 1 else HFB320
+    main(given if given.is_file() else None)
