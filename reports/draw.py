@@ -272,6 +272,7 @@ def _draw_ticks(fig: Figure, ax, panel: Panel, x_labels: bool) -> None:
                                          linestyles=rc["grid.linestyle"], alpha=rc["grid.alpha"], zorder=1.5))
         axis.set_major_locator(matplotlib.ticker.NullLocator())
         axis.set_minor_locator(matplotlib.ticker.NullLocator())
+        axis.offsetText.set_visible(False)  # drawn below with the labels it belongs to
         shown[name] = [t for t in ticks.labels if t] if name == "y" or x_labels else []
         if not shown[name]:
             continue
@@ -281,13 +282,17 @@ def _draw_ticks(fig: Figure, ax, panel: Panel, x_labels: bool) -> None:
                  else dict(ha="center", va="top") if name == "x" else dict(ha="right", va="center_baseline"))
         for value, label in zip(ticks.major, ticks.labels):
             if label:
-                ax.add_artist(Text(*(value, 0.0)[::1 if name == "x" else -1], label, transform=at, fontsize=rc[f"{name}tick.labelsize"],
+                (x,), (y,) = points([value], 0.0)
+                ax.add_artist(Text(x, y, label, transform=at, fontsize=rc[f"{name}tick.labelsize"],
                                    color=rc[f"{name}tick.color"], clip_on=False, **style))
         if ticks.offset:
-            corner = (0.0, 1.0, 0.0, 2.0, "left", "bottom") if name == "y" else (1.0, 0.0, 0.0, -pad - 12.0, "right", "top")
-            ax.add_artist(Text(corner[0], corner[1], ticks.offset, fontsize=rc[f"{name}tick.labelsize"], ha=corner[4],
-                               va=corner[5], transform=offset_copy(ax.transAxes, fig, corner[2], corner[3], units="points"),
-                               clip_on=False))
+            # where matplotlib puts it: above the y axis, or at the right end below the x labels
+            if name == "y":
+                corner, shift, align = (0.0, 1.0), (0.0, 2.0), dict(ha="left", va="bottom")
+            else:
+                corner, shift, align = (1.0, 0.0), (0.0, -pad - 12.0), dict(ha="right", va="top")
+            ax.add_artist(Text(*corner, ticks.offset, fontsize=rc[f"{name}tick.labelsize"], clip_on=False,
+                               transform=offset_copy(ax.transAxes, fig, *shift, units="points"), **align))
     left, bottom = _tick_room(panel, shown["x"], shown["y"])
     labelpad = rc["axes.labelpad"] / 72.0
     ax.xaxis.set_label_coords(0.5, 0.0, transform=offset_copy(ax.transAxes, fig, 0.0, -(bottom + labelpad), units="inches"))

@@ -110,9 +110,12 @@ def convergence_chart(estimate: EstimationResult) -> Chart | None:
     if not logs:
         return None
     it = [e.iteration for e in logs]
+    costs = [e.cost for e in logs if math.isfinite(e.cost) and e.cost > 0.0]
+    # a log axis over less than a decade has no labelled tick: the usual fit from a good start
+    wide = bool(costs) and max(costs) > 10.0 * min(costs)
     cost = Panel((Series("line", floats(it), floats(e.cost for e in logs), label="cost det(R)", color=BLUE, marker="o"),),
-                 xlabel="Gauss-Newton iteration (–)", ylabel="det(R) (output units², product)", yscale="log",
-                 integer_x=True)
+                 xlabel="Gauss-Newton iteration (–)", ylabel="det(R) (output units², product)",
+                 yscale="log" if wide else "linear", integer_x=True)
     steps = [max(e.step, 1e-12) for e in logs]
     step = Panel((Series("line", floats(it), floats(steps), label="largest step", color=VERMILLION, marker="s"),
                   Series("hline", y=(1.0,), label="one bound", color=BLACK, style="--", width=0.8)),

@@ -93,7 +93,8 @@ def test_no_panel_s_labels_overlap_another_s_or_leave_the_figure(identified):
         with matplotlib.rc_context(STYLE):
             fig = draw(figure.chart)
             renderer = fig.canvas.get_renderer()
-            boxes = [ax.get_tightbbox(renderer) for ax in fig.axes]
+            # the panels with their labels, and the legend's entries (drawn on the figure)
+            boxes = [ax.get_tightbbox(renderer) for ax in fig.axes] + [t.get_window_extent(renderer) for t in fig.texts]
         width, height = fig.get_size_inches() * fig.dpi
         for k, box in enumerate(boxes):
             assert box.x0 >= -1 and box.y0 >= -1 and box.x1 <= width + 1 and box.y1 <= height + 1, \
@@ -173,3 +174,26 @@ def test_the_report_renders_with_its_new_figures(identified, tmp_path):
     written = reports.write_report(identified.report, tmp_path)
     assert written["pdf"].read_bytes()[:5] == b"%PDF-"
     assert written["html"].read_text(encoding="utf-8").count("<svg") == len(_figures(identified.report))
+
+
+def test_an_axis_of_tiny_values_shows_its_multiplier_once():
+    from matplotlib.text import Text
+
+    from reports.chart import Chart, Panel, Series
+    from reports.draw import draw
+
+    panel = Panel((Series("line", (0.0, 1.0, 2.0), (1e-8, 3e-8, 2e-8)),), xlabel="t (s)", ylabel="x (m)")
+    with matplotlib.rc_context(STYLE):
+        fig = draw(Chart((panel,), rows=1, height_in=2.0))
+        fig.canvas.draw()
+    shown = [t.get_text() for t in fig.findobj(Text) if t.get_visible() and t.get_text()]
+    assert shown.count("1e\u22128") == 1, shown
+    assert {"x (m)", "t (s)"} <= set(shown)
+
+
+@pytest.mark.parametrize("costs, scale", [((4.56e-24, 2.93e-24, 2.914e-24), "linear"), ((1.0, 1e-2, 1e-3), "log")])
+def test_the_cost_is_drawn_on_a_log_axis_only_when_it_falls_by_more_than_a_decade(costs, scale):
+    from planner.reporting.figures import convergence_chart
+
+    logs = [SimpleNamespace(iteration=k + 1, cost=c, step=1.0) for k, c in enumerate(costs)]
+    assert convergence_chart(SimpleNamespace(iterations=logs)).panels[0].yscale == scale
