@@ -98,3 +98,8 @@ def test_several_records_are_identified_together(records, tmp_path):
     assert result.exit_code == 0, result.output
     data = json.loads(out.read_text())
     assert data["converged"] and {"value", "std"} <= set(data["coefficients"]["Cl"]["beta"])
+
+
+def test_the_command_runs_as_a_module_of_the_source_tree():
+    shown = subprocess.run([sys.executable, "-m", "planner.cli", "--version"], capture_output=True, text=True, check=True)
+    assert shown.stdout.startswith("sidplan ")
