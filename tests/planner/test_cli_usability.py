@@ -36,6 +36,8 @@ def test_version_and_an_example_in_every_help():
         assert f"Example: sidplan {' '.join(command)} " in " ".join(shown.output.split()), command
         # metavars, not Python types, on the options
         assert "<bool>" not in shown.output and "<list[str]>" not in shown.output and "<str>" not in shown.output
+        options = [line for line in shown.output.splitlines() if line.lstrip().startswith("--")]
+        assert not [line for line in options if "<list[" in line], command
 
 
 @pytest.mark.parametrize("option, value, choices", [("--method", "newton", "'output-error', 'filter-error'"),
@@ -96,3 +98,8 @@ def test_several_records_are_identified_together(records, tmp_path):
     assert result.exit_code == 0, result.output
     data = json.loads(out.read_text())
     assert data["converged"] and {"value", "std"} <= set(data["coefficients"]["Cl"]["beta"])
+
+
+def test_the_command_runs_as_a_module_of_the_source_tree():
+    shown = subprocess.run([sys.executable, "-m", "planner.cli", "--version"], capture_output=True, text=True, check=True)
+    assert shown.stdout.startswith("sidplan ")
