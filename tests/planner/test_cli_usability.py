@@ -38,6 +38,9 @@ def test_version_and_an_example_in_every_help():
         assert "<bool>" not in shown.output and "<list[str]>" not in shown.output and "<str>" not in shown.output
         options = [line for line in shown.output.splitlines() if line.lstrip().startswith("--")]
         assert not [line for line in options if "<list[" in line], command
+        # nor on the arguments, and the usage line names them as they are typed (no braces)
+        assert "<list[" not in shown.output and "<path>" not in shown.output.lower(), command
+        assert "{" not in shown.output.splitlines()[0], command
 
 
 @pytest.mark.parametrize("option, value, choices", [("--method", "newton", "'output-error', 'filter-error'"),
