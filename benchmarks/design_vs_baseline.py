@@ -9,7 +9,9 @@ is flown again over noise draws: the Monte Carlo scatter of the estimates over t
 should lie within 0.8-1.3.
 
 Targets: ``bounds``, the worst relative bound at least 3x smaller than the baseline's; ``time``,
-every target met in at most half the baseline's 10 s; the design itself within 60 s.
+every target met in at most half the baseline's 10 s; the design itself within 60 s. The ratio
+(column ``shared``) is taken with both records fitted on one model (see the shared-model rows
+below): each on its own structure, a record that selects fewer terms looks tighter.
 
 Classical rows (``classical_rows``): on JSBSim's F-16 and on the project's table aircraft, at 12
 and 17.5 deg, the worst relative bound of the classical design (``[design] inputs = "classical"``:
@@ -26,7 +28,9 @@ bounds, the worst relative bound over the first-order terms, the D-efficiency an
 scatter against the bounds. Target: 2x.
 
     .venv/bin/python benchmarks/design_vs_baseline.py [--draws 20] [--alpha 12 17.5 25] [--truth jsbsim:f16 table]
-        [--classical-only | --no-classical] [--no-shared]
+        [--objective bounds time] [--classical-only | --no-classical] [--no-shared]
+
+(``--classical-only`` takes its truths and angles from ``--truth`` and ``--alpha``; the issue's are 12 and 17.5.)
 """
 from __future__ import annotations
 
@@ -87,15 +91,17 @@ def classical_rows(truths=TRUTHS, alphas_deg=(12.0, 17.5)) -> None:
     baseline_maneuver = load_maneuver(ROOT / "examples/lateral-baseline.toml")
     print(f"{'truth':>10} {'alpha':>6} {'targets':>18} {'baseline %':>11} {'classical plan %':>17} {'x':>6} "
           f"{'best classical %':>17} {'x':>6} {'multisine plan %':>17} {'x':>6} {'best multisine %':>17} {'x':>6} "
-          f"{'multisine gain':>15}")
+          f"{'multisine gain':>15} {'shared: classical x':>20} {'multisine x':>12}")
     cards = []
     for truth in truths:
         for alpha in alphas_deg:
             condition = dataclasses.replace(example.condition, alpha_rad=float(np.radians(alpha)))
             # the table aircraft flies open loop, as an experiment file on it does by default
             at = dataclasses.replace(example, truth=truth, condition=condition, pitch_hold=truth != "table")
-            trim = make_truth(truth, pitch_hold=at.pitch_hold).trim(condition)
-            base = evaluate(baseline_maneuver, at)
+            simulator = make_truth(truth, pitch_hold=at.pitch_hold)
+            trim = simulator.trim(condition)
+            probed = probe_derivatives(simulator, trim).parameters if truth.startswith("jsbsim:") else None
+            base = evaluate(baseline_maneuver, at, truth=simulator, trim=trim)
             for label, target in TARGETS.items():
                 experiment = at if target is None else dataclasses.replace(at, targets={"*": target})
                 classical = design(dataclasses.replace(experiment, inputs="classical"), monte_carlo_draws=0)
@@ -111,14 +117,18 @@ def classical_rows(truths=TRUTHS, alphas_deg=(12.0, 17.5)) -> None:
                 best = min(flown_c, key=lambda it: _worst(it.evaluation, common))
                 worst_c, name = _worst(best.evaluation, common)
                 worst_m, _ = min(_worst(it.evaluation, common) for it in flown_m)
+                on_one = [compare(baseline_maneuver, p.final.maneuver, experiment, truth=simulator, trim=trim,
+                                  truth_values=probed).ratio for p in (classical, multisine)]
                 print(f"{truth:>10} {alpha:6.1f} {label:>18} {100 * worst_b:11.2f} {100 * worst_plan:17.2f} "
                       f"{worst_b / worst_plan:6.2f} {100 * worst_c:17.2f} {worst_b / worst_c:6.2f} {100 * worst_mplan:17.2f} "
-                      f"{worst_b / worst_mplan:6.2f} {100 * worst_m:17.2f} {worst_b / worst_m:6.2f} {worst_c / worst_m:15.2f}")
+                      f"{worst_b / worst_mplan:6.2f} {100 * worst_m:17.2f} {worst_b / worst_m:6.2f} {worst_c / worst_m:15.2f} "
+                      f"{on_one[0]:20.2f} {on_one[1]:12.2f}")
                 cards.append((f"{truth} at {alpha:g} deg, targets {label}: best classical is iteration {best.index} "
                               f"(worst {name}); classical plan: {classical.message}; multisine plan: iteration "
                               f"{multisine.best}", best.maneuver))
     print("x: the baseline's worst relative bound over the design's (target for classical: 2x); multisine gain: the "
-          "best classical's worst bound over the best multisine's (above 1: the multisine is tighter)")
+          "best classical's worst bound over the best multisine's (above 1: the multisine is tighter); shared: the "
+          "baseline's worst relative bound over each plan's, both fitted on one model (planner.compare)")
     for title, maneuver in cards:
         print(title)
         for entry in sequence(maneuver):
@@ -137,31 +147,41 @@ def main() -> None:
     parser.add_argument("--no-shared", action="store_true", help="without the shared-model rows")
     args = parser.parse_args()
     if args.classical_only:
-        classical_rows()
+        classical_rows(tuple(args.truth), tuple(args.alpha))
         return
     base_experiment = Experiment.read(ROOT / "examples/f16-lateral.toml")
     limits = base_experiment.limits
     print(f"limits: {limits.duration:g} s, " + ", ".join(f"{c} {math.degrees(a):.1f} deg" for c, a in limits.amplitude.items())
           + f"; targets: every relative bound within {100 * base_experiment.targets['*']:.0f} %; "
           f"Monte Carlo {args.draws} draws, consistent within {CONSISTENT[0]:g}-{CONSISTENT[1]:g}")
+    print("worst %: the plan's worst relative bound on its own structure; shared: the baseline's worst relative "
+          "bound over the plan's, both fitted on one model (planner.compare), relative to the same values")
     print(f"{'truth':<11} {'alpha':>5} {'input':<9} {'T (s)':>6} {'worst %':>8} {'worst parameter':<16} "
-          f"{'base/it':>7} {'met':>4} {'MC median':>9} {'MC range':>10} {'design s':>8} {'MC s':>6}")
+          f"{'shared':>7} {'met':>4} {'MC median':>9} {'MC range':>10} {'design s':>8} {'MC s':>6}")
+    baseline_maneuver = load_maneuver(ROOT / "examples/lateral-baseline.toml")
     for truth in args.truth:
         for alpha in args.alpha:
             experiment = dataclasses.replace(
                 base_experiment, truth=truth, pitch_hold=base_experiment.pitch_hold and truth != "table",
                 condition=Condition(base_experiment.condition.altitude_m, alpha_rad=math.radians(alpha)))
-            base = evaluate(load_maneuver(ROOT / "examples/lateral-baseline.toml"), experiment)
-            _row(truth, alpha, "baseline", base, base, base.met, monte_carlo(experiment, base, args.draws), None, None)
+            simulator = make_truth(truth, pitch_hold=experiment.pitch_hold)
+            trim = simulator.trim(experiment.condition)
+            probed = probe_derivatives(simulator, trim).parameters if truth.startswith("jsbsim:") else None
+            base = evaluate(baseline_maneuver, experiment, truth=simulator, trim=trim)
+            _row(truth, alpha, "baseline", base, 1.0, base.met, monte_carlo(experiment, base, args.draws), None, None)
             for objective in args.objective:
                 start = time.perf_counter()
                 plan = design(dataclasses.replace(experiment, objective=objective), monte_carlo_draws=0)
                 wall = time.perf_counter() - start
                 start = time.perf_counter()
                 mc = monte_carlo(experiment, plan.final.evaluation, args.draws)
-                _row(truth, alpha, objective, plan.final.evaluation, base, plan.met, mc, wall,
-                     time.perf_counter() - start)
+                mc_wall = time.perf_counter() - start
+                shared = compare(baseline_maneuver, plan.final.maneuver, experiment, truth=simulator, trim=trim,
+                                 truth_values=probed)
+                _row(truth, alpha, objective, plan.final.evaluation, shared.ratio, plan.met, mc, wall, mc_wall)
                 print("    trade: " + ", ".join(f"{p.duration:.2f} s {100 * p.worst_rel:.1f} %" for p in plan.trade))
+                (nb, wb), (nd, wd) = shared.worst("baseline"), shared.worst("design")
+                print(f"    shared model: baseline {nb} {100 * wb:.2f} %, plan {nd} {100 * wd:.2f} %; plan: {plan.message}")
     if not args.no_shared and "jsbsim:f16" in args.truth:
         for alpha in args.alpha:
             shared_model_row(base_experiment, alpha, args.draws)
@@ -189,11 +209,11 @@ def shared_model_row(example, alpha: float, draws: int) -> None:
               f"range {mc.ratio[keep].min():.2f}-{mc.ratio[keep].max():.2f}")
 
 
-def _row(truth, alpha, label, evaluation, base, met, mc, wall, mc_wall) -> None:
+def _row(truth, alpha, label, evaluation, shared, met, mc, wall, mc_wall) -> None:
     name, rel = evaluation.worst_bound
     ratio = mc.ratio[[i for i, n in enumerate(mc.names) if not is_constant(n)]]
     print(f"{truth:<11} {alpha:5.1f} {label:<9} {evaluation.duration:6.2f} {100 * rel:8.2f} {name:<16} "
-          f"{base.worst_bound[1] / rel:7.2f} {'yes' if met else 'no':>4} {np.median(ratio):9.2f} "
+          f"{shared:7.2f} {'yes' if met else 'no':>4} {np.median(ratio):9.2f} "
           f"{ratio.min():4.2f}-{ratio.max():4.2f} {'' if wall is None else f'{wall:8.1f}':>8} "
           f"{'' if mc_wall is None else f'{mc_wall:6.1f}':>6}", flush=True)
 

@@ -12,13 +12,13 @@ Cramér-Rao bounds themselves.
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 
 from maneuvers import Maneuver
 from planner.config import Experiment
-from planner.evaluate import Evaluation, evaluate, outside_blanket_target
+from planner.evaluate import IDENTIFIABLE_REL, Evaluation, evaluate, outside_blanket_target
 from sid.display import Summarised
 from sid.flight.condition import TrimPoint
 from sid.model.spec import CoefficientSpec, ModelSpec
@@ -36,6 +36,32 @@ def shared_model(evaluations: list[Evaluation]) -> ModelSpec:
             terms += [t for t in evaluation.structure.spec.coefficients[coef].terms if t not in terms]
         coefficients[coef] = CoefficientSpec(coef, tuple(terms), ())
     return dataclasses.replace(first, coefficients=coefficients)
+
+
+def common_values(evaluations: Sequence[Evaluation], truth_values: Mapping[str, float] | None = None
+                  ) -> tuple[dict[str, float], frozenset[str]]:
+    """Parameter -> the value every bound of ``evaluations`` (fitted on one model) is relative to: the
+    truth's where ``truth_values`` knows it, else the mean magnitude of the estimates; and the
+    parameters whose value is the truth's."""
+    names = evaluations[0].structure.spec.parameter_names
+    known = {n: v for n, v in (truth_values or {}).items() if n in names and v != 0.0}
+    values = {n: known.get(n, float(np.mean([abs(e.parameters[n].value) for e in evaluations]))) for n in names}
+    return values, frozenset(known)
+
+
+def worst_relative(evaluation: Evaluation, values: Mapping[str, float], *, over_target: bool = False) -> tuple[str, float]:
+    """The largest bound relative to ``values`` (CRB / |value|) among the parameters a blanket target
+    covers (first-order terms, :func:`planner.evaluate.outside_blanket_target`): (name, relative bound).
+    With ``over_target``, each relative bound over its parameter's target (half without one, as
+    :attr:`planner.evaluate.Evaluation.worst`), a parameter named by a target counted too."""
+    ratios = {}
+    for n, b in evaluation.parameters.items():
+        if outside_blanket_target(n) and not (over_target and b.target is not None):
+            continue
+        rel = b.crb / abs(values[n]) if values[n] != 0.0 else float("inf")
+        ratios[n] = rel / (b.target or IDENTIFIABLE_REL) if over_target else rel
+    name = max(ratios, key=ratios.get)
+    return name, ratios[name]
 
 
 @dataclasses.dataclass(frozen=True, repr=False)
@@ -71,9 +97,7 @@ class Comparison(Summarised):
     def worst(self, which: str) -> tuple[str, float]:
         """The largest relative bound among the parameters a blanket target covers (first-order
         terms: :func:`planner.evaluate.outside_blanket_target`): (name, relative bound)."""
-        rel = self.rel(which)
-        name = max((n for n in rel if not outside_blanket_target(n)), key=rel.get)
-        return name, rel[name]
+        return worst_relative(getattr(self, which), self.values)
 
     @property
     def ratio(self) -> float:
@@ -118,7 +142,5 @@ def compare(baseline: Maneuver, design: Maneuver, experiment: Experiment, *, tru
     model = shared_model(own)
     fixed = dataclasses.replace(experiment, model=model)
     on_base, on_design = (evaluate(m, fixed, truth=truth, trim=trim) for m in (baseline, design))
-    known = {n: v for n, v in (truth_values or {}).items() if n in model.parameter_names and v != 0.0}
-    values = {n: known.get(n, 0.5 * (abs(on_base.parameters[n].value) + abs(on_design.parameters[n].value)))
-              for n in model.parameter_names}
-    return Comparison(on_base, on_design, model, values, frozenset(known), (own[0], own[1]))
+    values, known = common_values([on_base, on_design], truth_values)
+    return Comparison(on_base, on_design, model, values, known, (own[0], own[1]))

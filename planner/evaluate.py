@@ -182,6 +182,12 @@ def evaluate(
         raise ConfigError(f"maneuver '{maneuver.name or 'unnamed'}' deflects no control surface (de, da and dr are zero "
                           "throughout); it cannot inform any parameter. Give it at least one input away from trim")
     record, trim = fly(experiment, maneuver, truth=truth, trim=trim, seed=seed)
+    return assess(maneuver, record, trim, experiment)
+
+
+def assess(maneuver: Maneuver, record: FlightRecord, trim: TrimPoint, experiment: Experiment) -> Evaluation:
+    """The bounds of :func:`evaluate` from ``maneuver``'s flown ``record``: the same flight judged on
+    another model (the loop ranks its flights on one, :mod:`planner.compare`) needs no new flight."""
     try:
         identification = identify(record, experiment.model, max_iter=FIT_ITERATIONS)
     except EstimationError as err:

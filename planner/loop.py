@@ -24,7 +24,9 @@
    plan: the search's candidates for ``time``, and otherwise (or where ``time`` found no maneuver
    that meets the targets) designs of :data:`TRADE_FRACTIONS` of the duration.
    The plan ends with the best admissible flight for the objective and, when a target is out of
-   reach, the parameters that miss and the limits that bind.
+   reach, the parameters that miss and the limits that bind. Flights are ranked (and ``bounds``
+   stops) on one model holding every term their structures selected (:meth:`_Session.rank`): each
+   on its own terms, a flight that selects fewer looks tighter.
 
 The objectives never look inside a designer: the multisine and the classical sequence are two
 :data:`InputDesigner`, and another form of input plugs in as a third.
@@ -39,13 +41,14 @@ import numpy as np
 
 from maneuvers import Doublet, Maneuver
 from planner.config import Experiment
-from planner.evaluate import Evaluation, evaluate, is_constant
+from planner.compare import common_values, shared_model, worst_relative
+from planner.evaluate import Evaluation, assess, evaluate, is_constant
 from planner.linear import excitation_band, linearise_model, modes
 from planner.optimal import DesignProblem, design_classical, design_multisine
 from planner.parallel import monte_carlo
 from planner.plan import Iteration, Plan, TradePoint
 from sid.flight.condition import TrimPoint
-from sid.errors import ConfigError
+from sid.errors import ConfigError, EstimationError
 from sid.truth import make_truth
 from sid.truth.base import TruthSimulator
 
@@ -205,14 +208,53 @@ class _Session:
     scale: float = 1.0  # of the amplitude limits, after the nonlinear flights' overshoots
     bindings: dict[int, tuple[str, ...]] = dataclasses.field(default_factory=dict)  # iteration -> limits at their bound
     command: dict[str, float] = dataclasses.field(default_factory=dict)  # see :data:`COMMAND_MARGIN`
+    refits: dict[tuple, Evaluation | None] = dataclasses.field(default_factory=dict)  # (index, model) -> fit on it
+    shared: dict[int, Evaluation] = dataclasses.field(default_factory=dict)  # index -> its fit in the latest ranking
 
-    def fly(self, prior: Evaluation, duration: float, criterion: str, targets: tuple[str, ...] | None,
+    def rank(self, iterations: Sequence[Iteration], objective: str) -> dict[int, tuple]:
+        """Iteration index -> what ranks it among ``iterations`` (smallest first) on one model, every
+        term any of their structures selected, each bound relative to one value per parameter
+        (:mod:`planner.compare`). On its own structure a flight that selects fewer terms looks
+        tighter: on the F-16 at 12 deg the opening half-amplitude doublets, which leave out CY: rhat,
+        ranked first. ``bounds`` ranks by the worst relative bound of the first-order terms; the
+        other objectives by the targets met (each flight's own structure, as the plan reports
+        them), then by the worst relative bound over its target."""
+        model = shared_model([it.evaluation for it in iterations])
+        fixed = dataclasses.replace(self.experiment, model=model)
+        terms = tuple((c, coef.terms) for c, coef in model.coefficients.items())
+        fits = {}
+        for it in iterations:
+            if (it.index, terms) not in self.refits:
+                try:
+                    self.refits[it.index, terms] = assess(it.maneuver, it.evaluation.record, self.trim, fixed)
+                except EstimationError:  # the flight cannot fit the richer model: it ranks last
+                    self.refits[it.index, terms] = None
+            fits[it.index] = self.refits[it.index, terms]
+        self.shared.update({i: f for i, f in fits.items() if f is not None})
+        fitted = [f for f in fits.values() if f is not None]
+        values, _ = common_values(fitted)
+        ranks = {}
+        for it in iterations:
+            fit = fits[it.index]
+            worst = float("inf") if fit is None else worst_relative(fit, values, over_target=objective != "bounds")[1]
+            ranks[it.index] = (worst,) if objective == "bounds" else (not it.evaluation.met, worst)
+        return ranks
+
+    def model_of(self, iteration: Iteration) -> Evaluation:
+        """The model the next design starts from after ``iteration``: its fit in the latest ranking,
+        which holds every term the flights ranked with it selected, so that the design aims at a term
+        another flight found (on the F-16 at 12 deg the baseline's structure lacks CY: da, which a
+        designed flight then selects with a wide bound); its own fit before any ranking."""
+        return self.shared.get(iteration.index, iteration.evaluation)
+
+    def fly(self, prior: Iteration, duration: float, criterion: str, targets: tuple[str, ...] | None,
             why: str = "") -> Iteration | None:
-        """Design an input of ``duration`` s on ``prior``'s estimate, fly it, append and return the
-        iteration; None (and a line) where no input of that duration can be designed."""
+        """Design an input of ``duration`` s on the estimate of :meth:`model_of` ``prior``, fly it,
+        append and return the iteration; None (and a line) where no input of that duration can be designed."""
         experiment, limits, index = self.experiment, self.experiment.limits, len(self.iterations)
-        spec = prior.structure.spec
-        theta = prior.estimate.values[: len(spec.parameter_names)]
+        model = self.model_of(prior)
+        spec = model.structure.spec
+        theta = model.estimate.values[: len(spec.parameter_names)]
         try:
             problem = DesignProblem(
                 spec=spec, theta=theta, aircraft=self.truth.aircraft, trim=self.trim, channels=limits.channels,
@@ -237,7 +279,8 @@ class _Session:
         peaks, peak_limits = self.peaks(current)
         over = {c: peaks[c] / peak_limits[c] for c in peaks if peaks[c] > peak_limits[c]}
         change = (designed.description + (f" for {', '.join(chosen)}" if chosen and criterion == "worst" else "")
-                  + f", {duration:.2f} s, prior from iteration {_prior_index(self.iterations, prior)}" + why)
+                  + f", {duration:.2f} s, prior from iteration {prior.index}"
+                  + (" on every term flown" if model is not prior.evaluation else "") + why)
         for channel in self.feedback:
             flown = peaks[channel] / peak_limits[channel]
             if flown > 0.0:
@@ -268,10 +311,6 @@ class _Session:
     def admissible(self, iteration: Iteration) -> bool:
         peaks, limits = self.peaks(iteration.evaluation)
         return all(peaks[c] <= limits[c] for c in peaks)
-
-
-def _prior_index(iterations: list[Iteration], prior: Evaluation) -> int:
-    return next(it.index for it in iterations if it.evaluation is prior)
 
 
 def design(
@@ -317,9 +356,11 @@ def design(
     clock = time.perf_counter()
     if objective != "time" or not best.evaluation.met:  # else the search's candidates are the table
         for fraction in TRADE_FRACTIONS:
-            session.fly(best.evaluation, fraction * best.evaluation.duration, "worst", None, " (trade table)")
-    if objective == "bounds":  # within the duration, a shorter flight with a smaller worst bound is the plan
-        best = min((it for it in session.iterations if session.admissible(it)), key=_key(objective), default=best)
+            session.fly(best, fraction * best.evaluation.duration, "worst", None, " (trade table)")
+    kept = [it for it in session.iterations if session.admissible(it)]
+    if objective == "bounds" and kept:  # within the duration, a shorter flight with a smaller worst bound is the plan
+        ranks = session.rank(kept, objective)
+        best = min(kept, key=lambda it: ranks[it.index])
     trade = trade_table(session)
     timings["trade table"] = time.perf_counter() - clock
     message = _verdict(best, session.bindings.get(best.index, ()), objective)
@@ -342,16 +383,17 @@ def _refine(session: _Session, start: Iteration, duration: float, objective: str
     :data:`IMPROVEMENT`. Both stop at the iteration budget.
     """
     experiment = session.experiment
-    key = _key(objective)
-    best = start if session.admissible(start) else None
+    flown = [start] if session.admissible(start) else []
+    best = start if flown else None
     prior, stale = start, 0
     for count in range(1, experiment.iterations):
-        missing = tuple(n for n, b in prior.evaluation.parameters.items() if not b.identifiable and not is_constant(n))
+        missing = tuple(n for n, b in session.model_of(prior).parameters.items()
+                        if not b.identifiable and not is_constant(n))
         if objective == "bounds":
             criterion, targets = ("D", None) if count == 1 else ("worst", None)
         else:
             criterion, targets = ("D", None) if count == 1 or not missing else ("worst", missing)
-        current = session.fly(prior.evaluation, duration, criterion, targets)
+        current = session.fly(prior, duration, criterion, targets)
         if current is None:
             if best is None or prior is best:
                 break
@@ -359,21 +401,25 @@ def _refine(session: _Session, start: Iteration, duration: float, objective: str
             continue
         admissible = session.admissible(current)
         previous = best if count > 1 else None
-        if admissible and (best is None or key(current) < key(best)):
-            best = current
+        if admissible:
+            flown.append(current)
+            ranks = session.rank(flown, objective)
+            best = min(flown, key=lambda it: ranks[it.index])
         # Re-linearise about the region flown, unless the flight passed a limit: then about the best.
         prior = current if admissible or best is None else best
         if not admissible:
             continue
         if objective == "bounds":
-            improved = previous is None or current.evaluation.worst_bound[1] <= (1.0 - IMPROVEMENT) * previous.evaluation.worst_bound[1]
+            improved = previous is None or ranks[current.index][0] <= (1.0 - IMPROVEMENT) * ranks[previous.index][0]
             stale = 0 if improved else stale + 1
             if stale >= PATIENCE:
                 break
         elif current.evaluation.met:
             break
-    candidates = [it for it in session.iterations if session.admissible(it)] or session.iterations
-    return best or min(candidates, key=key)
+    if best is None:  # no flight kept the limits: the best of them all
+        ranks = session.rank(session.iterations, objective)
+        return min(session.iterations, key=lambda it: ranks[it.index])
+    return best
 
 
 def _shortest(session: _Session, longest: Iteration) -> Iteration:
@@ -398,7 +444,7 @@ def _shortest(session: _Session, longest: Iteration) -> Iteration:
             duration = float(np.sqrt(upper * lower))
         duration = max(duration, shortest)
         for criterion in SEARCH_CRITERIA:
-            current = session.fly(met.evaluation, duration, criterion, None, " (shortest-time search)")
+            current = session.fly(met, duration, criterion, None, " (shortest-time search)")
             if current is not None and current.evaluation.met and session.admissible(current):
                 met = current
                 break
@@ -407,14 +453,10 @@ def _shortest(session: _Session, longest: Iteration) -> Iteration:
     return met
 
 
-def _key(objective: str) -> Callable[[Iteration], tuple]:
-    """What ranks the flights of one duration: the worst bound over its target, or for ``bounds`` the
-    worst relative bound itself."""
-    if objective == "bounds":
-        return lambda it: (it.evaluation.worst_bound[1],)
-    return lambda it: (not it.evaluation.met, it.evaluation.worst[1])
-
-
+    kept = [it for it in session.iterations if session.admissible(it)]
+    if objective == "bounds" and kept:  # within the duration, a shorter flight with a smaller worst bound is the plan
+        ranks = session.rank(kept, objective)
+        best = min(kept, key=lambda it: ranks[it.index])
 def trade_table(session: _Session) -> tuple[TradePoint, ...]:
     """How long the maneuver must fly for a worst bound: shortest first, each row a flight whose worst
     relative bound is below every shorter row's. A flight that is longer and no better than a shorter
@@ -462,5 +504,8 @@ def _verdict(best: Iteration, binding: tuple[str, ...], objective: str) -> str:
     missing = [(n, b) for n, b in params.items() if not b.identifiable]
     missing_text = ", ".join(f"{n} ({100 * b.rel:.0f} % against {100 * (b.target or 0.5):.0f} %)" for n, b in missing)
     limit_text = ", ".join(binding) if binding else "the maneuver's duration"
-    return (f"the targets cannot be met within the limits: {missing_text} miss; the best plan is iteration {best.index}; "
-            f"binding: {limit_text}")
+    # ranked on one model, the smallest worst bound may be a flight whose own structure selected a term
+    # that the others left out and that misses its target: the plan says both
+    found = f"the smallest worst bound found by iteration {best.index}, but " if objective == "bounds" else ""
+    return (f"{found}the targets cannot be met within the limits: {missing_text} miss; the best plan is iteration "
+            f"{best.index}; binding: {limit_text}")

@@ -8,6 +8,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from maneuvers.flyable import sequence
+from planner.evaluate import is_constant
+from planner.plan import CONSISTENT
 from planner.reporting.common import CONTROL_NAMES, DEG, display_unit, parameter_unit
 from planner.reporting.figures import parameters_chart
 from planner.reporting.identification import estimates_section, structure_section, time_histories_section
@@ -171,32 +173,33 @@ def sequence_section(maneuver) -> Section:
     ))
 
 
-def monte_carlo_band(draws: int) -> float:
-    """Half-width of the band ``1 ± 2 / sqrt(2 (N - 1))`` the ratio of a standard deviation of N
-    draws to the true one stays in (±2σ of its sampling spread)."""
-    return 2.0 / math.sqrt(2.0 * max(draws - 1, 1))
+def _judged(name: str, ratio: float) -> str:
+    """A parameter's flag against the band :data:`planner.plan.CONSISTENT` of ``MonteCarlo.verdict``."""
+    if is_constant(name):
+        return "not judged"
+    low, high = CONSISTENT
+    return "in band" if low <= ratio <= high else "OUTSIDE"
 
 
 def _monte_carlo_section(mc) -> Section | None:
     if mc is None:
         return None
-    spread = monte_carlo_band(mc.draws)
+    low, high = CONSISTENT
     ratios = np.asarray(mc.std) / np.asarray(mc.crb)
-    outside = [n for n, r in zip(mc.names, ratios) if abs(r - 1.0) > spread]
-    rows = tuple((n, num(m), num(s, 3), num(c, 3), num(r, 3), "in band" if abs(r - 1.0) <= spread else "OUTSIDE")
+    rows = tuple((n, num(m), num(s, 3), num(c, 3), num(r, 3), _judged(n, r))
                  for n, m, s, c, r in zip(mc.names, mc.mean, mc.std, mc.crb, ratios))
-    verdict = (f"Outside the band 1 ± {spread:.2f} that {mc.draws} draws allow: " + ", ".join(
-        f"{n} ({num(r, 3)})" for n, r in zip(mc.names, ratios) if n in outside)
-        + "; above 1 the predicted bound is optimistic, below 1 pessimistic." if outside else
-        f"Every ratio lies within the band 1 ± {spread:.2f} that {mc.draws} draws allow.")
+    outside = [f"{n} ({num(r, 3)})" for n, r in zip(mc.names, ratios) if _judged(n, r) == "OUTSIDE"]
+    detail = ("; above the band the predicted bound is optimistic, below it pessimistic: " + ", ".join(outside)
+              if outside else "")
     return Section("monte-carlo", "Monte Carlo check of the bounds", (
         Paragraph(f"The plan's maneuver estimated again over {mc.draws} noise draws: maximum likelihood is efficient "
                   "when its scatter matches the Cramér-Rao bound (ratio 1); a ratio well above 1 means the "
-                  "bounds are optimistic."),
-        Paragraph(f"{mc.verdict()}. {verdict}"),
-        Table(("parameter", "mean", "scatter (std)", "CRB", "scatter / CRB", f"1 ± {spread:.2f}"), rows,
-              "Monte Carlo estimates against the predicted bounds; OUTSIDE flags a ratio beyond the sampling spread "
-              "of the draws.", "lrrrrl"),
+                  f"bounds are optimistic. A bound is confirmed when the ratio lies within {low:g}-{high:g}, "
+                  "which allows for the sampling spread of the draws' standard deviation; the constants, often zero "
+                  "at trim by symmetry, are not judged."),
+        Paragraph(f"{mc.verdict()}{detail}."),
+        Table(("parameter", "mean", "scatter (std)", "CRB", "scatter / CRB", f"{low:g}-{high:g}"), rows,
+              "Monte Carlo estimates against the predicted bounds; OUTSIDE flags a ratio outside the band.", "lrrrrl"),
         Figure(monte_carlo_chart(mc), "Monte Carlo scatter of the estimates against the Cramér-Rao bounds."),
     ))
 
@@ -205,7 +208,7 @@ def monte_carlo_chart(mc) -> Chart:
     """Scatter of the Monte Carlo estimates against the predicted Cramér-Rao bounds.
 
     Top: both relative to ``|mean|`` (log scale). Bottom: their ratio, 1 for an efficient
-    estimator, with the band ``1 ± 2 / sqrt(2 (N - 1))`` a standard deviation of N draws wanders in.
+    estimator, with the band :data:`planner.plan.CONSISTENT` that confirms a bound.
     """
     names = tuple(mc.names)
     x = np.arange(len(names), dtype=float)
@@ -214,8 +217,8 @@ def monte_carlo_chart(mc) -> Chart:
         rel_std = np.where(mean > 0, np.asarray(mc.std) / mean, np.nan)
         rel_crb = np.where(mean > 0, np.asarray(mc.crb) / mean, np.nan)
         ratio = np.asarray(mc.std) / np.asarray(mc.crb)
-    spread = monte_carlo_band(mc.draws)
-    out = np.abs(ratio - 1.0) > spread
+    low, high = CONSISTENT
+    out = np.array([_judged(n, r) == "OUTSIDE" for n, r in zip(names, ratio)], dtype=bool)
     top = Panel((
         Series("points", floats(x - 0.12), floats(rel_std), label=f"Monte Carlo scatter ({mc.draws} draws)",
                color=BLUE, marker="o"),
@@ -223,8 +226,8 @@ def monte_carlo_chart(mc) -> Chart:
                marker="D", filled=False),
     ), ylabel="std / |mean| (–)", yscale="log", categories=names)
     bottom = Panel((
-        Series("band", floats([-0.6, len(names) - 0.4]), floats([1 - spread] * 2), floats([1 + spread] * 2),
-               label=f"sampling spread of {mc.draws} draws (±2σ)", color="#999999", alpha=0.25),
+        Series("band", floats([-0.6, len(names) - 0.4]), floats([low] * 2), floats([high] * 2),
+               label=f"bound confirmed ({low:g}-{high:g})", color="#999999", alpha=0.25),
         Series("hline", y=(1.0,), label="efficient (scatter = bound)", color=BLACK, style="--", width=1.0),
         Series("points", floats(x[~out]), floats(ratio[~out]), label="scatter / bound", color=BLACK, marker="s",
                size=4.5),

@@ -61,11 +61,31 @@ def test_bounds_are_relative_to_one_value_for_both(doubled):
         assert base[n] / design[n] == pytest.approx(doubled.baseline.parameters[n].crb / doubled.design.parameters[n].crb)
 
 
+@pytest.fixture(scope="module")
+def quiet(tmp_path_factory):
+    """:func:`doubled` with no noise on the channels the model reads (only on the fitted outputs)."""
+    experiment = first_order(tmp_path_factory.mktemp("quiet") / "experiment.toml")
+    outputs = set(experiment.model.outputs)
+    sensors = dataclasses.replace(experiment.sensors, noise={c: s for c, s in experiment.sensors.noise.items()
+                                                             if c in outputs})
+    return compare(doublets(0.03), doublets(0.06), dataclasses.replace(experiment, sensors=sensors),
+                   truth_values={"Cl: da": 0.05})
+
+
 def test_twice_the_amplitude_halves_the_worst_bound(doubled):
     name, _ = doubled.worst("design")
     assert not outside_blanket_target(name)
     assert 1.9 < doubled.ratio < 2.1
-    # information units, the bounds squared: 4 for a linear response, a little less with the sensor
-    # noise on the channels the model reads, whose share of the bounds does not scale with the input
-    assert 3.3 < doubled.d_efficiency < 4.4
+
+
+def test_twice_the_amplitude_quadruples_the_information_of_a_linear_response(quiet):
+    # information units, the bounds squared: 4 where the bounds come from the fitted outputs' noise alone
+    assert 3.6 < quiet.d_efficiency < 4.4
+    assert 1.9 < quiet.ratio < 2.1
+
+
+def test_noise_on_the_channels_read_lowers_the_gain_of_amplitude(doubled, quiet):
+    # the model's response to the noise on what it reads grows with the flight's excursions (p/V in
+    # phat, phi in gravity), so that share of the covariance does not shrink as 1 / amplitude^2
+    assert doubled.d_efficiency < quiet.d_efficiency - 0.1
 

@@ -6,6 +6,7 @@ import dataclasses
 import numpy as np
 import pytest
 
+from planner.compare import compare
 from planner.config import Experiment
 from planner.loop import design, peak_excursions
 from tests.planner.conftest import ROOT
@@ -74,10 +75,12 @@ def test_lateral_objectives_keep_the_limits(lateral, objective):
 
 
 def test_time_is_shorter_than_targets_and_bounds_no_worse(lateral):
-    _, plans = lateral
+    experiment, plans = lateral
     assert plans["targets"].met and plans["time"].met, (plans["targets"].message, plans["time"].message)
     assert plans["time"].final.evaluation.duration < plans["targets"].final.evaluation.duration
-    assert plans["bounds"].final.evaluation.worst_bound[1] <= plans["targets"].final.evaluation.worst_bound[1]
+    # on one model (planner.compare): each on its own structure, a flight that selects fewer terms looks tighter
+    both = compare(plans["targets"].final.maneuver, plans["bounds"].final.maneuver, experiment)
+    assert both.worst("design")[1] <= both.worst("baseline")[1], both.summary()
 
 
 @pytest.mark.parametrize("objective", OBJECTIVES)
@@ -127,8 +130,9 @@ def test_longitudinal_design_with_the_pitch_hold_keeps_the_deflection_flown_with
                    "CZ: alpha^3 and CZ: alpha*de and the plan misses CZ: de and CX: alpha at 10 %: open in issue 15")
 def test_longitudinal_design_beats_the_baseline_and_predicts_the_closed_loop(longitudinal):
     experiment, plan = longitudinal
-    baseline, final = plan.iterations[0].evaluation, plan.final
-    assert final.evaluation.worst_bound[1] < 0.5 * baseline.worst_bound[1], plan.summary()
+    final = plan.final
+    both = compare(plan.iterations[0].maneuver, final.maneuver, experiment)  # on one model, as the loop ranks
+    assert both.ratio > 2.0, both.summary()
     # the linear design, with the hold's feedback in it, predicts the bounds flown on the truth
     shared = [n for n in final.predicted if n in final.evaluation.parameters]
     ratio = np.array([final.evaluation.parameters[n].rel / final.predicted[n] for n in shared])

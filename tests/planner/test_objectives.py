@@ -6,6 +6,7 @@ import dataclasses
 import numpy as np
 import pytest
 
+from planner.compare import compare
 from planner.config import Experiment
 from planner.loop import design, peak_excursions
 from planner.plan import MonteCarlo
@@ -50,18 +51,14 @@ def test_bounds_refines_past_the_targets(plans):
         return [it for it in plan.iterations[1:] if it.evaluation.duration == experiment.limits.duration]
 
     assert len(full(plans["bounds"])) > len(full(plans["targets"]))
-    assert plans["bounds"].final.evaluation.worst_bound[1] <= plans["targets"].final.evaluation.worst_bound[1]
+    # on one model (planner.compare): each on its own structure, a flight that selects fewer terms looks tighter
+    both = compare(plans["targets"].final.maneuver, plans["bounds"].final.maneuver, experiment)
+    assert both.worst("design")[1] <= both.worst("baseline")[1], both.summary()
     assert "smallest worst bound" in plans["bounds"].message
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("objective", [
-    pytest.param("targets", marks=pytest.mark.xfail(strict=True, reason="the trade table's shorter designs find no input "
-                                                    "since the merge of issues 12 and 21: open in issue 15")),
-    "bounds",
-    pytest.param("time", marks=pytest.mark.xfail(strict=True, reason="the search's candidates leave one row since the "
-                                                 "merge of issues 12 and 21: open in issue 15")),
-])
+@pytest.mark.parametrize("objective", ["targets", "bounds", "time"])
 def test_trade_table_durations_increase_as_bounds_decrease(plans, objective):
     experiment, plans = plans
     plan = plans[objective]

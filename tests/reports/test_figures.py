@@ -14,7 +14,7 @@ import reports
 from planner.cli.identification import estimate
 from planner.reporting import identification_report
 from planner.reporting.figures import controls_used
-from planner.reporting.plan import _monte_carlo_section, monte_carlo_band
+from planner.reporting.plan import _monte_carlo_section
 from planner.plan import MonteCarlo
 from reports.chart import STYLE
 from reports.document import Figure
@@ -155,17 +155,21 @@ def test_figures_sharing_a_pdf_page_keep_to_their_own_place(identified):
 
 
 def test_monte_carlo_ratios_outside_their_band_are_flagged():
-    crb = np.array([1.0, 1.0, 1.0])
-    mc = MonteCarlo(20, ("Cl: beta", "Cn: beta", "Cl: da"), np.array([-0.1, 0.05, 0.02]), crb * [1.0, 1.56, 0.8], crb)
+    # one band, the verdict's (planner.plan.CONSISTENT), for the paragraph, the table and the chart
+    crb = np.array([1.0, 1.0, 1.0, 1.0, 1.0])
+    names = ("Cl: beta", "Cn: beta", "Cl: da", "Cn: da", "Cl: 1")
+    mc = MonteCarlo(20, names, np.array([-0.1, 0.05, 0.02, 0.01, 0.0]), crb * [1.0, 1.56, 0.8, 0.75, 3.0], crb)
     section = _monte_carlo_section(mc)
     table = section.tables[0]
     flags = {row[0]: row[-1] for row in table.rows}
-    assert monte_carlo_band(20) == pytest.approx(2.0 / np.sqrt(38.0))
-    assert flags == {"Cl: beta": "in band", "Cn: beta": "OUTSIDE", "Cl: da": "in band"}
-    assert "Cn: beta (1.56)" in section.paragraphs[1].text
+    assert flags == {"Cl: beta": "in band", "Cn: beta": "OUTSIDE", "Cl: da": "in band", "Cn: da": "OUTSIDE",
+                     "Cl: 1": "not judged"}
+    text = section.paragraphs[1].text
+    assert text.startswith(mc.verdict())
+    assert "NOT within 0.8-1.3 for Cn: beta, Cn: da" in text and "Cn: beta (1.56)" in text and "Cl: 1 (" not in text
     chart = section.figures[0].chart
     flagged = [s for s in chart.panels[1].series if s.label == "outside the band"]
-    assert flagged and flagged[0].y == (1.56,)
+    assert flagged and flagged[0].y == (1.56, 0.75)
 
 
 @pytest.mark.slow
