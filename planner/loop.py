@@ -216,9 +216,9 @@ class _Session:
         term any of their structures selected, each bound relative to one value per parameter
         (:mod:`planner.compare`). On its own structure a flight that selects fewer terms looks
         tighter: on the F-16 at 12 deg the opening half-amplitude doublets, which leave out CY: rhat,
-        ranked first. ``bounds`` ranks by the worst relative bound of the first-order terms; the
-        other objectives by the targets met (each flight's own structure, as the plan reports
-        them), then by the worst relative bound over its target."""
+        ranked first, though CY: phat's bound was 4 times its target on the model with CY: rhat.
+        ``bounds`` ranks by the worst relative bound of the first-order terms; the other objectives
+        by whether every target is met on that model, then by the worst relative bound over its target."""
         model = shared_model([it.evaluation for it in iterations])
         fixed = dataclasses.replace(self.experiment, model=model)
         terms = tuple((c, coef.terms) for c, coef in model.coefficients.items())
@@ -232,12 +232,12 @@ class _Session:
             fits[it.index] = self.refits[it.index, terms]
         self.shared.update({i: f for i, f in fits.items() if f is not None})
         fitted = [f for f in fits.values() if f is not None]
-        values, _ = common_values(fitted)
+        values = common_values(fitted)[0] if fitted else {}
         ranks = {}
         for it in iterations:
             fit = fits[it.index]
             worst = float("inf") if fit is None else worst_relative(fit, values, over_target=objective != "bounds")[1]
-            ranks[it.index] = (worst,) if objective == "bounds" else (not it.evaluation.met, worst)
+            ranks[it.index] = (worst,) if objective == "bounds" else (worst > 1.0, worst)
         return ranks
 
     def model_of(self, iteration: Iteration) -> Evaluation:
@@ -378,7 +378,8 @@ def design(
 def _refine(session: _Session, start: Iteration, duration: float, objective: str) -> Iteration:
     """Iterations at ``duration`` from ``start``'s estimate until the objective's stop; the best admissible one.
 
-    ``targets`` and ``time`` stop when every target is met; ``bounds`` keeps going until
+    ``targets`` and ``time`` stop when every target is met on the model of every term flown
+    (:meth:`_Session.rank`); ``bounds`` keeps going until
     :data:`PATIENCE` iterations in a row have not lowered the best worst relative bound by
     :data:`IMPROVEMENT`. Both stop at the iteration budget.
     """
@@ -414,7 +415,7 @@ def _refine(session: _Session, start: Iteration, duration: float, objective: str
             stale = 0 if improved else stale + 1
             if stale >= PATIENCE:
                 break
-        elif current.evaluation.met:
+        elif not ranks[current.index][0]:  # every target met, on the model of every term flown
             break
     if best is None:  # no flight kept the limits: the best of them all
         ranks = session.rank(session.iterations, objective)

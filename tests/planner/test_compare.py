@@ -5,9 +5,11 @@ from types import SimpleNamespace
 import pytest
 
 from maneuvers import Doublet, Maneuver
-from planner.compare import compare, shared_model
+from planner.compare import common_values, compare, shared_model, worst_relative
 from planner.config import Experiment
 from planner.evaluate import outside_blanket_target
+from planner.loop import _Session, multisine_input
+from planner.plan import Iteration
 from sid.model.spec import CoefficientSpec
 from sid.model.terms import parse_term
 from tests.planner.conftest import write_experiment
@@ -89,3 +91,16 @@ def test_noise_on_the_channels_read_lowers_the_gain_of_amplitude(doubled, quiet)
     # phat, phi in gravity), so that share of the covariance does not shrink as 1 / amplitude^2
     assert doubled.d_efficiency < quiet.d_efficiency - 0.1
 
+
+
+def test_the_loop_ranks_its_flights_on_the_shared_model(doubled, tmp_path):
+    # the loop's ranking (planner.loop._Session.rank) refits each flown record on the model of every term
+    # either selected, relative to one value per parameter: the comparison's fits, not each record's own
+    experiment = first_order(tmp_path / "experiment.toml")
+    flights = [Iteration(i, e.maneuver, e, "") for i, e in enumerate(doubled.own)]
+    session = _Session(experiment, None, doubled.own[0].trim, multisine_input, lambda line: None, {})
+    ranks = session.rank(flights, "bounds")
+    values, _ = common_values([doubled.baseline, doubled.design])
+    assert ranks == {0: (worst_relative(doubled.baseline, values)[1],), 1: (worst_relative(doubled.design, values)[1],)}
+    assert ranks[1] < ranks[0]
+    assert session.model_of(flights[1]).structure.spec.parameter_names == doubled.model.parameter_names
