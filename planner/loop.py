@@ -210,6 +210,7 @@ class _Session:
     command: dict[str, float] = dataclasses.field(default_factory=dict)  # see :data:`COMMAND_MARGIN`
     refits: dict[tuple, Evaluation | None] = dataclasses.field(default_factory=dict)  # (index, model) -> fit on it
     shared: dict[int, Evaluation] = dataclasses.field(default_factory=dict)  # index -> its fit in the latest ranking
+    ranks: dict[int, tuple] = dataclasses.field(default_factory=dict)  # index -> its rank in the latest ranking
 
     def rank(self, iterations: Sequence[Iteration], objective: str) -> dict[int, tuple]:
         """Iteration index -> what ranks it among ``iterations`` (smallest first) on one model, every
@@ -238,6 +239,7 @@ class _Session:
             fit = fits[it.index]
             worst = float("inf") if fit is None else worst_relative(fit, values, over_target=objective != "bounds")[1]
             ranks[it.index] = (worst,) if objective == "bounds" else (worst > 1.0, worst)
+        self.ranks.update(ranks)
         return ranks
 
     def model_of(self, iteration: Iteration) -> Evaluation:
@@ -350,11 +352,12 @@ def design(
     clock = time.perf_counter()
     objective = experiment.objective
     best = _refine(session, session.iterations[0], experiment.limits.duration, objective)
-    if objective == "time" and best.evaluation.met:
+    searched = objective == "time" and not session.ranks.get(best.index, (not best.evaluation.met,))[0]
+    if searched:
         best = _shortest(session, best)
     timings["design iterations"] = time.perf_counter() - clock
     clock = time.perf_counter()
-    if objective != "time" or not best.evaluation.met:  # else the search's candidates are the table
+    if not searched:  # else the search's candidates are the table
         for fraction in TRADE_FRACTIONS:
             session.fly(best, fraction * best.evaluation.duration, "worst", None, " (trade table)")
     kept = [it for it in session.iterations if session.admissible(it)]
@@ -445,6 +448,8 @@ def _shortest(session: _Session, longest: Iteration) -> Iteration:
             duration = float(np.sqrt(upper * lower))
         duration = max(duration, shortest)
         for criterion in SEARCH_CRITERIA:
+            # met on its own structure: on the model of both, the shorter flights that met on their own
+            # missed (the F-16 at 12 deg, 6.7 s against 8 s); the search's candidates are not ranked on one model
             current = session.fly(met, duration, criterion, None, " (shortest-time search)")
             if current is not None and current.evaluation.met and session.admissible(current):
                 met = current
@@ -454,10 +459,6 @@ def _shortest(session: _Session, longest: Iteration) -> Iteration:
     return met
 
 
-    kept = [it for it in session.iterations if session.admissible(it)]
-    if objective == "bounds" and kept:  # within the duration, a shorter flight with a smaller worst bound is the plan
-        ranks = session.rank(kept, objective)
-        best = min(kept, key=lambda it: ranks[it.index])
 def trade_table(session: _Session) -> tuple[TradePoint, ...]:
     """How long the maneuver must fly for a worst bound: shortest first, each row a flight whose worst
     relative bound is below every shorter row's. A flight that is longer and no better than a shorter
