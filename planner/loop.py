@@ -210,7 +210,6 @@ class _Session:
     command: dict[str, float] = dataclasses.field(default_factory=dict)  # see :data:`COMMAND_MARGIN`
     refits: dict[tuple, Evaluation | None] = dataclasses.field(default_factory=dict)  # (index, model) -> fit on it
     shared: dict[int, Evaluation] = dataclasses.field(default_factory=dict)  # index -> its fit in the latest ranking
-    ranks: dict[int, tuple] = dataclasses.field(default_factory=dict)  # index -> its rank in the latest ranking
 
     def rank(self, iterations: Sequence[Iteration], objective: str) -> dict[int, tuple]:
         """Iteration index -> what ranks it among ``iterations`` (smallest first) on one model, every
@@ -239,7 +238,6 @@ class _Session:
             fit = fits[it.index]
             worst = float("inf") if fit is None else worst_relative(fit, values, over_target=objective != "bounds")[1]
             ranks[it.index] = (worst,) if objective == "bounds" else (worst > 1.0, worst)
-        self.ranks.update(ranks)
         return ranks
 
     def model_of(self, iteration: Iteration) -> Evaluation:
@@ -352,7 +350,7 @@ def design(
     clock = time.perf_counter()
     objective = experiment.objective
     best = _refine(session, session.iterations[0], experiment.limits.duration, objective)
-    searched = objective == "time" and not session.ranks.get(best.index, (not best.evaluation.met,))[0]
+    searched = objective == "time" and best.evaluation.met
     if searched:
         best = _shortest(session, best)
     timings["design iterations"] = time.perf_counter() - clock
@@ -448,8 +446,8 @@ def _shortest(session: _Session, longest: Iteration) -> Iteration:
             duration = float(np.sqrt(upper * lower))
         duration = max(duration, shortest)
         for criterion in SEARCH_CRITERIA:
-            # met on its own structure: on the model of both, the shorter flights that met on their own
-            # missed (the F-16 at 12 deg, 6.7 s against 8 s); the search's candidates are not ranked on one model
+            # met on its own structure, as the search starts: on the model of both, the shorter flights
+            # that met on their own missed (the F-16 at 12 deg, 6.7 s against 8 s)
             current = session.fly(met, duration, criterion, None, " (shortest-time search)")
             if current is not None and current.evaluation.met and session.admissible(current):
                 met = current
