@@ -42,7 +42,8 @@ import numpy as np
 from maneuvers import Doublet, Maneuver
 from planner.config import Experiment
 from planner.compare import common_values, shared_model, worst_relative
-from planner.evaluate import Evaluation, assess, evaluate, is_constant
+from planner.evaluate import (IDENTIFIABLE_REL, Evaluation, ParameterBound, assess, evaluate, is_constant,
+                              outside_blanket_target)
 from planner.linear import excitation_band, linearise_model, modes
 from planner.optimal import DesignProblem, design_classical, design_multisine
 from planner.parallel import monte_carlo
@@ -502,10 +503,19 @@ def _verdict(best: Iteration, binding: tuple[str, ...], objective: str) -> str:
         return (f"{reach} by iteration {best.index}: all {len(params)} parameters identifiable in "
                 f"{evaluation.duration:.2f} s, worst relative bound {100 * rel:.1f} % ({name})")
     missing = [(n, b) for n, b in params.items() if not b.identifiable]
-    missing_text = ", ".join(f"{n} ({100 * b.rel:.0f} % against {100 * (b.target or 0.5):.0f} %)" for n, b in missing)
+    missing_text = ", ".join(_why_missed(n, b) for n, b in missing)
     limit_text = ", ".join(binding) if binding else "the maneuver's duration"
     # ranked on one model, the smallest worst bound may be a flight whose own structure selected a term
     # that the others left out and that misses its target: the plan says both
     found = f"the smallest worst bound found by iteration {best.index}, but " if objective == "bounds" else ""
     return (f"{found}the targets cannot be met within the limits: {missing_text} miss; the best plan is iteration "
             f"{best.index}; binding: {limit_text}")
+
+
+def _why_missed(name: str, bound: ParameterBound) -> str:
+    """``name (rel % against limit %)``, or, where the bound is within its limit (or none applies: a
+    constant or a higher-order term), that the flight cannot tell it from the others."""
+    limit = bound.target if bound.target is not None else None if outside_blanket_target(name) else IDENTIFIABLE_REL
+    if limit is not None and bound.rel > limit:
+        return f"{name} ({100 * bound.rel:.0f} % against {100 * limit:.0f} %)"
+    return f"{name} (not separable from the others)"

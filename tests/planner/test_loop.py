@@ -58,3 +58,14 @@ def test_predicted_bounds_agree_with_the_monte_carlo_scatter(reachable):
     pooled = float(np.sqrt(np.mean(ratio**2)))
     assert 0.82 < pooled < 1.2, dict(zip(mc.names, np.round(mc.ratio, 2)))
     assert np.all((ratio > 0.5) & (ratio < 1.6)), dict(zip(mc.names, np.round(mc.ratio, 2)))
+
+
+def test_a_missed_parameter_says_why_it_missed():
+    from planner.evaluate import ParameterBound
+    from planner.loop import _why_missed
+
+    assert _why_missed("Cn: rhat", ParameterBound(-0.4, 0.088, 0.22, 0.15, False)) == "Cn: rhat (22 % against 15 %)"
+    assert _why_missed("Cl: beta", ParameterBound(-0.1, 0.06, 0.6, None, False)) == "Cl: beta (60 % against 50 %)"
+    # within its bound, or a constant or higher-order term with no target: lost in a direction the flight cannot separate
+    for name, target in (("Cm: de", 0.1), ("Cm: alpha^4", None), ("Cm: 1", None)):
+        assert _why_missed(name, ParameterBound(1.0, 0.02, 0.02, target, False)) == f"{name} (not separable from the others)"
