@@ -81,7 +81,8 @@ def fail(message: str) -> None:
     """Print ``message`` as one wrapped paragraph on stderr and exit with status 1."""
     paragraph = " ".join(str(message).split())
     # Never at a hyphen nor inside a word: a path or a name in the message stays whole to copy.
-    typer.echo(textwrap.fill(f"sidplan: {paragraph}", width=100, break_on_hyphens=False, break_long_words=False), err=True)
+    typer.echo(textwrap.fill(paragraph, width=100, initial_indent="sidplan: ", break_on_hyphens=False,
+                             break_long_words=False), err=True)
     raise typer.Exit(code=1)
 
 

@@ -46,8 +46,6 @@ lie within 3 of its bounds or, where the local bounds are that optimistic, withi
 The join itself is held to its bounds on exact polynomials in tests/sid/test_global_model.py."""
 
 
-@pytest.mark.xfail(strict=True, reason="CY: phat, which the F-in/F-out rule now lets in at some trims, is joined "
-                   "3.5 of its bounds off the truth at 15.25 deg (0.17 against -0.006): open in issue 19")
 def test_the_global_model_recovers_the_known_polynomials_between_the_trims(flown):
     _, campaign = flown
     model = campaign.global_model

@@ -65,7 +65,7 @@ def records(tmp_path_factory):
 def test_json_into_a_missing_folder_is_an_error_and_creates_nothing(records, tmp_path):
     target = tmp_path / "no" / "such" / "out.json"
     result = runner.invoke(app, ["regress", str(records[0]), "--model", LATERAL, "--json", str(target)])
-    assert result.exit_code == 1 and "does not exist" in result.output
+    assert result.exit_code == 1 and "does not exist" in " ".join(result.output.split())  # wrapped at 100 columns
     assert not (tmp_path / "no").exists()
 
 

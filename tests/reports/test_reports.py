@@ -305,7 +305,7 @@ def test_sidplan_report_renders_a_run_directory_again(run, tmp_path):
     assert (tmp_path / "again" / "report.pdf").read_bytes()[:5] == b"%PDF-"
     assert reports.read_report(tmp_path / "again" / "report.json") == run.report
     missing = CliRunner().invoke(app, ["report", str(tmp_path)])
-    assert missing.exit_code == 1 and "report.json: no such file" in missing.output
+    assert missing.exit_code == 1 and "report.json: no such file" in " ".join(missing.output.split())
     bad = CliRunner().invoke(app, ["report", str(tmp_path / "run"), "--format", "docx"])
     assert bad.exit_code == 1 and "docx" in bad.output
 
