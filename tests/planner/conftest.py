@@ -27,6 +27,16 @@ file = "{ROOT / 'examples/models/lateral.toml'}"
     return path
 
 
+DECLARED = ("CY: beta", "CY: dr", "Cl: beta", "Cl: phat", "Cl: rhat", "Cl: da", "Cn: beta", "Cn: rhat", "Cn: dr")
+"""The lateral model file's own terms. A blanket 15 % is out of reach within the experiment's limits:
+structure determination selects the table aircraft's small CY: da, whose bound stays at 21-22 % over
+eight iterations; reachable targets are those on the terms the model declares (the rest is held to
+:data:`planner.evaluate.IDENTIFIABLE_REL`)."""
+
+REACHABLE = "\n".join(f'"{name}" = 0.15' for name in DECLARED)
+"""A ``[targets]`` body of 15 % on every one of :data:`DECLARED`."""
+
+
 @pytest.fixture
 def experiment_file(tmp_path):
     return lambda **sections: write_experiment(tmp_path / "experiment.toml", **sections)

@@ -7,20 +7,12 @@ from planner.config import Experiment
 from planner.evaluate import outside_blanket_target
 from planner.loop import design, peak_excursions
 from planner.parallel import monte_carlo
-from tests.planner.conftest import write_experiment
-
-
-DECLARED = ("CY: beta", "CY: dr", "Cl: beta", "Cl: phat", "Cl: rhat", "Cl: da", "Cn: beta", "Cn: rhat", "Cn: dr")
-"""The lateral model file's own terms. A blanket 15 % is out of reach within these limits: structure
-determination selects the table aircraft's small CY: da, whose bound stays at 21-22 % over eight
-iterations; the reachable targets are those on the terms the model declares (the rest is held to
-:data:`planner.evaluate.IDENTIFIABLE_REL`)."""
+from tests.planner.conftest import DECLARED, REACHABLE, write_experiment
 
 
 @pytest.fixture(scope="module")
 def reachable(tmp_path_factory):
-    targets = "\n".join(f'"{name}" = 0.15' for name in DECLARED)
-    experiment = Experiment.read(write_experiment(tmp_path_factory.mktemp("loop") / "exp.toml", targets=targets))
+    experiment = Experiment.read(write_experiment(tmp_path_factory.mktemp("loop") / "exp.toml", targets=REACHABLE))
     return experiment, design(experiment)
 
 
