@@ -186,13 +186,10 @@ def diagnose(
                 verdict = (screens.after(candidate, full, totals, analysis)
                            or screens.agree(candidate, current, full, current_records, new_records, n, confidence)
                            or _guard(candidate, current, full, held, originals, corrections, totals, before.R, n, confidence))
-            share = _explained(candidate, current, full, current_records)
-            if not verdict and share < MATERIAL:
-                verdict = (f"not added: significant and confirmed on held-out data, but it explains {share:.1%} of the "
-                           f"model error (residual variance beyond the noise), less than the {MATERIAL:.0%} an addition must")
-                value = totals[candidate.effect] if isinstance(candidate.effect, SensorEffect) else full.value(candidate.name)
-                findings[candidate.name] = Finding(candidate.name, value, statistic, candidate.likelihood, candidate.evidence,
-                                                   verdict, kind="immaterial")
+            if not verdict:
+                finding = _immaterial(candidate, statistic, current, full, current_records, totals)
+                if finding is not None:
+                    findings[candidate.name], verdict = finding, finding.note
             if verdict:
                 say(f"  {candidate.name}: {verdict}")
                 trials[step.index[candidate.name]] = dataclasses.replace(trials[step.index[candidate.name]], verdict=verdict)
@@ -222,6 +219,18 @@ def diagnose(
     say(message)
     return Diagnosis(before, current, tuple(added), analysis_before, analysis, totals, tuple(rounds), confidence, message,
                      tuple(findings.values()), structure, clock.seconds)
+
+
+def _immaterial(candidate, statistic: float, current, full, records, totals) -> Finding | None:
+    """The finding of a candidate that passed every test but explains less than :data:`MATERIAL` of the
+    model error (the residual variance beyond the noise); None when it explains enough to be added."""
+    share = _explained(candidate, current, full, records)
+    if share >= MATERIAL:
+        return None
+    note = (f"not added: significant and confirmed on held-out data, but it explains {share:.1%} of the "
+            f"model error (residual variance beyond the noise), less than the {MATERIAL:.0%} an addition must")
+    value = totals[candidate.effect] if isinstance(candidate.effect, SensorEffect) else full.value(candidate.name)
+    return Finding(candidate.name, value, statistic, candidate.likelihood, candidate.evidence, note, kind="immaterial")
 
 
 def _first_fit(records, spec, start, confidence: float, max_iter: int, clock: Clock):
