@@ -1,8 +1,8 @@
 """How long the commands a new user runs first take, end to end as a separate process each.
 
 ``sidplan --help``; ``sidplan identify`` on two 600-sample records, the lateral baseline maneuver
-flown on the table aircraft at 60 Hz and the real HFB-320 flight record (read from
-``../shared/data/hfb320/hfb320_1_10.asc`` or the path given; skipped, and said so, when absent),
+flown on the table aircraft at 60 Hz and the real HFB-320 flight record (at the path given;
+skipped, and said so, when none is given),
 with and without its report; ``sidplan report`` rendering that report again (HTML and PDF); and
 the report's two renderings alone, each timed inside a fresh process from the same
 ``report.json``, so that their share of ``sidplan report`` shows. Prints wall time and the CPU
@@ -10,7 +10,7 @@ time of the process and its children beside the targets (help 0.5 s, identify 1.
 3 s), and the load average, since the machine may be shared: wall time on a busy machine is not
 the commands'.
 
-    .venv/bin/python benchmarks/cli_speed.py [PATH/TO/hfb320_1_10.asc]
+    .venv/bin/python benchmarks/cli_speed.py [PATH/TO/hfb320_1_10.asc]   # e.g. ../shared/data/hfb320/hfb320_1_10.asc
 """
 from __future__ import annotations
 
@@ -24,7 +24,6 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 SIDPLAN = str(Path(sys.executable).with_name("sidplan"))
-HFB320 = ROOT.parent / "shared/data/hfb320/hfb320_1_10.asc"
 TARGETS = {"help": 0.5, "identify": 1.5, "report": 3.0}
 RENDER = """import sys, time
 import reports
@@ -67,7 +66,7 @@ def show(name: str, times: list[tuple[float, float, str]], target: float | None)
 def main(hfb320: Path | None) -> None:
     print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
     if hfb320 is None:
-        print(f"(no HFB-320 record at {HFB320}: its rows are skipped)")
+        print("(no HFB-320 record given: its rows are skipped)")
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
         print(f"{'command (best of 3)':<44} {'wall s':>7} {'CPU s':>7} {'target s':>9}")
@@ -88,5 +87,7 @@ def main(hfb320: Path | None) -> None:
 
 
 if __name__ == "__main__":
-    given = Path(sys.argv[1]) if len(sys.argv) > 1 else HFB320
-    main(given if given.is_file() else None)
+    given = Path(sys.argv[1]) if len(sys.argv) > 1 else None
+    if given is not None and not given.is_file():
+        sys.exit(f"cli_speed: no HFB-320 record at {given}")
+    main(given)

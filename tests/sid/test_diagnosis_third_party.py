@@ -33,7 +33,8 @@ from tests.known_truth import LINEAR_LATERAL, LINEAR_LONGITUDINAL, lateral_input
 pytestmark = pytest.mark.slow
 
 ROOT = Path(__file__).resolve().parents[2]
-HFB320 = Path(os.environ.get("SIDPLAN_HFB320", ROOT.parent / "shared/data/hfb320/hfb320_1_10.asc"))
+HFB320 = Path(os.environ.get("SIDPLAN_HFB320", ""))
+"""The real HFB-320 record, where ``SIDPLAN_HFB320`` names it (the project ships no flight data)."""
 
 
 
@@ -103,7 +104,7 @@ def test_a_roll_gyro_scale_error_is_named_as_the_gyro_not_the_bank_angle(f16):
     assert result.added[0].value == pytest.approx(0.04, rel=0.25)
 
 
-@pytest.mark.skipif(not HFB320.is_file(), reason=f"the HFB-320 flight record is not at {HFB320} (set SIDPLAN_HFB320)")
+@pytest.mark.skipif(not HFB320.is_file(), reason="no HFB-320 flight record: set SIDPLAN_HFB320 to its path")
 def test_real_hfb320_record_with_its_classical_model_gets_nothing_added():
     rec = convert(HFB320, ColumnMap.read(ROOT / "examples/hfb320-map.toml"))
     spec = ModelSpec.read(ROOT / "examples/models/hfb320-longitudinal.toml")
