@@ -200,13 +200,7 @@ def diagnose(
         if chosen is None:
             break
         candidate, statistic, current_spec, current_records, full, corrections = chosen
-        gain = 1.0 - full.nrmse / current.nrmse
-        previous = next((a for a in added if a.effect == candidate.name), None)
-        if previous is None:
-            added.append(Added(candidate.name, candidate.evidence, gain, candidate.estimate, statistic, candidate.likelihood))
-        else:
-            added[added.index(previous)] = dataclasses.replace(previous, gain=1.0 - (1.0 - previous.gain) * (1.0 - gain))
-        verb = "refined" if previous else "added"
+        verb = _record_addition(added, candidate, statistic, 1.0 - full.nrmse / current.nrmse)
         trials[step.index[candidate.name]] = dataclasses.replace(trials[step.index[candidate.name]], verdict=verb)
         rounds[-1] = dataclasses.replace(rounds[-1], trials=tuple(trials))
         say(f"{verb} {candidate.name} (statistic {statistic:.1f} > {step.threshold:.1f}): fit nrmse {current.nrmse:.4f} -> {full.nrmse:.4f}")
@@ -219,6 +213,17 @@ def diagnose(
     say(message)
     return Diagnosis(before, current, tuple(added), analysis_before, analysis, totals, tuple(rounds), confidence, message,
                      tuple(findings.values()), structure, clock.seconds)
+
+
+def _record_addition(added: list[Added], candidate, statistic: float, gain: float) -> str:
+    """Add ``candidate`` to ``added`` (in place), or compound its gain where it refines an effect
+    already added; returns ``"added"`` or ``"refined"``."""
+    previous = next((a for a in added if a.effect == candidate.name), None)
+    if previous is None:
+        added.append(Added(candidate.name, candidate.evidence, gain, candidate.estimate, statistic, candidate.likelihood))
+        return "added"
+    added[added.index(previous)] = dataclasses.replace(previous, gain=1.0 - (1.0 - previous.gain) * (1.0 - gain))
+    return "refined"
 
 
 def _immaterial(candidate, statistic: float, current, full, records, totals) -> Finding | None:
