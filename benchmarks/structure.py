@@ -2,6 +2,8 @@
 
 The rules measured (:data:`RULES`): :func:`sid.structure.stepwise.stepwise` at 95 % confidence, the
 constant forced: the F-in/F-out procedure run to its end with the Sidak thresholds (the default),
+the same with Eq. (1)'s hierarchy (``hierarchy=True``: a derivative's significant lower-order
+parents, ``da`` for ``alpha^2*da``, enter before it),
 Hall, Gupta and Tyler's total-F maximum with the Sidak F-in (the old default) and with its own per-test F-in,
 and the minimum predicted square error with sigma_max^2 the pool's residual variance or Klein &
 Morelli's variance of y. STLSQ (PySINDy, sequentially thresholded least squares, threshold by 5-fold
@@ -11,7 +13,8 @@ cross-validation) joins the randomised family when PySINDy is installed.
 1.5 rad/s (:data:`F16_PITCH_HOLD_WN`): at trims of 7.5, 12.5, 17.5, 22.5 and 27.5 deg alpha, the
 middles of the tables' 5 deg cells (at a breakpoint the slopes on either side differ, by 30 to 170 %
 for Cm_alpha at 5, 15, 20 and 30 deg, and no local derivative describes the truth), a lateral record
-(aileron and rudder doublets) and a longitudinal one (an elevator 3-2-1-1), each input sized as a
+(aileron and rudder doublets, 24 s) and a longitudinal one (an elevator 3-2-1-1, 20 s), each
+maneuver flown twice, the second time mirrored (:data:`LATERAL_S`), each input sized as a
 flight-test card asks of a small-perturbation maneuver (:data:`LOCAL_PEAKS`: 2 deg alpha, 20 deg/s
 roll rate, 2 deg sideslip, within the surface's travel); and two alpha sweeps (a slow elevator ramp
 out and back, sized to carry alpha from 5 to 20 deg and from 20 to 8 deg, with elevator 3-2-1-1s and
@@ -28,7 +31,11 @@ variation of JSBSim's own coefficient there, in the truth's flight fit: the forw
 R^2 = 0.999, on JSBSim's coefficients evaluated where the record's variables move independently
 (:func:`truth_design`: the record's own values of each variable, shuffled one by one). A fit to the
 flight itself would split the truth among whatever the flight made collinear (the pitch hold ties
-``de`` to ``alpha`` and ``q``), and call offsetting twins dominant. A dominant term collinear with
+``de`` to ``alpha`` and ``q``), and call offsetting twins dominant. A term's contribution along the
+record is the part of its share of the fit that the fit's other terms cannot stand in for there
+(:func:`dominant_terms` says why: measured by its share alone, terms the decorrelated fit needs
+apart cancelled along the flight, one of CX's at 195 % of the coefficient's variation at 22.5 deg, and 42 of the 182
+terms so counted were shares the flight does not contain). A dominant term collinear with
 the record's other dominant ones (variance inflation above 10 in the noise-free record) is marked:
 no rule can be expected to separate it from them.
 
@@ -187,6 +194,7 @@ def scores(selections, truths):
 
 RULES = {
     "to the end, Sidak (default)": lambda X, y, names: stepwise(X, y, names, criterion="none"),
+    "to the end, Sidak, hierarchy": lambda X, y, names: stepwise(X, y, names, criterion="none", hierarchy=True),
     "total F, Sidak (old default)": lambda X, y, names: stepwise(X, y, names, criterion="total_f"),
     "total F, per-test (Hall, Gupta and Tyler)": lambda X, y, names: stepwise(X, y, names, criterion="total_f", multiplicity="none"),
     "min PSE, pool variance": lambda X, y, names: stepwise(X, y, names, criterion="pse"),

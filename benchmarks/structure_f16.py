@@ -25,6 +25,20 @@ before) sample ``Cn_da(alpha)`` or ``Cm_de(alpha)`` at two alphas only, and ``da
 and ``alpha^2*da`` take each other's place: on the 5 to 20 deg sweep ``alpha^2*da`` stood for
 ``da`` and ``alpha*da`` (partial F 128 and 71 with the truth's terms), and the elevator's products
 ``alpha*de ... alpha^3*de`` of Cm had variance inflations of 24 to 86."""
+LATERAL_S, LATERAL_DA_S, LATERAL_DR_S = 24.0, (1.0, 13.0), (5.0, 17.0)
+LONGITUDINAL_S, LONGITUDINAL_DE_S = 20.0, (1.0, 10.0)
+"""A local record's length and its pulses' start times, s: each maneuver flown twice, the second
+time mirrored (an aileron doublet of 1 s, a rudder doublet of 1.2 s; an elevator 3-2-1-1 of 0.5 s
+unit), as a card repeats a maneuver to average the noise. Flown once (12 s lateral, 10 s
+longitudinal), the records left standard errors of 9 to 16 % of the probe's value on CY's ``da``
+and ``phat`` and CZ's ``de`` (whose forces are near the accelerometers' noise in a small maneuver,
+and the pitch hold moves ``de`` with ``alpha`` and ``q``), so an estimate within 15 % of the probe
+was a matter of luck; and CY's ``rhat`` at 7.5 deg stood at a partial F of 6.8 against an F-in of
+8.6 with the truth's own terms. The amplitudes stay those of :data:`LOCAL_PEAKS`: larger ones leave
+the tables' 5 deg cells about the trim, where no local derivative describes the truth. Mirrored, the
+repeat brings the aircraft back about the trim (bank and heading do not run away), and the odd
+terms' regressors change sign between the two while the even terms' (``beta^2``) do not, which
+keeps them apart."""
 F16_PITCH_HOLD_WN = 1.5
 """Short-period frequency the pitch hold places, rad/s: about 1.5 times the bare airframe's at 5 deg
 alpha (where placing 1 rad/s at 0.7 damping takes almost no gain). The truth's default of 2.5 rad/s asks 6 deg of elevator per degree of alpha at 30 deg; the
@@ -144,11 +158,13 @@ def f16_cases():
 
     for alpha in F16_TRIMS_DEG:
         trim = f16.trim(Condition(4572.0, alpha_rad=np.radians(alpha)))
-        t = np.arange(0.0, 12.0 + 1e-9, 1.0 / F16_RATE_HZ)
-        fly(f"{alpha:g} deg lateral", "lateral", {"t": t, "da": _sized(f16, trim, t, "da", _doublet(t, 1.0, 1.0, 1.0)),
-                                                  "dr": _sized(f16, trim, t, "dr", _doublet(t, 5.0, 1.2, 1.0))}, trim)
-        t = np.arange(0.0, 10.0 + 1e-9, 1.0 / F16_RATE_HZ)
-        fly(f"{alpha:g} deg longitudinal", "longitudinal", {"t": t, "de": _sized(f16, trim, t, "de", _multistep(t, 1.0, 0.5, 1.0))}, trim)
+        t = np.arange(0.0, LATERAL_S + 1e-9, 1.0 / F16_RATE_HZ)
+        da = sum(_doublet(t, start, 1.0, sign) for start, sign in zip(LATERAL_DA_S, (1.0, -1.0)))
+        dr = sum(_doublet(t, start, 1.2, sign) for start, sign in zip(LATERAL_DR_S, (1.0, -1.0)))
+        fly(f"{alpha:g} deg lateral", "lateral", {"t": t, "da": _sized(f16, trim, t, "da", da), "dr": _sized(f16, trim, t, "dr", dr)}, trim)
+        t = np.arange(0.0, LONGITUDINAL_S + 1e-9, 1.0 / F16_RATE_HZ)
+        de = sum(_multistep(t, start, 0.5, sign) for start, sign in zip(LONGITUDINAL_DE_S, (1.0, -1.0)))
+        fly(f"{alpha:g} deg longitudinal", "longitudinal", {"t": t, "de": _sized(f16, trim, t, "de", de)}, trim)
     for alpha, to_deg in F16_SWEEPS:
         trim = f16.trim(Condition(4572.0, alpha_rad=np.radians(alpha)))
         t = np.arange(0.0, 20.0 + 1e-9, 1.0 / F16_RATE_HZ)
@@ -182,17 +198,37 @@ def dominant_terms(X_design, y_design, X_flown, y_flown, names, r2=0.999, most=1
     """The terms that dominate the truth's coefficient along the record.
 
     The truth's flight fit is the forward path on :func:`truth_design` (every candidate let in,
-    the best first) stopped where it explains ``r2`` of the variation there; a term of it is
-    dominant when its contribution along the noise-free record (``X_flown``) is at least
-    DOMINANT_SHARE of the RMS variation of the truth's coefficient there (``y_flown``). Returns
-    term -> its coefficient in that fit, and the R^2 the fit reached (short of ``r2`` after ``most``
-    terms where the pool cannot represent the truth)."""
+    the best first) stopped where it explains ``r2`` of the variation there. A term's contribution
+    over the record is the part of its share of that fit, ``theta * x`` along the noise-free record
+    (``X_flown``), that the fit's other terms cannot stand in for: what is left of it after least
+    squares on them (and the constant) along the record, its RMS against the RMS variation of the
+    truth's coefficient there (``y_flown``). It is dominant when that is at least DOMINANT_SHARE.
+
+    Why not the RMS of ``theta * x`` itself, as this measure was first: the fit is made where the
+    variables move independently, and along the record the pitch hold ties ``de`` to ``alpha``, so
+    terms the truth needs apart (a table the pool approximates by ``alpha^k`` and ``alpha^k*de``)
+    cancel along the flight. At 22.5 deg alpha the longitudinal record's CX had eleven "dominant"
+    terms, ``alpha^3*de`` at 195 % of the coefficient's own variation and ``alpha*de`` at 72 %, with
+    variance inflations of 400 to 1700 among them: shares the flight itself does not contain, which
+    no rule can find in it. The part a term adds beyond the truth's other terms is what the record
+    shows of it (its share over the square root of its variance inflation among them); a term
+    collinear with the others but for a part below 5 % is not one the flight can be asked for.
+    Returns term -> (its coefficient in the fit, its contribution; its contribution alone, the RMS
+    of ``theta * x``), and the R^2 the fit reached (short of ``r2`` after ``most`` terms where the
+    pool cannot represent the truth)."""
     path = stepwise(X_design, y_design, names, f_in=0.0, f_out=0.0, criterion="none", max_steps=most).history
     steps = next((k + 1 for k, h in enumerate(path) if h["r2"] >= r2), len(path))
     terms = ["1"] + [h["term"] for h in path[:steps]]
     fit = least_squares(X_design[:, [names.index(n) for n in terms]], y_design, terms)
-    return {n: theta for n, theta in zip(terms, fit.theta) if n != "1"
-            and np.std(theta * X_flown[:, names.index(n)]) >= DOMINANT_SHARE * np.std(y_flown)}, path[steps - 1]["r2"]
+    shares = {}
+    for n, theta in zip(terms, fit.theta):
+        if n == "1":
+            continue
+        part = theta * X_flown[:, names.index(n)]
+        others = X_flown[:, [names.index(o) for o in terms if o != n]]
+        unique = part - others @ np.linalg.lstsq(others, part, rcond=None)[0]
+        shares[n] = (theta, float(np.std(unique) / np.std(y_flown)), float(np.std(part) / np.std(y_flown)))
+    return {n: v for n, v in shares.items() if v[1] >= DOMINANT_SHARE}, path[steps - 1]["r2"]
 
 
 def inflation(X, names, terms):
@@ -242,11 +278,11 @@ def f16_family(rules):
             keep = [j for j, t in enumerate(pool) if set(t.variables) <= {"alpha", "beta", *TABLE_1[coef]}]
             names_c = [names[j] for j in keep]
             Xc, Xc_clean, Xc_smooth, Xc_design = X[:, keep], X_clean[:, keep], X_smooth[:, keep], X_design[:, keep]
-            dominant, truth_r2 = dominant_terms(Xc_design, case.design[coef], Xc_clean, case.design["along"][coef], names_c)
+            shares, truth_r2 = dominant_terms(Xc_design, case.design[coef], Xc_clean, case.design["along"][coef], names_c)
+            dominant = {n: theta for n, (theta, _, _) in shares.items()}
             row = {"case": case, "coef": coef, "dominant": set(dominant), "rules": {}, "snr": regressor_snr, "truth_r2": truth_r2,
                    "vif": inflation(Xc_clean, names_c, sorted(dominant)),
-                   "contribution": {n: float(np.std(theta * Xc_clean[:, names_c.index(n)]) / np.std(case.design["along"][coef]))
-                                    for n, theta in dominant.items()},
+                   "contribution": {n: share[1:] for n, share in shares.items()},
                    "evidence": evidence(Xc, Xc_clean, y[coef], y_clean[coef], names_c, dominant)}
             for rule, select in rules.items():
                 start = time.process_time()
@@ -353,11 +389,26 @@ def print_f16(rows, rules):
     print()
 
 
+def miss_cause(row, term, f_in):
+    """Why a dominant term was missed, from :func:`evidence` and the variance inflation: the record
+    does not separate it from the other dominant terms (collinear, or least squares on them is off by
+    more than 15 % even without noise: the pool's terms only approximate the truth along the record),
+    the record does not excite it above the noise (partial F below F-in on the truth's own terms), or
+    the rule passed over a term the record shows."""
+    f, clean_error = row["evidence"][term]
+    if row["vif"][term] > COLLINEAR_VIF:
+        return "collinear"
+    if clean_error > 0.15:
+        return "not separable without noise"
+    return "excitation: F below F-in" if f < f_in else "rule: the record shows it"
+
+
 def print_misses(rows, rule):
     """Per dominant term ``rule`` missed: why, in the record's own figures (:func:`evidence`)."""
-    print(f"dominant terms '{rule}' missed: contribution (of the truth's RMS variation along the record), partial F "
+    print(f"dominant terms '{rule}' missed: contribution (of the truth's RMS variation along the record, beyond the truth's "
+          "other terms, and alone), partial F "
           "with the truth's dominant terms alone on the measured record against the rule's F-in, variance inflation "
-          "among them (noise-free), and the noise-free least-squares error of the coefficient on them:")
+          "among them (noise-free), the noise-free least-squares error of the coefficient on them, and the cause:")
     shown = 0
     missed = [(r, t) for r in rows for t in sorted(r["dominant"] - r["rules"][rule]["selected"])]
     for r, term in missed:
@@ -365,8 +416,9 @@ def print_misses(rows, rule):
         f_in = r["rules"][rule]["f_in"]
         shows = f >= f_in and clean_error <= 0.15
         shown += shows
-        print(f"  {r['case'].label:<24} {r['coef']:<3} {term:<16} {100 * r['contribution'][term]:6.1f} %  F {f:9.1f} / {f_in:4.1f}"
-              f"  VIF {r['vif'][term]:7.1f}  noise-free error {100 * clean_error:6.0f} %  {'the record shows it' if shows else ''}")
+        unique, alone = r["contribution"][term]
+        print(f"  {r['case'].label:<24} {r['coef']:<3} {term:<16} {100 * unique:6.1f} % ({100 * alone:5.1f} % alone)  F {f:9.1f} / {f_in:4.1f}"
+              f"  VIF {r['vif'][term]:7.1f}  noise-free error {100 * clean_error:6.0f} %  {miss_cause(r, term, f_in)}")
     short = [f"{r['case'].label} {r['coef']} {r['truth_r2']:.2f}" for r in rows if r["truth_r2"] < 0.99]
     print(f"  the truth's fit short of R^2 0.99 on the pool (its dominant terms are the pool's approximation of a truth it "
           f"cannot represent, e.g. a table's kink the record crosses): {', '.join(short) or 'none'}")
@@ -379,5 +431,5 @@ def print_misses(rows, rule):
 
 
 SMOOTHED_RULES = {"to the end, Sidak, smoothed states"}
-TABLE_RULES = ("to the end, Sidak (default)", "to the end, Sidak, smoothed states", "total F, Sidak (old default)")
+TABLE_RULES = ("to the end, Sidak (default)", "to the end, Sidak, hierarchy", "to the end, Sidak, smoothed states", "total F, Sidak (old default)")
 """The rules the per-record table shows (the summary shows all)."""

@@ -133,6 +133,7 @@ def stepwise(
     prune=False,
     sigma2_max=None,
     multiplicity="sidak",
+    hierarchy=False,
 ) -> StepwiseResult:
     """Stepwise (subset) regression: choose which candidate regressors belong in the model.
 
@@ -196,6 +197,13 @@ def stepwise(
     already allowed (0.825 against 0.828). Hall, Gupta and Tyler's rule with pruning gets nearly as high an F1 (0.992)
     but with model error also deletes real effects (:func:`sid.structure.determine.determine_structure`).
 
+    With ``hierarchy=True`` (Eq. (1)'s order: a derivative first, its variation with alpha and beta
+    after), a candidate that would enter gives way to its lower-order parents that would pass F-in
+    too: of the candidates outside the model that are the same derivative at lower order in alpha
+    and beta (``da`` and ``alpha*da`` for ``alpha^2*da``; a term of alpha and beta alone has none),
+    the one of lowest degree (then of largest partial F) enters instead. A product whose parents the record does not show still enters, and a parent that the
+    product makes redundant leaves by F-out.
+
     The model is held as an orthonormal basis (Gram-Schmidt with re-orthogonalisation) of its
     columns, updated when a term enters and downdated by Givens rotations when one leaves, with every
     column of X and y kept orthogonalised against it. One matrix-vector product then gives the partial
@@ -232,6 +240,8 @@ def stepwise(
         pool, an estimate of the noise variance, so the bar is an F of about 1 and
         ``criterion="pse"`` keeps nearly every term that entered. Klein & Morelli's choice,
         ``np.var(y)``, raises the bar to about the signal-to-noise power ratio.
+    hierarchy : bool
+        Let a candidate's significant lower-order parents enter before it (above).
     multiplicity : {"none", "sidak"}
         How the thresholds derived from ``confidence`` allow for the entry test picking the best of
         many candidates (above): ``"sidak"`` (default) tests the best of the k candidates at
@@ -268,7 +278,8 @@ def stepwise(
     scorer = _Scorer(y, index.get(CONSTANT), float(sigma2_max), confidence, multiplicity)
     basis = _Basis(X / norms, y, forced_idx)
     start = scorer.stats(basis.model, basis.sse())
-    history = _search(basis, names, set(forced_idx), scorer, f_in, f_out, max_steps)
+    parents = _parents(names) if hierarchy else None
+    history = _search(basis, names, set(forced_idx), scorer, f_in, f_out, max_steps, parents)
 
     best_step = _best_step(start, history, criterion)
     selected = [names[j] for j in forced_idx]
@@ -376,9 +387,44 @@ class _Scorer:
         return f_threshold(self.confidence, self.m - p, tests)
 
 
-def _search(basis: _Basis, names, forced_set: set[int], scorer: _Scorer, f_in, f_out, max_steps) -> list[dict]:
+def _monomial(name: str) -> dict[str, int] | None:
+    """``"alpha^2*da"`` -> ``{"alpha": 2, "da": 1}``; None for a name that is no product of powers."""
+    powers: dict[str, int] = {}
+    for factor in name.split("*"):
+        variable, _, power = factor.partition("^")
+        if not variable.isidentifier() or not (power or "1").isdigit():
+            return None
+        powers[variable] = powers.get(variable, 0) + int(power or "1")
+    return powers
+
+
+_ANGLES = ("alpha", "beta")
+"""The variables of Eq. (1)'s expansion: a derivative's variation is its product with their powers."""
+
+
+def _parents(names) -> list[list[int]]:
+    """Per column, the columns of the same derivative at lower order in alpha and beta: their
+    monomial divides its own and has the same other factors, at least one (``da`` and ``alpha*da``
+    for ``alpha^2*da``; none for ``alpha^2``), lowest degree first."""
+    monomials = [None if name == CONSTANT else _monomial(name) for name in names]
+
+    def derivative(mono):
+        return {v: k for v, k in mono.items() if v not in _ANGLES}
+
+    out = []
+    for mono in monomials:
+        below = [i for i, other in enumerate(monomials) if mono and other and other != mono
+                 and derivative(other) and derivative(other) == derivative(mono)
+                 and all(mono.get(v, 0) >= k for v, k in other.items())]
+        out.append(sorted(below, key=lambda i: sum(monomials[i].values())))
+    return out
+
+
+def _search(basis: _Basis, names, forced_set: set[int], scorer: _Scorer, f_in, f_out, max_steps,
+            parents: list[list[int]] | None = None) -> list[dict]:
     """The F-in/F-out procedure from ``basis``'s model (updated in place) to its end: the history of
-    :attr:`StepwiseResult.history`."""
+    :attr:`StepwiseResult.history`. With ``parents`` (:func:`_parents`), a candidate's passing
+    parents enter before it."""
     m = scorer.m
     history: list[dict] = []
     visited = {frozenset(basis.model)}
@@ -388,8 +434,14 @@ def _search(basis: _Basis, names, forced_set: set[int], scorer: _Scorer, f_in, f
         if k + 1 < m:
             f_cand = basis.candidate_f()
             j = int(np.argmax(np.where(np.isnan(f_cand), -np.inf, f_cand)))
+            bar = scorer.threshold(f_in, k + 1, basis)
+            if parents is not None and f_cand[j] > bar:
+                passing = [i for i in parents[j] if f_cand[i] > bar and frozenset([*basis.model, i]) not in visited]
+                if passing:
+                    lowest = sum(_monomial(names[passing[0]]).values())
+                    j = max((i for i in passing if sum(_monomial(names[i]).values()) == lowest), key=lambda i: f_cand[i])
             state = frozenset([*basis.model, j])
-            if f_cand[j] > scorer.threshold(f_in, k + 1, basis) and state not in visited:
+            if f_cand[j] > bar and state not in visited:
                 basis.enter(j)
                 visited.add(state)
                 history.append({"action": "enter", "term": names[j], "partial_f": float(f_cand[j]),

@@ -401,3 +401,36 @@ def test_stepwise_never_enters_an_unexcited_candidate():
         stepwise(X, y, names, forced=("1", "da"))
     with pytest.raises(ModelError, match="'da'"):
         least_squares(X, y, names)
+
+
+def _aileron_on_a_sweep(seed, m=1000):
+    """An alpha sweep (rad about its mean) with aileron doublets at both ends, and Cn_da varying with alpha."""
+    rng = np.random.default_rng(seed)
+    t = np.arange(m) * 0.02
+    a = np.radians(7.0) * np.interp(t, [0, 2, 8, 12, 18, 20], [-1, -1, 1, 1, -1, -1])
+    a += np.radians(0.3) * np.sin(2 * np.pi * 0.7 * t)
+    da = np.zeros(m)
+    for start in (0.2, 8.5, 10.3, 18.2):
+        da += np.radians(3) * (((t >= start) & (t < start + 0.8)) * 1.0 - ((t >= start + 0.8) & (t < start + 1.6)))
+    pool = {"1": np.ones(m), "alpha": a, "alpha^2": a**2, "da": da, "alpha*da": a * da, "alpha^2*da": a**2 * da}
+    y = 0.05 * a + 0.02 * da + 0.3 * a * da + 2e-4 * rng.standard_normal(m)
+    return np.column_stack(list(pool.values())), y, list(pool)
+
+
+def test_hierarchy_enters_the_plain_control_term_before_its_variation_with_alpha():
+    X, y, names = _aileron_on_a_sweep(0)
+    plain = [h["term"] for h in stepwise(X, y, names).history]
+    ordered = [h["term"] for h in stepwise(X, y, names, hierarchy=True).history]
+    # alpha*da explains more than da alone; the hierarchy lets da in first, and both stay.
+    assert plain.index("alpha*da") < plain.index("da")
+    assert ordered.index("da") < ordered.index("alpha*da")
+    assert set(ordered) == set(plain) == {"alpha", "da", "alpha*da"}
+
+
+def test_hierarchy_asks_no_parent_of_a_term_in_alpha_and_beta_alone():
+    pool = _alpha_beta_pool()
+    names = list(pool)
+    X = np.column_stack(list(pool.values()))
+    y = 2.0 * pool["alpha^3"] + 1e-5 * np.random.default_rng(3).standard_normal(len(pool["1"]))
+    # alpha is correlated with alpha^3 and would pass F-in, but alpha^3 is no variation of a derivative.
+    assert [h["term"] for h in stepwise(X, y, names, hierarchy=True).history] == ["alpha^3"]
