@@ -24,7 +24,11 @@ never together, as a card mapping control power along a sweep asks. Two pulses p
 before) sample ``Cn_da(alpha)`` or ``Cm_de(alpha)`` at two alphas only, and ``da``, ``alpha*da``
 and ``alpha^2*da`` take each other's place: on the 5 to 20 deg sweep ``alpha^2*da`` stood for
 ``da`` and ``alpha*da`` (partial F 128 and 71 with the truth's terms), and the elevator's products
-``alpha*de ... alpha^3*de`` of Cm had variance inflations of 24 to 86."""
+``alpha*de ... alpha^3*de`` of Cm had variance inflations of 24 to 86. The aileron and rudder
+doublets are sized as a local record's (:data:`LOCAL_PEAKS`, flown from the sweep's trim): at a
+fixed 3 deg the sweep from 20 deg reached 0.9 deg of sideslip and 7 deg/s of roll rate, against
+the card's 2 deg and 20 deg/s, and CY's ``da`` stood at a partial F of 12.5 against 10.7 with the
+truth's own terms."""
 LATERAL_S, LATERAL_DA_S, LATERAL_DR_S = 24.0, (1.0, 13.0), (5.0, 17.0)
 LONGITUDINAL_S, LONGITUDINAL_DE_S = 20.0, (1.0, 10.0)
 """A local record's length and its pulses' start times, s: each maneuver flown twice, the second
@@ -122,7 +126,9 @@ def _sized(f16, trim, t, surface, shape):
 def _swept(f16, trim, t, ramp, to_alpha):
     """The elevator ramp (``ramp`` scaled, rad) whose noise-free flight reaches ``to_alpha`` (rad) on
     its plateau, by the secant method from a 2 deg ramp (each step at most 1.5 times the last ramp: the
-    tables' stall region lies beyond)."""
+    tables' stall region lies beyond). Eight steps, not four: the pitch hold opposes the ramp (about
+    0.7 deg of alpha per degree of elevator from 20 deg), and four steps of at most 1.5 times reach
+    a 10 deg ramp, which carried the sweep "20 to 8 deg" only down to 11.6 deg."""
     from sid.flight.sensors import SensorModel
 
     plateau = (t >= 9.0) & (t <= 11.0)
@@ -133,7 +139,7 @@ def _swept(f16, trim, t, ramp, to_alpha):
 
     a0, a1 = 0.0, -np.sign(to_alpha - trim.state["alpha"]) * np.radians(2.0)
     m0, m1 = trim.state["alpha"] - to_alpha, miss(a1)
-    for _ in range(4):
+    for _ in range(8):
         a0, a1, m0 = a1, np.clip(a1 - m1 * (a1 - a0) / (m1 - m0), *sorted((0.5 * a1, 1.5 * a1))), m1
         m1 = miss(a1)
         if abs(m1) < np.radians(0.5):
@@ -170,8 +176,9 @@ def f16_cases():
         t = np.arange(0.0, 20.0 + 1e-9, 1.0 / F16_RATE_HZ)
         ramp = np.interp(t, [0.0, 1.0, 9.0, 11.0, 19.0, 20.0], [0.0, 0.0, 1.0, 1.0, 0.0, 0.0])
         de = _swept(f16, trim, t, ramp, np.radians(to_deg)) + sum(_multistep(t, s, 0.4, 1.5) for s in SWEEP_DE_S)
-        fly(f"sweep {alpha:g} to {to_deg:g} deg", "sweep", {"t": t, "de": de, "da": sum(_doublet(t, s, 0.8, 3.0) for s in SWEEP_DA_S),
-                                                            "dr": sum(_doublet(t, s, 1.0, 3.0) for s in SWEEP_DR_S)}, trim)
+        da = _sized(f16, trim, t, "da", sum(_doublet(t, s, 0.8, 1.0) for s in SWEEP_DA_S))
+        dr = _sized(f16, trim, t, "dr", sum(_doublet(t, s, 1.0, 1.0) for s in SWEEP_DR_S))
+        fly(f"sweep {alpha:g} to {to_deg:g} deg", "sweep", {"t": t, "de": de, "da": da, "dr": dr}, trim)
     return cases
 
 
