@@ -160,18 +160,17 @@ def stepwise(
     total-F maximum deletes any term whose partial F is below roughly total F / p, which on a real
     aircraft at high signal-to-noise is in the hundreds: on twelve records flown on JSBSim's F-16
     (trims at 7.5 to 27.5 deg, lateral and longitudinal, and two alpha sweeps, each coefficient
-    offered the Eq. (1) pool of its own axis, up to 49 terms) it found 105 of the 182 dominant terms
-    (>= 5 % of a coefficient's RMS variation) and every one in 18 of the 42 coefficients; yaw
-    damping in Cn on both sweeps was among those it deleted. Run to its end with the Sidak
-    thresholds the procedure found 142 and all of them in 29, and on 200 randomised known truths its
-    F1 is 0.996 (the total-F rule 0.994). Morelli's PSE with his bound ``sigma_max^2 = var(y)`` is
-    as strict as the total F on the randomised truths (F1 0.994) and found 139 on the F-16; the PSE
-    with the pool's residual variance found 142 but lets noise in on the randomised truths (F1
-    0.975). Of the 40 dominant terms the default misses, 33 are below F-in even in least squares on
-    the truth's own terms alone, and 4 more are off by over 15 % there without any noise (the record
-    cannot show them: CX and CY, whose variation in these small maneuvers is near the
-    accelerometers' noise, and CX where the elevator crosses a breakpoint of its table, which the
-    pool cannot represent).
+    offered the Eq. (1) pool of its own axis, up to 49 terms) it found 106 of the 145 dominant terms
+    (>= 5 % of a coefficient's RMS variation along the record, beyond what the truth's other terms
+    stand in for) and every one in 23 of the 42 coefficients; yaw damping in Cn on the 5 to 20 deg
+    sweep was among those it deleted. Run to its end with the Sidak thresholds the procedure found
+    140 and all of them in 39, and on 200 randomised known truths its F1 is 0.996 (the total-F rule
+    0.994). Morelli's PSE with his bound ``sigma_max^2 = var(y)`` is as strict as the total F on the
+    randomised truths (F1 0.994) and found 140 on the F-16 too; the PSE with the pool's residual
+    variance found 140 but lets noise in on the randomised truths (F1 0.975). The 5 dominant terms
+    the default misses are all CX's at 17.5 to 27.5 deg, where the elevator and alpha cross
+    breakpoints of CX's tables: the pool represents that truth to R^2 0.81 to 0.96 only, and least
+    squares on the truth's own terms is off by 27 to 109 % on the record even without noise.
 
     With ``prune=True`` (not in Hall, Gupta and Tyler), the chosen model is then searched backwards on the same
     criterion: the term with the smallest partial F is deleted while that raises the total F-ratio
@@ -201,8 +200,12 @@ def stepwise(
     after), a candidate that would enter gives way to its lower-order parents that would pass F-in
     too: of the candidates outside the model that are the same derivative at lower order in alpha
     and beta (``da`` and ``alpha*da`` for ``alpha^2*da``; a term of alpha and beta alone has none),
-    the one of lowest degree (then of largest partial F) enters instead. A product whose parents the record does not show still enters, and a parent that the
-    product makes redundant leaves by F-out.
+    the one of lowest degree (then of largest partial F) enters instead. A product whose parents
+    the record does not show still enters, and a parent that the product makes redundant leaves by
+    F-out. Not the default: on the F-16's records it found the same 140 dominant terms (before the
+    sweeps' lateral doublets were sized as a local card's it found the ``da`` of Cn the default
+    missed on one sweep), and on the randomised truths, whose terms need not respect the
+    hierarchy, its F1 is 0.992 against 0.996.
 
     The model is held as an orthonormal basis (Gram-Schmidt with re-orthogonalisation) of its
     columns, updated when a term enters and downdated by Givens rotations when one leaves, with every
