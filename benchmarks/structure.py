@@ -14,7 +14,7 @@ cross-validation) joins the randomised family when PySINDy is installed.
 middles of the tables' 5 deg cells (at a breakpoint the slopes on either side differ, by 30 to 170 %
 for Cm_alpha at 5, 15, 20 and 30 deg, and no local derivative describes the truth), a lateral record
 (aileron and rudder doublets, 24 s) and a longitudinal one (an elevator 3-2-1-1, 20 s), each
-maneuver flown twice, the second time mirrored (:data:`LATERAL_S`), each input sized as a
+maneuver flown twice, the second time mirrored (:data:`benchmarks.structure_f16.LATERAL_S`), each input sized as a
 flight-test card asks of a small-perturbation maneuver (:data:`LOCAL_PEAKS`: 2 deg alpha, 20 deg/s
 roll rate, 2 deg sideslip, within the surface's travel); and two alpha sweeps (a slow elevator ramp
 out and back, sized to carry alpha from 5 to 20 deg and from 20 to 8 deg, with elevator 3-2-1-1s and
