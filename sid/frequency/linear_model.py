@@ -15,9 +15,25 @@ so the arrays depend on the slopes alone.
 
 On the record's harmonics the finite Fourier transform of ``xdot`` is ``j w x~ + (x(T) - x(0))``, so
 
-    x~ = (j w I - A)^-1 (B w~ - d),     y~ = C x~ + D w~,
+    x~ = (j w I - A)^-1 (B w~ - d + sum_i theta_i q~_i,x),     y~ = C x~ + D w~ + sum_i theta_i q~_i,y,
 
-with ``d = x(T) - x(0)`` of the integrated states, estimated per record.
+with ``d = x(T) - x(0)`` of the integrated states, estimated per record, and ``q~_i`` the
+second-order series below.
+
+A record whose airspeed drifts (the phugoid of a long record: the HFB-320's 104.6-113.1 m/s, its
+3-2-1-1 flown near 106 m/s) is not flown at its operating point when the maneuver is, and the
+linear model's forces ``G_op C`` put the maneuver's response at the mean dynamic pressure: on the
+known truth started 5 % fast (141 to 132 m/s in 20 s) Cm: alpha missed by 39 of its bounds. The
+second-order terms in the airspeed's deviation are linear in the slopes and, with the record's
+airspeed and regressors as measured, known series per slope (Morelli's measured pseudo-inputs for a
+model's nonlinear part): the force per unit coefficient at the current airspeed, ``Delta r_i (dG/dV)
+Delta V``, and what a regressor holds beyond its tangent (``qhat = q cbar / 2V``: ``G (Delta r_i -
+r_i' Delta z)``). Their transforms ``q~_i`` add ``sum theta_i q~_i`` to the states' drive and the
+outputs (:meth:`LinearRecordModel._cross_terms`); with them every CZ and Cm slope of that record lies
+within 2.5 bounds. The products with the other states' deviations (the forces turned by ``Delta
+alpha``) are left out: with them CX: alpha's miss there fell from 3.1 to 0.5 bounds, but on the noise-free
+record the model itself flies (``tests/sid/test_frequency.py``) CX: de, a slope of -0.02 that barely
+moves the airspeed, came 6 % from its value instead of within 0.5 %; why is not yet understood.
 """
 from __future__ import annotations
 
@@ -32,9 +48,12 @@ from sid.estimation.record_model import RecordModel
 from sid.frequency.fourier import Band, fourier
 from sid.model.spec import STATES, ModelSpec
 from sid.model.terms import CONSTANT, aero_variables, regressor_matrix
-from sid.structure.equation_error import measured_coefficients
+from sid.structure.equation_error import measured_coefficients, record_variables
 from sid.data.record import FlightRecord
 from sid.model.reference import Reference
+
+SPEED_ONLY = ("V",)
+"""The states and inputs whose products with the coefficients' change are modelled (the module's notes)."""
 
 STEP = 1e-5
 """Central-difference step of the linearisation, relative to ``max(1, |reference|)``."""
@@ -52,6 +71,8 @@ class LinearRecordModel:
     omega : ``(n_omega,)`` the record's analysis frequencies, rad/s.
     measured : ``(n_omega, n_outputs)`` transforms of the outputs' deviations from their means.
     W : ``(n_omega, n_inputs)`` transforms of the inputs' deviations.
+    cross : ``(n, p, nx + ny)`` every slope's second-order series along the record (the module's notes),
+        drive of the states then the outputs per unit of the slope; ``Q`` their transforms.
     """
 
     def __init__(self, record: FlightRecord, spec: ModelSpec, band: Band, *, reference: Reference | None = None) -> None:
@@ -65,16 +86,21 @@ class LinearRecordModel:
         states = {s: record[s] if s in record else np.zeros(record.n) for s in spec.states}
         self.operating_point = {ch: float(np.mean(v)) for ch, v in {**series, **states}.items()}
         self.rho = float(np.mean(base.rho))
-        self._transform(band)
         self._affine = self._linearise()
+        self._transform(band)
 
     def _transform(self, band: Band) -> None:
         record, base = self.record, self.base
-        series = {**base.controls, **base.forced, **base.extra}
         self.band, self.omega = band, band.omega(record)
         self.measured = fourier(base.measured - base.measured.mean(axis=0), record.dt, self.omega)
-        self.W = fourier(np.column_stack([series[ch] - self.operating_point[ch] for ch in self.inputs]) if self.inputs
-                         else np.zeros((record.n, 0)), record.dt, self.omega)
+        self.W = fourier(self.deviations(), record.dt, self.omega)
+        self.Q = fourier(self.cross, record.dt, self.omega)  # (n_omega, p, nx + ny)
+
+    def deviations(self) -> np.ndarray:
+        """``(n, n_inputs)`` the inputs ``w`` as deviations from the operating point."""
+        series = {**self.base.controls, **self.base.forced, **self.base.extra}
+        return (np.column_stack([series[ch] - self.operating_point[ch] for ch in self.inputs]) if self.inputs
+                else np.zeros((self.record.n, 0)))
 
     def on(self, band: Band) -> LinearRecordModel:
         """The same linear model (no new linearisation) with the record's transforms on ``band``'s frequencies."""
@@ -116,8 +142,45 @@ class LinearRecordModel:
         f = np.concatenate([d.xdot[..., idx], y], axis=-1)  # (p + 1, 2 cols, nx + ny)
         jac = np.swapaxes((f[:, :cols] - f[:, cols:]) / (2.0 * scale)[:, None], -1, -2)  # (p + 1, nx + ny, cols)
         jac[1:] -= jac[:1]  # the parts proportional to each parameter
+        self.cross = self._cross_terms(0.5 * (f[:, :cols] + f[:, cols:]).mean(axis=1), jac, x_ref, aero)
         self._tie_constants(jac, x_ref, aero)
         return jac[:, :nx, :nx], jac[:, :nx, nx:], jac[:, nx:, :nx], jac[:, nx:, nx:]
+
+    def _cross_terms(self, f_op: np.ndarray, jac: np.ndarray, x_ref: np.ndarray, aero: PolynomialAero) -> np.ndarray:
+        """``(n, p, nx + ny)`` every slope's second-order series (zero for the constants), as measured.
+
+        For slope ``i`` of coefficient ``c``: ``G_c (Delta r_i - r_i' Delta z) + Delta r_i J_c Delta z_V``,
+        ``G_c`` the force and moment per unit of ``c`` at the operating point (``f_op``'s part of ``c``'s
+        constant), ``J_c`` its derivative by ``z`` (the constant's part of ``jac``, before the
+        constants are tied), ``r_i'`` the regressor's (``G_c r_i' = jac_i - r_i J_c``), ``Delta`` the
+        deviations from the operating point, ``z_V`` the airspeed alone (:data:`SPEED_ONLY`)."""
+        spec, record = self.spec, self.record
+        measured_states = np.column_stack([record[s] - self.operating_point[s] if s in record else np.zeros(record.n)
+                                           for s in spec.states])
+        dz = np.hstack([measured_states, self.deviations()])  # (n, cols)
+        speed = dz * np.array([ch in SPEED_ONLY for ch in list(spec.states) + self.inputs])
+        terms = [p.term for p in spec.parameters]
+        at_op = self._regressors_at(x_ref, aero)
+        dr = regressor_matrix(terms, record_variables(record, aero.reference, rate_speed=aero.rate_speed)) - at_op
+        constant_of = {p.coefficient: j for j, p in enumerate(spec.parameters) if p.term == CONSTANT}
+        cross = np.zeros((record.n, len(terms), jac.shape[1]))
+        for i, parameter in enumerate(spec.parameters):
+            # The alpha-dot terms' first-order part comes in A from the equations' own pass, not from z.
+            if parameter.term == CONSTANT or parameter.coefficient not in constant_of or "alphadot_hat" in parameter.term.variables:
+                continue
+            j = 1 + constant_of[parameter.coefficient]
+            G, J = f_op[j] - f_op[0], jac[j]
+            remainder = dr[:, i, None] * G - dz @ (jac[1 + i] - at_op[i] * J).T
+            cross[:, i] = remainder + dr[:, i, None] * (speed @ J.T)
+        return cross
+
+    def _regressors_at(self, x_ref: np.ndarray, aero: PolynomialAero) -> np.ndarray:
+        """``(p,)`` every parameter's regressor at the operating point."""
+        states = dict(zip(STATES, x_ref))
+        point = {ch: np.array([self.operating_point.get(ch, states.get(ch, 0.0))]) for ch in ("alpha", "beta", "p", "q", "r", "V", "de", "da", "dr")}
+        variables = aero_variables(**point, b=self.record.aircraft.b, cbar=self.record.aircraft.cbar, reference=aero.reference,
+                                   alphadot=self.operating_point.get("alphadot", 0.0), rate_speed=aero.rate_speed)
+        return regressor_matrix([p.term for p in self.spec.parameters], variables)[0]
 
     def _tie_constants(self, jac: np.ndarray, x_ref: np.ndarray, aero: PolynomialAero) -> None:
         """Replace each constant's part of ``jac`` by the record's mean coefficient, in place.
@@ -130,11 +193,7 @@ class LinearRecordModel:
         instead, so ``C0 = Cbar - sum theta_i x_i(op)``, which keeps ``A B C D`` affine in the slopes.
         """
         spec, record = self.spec, self.record
-        states = dict(zip(STATES, x_ref))
-        point = {ch: np.array([self.operating_point.get(ch, states.get(ch, 0.0))]) for ch in ("alpha", "beta", "p", "q", "r", "V", "de", "da", "dr")}
-        variables = aero_variables(**point, b=record.aircraft.b, cbar=record.aircraft.cbar, reference=aero.reference,
-                                   alphadot=self.operating_point.get("alphadot", 0.0), rate_speed=aero.rate_speed)
-        regressors = regressor_matrix([p.term for p in spec.parameters], variables)[0]
+        regressors = self._regressors_at(x_ref, aero)
         means = {c: float(np.mean(v)) for c, v in measured_coefficients(record, spec.coefficients).items()}
         for j, constant in enumerate(spec.parameters):
             if constant.term != CONSTANT:
@@ -157,17 +216,20 @@ class LinearRecordModel:
         ``end_change = x(T) - x(0)``, and their derivatives ``(n_omega, n_outputs, p + n_states)``
         with respect to ``theta`` then ``end_change``."""
         A, B, C, D = self.arrays(theta)
+        nx = self.n_states
         s = 1j * self.omega[:, None, None]
-        M = np.linalg.inv(s * np.eye(self.n_states) - A)  # (n_omega, nx, nx)
-        drive = self.W @ B.T - end_change  # (n_omega, nx)
+        M = np.linalg.inv(s * np.eye(nx) - A)  # (n_omega, nx, nx)
+        cross = np.einsum("p,fpk->fk", theta, self.Q)
+        drive = self.W @ B.T - end_change + cross[:, :nx]  # (n_omega, nx)
         x = np.einsum("fij,fj->fi", M, drive)
-        y = x @ C.T + self.W @ D.T
+        y = x @ C.T + self.W @ D.T + cross[:, nx:]
         if not sensitivities:
             return y, None
         dA, dB, dC, dD = (part[1:] for part in self._affine)
-        # d x~ / d theta_i = M (A_i x~ + B_i w~); d y~ / d theta_i = C_i x~ + C dx~ + D_i w~.
-        inner = np.einsum("pij,fj->fip", dA, x) + np.einsum("pij,fj->fip", dB, self.W)
+        # d x~ / d theta_i = M (A_i x~ + B_i w~ + q~_i); d y~ / d theta_i = C_i x~ + C dx~ + D_i w~ + q~_i.
+        inner = np.einsum("pij,fj->fip", dA, x) + np.einsum("pij,fj->fip", dB, self.W) + np.swapaxes(self.Q[:, :, :nx], 1, 2)
         dx = np.einsum("fij,fjp->fip", M, inner)
-        dy = np.einsum("pij,fj->fip", dC, x) + np.einsum("ij,fjp->fip", C, dx) + np.einsum("pij,fj->fip", dD, self.W)
+        dy = (np.einsum("pij,fj->fip", dC, x) + np.einsum("ij,fjp->fip", C, dx) + np.einsum("pij,fj->fip", dD, self.W)
+              + np.swapaxes(self.Q[:, :, nx:], 1, 2))
         d_end = -np.einsum("ij,fjk->fik", C, M)
         return y, np.concatenate([dy, d_end], axis=-1)

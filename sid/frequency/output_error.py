@@ -249,15 +249,18 @@ def _end_change(record: FlightRecord, states: Sequence[str]) -> np.ndarray:
     return np.array([record[s][-1] - record[s][0] if s in record else 0.0 for s in states])
 
 
-def _fly_linear(model: LinearRecordModel, aero: np.ndarray) -> np.ndarray:
-    """The linear model's outputs ``(n, n_out)`` along the record, from its first sample, about its means."""
+def _fly_linear(model: LinearRecordModel, aero: np.ndarray, x0: np.ndarray | None = None) -> np.ndarray:
+    """The linear model's outputs ``(n, n_out)`` along the record about its means, from the initial state
+    deviation ``x0`` (default the record's first sample's)."""
     A, B, C, D = model.arrays(aero)
     record, base = model.record, model.base
-    series = {**base.controls, **base.forced, **base.extra}
-    w = np.column_stack([series[ch] - model.operating_point[ch] for ch in model.inputs]) if model.inputs else np.zeros((record.n, 0))
-    x0 = np.array([record[s][0] - model.operating_point[s] if s in record else 0.0 for s in model.spec.states])
+    nx, ny = A.shape[0], C.shape[0]
+    # The cross terms' series drive the states and the outputs directly (:class:`LinearRecordModel`).
+    w = np.hstack([model.deviations(), np.einsum("p,npk->nk", aero, model.cross)])
+    B = np.hstack([B, np.eye(nx), np.zeros((nx, ny))])
+    D = np.hstack([D, np.zeros((ny, nx)), np.eye(ny)])
+    if x0 is None:
+        x0 = np.array([record[s][0] - model.operating_point[s] if s in record else 0.0 for s in model.spec.states])
     t = np.arange(record.n) * record.dt  # the record is uniform to UNIFORM_TOLERANCE; lsim asks for exact steps
-    if w.shape[1] == 0:
-        B, D, w = np.zeros((A.shape[0], 1)), np.zeros((C.shape[0], 1)), np.zeros((record.n, 1))
     _, y, _ = signal.lsim((A, B, C, D), w, t, X0=x0)
     return np.reshape(y, (record.n, -1)) + base.measured.mean(axis=0)

@@ -1,8 +1,11 @@
 """Frequency-domain estimation: known linear system, recursive transform, unexcited records."""
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
+from scipy import signal
 
 from sid.errors import RecordError
 from sid.frequency.equation_error import frequency_regression
@@ -38,6 +41,7 @@ terms = ["alpha", "qhat", "de"]
 """
 NOISE = {"beta": 0.004, "p": 0.008, "r": 0.004, "phi": 0.006, "ay": 0.15}
 DRAWS = 60
+SECOND_ORDER_PASSES = 3
 
 
 def test_recursive_transform_equals_batch_to_round_off():
@@ -70,17 +74,37 @@ def _linear_truth(text: str = LINEAR_LATERAL, inputs=("da", "dr")):
 
     The outputs keep the base record's means (a constant lies outside the band, so the transforms
     do not change): the fit linearises about the record's means, and the truth must be the linear
-    model about the same point, or the dynamic pressure's 0.5 % between them shows as bias."""
+    model about the same point, or the dynamic pressure's 0.5 % between them shows as bias. The model's
+    second-order series are taken from the record's own airspeed and rates, so the record is flown
+    again on the outputs it gave, :data:`SECOND_ORDER_PASSES` times."""
     spec = model_spec(text)
     base = fly(seed=0, duration=16.0, rate_hz=50.0)
     truth = np.array([VALUES.get(n, 0.0) for n in spec.parameter_names])
     if "Cl: beta" in spec.parameter_names:
         truth[spec.parameter_names.index("Cl: beta")] += VALUES["Cl: alpha*beta"] * float(np.mean(base["alpha"]))
     band = excited_band([base], list(inputs))
-    linear = LinearRecordModel(base, spec, band)
-    y = _fly_linear(linear, truth)
-    y += linear.base.measured.mean(axis=0) - y.mean(axis=0)
-    return spec, base.with_channels(**{o: y[:, i] for i, o in enumerate(spec.outputs)}), truth, band
+    means = LinearRecordModel(base, spec, band).base.measured.mean(axis=0)
+    record = base
+    for _ in range(SECOND_ORDER_PASSES):
+        y = _fly_centred(LinearRecordModel(record, spec, band), truth)
+        y += means - y.mean(axis=0)
+        record = base.with_channels(**{o: y[:, i] for i, o in enumerate(spec.outputs)})
+    return spec, record, truth, band
+
+
+def _fly_centred(linear: LinearRecordModel, truth: np.ndarray) -> np.ndarray:
+    """The linear model's outputs from the initial state at which its states average their operating
+    point over the record: re-centred on the base record's means they keep their transient (a state
+    moved by a constant is no equilibrium, and would start another at every pass)."""
+    A, _, C, _ = linear.arrays(truth)
+    nx, ny, n = A.shape[0], C.shape[0], linear.record.n
+    t = np.arange(n) * linear.record.dt
+    states = [linear.spec.outputs.index(s) for s in linear.spec.states]
+    free = _fly_linear(linear, truth, np.zeros(nx)) - linear.base.measured.mean(axis=0)
+    unit = np.stack([np.reshape(signal.lsim((A, np.zeros((nx, 1)), C, np.zeros((ny, 1))), np.zeros(n), t, X0=e)[1], (n, ny))
+                     for e in np.eye(nx)], axis=-1)
+    x0 = np.linalg.solve(unit[:, states].mean(axis=0), -free[:, states].mean(axis=0))
+    return _fly_linear(linear, truth, x0)
 
 
 def test_noise_free_linear_longitudinal_system_is_recovered():
@@ -218,3 +242,43 @@ def test_a_misfit_in_the_band_widens_the_bounds_by_the_residual_spectrum():
     misfit = FrequencyOutputError(spec, band=band).fit(noisy.with_channels(p=noisy["p"] + wave), truth).result_
     assert np.all(np.abs(white.crb_coloured[slopes] / white.crb[slopes] - 1.0) < 0.2)
     assert np.median(misfit.crb_coloured[slopes] / misfit.crb[slopes]) > 1.3
+
+
+SLOW_TREND = """
+[model]
+name = "longitudinal, slow trend"
+states = ["V", "alpha", "q", "theta"]
+outputs = ["V", "alpha", "q", "theta", "az"]
+[coefficients.CX]
+terms = ["alpha", "de"]
+[coefficients.CZ]
+terms = ["alpha", "qhat", "de"]
+[coefficients.Cm]
+terms = ["alpha", "qhat", "de"]
+"""
+
+
+def test_a_slow_airspeed_trend_leaves_the_estimates_within_their_bounds():
+    # The known truth started 5 % fast: the phugoid takes the airspeed from 141 to 132 m/s over the
+    # 20 s, the 3-2-1-1 is flown at 5 % above the mean speed. Linearised about the means alone (the
+    # dynamic pressure at its mean through the maneuver), Cm: alpha missed by 39 of its bounds,
+    # Cm: de by 18, CZ: alpha by 12; with the airspeed's second-order series all lie within 2.5.
+    # CX is not judged: its misses (3 bounds with or without the trend) are the products with alpha
+    # that the linear model leaves out.
+    from sid.flight.condition import Condition
+    from sid.flight.sensors import DEFAULT_NOISE, SensorModel
+    from sid.identification import identify
+    from tests.known_truth import multistep, polynomial_truth
+
+    truth = polynomial_truth()
+    trim = truth.trim(Condition(4572.0, alpha_rad=np.radians(6.0)))
+    fast = dataclasses.replace(trim, state={**trim.state, "V": 1.05 * trim.state["V"]})
+    t = np.arange(0.0, 20.0 + 1e-9, 0.02)
+    record = truth.fly({"t": t, "de": multistep(t, [3, 2, 1, 1], 2.0, 0.5, np.radians(1.0))}, fast,
+                       sensors=SensorModel(noise=dict(DEFAULT_NOISE)), seed=3)
+    assert record["V"][0] - record["V"][-1] > 0.05 * np.mean(record["V"])
+    estimate = identify(record, model_spec(SLOW_TREND), method="frequency").estimate
+    assert estimate.converged
+    judged = [n for n in estimate.spec.parameter_names if n[:2] in ("CZ", "Cm") and not n.endswith(": 1")]
+    misses = {n: (estimate.value(n) - VALUES[n]) / estimate.crb_coloured[estimate.names.index(n)] for n in judged}
+    assert all(abs(m) < 3.0 for m in misses.values()), misses
