@@ -35,9 +35,26 @@ the spread of their difference (for an efficient time estimate and one using the
 the same information the difference's variance is ``s_f^2 - s_t^2``, Hausman's argument), and
 would loosen the target where the two estimators ought to agree more closely than either's bound.
 The difference is also given against time-domain output error with biases on the outputs that are
-not states (accelerations, ``qdot``), whose means the frequency domain drops as well: on the
-HFB-320 those biases alone move the time domain's CL: vhat by two of its bounds, so its estimate
-rests on the accelerometers' mean levels, the zero frequency the band leaves out. For the F-16 the JSBSim
+not states (accelerations, ``qdot``), whose means the frequency domain drops as well, and against it
+with a bias on ``ax`` alone; and the airspeed's zero-frequency balance is printed without any model
+(the body accelerations and attitudes integrated against the recorded airspeed, :func:`speed_balance`).
+On the HFB-320 that balance fails: integrated, the accelerometers take V from 106.0 to 98.9 m/s, the
+record from 106.0 to 104.6 m/s, an x-acceleration offset of 0.095 m/s^2 (or 0.55 deg of pitch
+attitude). The time domain without biases must reconcile the two at zero frequency, and that
+compromise is what moves its CL: vhat and Cm: vhat (a bias on ``ax`` alone, estimated at -0.12
+m/s^2, or on ``theta`` alone, brings its CL: vhat from 0.31 to 0.20, where the frequency domain's
+0.18-0.19 is); the frequency domain frees each state's change over the record and so never uses that
+balance. Flown on the record's inputs by the time domain's own nonlinear model, noise-free, the
+frequency domain recovers that model's CL: vhat to 0.02 of a bound: the difference is the data's,
+not the method's. The vhat slopes rest on the record's first harmonic (1/60 Hz, the phugoid):
+starting the band at the second moves CL: vhat by five bounds; holding the state changes at the
+recorded ``x(T) - x(0)`` or detrending the signals instead of freeing them moves it by 3 to 11.
+Since the frequency-domain model carries the airspeed's second-order terms
+(:mod:`sid.frequency.linear_model`), on the F-16 longitudinal multisine Cm: alpha differs by 4.7
+time-domain bounds (1.9 before): that record's Cm: alpha moves between 0.2 and 8 bounds with the
+band's edges, with the terms or without (0.05-2 Hz: -0.1 with them, 0.2 without; 0.2-2 Hz: 8.3 and
+6.4), the information on that near-neutral static stability lying below the multisine's 0.1 Hz.
+For the F-16 the JSBSim
 aircraft's own local derivatives at the trim (:mod:`sid.truth.probe`, central differences of its
 forces and moments, no flight) stand beside both estimates as the third-party truth, for the
 polynomial truth its own derivatives at the trim (``truth``; ``time/sd`` and ``freq/sd`` the
@@ -60,6 +77,7 @@ from pathlib import Path
 import numpy as np
 
 from sid.errors import EstimationError
+from sid.flight.aircraft import G0
 from sid.flight.condition import Condition
 from sid.frequency.fourier import RecursiveFourier
 from sid.frequency.realtime import RecursiveEquationError
@@ -223,6 +241,16 @@ def compare(label, record, spec, pair, local=None, window_s=None) -> None:
           f"are not states, whose means the frequency domain drops too): largest difference "
           f"{_largest(frequency, biased, spec):.2f} of its sd; converged {biased.converged}; the biases alone move the "
           f"time domain's {name} by {moved:.2f} of its sd")
+    if "ax" in spec.outputs:
+        ax_only = identify(record, dataclasses.replace(spec, fit_initial_state=True, output_bias=("ax",))).estimate
+        print(f"  against time-domain output error with the initial state and a bias on ax alone: largest difference "
+              f"{_largest(frequency, ax_only, spec):.2f} of its sd; converged {ax_only.converged}")
+    balance = speed_balance(record)
+    if balance is not None:
+        offset, integrated = balance
+        print(f"  the airspeed's zero-frequency balance, no model: the accelerometers and attitudes integrated take V from "
+              f"{record['V'][0]:.2f} to {integrated:.2f} m/s, the record from {record['V'][0]:.2f} to {record['V'][-1]:.2f} m/s; "
+              f"an x-acceleration offset of {offset:+.3f} m/s^2 closes it")
     print(f"wall time: time domain {t_time:.2f} s, frequency domain {t_freq:.3f} s, ratio {t_freq / t_time:.3f} (target <= 0.2)")
     print(f"fit nrmse: time {time_domain.nrmse:.4f}, frequency (its linear model flown in time) {frequency.nrmse:.4f}")
     # The same record with the output replaced by the frequency estimate's linear model flown in time:
@@ -240,6 +268,23 @@ def compare(label, record, spec, pair, local=None, window_s=None) -> None:
               f"output on the same record: {_coherences(ideal.excited_band())}")
     print(json.dumps({"record": label, "band": band.to_json([record]), "pair": f"{pair[1]}/{pair[0]}", "excited_band": excited,
                       "largest_difference_time_sd": worst, "wall_s": {"time": t_time, "frequency": t_freq}}))
+
+
+def speed_balance(record) -> tuple[float, float] | None:
+    """The airspeed's kinematic balance over ``record``, no aerodynamic model: ``Vdot`` from the body
+    accelerometers and the attitudes (``cos a cos b (ax - g sin th) + sin b (ay + g cos th sin ph)
+    + sin a cos b (az + g cos th cos ph)``, the rates' terms cancel), as the x-acceleration offset
+    (m/s^2) that makes its mean the record's ``(V(T) - V(0)) / T``, and the airspeed its integral
+    reaches (m/s); None without the channels."""
+    if not all(ch in record for ch in ("V", "alpha", "theta", "ax", "az")):
+        return None
+    get = lambda ch: record[ch] if ch in record else np.zeros(record.n)  # noqa: E731
+    a, b, th, ph = get("alpha"), get("beta"), get("theta"), get("phi")
+    vdot = (np.cos(a) * np.cos(b) * (get("ax") - G0 * np.sin(th)) + np.sin(b) * (get("ay") + G0 * np.cos(th) * np.sin(ph))
+            + np.sin(a) * np.cos(b) * (get("az") + G0 * np.cos(th) * np.cos(ph)))
+    span = (record.n - 1) * record.dt
+    offset = ((record["V"][-1] - record["V"][0]) / span - np.mean(vdot)) / np.mean(np.cos(a) * np.cos(b))
+    return float(offset), float(record["V"][0] + np.trapezoid(vdot, dx=record.dt))
 
 
 def _largest(frequency, time_domain, spec) -> float:
