@@ -46,9 +46,10 @@ m/s^2, or on ``theta`` alone, brings its CL: vhat from 0.31 to 0.20, where the f
 0.18-0.19 is); the frequency domain frees each state's change over the record and so never uses that
 balance. Flown on the record's inputs by the time domain's own nonlinear model, noise-free, the
 frequency domain recovers that model's CL: vhat to 0.02 of a bound: the difference is the data's,
-not the method's. The vhat slopes rest on the record's first harmonic (1/60 Hz, the phugoid):
-starting the band at the second moves CL: vhat by five bounds; holding the state changes at the
-recorded ``x(T) - x(0)`` or detrending the signals instead of freeing them moves it by 3 to 11.
+not the method's. The vhat slopes rest on the record's first harmonic (1/60 Hz, the phugoid): with
+the band starting at the second, CL: vhat lies 5.6 time-domain bounds from the time domain's;
+holding the state changes at the recorded ``x(T) - x(0)`` instead of freeing them puts it 2.6 off,
+detrending every signal instead 6 to 11 (measured before the airspeed's terms came in).
 Since the frequency-domain model carries the airspeed's second-order terms
 (:mod:`sid.frequency.linear_model`), on the F-16 longitudinal multisine Cm: alpha differs by 4.7
 time-domain bounds (1.9 before): that record's Cm: alpha moves between 0.2 and 8 bounds with the
