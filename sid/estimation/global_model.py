@@ -17,8 +17,9 @@ order zero).
 
 The order is chosen on the points: the lowest order that no higher one (up to :data:`MAX_ORDER`,
 always leaving :data:`MIN_DOF` residual degrees of freedom) improves significantly, by the partial
-F-ratio of the powers it adds, both weighted with the higher order's ``tau``, at the confidence
-asked over all the higher orders tried (Sidak). Testing every
+F-ratio of the powers it adds, both weighted with the higher order's ``tau`` and against its
+residual mean square, never less than the bounds' (points that agree better than their bounds do so
+by chance), at the confidence asked over all the higher orders tried (Sidak). Testing every
 higher order, not only the next, keeps a hump without a linear trend (the F-16's Cl_beta rises to 15
 deg and falls past 25) from hiding the quadratic, as a forward test of the next power would. The covariance of the polynomial's coefficients is
 ``(A^T W A)^-1``, so the band ``sqrt(a^T P a)`` holds both the bounds and the scatter.
@@ -269,12 +270,14 @@ def _inflated(A: NDArray, y: NDArray, C: NDArray, cells: NDArray) -> tuple[NDArr
 
 
 def _partial_f(small: NDArray, large: NDArray, y: NDArray, C: NDArray) -> float:
-    """Partial F of the columns ``large`` adds to ``small``, against the residual of ``large``."""
+    """Partial F of the columns ``large`` adds to ``small``, against the residual mean square of
+    ``large`` and never less than one, the data's own bounds (``C``): residuals within them are
+    chance, as ``tau`` floored at zero says, and dividing by them handed powers of alpha to points that
+    agree better than their bounds (JSBSim's F-16 CY_da, -0.023 at every alpha: six local estimates
+    with a mean square of 0.3 about a line took its slope at F = 21 against the bounds' 6.4)."""
     rss_small, rss = _rss(small, y, C), _rss(large, y, C)
     added, dof = large.shape[1] - small.shape[1], len(y) - large.shape[1]
-    if rss > 0.0:
-        return float((rss_small - rss) / added / (rss / dof))
-    return math.inf if rss_small > 0.0 else 0.0  # the smaller basis fits exactly already, or only the larger one does
+    return float((rss_small - rss) / added / max(rss / dof, 1.0))
 
 
 def _select_order(low: NDArray, high: NDArray, value: NDArray, C: NDArray, center: float, scale: float, top: int,

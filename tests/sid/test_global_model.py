@@ -86,6 +86,23 @@ def test_a_constant_truth_keeps_order_zero_and_the_weighted_mean():
     assert orders.count(0) >= 34, orders  # a false entry at the 95 % test about one time in twenty
 
 
+def test_points_that_agree_better_than_their_bounds_get_no_power_of_alpha_and_the_bounds_band():
+    # On a line exactly, rising by one bound over the span: no scatter is left, and the bounds cannot
+    # tell the slope from a constant. Divided by the residual mean square (zero here) the slope's partial
+    # F was infinite; on JSBSim's F-16 CY_da, whose line left a third of the bounds' mean square, 21 for 6.4.
+    std = np.full(ALPHA.size, 0.004)
+    value = -0.0226 + 0.5 * std * np.linspace(-1.0, 1.0, ALPHA.size)
+    fit = fit_term("CY: da", ALPHA, value, std)
+    assert fit.scatter == 0.0
+    assert fit.order == 0, fit.steps
+    at, band = fit.evaluate(ALPHA)
+    assert np.allclose(at, np.mean(value), rtol=0.0, atol=1e-12)  # the weighted mean of equal bounds
+    assert np.allclose(band, 0.004 / math.sqrt(ALPHA.size), rtol=1e-9)  # the bounds' band, no narrower
+    # Residuals within their bounds are chance: the order test's partial F is the chi-square it gains.
+    slope = fit.steps[0]
+    assert slope.order == 1 and slope.partial_f == pytest.approx(np.sum(((value - np.mean(value)) / std) ** 2), rel=1e-9)
+
+
 def test_the_global_model_joins_each_parameter_on_its_points_and_round_trips_json():
     std = 0.005
     estimates = [(a, {"Cn: beta": (float(truth(a)), std), **({"Cn: alpha*beta": (1.0, 0.1)} if a > 0.3 else {})})
