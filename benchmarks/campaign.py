@@ -5,11 +5,15 @@ Run as ``OPENBLAS_NUM_THREADS=1 .venv/bin/python benchmarks/campaign.py`` (``--a
 alpha_deg`` at 5-30 deg in 5 deg steps, designed, flown, identified and joined by ``sidplan
 campaign``'s :func:`planner.campaign.run_campaign`:
 
-* ``lateral`` and ``longitudinal``: ``examples/f16-lateral.toml`` and ``examples/f16-longitudinal.toml``
+* ``lateral`` and ``longitudinal``: ``examples/f16-campaign.toml`` and ``examples/f16-longitudinal.toml``
   on ``jsbsim:f16`` (their models' candidate pools without powers of beta), the third-party truth.
+  The lateral campaign's model is the default example's (``f16-lateral.toml``) with the rudder
+  power's change with sideslip offered besides (``models/lateral-envelope.toml``): the F-16's
+  Cn_dr is a table in alpha and beta, and without the candidate the 25 deg point's ``Cn: beta^3``
+  stood in for it and took ``Cn: rhat`` at 27.5 deg to -0.457 against the truth's -0.592.
   The truth's derivatives are its own (:mod:`sid.truth.probe`, central differences of JSBSim's
   aerodynamics at the trim at each unflown alpha).
-* ``table``: the lateral experiment on the table aircraft, whose lateral derivatives are known
+* ``table``: the lateral campaign on the table aircraft, whose lateral derivatives are known
   functions of alpha (``tests.known_truth.FIGHTER_LATERAL_DERIVATIVES``, written from the
   documentation of :mod:`sid.truth.tables`; nine of the eleven are polynomials in alpha).
 
@@ -81,9 +85,9 @@ class Family:
 
 
 FAMILIES = {
-    "lateral": Family("jsbsim:f16, lateral", ROOT / "examples/f16-lateral.toml", probed),
+    "lateral": Family("jsbsim:f16, lateral", ROOT / "examples/f16-campaign.toml", probed),
     "longitudinal": Family("jsbsim:f16, longitudinal", ROOT / "examples/f16-longitudinal.toml", probed),
-    "table": Family("table aircraft, lateral (known functions of alpha)", ROOT / "examples/f16-lateral.toml", known, "table"),
+    "table": Family("table aircraft, lateral (known functions of alpha)", ROOT / "examples/f16-campaign.toml", known, "table"),
 }
 
 

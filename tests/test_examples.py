@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from maneuvers import load_maneuver
+from planner.campaign import CampaignConfig
 from planner.config import Experiment
 from sid.data.convert import ColumnMap
 from sid.model.spec import ModelSpec
@@ -30,6 +31,9 @@ def test_every_example_is_read(path):
     if "maneuver" in sections:
         samples = load_maneuver(path).sample(50.0)
         assert any(np.any(getattr(samples, c) != 0.0) for c in ("de", "da", "dr"))
+    elif "campaign" in sections:
+        campaign = CampaignConfig.read(path)
+        assert campaign.alpha_deg and campaign.experiment.model.parameter_names
     elif "truth" in sections:
         experiment = Experiment.read(path)
         assert experiment.model.parameter_names and experiment.limits is not None and experiment.targets
