@@ -51,10 +51,17 @@ the band starting at the second, CL: vhat lies 5.6 time-domain bounds from the t
 holding the state changes at the recorded ``x(T) - x(0)`` instead of freeing them puts it 2.6 off,
 detrending every signal instead 6 to 11 (measured before the airspeed's terms came in).
 Since the frequency-domain model carries the airspeed's second-order terms
-(:mod:`sid.frequency.linear_model`), on the F-16 longitudinal multisine Cm: alpha differs by 4.7
-time-domain bounds (1.9 before): that record's Cm: alpha moves between 0.2 and 8 bounds with the
-band's edges, with the terms or without (0.05-2 Hz: -0.1 with them, 0.2 without; 0.2-2 Hz: 8.3 and
-6.4), the information on that near-neutral static stability lying below the multisine's 0.1 Hz.
+(:mod:`sid.frequency.linear_model`), on the F-16 longitudinal multisine Cm: alpha differed by 4.7
+time-domain bounds (1.9 before) with the band from the multisine's lowest harmonic, 0.1 Hz: that
+record's Cm: alpha moves between 0.2 and 8 bounds with the band's edges, with the terms or without
+(0.05-2 Hz: -0.1 with them, 0.2 without; 0.2-2 Hz: 8.3 and 6.4), the information on that
+near-neutral static stability lying in the phugoid the multisine's start sets off, at the record's
+first harmonic (0.05 Hz), where the states stand 16-38 dB above their noise. The default band now
+reaches down there (:func:`sid.frequency.fourier.excited_band`: below the inputs' band while the
+states respond above their noise), and the largest difference is 0.85 (Cm: qhat; Cm: alpha -0.10);
+the lateral multisines' band starts at 1/60 Hz instead of 0.1 Hz (largest difference 0.83 before,
+0.81 after), and the 3-2-1-1 records' and the HFB-320's bands, which began at their first harmonic
+already, are unchanged.
 For the F-16 the JSBSim
 aircraft's own local derivatives at the trim (:mod:`sid.truth.probe`, central differences of its
 forces and moments, no flight) stand beside both estimates as the third-party truth, for the
@@ -95,7 +102,7 @@ from sid.truth.probe import probe_derivatives
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))  # the known polynomial truth lives with the tests
-from tests.known_truth import VALUES, polynomial_truth  # noqa: E402
+from tests.known_truth import local_derivative, polynomial_truth  # noqa: E402
 LATERAL = """
 [model]
 name = "f16-lateral-linear"
@@ -163,8 +170,7 @@ class PolynomialLocal:
         self.alpha = alpha
 
     def derivative(self, coefficient: str, variable: str) -> float:
-        value = VALUES.get(f"{coefficient}: {variable}", 0.0) + VALUES.get(f"{coefficient}: alpha*{variable}", 0.0) * self.alpha
-        return value + (2.0 * VALUES.get(f"{coefficient}: alpha^2", 0.0) * self.alpha if variable == "alpha" else 0.0)
+        return local_derivative(coefficient, variable, self.alpha)
 
 
 def flown_records(truth, condition: Condition, name: str, *, multisine: bool = False):

@@ -39,6 +39,13 @@ VALUES = {
 }
 
 
+def local_derivative(coefficient: str, variable: str, alpha: float) -> float:
+    """The known truth's derivative of ``coefficient`` in ``variable`` at the angle of attack ``alpha``
+    (rad): its value of degree one plus the share of its ``alpha*variable`` and ``alpha^2`` terms there."""
+    value = VALUES.get(f"{coefficient}: {variable}", 0.0) + VALUES.get(f"{coefficient}: alpha*{variable}", 0.0) * alpha
+    return value + (2.0 * VALUES.get(f"{coefficient}: alpha^2", 0.0) * alpha if variable == "alpha" else 0.0)
+
+
 LATERAL_MODEL = """
 [model]
 name = "lateral"

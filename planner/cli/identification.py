@@ -24,7 +24,8 @@ CONFIDENCE_HELP = ("Confidence of structure determination's partial-F tests (F-i
 CONFIDENCE = typer.Option(0.95, "--confidence", metavar="LEVEL", help=CONFIDENCE_HELP)
 MAX_ITER = typer.Option(40, "--max-iter", metavar="N", help="Gauss-Newton iterations at most (per fit).")
 BAND = typer.Option(None, "--band", metavar="LOW HIGH",
-                    help="Frequency domain: the band in Hz (default: the band the inputs excite).")
+                    help="Frequency domain: the band in Hz (default: the band the inputs excite, reaching down to "
+                         "where the states respond to the transient).")
 
 
 def read_records(paths: list[Path]):

@@ -90,11 +90,12 @@ def frequency_regression(records: FlightRecord | Sequence[FlightRecord], spec: M
                          confidence: float = 0.95, criterion: str = "none", multiplicity: str = "sidak") -> FrequencyStructure:
     """Stepwise regression of every coefficient of ``spec``'s linear part in the frequency domain.
 
-    ``band`` defaults to the band the records' control inputs excite (:func:`~sid.frequency.fourier.excited_band`);
+    ``band`` defaults to the band the records' control inputs excite and their states respond in
+    (:func:`~sid.frequency.fourier.excited_band`);
     the other options are :func:`sid.structure.determine.determine_structure`'s.
     """
     records = [records] if isinstance(records, FlightRecord) else list(records)
-    band = checked_band(records, model_inputs(spec), band)
+    band = checked_band(records, model_inputs(spec), band, spec.states)
     series = _series(records, spec)
     steps: dict[str, StepwiseResult] = {}
     chosen, excluded = {}, {}

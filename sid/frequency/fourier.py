@@ -9,7 +9,8 @@ record's span ``T = (N - 1) dt`` to second order in ``dt``: then ``xdot``'s tran
 against 0.2 % with the half weights). Taken on the harmonics ``f_l = l / T`` (the default
 resolution), a constant transforms to exactly zero, so the reference values and the output biases drop out, and white noise
 gives uncorrelated transforms at distinct harmonics, which the frequency-domain Cramér-Rao bounds
-assume. The band is chosen where the record's control inputs put their power (:func:`excited_band`).
+assume. The band is chosen where the record's control inputs put their power and, below them, where its
+states respond to the transient the record starts and ends in (:func:`excited_band`).
 
 :class:`RecursiveFourier` updates the same sums one sample at a time (one complex multiply-add per
 frequency and channel), as an on-board estimator does while the maneuver is flown.
@@ -39,6 +40,11 @@ interpolated between samples differs from its sampled sum by ``sinc^2(w dt / 2)`
 
 EXCITED_SHARE = 0.05
 """A record excites the band when its inputs put at least this share of their power in it."""
+
+RESPONSE_DB = 10.0
+"""Below the inputs' band, a harmonic joins the band while some state's power there stands this far
+(dB) above that state's noise floor (its median power over the harmonics above :data:`BAND_CEILING`
+of the sample rate, where the rigid-body response has died out and the sensors' noise remains)."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -147,13 +153,25 @@ def harmonics(record: FlightRecord, low_hz: float, high_hz: float, resolution_hz
     return step * np.arange(first, last + 1)
 
 
-def excited_band(records: Sequence[FlightRecord], inputs: Sequence[str], *, band_hz: tuple[float, float] | None = None,
-                 resolution_hz: float | None = None) -> Band:
+def excited_band(records: Sequence[FlightRecord], inputs: Sequence[str], *, states: Sequence[str] = (),
+                 band_hz: tuple[float, float] | None = None, resolution_hz: float | None = None) -> Band:
     """The band the ``inputs`` of ``records`` excite (or ``band_hz``), on the first record's harmonics.
 
     The inputs (mean removed, each scaled to unit variance so none dominates by its unit) are
     transformed on their harmonics up to :data:`BAND_CEILING` of the sample rate; the band runs from
     where their cumulative power passes :data:`LOWEST_SHARE` to where it passes :data:`POWER_SHARE`.
+    Its low edge then moves down, harmonic by harmonic to the record's first, while some of the
+    ``states`` responds there :data:`RESPONSE_DB` above its noise floor in every record
+    (:func:`_response_edge`): the frequency-domain models carry the transient each record starts and
+    ends in (the integrated states' change over the record), so where the states respond to it the
+    harmonics hold the slow mode's response, driven or not, as the time domain sees it. A multisine
+    has no power below its lowest harmonic, yet the phugoid its start sets off rings there: on the
+    JSBSim F-16's 20 s longitudinal multisine (harmonics from 0.1 Hz) the states stand 16-38 dB above
+    their noise at the first harmonic (0.05 Hz), and with it in the band the largest difference from
+    time-domain output error fell from 4.7 time-domain bounds (Cm: alpha, the near-neutral static
+    stability the slow mode tells) to 0.85, its lateral 60 s multisine's stayed 0.8 (0.83 to 0.81);
+    the 3-2-1-1 records and the HFB-320's already began at their first harmonic by their inputs
+    (``benchmarks/frequency.py``). An explicit ``band_hz`` is used as given.
     A record whose inputs are constant, or put less than :data:`EXCITED_SHARE` of their power in the
     band, is refused: there is nothing to estimate from there.
     """
@@ -174,7 +192,9 @@ def excited_band(records: Sequence[FlightRecord], inputs: Sequence[str], *, band
         _, _, f, power = spectra[0]
         share = np.cumsum(sum(np.interp(f, ff, pp) for _, _, ff, pp in spectra))
         share /= share[-1]
-        band_hz = (float(f[np.searchsorted(share, LOWEST_SHARE)]), float(f[min(np.searchsorted(share, POWER_SHARE), len(f) - 1)]))
+        low = float(f[np.searchsorted(share, LOWEST_SHARE)])
+        band_hz = (max(_response_edge(record, states, low) for record in records),
+                   float(f[min(np.searchsorted(share, POWER_SHARE), len(f) - 1)]))
     low, high = band_hz
     if not 0.0 <= low < high:
         raise RecordError(f"the band {low:g}-{high:g} Hz is empty; give the low edge below the high edge, both in Hz")
@@ -192,8 +212,27 @@ def excited_band(records: Sequence[FlightRecord], inputs: Sequence[str], *, band
     return band
 
 
-def checked_band(records: Sequence[FlightRecord], inputs: Sequence[str], band: Band | None) -> Band:
-    """``band`` when the records excite it (else refused as :func:`excited_band` refuses), or the excited band."""
+def _response_edge(record: FlightRecord, states: Sequence[str], low_hz: float) -> float:
+    """The lowest of ``record``'s harmonics from which up to ``low_hz`` (Hz) some of the ``states`` has
+    power :data:`RESPONSE_DB` above its noise floor at every harmonic (``low_hz`` itself if the one
+    below it has none)."""
+    f = harmonics(record, 0.0, 0.5 / record.dt)
+    below = f < low_hz - 1e-9 * low_hz
+    present = [s for s in states if s in record]
+    if not present or not np.any(below):
+        return low_hz
+    x = np.column_stack([record[s] - np.mean(record[s]) for s in present])
+    power = np.abs(fourier(x, record.dt, 2.0 * np.pi * f)) ** 2
+    floor = np.median(power[f > BAND_CEILING / record.dt], axis=0)
+    responds = np.any(power[below] > 10.0 ** (RESPONSE_DB / 10.0) * floor, axis=1)
+    silent = np.flatnonzero(~responds)
+    return min(low_hz, float(f[silent[-1] + 1])) if silent.size else float(f[0])
+
+
+def checked_band(records: Sequence[FlightRecord], inputs: Sequence[str], band: Band | None,
+                 states: Sequence[str] = ()) -> Band:
+    """``band`` when the records excite it (else refused as :func:`excited_band` refuses), or the band
+    the records' ``inputs`` excite and their ``states`` respond in."""
     if band is None:
-        return excited_band(records, inputs)
+        return excited_band(records, inputs, states=states)
     return excited_band(records, inputs, band_hz=(band.low_hz, band.high_hz), resolution_hz=band.resolution_hz)

@@ -58,7 +58,8 @@ class FrequencyOutputError(Estimator):
     Parameters
     ----------
     spec : the model; its terms of degree two or more are left out (:func:`~sid.frequency.equation_error.linear_terms`).
-    band : the frequencies; default the band the records' control inputs excite.
+    band : the frequencies; default the band the records' control inputs excite and their states respond in
+        (:func:`~sid.frequency.fourier.excited_band`).
     max_iter, tol, step_tol, log, check_identifiable : as :class:`~sid.estimation.output_error.OutputError`.
     """
 
@@ -80,7 +81,7 @@ class FrequencyOutputError(Estimator):
         if not records:
             raise EstimationError("no flight record to fit")
         spec = self.spec
-        band = checked_band(records, model_inputs(spec), self.band)
+        band = checked_band(records, model_inputs(spec), self.band, spec.states)
         reference = spec.reference_for(records)
         models = [LinearRecordModel(r, spec, band, reference=reference) for r in records]
         all_names = spec.parameter_names

@@ -9,11 +9,12 @@ from scipy import signal
 
 from sid.errors import RecordError
 from sid.frequency.equation_error import frequency_regression
-from sid.frequency.fourier import Band, RecursiveFourier, excited_band, fourier
+from sid.frequency.fourier import Band, RecursiveFourier, checked_band, excited_band, fourier
 from sid.frequency.linear_model import LinearRecordModel
 from sid.frequency.output_error import FrequencyOutputError, _fly_linear
 from sid.frequency.response import record_response
-from tests.known_truth import VALUES, fly, model_spec
+from sid.identification import identify
+from tests.known_truth import VALUES, fly, fly_inputs, local_derivative, model_spec
 
 LINEAR_LATERAL = """
 [model]
@@ -160,6 +161,38 @@ def test_record_exciting_nothing_in_the_band_is_refused():
         frequency_regression(record, model_spec(LINEAR_LATERAL), band=Band(20.0, 24.0))
 
 
+def _multisine_elevator(duration: float = 20.0, dt: float = 0.02):
+    """The known truth flown with an elevator multisine on harmonics 2-30 of ``1 / duration`` (Schroeder
+    phases, 0.5 deg peak), with the default sensor noise: no input power at the record's first harmonic."""
+    t = np.arange(0.0, duration + 1e-9, dt)
+    k = np.arange(2, 31)
+    de = sum(np.cos(2.0 * np.pi * h * t / duration - np.pi * h * (h - 1) / len(k)) for h in k)
+    return fly_inputs({"t": t, "de": np.radians(0.5) * de / np.max(np.abs(de)), "da": 0.0 * t, "dr": 0.0 * t}, 6.0, seed=5)
+
+
+def test_band_reaches_below_the_inputs_where_the_states_respond():
+    # The multisine's start sets off the phugoid, which rings at the record's first harmonic (0.05 Hz)
+    # where the elevator has no power: theta stands 22 dB above its noise there. The frequency-domain
+    # model carries that transient, so the harmonic is the model's response and joins the band.
+    record = _multisine_elevator()
+    spec = model_spec(LINEAR_LONGITUDINAL)
+    assert excited_band([record], ["de"]).low_hz == pytest.approx(0.1)  # the inputs' lowest harmonic
+    assert excited_band([record], ["de"], states=spec.states).low_hz == pytest.approx(0.05)
+    found = identify(record, spec, method="frequency")
+    assert found.band.low_hz == pytest.approx(0.05)
+    estimate = found.estimate
+    alpha = float(np.mean(record["alpha"]))
+    for name in spec.parameter_names:
+        if not name.endswith(": 1"):
+            local = local_derivative(*name.split(": "), alpha)
+            assert abs(estimate.value(name) - local) < 3.0 * estimate.crb_coloured[estimate.names.index(name)], name
+    # States that hold only their noise below the inputs' band do not move it; a given band is used as given.
+    rng = np.random.default_rng(1)
+    noise = record.with_channels(**{s: record[s][0] + 0.002 * rng.standard_normal(record.n) for s in spec.states})
+    assert excited_band([noise], ["de"], states=spec.states).low_hz == pytest.approx(0.1)
+    assert checked_band([record], ["de"], Band(0.1, 1.5), spec.states).low_hz == 0.1
+
+
 def test_record_response_has_high_coherence_where_the_input_drives_the_output():
     record = fly(seed=0, duration=16.0)
     response = record_response(record, "de", "q").within(0.3, 2.0)
@@ -267,7 +300,6 @@ def test_a_slow_airspeed_trend_leaves_the_estimates_within_their_bounds():
     # that the linear model leaves out.
     from sid.flight.condition import Condition
     from sid.flight.sensors import DEFAULT_NOISE, SensorModel
-    from sid.identification import identify
     from tests.known_truth import multistep, polynomial_truth
 
     truth = polynomial_truth()
