@@ -56,7 +56,7 @@ time-domain bounds (1.9 before) with the band from the multisine's lowest harmon
 record's Cm: alpha moves between 0.2 and 8 bounds with the band's edges, with the terms or without
 (0.05-2 Hz: -0.1 with them, 0.2 without; 0.2-2 Hz: 8.3 and 6.4), the information on that
 near-neutral static stability lying in the phugoid the multisine's start sets off, at the record's
-first harmonic (0.05 Hz), where the states stand 16-38 dB above their noise. The default band now
+first harmonic (0.05 Hz), where the states stand 15-38 dB above their noise. The default band now
 reaches down there (:func:`sid.frequency.fourier.excited_band`: below the inputs' band while the
 states respond above their noise), and the largest difference is 0.85 (Cm: qhat; Cm: alpha -0.10);
 the lateral multisines' band starts at 1/60 Hz instead of 0.1 Hz (largest difference 0.83 before,

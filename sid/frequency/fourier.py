@@ -166,7 +166,7 @@ def excited_band(records: Sequence[FlightRecord], inputs: Sequence[str], *, stat
     ends in (the integrated states' change over the record), so where the states respond to it the
     harmonics hold the slow mode's response, driven or not, as the time domain sees it. A multisine
     has no power below its lowest harmonic, yet the phugoid its start sets off rings there: on the
-    JSBSim F-16's 20 s longitudinal multisine (harmonics from 0.1 Hz) the states stand 16-38 dB above
+    JSBSim F-16's 20 s longitudinal multisine (harmonics from 0.1 Hz) the states stand 15-38 dB above
     their noise at the first harmonic (0.05 Hz), and with it in the band the largest difference from
     time-domain output error fell from 4.7 time-domain bounds (Cm: alpha, the near-neutral static
     stability the slow mode tells) to 0.85, its lateral 60 s multisine's stayed 0.8 (0.83 to 0.81);
