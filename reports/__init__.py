@@ -11,6 +11,8 @@ renders again, without the run's Python objects.
 """
 from __future__ import annotations
 
+import contextlib
+import gc
 import json
 import os
 from collections.abc import Callable, Iterable
@@ -101,13 +103,28 @@ def _render(report: Report, html: bool, pdf: bool, first: Callable[[], None]) ->
 
         import reports.draw  # noqa: F401  (what both draw with: imported once, shared by the fork)
 
-        with concurrent.futures.ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("fork")) as pool:
+        with _settled(), concurrent.futures.ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("fork")) as pool:
             future = pool.submit(_pdf, report)
             first()
             page = _html(report)
             return page, future.result()
-    first()
-    return (_html(report) if html else None), (_pdf(report) if pdf else None)
+    with _settled():
+        first()
+        return (_html(report) if html else None), (_pdf(report) if pdf else None)
+
+
+@contextlib.contextmanager
+def _settled():
+    """Leave what exists now (the modules, the report) out of the collections of the garbage
+    matplotlib makes while drawing, then give it back to the collector. Each full collection went
+    through all of it again, a tenth of a rendering's time."""
+    first = gc.get_freeze_count() == 0
+    gc.freeze()
+    try:
+        yield
+    finally:
+        if first:  # objects a caller froze stay frozen
+            gc.unfreeze()
 
 
 def read_report(path: str | os.PathLike[str]) -> Report:
