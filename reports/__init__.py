@@ -98,33 +98,33 @@ def _render(report: Report, html: bool, pdf: bool, first: Callable[[], None]) ->
     What only one of them uses is imported after the fork, by it."""
     import multiprocessing
 
-    if html and pdf and "fork" in multiprocessing.get_all_start_methods() and (os.cpu_count() or 1) > 1:
-        import concurrent.futures
+    with _uncollected():
+        if html and pdf and "fork" in multiprocessing.get_all_start_methods() and (os.cpu_count() or 1) > 1:
+            import concurrent.futures
 
-        import reports.draw  # noqa: F401  (what both draw with: imported once, shared by the fork)
+            import reports.draw  # noqa: F401  (what both draw with: imported once, shared by the fork)
 
-        with _settled(), concurrent.futures.ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("fork")) as pool:
-            future = pool.submit(_pdf, report)
-            first()
-            page = _html(report)
-            return page, future.result()
-    with _settled():
+            with concurrent.futures.ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("fork")) as pool:
+                future = pool.submit(_pdf, report)
+                first()
+                page = _html(report)
+                return page, future.result()
         first()
         return (_html(report) if html else None), (_pdf(report) if pdf else None)
 
 
 @contextlib.contextmanager
-def _settled():
-    """Leave what exists now (the modules, the report) out of the collections of the garbage
-    matplotlib makes while drawing, then give it back to the collector. Each full collection went
-    through all of it again, a tenth of a rendering's time."""
-    first = gc.get_freeze_count() == 0
-    gc.freeze()
+def _uncollected():
+    """No garbage collection while matplotlib is imported and draws: each collection went through
+    every object there is (the modules, the report) again, a tenth of a rendering's time, for the
+    few megabytes of cycles a report's figures leave, collected once it is done."""
+    enabled = gc.isenabled()
+    gc.disable()
     try:
         yield
     finally:
-        if first:  # objects a caller froze stay frozen
-            gc.unfreeze()
+        if enabled:
+            gc.enable()
 
 
 def read_report(path: str | os.PathLike[str]) -> Report:

@@ -265,10 +265,8 @@ def test_diagnosis_report_of_a_real_diagnosis(run):
 
 
 def test_report_json_round_trips(run, html, tmp_path):
-    frozen = gc.get_freeze_count()
     written = reports.write_report(run.report, tmp_path, "html")
-    # what rendering left out of the collector's passes is given back to it
-    assert gc.get_freeze_count() == frozen
+    assert gc.isenabled()  # rendering stops the garbage collector for its time only
     assert set(written) == {"json", "html"} and not (tmp_path / "report.pdf").exists()
     assert (tmp_path / "report.html").read_text(encoding="utf-8") == html
     assert (tmp_path / "report.html").stat().st_mode & 0o777 == 0o644
