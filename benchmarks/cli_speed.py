@@ -8,7 +8,9 @@ the report's two renderings alone, each timed inside a fresh process from the sa
 ``report.json``, so that their share of ``sidplan report`` shows. Prints wall time and the CPU
 time of the process and its children beside the targets (help 0.5 s, identify 1.5 s, report
 3 s), and the load average, since the machine may be shared: wall time on a busy machine is not
-the commands'.
+the commands'. Each row gives the best and the median wall time of its runs and the load average
+when they ended; ``sidplan report`` is run five times rather than three, since on a shared machine
+its best of three could be a quiet moment's and its median a burst's.
 
     .venv/bin/python benchmarks/cli_speed.py [PATH/TO/hfb320_1_10.asc]   # the HFB-320 record, where you keep it
 """
@@ -16,6 +18,7 @@ from __future__ import annotations
 
 import os
 import resource
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -59,8 +62,10 @@ def records(folder: Path, hfb320: Path | None) -> dict[str, tuple[Path, Path]]:
 
 
 def show(name: str, times: list[tuple[float, float, str]], target: float | None) -> None:
-    wall, cpu = min(t[0] for t in times), min(t[1] for t in times)
-    print(f"{name:<44} {wall:7.2f} {cpu:7.2f} {'' if target is None else f'{target:9.1f}'}")
+    walls = [t[0] for t in times]
+    wall, cpu = min(walls), min(t[1] for t in times)
+    print(f"{name:<44} {wall:7.2f} {statistics.median(walls):7.2f} {cpu:7.2f} {'' if target is None else f'{target:9.1f}'}"
+          f" {os.getloadavg()[0]:5.1f}")
 
 
 def main(hfb320: Path | None) -> None:
@@ -69,20 +74,20 @@ def main(hfb320: Path | None) -> None:
         print("(no HFB-320 record given: its rows are skipped)")
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
-        print(f"{'command (best of 3)':<44} {'wall s':>7} {'CPU s':>7} {'target s':>9}")
-        show("help", [run(["--help"]) for _ in range(3)], TARGETS["help"])
+        print(f"{'command (runs)':<44} {'wall s':>7} {'median':>7} {'CPU s':>7} {'target s':>9} {'load':>5}")
+        show("help (3)", [run(["--help"]) for _ in range(3)], TARGETS["help"])
         report = folder / "report"
         for name, (path, model) in records(folder, hfb320).items():
-            show(f"identify ({name})", [run(["identify", str(path), "--model", str(model), "--json",
-                                             str(folder / "out.json")]) for _ in range(3)], TARGETS["identify"])
-            show(f"identify --report ({name})", [run(["identify", str(path), "--model", str(model), "--report",
-                                                      str(report)])], None)
+            show(f"identify ({name}) (3)", [run(["identify", str(path), "--model", str(model), "--json",
+                                                 str(folder / "out.json")]) for _ in range(3)], TARGETS["identify"])
+            show(f"identify --report ({name}) (1)", [run(["identify", str(path), "--model", str(model), "--report",
+                                                          str(report)])], None)
         # the last record's report: the flight record's when there is one
-        show("report (HTML and PDF)", [run(["report", str(report)]) for _ in range(3)], TARGETS["report"])
+        show("report (HTML and PDF) (5)", [run(["report", str(report)]) for _ in range(5)], TARGETS["report"])
         for rendering in ("html", "pdf"):
             cpu = [float(run(["-c", RENDER.format(rendering), str(report / "report.json")], sys.executable)[2])
                    for _ in range(3)]
-            print(f"{'  render_' + rendering + ' alone (CPU in process)':<44} {'':>7} {min(cpu):7.2f}")
+            print(f"{'  render_' + rendering + ' alone (CPU in process) (3)':<44} {'':>7} {'':>7} {min(cpu):7.2f}")
     print(f"load average after: {os.getloadavg()[0]:.1f}")
 
 
