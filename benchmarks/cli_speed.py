@@ -64,7 +64,7 @@ def records(folder: Path, hfb320: Path | None) -> dict[str, tuple[Path, Path]]:
 def show(name: str, times: list[tuple[float, float, str]], target: float | None) -> None:
     walls = [t[0] for t in times]
     wall, cpu = min(walls), min(t[1] for t in times)
-    print(f"{name:<44} {wall:7.2f} {statistics.median(walls):7.2f} {cpu:7.2f} {'' if target is None else f'{target:9.1f}'}"
+    print(f"{name:<48} {wall:7.2f} {statistics.median(walls):7.2f} {cpu:7.2f} {'' if target is None else target:>9}"
           f" {os.getloadavg()[0]:5.1f}")
 
 
@@ -74,7 +74,7 @@ def main(hfb320: Path | None) -> None:
         print("(no HFB-320 record given: its rows are skipped)")
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
-        print(f"{'command (runs)':<44} {'wall s':>7} {'median':>7} {'CPU s':>7} {'target s':>9} {'load':>5}")
+        print(f"{'command (runs)':<48} {'wall s':>7} {'median':>7} {'CPU s':>7} {'target s':>9} {'load':>5}")
         show("help (3)", [run(["--help"]) for _ in range(3)], TARGETS["help"])
         report = folder / "report"
         for name, (path, model) in records(folder, hfb320).items():
@@ -87,7 +87,7 @@ def main(hfb320: Path | None) -> None:
         for rendering in ("html", "pdf"):
             cpu = [float(run(["-c", RENDER.format(rendering), str(report / "report.json")], sys.executable)[2])
                    for _ in range(3)]
-            print(f"{'  render_' + rendering + ' alone (CPU in process) (3)':<44} {'':>7} {'':>7} {min(cpu):7.2f}")
+            print(f"{'  render_' + rendering + ' alone (CPU in process) (3)':<48} {'':>7} {'':>7} {min(cpu):7.2f}")
     print(f"load average after: {os.getloadavg()[0]:.1f}")
 
 
