@@ -2,6 +2,7 @@
 the HTML is self-contained and renders in a headless browser, the PDF has the pages its layout says
 and its text holds the estimates table, and report.json renders the same report again."""
 import dataclasses
+import gc
 import json
 import math
 import os
@@ -265,6 +266,7 @@ def test_diagnosis_report_of_a_real_diagnosis(run):
 
 def test_report_json_round_trips(run, html, tmp_path):
     written = reports.write_report(run.report, tmp_path, "html")
+    assert gc.isenabled()  # rendering stops the garbage collector for its time only
     assert set(written) == {"json", "html"} and not (tmp_path / "report.pdf").exists()
     assert (tmp_path / "report.html").read_text(encoding="utf-8") == html
     assert (tmp_path / "report.html").stat().st_mode & 0o777 == 0o644
