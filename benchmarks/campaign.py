@@ -24,6 +24,21 @@ model's bounds; a parameter structure determination kept at a few trims only is 
 where those do not span the alpha (the global model says it is extrapolated there). Printed: every point's status, the table of derivatives, the pass count per family,
 and each campaign's wall time with 2 Dask workers and (unless ``--no-speedup``) with 1, with the
 speed-up and the machine's load average beside them (the cores are shared).
+
+The longitudinal family's misses are all in CX, and the overdriven inputs (:mod:`planner.optimal.overdrive`)
+are why there are five, not none: at the merge of the campaign with the overdriven design (dddfbaa)
+it scored 40 of 45, and 45 of 45 with ``GAINS = (1.0,)``, the same figures as before the merge. On
+this tree it scores 40 of 45, and 44 of 45 without the overdrive (lateral 74 of 75, and 73 of 75
+without). The overdrive does not make CX's local estimates worse: it tightens their bounds around
+a bias the local model cannot remove. JSBSim's F-16 tables CX in alpha and elevator with linear
+interpolation, and the drag table has a break at zero elevator. A trim at 5 deg sits at -1.4 deg, where the
+slope is +0.080 (the probe's) on the left and -0.095 on the right, and every flight's elevator crosses the break.
+A square wave of +-4 deg about the trim sees the secant, 0.024, which is what the 5 deg point
+estimated when overdriven (0.023 +- 0.004). Without the overdrive it estimated 0.035 +- 0.007, and the
+global CX: de came out a constant near zero with a bound of 0.03, passing at 104 % on its bound alone.
+CX: alpha at 17.5 and 22.5 deg falls between the table's rows at 15, 20 and 25 deg, where the truth's
+slope swings from 0.41 to 0.06; no curve through the points follows it, and the earlier passes there
+came from a 20 deg estimate four times too small (0.062 against 0.251; overdriven, 0.279).
 """
 from __future__ import annotations
 
