@@ -137,17 +137,23 @@ class Information(Summarised):
         lines += [f"weak: {w.describe()}" for w in self.weak_directions()]
         return "\n".join(lines)
 
+    def _diagonal(self) -> np.ndarray:
+        """The diagonal, floored at zero: an information matrix obtained by inverting an
+        ill-conditioned covariance can carry round-off of either sign on a direction the data do not
+        see, and a negative information is none."""
+        return np.maximum(np.diag(self.matrix), 0.0)
+
     def normalised(self) -> np.ndarray:
         """``D M D`` with ``D = diag(M)^-1/2``: unit diagonal, off-diagonals the sensitivity correlations."""
-        d = np.sqrt(np.diag(self.matrix))
-        with np.errstate(invalid="ignore", divide="ignore"):
+        d = np.sqrt(self._diagonal())
+        with np.errstate(divide="ignore"):
             scale = np.where(d > 0.0, 1.0 / d, 0.0)
         return self.matrix * np.outer(scale, scale)
 
     def weak_directions(self, count: int = 3, threshold: float = 0.1) -> list[WeakDirection]:
         """The ``count`` weakest directions, each named by the parameters with weight above ``threshold``."""
         values, vectors = np.linalg.eigh(self.normalised())
-        unexcited = np.diag(self.matrix) <= 0.0
+        unexcited = self._diagonal() <= 0.0
         out = []
         for k in range(min(count, len(values))):
             vec = vectors[:, k]
@@ -169,7 +175,7 @@ class Information(Summarised):
         weak = [w for w in self.weak_directions(count=len(self.names)) if w.eigenvalue < threshold]
         if values is not None:
             with np.errstate(divide="ignore"):
-                alone = 1.0 / np.sqrt(np.diag(self.matrix))
+                alone = 1.0 / np.sqrt(self._diagonal())
             named = {n for w in weak if len(w.combination) == 1 for n in w.combination}
             for i in np.flatnonzero(alone > UNEXCITED * np.maximum(np.abs(values), 0.01)):
                 if self.names[i] not in named:

@@ -58,3 +58,14 @@ def test_unexcited_parameter_is_reported():
     S[:, 0, 0] = np.arange(10.0)
     info = Information.from_sensitivities(S, np.array([1.0]), ["CY: beta", "CY: da"])
     assert info.unidentifiable()[0].combination == {"CY: da": 1.0}
+
+
+def test_round_off_below_zero_on_the_diagonal_is_no_information():
+    # The inverse of an ill-conditioned covariance can put -1e-12 where the data give nothing.
+    M = np.array([[4.0, 0.0], [0.0, -1e-12]])
+    info = Information.from_matrix(M, ["Cm: alpha", "Cm: de"])
+    with np.errstate(invalid="raise"):
+        normalised = info.normalised()
+        weak = info.unidentifiable(np.array([-0.5, -1.0]))
+    assert np.allclose(normalised, [[1.0, 0.0], [0.0, 0.0]])
+    assert weak[0].combination == {"Cm: de": 1.0}
