@@ -51,17 +51,27 @@ def common_values(evaluations: Sequence[Evaluation], truth_values: Mapping[str, 
     return values, frozenset(known)
 
 
-def worst_relative(evaluation: Evaluation, values: Mapping[str, float], *, over_target: bool = False) -> tuple[str, float]:
-    """The largest bound relative to ``values`` (CRB / |value|) among the parameters a blanket target
-    covers (first-order terms, :func:`planner.evaluate.outside_blanket_target`): (name, relative bound).
-    With ``over_target``, each relative bound over its parameter's target (half without one, as
-    :attr:`planner.evaluate.Evaluation.worst`), a parameter named by a target counted too."""
-    ratios = {}
+def judged_bounds(evaluation: Evaluation, values: Mapping[str, float], *, over_target: bool = False
+                  ) -> dict[str, tuple[float, float]]:
+    """Parameter -> (bound relative to ``values``, CRB / |value|; the limit it is judged against, its
+    target or else :data:`planner.evaluate.IDENTIFIABLE_REL`) of the parameters a blanket target
+    covers (first-order terms, :func:`planner.evaluate.outside_blanket_target`), with ``over_target``
+    those a target names too."""
+    bounds = {}
     for n, b in evaluation.parameters.items():
         if outside_blanket_target(n) and not (over_target and b.target is not None):
             continue
         rel = b.crb / abs(values[n]) if values[n] != 0.0 else float("inf")
-        ratios[n] = rel / (b.target or IDENTIFIABLE_REL) if over_target else rel
+        bounds[n] = (rel, b.target or IDENTIFIABLE_REL)
+    return bounds
+
+
+def worst_relative(evaluation: Evaluation, values: Mapping[str, float], *, over_target: bool = False) -> tuple[str, float]:
+    """The largest bound relative to ``values`` (CRB / |value|) among :func:`judged_bounds`: (name,
+    relative bound); with ``over_target``, each relative bound over its limit (half without a target,
+    as :attr:`planner.evaluate.Evaluation.worst`), a parameter named by a target counted too."""
+    ratios = {n: rel / limit if over_target else rel
+              for n, (rel, limit) in judged_bounds(evaluation, values, over_target=over_target).items()}
     name = max(ratios, key=ratios.get)
     return name, ratios[name]
 

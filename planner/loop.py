@@ -27,7 +27,8 @@
    The plan ends with the best admissible flight for the objective and, when a target is out of
    reach, the parameters that miss and the limits that bind. Flights are ranked (and ``bounds``
    stops) on one model holding every term their structures selected (:meth:`_Session.rank`): each
-   on its own terms, a flight that selects fewer looks tighter.
+   on its own terms, a flight that selects fewer looks tighter. The plan's verdict (``met``) is
+   taken on the same model as its trade-table row, so that it never contradicts the ranking.
 
 The objectives never look inside a designer: the multisine and the classical sequence are two
 :data:`InputDesigner`, and another form of input plugs in as a third.
@@ -42,11 +43,11 @@ import numpy as np
 
 from maneuvers import Doublet, Maneuver
 from planner.config import Experiment
-from planner.compare import common_values, shared_model, worst_relative
+from planner.compare import common_values, judged_bounds, shared_model, worst_relative
 from planner.evaluate import (IDENTIFIABLE_REL, Evaluation, ParameterBound, assess, evaluate, is_constant,
                               outside_blanket_target)
 from planner.linear import excitation_band, linearise_model, modes
-from planner.optimal import DesignProblem, Reach, design_classical, design_multisine, overdrive, reach
+from planner.optimal import ASSIGNMENTS, DesignProblem, Reach, design_classical, design_multisine, overdrive, reach
 from planner.parallel import monte_carlo
 from planner.plan import Iteration, Plan, TradePoint
 from sid.flight.condition import TrimPoint
@@ -151,13 +152,30 @@ InputDesigner = Callable[[InputRequest], DesignedInput]
 """Designs one input for a request; the loop's objectives are the same whatever the form."""
 
 
+PHASE_DRAWS = 8
+"""Phase sets tried per harmonic assignment of a designed multisine. The phases that keep the peak
+factor low also set the transient from rest, which the allocation (periodic steady state) does not
+see, and the power that overdriving gains: on the F-16 at 25 deg alpha eight draws of each
+assignment's worst-bound design scored 16.9-23.6 % on CY: da, flown from rest on the linear model,
+and the flights ranked as the linear model did (16.1-24.4 % flown, the best first). With the best
+of them the benchmark's ratio to Hall, Gupta and Tyler's baseline rose from 2.52x to 2.65x at 25 deg
+(``benchmarks/design_vs_baseline.py``)."""
+
+
 def multisine_input(request: InputRequest) -> DesignedInput:
-    """The optimised multisine of :func:`planner.optimal.design_multisine`, overdriven into its
-    amplitude limits where that scores better (:func:`planner.optimal.overdrive`)."""
+    """The optimised multisine of :func:`planner.optimal.design_multisine` for each harmonic
+    assignment (:data:`planner.optimal.ASSIGNMENTS`) and :data:`PHASE_DRAWS` phase sets, each
+    overdriven into its amplitude limits where that scores better (:func:`planner.optimal.overdrive`):
+    the one whose record from rest scores best on the linear model."""
     problem = request.problem
-    optimal = design_multisine(problem, request.band_hz, criterion=request.criterion, targets=request.targets)
-    driven = overdrive(problem, optimal.maneuver(seed=request.seed, name=f"optimal multisine {request.index}"),
-                       request.criterion, request.targets, request.rate)
+    candidates = []
+    for assignment in ASSIGNMENTS:
+        optimal = design_multisine(problem, request.band_hz, criterion=request.criterion, targets=request.targets,
+                                   assignment=assignment)
+        for draw in range(PHASE_DRAWS):
+            maneuver = optimal.maneuver(seed=request.seed * PHASE_DRAWS + draw, name=f"optimal multisine {request.index}")
+            candidates.append((overdrive(problem, maneuver, request.criterion, request.targets, request.rate), optimal))
+    driven, optimal = max(candidates, key=lambda c: c[0].score)
     form = "multisine" if driven.gain == 1.0 else f"multisine, overdriven x{driven.gain:g} and clipped at the limits"
     predicted = {n: float(c / abs(v)) for n, c, v in zip(problem.parameters, driven.crb, problem.values) if v != 0.0}
     return DesignedInput(driven.maneuver, predicted, optimal.binding, _description(request, form))
@@ -224,6 +242,7 @@ class _Session:
     command: dict[str, float] = dataclasses.field(default_factory=dict)  # see :data:`COMMAND_MARGIN`
     refits: dict[tuple, Evaluation | None] = dataclasses.field(default_factory=dict)  # (index, model) -> fit on it
     shared: dict[int, Evaluation] = dataclasses.field(default_factory=dict)  # index -> its fit in the latest ranking
+    values: dict[str, float] = dataclasses.field(default_factory=dict)  # what the latest ranking's bounds are relative to
 
     def rank(self, iterations: Sequence[Iteration], objective: str) -> dict[int, tuple]:
         """Iteration index -> what ranks it among ``iterations`` (smallest first) on one model
@@ -254,6 +273,7 @@ class _Session:
         self.shared.update({i: f for i, f in fits.items() if f is not None})
         fitted = [f for f in fits.values() if f is not None]
         values = common_values(fitted)[0] if fitted else {}
+        self.values = values
         return {i: ("", float("inf")) if f is None else worst_relative(f, values, over_target=over_target)
                 for i, f in fits.items()}
 
@@ -398,9 +418,8 @@ def design(
         best = session.iterations[min(flights, key=lambda p: p.worst_rel).iteration]
     trade = trade_table(flights)
     timings["trade table"] = time.perf_counter() - clock
-    message = _verdict(best, session.bindings.get(best.index, ()), objective)
-    plan = Plan(experiment, session.iterations, best.index, best.evaluation.met, message, None, timings, objective, trade,
-                flights)
+    met, message = _verdict(best, session.bindings.get(best.index, ()), objective, _judged(session, best, flights))
+    plan = Plan(experiment, session.iterations, best.index, met, message, None, timings, objective, trade, flights)
     draws = experiment.monte_carlo if monte_carlo_draws is None else monte_carlo_draws
     if draws > 0:
         clock = time.perf_counter()
@@ -534,6 +553,27 @@ def pitch_hold_feedback(experiment: Experiment, truth: TruthSimulator, trim: Tri
     return {"de": {"alpha": k_alpha, "q": k_q}}
 
 
+@dataclasses.dataclass(frozen=True)
+class _Judged:
+    """The plan on the model its flights were ranked on (:func:`on_one_model`): the targets it misses
+    there, parameter -> (relative bound, its limit), and its worst relative bound (parameter, bound)."""
+
+    misses: Mapping[str, tuple[float, float]]
+    worst: tuple[str, float]
+    count: int
+
+
+def _judged(session: _Session, best: Iteration, flights: Sequence[TradePoint]) -> _Judged | None:
+    """``best`` judged as :func:`on_one_model` ranked it, which its ``met`` agrees with; None where
+    ``best`` is not among ``flights`` (it passed a limit, or cannot fit that model)."""
+    if not any(p.iteration == best.index for p in flights):
+        return None
+    fit = session.shared[best.index]
+    bounds = judged_bounds(fit, session.values, over_target=True)
+    return _Judged({n: (rel, limit) for n, (rel, limit) in bounds.items() if rel > limit},
+                   worst_relative(fit, session.values), len(fit.parameters))
+
+
 def _line(iteration: Iteration) -> str:
     name, ratio = iteration.evaluation.worst
     ok = sum(b.identifiable for b in iteration.evaluation.parameters.values())
@@ -541,23 +581,27 @@ def _line(iteration: Iteration) -> str:
             f"targets; worst {name} at {ratio:.2f} x its target ({iteration.change})")
 
 
-def _verdict(best: Iteration, binding: tuple[str, ...], objective: str) -> str:
+def _verdict(best: Iteration, binding: tuple[str, ...], objective: str, judged: _Judged | None) -> tuple[bool, str]:
+    """Whether the plan meets every target, and the sentence that says so: on the model its flights
+    were ranked on where ``judged`` is given (:func:`_judged`), else on its own structure."""
     evaluation = best.evaluation
-    params = evaluation.parameters
-    name, rel = evaluation.worst_bound
-    if evaluation.met:
+    if judged is None:
+        missed = [_why_missed(n, b) for n, b in evaluation.parameters.items() if not b.identifiable]
+        (name, rel), count, where = evaluation.worst_bound, len(evaluation.parameters), "identifiable"
+    else:
+        missed = [f"{n} ({100 * rel:.0f} % against {100 * limit:.0f} %)" for n, (rel, limit) in judged.misses.items()]
+        (name, rel), count, where = judged.worst, judged.count, "fitted on the model of every flight kept"
+    if not missed:
         reach = {"targets": "every target is met", "bounds": "the smallest worst bound found",
                  "time": "the shortest maneuver found that meets every target"}[objective]
-        return (f"{reach} by iteration {best.index}: all {len(params)} parameters identifiable in "
-                f"{evaluation.duration:.2f} s, worst relative bound {100 * rel:.1f} % ({name})")
-    missing = [(n, b) for n, b in params.items() if not b.identifiable]
-    missing_text = ", ".join(_why_missed(n, b) for n, b in missing)
+        return True, (f"{reach} by iteration {best.index}: all {count} parameters {where} in "
+                      f"{evaluation.duration:.2f} s, worst relative bound {100 * rel:.1f} % ({name})")
     limit_text = ", ".join(binding) if binding else "the maneuver's duration"
     # ranked on one model, the smallest worst bound may be a flight whose own structure selected a term
     # that the others left out and that misses its target: the plan says both
     found = f"the smallest worst bound found by iteration {best.index}, but " if objective == "bounds" else ""
-    return (f"{found}the targets cannot be met within the limits: {missing_text} miss; the best plan is iteration "
-            f"{best.index}; binding: {limit_text}")
+    return False, (f"{found}the targets cannot be met within the limits: {', '.join(missed)} miss; the best plan is "
+                   f"iteration {best.index}; binding: {limit_text}")
 
 
 def _why_missed(name: str, bound: ParameterBound) -> str:

@@ -30,9 +30,13 @@ from planner.optimal.allocation import score, target_index
 from planner.optimal.problem import DesignProblem
 from sid.estimation.information import Information, fisher_information
 
-GAINS = (1.0, 1.25, 1.6, 2.0, 2.5, 3.2, 4.0)
-"""Gains tried (1: the design as it is). Beyond about 4 the input is a square wave of the designed
-one's zero crossings; on the F-16 the bounds gained 1.05x from 3 to 4 and little more after."""
+GAINS = (1.0, 1.25, 1.6, 2.0, 2.5, 3.2, 4.0, 6.3, 10.0)
+"""Gains tried (1: the design as it is). Beyond about 4 the input is nearly a square wave of the
+designed one's zero crossings; on the F-16 at 12 deg the bounds gained 1.05x from 3 to 4. 6.3 and 10
+take it the rest of the way to its limits: at 25 deg, where the worst-bound design keeps two or
+three harmonics per channel, they lowered the linear worst bound of the best phase sets from 19.1 to
+17.9 % (CY: da) and the flown ratio to Hall, Gupta and Tyler's baseline rose from 2.67x to 2.92x
+(``benchmarks/design_vs_baseline.py``)."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -44,11 +48,14 @@ class Overdriven:
     maneuver : the input flown (the design itself where ``gain`` is 1, else tabulated at the record's rate).
     gain : the factor applied before clipping (dimensionless).
     crb : predicted Cramér-Rao bounds of the problem's parameters (their units), on the linear model.
+    score : the criterion's score of that input on the linear model, flown from rest (larger is
+        better; :func:`planner.optimal.allocation.score`).
     """
 
     maneuver: Maneuver
     gain: float
     crb: np.ndarray
+    score: float
 
 
 def overdrive(problem: DesignProblem, maneuver: Maneuver, criterion: str, targets: Sequence[str] | None = None,
@@ -81,4 +88,5 @@ def overdrive(problem: DesignProblem, maneuver: Maneuver, criterion: str, target
         chosen = Maneuver(channels={c: [(0.0, Tabulated(t=tuple(t), u=tuple(clipped[best, :, j])))]
                                     for j, c in enumerate(problem.channels)},
                           duration=maneuver.duration, name=maneuver.name)
-    return Overdriven(chosen, float(gains[best]), Information.from_matrix(informations[best], problem.parameters).crb)
+    return Overdriven(chosen, float(gains[best]), Information.from_matrix(informations[best], problem.parameters).crb,
+                      float(scores[best]))

@@ -43,8 +43,22 @@ def test_unreachable_target_ends_with_the_best_plan_and_the_binding_limit(experi
     # the message names the flight the plan ends on (ranked on one model of every term flown: test_compare)
     best = int(plan.message.split("the best plan is iteration ")[1].split(";")[0])
     assert best == plan.best
-    missing = [n for n, b in plan.final.evaluation.parameters.items() if not b.identifiable]
-    assert missing and all(n in plan.message for n in missing)
+    # judged as the flights were ranked (test_met_is_judged_on_the_model_the_flights_are_ranked_on)
+    row = next(p for p in plan.flights if p.iteration == plan.best)
+    assert not row.met and row.worst_parameter in plan.message
+
+
+@pytest.mark.slow
+def test_met_is_judged_on_the_model_the_flights_are_ranked_on(experiment_file):
+    """Every relative bound within 20 %: the plan's own structure meets it, but fitted on the terms
+    the other flights selected (CY: rhat among them), the model its flights are ranked on, it misses
+    CY: rhat. ``met``, the verdict and the trade table's row must say the same."""
+    plan = design(Experiment.read(experiment_file(targets="rel_crb = 0.2")))
+    row = next(p for p in plan.flights if p.iteration == plan.best)
+    assert plan.final.evaluation.met, "the case this test guards: met on its own structure"
+    assert plan.met == row.met and not plan.met, plan.message
+    assert "cannot be met" in plan.message and "CY: rhat (25 % against 20 %)" in plan.message
+    assert plan.to_json()["met"] is False
 
 
 def test_predicted_bounds_agree_with_the_monte_carlo_scatter(reachable):
@@ -58,6 +72,25 @@ def test_predicted_bounds_agree_with_the_monte_carlo_scatter(reachable):
     pooled = float(np.sqrt(np.mean(ratio**2)))
     assert 0.82 < pooled < 1.2, dict(zip(mc.names, np.round(mc.ratio, 2)))
     assert np.all((ratio > 0.5) & (ratio < 1.6)), dict(zip(mc.names, np.round(mc.ratio, 2)))
+
+
+def test_the_verdict_follows_the_model_the_flights_are_ranked_on():
+    from types import SimpleNamespace
+
+    from planner.evaluate import ParameterBound
+    from planner.loop import _Judged, _verdict
+
+    own = {"CY: beta": ParameterBound(-0.5, 0.05, 0.1, None, True), "CY: rhat": ParameterBound(0.3, 0.03, 0.1, None, True)}
+    best = SimpleNamespace(index=2, evaluation=SimpleNamespace(parameters=own, worst_bound=("CY: beta", 0.1), duration=8.0))
+    missed = _Judged({"CY: rhat": (0.25, 0.2)}, ("CY: rhat", 0.25), 3)
+    met, message = _verdict(best, ("amplitude da",), "targets", missed)
+    assert not met and "CY: rhat (25 % against 20 %) miss" in message and "binding: amplitude da" in message
+    met, message = _verdict(best, (), "bounds", _Judged({}, ("CY: rhat", 0.15), 3))
+    assert met and "all 3 parameters fitted on the model of every flight kept" in message and "15.0 % (CY: rhat)" in message
+    # a plan outside that model (it passed a limit, or cannot fit it) is judged on its own structure
+    own["CY: rhat"] = ParameterBound(0.3, 0.09, 0.3, 0.2, False)
+    met, message = _verdict(best, (), "targets", None)
+    assert not met and "CY: rhat (30 % against 20 %)" in message
 
 
 def test_a_missed_parameter_says_why_it_missed():

@@ -74,3 +74,23 @@ def test_no_flown_design_beats_the_reach_and_the_reach_scales_with_the_amplitude
     assert set(unlimited.binding) == {"amplitude da", "amplitude dr"}
     np.testing.assert_allclose(doubled.rel, unlimited.rel / 2.0, rtol=2e-3)
     assert unlimited.worst[1] <= worst * (1 + 1e-6)  # the excursion limits can only cost
+
+
+@pytest.mark.slow
+def test_the_loop_flies_the_best_scoring_of_each_assignment_and_phase_set(free, band):
+    from planner.loop import PHASE_DRAWS, InputRequest, multisine_input
+
+    request = InputRequest(free, band, "worst", None, index=1, seed=2)
+    chosen = _worst(free, multisine_input(request).maneuver)
+    tried, designs = [], {}
+    for assignment in optimal.ASSIGNMENTS:
+        designed = designs[assignment] = optimal.design_multisine(free, band, criterion="worst", assignment=assignment)
+        for draw in range(PHASE_DRAWS):
+            driven = optimal.overdrive(free, designed.maneuver(seed=request.seed * PHASE_DRAWS + draw), "worst")
+            # the score it is chosen by is that of its record from rest on the linear model
+            assert driven.score == pytest.approx(-_worst(free, driven.maneuver), rel=1e-6)
+            tried.append(-driven.score)
+    assert chosen == pytest.approx(min(tried), rel=1e-6)
+    # one phase set of one assignment, as the loop flew before, scores worse
+    single = optimal.overdrive(free, designs["interleave"].maneuver(seed=request.seed), "worst")
+    assert chosen < 0.97 * -single.score, (chosen, -single.score, sorted(tried))
