@@ -158,15 +158,18 @@ factor low also set the transient from rest, which the allocation (periodic stea
 see, and the power that overdriving gains: on the F-16 at 25 deg alpha eight draws of each
 assignment's worst-bound design scored 16.9-23.6 % on CY: da, flown from rest on the linear model,
 and the flights ranked as the linear model did (16.1-24.4 % flown, the best first). With the best
-of them the benchmark's ratio to Hall, Gupta and Tyler's baseline rose from 2.52x to 2.65x at 25 deg
-(``benchmarks/design_vs_baseline.py``)."""
+of them the benchmark's ratio to Hall, Gupta and Tyler's baseline rose from 2.52x to 2.65x at 25 deg,
+and overdriven up to gain 10 (:data:`planner.optimal.GAINS`) to 3.03x (``benchmarks/design_vs_baseline.py``)."""
 
 
 def multisine_input(request: InputRequest) -> DesignedInput:
     """The optimised multisine of :func:`planner.optimal.design_multisine` for each harmonic
     assignment (:data:`planner.optimal.ASSIGNMENTS`) and :data:`PHASE_DRAWS` phase sets, each
     overdriven into its amplitude limits where that scores better (:func:`planner.optimal.overdrive`):
-    the one whose record from rest scores best on the linear model."""
+    the one whose record from rest scores best on the linear model is flown. The D-optimal opening
+    flight is searched too: with one phase set for it the F-16's ratio to Hall, Gupta and Tyler's
+    baseline fell to 2.26x at 17.5 deg and 2.97x at 25 deg, against 4.15x and 3.03x
+    (``benchmarks/design_vs_baseline.py``): its structure determination sets the terms the others are designed for."""
     problem = request.problem
     candidates = []
     for assignment in ASSIGNMENTS:
@@ -416,6 +419,11 @@ def design(
     flights = on_one_model(session)
     if objective == "bounds" and flights:  # within the duration, a shorter flight with a smaller worst bound is the plan
         best = session.iterations[min(flights, key=lambda p: p.worst_rel).iteration]
+    met = [p for p in flights if p.met]
+    if objective != "bounds" and met and best.index not in {p.iteration for p in met}:
+        # the flights joined since it was chosen (the trade table's, the search's) selected terms on which it
+        # misses a target: the plan is the shortest, then tightest, flight that meets them on the model of all
+        best = session.iterations[min(met, key=lambda p: (p.duration, p.worst_rel)).iteration]
     trade = trade_table(flights)
     timings["trade table"] = time.perf_counter() - clock
     met, message = _verdict(best, session.bindings.get(best.index, ()), objective, _judged(session, best, flights))

@@ -38,6 +38,12 @@ three harmonics per channel, they lowered the linear worst bound of the best pha
 17.9 % (CY: da) and the flown ratio to Hall, Gupta and Tyler's baseline rose from 2.67x to 2.92x
 (``benchmarks/design_vs_baseline.py``)."""
 
+HELD_GAIN = 4.0
+"""The largest gain where a control law flies with a channel (the pitch hold on de): its closed loop
+is linear only near the trim (:data:`planner.loop.COMMAND_STEP`), and a command at its limits
+throughout drives it far from there. On the F-16 at 20 deg alpha (de 4 deg, 10 s) gains up to 10
+left the longitudinal design 1.96x better than the loop's baseline on one model, up to 4 2.57x."""
+
 
 @dataclasses.dataclass(frozen=True)
 class Overdriven:
@@ -62,7 +68,10 @@ def overdrive(problem: DesignProblem, maneuver: Maneuver, criterion: str, target
               rate: Mapping[str, float] | None = None, gains: Sequence[float] = GAINS) -> Overdriven:
     """The gain of :data:`GAINS` whose clipped ``maneuver`` scores best for ``criterion`` (on
     ``targets``) on the problem's linear model, within its excursion limits and the channels'
-    ``rate`` limits (rad/s); gain 1 (the design as it is) where no other keeps them."""
+    ``rate`` limits (rad/s), at most :data:`HELD_GAIN` where a control law flies with a channel; gain 1
+    (the design as it is) where no other keeps them."""
+    if problem.feedback:
+        gains = [g for g in gains if g <= HELD_GAIN]
     samples = maneuver.sample(1.0 / problem.dt)
     t = samples.t
     u = np.stack([getattr(samples, c) for c in problem.channels], axis=-1)

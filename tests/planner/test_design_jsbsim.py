@@ -144,3 +144,23 @@ def test_longitudinal_design_beats_the_baseline_and_predicts_the_closed_loop(lon
     shared = [n for n in final.predicted if n in final.evaluation.parameters]
     ratio = np.array([final.evaluation.parameters[n].rel / final.predicted[n] for n in shared])
     assert len(shared) >= 6 and np.median(ratio) == pytest.approx(1.0, abs=0.35), dict(zip(shared, ratio.round(2)))
+
+
+def test_bounds_at_25_deg_is_well_below_the_baseline_on_one_model():
+    """The example's experiment at 25 deg with objective ``bounds``, against Hall, Gupta and Tyler's
+    baseline on one model (benchmarks/design_vs_baseline.py): 2.52x before the worst-bound designs
+    flew the best of their harmonic assignments and phase sets, overdriven up to gain 10; 2.97-3.03x
+    measured after (the issue's 3x at the edge)."""
+    from maneuvers import load_maneuver
+    from sid.truth import make_truth
+    from sid.truth.probe import probe_derivatives
+
+    example = Experiment.read(ROOT / "examples/f16-lateral.toml")
+    experiment = dataclasses.replace(example, objective="bounds", condition=dataclasses.replace(
+        example.condition, alpha_rad=float(np.radians(25.0))))
+    truth = make_truth(experiment.truth, pitch_hold=experiment.pitch_hold)
+    trim = truth.trim(experiment.condition)
+    plan = design(experiment, monte_carlo_draws=0)
+    result = compare(load_maneuver(ROOT / "examples/lateral-baseline.toml"), plan.final.maneuver, experiment,
+                     truth=truth, trim=trim, truth_values=probe_derivatives(truth, trim).parameters)
+    assert result.ratio > 2.8, result.summary()

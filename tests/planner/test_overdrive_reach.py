@@ -94,3 +94,14 @@ def test_the_loop_flies_the_best_scoring_of_each_assignment_and_phase_set(free, 
     # one phase set of one assignment, as the loop flew before, scores worse
     single = optimal.overdrive(free, designs["interleave"].maneuver(seed=request.seed), "worst")
     assert chosen < 0.97 * -single.score, (chosen, -single.score, sorted(tried))
+
+
+def test_overdrive_stays_within_the_held_gain_where_a_control_law_flies(free, designs):
+    import dataclasses
+
+    from planner.optimal.overdrive import HELD_GAIN
+
+    assert optimal.overdrive(free, designs["free"], "worst").gain > HELD_GAIN
+    # a law of zero gains flies the same airframe: only the cap differs
+    held = dataclasses.replace(free, feedback={"da": {"p": 0.0}})
+    assert optimal.overdrive(held, designs["free"], "worst").gain == HELD_GAIN
