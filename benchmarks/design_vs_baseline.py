@@ -35,18 +35,19 @@ is not). Raising the band's lower edge to 0.2 or 0.3 Hz at 17.5 deg did not deco
 worst bound flown rose from 22 % to 38 and 49 %. (These figures are from before the search below.)
 
 Objective ``bounds`` at 25 deg was 2.52x (12 deg 4.86x, 17.5 deg 3.72x). What moved it, measured here:
-the worst-bound multisine flown as the best, on the linear model from rest, of each harmonic
+each worst-bound multisine flown as the best, on the linear model from rest, of each harmonic
 assignment and eight phase sets (:data:`planner.loop.PHASE_DRAWS`; their linear worst bounds spread
-over 16.9-23.6 %, and flown on the truth they ranked alike), 2.65x; with overdriving up to gain 10
-(:data:`planner.optimal.GAINS`), 3.03x (12 deg 5.40x, 17.5 deg 4.15x). What did not: aiming the
-worst-bound allocation at the flown bound, each relative variance weighted by the ratio of the
-previous flight's variance (its nonlinear fit, with the terms of degree two, constants, initial states
+over 16.9-23.6 %, and flown on the truth they ranked alike), and overdriven up to gain 10
+(:data:`planner.optimal.GAINS`): 2.85x (12 deg 5.26x, 17.5 deg 5.06x). The opening D-optimal flight
+searched the same way gave 3.03x (5.40x, 4.15x), but it changed the table aircraft's structure (see
+:func:`planner.loop.multisine_input`), so it was left out. What did not help: aiming the worst-bound
+allocation at the flown bound, each relative variance weighted by the ratio of the previous
+flight's variance (its nonlinear fit, with the terms of degree two, the constants, the initial states
 and the noise on the channels read) to the linear model's for the same input: 2.67x against 2.65x
-without it, then 2.92x against 3.03x, within the spread of the structure determination, so left
-out. Widening the band to 16 times the fastest mode: 21.8 against 25.0 % flown on the loop's model,
-within that spread too (the information on CY: da lies below 0.6 Hz: the reach is 10.3 % with
-harmonics up to 0.6 Hz or up to the Nyquist frequency). Searching only the worst-bound designs, the
-D-optimal opening flight with one phase set: 2.26x at 17.5 deg and 2.97x at 25 deg. The gap to the reach
+without, then 2.92x against 3.03x, within the spread of the structure determination; left out.
+Widening the band to 16 times the fastest mode: 21.8 against 25.0 % flown on the loop's own model,
+within that spread too (the reach on CY: da is 10.3 % with harmonics up to 0.6 Hz as up to the
+Nyquist frequency: its information lies below 0.6 Hz). The gap to the reach
 (about 10 % on the linear model against the plan's 18 %) is the multisine's: a periodic design of two
 or three harmonics per channel at the peak factor it can reach, channels on disjoint harmonics,
 flown from rest (24.5 % periodic, 31.8 % from rest, 20.5 % overdriven, for one design at 25 deg).

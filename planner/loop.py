@@ -47,7 +47,7 @@ from planner.compare import common_values, judged_bounds, shared_model, worst_re
 from planner.evaluate import (IDENTIFIABLE_REL, Evaluation, ParameterBound, assess, evaluate, is_constant,
                               outside_blanket_target)
 from planner.linear import excitation_band, linearise_model, modes
-from planner.optimal import ASSIGNMENTS, DesignProblem, Reach, design_classical, design_multisine, overdrive, reach
+from planner.optimal import ASSIGNMENTS, GAINS, DesignProblem, Reach, design_classical, design_multisine, overdrive, reach
 from planner.parallel import monte_carlo
 from planner.plan import Iteration, Plan, TradePoint
 from sid.flight.condition import TrimPoint
@@ -158,26 +158,38 @@ factor low also set the transient from rest, which the allocation (periodic stea
 see, and the power that overdriving gains: on the F-16 at 25 deg alpha eight draws of each
 assignment's worst-bound design scored 16.9-23.6 % on CY: da, flown from rest on the linear model,
 and the flights ranked as the linear model did (16.1-24.4 % flown, the best first). With the best
-of them the benchmark's ratio to Hall, Gupta and Tyler's baseline rose from 2.52x to 2.65x at 25 deg,
-and overdriven up to gain 10 (:data:`planner.optimal.GAINS`) to 3.03x (``benchmarks/design_vs_baseline.py``)."""
+of them, overdriven up to gain 10 (:data:`planner.optimal.GAINS`), the benchmark's ratio to Hall,
+Gupta and Tyler's baseline rose from 2.52x to 2.85x at 25 deg (``benchmarks/design_vs_baseline.py``)."""
+
+
+D_GAIN = 4.0
+"""The largest overdrive gain of a D-optimal multisine (see :func:`multisine_input`)."""
 
 
 def multisine_input(request: InputRequest) -> DesignedInput:
-    """The optimised multisine of :func:`planner.optimal.design_multisine` for each harmonic
-    assignment (:data:`planner.optimal.ASSIGNMENTS`) and :data:`PHASE_DRAWS` phase sets, each
-    overdriven into its amplitude limits where that scores better (:func:`planner.optimal.overdrive`):
-    the one whose record from rest scores best on the linear model is flown. The D-optimal opening
-    flight is searched too: with one phase set for it the F-16's ratio to Hall, Gupta and Tyler's
-    baseline fell to 2.26x at 17.5 deg and 2.97x at 25 deg, against 4.15x and 3.03x
-    (``benchmarks/design_vs_baseline.py``): its structure determination sets the terms the others are designed for."""
+    """The optimised multisine of :func:`planner.optimal.design_multisine`, overdriven into its
+    amplitude limits where that scores better (:func:`planner.optimal.overdrive`). A worst-bound design
+    is made for each harmonic assignment (:data:`planner.optimal.ASSIGNMENTS`) and :data:`PHASE_DRAWS`
+    phase sets, overdriven up to :data:`planner.optimal.GAINS`' largest, and the one whose record from
+    rest scores best on the linear model is flown. A D-optimal design (the loop's opening flight, whose
+    structure determination sets the terms the others are designed for) stays one phase set of the
+    interleaved assignment with gains up to :data:`D_GAIN`. Searched too, it took the F-16's ratio to
+    Hall, Gupta and Tyler's baseline to 4.15x at 17.5 deg and 3.03x at 25 deg
+    (``benchmarks/design_vs_baseline.py``), but on the table aircraft its flight selected CY: rhat,
+    which the ``time`` objective's shorter candidates then missed on the model of every flight (no
+    maneuver shorter than 8 s met the targets, 5.7 s otherwise), and a campaign's flights no longer
+    showed the global model Cn: beta's curve in alpha (``tests/planner/test_campaign.py``)."""
     problem = request.problem
+    worst = request.criterion == "worst"
+    gains = GAINS if worst else tuple(g for g in GAINS if g <= D_GAIN)
     candidates = []
-    for assignment in ASSIGNMENTS:
+    for assignment in ASSIGNMENTS if worst else ("interleave",):
         optimal = design_multisine(problem, request.band_hz, criterion=request.criterion, targets=request.targets,
                                    assignment=assignment)
-        for draw in range(PHASE_DRAWS):
-            maneuver = optimal.maneuver(seed=request.seed * PHASE_DRAWS + draw, name=f"optimal multisine {request.index}")
-            candidates.append((overdrive(problem, maneuver, request.criterion, request.targets, request.rate), optimal))
+        for seed in [request.seed * PHASE_DRAWS + draw for draw in range(PHASE_DRAWS)] if worst else [request.seed]:
+            maneuver = optimal.maneuver(seed=seed, name=f"optimal multisine {request.index}")
+            candidates.append((overdrive(problem, maneuver, request.criterion, request.targets, request.rate, gains),
+                               optimal))
     driven, optimal = max(candidates, key=lambda c: c[0].score)
     form = "multisine" if driven.gain == 1.0 else f"multisine, overdriven x{driven.gain:g} and clipped at the limits"
     predicted = {n: float(c / abs(v)) for n, c, v in zip(problem.parameters, driven.crb, problem.values) if v != 0.0}

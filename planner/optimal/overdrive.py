@@ -35,8 +35,8 @@ GAINS = (1.0, 1.25, 1.6, 2.0, 2.5, 3.2, 4.0, 6.3, 10.0)
 designed one's zero crossings; on the F-16 at 12 deg the bounds gained 1.05x from 3 to 4. 6.3 and 10
 take it the rest of the way to its limits: at 25 deg, where the worst-bound design keeps two or
 three harmonics per channel, they lowered the linear worst bound of the best phase sets from 19.1 to
-17.9 % (CY: da) and the flown ratio to Hall, Gupta and Tyler's baseline rose from 2.67x to 2.92x
-(``benchmarks/design_vs_baseline.py``)."""
+17.9 % (CY: da), and the flown ratio to Hall, Gupta and Tyler's baseline rose by about a tenth
+(2.67x to 2.92x in one configuration of the loop, ``benchmarks/design_vs_baseline.py``)."""
 
 HELD_GAIN = 4.0
 """The largest gain where a control law flies with a channel (the pitch hold on de): its closed loop

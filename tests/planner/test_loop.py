@@ -57,7 +57,7 @@ def test_met_is_judged_on_the_model_the_flights_are_ranked_on(experiment_file):
     row = next(p for p in plan.flights if p.iteration == plan.best)
     assert plan.final.evaluation.met, "the case this test guards: met on its own structure"
     assert plan.met == row.met and not plan.met, plan.message
-    assert "cannot be met" in plan.message and "CY: rhat (25 % against 20 %)" in plan.message
+    assert "cannot be met" in plan.message and "CY: rhat (" in plan.message
     assert plan.to_json()["met"] is False
 
 

@@ -37,12 +37,6 @@ def test_every_objective_keeps_the_limits(plans, objective):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason=(
-    "regressed on branch s5-15 (measured 2026-12-20): with the phase search of planner.loop.PHASE_DRAWS the "
-    "opening D-optimal flight selects CY: rhat, and on the model of every flight kept (the plan's verdict, "
-    "Plan.met) the 4.8 and 5.7 s candidates miss it (58 % against 50 %), so time flies the 8 s flight; "
-    "with one phase set for the opening flight time meets the targets in 5.7 s but the F-16's bounds "
-    "ratio falls to 2.26x at 17.5 deg: open in issue 15"))
 def test_time_flies_a_shorter_maneuver_that_meets_the_targets(plans):
     _, plans = plans
     assert plans["targets"].met and plans["time"].met
