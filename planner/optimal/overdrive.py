@@ -30,9 +30,19 @@ from planner.optimal.allocation import score, target_index
 from planner.optimal.problem import DesignProblem
 from sid.estimation.information import Information, fisher_information
 
-GAINS = (1.0, 1.25, 1.6, 2.0, 2.5, 3.2, 4.0)
-"""Gains tried (1: the design as it is). Beyond about 4 the input is a square wave of the designed
-one's zero crossings; on the F-16 the bounds gained 1.05x from 3 to 4 and little more after."""
+GAINS = (1.0, 1.25, 1.6, 2.0, 2.5, 3.2, 4.0, 6.3, 10.0)
+"""Gains tried (1: the design as it is). Beyond about 4 the input is nearly a square wave of the
+designed one's zero crossings; on the F-16 at 12 deg the bounds gained 1.05x from 3 to 4. 6.3 and 10
+take it the rest of the way to its limits: at 25 deg, where the worst-bound design keeps two or
+three harmonics per channel, they lowered the linear worst bound of the best phase sets from 19.1 to
+17.9 % (CY: da), and the flown ratio to Hall, Gupta and Tyler's baseline rose by about a tenth
+(2.67x to 2.92x in one configuration of the loop, ``benchmarks/design_vs_baseline.py``)."""
+
+HELD_GAIN = 4.0
+"""The largest gain where a control law flies with a channel (the pitch hold on de): its closed loop
+is linear only near the trim (:data:`planner.loop.COMMAND_STEP`), and a command at its limits
+throughout drives it far from there. On the F-16 at 20 deg alpha (de 4 deg, 10 s) gains up to 10
+left the longitudinal design 1.96x better than the loop's baseline on one model, up to 4 2.57x."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -44,18 +54,24 @@ class Overdriven:
     maneuver : the input flown (the design itself where ``gain`` is 1, else tabulated at the record's rate).
     gain : the factor applied before clipping (dimensionless).
     crb : predicted Cramér-Rao bounds of the problem's parameters (their units), on the linear model.
+    score : the criterion's score of that input on the linear model, flown from rest (larger is
+        better; :func:`planner.optimal.allocation.score`).
     """
 
     maneuver: Maneuver
     gain: float
     crb: np.ndarray
+    score: float
 
 
 def overdrive(problem: DesignProblem, maneuver: Maneuver, criterion: str, targets: Sequence[str] | None = None,
               rate: Mapping[str, float] | None = None, gains: Sequence[float] = GAINS) -> Overdriven:
     """The gain of :data:`GAINS` whose clipped ``maneuver`` scores best for ``criterion`` (on
     ``targets``) on the problem's linear model, within its excursion limits and the channels'
-    ``rate`` limits (rad/s); gain 1 (the design as it is) where no other keeps them."""
+    ``rate`` limits (rad/s), at most :data:`HELD_GAIN` where a control law flies with a channel; gain 1
+    (the design as it is) where no other keeps them."""
+    if problem.feedback:
+        gains = [g for g in gains if g <= HELD_GAIN]
     samples = maneuver.sample(1.0 / problem.dt)
     t = samples.t
     u = np.stack([getattr(samples, c) for c in problem.channels], axis=-1)
@@ -81,4 +97,5 @@ def overdrive(problem: DesignProblem, maneuver: Maneuver, criterion: str, target
         chosen = Maneuver(channels={c: [(0.0, Tabulated(t=tuple(t), u=tuple(clipped[best, :, j])))]
                                     for j, c in enumerate(problem.channels)},
                           duration=maneuver.duration, name=maneuver.name)
-    return Overdriven(chosen, float(gains[best]), Information.from_matrix(informations[best], problem.parameters).crb)
+    return Overdriven(chosen, float(gains[best]), Information.from_matrix(informations[best], problem.parameters).crb,
+                      float(scores[best]))
