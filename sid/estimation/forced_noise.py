@@ -28,7 +28,7 @@ import numpy as np
 
 from sid.estimation.parameters import ParameterLayout
 from sid.estimation.record_model import RecordModel
-from sid.estimation.information import Information
+from sid.estimation.information import Information, scaled_inverse
 from sid.model.reference import Reference
 from sid.model.spec import ModelSpec
 from sid.data.record import FlightRecord
@@ -97,6 +97,6 @@ def errors_in_variables(
     M_w = np.einsum("kip,i,kiq->pq", S, weight, S)
     g = np.einsum("nki,i,kip->np", e, weight, S)  # (K, P)
     middle = np.einsum("kip,i,kiq->pq", S, weight**2 * R, S) + g.T @ g / e.shape[0]
-    M_w_inv = np.linalg.pinv(M_w)
+    M_w_inv = scaled_inverse(M_w)
     covariance = M_w_inv @ middle @ M_w_inv
-    return Information.from_matrix(np.linalg.pinv(0.5 * (covariance + covariance.T)), names)
+    return Information.from_covariance(covariance, names)

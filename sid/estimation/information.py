@@ -68,6 +68,24 @@ def coloured_covariance(S: np.ndarray, residuals: np.ndarray, R: np.ndarray, M_i
     return M_inverse @ middle @ M_inverse
 
 
+def scaled_inverse(A: np.ndarray) -> np.ndarray:
+    """The inverse of the symmetric positive semi-definite ``A``, taken on ``D A D`` with
+    ``D = diag(A)^-1/2`` (a unit diagonal) and scaled back: initial states, biases and aerodynamic
+    derivatives differ in scale by many decades, and unscaled, a pseudo-inverse's cutoff relative to
+    the largest singular value drops the well-determined directions. Pseudo-inverse where singular."""
+    d = np.sqrt(np.maximum(np.diag(A), 0.0))
+    with np.errstate(divide="ignore"):
+        scale = np.where(d > 0.0, 1.0 / d, 0.0)
+    scaled = A * np.outer(scale, scale)
+    try:
+        inverse = np.linalg.inv(scaled)
+        if not np.all(np.isfinite(inverse)) or np.any(np.diag(inverse)[d > 0.0] <= 0.0) or np.any(d <= 0.0):
+            raise np.linalg.LinAlgError
+    except np.linalg.LinAlgError:
+        inverse = np.linalg.pinv(scaled, hermitian=True)
+    return inverse * np.outer(scale, scale)
+
+
 @dataclasses.dataclass(frozen=True)
 class WeakDirection:
     """A combination of parameters the data determine poorly.
@@ -109,12 +127,18 @@ class Information(Summarised):
     @classmethod
     def from_matrix(cls, M: np.ndarray, names: Sequence[str]) -> Information:
         M = 0.5 * (M + M.T)
-        try:
-            cov = np.linalg.inv(M)
-            if not np.all(np.isfinite(cov)) or np.any(np.diag(cov) <= 0.0):
-                raise np.linalg.LinAlgError
-        except np.linalg.LinAlgError:
-            cov = np.linalg.pinv(M)
+        return cls._of(names, M, scaled_inverse(M))
+
+    @classmethod
+    def from_covariance(cls, covariance: np.ndarray, names: Sequence[str]) -> Information:
+        """The information of an estimate known by its covariance (a sandwich covariance, say): the
+        bounds come from the covariance itself, not from inverting its inverse, which on a flight
+        that hardly sees one parameter loses that parameter's large variance to round-off."""
+        cov = 0.5 * (covariance + covariance.T)
+        return cls._of(names, scaled_inverse(cov), cov)
+
+    @classmethod
+    def _of(cls, names: Sequence[str], M: np.ndarray, cov: np.ndarray) -> Information:
         crb = np.sqrt(np.maximum(np.diag(cov), 0.0))
         with np.errstate(invalid="ignore", divide="ignore"):
             corr = cov / np.outer(crb, crb)

@@ -98,3 +98,18 @@ def test_counted_bound_matches_the_scatter_where_the_plain_one_is_optimistic():
     assert np.median(scatter[aero] / plain.crb[aero]) > 1.3
     ratio = scatter[aero] / counted.crb[aero]
     assert 0.75 < np.median(ratio) < 1.25  # measured 0.84; twice the counted response fails it
+
+
+def test_bounds_hold_across_decades_of_sensitivity_scale():
+    # An initial state, a well-seen derivative and a hardly seen one differ in sensitivity by nine
+    # decades: inverting the information's inverse unscaled gave the hardly seen one a bound 1e-15
+    # times its own (a Monte Carlo scatter 2e5 times the prediction at 25 deg on the F-16).
+    rng = np.random.default_rng(1)
+    n = 400
+    X = rng.standard_normal((n, 3))
+    X[:, 2] += 0.5 * X[:, 0]
+    scales = np.array([1e5, 1e3, 1e-4])
+    info = errors_in_variables([(X * scales)[:, None, :]], np.array([1e-6]), [np.zeros((4, n, 1))],
+                               ["CY: beta", "x0: v", "Cl: alpha^2*beta"])
+    exact = np.sqrt(np.diag(np.linalg.inv(X.T @ X / 1e-6))) / scales
+    assert np.allclose(info.crb, exact, rtol=1e-6)
