@@ -277,20 +277,6 @@ def test_a_misfit_in_the_band_widens_the_bounds_by_the_residual_spectrum():
     assert np.median(misfit.crb_coloured[slopes] / misfit.crb[slopes]) > 1.3
 
 
-SLOW_TREND = """
-[model]
-name = "longitudinal, slow trend"
-states = ["V", "alpha", "q", "theta"]
-outputs = ["V", "alpha", "q", "theta", "az"]
-[coefficients.CX]
-terms = ["alpha", "de"]
-[coefficients.CZ]
-terms = ["alpha", "qhat", "de"]
-[coefficients.Cm]
-terms = ["alpha", "qhat", "de"]
-"""
-
-
 def test_a_slow_airspeed_trend_leaves_the_estimates_within_their_bounds():
     # The known truth started 5 % fast: the phugoid takes the airspeed from 141 to 132 m/s over the
     # 20 s, the 3-2-1-1 is flown at 5 % above the mean speed. Linearised about the means alone (the
@@ -309,7 +295,7 @@ def test_a_slow_airspeed_trend_leaves_the_estimates_within_their_bounds():
     record = truth.fly({"t": t, "de": multistep(t, [3, 2, 1, 1], 2.0, 0.5, np.radians(1.0))}, fast,
                        sensors=SensorModel(noise=dict(DEFAULT_NOISE)), seed=3)
     assert record["V"][0] - record["V"][-1] > 0.05 * np.mean(record["V"])
-    estimate = identify(record, model_spec(SLOW_TREND), method="frequency").estimate
+    estimate = identify(record, model_spec(LINEAR_LONGITUDINAL), method="frequency").estimate
     assert estimate.converged
     judged = [n for n in estimate.spec.parameter_names if n[:2] in ("CZ", "Cm") and not n.endswith(": 1")]
     misses = {n: (estimate.value(n) - VALUES[n]) / estimate.crb_coloured[estimate.names.index(n)] for n in judged}
