@@ -159,7 +159,7 @@ see, and the power that overdriving gains: on the F-16 at 25 deg alpha eight dra
 assignment's worst-bound design scored 16.9-23.6 % on CY: da, flown from rest on the linear model,
 and the flights ranked as the linear model did (16.1-24.4 % flown, the best first). With the best
 of them, overdriven up to gain 10 (:data:`planner.optimal.GAINS`), the benchmark's ratio to Hall,
-Gupta and Tyler's baseline rose from 2.52x to 2.85x at 25 deg (``benchmarks/design_vs_baseline.py``)."""
+Gupta and Tyler's baseline rose from 2.52x to 2.87x at 25 deg (``benchmarks/design_vs_baseline.py``)."""
 
 
 D_GAIN = 4.0

@@ -164,7 +164,7 @@ def test_longitudinal_design_predicts_the_closed_loop(longitudinal):
 def test_bounds_at_25_deg_is_well_below_the_baseline_on_one_model():
     """The example's experiment at 25 deg with objective ``bounds``, against Hall, Gupta and Tyler's
     baseline on one model (benchmarks/design_vs_baseline.py): 2.52x before the worst-bound designs
-    flew the best of their harmonic assignments and phase sets, overdriven up to gain 10; 2.85x
+    flew the best of their harmonic assignments and phase sets, overdriven up to gain 10; 2.87x
     measured after (the issue's 3x is not reached)."""
     from maneuvers import load_maneuver
     from sid.truth import make_truth
