@@ -36,13 +36,13 @@ worst bound flown rose from 22 % to 38 and 49 %. (These figures are from before 
 
 Objective ``bounds`` at 25 deg was 2.52x (12 deg 4.86x, 17.5 deg 3.72x). What moved it, measured here:
 each worst-bound multisine flown as the best, on the linear model from rest, of each harmonic
-assignment and eight phase sets (:data:`planner.loop.PHASE_DRAWS`; their linear worst bounds spread
+assignment and eight phase sets (:data:`planner.inputs.PHASE_DRAWS`; their linear worst bounds spread
 over 16.9-23.6 %, and flown on the truth they ranked alike), and overdriven up to gain 10
 (:data:`planner.optimal.GAINS`): 2.85x (12 deg 5.26x, 17.5 deg 5.06x); 2.87x, 5.26x and 5.06x
 with the flights' bounds taken from their sandwich covariance itself (before, its double inversion
 had given the 25 deg plan's Cl: alpha^2*beta a bound 2e5 times below its Monte Carlo scatter). The opening D-optimal flight
 searched the same way gave 3.03x (5.40x, 4.15x), but it changed the table aircraft's structure (see
-:func:`planner.loop.multisine_input`), so it was left out. What did not help: aiming the worst-bound
+:func:`planner.inputs.multisine_input`), so it was left out. What did not help: aiming the worst-bound
 allocation at the flown bound, each relative variance weighted by the ratio of the previous
 flight's variance (its nonlinear fit, with the terms of degree two, the constants, the initial states
 and the noise on the channels read) to the linear model's for the same input: 2.67x against 2.65x

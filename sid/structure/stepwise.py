@@ -16,6 +16,7 @@ import scipy.linalg
 
 from sid.display import Summarised
 from sid.errors import ModelError
+from sid.structure.hierarchy import entering_parent, term_parents
 from sid.structure.least_squares import (
     _COLLINEAR_TOL,
     CONSTANT,
@@ -281,7 +282,7 @@ def stepwise(
     scorer = _Scorer(y, index.get(CONSTANT), float(sigma2_max), confidence, multiplicity)
     basis = _Basis(X / norms, y, forced_idx)
     start = scorer.stats(basis.model, basis.sse())
-    parents = _parents(names) if hierarchy else None
+    parents = term_parents(names) if hierarchy else None
     history = _search(basis, names, set(forced_idx), scorer, f_in, f_out, max_steps, parents)
 
     best_step = _best_step(start, history, criterion)
@@ -390,43 +391,10 @@ class _Scorer:
         return f_threshold(self.confidence, self.m - p, tests)
 
 
-def _monomial(name: str) -> dict[str, int] | None:
-    """``"alpha^2*da"`` -> ``{"alpha": 2, "da": 1}``; None for a name that is no product of powers."""
-    powers: dict[str, int] = {}
-    for factor in name.split("*"):
-        variable, _, power = factor.partition("^")
-        if not variable.isidentifier() or not (power or "1").isdigit():
-            return None
-        powers[variable] = powers.get(variable, 0) + int(power or "1")
-    return powers
-
-
-_ANGLES = ("alpha", "beta")
-"""The variables of Eq. (1)'s expansion: a derivative's variation is its product with their powers."""
-
-
-def _parents(names) -> list[list[int]]:
-    """Per column, the columns of the same derivative at lower order in alpha and beta: their
-    monomial divides its own and has the same other factors, at least one (``da`` and ``alpha*da``
-    for ``alpha^2*da``; none for ``alpha^2``), lowest degree first."""
-    monomials = [None if name == CONSTANT else _monomial(name) for name in names]
-
-    def derivative(mono):
-        return {v: k for v, k in mono.items() if v not in _ANGLES}
-
-    out = []
-    for mono in monomials:
-        below = [i for i, other in enumerate(monomials) if mono and other and other != mono
-                 and derivative(other) and derivative(other) == derivative(mono)
-                 and all(mono.get(v, 0) >= k for v, k in other.items())]
-        out.append(sorted(below, key=lambda i: sum(monomials[i].values())))
-    return out
-
-
 def _search(basis: _Basis, names, forced_set: set[int], scorer: _Scorer, f_in, f_out, max_steps,
             parents: list[list[int]] | None = None) -> list[dict]:
     """The F-in/F-out procedure from ``basis``'s model (updated in place) to its end: the history of
-    :attr:`StepwiseResult.history`. With ``parents`` (:func:`_parents`), a candidate's passing
+    :attr:`StepwiseResult.history`. With ``parents`` (:func:`sid.structure.hierarchy.term_parents`), a candidate's passing
     parents enter before it."""
     m = scorer.m
     history: list[dict] = []
@@ -439,10 +407,8 @@ def _search(basis: _Basis, names, forced_set: set[int], scorer: _Scorer, f_in, f
             j = int(np.argmax(np.where(np.isnan(f_cand), -np.inf, f_cand)))
             bar = scorer.threshold(f_in, k + 1, basis)
             if parents is not None and f_cand[j] > bar:
-                passing = [i for i in parents[j] if f_cand[i] > bar and frozenset([*basis.model, i]) not in visited]
-                if passing:
-                    lowest = sum(_monomial(names[passing[0]]).values())
-                    j = max((i for i in passing if sum(_monomial(names[i]).values()) == lowest), key=lambda i: f_cand[i])
+                j = entering_parent(j, f_cand, bar, parents, names,
+                                    lambda i: frozenset([*basis.model, i]) not in visited)
             state = frozenset([*basis.model, j])
             if f_cand[j] > bar and state not in visited:
                 basis.enter(j)

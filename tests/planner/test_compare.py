@@ -9,7 +9,8 @@ from maneuvers import Doublet, Maneuver
 from planner.compare import bound_growth, common_values, compare, shared_model, worst_relative
 from planner.config import Experiment
 from planner.evaluate import outside_blanket_target
-from planner.loop import _Session, multisine_input
+from planner.inputs import multisine_input
+from planner.loop import _Session
 from planner.plan import Iteration
 from sid.model.spec import CoefficientSpec
 from sid.model.terms import parse_term

@@ -78,7 +78,7 @@ def test_no_flown_design_beats_the_reach_and_the_reach_scales_with_the_amplitude
 
 @pytest.mark.slow
 def test_the_loop_flies_the_best_scoring_of_each_assignment_and_phase_set(free, band):
-    from planner.loop import PHASE_DRAWS, InputRequest, multisine_input
+    from planner.inputs import PHASE_DRAWS, InputRequest, multisine_input
 
     request = InputRequest(free, band, "worst", None, index=1, seed=2)
     chosen = _worst(free, multisine_input(request).maneuver)
