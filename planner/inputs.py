@@ -101,8 +101,7 @@ def multisine_input(request: InputRequest) -> DesignedInput:
                                optimal))
     driven, optimal = max(candidates, key=lambda c: c[0].score)
     form = "multisine" if driven.gain == 1.0 else f"multisine, overdriven x{driven.gain:g} and clipped at the limits"
-    predicted = {n: float(c / abs(v)) for n, c, v in zip(problem.parameters, driven.crb, problem.values) if v != 0.0}
-    return DesignedInput(driven.maneuver, predicted, optimal.binding, _description(request, form))
+    return _designed(request, problem.parameters, driven.crb, optimal.binding, driven.maneuver, form)
 
 
 def classical_input(rules, rate: Mapping[str, float] | None = None) -> InputDesigner:
@@ -113,16 +112,19 @@ def classical_input(rules, rate: Mapping[str, float] | None = None) -> InputDesi
     def designer(request: InputRequest) -> DesignedInput:
         optimal = design_classical(request.problem, request.band_hz, modes=request.modes, criterion=request.criterion,
                                    targets=request.targets, rules=rules, rate=rate)
-        return _designed(request, optimal, optimal.maneuver(name=f"optimal classical inputs {request.index}"),
+        return _designed(request, optimal.parameters, optimal.crb, optimal.binding,
+                         optimal.maneuver(name=f"optimal classical inputs {request.index}"),
                          f"classical sequence ({optimal.layout})")
 
     return designer
 
 
-def _designed(request: InputRequest, optimal, maneuver: Maneuver, form: str) -> DesignedInput:
-    problem = request.problem
-    predicted = {n: float(c / abs(v)) for n, c, v in zip(optimal.parameters, optimal.crb, problem.values) if v != 0.0}
-    return DesignedInput(maneuver, predicted, optimal.binding, _description(request, form))
+def _designed(request: InputRequest, parameters: Sequence[str], crb, binding: tuple[str, ...], maneuver: Maneuver,
+              form: str) -> DesignedInput:
+    """The answer for ``maneuver``, its predicted bounds ``crb`` of ``parameters`` made relative to the
+    prior's values."""
+    predicted = {n: float(c / abs(v)) for n, c, v in zip(parameters, crb, request.problem.values) if v != 0.0}
+    return DesignedInput(maneuver, predicted, binding, _description(request, form))
 
 
 def _description(request: InputRequest, form: str) -> str:
