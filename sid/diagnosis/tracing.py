@@ -82,7 +82,7 @@ from sid.diagnosis.effects import default_detectors
 from sid.diagnosis.effects.aero_terms import TermGroup
 from sid.diagnosis.effects.base import RECONSTRUCTION, Candidate, Detector, FitContext, dispersion, noise_level
 from sid.diagnosis.effects.compatibility import REQUIRED, reconstruct
-from sid.diagnosis.effects.plausibility import Plausibility, model_channels, term_implausible
+from sid.diagnosis.effects.plausibility import Plausibility, model_channels
 from sid.diagnosis.effects.sensors import corrected, describe_value
 from sid.errors import ConfigError, SidplanError
 from sid.estimation.base import EstimationResult
@@ -93,7 +93,8 @@ from sid.model.spec import ModelSpec
 from sid.data.record import FlightRecord
 from sid.diagnosis.residuals import ResidualAnalysis, analyse
 from sid.diagnosis.result import Added, Clock, Diagnosis, Finding, Round, Trial
-from sid.model.terms import AeroEffect, SensorEffect, parse_effect, regressor_matrix
+from sid.diagnosis.screens import Screens
+from sid.model.terms import SensorEffect, parse_effect
 
 FOLDS = 2
 """Blocks of each record for the held-out check when no held-out record is given: halves, so each
@@ -162,14 +163,14 @@ def diagnose(
     say = log or (lambda line: None)
     detectors = default_detectors() if detectors is None else list(detectors)
     plausible = plausible if isinstance(plausible, Plausibility) else Plausibility.from_table(plausible or {})
-    screens = _Screens(plausible, model_channels(spec))
+    screens = Screens(plausible, model_channels(spec))
     clock = Clock()
     structure, before = _first_fit(originals, spec, start, confidence, max_iter, clock)
     spec = before.spec
+    setting = _Setting(originals, held, before.R, sum(r.n for r in originals), max_iter, confidence, screens, clock, say)
     with clock("residual analyses"):
         analysis_before = analysis = analyse(before, originals, confidence=confidence)
     say(f"declared model: fit nrmse {before.nrmse:.4f}; {analysis.verdict()}")
-    n = sum(r.n for r in originals)
     current, current_spec, current_records = before, spec, originals
     corrections: dict[SensorEffect, float] = {}
     added: list[Added] = []
@@ -183,36 +184,14 @@ def diagnose(
         findings.update(step.findings)
         chosen = None
         trials = list(step.trials)
-        for i, (statistic, candidate, detector, quick_fit) in enumerate(step.ranked):
+        for statistic, candidate, _, quick_fit in step.ranked:
             if statistic < scipy.stats.chi2.isf((1.0 - confidence) / step.examined, candidate.dof):
                 continue
-            totals = _merge(corrections, candidate)
-            try:
-                new_spec, _, new_start = candidate.augment(current_spec, current_records)
-                new_records = _apply(originals, totals)
-                if quick_fit is not None:
-                    new_start = dict(zip(quick_fit.names, quick_fit.values))
-                with clock("full fits"):
-                    full = OutputError(new_spec, max_iter=max_iter).fit(new_records, new_start).result_
-            except SidplanError as err:
-                verdict = f"candidate {candidate.name}: the model departs in the full fit ({err})"
-                say(verdict)
-                trials[step.index[candidate.name]] = dataclasses.replace(trials[step.index[candidate.name]], verdict=verdict)
-                continue
-            with clock("guards"):
-                verdict = (screens.after(candidate, full, totals, analysis)
-                           or screens.agree(candidate, current, full, current_records, new_records, n, confidence)
-                           or _guard(candidate, current, full, held, originals, corrections, totals, before.R, n))
-            if not verdict:
-                immaterial = _immaterial(candidate, statistic, current, full, current_records, totals)
-                findings.update((f.effect, f) for f in immaterial)
-                verdict = immaterial[0].note if immaterial else ""
-            if verdict:
-                say(f"  {candidate.name}: {verdict}")
-                trials[step.index[candidate.name]] = dataclasses.replace(trials[step.index[candidate.name]], verdict=verdict)
-                continue
-            chosen = (candidate, statistic, new_spec, new_records, full, totals)
-            break
+            verdict, immaterial, chosen = _tried(setting, context, corrections, candidate, statistic, quick_fit)
+            findings.update((f.effect, f) for f in immaterial)
+            if chosen is not None:
+                break
+            trials[step.index[candidate.name]] = dataclasses.replace(trials[step.index[candidate.name]], verdict=verdict)
         rounds.append(Round(step.examined, step.threshold, tuple(trials), chosen[0].name if chosen else None))
         if chosen is None:
             break
@@ -231,6 +210,54 @@ def diagnose(
     say(message)
     return Diagnosis(before, current, tuple(added), analysis_before, analysis, totals, tuple(rounds), confidence, message,
                      tuple(findings.values()), structure, clock.seconds)
+
+
+@dataclasses.dataclass(frozen=True)
+class _Setting:
+    """What stays fixed through a diagnosis: the records as given and held out, the first fit's noise
+    covariance ``R``, the number of samples ``n``, the full fits' iterations, the tests' confidence,
+    the screens, the clock and the log."""
+
+    originals: Sequence[FlightRecord]
+    held: Sequence[FlightRecord]
+    R: np.ndarray
+    n: int
+    max_iter: int
+    confidence: float
+    screens: Screens
+    clock: Clock
+    say: Callable[[str], None]
+
+
+def _tried(setting: _Setting, context: FitContext, corrections: Mapping[SensorEffect, float], candidate: Candidate,
+           statistic: float, quick_fit) -> tuple[str, list[Finding], tuple | None]:
+    """``candidate`` added to ``context``'s model, fitted in full and put through the screens and
+    guards: (the verdict that rejects it, "" if none; the findings of an immaterial one; where it is
+    accepted, (candidate, statistic, its model, its records, its fit, the sensor corrections))."""
+    current, records, clock = context.result, context.records, setting.clock
+    totals = _merge(corrections, candidate)
+    try:
+        new_spec, _, new_start = candidate.augment(context.spec, records)
+        new_records = _apply(setting.originals, totals)
+        if quick_fit is not None:
+            new_start = dict(zip(quick_fit.names, quick_fit.values))
+        with clock("full fits"):
+            full = OutputError(new_spec, max_iter=setting.max_iter).fit(new_records, new_start).result_
+    except SidplanError as err:
+        verdict = f"candidate {candidate.name}: the model departs in the full fit ({err})"
+        setting.say(verdict)
+        return verdict, [], None
+    with clock("guards"):
+        verdict = (setting.screens.after(candidate, full, totals, context.analysis)
+                   or setting.screens.agree(candidate, current, full, records, new_records, setting.n, setting.confidence)
+                   or _guard(candidate, current, full, setting.held, setting.originals, corrections, totals, setting.R,
+                             setting.n))
+    immaterial = [] if verdict else _immaterial(candidate, statistic, current, full, records, totals)
+    verdict = verdict or (immaterial[0].note if immaterial else "")
+    if verdict:
+        setting.say(f"  {candidate.name}: {verdict}")
+        return verdict, immaterial, None
+    return "", immaterial, (candidate, statistic, new_spec, new_records, full, totals)
 
 
 def _record_addition(added: list[Added], candidate, statistic: float, gain: float) -> str:
@@ -287,74 +314,8 @@ class _Step:
     findings: dict[str, Finding]
 
 
-class _Screens:
-    """The guards that are not a test of significance: plausibility, relevance and the agreement of the
-    detectors (module docstring). ``channels``: those the declared model reads or fits."""
-
-    def __init__(self, plausible: Plausibility, channels: set[str]) -> None:
-        self.plausible, self.channels = plausible, channels
-        self._consistency: dict[bytes, float | None] = {}
-
-    def relevant(self, candidate: Candidate) -> bool:
-        effect = candidate.effect
-        return not isinstance(effect, SensorEffect) or effect.channel in self.channels
-
-    def value(self, candidate: Candidate, value: float) -> str:
-        """Why ``value`` of a sensor error is implausible, or ''."""
-        return self.plausible.sensor(candidate.effect, value) if isinstance(candidate.effect, SensorEffect) else ""
-
-    def fitted(self, candidate: Candidate, fit: EstimationResult, analysis: ResidualAnalysis) -> str:
-        """Why the fitted value of a term, or of any member of a group, is implausible, or ''."""
-        effect = candidate.effect
-        for member in effect.members if isinstance(effect, TermGroup) else (effect,):
-            coefficient = analysis.coefficients.get(member.coefficient)
-            if not isinstance(member, AeroEffect) or coefficient is None:
-                continue
-            x = np.concatenate([regressor_matrix([member.term], t.variables)[..., 0] for t in analysis.trajectories])
-            note = term_implausible(member.name, fit.value(member.name) * x, np.concatenate(coefficient.measured))
-            if note:
-                return note
-        return ""
-
-    def after(self, candidate: Candidate, full: EstimationResult, totals: Mapping[SensorEffect, float],
-              analysis: ResidualAnalysis) -> str:
-        """The plausibility of the converged value (a sensor error's total correction)."""
-        effect = candidate.effect
-        return self.value(candidate, totals[effect]) if isinstance(effect, SensorEffect) else self.fitted(candidate, full, analysis)
-
-    def agree(self, candidate: Candidate, current: EstimationResult, full: EstimationResult, old: Sequence[FlightRecord],
-              new: Sequence[FlightRecord], n: int, confidence: float) -> str:
-        """Why the other detector's likelihood contradicts a sensor error, or ''."""
-        effect = candidate.effect
-        if not isinstance(effect, SensorEffect):
-            return ""
-        limit = float(scipy.stats.chi2.isf(1.0 - confidence, candidate.dof))
-        if candidate.likelihood == RECONSTRUCTION:
-            lr = n * float(np.sum(np.log(current.R)) - np.sum(np.log(full.R))) - candidate.data_term(current.spec, n)
-            return "" if lr > -limit else f"rejected: it worsens the output-error fit (LR {lr:.1f} against -{limit:.1f})"
-        if effect.channel not in REQUIRED:
-            return ""
-        before, after = self.consistency(old), self.consistency(new)
-        if before is None or after is None or after - before < limit:
-            return ""
-        return (f"rejected: it worsens the records' kinematic consistency (flight-path reconstruction: -2 ln L "
-                f"up by {after - before:.1f}, more than {limit:.1f})")
-
-    def consistency(self, records: Sequence[FlightRecord]) -> float | None:
-        """``-2 ln L`` (``sum n ln det R``) of the records' flight-path reconstructions; None when one lacks a channel."""
-        if not all(r.has(*REQUIRED) for r in records):
-            return None
-        key = b"".join(r[ch].tobytes() for r in records for ch in REQUIRED)
-        if key not in self._consistency:
-            try:
-                self._consistency[key] = sum(r.n * float(np.sum(np.log(reconstruct(r, tests=False).R))) for r in records)
-            except SidplanError:
-                self._consistency[key] = None
-        return self._consistency[key]
-
-
 def _round(context: FitContext, detectors: Sequence[Detector], quick: int, iterations: tuple[int, int], confidence: float,
-           screens: _Screens, say: Callable[[str], None], clock: Clock) -> _Step:
+           screens: Screens, say: Callable[[str], None], clock: Clock) -> _Step:
     """Collect the candidates, screen them, quick-fit the most promising, rank them by the statistic they are judged on."""
     examined = max(1, sum(d.pool_size(context) for d in detectors))
     threshold = float(scipy.stats.chi2.isf((1.0 - confidence) / examined, 1))

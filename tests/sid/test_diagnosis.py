@@ -30,7 +30,8 @@ import planner.cli.diagnose  # noqa: F401  (registers the command)
 from planner.cli.app import app
 from sid.diagnosis.residuals import analyse
 from sid.diagnosis.result import Clock
-from sid.diagnosis.tracing import (MATERIAL, _block_lr, _explained, _folds, _kinematic_guard, _record_addition, _round, _Screens,
+from sid.diagnosis.screens import Screens
+from sid.diagnosis.tracing import (MATERIAL, _block_lr, _explained, _folds, _kinematic_guard, _record_addition, _round,
                                    diagnose)
 from sid.estimation.output_error import OutputError
 from sid.diagnosis.effects.base import Detector, FitContext, dispersion, joint_ratio
@@ -355,7 +356,7 @@ def test_a_departing_candidate_is_dropped_with_a_note_and_never_blamed_on_the_re
 
 def test_detectors_agree_on_a_sensor_error():
     rec = record(longitudinal_inputs(), 8.0)
-    screens = _Screens(Plausibility(), model_channels(model_spec(LONGITUDINAL)))
+    screens = Screens(Plausibility(), model_channels(model_spec(LONGITUDINAL)))
     effect = SensorEffect("bias", "q")
     # An output-error candidate that makes the rate gyro disagree with the air data and attitudes.
     candidate = CorrectionCandidate(effect=effect, score=50.0, statistic=50.0, estimate=np.radians(0.8), evidence="")
@@ -467,7 +468,7 @@ def test_a_group_is_judged_on_its_converged_fit(quadratic_context):
     # the base model's residual and of its colour, and would judge the group on a likelihood it has not
     # reached. Its statistic is that of the converged fit, whatever the quick fits' iterations.
     context = quadratic_context
-    step = _round(context, [AeroTerms()], 0, (1, 40), 0.99, _Screens(Plausibility(), set()), lambda line: None, Clock())
+    step = _round(context, [AeroTerms()], 0, (1, 40), 0.99, Screens(Plausibility(), set()), lambda line: None, Clock())
     (statistic, candidate, _, _), = [r for r in step.ranked if isinstance(r[1], GroupCandidate)]
     spec, records, start = candidate.augment(context.spec, context.records)
     fit = OutputError(spec, max_iter=40, check_identifiable=False).fit(records, start).result_
@@ -497,7 +498,7 @@ def test_a_group_is_implausible_when_one_member_is_and_is_added_as_its_members()
         coefficients={c: types.SimpleNamespace(measured=[np.linspace(0.0, 0.2, 50)]) for c in ("CZ", "Cm")},
         trajectories=[types.SimpleNamespace(variables={"alpha": alpha})])
     fit = lambda values: types.SimpleNamespace(value=values.get)  # noqa: E731
-    screens = _Screens(Plausibility(), set())
+    screens = Screens(Plausibility(), set())
     assert screens.fitted(candidate, fit({"CZ: alpha^2": -2.0, "Cm: alpha^2": -0.5}), analysis) == ""
     note = screens.fitted(candidate, fit({"CZ: alpha^2": -2.0, "Cm: alpha^2": -500.0}), analysis)
     assert note.startswith("implausible: model error? Cm: alpha^2")
