@@ -87,6 +87,10 @@ class LinearRecordModel:
         self.operating_point = {ch: float(np.mean(v)) for ch, v in {**series, **states}.items()}
         self.rho = float(np.mean(base.rho))
         self._affine = self._linearise()
+        # The four parts side by side, so that A B C D at a theta are one matrix product; and the
+        # slopes' parts as (p * rows, columns) blocks, so that their products with x~ and w~ are one each.
+        self._flat = np.concatenate([part.reshape(len(part), -1) for part in self._affine], axis=1)
+        self._slopes = tuple(part[1:].reshape(-1, part.shape[-1]) for part in self._affine)
         self._transform(band)
 
     def _transform(self, band: Band) -> None:
@@ -103,9 +107,17 @@ class LinearRecordModel:
                 else np.zeros((self.record.n, 0)))
 
     def on(self, band: Band) -> LinearRecordModel:
-        """The same linear model (no new linearisation) with the record's transforms on ``band``'s frequencies."""
+        """The same linear model (no new linearisation) with the record's transforms on ``band``'s frequencies:
+        the rows of this model's where it has them all (a band within this one's, at its resolution)."""
         other = copy.copy(self)
-        other._transform(band)
+        omega = band.omega(self.record)
+        rows = np.searchsorted(self.omega, omega)
+        if len(self.omega) and np.all(rows < len(self.omega)) \
+                and np.allclose(self.omega[np.minimum(rows, len(self.omega) - 1)], omega, rtol=1e-12, atol=0.0):
+            other.band, other.omega = band, omega
+            other.measured, other.W, other.Q = self.measured[rows], self.W[rows], self.Q[rows]
+        else:
+            other._transform(band)
         return other
 
     @property
@@ -207,29 +219,35 @@ class LinearRecordModel:
 
     def arrays(self, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """``A B C D`` at the aerodynamic parameters ``theta`` (``spec.parameter_names`` order; the constants'
-        entries are not read, the record's mean coefficients stand for them)."""
-        weights = np.concatenate([[1.0], theta])
-        return tuple(np.tensordot(weights, part, axes=1) for part in self._affine)
+        entries are not read, the record's mean coefficients stand for them); for ``theta`` ``(..., p)``,
+        each ``(..., rows, columns)``."""
+        theta = np.asarray(theta, dtype=float)
+        weights = np.concatenate([np.ones(theta.shape[:-1] + (1,)), theta], axis=-1)
+        parts = np.split(weights @ self._flat, np.cumsum([part[0].size for part in self._affine])[:-1], axis=-1)
+        return tuple(v.reshape(theta.shape[:-1] + part.shape[1:]) for v, part in zip(parts, self._affine))
 
     def respond(self, theta: np.ndarray, end_change: np.ndarray, *, sensitivities: bool = True):
         """Model output transforms ``(n_omega, n_outputs)`` for ``theta`` and the integrated states'
         ``end_change = x(T) - x(0)``, and their derivatives ``(n_omega, n_outputs, p + n_states)``
-        with respect to ``theta`` then ``end_change``."""
+        with respect to ``theta`` then ``end_change``. Without sensitivities, ``theta`` ``(..., p)``
+        and ``end_change`` ``(..., n_states)`` may hold several sets, flown in one batch: the
+        outputs are then ``(..., n_omega, n_outputs)``."""
         A, B, C, D = self.arrays(theta)
-        nx = self.n_states
-        s = 1j * self.omega[:, None, None]
-        M = np.linalg.inv(s * np.eye(nx) - A)  # (n_omega, nx, nx)
-        cross = np.einsum("p,fpk->fk", theta, self.Q)
-        drive = self.W @ B.T - end_change + cross[:, :nx]  # (n_omega, nx)
-        x = np.einsum("fij,fj->fi", M, drive)
-        y = x @ C.T + self.W @ D.T + cross[:, nx:]
+        nx, n_f, p = self.n_states, len(self.omega), theta.shape[-1]
+        M = np.linalg.inv(1j * self.omega[:, None, None] * np.eye(nx) - A[..., None, :, :])  # (..., n_omega, nx, nx)
+        cross = np.tensordot(theta, self.Q, axes=([-1], [1]))  # (..., n_omega, nx + ny)
+        drive = self.W @ np.swapaxes(B, -1, -2) - end_change[..., None, :] + cross[..., :nx]  # (..., n_omega, nx)
+        x = (M @ drive[..., None])[..., 0]
+        y = x @ np.swapaxes(C, -1, -2) + self.W @ np.swapaxes(D, -1, -2) + cross[..., nx:]
         if not sensitivities:
             return y, None
-        dA, dB, dC, dD = (part[1:] for part in self._affine)
+        dA, dB, dC, dD = self._slopes
+        def times(part, z):  # (part_i z)[f, row, i] for every slope i
+            return np.swapaxes((z @ part.T).reshape(n_f, p, -1), 1, 2)
+
         # d x~ / d theta_i = M (A_i x~ + B_i w~ + q~_i); d y~ / d theta_i = C_i x~ + C dx~ + D_i w~ + q~_i.
-        inner = np.einsum("pij,fj->fip", dA, x) + np.einsum("pij,fj->fip", dB, self.W) + np.swapaxes(self.Q[:, :, :nx], 1, 2)
-        dx = np.einsum("fij,fjp->fip", M, inner)
-        dy = (np.einsum("pij,fj->fip", dC, x) + np.einsum("ij,fjp->fip", C, dx) + np.einsum("pij,fj->fip", dD, self.W)
-              + np.swapaxes(self.Q[:, :, nx:], 1, 2))
-        d_end = -np.einsum("ij,fjk->fik", C, M)
+        inner = times(dA, x) + times(dB, self.W) + np.swapaxes(self.Q[:, :, :nx], 1, 2)
+        dx = M @ inner
+        dy = times(dC, x) + C @ dx + times(dD, self.W) + np.swapaxes(self.Q[:, :, nx:], 1, 2)
+        d_end = -(C @ M)
         return y, np.concatenate([dy, d_end], axis=-1)

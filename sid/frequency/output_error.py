@@ -21,7 +21,7 @@ from __future__ import annotations
 from collections.abc import Callable, Mapping, Sequence
 
 import numpy as np
-from scipy import signal
+from scipy import linalg
 
 from sid.errors import EstimationError
 from sid.estimation.base import EstimationResult, Estimator, IterationLog, output_fits
@@ -83,13 +83,14 @@ class FrequencyOutputError(Estimator):
         spec = self.spec
         band = checked_band(records, model_inputs(spec), self.band, spec.states)
         reference = spec.reference_for(records)
-        models = [LinearRecordModel(r, spec, band, reference=reference) for r in records]
+        # Linearised and transformed once, on the noise band; the band's harmonics are among its rows.
+        wide = [LinearRecordModel(r, spec, noise_band(band, r), reference=reference) for r in records]
+        models = [m.on(band) for m in wide]
         all_names = spec.parameter_names
         slope_of = [i for i, p in enumerate(spec.parameters) if p.term != CONSTANT]
         ids = [ParameterId("aero", all_names[i]) for i in slope_of] + per_record("end_change", spec.states, len(records))
         names = [str(i) for i in ids]
         theta = np.concatenate([_start_values(start, all_names)[slope_of]] + [_end_change(r, spec.states) for r in records])
-        wide = [m.on(noise_band(band, m.record)) for m in models]
         theta, M, coloured, R, converged, message, log = self._gauss_newton(models, wide, theta, names, slope_of)
         return self._result(records, models, theta, ids, slope_of, (M, coloured), R, converged, message, log, band, reference)
 
@@ -98,13 +99,15 @@ class FrequencyOutputError(Estimator):
         return np.maximum(np.mean(self._residuals(wide, theta, slope_of, sensitivities=False)[0] ** 2, axis=0), 1e-300)
 
     def _residuals(self, models, theta, slope_of, *, sensitivities=True):
-        """Stacked real residuals ``(rows, n_out)`` and sensitivities ``(rows, n_out, P)`` of all records."""
-        p_all, ns, ps = len(self.spec.parameter_names), len(self.spec.states), len(slope_of)
-        aero = np.zeros(p_all)
-        aero[slope_of] = theta[:ps]
+        """Stacked real residuals ``(rows, n_out)`` and sensitivities ``(rows, n_out, P)`` of all records.
+        Without sensitivities ``theta`` may hold several parameter sets ``(T, P)``, flown in one batch,
+        the residuals then ``(T, rows, n_out)``."""
+        p_all, ns, ps = len(self.spec.parameters), len(self.spec.states), len(slope_of)
+        aero = np.zeros(theta.shape[:-1] + (p_all,))
+        aero[..., slope_of] = theta[..., :ps]
         v, S = [], []
         for k, m in enumerate(models):
-            end = theta[ps + k * ns: ps + (k + 1) * ns]
+            end = theta[..., ps + k * ns: ps + (k + 1) * ns]
             y, dy = m.respond(aero, end, sensitivities=sensitivities)
             v += [(m.measured - y).real, (m.measured - y).imag]
             if sensitivities:
@@ -112,7 +115,7 @@ class FrequencyOutputError(Estimator):
                 Sk[..., :ps] = dy[..., slope_of]
                 Sk[..., ps + k * ns: ps + (k + 1) * ns] = dy[..., p_all:]
                 S += [Sk.real, Sk.imag]
-        return np.concatenate(v), (np.concatenate(S) if sensitivities else None)
+        return np.concatenate(v, axis=-2), (np.concatenate(S) if sensitivities else None)
 
     def _gauss_newton(self, models, wide, theta, names, slope_of):
         v, S = self._residuals(models, theta, slope_of)
@@ -131,7 +134,7 @@ class FrequencyOutputError(Estimator):
             while True:
                 direction = levenberg_marquardt_step(M, g, damping)
                 trials = theta[None] + np.outer(LINE_SEARCH, direction)
-                costs = [0.5 * float(np.sum(self._residuals(models, t, slope_of, sensitivities=False)[0] ** 2 / R)) for t in trials]
+                costs = 0.5 * np.sum(self._residuals(models, trials, slope_of, sensitivities=False)[0] ** 2 / R, axis=(-2, -1))
                 best = int(np.nanargmin(costs))
                 if costs[best] <= J0:
                     break
@@ -262,6 +265,42 @@ def _fly_linear(model: LinearRecordModel, aero: np.ndarray, x0: np.ndarray | Non
     D = np.hstack([D, np.zeros((ny, nx)), np.eye(ny)])
     if x0 is None:
         x0 = np.array([record[s][0] - model.operating_point[s] if s in record else 0.0 for s in model.spec.states])
-    t = np.arange(record.n) * record.dt  # the record is uniform to UNIFORM_TOLERANCE; lsim asks for exact steps
-    _, y, _ = signal.lsim((A, B, C, D), w, t, X0=x0)
-    return np.reshape(y, (record.n, -1)) + base.measured.mean(axis=0)
+    x = _simulated_states(A, B, w, record.dt, x0)
+    return x @ C.T + w @ D.T + base.measured.mean(axis=0)
+
+
+def _simulated_states(A: np.ndarray, B: np.ndarray, w: np.ndarray, dt: float, x0: np.ndarray) -> np.ndarray:
+    """``(n, nx)`` states of ``xdot = A x + B w`` from ``x0``, ``w`` ``(n, nw)`` linear between samples
+    ``dt`` apart: scipy's ``lsim`` to round-off, without its Python loop over the samples.
+
+    The step is lsim's exact one, ``x_i = x_{i-1} Ad + w_{i-1} B0 + w_i B1``; the recursion is solved
+    a block of ``b ~ sqrt(n)`` samples at a time: within a block, the inputs' share is one matrix
+    product with the block's powers ``Ad^0 .. Ad^(b-1)``, so only the blocks' first states are carried
+    in sequence. lsim's loop was 6 of the 41 ms of the F-16 lateral 3-2-1-1's frequency-domain fit.
+    """
+    n, nx, nw = len(w), A.shape[0], B.shape[1]
+    augmented = np.zeros((nx + 2 * nw, nx + 2 * nw))
+    augmented[:nx, :nx], augmented[:nx, nx:nx + nw] = A * dt, B * dt
+    augmented[nx:nx + nw, nx + nw:] = np.eye(nw)
+    step = linalg.expm(augmented.T)  # transposed, as lsim does: the states are row vectors
+    Ad, B1 = step[:nx, :nx], step[nx + nw:, :nx]
+    B0 = step[nx:nx + nw, :nx] - B1
+    drive = w[:-1] @ B0 + w[1:] @ B1  # (n - 1, nx), the drive of x_1 .. x_{n-1}
+    b = max(1, int(np.sqrt(n)))
+    blocks = max(1, -(-(n - 1) // b))
+    powers = np.empty((b + 1, nx, nx))
+    powers[0] = np.eye(nx)
+    for k in range(1, b + 1):
+        powers[k] = powers[k - 1] @ Ad
+    # x_{jb+1+m} = s_j Ad^(m+1) + sum_{l<=m} drive_{jb+l} Ad^(m-l), s_j = x_{jb}.
+    lag = np.subtract.outer(np.arange(b), np.arange(b))  # m - l
+    kernel = np.where((lag >= 0)[..., None, None], powers[np.maximum(lag, 0)], 0.0)  # (m, l, nx, nx)
+    padded = np.zeros((blocks * b, nx))
+    padded[:n - 1] = drive
+    within = (padded.reshape(blocks, b * nx) @ kernel.transpose(1, 2, 0, 3).reshape(b * nx, b * nx)).reshape(blocks, b, nx)
+    starts = np.empty((blocks, nx))
+    starts[0] = x0
+    for j in range(1, blocks):
+        starts[j] = starts[j - 1] @ powers[b] + within[j - 1, -1]
+    x = np.einsum("ji,mik->jmk", starts, powers[1:]) + within
+    return np.vstack([np.asarray(x0, dtype=float)[None], x.reshape(-1, nx)[:n - 1]])

@@ -11,7 +11,7 @@ from sid.errors import RecordError
 from sid.frequency.equation_error import frequency_regression
 from sid.frequency.fourier import Band, RecursiveFourier, checked_band, excited_band, fourier
 from sid.frequency.linear_model import LinearRecordModel
-from sid.frequency.output_error import FrequencyOutputError, _fly_linear
+from sid.frequency.output_error import FrequencyOutputError, _fly_linear, _simulated_states, noise_band
 from sid.frequency.response import record_response
 from sid.identification import identify
 from tests.known_truth import VALUES, fly, fly_inputs, local_derivative, model_spec
@@ -68,6 +68,35 @@ def test_transform_on_the_harmonics_by_fft_equals_the_direct_sum():
     off = on + 0.3 * harmonic  # not harmonics: the direct sum
     shifted = dt * np.tensordot(np.exp(-1j * np.outer(off, np.arange(1001) * dt)) * np.r_[0.5, np.ones(999), 0.5], x, axes=(1, 0))
     assert np.max(np.abs(fourier(x, dt, off) - shifted)) < 1e-12 * np.max(np.abs(shifted))
+
+
+def test_linear_simulation_equals_scipy_lsim_to_round_off():
+    # The blocked recursion replaces lsim's loop over the samples: the same first-order-hold step,
+    # for lengths that fill the blocks or not, a stable and an unstable system (the F-16's airframe).
+    rng = np.random.default_rng(5)
+    for n, nx, nw, shift in ((1001, 4, 7, -1.0), (1234, 4, 3, 0.3), (2, 2, 1, 0.0), (50, 3, 2, -0.5)):
+        A = rng.standard_normal((nx, nx)) + shift * np.eye(nx)
+        B, w, x0 = rng.standard_normal((nx, nw)), rng.standard_normal((n, nw)), rng.standard_normal(nx)
+        t = np.arange(n) * 0.02
+        expected = np.reshape(signal.lsim((A, B, np.eye(nx), np.zeros((nx, nw))), w, t, X0=x0)[2], (n, nx))
+        assert np.max(np.abs(_simulated_states(A, B, w, 0.02, x0) - expected)) < 1e-12 * np.max(np.abs(expected))
+
+
+def test_responses_in_a_batch_and_on_a_band_within_equal_those_one_at_a_time():
+    spec = model_spec(LINEAR_LATERAL)
+    record = fly(seed=0, duration=16.0, rate_hz=50.0)
+    band = excited_band([record], ["da", "dr"])
+    wide = LinearRecordModel(record, spec, noise_band(band, record))
+    linear, fresh = wide.on(band), LinearRecordModel(record, spec, band)
+    for name in ("omega", "measured", "W", "Q"):
+        np.testing.assert_allclose(getattr(linear, name), getattr(fresh, name), rtol=1e-12, atol=1e-14)
+    rng = np.random.default_rng(6)
+    thetas = rng.standard_normal((3, len(spec.parameter_names))) * 0.05
+    ends = rng.standard_normal((3, len(spec.states))) * 0.01
+    batch = linear.respond(thetas, ends, sensitivities=False)[0]
+    for theta, end, y in zip(thetas, ends, batch):
+        one, _ = linear.respond(theta, end)
+        assert np.max(np.abs(y - one)) < 1e-12 * np.max(np.abs(one))
 
 
 def _linear_truth(text: str = LINEAR_LATERAL, inputs=("da", "dr")):
