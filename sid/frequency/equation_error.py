@@ -149,11 +149,14 @@ def constant_at_means(records: Sequence[FlightRecord], series, coefficient: str,
 
 
 def constants(records: Sequence[FlightRecord], spec: ModelSpec, values: Mapping[str, float],
-              covariance: Mapping[str, Mapping[str, float]]) -> dict[str, tuple[float, float]]:
+              covariance: Mapping[str, Mapping[str, float]],
+              variables: Sequence[Mapping[str, np.ndarray]] | None = None) -> dict[str, tuple[float, float]]:
     """``"COEF: 1"`` -> (value, std) of every coefficient's constant for the slopes ``values`` (by
     parameter name) with ``covariance`` (by name, the slopes of each coefficient), as
-    :func:`frequency_regression` finds them."""
-    series = _series(records, spec)
+    :func:`frequency_regression` finds them; ``variables``, each record's base variables about
+    ``spec``'s reference point where the caller has them already."""
+    series = (_series(records, spec) if variables is None
+              else [(v, measured_coefficients(r, spec.coefficients)) for r, v in zip(records, variables)])
     out = {}
     for name, coef in spec.coefficients.items():
         terms = [t for t in coef.terms if t != CONSTANT]

@@ -73,6 +73,7 @@ class LinearRecordModel:
     W : ``(n_omega, n_inputs)`` transforms of the inputs' deviations.
     cross : ``(n, p, nx + ny)`` every slope's second-order series along the record (the module's notes),
         drive of the states then the outputs per unit of the slope; ``Q`` their transforms.
+    variables : the record's base variables about the reference point (:func:`~sid.structure.equation_error.record_variables`).
     """
 
     def __init__(self, record: FlightRecord, spec: ModelSpec, band: Band, *, reference: Reference | None = None) -> None:
@@ -173,7 +174,8 @@ class LinearRecordModel:
         speed = dz * np.array([ch in SPEED_ONLY for ch in list(spec.states) + self.inputs])
         terms = [p.term for p in spec.parameters]
         at_op = self._regressors_at(x_ref, aero)
-        dr = regressor_matrix(terms, record_variables(record, aero.reference, rate_speed=aero.rate_speed)) - at_op
+        self.variables = record_variables(record, aero.reference, rate_speed=aero.rate_speed)
+        dr = regressor_matrix(terms, self.variables) - at_op
         constant_of = {p.coefficient: j for j, p in enumerate(spec.parameters) if p.term == CONSTANT}
         cross = np.zeros((record.n, len(terms), jac.shape[1]))
         for i, parameter in enumerate(spec.parameters):

@@ -168,7 +168,7 @@ class FrequencyOutputError(Estimator):
         names = [str(i) for i in ids]
         slopes = {n: float(v) for n, v in zip(names[:ps], theta[:ps])}
         cov = {a: {b: float(coloured[i, j]) for j, b in enumerate(names[:ps])} for i, a in enumerate(names[:ps])}
-        consts = constants(records, spec, slopes, cov)
+        consts = constants(records, spec, slopes, cov, [m.variables for m in models])
         values_by_name = {**slopes, **{n: v for n, (v, _) in consts.items()}}
         full_ids = [ParameterId("aero", n) for n in spec.parameter_names] + ids[ps:]
         full_names = [str(i) for i in full_ids]
