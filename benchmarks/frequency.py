@@ -20,7 +20,14 @@ where no estimator sees a response). They are given for the single window (a qua
 or the multisine's period) and for the composite of windows from half to an eighth of the record,
 each beside the same figures of the frequency estimate's linear model flown in time on the same
 record, noise-free: what that output's coherence lacks of 1 the windows lose on the record (a
-response ringing past a window), not the data. One JSON line per record states the band, the
+response ringing past a window), not the data; and beside the same model driven by the record's
+moving controls alone from rest (no recorded channel among its inputs, no noise: a system with
+exactly the inputs conditioned on), with the model's least damped oscillatory mode. On the F-16
+lateral 3-2-1-1 that system too reaches 0.8 on 67 % of the band in partial and in multiple
+coherence: the Dutch roll (0.49 Hz, damping ratio 0.086) rings for 3.8 s per e-fold, near the 5 s
+windows, so a segment holds responses to inputs outside it; no conditioning on inputs removes that,
+and a 20 s record leaves no room for windows several times longer that still average the segments
+two inputs need. One JSON line per record states the band, the
 excited band and the figures.
 
 The two estimates are fitted to the same structure: the frequency domain frees each integrated
@@ -37,7 +44,13 @@ would loosen the target where the two estimators ought to agree more closely tha
 The difference is also given against time-domain output error with biases on the outputs that are
 not states (accelerations, ``qdot``), whose means the frequency domain drops as well, and against it
 with a bias on ``ax`` alone; and the airspeed's zero-frequency balance is printed without any model
-(the body accelerations and attitudes integrated against the recorded airspeed, :func:`speed_balance`).
+(the body accelerations and attitudes integrated against the recorded airspeed, :func:`speed_balance`),
+and where that balance has an x-acceleration the frequency domain is fitted again with the offset
+that closes it added to ``ax``: its operating-point coefficients are the record's mean measured
+ones, from the accelerometers, so an accelerometer's offset reaches the band through the speed
+derivatives of the forces (on the HFB-320, CD: vhat by 1.06 time-domain sd, and the difference from
+time-domain output error with a bias on ``ax`` falls from 1.57 to 0.58; from it without one it
+stays 2.26, CL: vhat and Cm: vhat unmoved).
 On the HFB-320 that balance fails: integrated, the accelerometers take V from 106.0 to 98.9 m/s, the
 record from 106.0 to 104.6 m/s, an x-acceleration offset of 0.095 m/s^2 (or 0.55 deg of pitch
 attitude). The time domain without biases must reconcile the two at zero frequency, and that
@@ -83,6 +96,7 @@ import tomllib
 from pathlib import Path
 
 import numpy as np
+from scipy import signal
 
 from sid.errors import EstimationError
 from sid.flight.aircraft import G0
@@ -242,12 +256,12 @@ def compare(label, record, spec, pair, local=None, window_s=None) -> None:
           f"difference {_largest(frequency, held, spec):.2f} of its sd; converged {held.converged}")
     unmeaned = tuple(o for o in spec.outputs if o not in spec.states)
     biased = identify(record, dataclasses.replace(spec, fit_initial_state=True, output_bias=unmeaned)).estimate
-    name, moved = max(((n, abs(biased.value(n) - time_domain.value(n)) / time_domain.crb_coloured[time_domain.names.index(n)])
-                       for n in spec.parameter_names if not n.endswith(": 1")), key=lambda m: m[1])
+    name, moved = _most_moved(biased, time_domain, spec)
     print(f"  against time-domain output error with the initial state and biases on {', '.join(unmeaned)} (outputs that "
           f"are not states, whose means the frequency domain drops too): largest difference "
           f"{_largest(frequency, biased, spec):.2f} of its sd; converged {biased.converged}; the biases alone move the "
           f"time domain's {name} by {moved:.2f} of its sd")
+    ax_only = None
     if "ax" in spec.outputs:
         ax_only = identify(record, dataclasses.replace(spec, fit_initial_state=True, output_bias=("ax",))).estimate
         print(f"  against time-domain output error with the initial state and a bias on ax alone: largest difference "
@@ -258,23 +272,58 @@ def compare(label, record, spec, pair, local=None, window_s=None) -> None:
         print(f"  the airspeed's zero-frequency balance, no model: the accelerometers and attitudes integrated take V from "
               f"{record['V'][0]:.2f} to {integrated:.2f} m/s, the record from {record['V'][0]:.2f} to {record['V'][-1]:.2f} m/s; "
               f"an x-acceleration offset of {offset:+.3f} m/s^2 closes it")
+        if ax_only is not None:
+            balanced = identify(record.replace(data={**record.data, "ax": record["ax"] + offset}), spec, method="frequency").estimate
+            name, moved = _most_moved(balanced, frequency, spec, time_domain)
+            print(f"  the frequency domain on the record with that offset added to ax (its operating-point coefficients "
+                  f"are the accelerometers' means): its {name} moves by {moved:.2f} time-domain sd; largest difference "
+                  f"{_largest(balanced, time_domain, spec):.2f} against time-domain output error, "
+                  f"{_largest(balanced, ax_only, spec):.2f} against it with a bias on ax")
     print(f"wall time: time domain {t_time:.2f} s, frequency domain {t_freq:.3f} s, ratio {t_freq / t_time:.3f} (target <= 0.2)")
     print(f"fit nrmse: time {time_domain.nrmse:.4f}, frequency (its linear model flown in time) {frequency.nrmse:.4f}")
     # The same record with the output replaced by the frequency estimate's linear model flown in time:
     # linear and noise-free, so what its coherence lacks of 1 the windows lose on this record, not the data.
     flown = frequency.model_outputs[0][:, list(frequency.spec.outputs).index(pair[1])]
     clean = record.replace(data={**record.data, pair[1]: flown})
+    alone, (mode_hz, damping) = controls_only(record, frequency, pair[1], [pair[0], *others])
+    print(f"the frequency estimate's least damped oscillatory mode: {mode_hz:.3g} Hz, damping ratio {damping:.3g}, "
+          f"its envelope decaying by e in {1.0 / (damping * 2.0 * np.pi * mode_hz):.3g} s")
     excited = {}
     for kind, estimate in (("single", lambda r: record_response(r, *pair, others=others, window_s=window_s)),
                            ("composite", lambda r: composite_response(r, *pair, others=others))):
-        response, ideal = (estimate(r).within(band.low_hz, band.high_hz) for r in (record, clean))
+        response, ideal, pure = (estimate(r).within(band.low_hz, band.high_hz) for r in (record, clean, alone))
         excited[kind] = response.excited_band()
         print(f"coherence {pair[1]}/{pair[0]} ({response.method}), over the excited band "
               f"({excited[kind]['definition']}: {', '.join(f'{a:.3g}-{b:.3g}' for a, b in excited[kind]['intervals_hz'])} Hz, "
               f"{excited[kind]['frequencies']} frequencies): {_coherences(excited[kind])}; the linear model's noise-free "
-              f"output on the same record: {_coherences(ideal.excited_band())}")
+              f"output on the same record: {_coherences(ideal.excited_band())}; the same model driven by "
+              f"{', '.join([pair[0], *others])} alone from rest: {_coherences(pure.excited_band())}")
     print(json.dumps({"record": label, "band": band.to_json([record]), "pair": f"{pair[1]}/{pair[0]}", "excited_band": excited,
                       "largest_difference_time_sd": worst, "wall_s": {"time": t_time, "frequency": t_freq}}))
+
+
+def controls_only(record, frequency, output: str, controls: list[str]):
+    """``record`` with ``output`` replaced by the frequency estimate's linear model driven by ``controls``
+    alone (their deviations from their means), from rest, without noise: a system with exactly those
+    inputs, whose partial and multiple coherence lack of 1 only what the spectral estimate loses; and
+    that model's least damped oscillatory mode (Hz, damping ratio)."""
+    linear = frequency.extras["linear_models"][0]
+    A, B, C, D = linear.arrays(frequency.values[: frequency.n_aero])
+    cols, row = [linear.inputs.index(c) for c in controls], list(frequency.spec.outputs).index(output)
+    u = np.column_stack([record[c] - np.mean(record[c]) for c in controls])
+    _, y, _ = signal.lsim((A, B[:, cols], C[[row]], D[[row]][:, cols]), u, np.arange(record.n) * record.dt)
+    poles = [p for p in np.linalg.eigvals(A) if p.imag > 0.0]
+    weakest = min(poles, key=lambda p: -p.real / abs(p)) if poles else complex(np.nan, np.nan)
+    return (record.replace(data={**record.data, output: np.reshape(y, -1)}),
+            (abs(weakest) / (2.0 * np.pi), -weakest.real / abs(weakest)))
+
+
+def _most_moved(estimate, reference, spec, scale=None) -> tuple[str, float]:
+    """The slope of ``estimate`` farthest from ``reference``'s, and by how many standard deviations of
+    ``scale`` (default ``reference``)."""
+    scale = scale or reference
+    return max(((n, abs(estimate.value(n) - reference.value(n)) / scale.crb_coloured[scale.names.index(n)])
+                for n in spec.parameter_names if not n.endswith(": 1")), key=lambda m: m[1])
 
 
 def speed_balance(record) -> tuple[float, float] | None:
@@ -296,8 +345,7 @@ def speed_balance(record) -> tuple[float, float] | None:
 
 def _largest(frequency, time_domain, spec) -> float:
     """The largest difference of the slopes, in ``time_domain``'s standard deviations."""
-    return max(abs(frequency.value(n) - time_domain.value(n)) / time_domain.crb_coloured[time_domain.names.index(n)]
-               for n in spec.parameter_names if not n.endswith(": 1"))
+    return _most_moved(frequency, time_domain, spec)[1]
 
 
 def _coherences(band: dict) -> str:
