@@ -12,7 +12,8 @@ given; and the known polynomial truth of ``tests/known_truth.py`` at 6 deg, flow
 and by frequency-domain output error (from frequency-domain regression), and the table prints each
 slope with both bounds (each estimator's own, corrected for coloured residuals: Morelli and Klein's
 in time, the residual spectrum's in frequency) and their difference in time-domain standard
-deviations, the wall times and their ratio, the band, and the coherences of the main input-output
+deviations, the wall times (each the shortest of :data:`TIMING_REPEATS` fits, the estimators' modules
+imported beforehand) and their ratio, the band, and the coherences of the main input-output
 pair (ordinary; partial and multiple, conditioned on the record's other moving controls, as CIFER
 gives them for several inputs) over the excited band: where the input's auto-spectrum is within
 10 dB of its peak (:data:`sid.frequency.response.EXCITED_DB`; a 3-2-1-1 has nulls in its spectrum,
@@ -111,6 +112,10 @@ from sid.model.terms import regressor_matrix
 from sid.structure.equation_error import measured_coefficients, record_variables
 from sid.flight.sensors import DEFAULT_NOISE, SensorModel
 from sid.identification import identify
+# Imported before any clock starts: identify() imports its estimator's module at its first call, and
+# that import (a compile, where no bytecode is written) would count in the first record's wall time.
+import sid.estimation.output_error  # noqa: E402,F401
+import sid.frequency.output_error  # noqa: E402,F401
 from sid.truth.jsbsim import JSBSimTruth
 from sid.truth.probe import probe_derivatives
 
@@ -141,6 +146,11 @@ terms = ["alpha", "qhat", "de"]
 """
 HFB_LATERAL = ("beta", "p", "r", "phi", "ay", "pdot", "rdot", "da", "dr")
 
+
+TIMING_REPEATS = 3
+"""Each estimator's wall time is the shortest of this many identical fits. A single fit's time on the
+shared two-core machine swung with the other jobs: the F-16 lateral 3-2-1-1's ratio of the same code
+ran from 0.07 to 0.37 in consecutive runs; the shortest of a few is the least disturbed by them."""
 
 MULTISINE_PERIOD = 20.0
 """s; the multisines' harmonics are of 1 / 20 s, and the spectra's Welch windows are one period long."""
@@ -225,13 +235,9 @@ def hfb320_record(path: str):
 
 
 def compare(label, record, spec, pair, local=None, window_s=None) -> None:
-    start = time.perf_counter()
-    time_domain = identify(record, dataclasses.replace(spec, fit_initial_state=True)).estimate
-    t_time = time.perf_counter() - start
-    start = time.perf_counter()
-    found = identify(record, spec, method="frequency")
+    time_domain, t_time = _timed(lambda: identify(record, dataclasses.replace(spec, fit_initial_state=True)).estimate)
+    found, t_freq = _timed(lambda: identify(record, spec, method="frequency"))
     frequency = found.estimate
-    t_freq = time.perf_counter() - start
     band = found.band
     others = [ch for ch in CONTROLS if ch != pair[0] and ch in record and np.ptp(record[ch]) > 0.0]
     print(f"\n== {label}: {record.duration:.1f} s at {1.0 / record.dt:.3g} Hz; band {band.describe([record])}")
@@ -341,6 +347,16 @@ def speed_balance(record) -> tuple[float, float] | None:
     span = (record.n - 1) * record.dt
     offset = ((record["V"][-1] - record["V"][0]) / span - np.mean(vdot)) / np.mean(np.cos(a) * np.cos(b))
     return float(offset), float(record["V"][0] + np.trapezoid(vdot, dx=record.dt))
+
+
+def _timed(run, repeats: int = TIMING_REPEATS):
+    """``run()``'s result and its shortest wall time over ``repeats`` calls, s."""
+    times, result = [], None
+    for _ in range(repeats):
+        start = time.perf_counter()
+        result = run()
+        times.append(time.perf_counter() - start)
+    return result, min(times)
 
 
 def _largest(frequency, time_domain, spec) -> float:

@@ -205,6 +205,10 @@ class LinearRecordModel:
         constants lie at zero frequency, outside the band, so the fit cannot find them; left at zero
         they made ``C_op`` the slopes' share alone. ``C_op`` is the record's mean measured coefficient
         instead, so ``C0 = Cbar - sum theta_i x_i(op)``, which keeps ``A B C D`` affine in the slopes.
+        That mean is the accelerometers', so their offset reaches the band through it: on the HFB-320
+        record the x-acceleration offset that balances the recorded airspeed (0.095 m/s^2) moves
+        CD: vhat by 1.06 time-domain bounds (``benchmarks/frequency.py``). The balance cannot tell
+        that offset from one of the pitch attitude (0.55 deg), which would leave the mean right.
         """
         spec, record = self.spec, self.record
         regressors = self._regressors_at(x_ref, aero)
