@@ -55,8 +55,13 @@ or three harmonics per channel at the peak factor it can reach, channels on disj
 flown from rest (24.5 % periodic, 31.8 % from rest, 20.5 % overdriven, for one design at 25 deg).
 
 Reach rows: on the shared model of each plan and the baseline (its estimate, linearised), the
-smallest worst relative bound that any input of the plan's duration, and of 5 s, within the same
-limits can give (:func:`planner.optimal.reach`): where it is above a target, no design meets it.
+smallest worst relative bound that any periodic input of the plan's duration, and of 5 s, within the same
+limits can give (:func:`planner.optimal.reach`). It leaves out the transient from rest, so a record
+flown from rest may beat it. Floor rows: on the same model, a bound that no input of 5 s within the
+amplitude limits, of any form, flown from rest, beats on the linear model (:func:`planner.optimal.floor`,
+from the mean square the limits allow each channel): where it is above a target, no 5 s design meets
+it; where it is below, the target may still be out of reach (it leaves out the excursion limits and
+the constants, initial states and terms of degree two the fit estimates).
 
 Shared-model rows (``shared_model_row``, :mod:`planner.compare`): the baseline and the designed
 input fitted on one model, every term either record's structure determination selected, with the
@@ -86,6 +91,7 @@ from maneuvers.flyable import sequence
 from planner.config import Experiment
 from planner.evaluate import evaluate, is_constant
 from planner.loop import design, design_problem, peak_excursions, pitch_hold_feedback, reach_of
+from planner.optimal import floor
 from planner.optimal.problem import record_information
 from planner.parallel import monte_carlo
 from planner.plan import CONSISTENT
@@ -231,6 +237,8 @@ def main() -> None:
                 reaches = [reach_of(experiment, shared.design, d, simulator, trim)
                            for d in sorted({plan.final.evaluation.duration, REACH_DURATION})]
                 print("    reach: " + "; ".join(r.summary() for r in reaches))
+                print("    floor: " + floor(design_problem(experiment, shared.design, REACH_DURATION, simulator, trim,
+                                                       pitch_hold_feedback(experiment, simulator, trim))).summary())
                 print(f"    flown against predicted: {_losses(experiment, shared, plan.final.maneuver, simulator, trim)}")
     if not args.no_shared and "jsbsim:f16" in args.truth:
         for alpha in args.alpha:

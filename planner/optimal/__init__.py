@@ -47,10 +47,11 @@ from planner.optimal.classical import KIND_FACTORS, LAYOUTS, Candidate, Classica
 from planner.optimal.multisine import ASSIGNMENTS, PEAK_FACTOR_ROUNDS, MultisineDesign, design_multisine
 from planner.optimal.overdrive import GAINS, Overdriven, overdrive
 from planner.optimal.problem import DesignProblem, multisine_information, record_information, record_peaks
+from planner.optimal.floor import Floor, floor
 from planner.optimal.reach import Reach, reach
 
 __all__ = [
-    "ASSIGNMENTS", "CRITERIA", "GAINS", "Overdriven", "Reach", "overdrive", "reach", "KIND_FACTORS", "LAYOUTS", "PEAK_FACTOR_ROUNDS", "Candidate", "ClassicalDesign", "DesignProblem",
+    "ASSIGNMENTS", "CRITERIA", "Floor", "GAINS", "Overdriven", "Reach", "floor", "overdrive", "reach", "KIND_FACTORS", "LAYOUTS", "PEAK_FACTOR_ROUNDS", "Candidate", "ClassicalDesign", "DesignProblem",
     "MultisineDesign", "design_classical", "design_multisine", "multisine_information", "record_information",
     "record_peaks",
 ]

@@ -105,3 +105,18 @@ def test_overdrive_stays_within_the_held_gain_where_a_control_law_flies(free, de
     # a law of zero gains flies the same airframe: only the cap differs
     held = dataclasses.replace(free, feedback={"da": {"p": 0.0}})
     assert optimal.overdrive(held, designs["free"], "worst").gain == HELD_GAIN
+
+
+@pytest.mark.slow  # about 100 s on 2 loaded cores: a singular value decomposition per step of the search
+def test_the_floor_is_below_every_designed_input_and_scales_with_the_amplitude(setup, free, band):
+    floor = optimal.floor(free)
+    name, worst = floor.worst
+    assert name in free.parameters and worst > 0.0
+    # no input flown from rest beats it: the multisine, overdriven
+    designed = optimal.design_multisine(free, band, criterion="worst")
+    start = designed.maneuver(seed=1)
+    for maneuver in (start, optimal.overdrive(free, start, "worst").maneuver):
+        assert _worst(free, maneuver) >= worst**2
+    # the information grows as A^2 at most: twice the amplitudes, half the floor
+    doubled = optimal.floor(problem(setup, amplitude={c: 2.0 * a for c, a in AMPLITUDE.items()}, **SHORT))
+    np.testing.assert_allclose(doubled.worst[1], worst / 2.0, rtol=2e-2)
