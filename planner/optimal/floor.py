@@ -7,10 +7,11 @@ samples flown from rest are linear in the input, ``s = H u`` (``H`` from the mod
 unit pulses on each channel at each sample, noise-weighted), and for any direction ``z`` of the
 parameters ``[M^-1]_jj >= z_j^2 / (z^T M z)`` (Cauchy-Schwarz in the information's inner product).
 With ``H_z = sum_p z_p H_p`` and ``D`` the amplitude limits squared per sample,
-``z^T M z = |H_z u|^2 <= sigma_max(H_z D^1/2)^2 |D^-1/2 u|^2 <= N n_channels sigma_max^2``, since every
-sample keeps ``|u_c| <= A_c``. So every input of that length within the limits has
+``z^T M z = |H_z u|^2 + z^T P z <= sigma_max(H_z D^1/2)^2 |D^-1/2 u|^2 + z^T P z <= N n_channels sigma_max^2
++ z^T P z`` (``P`` the prior information), since every sample keeps ``|u_c| <= A_c``. So every input of
+that length within the limits has
 
-    CRB_j / |theta_j| >= |z_j| / (|theta_j| sqrt(N n_channels) sigma_max(H_z D^1/2))
+    CRB_j / |theta_j| >= |z_j| / (|theta_j| sqrt(N n_channels sigma_max(H_z D^1/2)^2 + z^T P z))
 
 for every ``z``; ``z`` is searched (from the information of an input of mean square ``A_c^2`` on
 every sample and channel alike) to raise it, and any ``z`` gives a valid bound. What it leaves out,
@@ -87,11 +88,13 @@ def floor(problem: DesignProblem, targets: Sequence[str] | None = None) -> Floor
                     0, -2).reshape(n_t * n_out, n, len(names))
     white = np.einsum("rap,raq->pq", H, H) + problem.prior  # an input of mean square A_c^2 on every sample alike
     def negative(z: np.ndarray, j: int) -> tuple[float, np.ndarray]:
-        """``-z_j / sigma_max(H_z)`` and its gradient in ``z``."""
+        """``-z_j / sqrt(n sigma_max(H_z)^2 + z^T P z)`` (``P`` the prior information) and its gradient in ``z``."""
         U, s, Vt = np.linalg.svd(H @ z, full_matrices=False)
-        grad = -np.einsum("r,rap,a->p", U[:, 0], H, Vt[0]) * z[j] / s[0] ** 2
-        grad[j] += 1.0 / s[0]
-        return -z[j] / s[0], -grad
+        prior = problem.prior @ z
+        r = np.sqrt(n * s[0] ** 2 + z @ prior)
+        grad = -(n * s[0] * np.einsum("r,rap,a->p", U[:, 0], H, Vt[0]) + prior) * z[j] / r**3
+        grad[j] += 1.0 / r
+        return -z[j] / r, -grad
 
     starts = {}
     for j in index:
@@ -101,5 +104,5 @@ def floor(problem: DesignProblem, targets: Sequence[str] | None = None) -> Floor
     for j in sorted(found, key=found.get)[-SEARCHED:]:
         result = minimize(negative, starts[j], args=(j,), jac=True, method="L-BFGS-B", options={"maxiter": SEARCH_STEPS})
         found[j] = max(found[j], -float(result.fun))
-    rel = [found[j] / (abs(problem.values[j]) * np.sqrt(n)) for j in index]
+    rel = [found[j] / abs(problem.values[j]) for j in index]
     return Floor(problem.duration, tuple(chosen), np.array(rel))
