@@ -61,7 +61,10 @@ flown from rest may beat it. Floor rows: on the same model, a bound that no inpu
 amplitude limits, of any form, flown from rest, beats on the linear model (:func:`planner.optimal.floor`,
 from the mean square the limits allow each channel): where it is above a target, no 5 s design meets
 it; where it is below, the target may still be out of reach (it leaves out the excursion limits and
-the constants, initial states and terms of degree two the fit estimates).
+the constants, initial states and terms of degree two the fit estimates). Measured at 5 s on the
+plans' models (2026-12-21, before the fit's unknowns were counted in the design): 10.3 % at 12 deg,
+13.4 % at 17.5 deg and 13.3 % at 25 deg (CY: da each time; the periodic reach said 14.6, 30.4 and
+19.3 %), all above the ``time`` objective's 10 %: no input of 5 s within the limits meets it there.
 
 Shared-model rows (``shared_model_row``, :mod:`planner.compare`): the baseline and the designed
 input fitted on one model, every term either record's structure determination selected, with the
