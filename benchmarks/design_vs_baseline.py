@@ -62,7 +62,7 @@ amplitude limits, of any form, flown from rest, beats on the linear model (:func
 from the mean square the limits allow each channel): where it is above a target, no 5 s design meets
 it; where it is below, the target may still be out of reach (it leaves out the excursion limits and
 the constants, initial states and terms of degree two the fit estimates). Measured at 5 s on the
-plans' models (2026-12-21, before the fit's unknowns were counted in the design): 10.3 % at 12 deg,
+plans' models (2026-12-21): 10.3 % at 12 deg,
 13.4 % at 17.5 deg and 13.3 % at 25 deg (CY: da each time; the periodic reach said 14.6, 30.4 and
 19.3 %), all above the ``time`` objective's 10 %: no input of 5 s within the limits meets it there.
 
