@@ -55,6 +55,9 @@ LOCAL_TERMS = {"CY": ("beta", "phat", "rhat", "da", "dr"), "Cl": ("beta", "phat"
                "CZ": ("alpha", "qhat", "de"), "Cm": ("alpha", "qhat", "de")}
 DOMINANT_SHARE = 0.05
 COLLINEAR_VIF = 10.0
+TRUTH_R2 = 0.99
+"""R^2 of the truth's fit below which the pool is said not to represent the truth along the record."""
+CONTROLS = {"de", "da", "dr"}
 """Variance inflation above which a dominant term is reported as collinear with the record's others."""
 EXCITED = {"alpha": np.radians(0.1), "beta": np.radians(0.1), "phat": 1e-4, "qhat": 1e-4, "rhat": 1e-4,
            "de": np.radians(0.1), "da": np.radians(0.1), "dr": np.radians(0.1)}
@@ -255,7 +258,7 @@ def f16_family(rules):
     from sid.structure.determine import EXCITATION_FLOOR
     from sid.structure.equation_error import excitation, measured_coefficients, record_variables
     from sid.model.reference import decide_reference
-    from sid.model.terms import CONSTANT, aero_variables, regressor_matrix
+    from sid.model.terms import CONSTANT, aero_variables, parse_term, regressor_matrix
 
     rows = []
     for case in f16_cases():
@@ -267,13 +270,15 @@ def f16_family(rules):
         moving = excitation([case.record])
         pool = [CONSTANT] + [t for t in offered(eq1_pool(), clean_variables) if all(moving[v] >= EXCITATION_FLOOR for v in t.variables)]
         names = [t.name for t in pool]
-        X, X_clean = regressor_matrix(pool, record_variables(case.record, reference)), regressor_matrix(pool, clean_variables)
+        measured_variables = record_variables(case.record, reference)
+        X, X_clean = regressor_matrix(pool, measured_variables), regressor_matrix(pool, clean_variables)
         X_smooth = regressor_matrix(pool, record_variables(case.record, reference, smooth=True))
         y, y_clean = measured_coefficients(case.record, coefficients), measured_coefficients(case.clean, coefficients)
         d = case.design
-        X_design = regressor_matrix(pool, aero_variables(alpha=d["alpha"], beta=d["beta"], p=d["p"], q=d["q"], r=d["r"], V=d["V"],
-                                                         de=d["de"], da=d["da"], dr=d["dr"], b=case.record.aircraft.b,
-                                                         cbar=case.record.aircraft.cbar, reference=reference))
+        design_variables = aero_variables(alpha=d["alpha"], beta=d["beta"], p=d["p"], q=d["q"], r=d["r"], V=d["V"],
+                                          de=d["de"], da=d["da"], dr=d["dr"], b=case.record.aircraft.b,
+                                          cbar=case.record.aircraft.cbar, reference=reference)
+        X_design = regressor_matrix(pool, design_variables)
         # How far each measured regressor stands above what the sensors' noise adds to it: an
         # equation-error estimate on a regressor at a signal-to-noise of 2 is biased low by about 20 %
         # (errors in the variables), and a term whose regressor is mostly noise no rule can find.
@@ -290,7 +295,16 @@ def f16_family(rules):
             row = {"case": case, "coef": coef, "dominant": set(dominant), "rules": {}, "snr": regressor_snr, "truth_r2": truth_r2,
                    "vif": inflation(Xc_clean, names_c, sorted(dominant)),
                    "contribution": {n: share[1:] for n, share in shares.items()},
-                   "evidence": evidence(Xc, Xc_clean, y[coef], y_clean[coef], names_c, dominant)}
+                   "evidence": evidence(Xc, Xc_clean, y[coef], y_clean[coef], names_c, dominant),
+                   "representation": representation(Xc_clean, case.design["along"][coef], names_c, dominant)}
+            if truth_r2 < TRUTH_R2:
+                powers = [parse_term(f"{a}{c}^{k}") for c in sorted(set(TABLE_1[coef]) & CONTROLS) if c in names_c
+                          for a, k in (("", 2), ("", 3), ("alpha*", 2))]
+                extended = [pool[j] for j in keep] + powers
+                row["control_powers"] = control_powers(
+                    *(regressor_matrix(extended, v) for v in (measured_variables, clean_variables, design_variables)),
+                    y[coef], case.design[coef], case.design["along"][coef], [t.name for t in extended],
+                    lambda X_, y_, names_: rules[next(iter(rules))](X_, y_, names_))
             for rule, select in rules.items():
                 start = time.process_time()
                 result = select(Xc_smooth if rule in SMOOTHED_RULES else Xc, y[coef], names_c)
@@ -308,7 +322,114 @@ def f16_family(rules):
             # (errors in the variables) takes, apart from the coefficient's.
             row["linear_clean_x"] = local_errors(case, coef, row["dominant"], least_squares(Xc_clean[:, columns], y[coef], linear), reference)
             rows.append(row)
+        if case.kind != "sweep":
+            record_rows = rows[-len(coefficients):]
+            selected = {r["coef"]: r["rules"][next(iter(rules))]["selected"] for r in record_rows}
+            estimate = chain_estimate(case, selected)
+            for r in record_rows:
+                r["chain"] = local_errors(case, r["coef"], r["dominant"], CoefficientEstimate.of(estimate, r["coef"]), estimate.reference)
+            draws = noise_draws(case, pool, selected, reference)
+            for r in record_rows:
+                r["draws"] = {term: draws[r["coef"]][term] for term in r["rules"][next(iter(rules))]["local"]}
     return rows
+
+
+NOISE_DRAWS = 20
+"""Fresh draws of the sensors' noise on a local record's noise-free flight, for :func:`noise_draws`."""
+
+
+def noise_draws(case, pool, selected, reference):
+    """The regression's local derivatives with the structure held (``selected``: coefficient ->
+    terms) over :data:`NOISE_DRAWS` fresh draws of the sensors' noise on the same noise-free flight:
+    per coefficient and probe variable, (the mean estimate's relative error against the probe, the
+    spread's, the fraction of draws within 15 %). A mean near the probe with a spread near the
+    standard error says an estimate beyond 15 % was the draw's, not a bias of the method."""
+    from sid.data.record import FlightRecord
+    from sid.flight.sensors import SensorModel
+    from sid.structure.equation_error import measured_coefficients, record_variables
+    from sid.model.terms import regressor_matrix
+
+    rng = np.random.default_rng([NOISE_DRAWS, case.record.meta["seed"]])
+    names = [t.name for t in pool]
+    estimates = {coef: {v: [] for v in LOCAL_TERMS[coef]} for coef in selected}
+    for _ in range(NOISE_DRAWS):
+        record = FlightRecord(SensorModel().apply(case.clean.data, rng), case.record.aircraft_data, case.record.rho, source=case.label)
+        X, y = regressor_matrix(pool, record_variables(record, reference)), measured_coefficients(record, list(selected))
+        for coef, terms in selected.items():
+            chosen = ["1", *sorted(terms)]
+            fit = least_squares(X[:, [names.index(n) for n in chosen]], y[coef], chosen)
+            derivatives = case.probe.model_derivatives(fit.names, fit.theta, reference)
+            for v in estimates[coef]:
+                estimates[coef][v].append(derivatives[v][0])
+    out = {}
+    for coef, per in estimates.items():
+        out[coef] = {}
+        for v, values in per.items():
+            truth = case.probe.derivative(coef, v)
+            errors = np.abs(np.array(values) - truth) / abs(truth)
+            out[coef][v] = (float(abs(np.mean(values) - truth) / abs(truth)), float(np.std(values) / abs(truth)), float(np.mean(errors <= 0.15)))
+    return out
+
+
+CHAIN_MODELS = {"lateral": {"states": ["beta", "p", "r", "phi"], "outputs": ["beta", "p", "r", "phi", "ay"]},
+                "longitudinal": {"states": ["V", "alpha", "q", "theta"], "outputs": ["V", "alpha", "q", "theta", "ax", "az"]}}
+"""The model file a local record's chain estimate fits (``examples/models/lateral.toml`` and
+``longitudinal.toml``'s states and outputs, the initial state fitted): the states the maneuver moves
+are integrated, the others read from the record."""
+
+
+@dataclass
+class CoefficientEstimate:
+    """One coefficient's share of a maximum-likelihood estimate, shaped as a least-squares fit for
+    :func:`local_errors`: its terms, their values and their covariance (the Cramér-Rao bounds
+    corrected for coloured residuals, the ``std`` ``sidplan identify`` reports)."""
+
+    names: list[str]
+    theta: np.ndarray
+    cov: np.ndarray
+
+    @classmethod
+    def of(cls, estimate, coef):
+        index = [k for k, p in enumerate(estimate.parameters) if p.kind == "aero" and p.name.startswith(f"{coef}: ")]
+        scale = estimate.crb_coloured[index] / estimate.crb[index]
+        cov = estimate.information.covariance[np.ix_(index, index)] * np.outer(scale, scale)
+        return cls([estimate.parameters[k].name.split(": ", 1)[1] for k in index], estimate.values[index], cov)
+
+
+def chain_estimate(case, selected):
+    """What ``sidplan identify`` gives the user on a local record with ``selected`` (coefficient ->
+    terms) as the model's terms: the regression's estimates as the start, then output error."""
+    from sid.identification import identify
+    from sid.model.spec import ModelSpec
+
+    model = {"model": {"name": case.label, **CHAIN_MODELS[case.kind], "fit_initial_state": True},
+             "coefficients": {coef: {"terms": sorted(terms)} for coef, terms in selected.items()}}
+    return identify(case.record, ModelSpec.from_dict(model)).estimate
+
+
+def representation(X_clean, y_along, names, dominant):
+    """How well the whole pool represents the truth along the noise-free record: least squares of
+    JSBSim's own coefficient there on every term offered, its R^2 and, per dominant term, its
+    coefficient's relative error against the truth's fit (which was made where the variables move
+    independently). Where the pool cannot represent the truth, the record's correlations decide
+    which terms absorb what it misses, so even a record without noise does not return the truth's
+    fit: the limit is the pool's, not the rule's nor the noise's."""
+    fit = least_squares(X_clean, y_along, names)
+    r2 = 1.0 - np.var(y_along - X_clean @ fit.theta) / np.var(y_along)
+    return float(r2), {n: float(abs(fit.theta[names.index(n)] - theta) / abs(theta)) for n, theta in dominant.items()}
+
+
+def control_powers(X, X_clean, X_design, y, y_design, y_along, names, select):
+    """The pool with powers of the coefficient's controls (``de^2``, ``de^3``, ``alpha*de^2``: integer
+    powers the term grammar holds, though beyond Eq. (1)'s one control per term) offered as well,
+    measured where the pool falls short of the truth (a table's kink in the control the record
+    crosses, as CX's at ``de`` = 0 and -10 deg): the truth's fit R^2 with them, its dominant terms,
+    those ``select`` (the default rule) keeps on the measured record, and the full pool's R^2 along
+    the noise-free record. Measured, not adopted: see :mod:`benchmarks.structure`'s docstring."""
+    shares, r2 = dominant_terms(X_design, y_design, X_clean, y_along, names)
+    selected = set(select(X, y, names).selected)
+    return {"truth_r2": r2, "dominant": set(shares), "found": set(shares) & selected,
+            "pool_r2": representation(X_clean, y_along, names, {})[0]}
 
 
 def evidence(X, X_clean, y, y_clean, names, dominant):
@@ -370,15 +491,23 @@ def print_f16(rows, rules):
         print(f"{rule:<{rule_width}} {found:>6} of {total:<5} {complete:>11} of {len(rows):<8} "
               f"{sum(e <= 0.15 for e in local):>8} of {len(local):<6} {100 * max(local, default=0.0):>10.1f}% {np.median(times):>7.1f} median, {max(times):.1f} max")
     first = next(iter(rules))
+    chain = [e for r in rows for e, _ in r.get("chain", {}).values()]
+    print(f"{'  then output error (identify)':<{rule_width}} {'':>14} {'':>22} {sum(e <= 0.15 for e in chain):>8} of {len(chain):<6} "
+          f"{100 * max(chain, default=0.0):>10.1f}%   (sidplan identify's final estimate, output error from '{first}''s structure)")
     print_misses(rows, first)
-    print(f"local estimates of '{first}' off the probe by more than 15 % (error, its standard error, the measured "
-          "regressor's signal-to-noise ratio; least squares on the probe's terms alone on the measured record, on its noise-free "
-          "regressors with the measured coefficient, and on the noise-free record):")
+    print(f"local estimates of '{first}' or of the output error from its structure off the probe by more than 15 % (the "
+          "regression's error and its standard error, the output error's; the measured regressor's signal-to-noise ratio; "
+          "least squares on the probe's terms alone on the measured record, on its noise-free regressors with the measured "
+          "coefficient, and on the noise-free record):")
     for r in rows:
         for term, (e, sd) in r["rules"][first]["local"].items():
-            if e > 0.15:
+            oe, oe_sd = r["chain"][term]
+            if max(e, oe) > 0.15:
                 alone = "  ".join(f"{100 * r[key][term][0]:4.0f} %" if term in r[key] else "   - " for key in ("linear", "linear_clean_x", "linear_clean"))
-                print(f"  {r['case'].label:<24} {r['coef']:<3} {term:<6} {100 * e:4.0f} %  +-{100 * sd:3.0f} %  SNR {r['snr'][term]:5.1f}   alone {alone}")
+                bias, spread, within = r["draws"][term]
+                print(f"  {r['case'].label:<24} {r['coef']:<3} {term:<6} {100 * e:4.0f} % +-{100 * sd:3.0f} %  output error {100 * oe:4.0f} % +-{100 * oe_sd:3.0f} %"
+                      f"  SNR {r['snr'][term]:5.1f}   alone {alone}   {NOISE_DRAWS} draws: mean {100 * bias:3.0f} %, spread {100 * spread:3.0f} %, "
+                      f"within 15 % {100 * within:3.0f} %")
     for key, what in (("linear", "measured record"), ("linear_clean", "noise-free record")):
         errors = [e for r in rows for e, _ in r[key].values()]
         print(f"least squares on the probe's terms, no selection, on the {what}: {sum(e <= 0.15 for e in errors)} "
@@ -424,12 +553,21 @@ def print_misses(rows, rule):
         shows = f >= f_in and clean_error <= 0.15
         shown += shows
         unique, alone = r["contribution"][term]
+        pool_r2, pool_error = r["representation"]
         print(f"  {r['case'].label:<24} {r['coef']:<3} {term:<16} {100 * unique:6.1f} % ({100 * alone:5.1f} % alone)  F {f:9.1f} / {f_in:4.1f}"
-              f"  VIF {r['vif'][term]:7.1f}  noise-free error {100 * clean_error:6.0f} %  {miss_cause(r, term, f_in)}")
-    short = [f"{r['case'].label} {r['coef']} {r['truth_r2']:.2f}" for r in rows if r["truth_r2"] < 0.99]
+              f"  VIF {r['vif'][term]:7.1f}  noise-free error {100 * clean_error:6.0f} %  {miss_cause(r, term, f_in)}; "
+              f"the whole pool, noise-free: R^2 {pool_r2:.3f} of the truth, the term off by {100 * pool_error[term]:.0f} %")
+    for r in rows:
+        if "control_powers" in r:
+            c = r["control_powers"]
+            print(f"  {r['case'].label:<24} {r['coef']:<3} with the controls' powers offered: the truth's fit R^2 {r['truth_r2']:.3f} -> "
+                  f"{c['truth_r2']:.3f}, the whole pool's noise-free R^2 {r['representation'][0]:.3f} -> {c['pool_r2']:.3f}; dominant found "
+                  f"{len(r['dominant'] & r['rules'][rule]['selected'])} of {len(r['dominant'])} -> {len(c['found'])} of {len(c['dominant'])}"
+                  f" (missed {', '.join(sorted(c['dominant'] - c['found'])) or '-'})")
+    short = [f"{r['case'].label} {r['coef']} {r['truth_r2']:.2f}" for r in rows if r["truth_r2"] < TRUTH_R2]
     print(f"  the truth's fit short of R^2 0.99 on the pool (its dominant terms are the pool's approximation of a truth it "
           f"cannot represent, e.g. a table's kink the record crosses): {', '.join(short) or 'none'}")
-    represented = [r for r in rows if r["truth_r2"] >= 0.99]
+    represented = [r for r in rows if r["truth_r2"] >= TRUTH_R2]
     print(f"  on the {len(represented)} coefficients the pool represents: {sum(len(r['dominant'] & r['rules'][rule]['selected']) for r in represented)} "
           f"of {sum(len(r['dominant']) for r in represented)} dominant terms found, all in {sum(r['dominant'] <= r['rules'][rule]['selected'] for r in represented)}")
     print(f"  {shown} of {len(missed)} missed terms are shown by the record (partial F at least F-in with the truth's own terms, "
