@@ -55,6 +55,44 @@ noise-free record (how much the records allow any rule), the compared derivative
 probe's one-sided differences disagree, and how many of the missed dominant terms are collinear or
 mostly noise.
 
+**Which local estimate.** The "local within 15 %" column of each rule is the regression's: the
+least-squares estimates of the structure step (equation error), on the measured states. Those carry
+the errors-in-the-variables bias of noisy regressors: ``CZ: de`` was 24 % off the probe at 7.5 and
+12.5 deg (15 % at 27.5 deg) where least squares on noise-free regressors with the same measured
+coefficient is 2 %: the pitch hold ties ``de`` to the noisy ``alpha`` and ``q``. What ``sidplan
+identify`` gives the user is not that estimate but maximum likelihood started from it, which
+integrates the states from the measured controls and has no regressor noise to suffer. The row
+"then output error (identify)" is that final estimate, :func:`sid.identification.identify` on each
+local record with the default rule's terms as the model (:func:`benchmarks.structure_f16.chain_estimate`,
+standard errors the coloured-residual bounds ``identify`` reports); the list of estimates off by more
+than 15 % prints both. The probe and the 15 % target are the same for both columns. Output error
+is not better everywhere: on the 7.5 deg lateral record it puts ``CY: da`` 83 % off (57-62 % in two of
+three other noise draws) though the same fit on the noise-free record is 1 % off and on the record
+with a noise-free ``ay`` 0.3 %; filter error gives 5 %. How far it goes moves with which outputs'
+noise weights the fit, which points at the lateral state equations against JSBSim's, not at the
+regression: left for its own issue.
+
+**Noise draws.** Each estimate off by more than 15 % is also shown over :data:`NOISE_DRAWS
+<benchmarks.structure_f16.NOISE_DRAWS>` fresh draws of the sensors' noise on the same noise-free
+flight, the structure held (:func:`benchmarks.structure_f16.noise_draws`): the mean estimate's error
+(the method's bias on this record) and the spread (the draw's). CY's ``da``, ``phat`` and ``dr`` at
+7.5, 17.5 and 27.5 deg have means 1-12 % off with spreads of 7-16 %: the records' noise, not a bias
+(the records are kept: flown twice, mirrored, as :data:`benchmarks.structure_f16.LATERAL_S` says).
+``CZ: de``'s mean is 11-15 % off (the regressors' noise, gone in the output-error column), ``CX:
+qhat``'s at 17.5 deg and ``CX: de``'s at 27.5 deg 44 % (the tables' kinks, below).
+
+**CX's missed terms.** The five dominant terms the default rule misses are CX's at 17.5, 22.5 and 27.5
+deg, where the pitch hold swings the elevator across the breakpoints of CX's table in ``de`` (0 and
+-10 deg: at 22.5 deg it moves from -12.6 to 3.4 deg). Per miss the list prints the whole pool's
+least squares on the noise-free record (:func:`benchmarks.structure_f16.representation`): R^2 0.986,
+0.889 and 0.912 of JSBSim's own CX, and the missed term's coefficient 13-69 % off the truth's fit
+with no noise at all, so no rule can recover those terms from these records with this pool. Powers
+of the control (``de^2``, ``de^3``, ``alpha*de^2``: within the term grammar, beyond Eq. (1)'s one
+control per term) let the pool follow the kinks (the truth's fit R^2 0.96, 0.81, 0.83 -> 0.997,
+0.971, 0.972), but they add dominant terms the records show even less: the default rule then finds
+1 of 4, 1 of 5 and 3 of 6 of them instead of 2 of 3, 1 of 3 and 2 of 4. They are printed as that
+measurement (:func:`benchmarks.structure_f16.control_powers`), not offered in the pool.
+
 **Randomised family.** Each case builds a candidate pool of polynomial terms (up to degree 3) in a
 few flight-like signals (sums of low-frequency sines, mixed so that they are correlated, around a
 non-zero operating point), draws a sparse truth among the candidates, adds white noise at a given
