@@ -14,7 +14,7 @@ cross-validation) joins the randomised family when PySINDy is installed.
 middles of the tables' 5 deg cells (at a breakpoint the slopes on either side differ, by 30 to 170 %
 for Cm_alpha at 5, 15, 20 and 30 deg, and no local derivative describes the truth), a lateral record
 (aileron and rudder doublets, 24 s) and a longitudinal one (an elevator 3-2-1-1, 20 s), each
-maneuver flown twice, the second time mirrored (:data:`benchmarks.structure_f16.LATERAL_S`), each input sized as a
+maneuver flown twice, the second time mirrored (:data:`benchmarks.structure_f16.REPEATS`), each input sized as a
 flight-test card asks of a small-perturbation maneuver (:data:`LOCAL_PEAKS`: 2 deg alpha, 20 deg/s
 roll rate, 2 deg sideslip, within the surface's travel); and two alpha sweeps (a slow elevator ramp
 out and back, sized to carry alpha from 5 to 20 deg and from 20 to 8 deg, with elevator 3-2-1-1s and
@@ -77,7 +77,7 @@ regression: left for its own issue.
 flight, the structure held (:func:`benchmarks.structure_f16.noise_draws`): the mean estimate's error
 (the method's bias on this record) and the spread (the draw's). CY's ``da``, ``phat`` and ``dr`` at
 7.5, 17.5 and 27.5 deg have means 1-12 % off with spreads of 7-16 %: the records' noise, not a bias
-(the records are kept: flown twice, mirrored, as :data:`benchmarks.structure_f16.LATERAL_S` says).
+(the records are kept: flown twice, mirrored, as :data:`benchmarks.structure_f16.REPEATS` says).
 ``CZ: de``'s mean is 11-15 % off (the regressors' noise, gone in the output-error column), ``CX:
 qhat``'s at 17.5 deg and ``CX: de``'s at 27.5 deg 44 % (the tables' kinks, below).
 
@@ -105,7 +105,7 @@ deviations' worth, so all are meant to be found. With ``--weak`` the factor is l
 F1 of the selected terms (the constant not counted), pooled over the cases of each SNR band and
 overall, the fraction of cases recovered exactly, and the CPU time per selection. Usage::
 
-    OPENBLAS_NUM_THREADS=1 python benchmarks/structure.py [--cases 200] [--seed 0] [--weak] [--no-f16] [--no-stlsq]
+    OPENBLAS_NUM_THREADS=1 python benchmarks/structure.py [--cases 200] [--seed 0] [--weak] [--no-f16] [--no-stlsq] [--f16-lateral-repeats 2] [--f16-method output-error]
 
 About four minutes of CPU, most of it STLSQ's cross-validation (``--no-stlsq`` leaves it out); the F-16's
 records are flown afresh, their inputs sized by flying them first (about 20 s).
@@ -125,7 +125,7 @@ import numpy as np
 # Measure the sid of this checkout, not whichever one an editable install elsewhere points at.
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from sid.structure.stepwise import stepwise  # noqa: E402
-from benchmarks.structure_f16 import f16_family, print_f16  # noqa: E402
+from benchmarks.structure_f16 import REPEATS, f16_family, print_f16  # noqa: E402
 
 SIGNALS = ("alpha", "beta", "p", "q", "r", "de", "da", "dr")
 SNR_BANDS = ((5.0, 10.0), (10.0, 20.0), (20.0, 50.0))
@@ -254,6 +254,9 @@ def main(argv=None) -> int:
     parser.add_argument("--weak", action="store_true", help="true effects down to 0.05 of a std")
     parser.add_argument("--no-f16", action="store_true", help="leave out the JSBSim F-16 family")
     parser.add_argument("--no-stlsq", action="store_true", help="leave out STLSQ (its cross-validation takes most of the run)")
+    parser.add_argument("--f16-lateral-repeats", type=int, default=REPEATS, help=f"times each F-16 lateral maneuver is flown ({REPEATS})")
+    parser.add_argument("--f16-method", choices=("output-error", "filter-error"), default="output-error",
+                        help="the maximum likelihood after the F-16's structure (output-error; filter-error takes minutes)")
     args = parser.parse_args(argv)
     # These problems are small: a multi-threaded BLAS spends more on threads than on arithmetic,
     # and its timings swing with the machine's load. Every method runs single-threaded.
@@ -264,7 +267,7 @@ def main(argv=None) -> int:
     except ImportError:
         print("(threadpoolctl is not installed: run with OPENBLAS_NUM_THREADS=1 for single-threaded timings)")
     if not args.no_f16:
-        print_f16(f16_family(F16_RULES), F16_RULES)
+        print_f16(f16_family(F16_RULES, args.f16_lateral_repeats, args.f16_method), F16_RULES, args.f16_method)
 
     methods = {name: (lambda c, rule=rule: set(rule(c.X, c.y, c.names).selected) - {"1"}) for name, rule in RULES.items()}
     try:

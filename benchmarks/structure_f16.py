@@ -29,10 +29,12 @@ doublets are sized as a local record's (:data:`LOCAL_PEAKS`, flown from the swee
 fixed 3 deg the sweep from 20 deg reached 0.9 deg of sideslip and 7 deg/s of roll rate, against
 the card's 2 deg and 20 deg/s, and CY's ``da`` stood at a partial F of 12.5 against 10.7 with the
 truth's own terms."""
-LATERAL_S, LATERAL_DA_S, LATERAL_DR_S = 24.0, (1.0, 13.0), (5.0, 17.0)
-LONGITUDINAL_S, LONGITUDINAL_DE_S = 20.0, (1.0, 10.0)
-"""A local record's length and its pulses' start times, s: each maneuver flown twice, the second
-time mirrored (an aileron doublet of 1 s, a rudder doublet of 1.2 s; an elevator 3-2-1-1 of 0.5 s
+REPEATS = 2
+LATERAL_S, LATERAL_DA_S, LATERAL_DR_S = 12.0, 1.0, 5.0
+LONGITUDINAL_S, LONGITUDINAL_DE_S = 10.0, 1.0
+"""A local record's length per repeat and its pulses' start times in the first, s (the ``k``-th
+repeat's start ``k`` lengths later, the elevator's ``9 k`` s): each maneuver flown :data:`REPEATS`
+times, every other one mirrored (an aileron doublet of 1 s, a rudder doublet of 1.2 s; an elevator 3-2-1-1 of 0.5 s
 unit), as a card repeats a maneuver to average the noise. Flown once (12 s lateral, 10 s
 longitudinal), the records left standard errors of 9 to 16 % of the probe's value on CY's ``da``
 and ``phat`` and CZ's ``de`` (whose forces are near the accelerometers' noise in a small maneuver,
@@ -42,7 +44,14 @@ was a matter of luck; and CY's ``rhat`` at 7.5 deg stood at a partial F of 6.8 a
 the tables' 5 deg cells about the trim, where no local derivative describes the truth. Mirrored, the
 repeat brings the aircraft back about the trim (bank and heading do not run away), and the odd
 terms' regressors change sign between the two while the even terms' (``beta^2``) do not, which
-keeps them apart."""
+keeps them apart. The lateral maneuvers flown four times (48 s, ``benchmarks/structure.py
+--f16-lateral-repeats 4``), the regression's local estimates within 15 % go from 87 to 90 of 98 and
+the output error's from 88 to 92 (CY's misses from four to one, ``phat`` at 17.5 deg, 19 % with a
+spread of 13 % over noise draws), but the 7.5 deg record's ``CY: da`` then has a mean 16 % off the
+probe over noise draws with a spread of 3 % (flown twice: 1 % and 7 %), a bias the longer record
+brings with it (not diagnosed). The records stay flown twice, the benchmark's figures comparable
+with those before; the four-times figures are the option's. The longitudinal maneuver is not offered
+four times: a 40 s record at 27.5 deg had not finished its run after 6 minutes of CPU (not diagnosed)."""
 F16_PITCH_HOLD_WN = 1.5
 """Short-period frequency the pitch hold places, rad/s: about 1.5 times the bare airframe's at 5 deg
 alpha (where placing 1 rad/s at 0.7 damping takes almost no gain). The truth's default of 2.5 rad/s asks 6 deg of elevator per degree of alpha at 30 deg; the
@@ -150,8 +159,9 @@ def _swept(f16, trim, t, ramp, to_alpha):
     return a1 * ramp
 
 
-def f16_cases():
-    """Records flown on JSBSim's F-16 (pitch hold on), each with its noise-free twin and the probe at its trim."""
+def f16_cases(repeats=REPEATS):
+    """Records flown on JSBSim's F-16 (pitch hold on), each with its noise-free twin and the probe at
+    its trim; the lateral maneuvers flown ``repeats`` times."""
     from sid.flight.condition import Condition
     from sid.flight.sensors import SensorModel
     from sid.truth.jsbsim import JSBSimTruth
@@ -167,12 +177,12 @@ def f16_cases():
 
     for alpha in F16_TRIMS_DEG:
         trim = f16.trim(Condition(4572.0, alpha_rad=np.radians(alpha)))
-        t = np.arange(0.0, LATERAL_S + 1e-9, 1.0 / F16_RATE_HZ)
-        da = sum(_doublet(t, start, 1.0, sign) for start, sign in zip(LATERAL_DA_S, (1.0, -1.0)))
-        dr = sum(_doublet(t, start, 1.2, sign) for start, sign in zip(LATERAL_DR_S, (1.0, -1.0)))
+        t = np.arange(0.0, repeats * LATERAL_S + 1e-9, 1.0 / F16_RATE_HZ)
+        da = sum(_doublet(t, LATERAL_DA_S + k * LATERAL_S, 1.0, (-1.0) ** k) for k in range(repeats))
+        dr = sum(_doublet(t, LATERAL_DR_S + k * LATERAL_S, 1.2, (-1.0) ** k) for k in range(repeats))
         fly(f"{alpha:g} deg lateral", "lateral", {"t": t, "da": _sized(f16, trim, t, "da", da), "dr": _sized(f16, trim, t, "dr", dr)}, trim)
-        t = np.arange(0.0, LONGITUDINAL_S + 1e-9, 1.0 / F16_RATE_HZ)
-        de = sum(_multistep(t, start, 0.5, sign) for start, sign in zip(LONGITUDINAL_DE_S, (1.0, -1.0)))
+        t = np.arange(0.0, REPEATS * LONGITUDINAL_S + 1e-9, 1.0 / F16_RATE_HZ)
+        de = sum(_multistep(t, LONGITUDINAL_DE_S + 9.0 * k, 0.5, (-1.0) ** k) for k in range(REPEATS))
         fly(f"{alpha:g} deg longitudinal", "longitudinal", {"t": t, "de": _sized(f16, trim, t, "de", de)}, trim)
     for alpha, to_deg in F16_SWEEPS:
         trim = f16.trim(Condition(4572.0, alpha_rad=np.radians(alpha)))
@@ -253,15 +263,17 @@ def inflation(X, names, terms):
     return out
 
 
-def f16_family(rules):
-    """Per record and coefficient: the dominant terms, and per rule what it selected and how long it took."""
+def f16_family(rules, repeats=REPEATS, method="output-error"):
+    """Per record and coefficient: the dominant terms, and per rule what it selected and how long it
+    took (the lateral maneuvers flown ``repeats`` times); on the local records, what ``identify`` with
+    ``method`` makes of the default rule's structure."""
     from sid.structure.determine import EXCITATION_FLOOR
     from sid.structure.equation_error import excitation, measured_coefficients, record_variables
     from sid.model.reference import decide_reference
     from sid.model.terms import CONSTANT, aero_variables, parse_term, regressor_matrix
 
     rows = []
-    for case in f16_cases():
+    for case in f16_cases(repeats):
         coefficients = {"lateral": LATERAL_COEFFICIENTS, "longitudinal": LONGITUDINAL_COEFFICIENTS}.get(
             case.kind, LATERAL_COEFFICIENTS + LONGITUDINAL_COEFFICIENTS)
         reference = decide_reference(None, None, None, [case.record])  # the record's mean, as sidplan's default
@@ -325,9 +337,10 @@ def f16_family(rules):
         if case.kind != "sweep":
             record_rows = rows[-len(coefficients):]
             selected = {r["coef"]: r["rules"][next(iter(rules))]["selected"] for r in record_rows}
-            estimate = chain_estimate(case, selected)
+            estimate = chain_estimate(case, selected, method)
             for r in record_rows:
-                r["chain"] = local_errors(case, r["coef"], r["dominant"], CoefficientEstimate.of(estimate, r["coef"]), estimate.reference)
+                r["chain"] = estimate if isinstance(estimate, str) else local_errors(
+                    case, r["coef"], r["dominant"], CoefficientEstimate.of(estimate, r["coef"]), estimate.reference)
             draws = noise_draws(case, pool, selected, reference)
             for r in record_rows:
                 r["draws"] = {term: draws[r["coef"]][term] for term in r["rules"][next(iter(rules))]["local"]}
@@ -396,15 +409,22 @@ class CoefficientEstimate:
         return cls([estimate.parameters[k].name.split(": ", 1)[1] for k in index], estimate.values[index], cov)
 
 
-def chain_estimate(case, selected):
+def chain_estimate(case, selected, method="output-error"):
     """What ``sidplan identify`` gives the user on a local record with ``selected`` (coefficient ->
-    terms) as the model's terms: the regression's estimates as the start, then output error."""
+    terms) as the model's terms: the regression's estimates as the start, then ``method`` (output
+    error, its default, or filter error, whose Kalman filter takes what the state equations miss as
+    process noise). Where
+    it fails (the model diverges along the record), the message ``identify`` would give, to print."""
+    from sid.errors import EstimationError
     from sid.identification import identify
     from sid.model.spec import ModelSpec
 
     model = {"model": {"name": case.label, **CHAIN_MODELS[case.kind], "fit_initial_state": True},
              "coefficients": {coef: {"terms": sorted(terms)} for coef, terms in selected.items()}}
-    return identify(case.record, ModelSpec.from_dict(model)).estimate
+    try:
+        return identify(case.record, ModelSpec.from_dict(model), method=method).estimate
+    except EstimationError as err:
+        return str(err)
 
 
 def representation(X_clean, y_along, names, dominant):
@@ -462,7 +482,7 @@ def local_errors(case, coef, dominant, fit, reference):
     return out
 
 
-def print_f16(rows, rules):
+def print_f16(rows, rules, method="output-error"):
     rule_width = max(len(name) for name in rules)
     print("Third-party truth: JSBSim F-16 (jsbsim:f16, pitch hold), "
           f"{len({id(r['case']) for r in rows})} records, the Eq. (1) pool of the variables each moves, "
@@ -491,21 +511,25 @@ def print_f16(rows, rules):
         print(f"{rule:<{rule_width}} {found:>6} of {total:<5} {complete:>11} of {len(rows):<8} "
               f"{sum(e <= 0.15 for e in local):>8} of {len(local):<6} {100 * max(local, default=0.0):>10.1f}% {np.median(times):>7.1f} median, {max(times):.1f} max")
     first = next(iter(rules))
-    chain = [e for r in rows for e, _ in r.get("chain", {}).values()]
-    print(f"{'  then output error (identify)':<{rule_width}} {'':>14} {'':>22} {sum(e <= 0.15 for e in chain):>8} of {len(chain):<6} "
-          f"{100 * max(chain, default=0.0):>10.1f}%   (sidplan identify's final estimate, output error from '{first}''s structure)")
+    chain = [e for r in rows if isinstance(r.get("chain"), dict) for e, _ in r["chain"].values()]
+    failed = sorted({r["case"].label for r in rows if isinstance(r.get("chain"), str)})
+    print(f"{'  then ' + method + ' (identify)':<{rule_width}} {'':>14} {'':>22} {sum(e <= 0.15 for e in chain):>8} of {len(chain):<6} "
+          f"{100 * max(chain, default=0.0):>10.1f}%   (sidplan identify's final estimate, {method} from '{first}''s structure"
+          f"{'; failed on ' + ', '.join(failed) + ', whose estimates are not counted' if failed else ''})")
+    for label in failed:
+        print(f"  {method} on {label}: {next(r['chain'] for r in rows if r['case'].label == label)}")
     print_misses(rows, first)
-    print(f"local estimates of '{first}' or of the output error from its structure off the probe by more than 15 % (the "
-          "regression's error and its standard error, the output error's; the measured regressor's signal-to-noise ratio; "
+    print(f"local estimates of '{first}' or of the {method} from its structure off the probe by more than 15 % (the "
+          f"regression's error and its standard error, the {method}'s; the measured regressor's signal-to-noise ratio; "
           "least squares on the probe's terms alone on the measured record, on its noise-free regressors with the measured "
           "coefficient, and on the noise-free record):")
     for r in rows:
         for term, (e, sd) in r["rules"][first]["local"].items():
-            oe, oe_sd = r["chain"][term]
-            if max(e, oe) > 0.15:
+            oe, oe_sd = r["chain"][term] if isinstance(r["chain"], dict) else (np.nan, np.nan)
+            if e > 0.15 or oe > 0.15:
                 alone = "  ".join(f"{100 * r[key][term][0]:4.0f} %" if term in r[key] else "   - " for key in ("linear", "linear_clean_x", "linear_clean"))
                 bias, spread, within = r["draws"][term]
-                print(f"  {r['case'].label:<24} {r['coef']:<3} {term:<6} {100 * e:4.0f} % +-{100 * sd:3.0f} %  output error {100 * oe:4.0f} % +-{100 * oe_sd:3.0f} %"
+                print(f"  {r['case'].label:<24} {r['coef']:<3} {term:<6} {100 * e:4.0f} % +-{100 * sd:3.0f} %  {method} {100 * oe:4.0f} % +-{100 * oe_sd:3.0f} %"
                       f"  SNR {r['snr'][term]:5.1f}   alone {alone}   {NOISE_DRAWS} draws: mean {100 * bias:3.0f} %, spread {100 * spread:3.0f} %, "
                       f"within 15 % {100 * within:3.0f} %")
     for key, what in (("linear", "measured record"), ("linear_clean", "noise-free record")):
