@@ -68,9 +68,11 @@ standard errors the coloured-residual bounds ``identify`` reports); the list of 
 than 15 % prints both. The probe and the 15 % target are the same for both columns. Output error
 is not better everywhere: on the 7.5 deg lateral record it puts ``CY: da`` 83 % off (57-62 % in two of
 three other noise draws) though the same fit on the noise-free record is 1 % off and on the record
-with a noise-free ``ay`` 0.3 %; filter error gives 5 %. How far it goes moves with which outputs'
-noise weights the fit, which points at the lateral state equations against JSBSim's, not at the
-regression: left for its own issue.
+with a noise-free ``ay`` 0.3 %. How far it goes moves with which outputs' noise weights the fit,
+which points at the lateral state equations against JSBSim's, not at the regression: left for its
+own issue. Figures (output error / filter error, ``--f16-method filter-error``, about ten minutes of
+CPU): 88 / 92 of the 98 local estimates within 15 % against the regression's 87, ``CZ: de`` 0-3 % /
+0-3 %, ``CY: da`` at 7.5 deg 83 % / 28 %.
 
 **Noise draws.** Each estimate off by more than 15 % is also shown over :data:`NOISE_DRAWS
 <benchmarks.structure_f16.NOISE_DRAWS>` fresh draws of the sensors' noise on the same noise-free
@@ -107,7 +109,7 @@ overall, the fraction of cases recovered exactly, and the CPU time per selection
 
     OPENBLAS_NUM_THREADS=1 python benchmarks/structure.py [--cases 200] [--seed 0] [--weak] [--no-f16] [--no-stlsq] [--f16-lateral-repeats 2] [--f16-method output-error]
 
-About four minutes of CPU, most of it STLSQ's cross-validation (``--no-stlsq`` leaves it out); the F-16's
+About four minutes of CPU, most of it STLSQ's cross-validation (``--no-stlsq`` leaves it out: 34 s); the F-16's
 records are flown afresh, their inputs sized by flying them first (about 20 s).
 """
 from __future__ import annotations

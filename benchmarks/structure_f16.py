@@ -51,7 +51,8 @@ spread of 13 % over noise draws), but the 7.5 deg record's ``CY: da`` then has a
 probe over noise draws with a spread of 3 % (flown twice: 1 % and 7 %), a bias the longer record
 brings with it (not diagnosed). The records stay flown twice, the benchmark's figures comparable
 with those before; the four-times figures are the option's. The longitudinal maneuver is not offered
-four times: a 40 s record at 27.5 deg had not finished its run after 6 minutes of CPU (not diagnosed)."""
+four times: flown so, the run had not got past the 40 s record at 27.5 deg after 6 minutes of CPU
+(not diagnosed)."""
 F16_PITCH_HOLD_WN = 1.5
 """Short-period frequency the pitch hold places, rad/s: about 1.5 times the bare airframe's at 5 deg
 alpha (where placing 1 rad/s at 0.7 damping takes almost no gain). The truth's default of 2.5 rad/s asks 6 deg of elevator per degree of alpha at 30 deg; the
@@ -272,6 +273,7 @@ def f16_family(rules, repeats=REPEATS, method="output-error"):
     from sid.model.reference import decide_reference
     from sid.model.terms import CONSTANT, aero_variables, parse_term, regressor_matrix
 
+    default = next(iter(rules))
     rows = []
     for case in f16_cases(repeats):
         coefficients = {"lateral": LATERAL_COEFFICIENTS, "longitudinal": LONGITUDINAL_COEFFICIENTS}.get(
@@ -315,8 +317,7 @@ def f16_family(rules, repeats=REPEATS, method="output-error"):
                 extended = [pool[j] for j in keep] + powers
                 row["control_powers"] = control_powers(
                     *(regressor_matrix(extended, v) for v in (measured_variables, clean_variables, design_variables)),
-                    y[coef], case.design[coef], case.design["along"][coef], [t.name for t in extended],
-                    lambda X_, y_, names_: rules[next(iter(rules))](X_, y_, names_))
+                    y[coef], case.design[coef], case.design["along"][coef], [t.name for t in extended], rules[default])
             for rule, select in rules.items():
                 start = time.process_time()
                 result = select(Xc_smooth if rule in SMOOTHED_RULES else Xc, y[coef], names_c)
@@ -336,14 +337,14 @@ def f16_family(rules, repeats=REPEATS, method="output-error"):
             rows.append(row)
         if case.kind != "sweep":
             record_rows = rows[-len(coefficients):]
-            selected = {r["coef"]: r["rules"][next(iter(rules))]["selected"] for r in record_rows}
+            selected = {r["coef"]: r["rules"][default]["selected"] for r in record_rows}
             estimate = chain_estimate(case, selected, method)
             for r in record_rows:
                 r["chain"] = estimate if isinstance(estimate, str) else local_errors(
                     case, r["coef"], r["dominant"], CoefficientEstimate.of(estimate, r["coef"]), estimate.reference)
             draws = noise_draws(case, pool, selected, reference)
             for r in record_rows:
-                r["draws"] = {term: draws[r["coef"]][term] for term in r["rules"][next(iter(rules))]["local"]}
+                r["draws"] = {term: draws[r["coef"]][term] for term in r["rules"][default]["local"]}
     return rows
 
 
@@ -359,8 +360,8 @@ def noise_draws(case, pool, selected, reference):
     standard error says an estimate beyond 15 % was the draw's, not a bias of the method."""
     from sid.data.record import FlightRecord
     from sid.flight.sensors import SensorModel
-    from sid.structure.equation_error import measured_coefficients, record_variables
     from sid.model.terms import regressor_matrix
+    from sid.structure.equation_error import measured_coefficients, record_variables
 
     rng = np.random.default_rng([NOISE_DRAWS, case.record.meta["seed"]])
     names = [t.name for t in pool]
@@ -413,8 +414,8 @@ def chain_estimate(case, selected, method="output-error"):
     """What ``sidplan identify`` gives the user on a local record with ``selected`` (coefficient ->
     terms) as the model's terms: the regression's estimates as the start, then ``method`` (output
     error, its default, or filter error, whose Kalman filter takes what the state equations miss as
-    process noise). Where
-    it fails (the model diverges along the record), the message ``identify`` would give, to print."""
+    process noise). Where it fails (the model diverges along the record), the message ``identify``
+    would give, to print."""
     from sid.errors import EstimationError
     from sid.identification import identify
     from sid.model.spec import ModelSpec
