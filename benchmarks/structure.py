@@ -14,7 +14,7 @@ cross-validation) joins the randomised family when PySINDy is installed.
 middles of the tables' 5 deg cells (at a breakpoint the slopes on either side differ, by 30 to 170 %
 for Cm_alpha at 5, 15, 20 and 30 deg, and no local derivative describes the truth), a lateral record
 (aileron and rudder doublets, 24 s) and a longitudinal one (an elevator 3-2-1-1, 20 s), each
-maneuver flown twice, the second time mirrored (:data:`benchmarks.structure_f16.LATERAL_S`), each input sized as a
+maneuver flown twice, the second time mirrored (:data:`benchmarks.structure_f16.REPEATS`), each input sized as a
 flight-test card asks of a small-perturbation maneuver (:data:`LOCAL_PEAKS`: 2 deg alpha, 20 deg/s
 roll rate, 2 deg sideslip, within the surface's travel); and two alpha sweeps (a slow elevator ramp
 out and back, sized to carry alpha from 5 to 20 deg and from 20 to 8 deg, with elevator 3-2-1-1s and
@@ -55,6 +55,46 @@ noise-free record (how much the records allow any rule), the compared derivative
 probe's one-sided differences disagree, and how many of the missed dominant terms are collinear or
 mostly noise.
 
+**Which local estimate.** The "local within 15 %" column of each rule is the regression's: the
+least-squares estimates of the structure step (equation error), on the measured states. Those carry
+the errors-in-the-variables bias of noisy regressors: ``CZ: de`` was 24 % off the probe at 7.5 and
+12.5 deg (15 % at 27.5 deg) where least squares on noise-free regressors with the same measured
+coefficient is 2 %: the pitch hold ties ``de`` to the noisy ``alpha`` and ``q``. What ``sidplan
+identify`` gives the user is not that estimate but maximum likelihood started from it, which
+integrates the states from the measured controls and has no regressor noise to suffer. The row
+"then output error (identify)" is that final estimate, :func:`sid.identification.identify` on each
+local record with the default rule's terms as the model (:func:`benchmarks.structure_f16.chain_estimate`,
+standard errors the coloured-residual bounds ``identify`` reports); the list of estimates off by more
+than 15 % prints both. The probe and the 15 % target are the same for both columns. Output error
+is not better everywhere: on the 7.5 deg lateral record it puts ``CY: da`` 83 % off (57-62 % in two of
+three other noise draws) though the same fit on the noise-free record is 1 % off and on the record
+with a noise-free ``ay`` 0.3 %. How far it goes moves with which outputs' noise weights the fit,
+which points at the lateral state equations against JSBSim's, not at the regression: left for its
+own issue. Figures (output error / filter error, ``--f16-method filter-error``, about ten minutes of
+CPU): 88 / 92 of the 98 local estimates within 15 % against the regression's 87, ``CZ: de`` 0-3 % /
+0-3 %, ``CY: da`` at 7.5 deg 83 % / 28 %.
+
+**Noise draws.** Each estimate off by more than 15 % is also shown over :data:`NOISE_DRAWS
+<benchmarks.structure_f16.NOISE_DRAWS>` fresh draws of the sensors' noise on the same noise-free
+flight, the structure held (:func:`benchmarks.structure_f16.noise_draws`): the mean estimate's error
+(the method's bias on this record) and the spread (the draw's). CY's ``da``, ``phat`` and ``dr`` at
+7.5, 17.5 and 27.5 deg have means 1-12 % off with spreads of 7-16 %: the records' noise, not a bias
+(the records are kept: flown twice, mirrored, as :data:`benchmarks.structure_f16.REPEATS` says).
+``CZ: de``'s mean is 11-15 % off (the regressors' noise, gone in the output-error column), ``CX:
+qhat``'s at 17.5 deg and ``CX: de``'s at 27.5 deg 44 % (the tables' kinks, below).
+
+**CX's missed terms.** The five dominant terms the default rule misses are CX's at 17.5, 22.5 and 27.5
+deg, where the pitch hold swings the elevator across the breakpoints of CX's table in ``de`` (0 and
+-10 deg: at 22.5 deg it moves from -12.6 to 3.4 deg). Per miss the list prints the whole pool's
+least squares on the noise-free record (:func:`benchmarks.structure_f16.representation`): R^2 0.986,
+0.889 and 0.912 of JSBSim's own CX, and the missed term's coefficient 13-69 % off the truth's fit
+with no noise at all, so no rule can recover those terms from these records with this pool. Powers
+of the control (``de^2``, ``de^3``, ``alpha*de^2``: within the term grammar, beyond Eq. (1)'s one
+control per term) let the pool follow the kinks (the truth's fit R^2 0.96, 0.81, 0.83 -> 0.997,
+0.971, 0.972), but they add dominant terms the records show even less: the default rule then finds
+1 of 4, 1 of 5 and 3 of 6 of them instead of 2 of 3, 1 of 3 and 2 of 4. They are printed as that
+measurement (:func:`benchmarks.structure_f16.control_powers`), not offered in the pool.
+
 **Randomised family.** Each case builds a candidate pool of polynomial terms (up to degree 3) in a
 few flight-like signals (sums of low-frequency sines, mixed so that they are correlated, around a
 non-zero operating point), draws a sparse truth among the candidates, adds white noise at a given
@@ -67,9 +107,9 @@ deviations' worth, so all are meant to be found. With ``--weak`` the factor is l
 F1 of the selected terms (the constant not counted), pooled over the cases of each SNR band and
 overall, the fraction of cases recovered exactly, and the CPU time per selection. Usage::
 
-    OPENBLAS_NUM_THREADS=1 python benchmarks/structure.py [--cases 200] [--seed 0] [--weak] [--no-f16] [--no-stlsq]
+    OPENBLAS_NUM_THREADS=1 python benchmarks/structure.py [--cases 200] [--seed 0] [--weak] [--no-f16] [--no-stlsq] [--f16-lateral-repeats 2] [--f16-method output-error]
 
-About four minutes of CPU, most of it STLSQ's cross-validation (``--no-stlsq`` leaves it out); the F-16's
+About four minutes of CPU, most of it STLSQ's cross-validation (``--no-stlsq`` leaves it out: 34 s); the F-16's
 records are flown afresh, their inputs sized by flying them first (about 20 s).
 """
 from __future__ import annotations
@@ -87,7 +127,7 @@ import numpy as np
 # Measure the sid of this checkout, not whichever one an editable install elsewhere points at.
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from sid.structure.stepwise import stepwise  # noqa: E402
-from benchmarks.structure_f16 import f16_family, print_f16  # noqa: E402
+from benchmarks.structure_f16 import REPEATS, f16_family, print_f16  # noqa: E402
 
 SIGNALS = ("alpha", "beta", "p", "q", "r", "de", "da", "dr")
 SNR_BANDS = ((5.0, 10.0), (10.0, 20.0), (20.0, 50.0))
@@ -216,6 +256,9 @@ def main(argv=None) -> int:
     parser.add_argument("--weak", action="store_true", help="true effects down to 0.05 of a std")
     parser.add_argument("--no-f16", action="store_true", help="leave out the JSBSim F-16 family")
     parser.add_argument("--no-stlsq", action="store_true", help="leave out STLSQ (its cross-validation takes most of the run)")
+    parser.add_argument("--f16-lateral-repeats", type=int, default=REPEATS, help=f"times each F-16 lateral maneuver is flown ({REPEATS})")
+    parser.add_argument("--f16-method", choices=("output-error", "filter-error"), default="output-error",
+                        help="the maximum likelihood after the F-16's structure (output-error; filter-error takes minutes)")
     args = parser.parse_args(argv)
     # These problems are small: a multi-threaded BLAS spends more on threads than on arithmetic,
     # and its timings swing with the machine's load. Every method runs single-threaded.
@@ -226,7 +269,7 @@ def main(argv=None) -> int:
     except ImportError:
         print("(threadpoolctl is not installed: run with OPENBLAS_NUM_THREADS=1 for single-threaded timings)")
     if not args.no_f16:
-        print_f16(f16_family(F16_RULES), F16_RULES)
+        print_f16(f16_family(F16_RULES, args.f16_lateral_repeats, args.f16_method), F16_RULES, args.f16_method)
 
     methods = {name: (lambda c, rule=rule: set(rule(c.X, c.y, c.names).selected) - {"1"}) for name, rule in RULES.items()}
     try:
