@@ -304,12 +304,25 @@ def _select_knots(low: NDArray, high: NDArray, value: NDArray, C: NDArray, cente
     """The structure with cell slopes: the polynomial of ``order`` against it with a step at every
     candidate (as many as ``most`` columns allow, those nearest the middle of the span first), all
     steps at once; where they are significant the curve is instead the steps on a constant, removed
-    one at a time, the smallest partial F first, while one fails its test (Sidak over those left).
+    one at a time, the smallest partial F first, while one fails its test at the confidence asked.
 
     All at once and then backward, not one at a time forward: a derivative that changes sign from cell
     to cell (the F-16's Cm_alpha) is a set of steps none of which explains much alone. On a constant:
     with the steps in, the cells carry the curve's shape, and a power of alpha would describe it within
-    a cell, which only the points see, with their structure error."""
+    a cell, which only the points see, with their structure error.
+
+    The removal test is a single test, not Sidak over the steps left: the step tested is the weakest
+    of them, not the best. A null step stays only if its own partial F passes the single-test
+    quantile, which happens with probability ``1 - confidence``, and the joint test has already asked
+    whether the steps together are chance. Sidak's quantile is the bar for the largest of k draws; for
+    the smallest it removes real steps whose partial F falls between the two, and the cells either
+    side of them are then averaged. Measured on JSBSim's F-16 (``benchmarks/campaign.py``): the
+    table's CX_alpha is 0.41 between the rows at 15 and 20 deg, 0.06 to 25 and 0.27 to 30. The
+    weakest step, at 25 deg, had partial F 6.6 against Sidak's 12.3 (single test 6.0) and left, then
+    the one at 20 deg (2.9 against 9.7), and the curve past 15 deg was one constant, 0.25, missing the
+    truth at 17.5 and 22.5 deg by 39 and 300 %; now every step stays (0.38 +- 0.05 and 0.10 +- 0.05,
+    against 0.41 and 0.06). The lateral campaigns' joins pass as before (75 of 75 on the F-16, 44 of
+    44 on the table aircraft)."""
     middle = 0.5 * (low.min() + high.max())
     knots = sorted(candidates, key=lambda k: abs(k - middle))[: max(most - order - 1, 0)]
     if not knots:
@@ -326,7 +339,7 @@ def _select_knots(low: NDArray, high: NDArray, value: NDArray, C: NDArray, cente
     while knots:
         large = _interval_basis(low, high, center, scale, 0, knots)
         V = _inflated(large, value, C, cells)[0]
-        f_in = float(f_distribution.ppf(confidence ** (1.0 / len(knots)), 1, len(value) - large.shape[1]))
+        f_in = float(f_distribution.ppf(confidence, 1, len(value) - large.shape[1]))
         tried = [OrderStep(0, 0, _partial_f(_interval_basis(low, high, center, scale, 0, [k for k in knots if k != knot]),
                                             large, value, V), f_in, (knot,)) for knot in knots]
         weakest = min(tried, key=lambda s: s.partial_f)

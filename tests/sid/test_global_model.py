@@ -230,3 +230,35 @@ def test_a_global_model_with_steps_round_trips_json():
     again = GlobalModel.from_json(model.to_json())
     assert again.terms["Cm: alpha"].knots == model.terms["Cm: alpha"].knots
     assert again.at(0.2) == model.at(0.2)
+
+
+# A table's axial force: its alpha slope jumps at every 5 deg row (0.41, 0.72, 0.41, 0.06, 0.27 per
+# rad, JSBSim's F-16 CX_alpha near its trims), the local derivatives at the rows average the cells
+# either side with a structure error of 0.08, the values at the trims are good to 0.0015.
+CX_SLOPES = np.array([0.41, 0.72, 0.41, 0.06, 0.27])
+
+
+def _cx_points(seed: int):
+    rng = np.random.default_rng(seed)
+    names = ("value", *(f"d/{v}" for v in PARTIAL_VARIABLES))
+    values = np.concatenate([[0.0], np.cumsum(CX_SLOPES * np.diff(KNOTS))])
+    estimates, at_trim = [], []
+    for k, alpha in enumerate(KNOTS):
+        slope = np.mean(CX_SLOPES[max(k - 1, 0): k + 1]) + 0.08 * rng.standard_normal()
+        mean = np.array([values[k] + 0.0015 * rng.standard_normal(), slope] + [0.0] * (len(names) - 2))
+        at_trim.append({"CX": TrimValues(names, mean, np.diag([0.0015**2, 0.015**2] + [1e-6] * (len(names) - 2)),
+                                         {v: 0.0 for v in PARTIAL_VARIABLES} | {"alpha": alpha})})
+        estimates.append((alpha, {"CX: alpha": (slope, 0.015)}))
+    return estimates, at_trim
+
+
+def test_a_weak_step_between_strong_ones_is_kept_by_its_own_test():
+    # Removing the weakest step tests one step: with Sidak's bar over the steps left (the bar for
+    # the best of them) 9 of these 20 campaigns followed every cell within 20 % or 3 bands, 13 now.
+    middles = 0.5 * (KNOTS[1:] + KNOTS[:-1])
+    followed = 0
+    for seed in range(20):
+        value, band = fit_global(*_cx_points(seed)).terms["CX: alpha"].evaluate(middles)
+        error = np.abs(value - CX_SLOPES)
+        followed += bool(np.all((error <= 0.2 * CX_SLOPES) | (error <= 3.0 * band)))
+    assert followed >= 12, followed
