@@ -25,20 +25,27 @@ where those do not span the alpha (the global model says it is extrapolated ther
 and each campaign's wall time with 2 Dask workers and (unless ``--no-speedup``) with 1, with the
 speed-up and the machine's load average beside them (the cores are shared).
 
-The longitudinal family's misses are all in CX, and the overdriven inputs (:mod:`planner.optimal.overdrive`)
-are why there are five, not none: at the merge of the campaign with the overdriven design (dddfbaa)
-it scored 40 of 45, and 45 of 45 with ``GAINS = (1.0,)``, the same figures as before the merge. On
-this tree it scores 40 of 45, and 44 of 45 without the overdrive (lateral 74 of 75, and 73 of 75
-without). The overdrive does not make CX's local estimates worse: it tightens their bounds around
-a bias the local model cannot remove. JSBSim's F-16 tables CX in alpha and elevator with linear
-interpolation, and the drag table has a break at zero elevator. A trim at 5 deg sits at -1.4 deg, where the
-slope is +0.080 (the probe's) on the left and -0.095 on the right, and every flight's elevator crosses the break.
-A square wave of +-4 deg about the trim sees the secant, 0.024, which is what the 5 deg point
-estimated when overdriven (0.023 +- 0.004). Without the overdrive it estimated 0.035 +- 0.007, and the
-global CX: de came out a constant near zero with a bound of 0.03, passing at 104 % on its bound alone.
-CX: alpha at 17.5 and 22.5 deg falls between the table's rows at 15, 20 and 25 deg, where the truth's
-slope swings from 0.41 to 0.06; no curve through the points follows it, and the earlier passes there
-came from a 20 deg estimate four times too small (0.062 against 0.251; overdriven, 0.279).
+The longitudinal family's misses are both CX: de, at 7.5 and 12.5 deg (43 of 45; lateral 75 of 75,
+table 44 of 44). JSBSim's F-16 tables CX in alpha and elevator with linear interpolation, and the
+drag table has a break at zero elevator. A trim at 5 deg sits at -1.4 deg, where the slope is
++0.080 (the probe's) on the left and -0.095 on the right, and every flight's elevator crosses the
+break: with ``de`` alone a local model estimates the secant (0.020 +- 0.003 at 5 deg), and the
+global CX: de is a constant near zero. The overdriven inputs (:mod:`planner.optimal.overdrive`)
+tighten the bounds around that secant; they stay. Offering ``de^2`` does not help: about a
+symmetric excursion a quadratic's slope at the trim is the same secant (measured: 0.043 at 5 deg,
+40 of 45). Offering the absolute deflection ``abs_de`` (the linear spline with its corner at zero,
+:data:`sid.model.terms.ABSOLUTE`) in CX did: the 5 and 15 deg points kept it and estimated 0.096 +-
+0.057 and 0.063 +- 0.014 on the trim's side (truth 0.080 and 0.048), and CX: de passed at every
+unflown alpha (44 of 45 on one run; CX: alpha missed at 22.5 deg); but in later runs the 10 deg
+point's design failed with ``de`` and ``abs_de`` both carried into a flight whose elevator stayed
+below zero, so the family does not offer it yet. CX: alpha at 17.5 and 22.5 deg, between the
+table's rows at 15, 20 and 25 deg where the slope swings from 0.41 to 0.06 and back to 0.27,
+follows the cell slopes from the values at the trims since a step of the global curve is removed
+by its own test (:func:`sid.estimation.global_model._select_knots`; before, 41 of 45 with the
+curve past 15 deg one constant, 0.25). The cell at 20-25 deg is the fragile one: the 20 deg
+point's value is 0.1211 against the truth's 0.1275 (most likely its polynomial in alpha rounding the
+table's corner at that row), which puts the cell at 0.127 against 0.063; it passes on its bound
+(0.10 +- 0.05).
 """
 from __future__ import annotations
 
