@@ -8,7 +8,7 @@ import numpy as np
 
 from sid.data.record import CHANNELS as RECORD_UNITS
 from sid.estimation.parameters import ParameterId
-from sid.model.terms import Term, parse_effect
+from sid.model.terms import ABSOLUTE, Term, parse_effect
 
 DEG = 180.0 / math.pi
 
@@ -48,7 +48,7 @@ def axis_label(channel: str) -> str:
 
 def term_unit(term: Term) -> str:
     """Unit of a parameter multiplying ``term``: 1/rad per power of an angle, ``–`` when dimensionless."""
-    power = sum(k for v, k in term.factors if v in ("alpha", "beta", "de", "da", "dr"))
+    power = sum(k for v, k in term.factors if v in ("alpha", "beta", "de", "da", "dr", *ABSOLUTE))
     return "–" if power == 0 else "1/rad" if power == 1 else f"1/rad{'²³⁴⁵⁶⁷⁸⁹'[power - 2] if power <= 9 else f'^{power}'}"
 
 

@@ -62,7 +62,7 @@ from scipy.optimize import brentq, minimize
 from scipy.stats import f as f_distribution
 
 from sid.errors import ModelError
-from sid.model.terms import REFERENCE_OFFSETS, Term
+from sid.model.terms import ABSOLUTE, REFERENCE_OFFSETS, Term
 
 MAX_ORDER = 3
 """Highest power of alpha a parameter's global polynomial may take."""
@@ -548,16 +548,19 @@ class TrimValues:
 
 
 def _term_partial(term: Term, variable: str, variables: Mapping[str, float]) -> float:
-    """d term / d variable at ``variables`` (a term of degree two or more about the reference, as it is evaluated)."""
-    k = term.power(variable)
-    if k == 0:
-        return 0.0
+    """d term / d variable at ``variables`` (a term of degree two or more about the reference, as it
+    is evaluated). A factor in the variable's absolute value (:data:`~sid.model.terms.ABSOLUTE`)
+    counts with the variable's sign: the slope on the side of zero the point lies on (neither side,
+    zero, at zero itself, where the term has no derivative)."""
     about_reference = term.degree >= 2
-    out = float(k)
-    for var, power in term.factors:
-        x = variables[var] - (variables.get(REFERENCE_OFFSETS[var], 0.0) if about_reference and var in REFERENCE_OFFSETS else 0.0)
-        out *= x ** (power - 1) if var == variable else x**power
-    return out
+    x = [variables[var] - (variables.get(REFERENCE_OFFSETS[var], 0.0) if about_reference and var in REFERENCE_OFFSETS else 0.0)
+         for var, _ in term.factors]
+    out = 0.0
+    for i, (var, power) in enumerate(term.factors):
+        inner = 1.0 if var == variable else float(np.sign(variables[variable])) if ABSOLUTE.get(var) == variable else 0.0
+        if inner:
+            out += inner * power * x[i] ** (power - 1) * math.prod(x[j] ** k for j, (_, k) in enumerate(term.factors) if j != i)
+    return float(out)
 
 
 def trim_values(parameters: Sequence[Any], values: ArrayLike, covariance: ArrayLike,

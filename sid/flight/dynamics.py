@@ -23,7 +23,7 @@ from sid.flight.aircraft import G0, Aircraft, isa
 from sid.flight.condition import Condition, TrimPoint
 from sid.errors import ConfigError, SimulationError
 from sid.model.spec import STATES
-from sid.model.terms import aero_variables
+from sid.model.terms import ABSOLUTE, aero_variables
 
 if TYPE_CHECKING:
     import control
@@ -440,7 +440,7 @@ def trim(aero: AeroModel, aircraft: Aircraft, condition: Condition) -> TrimPoint
 
 def _zero_variables(alpha: float) -> dict[str, np.ndarray]:
     zero = np.zeros(1)
-    return {name: zero for name in ("beta", "phat", "qhat", "rhat", "de", "da", "dr", "alphadot_hat")} | {"alpha": np.full(1, alpha)}
+    return {name: zero for name in ("beta", "phat", "qhat", "rhat", "de", "da", "dr", "alphadot_hat", *ABSOLUTE)} | {"alpha": np.full(1, alpha)}
 
 
 def linear_arrays(

@@ -19,10 +19,27 @@ from sid.errors import ModelError
 from sid.model.reference import Reference
 
 BASE_VARIABLES: tuple[str, ...] = (
-    "alpha", "beta", "phat", "qhat", "rhat", "de", "da", "dr", "alphadot_hat", "vhat",
+    "alpha", "beta", "phat", "qhat", "rhat", "de", "da", "dr", "alphadot_hat", "vhat", "abs_de", "abs_da", "abs_dr",
 )
 """Base variables in canonical factor order: rad, rad, the three nondimensional rates
-``p b/(2V)``, ``q cbar/(2V)``, ``r b/(2V)``, surfaces in rad, ``alphadot cbar/(2V)`` and ``V/V_ref``."""
+``p b/(2V)``, ``q cbar/(2V)``, ``r b/(2V)``, surfaces in rad, ``alphadot cbar/(2V)``, ``V/V_ref``
+and the surfaces' absolute deflections (rad, :data:`ABSOLUTE`), last so that every name without
+them keeps its canonical spelling."""
+
+ABSOLUTE: dict[str, str] = {"abs_de": "de", "abs_da": "da", "abs_dr": "dr"}
+"""Base variable -> the surface deflection it is the absolute value of: the linear spline with its
+knot at zero deflection (Hall, Gupta and Tyler's expansions may be splines). A surface's force is
+even in its deflection about zero where the surface is symmetric (its drag least at zero, growing
+either way), and a table or the flow itself changes slope there; a polynomial cannot follow the
+corner, so a maneuver that crosses zero from a trim beside it gives the secant of the two sides as
+the local derivative: on JSBSim's F-16, CX_de at the 5 deg trim (-1.4 deg of elevator) is +0.080 on
+the trim's side and -0.095 past zero, and a +-4 deg maneuver estimated 0.02. With ``de`` and
+``abs_de`` both in the model the two slopes are ``CX: de -+ CX: abs_de``. Where the records'
+surface never crosses zero the absolute value is a copy of ``+-de``, and structure determination
+does not offer it (:func:`sid.structure.determine.determine_structure`). Not yet handled: the design
+loop carries one flight's structure to the next as declared terms, and where the first flight's
+elevator crossed zero and the next one's does not, ``de`` and ``abs_de`` are both declared and the
+fit refuses them as dependent (JSBSim's F-16 at 10 deg, offered in CX: the point's design failed)."""
 
 COEFFICIENTS: tuple[str, ...] = ("CX", "CY", "CZ", "Cl", "Cm", "Cn", "CD", "CL")
 """Coefficient names: body axes ``CX CY CZ Cl Cm Cn``, or stability-axis ``CD`` and ``CL``."""
@@ -216,7 +233,7 @@ def aero_variables(
     """The base variables of the grammar from physical quantities (rad, rad/s, m/s, m).
 
     Arrays broadcast against each other. ``alphadot`` (rad/s) defaults to zero. ``vhat`` divides
-    by the reference speed, and the reference angles ride along under :data:`REFERENCE_OFFSETS`
+    by the reference speed, ``abs_de abs_da abs_dr`` are the surfaces' absolute values, and the reference angles ride along under :data:`REFERENCE_OFFSETS`
     for the terms of degree two or more. The nondimensional rates divide by the airspeed ``V``,
     or by ``rate_speed`` (m/s) when given (a model whose ``rate_speed`` is its reference speed).
     """
@@ -232,6 +249,7 @@ def aero_variables(
         "dr": dr,
         "alphadot_hat": (0.0 if alphadot is None else alphadot) * cbar * half_over_v,
         "vhat": V / reference.V,
+        **{name: np.abs(surface) for name, surface in (("abs_de", de), ("abs_da", da), ("abs_dr", dr))},
         REFERENCE_OFFSETS["alpha"]: reference.alpha,
         REFERENCE_OFFSETS["beta"]: reference.beta,
     }

@@ -20,7 +20,7 @@ from sid.data.record import FlightRecord
 from sid.display import Summarised
 from sid.model.reference import Reference
 from sid.structure.stepwise import StepwiseResult, stepwise
-from sid.model.terms import regressor_matrix
+from sid.model.terms import ABSOLUTE, CONSTANT, Term, regressor_matrix
 
 
 EXCITATION_FLOOR = 1.0
@@ -127,8 +127,10 @@ def determine_structure(
         many times its noise over the records (:func:`sid.structure.equation_error.excitation`).
         A variable held constant under noise makes its products regressors of noise alone: a
         lateral record flown at constant alpha otherwise admits ``Cl: alpha^2*beta`` on the
-        square of the alpha vane's noise. Declared ``terms`` are always kept; the candidates left
-        out are :attr:`StructureResult.unexcited`.
+        square of the alpha vane's noise. A candidate in a surface's absolute deflection
+        (:data:`~sid.model.terms.ABSOLUTE`) is offered only where the surface's regressor takes both
+        signs (:func:`_one_sided_copy`). Declared ``terms`` are always kept; the candidates left out are
+        :attr:`StructureResult.unexcited`.
     """
     records = [records] if isinstance(records, FlightRecord) else list(records)
     if not records:
@@ -137,12 +139,15 @@ def determine_structure(
     variables = _stacked([record_variables(r, reference, rate_speed=spec.rate_speed_for(reference.V), smooth=smooth)
                           for r in records])
     moving = excitation(records)
+    one_sided = {v for v, surface in ABSOLUTE.items() if not np.min(variables[surface]) < 0.0 < np.max(variables[surface])}
     measured = _stacked([measured_coefficients(r, spec.coefficients) for r in records])
     sources = ", ".join(r.source for r in records)
     steps: dict[str, StepwiseResult] = {}
     chosen, unexcited = {}, {}
     for name, coef in spec.coefficients.items():
-        unexcited[name] = [t for t in coef.candidates if any(moving[v] < least_excitation for v in t.variables)]
+        declared = {_one_sided_copy(t, one_sided) for t in coef.terms}
+        unexcited[name] = [t for t in coef.candidates if any(moving[v] < least_excitation or v in one_sided for v in t.variables)
+                           or _one_sided_copy(t, one_sided) in declared]
         pool = list(coef.terms) + [t for t in coef.candidates if t not in unexcited[name]]
         X = regressor_matrix(pool, variables)
         try:
@@ -163,6 +168,18 @@ def determine_structure(
             std.append(fit.std[index[term.name]])
     return StructureResult(selected_spec, steps, np.array(start), np.array(std), reference,
                            {name: tuple(t.name for t in terms) for name, terms in unexcited.items() if terms})
+
+
+def _one_sided_copy(term: Term, one_sided: set[str]) -> Term:
+    """``term`` with each absolute deflection in ``one_sided`` (those whose surface keeps one sign
+    over the records) written as the surface itself: a surface that never crosses zero never visits
+    the corner its absolute value stands for, and there the two terms are one regressor up to sign.
+    Such a candidate is not offered, and neither is its surface's term beside a declared one in
+    the absolute value (a structure carried over from a record that crossed zero)."""
+    out = CONSTANT
+    for v, k in term.factors:
+        out = out.times(Term(((ABSOLUTE[v] if v in one_sided else v, k),)))
+    return out
 
 
 def _stacked(per_record: Sequence[Mapping[str, np.ndarray]]) -> dict[str, np.ndarray]:

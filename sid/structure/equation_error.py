@@ -22,7 +22,7 @@ from sid.data.differentiate import fourier_smooth, savgol
 from sid.errors import RecordError
 from sid.data.record import FlightRecord
 from sid.model.reference import Reference, decide_reference
-from sid.model.terms import aero_variables
+from sid.model.terms import ABSOLUTE, aero_variables
 
 _FORCE_CHANNELS = {"CX": ("ax",), "CY": ("ay",), "CZ": ("az",), "CD": ("ax", "az", "alpha"), "CL": ("ax", "az", "alpha")}
 
@@ -102,7 +102,7 @@ def smoothed_channels(record: FlightRecord) -> dict[str, np.ndarray]:
 
 EXCITATION_CHANNELS: Mapping[str, str] = {
     "alpha": "alpha", "beta": "beta", "phat": "p", "qhat": "q", "rhat": "r", "de": "de", "da": "da", "dr": "dr",
-    "alphadot_hat": "alpha", "vhat": "V",
+    "alphadot_hat": "alpha", "vhat": "V", **ABSOLUTE,
 }
 """Base variable -> the channel whose motion it carries."""
 

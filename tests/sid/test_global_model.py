@@ -232,6 +232,21 @@ def test_a_global_model_with_steps_round_trips_json():
     assert again.at(0.2) == model.at(0.2)
 
 
+def test_a_derivative_at_the_trim_takes_the_absolute_deflections_slope_on_the_trims_side():
+    names = ["CX: 1", "CX: de", "CX: abs_de", "CX: alpha*abs_de"]
+    parameters = [AeroEffect(n.split(": ")[0], parse_term(n.split(": ")[1])) for n in names]
+    theta = np.array([-0.03, -0.0075, -0.0875, 0.2])
+    alpha, alpha_ref = 0.10, 0.08
+    for de in (-0.025, 0.03):
+        variables = ({v: 0.0 for v in PARTIAL_VARIABLES} | {"alpha": alpha, "de": de, "alpha_ref": alpha_ref, "beta_ref": 0.0}
+                     | {"abs_de": abs(de), "abs_da": 0.0, "abs_dr": 0.0})
+        mean = dict(zip(*(lambda t: (t.names, t.mean))(trim_values(parameters, theta, np.diag(np.full(4, 1e-6)), variables)["CX"])))
+        side = math.copysign(1.0, de)
+        assert mean["d/de"] == pytest.approx(-0.0075 + side * (-0.0875 + 0.2 * (alpha - alpha_ref)))
+        assert mean["d/alpha"] == pytest.approx(0.2 * abs(de))
+        assert mean["value"] == pytest.approx(-0.03 - 0.0075 * de - 0.0875 * abs(de) + 0.2 * (alpha - alpha_ref) * abs(de))
+
+
 # A table's axial force: its alpha slope jumps at every 5 deg row (0.41, 0.72, 0.41, 0.06, 0.27 per
 # rad, JSBSim's F-16 CX_alpha near its trims), the local derivatives at the rows average the cells
 # either side with a structure error of 0.08, the values at the trims are good to 0.0015.

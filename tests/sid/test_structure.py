@@ -207,3 +207,18 @@ def test_smoothed_regressors_carry_less_noise_and_keep_the_signal():
         noise, left = np.std(raw[name] - true[name]), np.std(smoothed[name] - true[name])
         assert left < 0.7 * noise, (name, left, noise)
     np.testing.assert_array_equal(smoothed["de"], raw["de"])  # surfaces are not smoothed
+
+
+def test_a_surfaces_absolute_value_is_offered_only_where_the_surface_crosses_zero():
+    # On one side of zero abs_de is -de or de itself: nothing of its own to show, so not offered.
+    rec = fly_inputs(longitudinal_inputs(), 6.0, seed=1)
+    de = rec["de"] - np.mean(rec["de"])
+    below, across = rec.with_channels(de=de - np.max(de) - 0.01), rec.with_channels(de=de)
+    spec = _spec(LONGITUDINAL.replace('"beta^2"]', '"beta^2", "abs_de"]'))
+    assert "abs_de" in determine_structure(below, spec).unexcited["CZ"]
+    assert "abs_de" not in determine_structure(across, spec).unexcited["CZ"]
+    assert "abs_de" not in determine_structure([below, across], spec).unexcited["CZ"]  # the corner visited in one of the two
+    # A structure carried over from a record that crossed zero: its surface's own term is then the copy.
+    carried = _spec(LONGITUDINAL.replace('[coefficients.CZ]\n', '[coefficients.CZ]\nterms = ["abs_de"]\n'))
+    assert "de" in determine_structure(below, carried).unexcited["CZ"]
+    assert "de" not in determine_structure(across, carried).unexcited.get("CZ", ())

@@ -11,7 +11,7 @@ from sid.model.terms import AeroEffect, SensorEffect, aero_variables, canonical,
     "given, expected",
     [("beta", "beta"), ("beta*alpha^2", "alpha^2*beta"), ("alpha*alpha*beta", "alpha^2*beta"),
      ("qhat*alpha", "alpha*qhat"), ("dr*beta", "beta*dr"), ("1", "1"), ("vhat*alphadot_hat", "alphadot_hat*vhat"),
-     (" alpha ^2 * beta ", "alpha^2*beta")],
+     (" alpha ^2 * beta ", "alpha^2*beta"), ("abs_de*alpha", "alpha*abs_de"), ("abs_de*de", "de*abs_de")],
 )
 def test_canonical_order(given, expected):
     assert canonical(given) == expected
@@ -72,3 +72,14 @@ def test_terms_of_degree_two_or_more_expand_about_the_reference():
     X = regressor_matrix([parse_term(t) for t in ("alpha", "beta", "da", "alpha*da", "alpha^2", "alpha*beta", "beta^3")], v)
     np.testing.assert_allclose(X[:, :3], [[0.20, 0.01, 0.1], [0.25, -0.02, -0.1]])
     np.testing.assert_allclose(X[:, 3:], [[0.0, 0.0, 0.0, 0.0], [-0.005, 0.0025, -0.0015, -2.7e-5]], atol=1e-15)
+
+
+def test_a_surfaces_absolute_deflection_is_a_variable_with_its_corner_at_zero():
+    # The linear spline at zero deflection: de and abs_de together give a slope on each side of zero.
+    de = np.array([-0.05, -0.01, 0.0, 0.02])
+    v = aero_variables(alpha=0.3, beta=0.0, p=0.0, q=0.0, r=0.0, V=100.0, de=de, da=-de, dr=0.0, b=10.0, cbar=2.0,
+                       reference=Reference(alpha=0.2, V=100.0))
+    X = regressor_matrix([parse_term(t) for t in ("abs_de", "abs_da", "abs_dr", "alpha*abs_de")], v)
+    np.testing.assert_allclose(X, np.column_stack([np.abs(de), np.abs(de), np.zeros(4), 0.1 * np.abs(de)]), atol=1e-15)
+    slopes = np.diff(np.array([0.08, -0.0875]) @ regressor_matrix([parse_term("de"), parse_term("abs_de")], v).T) / np.diff(de)
+    np.testing.assert_allclose(slopes, [0.08 + 0.0875, 0.08 + 0.0875, 0.08 - 0.0875])
