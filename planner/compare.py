@@ -42,12 +42,14 @@ def shared_model(evaluations: list[Evaluation]) -> ModelSpec:
 
 def common_values(evaluations: Sequence[Evaluation], truth_values: Mapping[str, float] | None = None
                   ) -> tuple[dict[str, float], frozenset[str]]:
-    """Parameter -> the value every bound of ``evaluations`` (fitted on one model) is relative to: the
-    truth's where ``truth_values`` knows it, else the mean magnitude of the estimates; and the
-    parameters whose value is the truth's."""
-    names = evaluations[0].structure.spec.parameter_names
+    """Parameter -> the value every bound of ``evaluations`` (fitted on one model, or on it less the
+    terms a record cannot separate, :meth:`planner.loop._Session.on_one_model`) is relative to: the
+    truth's where ``truth_values`` knows it, else the mean magnitude of the estimates that hold it; and
+    the parameters whose value is the truth's."""
+    names = list(dict.fromkeys(n for e in evaluations for n in e.structure.spec.parameter_names))
     known = {n: v for n, v in (truth_values or {}).items() if n in names and v != 0.0}
-    values = {n: known.get(n, float(np.mean([abs(e.parameters[n].value) for e in evaluations]))) for n in names}
+    values = {n: known.get(n, float(np.mean([abs(e.parameters[n].value) for e in evaluations if n in e.parameters])))
+              for n in names}
     return values, frozenset(known)
 
 

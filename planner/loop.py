@@ -52,6 +52,8 @@ from planner.inputs import InputDesigner, InputRequest, classical_input, multisi
 from planner.parallel import monte_carlo
 from planner.plan import Iteration, Plan, TradePoint
 from sid.flight.condition import TrimPoint
+from sid.model.spec import ModelSpec
+from sid.structure.determine import inseparable_terms
 from sid.errors import ConfigError, EstimationError
 from sid.truth import make_truth
 from sid.truth.base import TruthSimulator
@@ -155,17 +157,15 @@ class _Session:
         selected, each bound relative to one value per parameter (:mod:`planner.compare`); ``("", inf)``
         for a flight that cannot fit that model. On its own structure a flight that selects fewer terms
         looks tighter: on the F-16 at 12 deg the opening half-amplitude doublets, which leave out
-        CY: rhat, ranked first, though CY: phat's bound was 4 times its target on the model with CY: rhat."""
+        CY: rhat, ranked first, though CY: phat's bound was 4 times its target on the model with CY: rhat.
+        A term carried from another flight that this one's record cannot separate is held out of its
+        fit alone (:meth:`_refit`), rather than failing the design."""
         model = shared_model([it.evaluation for it in iterations])
-        fixed = dataclasses.replace(self.experiment, model=model)
         terms = tuple((c, coef.terms) for c, coef in model.coefficients.items())
         fits = {}
         for it in iterations:
             if (it.index, terms) not in self.refits:
-                try:
-                    self.refits[it.index, terms] = assess(it.maneuver, it.evaluation.record, self.trim, fixed)
-                except EstimationError:  # the flight cannot fit the richer model: it ranks last
-                    self.refits[it.index, terms] = None
+                self.refits[it.index, terms] = self._refit(it, model)
             fits[it.index] = self.refits[it.index, terms]
         self.shared.update({i: f for i, f in fits.items() if f is not None})
         fitted = [f for f in fits.values() if f is not None]
@@ -173,6 +173,32 @@ class _Session:
         self.values = values
         return {i: ("", float("inf")) if f is None else worst_relative(f, values, over_target=over_target)
                 for i, f in fits.items()}
+
+    def _refit(self, iteration: Iteration, model: ModelSpec) -> Evaluation | None:
+        """``iteration``'s record fitted on ``model`` (:meth:`on_one_model`); None where it cannot be.
+
+        A term another flight's structure selected (carried, not declared by the experiment's model)
+        whose regressor on this record is zero or a combination of the others
+        (:func:`sid.structure.determine.inseparable_terms`) is held out of this flight's fit, and a line
+        says so: a flight whose elevator stays below zero cannot tell ``abs_de`` from ``-de``, and
+        the fit would refuse the two (JSBSim's F-16 at 10 deg, ``abs_de`` offered in CX, failed the
+        design). The flights that separate the term still estimate it and the model of every flight
+        keeps it; the bounds of this flight are those of the terms it can separate."""
+        declared = self.experiment.model.coefficients
+        carried = {c: [t for t in coef.terms if t not in declared[c].terms] for c, coef in model.coefficients.items()}
+        held = inseparable_terms(iteration.evaluation.record, model, carried)
+        if held:
+            names = [f"{c}: {t.name}" for c, ts in held.items() for t in ts]
+            them = "it" if len(names) == 1 else "them"
+            self.say(f"iteration {iteration.index}: {', '.join(names)} held out of its fit on the model of every flight "
+                     f"(its record cannot tell {them} from the other terms; the flights that can estimate {them})")
+            model = model.with_terms({c: [t for t in coef.terms if t not in held.get(c, ())]
+                                      for c, coef in model.coefficients.items()})
+        try:
+            return assess(iteration.maneuver, iteration.evaluation.record, self.trim,
+                          dataclasses.replace(self.experiment, model=model))
+        except EstimationError:  # the flight cannot fit the richer model: it ranks last
+            return None
 
     def model_of(self, iteration: Iteration) -> Evaluation:
         """The model the next design starts from after ``iteration``: its fit in the latest ranking,

@@ -19,6 +19,7 @@ from sid.model.spec import ModelSpec
 from sid.data.record import FlightRecord
 from sid.display import Summarised
 from sid.model.reference import Reference
+from sid.structure.least_squares import _COLLINEAR_TOL
 from sid.structure.stepwise import StepwiseResult, stepwise
 from sid.model.terms import ABSOLUTE, CONSTANT, Term, regressor_matrix
 
@@ -168,6 +169,37 @@ def determine_structure(
             std.append(fit.std[index[term.name]])
     return StructureResult(selected_spec, steps, np.array(start), np.array(std), reference,
                            {name: tuple(t.name for t in terms) for name, terms in unexcited.items() if terms})
+
+
+def inseparable_terms(record: FlightRecord, spec: ModelSpec, free: Mapping[str, Sequence[Term]]
+                      ) -> dict[str, tuple[Term, ...]]:
+    """Coefficient -> those of its ``free`` terms that ``record`` cannot tell from the others: the
+    regressor is numerically zero (the variable does not move) or a linear combination of the
+    coefficient's other terms, at the tolerance of :func:`sid.structure.least_squares.least_squares`,
+    which would refuse the fit. The terms not in ``free`` are taken first, then the free ones in their
+    order, each kept when it adds a dimension; only coefficients with such a term are listed. A
+    surface's absolute deflection on a record whose surface keeps one sign is the surface's own
+    regressor up to sign (:data:`~sid.model.terms.ABSOLUTE`)."""
+    reference = spec.reference_for([record])
+    variables = record_variables(record, reference, rate_speed=spec.rate_speed_for(reference.V))
+    out = {}
+    for name, coef in spec.coefficients.items():
+        own = set(free.get(name, ()))
+        order = [t for t in coef.terms if t not in own] + [t for t in coef.terms if t in own]
+        X = regressor_matrix(order, variables)
+        kept, held = [], []
+        for j, term in enumerate(order):
+            trial = X[:, kept + [j]]
+            norms = np.linalg.norm(trial, axis=0)
+            independent = np.all(norms > 0.0) and np.min(
+                np.abs(np.diag(np.linalg.qr(trial / norms, mode="r")))) > _COLLINEAR_TOL
+            if term in own and not independent:
+                held.append(term)
+            else:
+                kept.append(j)
+        if held:
+            out[name] = tuple(held)
+    return out
 
 
 def _one_sided_copy(term: Term, one_sided: set[str]) -> Term:

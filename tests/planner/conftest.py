@@ -7,8 +7,9 @@ ROOT = Path(__file__).resolve().parents[2]
 
 
 def write_experiment(path: Path, targets="rel_crb = 0.15", limits="duration = 8.0\nda = 0.1\ndr = 0.1\nbeta = 0.12",
-                     design="rate_hz = 25.0\niterations = 3\nmonte_carlo = 0") -> Path:
-    """An experiment file on the table aircraft at 10 deg alpha; keyword arguments replace whole sections."""
+                     design="rate_hz = 25.0\niterations = 3\nmonte_carlo = 0", model="lateral") -> Path:
+    """An experiment file on the table aircraft at 10 deg alpha on ``examples/models/MODEL.toml``;
+    keyword arguments replace whole sections."""
     path.write_text(f"""
 [truth]
 aircraft = "table"
@@ -16,7 +17,7 @@ aircraft = "table"
 alpha_deg = 10.0
 altitude_m = 4572.0
 [model]
-file = "{ROOT / 'examples/models/lateral.toml'}"
+file = "{ROOT / 'examples/models' / (model + '.toml')}"
 [limits]
 {limits}
 [targets]

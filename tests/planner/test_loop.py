@@ -1,12 +1,19 @@
 """The design loop on the table aircraft: reachable and unreachable targets, excursion limits,
 and predicted bounds against the Monte Carlo scatter of maximum likelihood."""
+import dataclasses
+
 import numpy as np
 import pytest
 
+from maneuvers import Doublet, Maneuver
 from planner.config import Experiment
-from planner.evaluate import outside_blanket_target
-from planner.loop import design, peak_excursions
+from planner.evaluate import evaluate, outside_blanket_target
+from planner.inputs import multisine_input
+from planner.loop import _Session, design, peak_excursions
 from planner.parallel import monte_carlo
+from planner.plan import Iteration
+from sid.model.terms import parse_term
+from sid.truth import make_truth
 from tests.planner.conftest import DECLARED, REACHABLE, write_experiment
 
 
@@ -102,3 +109,32 @@ def test_a_missed_parameter_says_why_it_missed():
     # within its bound, or a constant or higher-order term with no target: lost in a direction the flight cannot separate
     for name, target in (("Cm: de", 0.1), ("Cm: alpha^4", None), ("Cm: 1", None)):
         assert _why_missed(name, ParameterBound(1.0, 0.02, 0.02, target, False)) == f"{name} (not separable from the others)"
+
+
+def test_a_carried_term_a_flight_cannot_separate_is_held_out_of_that_flights_fit(tmp_path):
+    # The table aircraft trims at -5.5 deg of elevator: a 9 deg doublet crosses zero, a 1 deg one stays
+    # below it, where abs_de is -de. The first flight's structure (de and abs_de declared to stand
+    # for a selection) is carried to the second's fit on the model of both, which must not refuse the two.
+    experiment = Experiment.read(write_experiment(tmp_path / "experiment.toml", limits="duration = 8.0\nde = 0.2\nalpha = 0.2",
+                                                  model="longitudinal"))
+    truth = make_truth(experiment.truth)
+    trim = truth.trim(experiment.condition)
+    assert trim.controls["de"] < -0.09
+    cx = experiment.model.coefficients["CX"]
+    both = cx.terms + (parse_term("de"), parse_term("abs_de"))
+    crossing = dataclasses.replace(experiment, model=experiment.model.with_terms({"CX": both}))
+    flights = []
+    for index, (amplitude, setup) in enumerate(((0.15, crossing), (0.02, experiment))):
+        maneuver = Maneuver(channels={"de": [(0.5, Doublet(amplitude=amplitude, dt=1.0))]}, duration=8.0, name=f"{amplitude} rad")
+        flights.append(Iteration(index, maneuver, evaluate(maneuver, setup, truth=truth, trim=trim), ""))
+    assert np.max(flights[1].evaluation.record["de"]) < 0.0 < np.max(flights[0].evaluation.record["de"])
+    lines = []
+    session = _Session(experiment, truth, trim, multisine_input, lines.append, {})
+    ranks = session.rank(flights, "bounds")
+    assert all(np.isfinite(r[0]) for r in ranks.values())
+    assert "CX: abs_de" in session.model_of(flights[0]).parameters  # the flight that crosses zero estimates it
+    assert "CX: abs_de" not in session.model_of(flights[1]).parameters
+    assert "CX: de" in session.model_of(flights[1]).parameters
+    assert "CX: abs_de" in session.values
+    assert lines == ["iteration 1: CX: abs_de held out of its fit on the model of every flight (its record cannot tell "
+                     "it from the other terms; the flights that can estimate it)"]

@@ -8,7 +8,7 @@ from sid.flight.condition import Condition
 from sid.structure.equation_error import excitation, measured_coefficients, record_variables
 from sid.model.spec import ModelSpec
 from sid.flight.sensors import SensorModel
-from sid.structure.determine import determine_structure
+from sid.structure.determine import determine_structure, inseparable_terms
 from sid.model.terms import parse_term
 from sid.truth.tables import TableTruth
 from tests.known_truth import VALUES, fly, fly_inputs, longitudinal_inputs, maneuver
@@ -222,3 +222,16 @@ def test_a_surfaces_absolute_value_is_offered_only_where_the_surface_crosses_zer
     carried = _spec(LONGITUDINAL.replace('[coefficients.CZ]\n', '[coefficients.CZ]\nterms = ["abs_de"]\n'))
     assert "de" in determine_structure(below, carried).unexcited["CZ"]
     assert "de" not in determine_structure(across, carried).unexcited.get("CZ", ())
+
+
+def test_inseparable_terms_are_the_free_ones_a_record_cannot_tell_from_the_others():
+    rec = fly_inputs(longitudinal_inputs(), 6.0, seed=1)
+    de = rec["de"] - np.mean(rec["de"])
+    below, across = rec.with_channels(de=de - np.max(de) - 0.01), rec.with_channels(de=de)
+    declared = LONGITUDINAL.replace('"de", "alpha*de"', '"alpha*de"')
+    spec = _spec(declared.replace('[coefficients.CZ]\n', '[coefficients.CZ]\nterms = ["de", "abs_de"]\n'))
+    de_term, absolute = parse_term("de"), parse_term("abs_de")
+    assert inseparable_terms(below, spec, {"CZ": [absolute]}) == {"CZ": (absolute,)}
+    assert inseparable_terms(below, spec, {"CZ": [de_term]}) == {"CZ": (de_term,)}  # the declared one is kept first
+    assert inseparable_terms(across, spec, {"CZ": [absolute]}) == {}
+    assert inseparable_terms(below, spec, {}) == {}  # a declared term is never held: the fit then says why it fails
