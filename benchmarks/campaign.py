@@ -25,27 +25,31 @@ where those do not span the alpha (the global model says it is extrapolated ther
 and each campaign's wall time with 2 Dask workers and (unless ``--no-speedup``) with 1, with the
 speed-up and the machine's load average beside them (the cores are shared).
 
-The longitudinal family's misses are both CX: de, at 7.5 and 12.5 deg (43 of 45; lateral 75 of 75,
-table 44 of 44). JSBSim's F-16 tables CX in alpha and elevator with linear interpolation, and the
-drag table has a break at zero elevator. A trim at 5 deg sits at -1.4 deg, where the slope is
-+0.080 (the probe's) on the left and -0.095 on the right, and every flight's elevator crosses the
-break: with ``de`` alone a local model estimates the secant (0.020 +- 0.003 at 5 deg), and the
-global CX: de is a constant near zero. The overdriven inputs (:mod:`planner.optimal.overdrive`)
-tighten the bounds around that secant; they stay. Offering ``de^2`` does not help: about a
-symmetric excursion a quadratic's slope at the trim is the same secant (measured: 0.043 at 5 deg,
-40 of 45). Offering the absolute deflection ``abs_de`` (the linear spline with its corner at zero,
-:data:`sid.model.terms.ABSOLUTE`) in CX did: the 5 and 15 deg points kept it and estimated 0.096 +-
-0.057 and 0.063 +- 0.014 on the trim's side (truth 0.080 and 0.048), and CX: de passed at every
-unflown alpha (44 of 45 on one run; CX: alpha missed at 22.5 deg); but in later runs the 10 deg
-point's design failed with ``de`` and ``abs_de`` both carried into a flight whose elevator stayed
-below zero, so the family does not offer it yet. CX: alpha at 17.5 and 22.5 deg, between the
-table's rows at 15, 20 and 25 deg where the slope swings from 0.41 to 0.06 and back to 0.27,
+The longitudinal family offers the absolute elevator deflection ``abs_de`` in CX (``Family.offered``;
+the linear spline with its corner at zero, :data:`sid.model.terms.ABSOLUTE`). Measured with it, 44
+of 45 (``--no-speedup --families longitudinal``, all six points identified; lateral 75 of 75 and
+table 44 of 44 without it); the miss is CX: alpha at 22.5 deg (0.124 +- 0.017 against 0.063, the
+fragile cell below). Without it, 43 of 45, both misses CX: de at 7.5 and 12.5 deg: JSBSim's F-16
+tables CX in alpha and elevator with linear interpolation, and the drag table has a break at zero
+elevator. A trim at 5 deg sits at -1.4 deg, where the slope is +0.080 (the probe's) on the left and
+-0.095 on the right, and every flight's elevator crosses the break: with ``de`` alone a local model
+estimates the secant (0.020 +- 0.003 at 5 deg), and the global CX: de is a constant near zero (with
+``abs_de``: 0.088 +- 0.018 at 7.5 deg against 0.077, 0.051 +- 0.013 at 12.5 against 0.061). The
+overdriven inputs (:mod:`planner.optimal.overdrive`) tighten the bounds around that secant; they
+stay. Offering ``de^2`` does not help: about a symmetric excursion a quadratic's slope at the trim
+is the same secant (measured: 0.043 at 5 deg, 40 of 45). Before the design loop held a carried term
+out of the fit of a flight that cannot separate it (:meth:`planner.loop._Session.on_one_model`),
+``abs_de`` failed the 10 deg point's design: its baseline's elevator stays below zero, where
+``abs_de`` is ``-de``; that flight is now fitted without it, and its progress line says so.
+
+CX: alpha at 17.5 and 22.5 deg, between the table's rows at 15, 20 and 25 deg where the slope
+swings from 0.41 to 0.06 and back to 0.27,
 follows the cell slopes from the values at the trims since a step of the global curve is removed
 by its own test (:func:`sid.estimation.global_model._select_knots`; before, 41 of 45 with the
 curve past 15 deg one constant, 0.25). The cell at 20-25 deg is the fragile one: the 20 deg
 point's value is 0.1211 against the truth's 0.1275 (most likely its polynomial in alpha rounding the
-table's corner at that row), which puts the cell at 0.127 against 0.063; it passes on its bound
-(0.10 +- 0.05).
+table's corner at that row), which puts the cell at 0.127 against 0.063. Without ``abs_de`` it passed on its bound (0.10 +-
+0.05); with it, on one run, the bound is 0.017 and it misses.
 """
 from __future__ import annotations
 
@@ -104,11 +108,14 @@ class Family:
     truth_at: TruthAt
     aircraft: str | None = None
     """Replaces the experiment's ``[truth] aircraft`` (None: as the file says)."""
+    offered: Mapping[str, tuple[str, ...]] = dataclasses.field(default_factory=dict)
+    """Coefficient -> candidates offered beside the model file's."""
 
 
 FAMILIES = {
     "lateral": Family("jsbsim:f16, lateral", ROOT / "examples/f16-campaign.toml", probed),
-    "longitudinal": Family("jsbsim:f16, longitudinal", ROOT / "examples/f16-longitudinal.toml", probed),
+    "longitudinal": Family("jsbsim:f16, longitudinal", ROOT / "examples/f16-longitudinal.toml", probed,
+                           offered={"CX": ("abs_de",)}),
     "table": Family("table aircraft, lateral (known functions of alpha)", ROOT / "examples/f16-campaign.toml", known, "table"),
 }
 
@@ -116,13 +123,14 @@ FAMILIES = {
 def config(family: Family, alphas: list[float], scratch: Path) -> CampaignConfig:
     """The family's experiment at ``alphas``; its model's candidate pools without powers of beta
     (a longitudinal flight holds beta near zero, and a beta term picked from noise would ask the
-    design for an input the elevator cannot give)."""
+    design for an input the elevator cannot give), with the family's ``offered`` candidates besides."""
     path = family.experiment
     data = dict(read_toml(path, "experiment file", ConfigError))
     model = read_toml(path.parent / data["model"]["file"], "model file", ConfigError)
-    for table in model.get("coefficients", {}).values():
+    for name, table in model.get("coefficients", {}).items():
         if "pool" in table:
             table["pool"] = {k: v for k, v in table["pool"].items() if k != "beta"}
+        table["candidates"] = list(table.get("candidates", [])) + list(family.offered.get(name, ()))
     scratch.write_text(tomli_w.dumps(model))
     data["model"] = {**data["model"], "file": str(scratch)}
     if family.aircraft is not None:

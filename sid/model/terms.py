@@ -36,10 +36,10 @@ the local derivative: on JSBSim's F-16, CX_de at the 5 deg trim (-1.4 deg of ele
 the trim's side and -0.095 past zero, and a +-4 deg maneuver estimated 0.02. With ``de`` and
 ``abs_de`` both in the model the two slopes are ``CX: de -+ CX: abs_de``. Where the records'
 surface never crosses zero the absolute value is a copy of ``+-de``, and structure determination
-does not offer it (:func:`sid.structure.determine.determine_structure`). Not yet handled: the design
-loop carries one flight's structure to the next as declared terms, and where the first flight's
-elevator crossed zero and the next one's does not, ``de`` and ``abs_de`` are both declared and the
-fit refuses them as dependent (JSBSim's F-16 at 10 deg, offered in CX: the point's design failed)."""
+does not offer it (:func:`sid.structure.determine.determine_structure`); where it is carried over
+from a record that crossed zero (the design loop fits each flight on every term any flight
+selected), it is held out of that record's fit (:func:`sid.structure.determine.inseparable_terms`,
+:meth:`planner.loop._Session.on_one_model`)."""
 
 COEFFICIENTS: tuple[str, ...] = ("CX", "CY", "CZ", "Cl", "Cm", "Cn", "CD", "CL")
 """Coefficient names: body axes ``CX CY CZ Cl Cm Cn``, or stability-axis ``CD`` and ``CL``."""
