@@ -62,7 +62,7 @@ from scipy.optimize import brentq, minimize
 from scipy.stats import f as f_distribution
 
 from sid.errors import ModelError
-from sid.model.terms import REFERENCE_OFFSETS, Term
+from sid.model.terms import ABSOLUTE, REFERENCE_OFFSETS, Term
 
 MAX_ORDER = 3
 """Highest power of alpha a parameter's global polynomial may take."""
@@ -304,12 +304,25 @@ def _select_knots(low: NDArray, high: NDArray, value: NDArray, C: NDArray, cente
     """The structure with cell slopes: the polynomial of ``order`` against it with a step at every
     candidate (as many as ``most`` columns allow, those nearest the middle of the span first), all
     steps at once; where they are significant the curve is instead the steps on a constant, removed
-    one at a time, the smallest partial F first, while one fails its test (Sidak over those left).
+    one at a time, the smallest partial F first, while one fails its test at the confidence asked.
 
     All at once and then backward, not one at a time forward: a derivative that changes sign from cell
     to cell (the F-16's Cm_alpha) is a set of steps none of which explains much alone. On a constant:
     with the steps in, the cells carry the curve's shape, and a power of alpha would describe it within
-    a cell, which only the points see, with their structure error."""
+    a cell, which only the points see, with their structure error.
+
+    The removal test is a single test, not Sidak over the steps left: the step tested is the weakest
+    of them, not the best. A null step stays only if its own partial F passes the single-test
+    quantile, which happens with probability ``1 - confidence``, and the joint test has already asked
+    whether the steps together are chance. Sidak's quantile is the bar for the largest of k draws; for
+    the smallest it removes real steps whose partial F falls between the two, and the cells either
+    side of them are then averaged. Measured on JSBSim's F-16 (``benchmarks/campaign.py``): the
+    table's CX_alpha is 0.41 between the rows at 15 and 20 deg, 0.06 to 25 and 0.27 to 30. The
+    weakest step, at 25 deg, had partial F 6.6 against Sidak's 12.3 (single test 6.0) and left, then
+    the one at 20 deg (2.9 against 9.7), and the curve past 15 deg was one constant, 0.25, missing the
+    truth at 17.5 and 22.5 deg by 39 and 300 %; now every step stays (0.38 +- 0.05 and 0.10 +- 0.05,
+    against 0.41 and 0.06). The lateral campaigns' joins pass as before (75 of 75 on the F-16, 44 of
+    44 on the table aircraft)."""
     middle = 0.5 * (low.min() + high.max())
     knots = sorted(candidates, key=lambda k: abs(k - middle))[: max(most - order - 1, 0)]
     if not knots:
@@ -326,7 +339,7 @@ def _select_knots(low: NDArray, high: NDArray, value: NDArray, C: NDArray, cente
     while knots:
         large = _interval_basis(low, high, center, scale, 0, knots)
         V = _inflated(large, value, C, cells)[0]
-        f_in = float(f_distribution.ppf(confidence ** (1.0 / len(knots)), 1, len(value) - large.shape[1]))
+        f_in = float(f_distribution.ppf(confidence, 1, len(value) - large.shape[1]))
         tried = [OrderStep(0, 0, _partial_f(_interval_basis(low, high, center, scale, 0, [k for k in knots if k != knot]),
                                             large, value, V), f_in, (knot,)) for knot in knots]
         weakest = min(tried, key=lambda s: s.partial_f)
@@ -535,16 +548,19 @@ class TrimValues:
 
 
 def _term_partial(term: Term, variable: str, variables: Mapping[str, float]) -> float:
-    """d term / d variable at ``variables`` (a term of degree two or more about the reference, as it is evaluated)."""
-    k = term.power(variable)
-    if k == 0:
-        return 0.0
+    """d term / d variable at ``variables`` (a term of degree two or more about the reference, as it
+    is evaluated). A factor in the variable's absolute value (:data:`~sid.model.terms.ABSOLUTE`)
+    counts with the variable's sign: the slope on the side of zero the point lies on (neither side,
+    zero, at zero itself, where the term has no derivative)."""
     about_reference = term.degree >= 2
-    out = float(k)
-    for var, power in term.factors:
-        x = variables[var] - (variables.get(REFERENCE_OFFSETS[var], 0.0) if about_reference and var in REFERENCE_OFFSETS else 0.0)
-        out *= x ** (power - 1) if var == variable else x**power
-    return out
+    x = [variables[var] - (variables.get(REFERENCE_OFFSETS[var], 0.0) if about_reference and var in REFERENCE_OFFSETS else 0.0)
+         for var, _ in term.factors]
+    out = 0.0
+    for i, (var, power) in enumerate(term.factors):
+        inner = 1.0 if var == variable else float(np.sign(variables[variable])) if ABSOLUTE.get(var) == variable else 0.0
+        if inner:
+            out += inner * power * x[i] ** (power - 1) * math.prod(x[j] ** k for j, (_, k) in enumerate(term.factors) if j != i)
+    return float(out)
 
 
 def trim_values(parameters: Sequence[Any], values: ArrayLike, covariance: ArrayLike,
