@@ -29,7 +29,7 @@ from scipy.optimize import minimize
 
 from planner.optimal.allocation import target_index
 from planner.optimal.problem import DesignProblem
-from sid.display import Summarised
+from planner.optimal.reach import InputBound
 
 SEARCH_STEPS = 60
 """Iterations of the search over ``z`` per parameter (L-BFGS): any ``z`` gives a valid bound, the search
@@ -43,26 +43,9 @@ took 17 s."""
 
 
 @dataclasses.dataclass(frozen=True, repr=False)
-class Floor(Summarised):
-    """The bound of the module docstring for one problem.
-
-    Attributes
-    ----------
-    duration : the record's length, s.
-    parameters : the parameters bounded.
-    rel : for each, a relative bound (CRB / |prior value|) below which no input within the
-        amplitude limits, flown from rest, brings it on the linear model (dimensionless).
-    """
-
-    duration: float
-    parameters: tuple[str, ...]
-    rel: np.ndarray
-
-    @property
-    def worst(self) -> tuple[str, float]:
-        """(parameter, floor) of the largest floor: every input's worst relative bound is above it."""
-        i = int(np.argmax(self.rel))
-        return self.parameters[i], float(self.rel[i])
+class Floor(InputBound):
+    """The bound of the module docstring for one problem (:class:`planner.optimal.reach.InputBound`):
+    ``rel`` below which no input within the amplitude limits, flown from rest, brings each parameter."""
 
     def summary(self) -> str:
         name, rel = self.worst

@@ -28,27 +28,38 @@ from sid.estimation.information import Information
 
 
 @dataclasses.dataclass(frozen=True, repr=False)
-class Reach(Summarised):
-    """The bound of the module docstring for one problem.
+class InputBound(Summarised):
+    """Relative bounds that no input of one length within the limits brings a problem's parameters
+    below, on the linear model (:class:`Reach`, :class:`planner.optimal.floor.Floor`).
 
     Attributes
     ----------
     duration : the record's length, s.
     parameters : the parameters bounded.
-    rel : their relative bounds (CRB / |prior value|) at the optimum, dimensionless.
-    binding : the mean-square limits at their bound (``amplitude da``, ``excursion beta``).
+    rel : their relative bounds (CRB / |prior value|, dimensionless).
     """
 
     duration: float
     parameters: tuple[str, ...]
     rel: np.ndarray
-    binding: tuple[str, ...]
 
     @property
     def worst(self) -> tuple[str, float]:
-        """(parameter, relative bound) of the largest relative bound: no input within the limits does better."""
+        """(parameter, relative bound) of the largest: no input within the limits gives a worst relative bound below it."""
         i = int(np.argmax(self.rel))
         return self.parameters[i], float(self.rel[i])
+
+
+@dataclasses.dataclass(frozen=True, repr=False)
+class Reach(InputBound):
+    """The bound of the module docstring for one problem (:class:`InputBound`; ``rel`` at the optimum).
+
+    Attributes
+    ----------
+    binding : the mean-square limits at their bound (``amplitude da``, ``excursion beta``).
+    """
+
+    binding: tuple[str, ...]
 
     def summary(self) -> str:
         name, rel = self.worst
