@@ -187,16 +187,11 @@ def inseparable_terms(record: FlightRecord, spec: ModelSpec, free: Mapping[str, 
         own = set(free.get(name, ()))
         order = [t for t in coef.terms if t not in own] + [t for t in coef.terms if t in own]
         X = regressor_matrix(order, variables)
-        kept, held = [], []
-        for j, term in enumerate(order):
-            trial = X[:, kept + [j]]
-            norms = np.linalg.norm(trial, axis=0)
-            independent = np.all(norms > 0.0) and np.min(
-                np.abs(np.diag(np.linalg.qr(trial / norms, mode="r")))) > _COLLINEAR_TOL
-            if term in own and not independent:
-                held.append(term)
-            else:
-                kept.append(j)
+        norms = np.linalg.norm(X, axis=0)
+        # one QR in that order: |R_jj| is what column j adds to the span of those before it (a
+        # dependent column before it, declared or held, adds nothing to that span)
+        R = np.linalg.qr(X / np.where(norms > 0.0, norms, 1.0), mode="r")
+        held = [t for j, t in enumerate(order) if t in own and abs(R[j, j]) <= _COLLINEAR_TOL]
         if held:
             out[name] = tuple(held)
     return out

@@ -235,3 +235,7 @@ def test_inseparable_terms_are_the_free_ones_a_record_cannot_tell_from_the_other
     assert inseparable_terms(below, spec, {"CZ": [de_term]}) == {"CZ": (de_term,)}  # the declared one is kept first
     assert inseparable_terms(across, spec, {"CZ": [absolute]}) == {}
     assert inseparable_terms(below, spec, {}) == {}  # a declared term is never held: the fit then says why it fails
+    # a dependent pair among the declared terms does not take a free term after them that the record separates
+    with_alpha = _spec(declared.replace('candidates = ["alpha", "alpha^2"', 'candidates = ["alpha^2"', 1)
+                       .replace('[coefficients.CZ]\n', '[coefficients.CZ]\nterms = ["de", "abs_de", "alpha"]\n'))
+    assert inseparable_terms(below, with_alpha, {"CZ": [parse_term("alpha")]}) == {}
