@@ -43,8 +43,7 @@ out of the fit of a flight that cannot separate it (:meth:`planner.loop._Session
 ``abs_de`` is ``-de``; that flight is now fitted without it, and its progress line says so.
 
 CX: alpha at 17.5 and 22.5 deg, between the table's rows at 15, 20 and 25 deg where the slope
-swings from 0.41 to 0.06 and back to 0.27,
-follows the cell slopes from the values at the trims since a step of the global curve is removed
+swings from 0.41 to 0.06 and back to 0.27, follows the cell slopes from the values at the trims since a step of the global curve is removed
 by its own test (:func:`sid.estimation.global_model._select_knots`; before, 41 of 45 with the
 curve past 15 deg one constant, 0.25). The cell at 20-25 deg is the fragile one: the 20 deg
 point's value is 0.1211 against the truth's 0.1275 (most likely its polynomial in alpha rounding the

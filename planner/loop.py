@@ -142,6 +142,7 @@ class _Session:
     refits: dict[tuple, Evaluation | None] = dataclasses.field(default_factory=dict)  # (index, model) -> fit on it
     shared: dict[int, Evaluation] = dataclasses.field(default_factory=dict)  # index -> its fit in the latest ranking
     values: dict[str, float] = dataclasses.field(default_factory=dict)  # what the latest ranking's bounds are relative to
+    held: set[tuple[int, str]] = dataclasses.field(default_factory=set)  # (index, parameter) held out of a fit, said once
 
     def rank(self, iterations: Sequence[Iteration], objective: str) -> dict[int, tuple]:
         """Iteration index -> what ranks it among ``iterations`` (smallest first) on one model
@@ -187,11 +188,13 @@ class _Session:
         declared = self.experiment.model.coefficients
         carried = {c: [t for t in coef.terms if t not in declared[c].terms] for c, coef in model.coefficients.items()}
         held = inseparable_terms(iteration.evaluation.record, model, carried)
-        if held:
-            names = [f"{c}: {t.name}" for c, ts in held.items() for t in ts]
+        names = [f"{c}: {t.name}" for c, ts in held.items() for t in ts]
+        if any((iteration.index, n) not in self.held for n in names):  # each new model of every flight refits it
+            self.held.update((iteration.index, n) for n in names)
             them = "it" if len(names) == 1 else "them"
             self.say(f"iteration {iteration.index}: {', '.join(names)} held out of its fit on the model of every flight "
                      f"(its record cannot tell {them} from the other terms; the flights that can estimate {them})")
+        if held:
             model = model.with_terms({c: [t for t in coef.terms if t not in held.get(c, ())]
                                       for c, coef in model.coefficients.items()})
         try:
@@ -339,11 +342,11 @@ def design(
     flights = on_one_model(session)
     if objective == "bounds" and flights:  # within the duration, a shorter flight with a smaller worst bound is the plan
         best = session.iterations[min(flights, key=lambda p: p.worst_rel).iteration]
-    met = [p for p in flights if p.met]
-    if objective != "bounds" and met and best.index not in {p.iteration for p in met}:
+    meeting = [p for p in flights if p.met]
+    if objective != "bounds" and meeting and best.index not in {p.iteration for p in meeting}:
         # the flights joined since it was chosen (the trade table's, the search's) selected terms on which it
         # misses a target: the plan is the shortest, then tightest, flight that meets them on the model of all
-        best = session.iterations[min(met, key=lambda p: (p.duration, p.worst_rel)).iteration]
+        best = session.iterations[min(meeting, key=lambda p: (p.duration, p.worst_rel)).iteration]
     trade = trade_table(flights)
     timings["trade table"] = time.perf_counter() - clock
     met, message = _verdict(best, session.bindings.get(best.index, ()), objective, _judged(session, best, flights))

@@ -27,9 +27,8 @@ from collections.abc import Sequence
 import numpy as np
 from scipy.optimize import minimize
 
-from planner.optimal.allocation import target_index
 from planner.optimal.problem import DesignProblem
-from planner.optimal.reach import InputBound
+from planner.optimal.reach import InputBound, bounded_parameters
 
 SEARCH_STEPS = 60
 """Iterations of the search over ``z`` per parameter (L-BFGS): any ``z`` gives a valid bound, the search
@@ -57,8 +56,7 @@ def floor(problem: DesignProblem, targets: Sequence[str] | None = None) -> Floor
     """The floor of the module docstring for ``targets`` (default: every parameter with a non-zero
     prior value) over inputs of ``problem.duration`` s at ``problem.dt``."""
     names = problem.parameters
-    chosen = targets if targets is not None else [n for n, v in zip(names, problem.values) if v != 0.0]
-    index = target_index(problem, chosen)
+    chosen, index = bounded_parameters(problem, targets)
     n_t, n_ch = int(round(problem.duration / problem.dt)), len(problem.channels)
     n = n_t * n_ch
     pulses = np.zeros((n, n_t, n_ch))
@@ -79,10 +77,8 @@ def floor(problem: DesignProblem, targets: Sequence[str] | None = None) -> Floor
         grad[j] += 1.0 / r
         return -z[j] / r, -grad
 
-    starts = {}
-    for j in index:
-        z = np.linalg.solve(white, np.eye(len(names))[j])
-        starts[j] = z * (np.sign(z[j]) or 1.0) / np.linalg.norm(z)
+    columns = np.linalg.solve(white, np.eye(len(names))[:, index])
+    starts = {j: z * (np.sign(z[j]) or 1.0) / np.linalg.norm(z) for j, z in zip(index, columns.T)}
     found = {j: -negative(z, j)[0] for j, z in starts.items()}
     for j in sorted(found, key=found.get)[-SEARCHED:]:
         result = minimize(negative, starts[j], args=(j,), jac=True, method="L-BFGS-B", options={"maxiter": SEARCH_STEPS})

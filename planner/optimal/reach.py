@@ -50,6 +50,13 @@ class InputBound(Summarised):
         return self.parameters[i], float(self.rel[i])
 
 
+def bounded_parameters(problem: DesignProblem, targets: Sequence[str] | None) -> tuple[list[str], list[int]]:
+    """The parameters an :class:`InputBound` bounds, ``targets`` or else every one with a non-zero
+    prior value (a relative bound needs one), and their indices in ``problem.parameters``."""
+    chosen = list(targets) if targets is not None else [n for n, v in zip(problem.parameters, problem.values) if v != 0.0]
+    return chosen, target_index(problem, chosen)
+
+
 @dataclasses.dataclass(frozen=True, repr=False)
 class Reach(InputBound):
     """The bound of the module docstring for one problem (:class:`InputBound`; ``rel`` at the optimum).
@@ -72,8 +79,7 @@ def reach(problem: DesignProblem, targets: Sequence[str] | None = None) -> Reach
     with a non-zero prior) over every input of ``problem.duration`` s within its amplitude and
     excursion limits, as mean squares (see the module docstring)."""
     names = problem.parameters
-    chosen = targets if targets is not None else [n for n, v in zip(names, problem.values) if v != 0.0]
-    index = target_index(problem, chosen)
+    chosen, index = bounded_parameters(problem, targets)
     freqs = band_harmonics(problem.duration, 1.0 / problem.duration, (1.0 - 1e-9) / (2.0 * problem.dt)) / problem.duration
     n_ch, n_out = len(problem.channels), len(problem.outputs)
     S = problem.linear.sensitivities(freqs)[:, :n_out]  # (k, output, channel, q)

@@ -23,7 +23,7 @@ from sid.flight.aircraft import G0, Aircraft, isa
 from sid.flight.condition import Condition, TrimPoint
 from sid.errors import ConfigError, SimulationError
 from sid.model.spec import STATES
-from sid.model.terms import ABSOLUTE, aero_variables
+from sid.model.terms import BASE_VARIABLES, aero_variables
 
 if TYPE_CHECKING:
     import control
@@ -439,8 +439,8 @@ def trim(aero: AeroModel, aircraft: Aircraft, condition: Condition) -> TrimPoint
 
 
 def _zero_variables(alpha: float) -> dict[str, np.ndarray]:
-    zero = np.zeros(1)
-    return {name: zero for name in ("beta", "phat", "qhat", "rhat", "de", "da", "dr", "alphadot_hat", *ABSOLUTE)} | {"alpha": np.full(1, alpha)}
+    """Every base variable at zero but ``alpha``: a term's variable not listed would be missing."""
+    return {name: np.zeros(1) for name in BASE_VARIABLES} | {"alpha": np.full(1, alpha)}
 
 
 def linear_arrays(

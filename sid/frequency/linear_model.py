@@ -114,7 +114,7 @@ class LinearRecordModel:
         omega = band.omega(self.record)
         rows = np.searchsorted(self.omega, omega)
         if len(self.omega) and np.all(rows < len(self.omega)) \
-                and np.allclose(self.omega[np.minimum(rows, len(self.omega) - 1)], omega, rtol=1e-12, atol=0.0):
+                and np.allclose(self.omega[rows], omega, rtol=1e-12, atol=0.0):
             other.band, other.omega = band, omega
             other.measured, other.W, other.Q = self.measured[rows], self.W[rows], self.Q[rows]
         else:

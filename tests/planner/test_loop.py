@@ -1,6 +1,7 @@
 """The design loop on the table aircraft: reachable and unreachable targets, excursion limits,
 and predicted bounds against the Monte Carlo scatter of maximum likelihood."""
 import dataclasses
+import re
 
 import numpy as np
 import pytest
@@ -64,7 +65,9 @@ def test_met_is_judged_on_the_model_the_flights_are_ranked_on(experiment_file):
     row = next(p for p in plan.flights if p.iteration == plan.best)
     assert plan.final.evaluation.met, "the case this test guards: met on its own structure"
     assert plan.met == row.met and not plan.met, plan.message
-    assert "cannot be met" in plan.message and "CY: rhat (" in plan.message
+    # CY: rhat over its 20 % target on the model of every flight (the figure moves with the bounds' numerics)
+    missed = re.search(r"CY: rhat \((\d+) % against 20 %\)", plan.message)
+    assert "cannot be met" in plan.message and missed and int(missed.group(1)) > 20, plan.message
     assert plan.to_json()["met"] is False
 
 

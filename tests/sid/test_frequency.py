@@ -310,9 +310,10 @@ def test_a_slow_airspeed_trend_leaves_the_estimates_within_their_bounds():
     # The known truth started 5 % fast: the phugoid takes the airspeed from 141 to 132 m/s over the
     # 20 s, the 3-2-1-1 is flown at 5 % above the mean speed. Linearised about the means alone (the
     # dynamic pressure at its mean through the maneuver), Cm: alpha missed by 39 of its bounds,
-    # Cm: de by 18, CZ: alpha by 12; with the airspeed's second-order series all lie within 2.5.
-    # CX is not judged: its misses (3 bounds with or without the trend) are the products with alpha
-    # that the linear model leaves out.
+    # Cm: de by 18, CZ: alpha by 12; with the airspeed's second-order series all lie within 2.5 (the
+    # worst CZ: qhat at 2.44, measured 2026-12-21), asserted within 3. CX is not judged: its misses
+    # (CX: alpha 8.4 bounds, CX: de 2.1, measured the same day) are the products with alpha that the
+    # linear model leaves out.
     from sid.flight.condition import Condition
     from sid.flight.sensors import DEFAULT_NOISE, SensorModel
     from tests.known_truth import multistep, polynomial_truth
