@@ -16,8 +16,9 @@ windows overlapping by half), with the coherences CIFER reports for a record wit
 
 A response's ``coherence`` is the one that belongs to its ``response``: partial when conditioned,
 else ordinary. A composite response (:func:`composite_response`) combines the spectra of several
-window lengths at each frequency, weighting each by its inverse random error as CIFER's composite
-windowing does: long windows resolve the low frequencies and a lightly damped mode that rings
+window lengths at each frequency, each weighted by its random error relative to the least there, as
+CIFER's composite windowing does (Tischler and Remple, *Aircraft and Rotorcraft System
+Identification*, ch. 7): long windows resolve the low frequencies and a lightly damped mode that rings
 beyond a short window, short windows average more where the response is short.
 
 From a model, the response is python-control's of the linear part about the reference point
@@ -49,6 +50,16 @@ COMPOSITE_FRACTIONS = (1 / 2, 1 / 3, 1 / 4, 1 / 6, 1 / 8)
 """The composite's default windows, as fractions of the record: five, as CIFER's composite windowing
 uses, the longest half the record (three averages), which is CIFER's limit, the shortest an eighth
 (fifteen averages)."""
+
+COMPOSITE_POWER = 4.0
+"""A composite weighs each window by its random error to this (negative) power, as CIFER's composite
+cost weighs each window by its random error relative to the least at that frequency (Tischler and
+Remple, ch. 7; the fourth power as pyAircraftIden, an open rendering of that composite, has it). Not
+the inverse variance (power 2), optimal only among unbiased estimates: at a lightly damped mode a
+short window smears the resonance over its coarse resolution (Bendat and Piersol's resolution bias),
+which lowers its coherence but never shows in its variance, so its many averages outvoted the long
+window that resolves the mode (on a 0.5 Hz mode damped at 10 %, the composite's median coherence
+over the half-power band was 0.79 against the 40 s window's 0.95; with this power 0.90)."""
 
 SPARE_AVERAGES = 2
 """A window must average at least this many segments more than the inputs it is conditioned on
@@ -217,12 +228,13 @@ def composite_response(record: FlightRecord, input: str, output: str, *, others:
     :data:`COMPOSITE_FRACTIONS` of the record).
 
     At each of the longest window's frequencies, each window's spectral matrix (interpolated there,
-    where its own frequencies reach) is weighted by ``n g^2 / (1 - g^2)``, the inverse square of its
-    response's random error (``g^2`` the coherence of the response, partial when conditioned; ``n`` its
-    averages less one per other input conditioned out, the conditioned spectra's degrees of freedom),
-    and the weighted mean is the composite's spectral matrix, from which its response and coherences
-    are formed as a single window's are. Windows that average fewer than :data:`SPARE_AVERAGES`
-    segments more than the inputs are left out.
+    where its own frequencies reach) is weighted by the inverse :data:`COMPOSITE_POWER`-th power of its
+    response's random error ``e = sqrt((1 - g^2) / (2 n g^2))`` (Bendat and Piersol; ``g^2`` the
+    coherence of the response, partial when conditioned; ``n`` its averages less one per other input
+    conditioned out, the conditioned spectra's degrees of freedom), and the weighted mean is the
+    composite's spectral matrix, from which its response and coherences are formed as a single
+    window's are. Windows that average fewer than :data:`SPARE_AVERAGES` segments more than the inputs
+    are left out.
     """
     channels = _checked(record, input, output, others)
     asked = sorted({float(w) for w in (windows_s or [record.duration * c for c in COMPOSITE_FRACTIONS])}, reverse=True)
@@ -242,8 +254,10 @@ def composite_response(record: FlightRecord, input: str, output: str, *, others:
         on_f[covered] = _resampled(f[covered], fi, Gi)
         g2 = np.zeros(len(f))
         g2[covered] = _pair_coherence(on_f[covered], len(others))
-        # A floor keeps a frequency every window sees as incoherent at the windows' plain mean, not 0/0.
-        w = np.where(covered, (averages - len(others)) * np.maximum(g2, 1e-9) / np.maximum(1.0 - g2, 1e-9), 0.0)
+        # e^-2 = 2 n g^2 / (1 - g^2); a floor keeps a frequency every window sees as incoherent at the
+        # windows' plain mean, not 0/0.
+        inverse_variance = (averages - len(others)) * np.maximum(g2, 1e-9) / np.maximum(1.0 - g2, 1e-9)
+        w = np.where(covered, inverse_variance ** (COMPOSITE_POWER / 2.0), 0.0)
         total += w[:, None, None] * on_f
         weights += w
     return _response(input, output, others, f, total / weights[:, None, None], tuple(windows), tuple(e[2] for e in estimates))

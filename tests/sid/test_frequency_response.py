@@ -11,7 +11,7 @@ from scipy import signal
 
 from sid.data.record import FlightRecord
 from sid.errors import RecordError
-from sid.frequency.response import composite_response, record_response
+from sid.frequency.response import COHERENT, composite_response, record_response
 
 FS = 50.0
 ROLL = ([0.02, 0.03], [1.0, -1.6, 0.65])
@@ -116,6 +116,22 @@ def test_composite_windows_take_the_long_windows_resolution_and_the_short_window
     miss = lambda r: abs(20.0 * np.log10(np.abs(r.response[at(r)] / truth(0.5))))
     assert miss(short) > 6.0 and miss(long) < miss(composite) < 0.6 * miss(short)
     assert short.coherence[at(short)] < composite.coherence[at(composite)] < long.coherence[at(long)]
+
+
+def test_at_a_lightly_damped_mode_a_short_windows_coherence_is_biased_low_and_the_composites_is_not():
+    # Output noise is 54 dB below the response at the mode: the true coherence there is 1 to 1e-5, so
+    # what a window's lacks of it is its resolution bias (5 s windows, 0.3 Hz noise bandwidth, against
+    # the mode's 0.1 Hz half-power band), not noise.
+    record, _ = lightly_damped_record()
+    windows = [40.0, 20.0, 10.0, 5.0]
+    composite = composite_response(record, "de", "q", windows_s=windows)
+    long, short = (record_response(record, "de", "q", window_s=w) for w in (windows[0], windows[-1]))
+    half_power = lambda r: r.coherence[(r.frequency_hz > 0.45 - 1e-9) & (r.frequency_hz < 0.55 + 1e-9)]
+    assert short.coherence[np.argmin(np.abs(short.frequency_hz - 0.5))] < 0.6
+    assert np.median(half_power(long)) > 0.9
+    # Weighed by inverse variance alone, the short windows' many averages outvoted the long one: 0.79.
+    assert np.median(half_power(composite)) > COHERENT
+    assert np.median(half_power(composite)) > np.median(half_power(long)) - 0.1
 
 
 def test_a_window_averaging_too_few_segments_for_its_inputs_is_refused_or_left_out():
