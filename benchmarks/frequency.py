@@ -99,6 +99,7 @@ from pathlib import Path
 import numpy as np
 from scipy import signal
 
+from sid.data.record import FlightRecord
 from sid.errors import EstimationError
 from sid.flight.aircraft import G0
 from sid.flight.condition import Condition
@@ -165,6 +166,12 @@ the default 5 s windows (the short period is well damped): over 60 s the unstabl
 part by seven time-domain bounds, each two to fourteen of its own from JSBSim's."""
 
 
+REPEATS = (2, 3, 4)
+"""The times the estimate's model is driven by a record's controls back to back, noise-free, to show
+what a longer record of the same maneuver gives the spectral estimate: three make the lateral
+multisine records' 60 s."""
+
+
 def multisines(t: np.ndarray, channels: int, peak: float) -> list[np.ndarray]:
     """``channels`` orthogonal multisines over harmonics 2-40 of 1 / :data:`MULTISINE_PERIOD` (0.1-2 Hz),
     repeated over ``t``, each scaled to ``peak`` rad."""
@@ -227,8 +234,6 @@ def hfb320_record(path: str):
         out = Path(tmp) / "hfb320.csv"
         subprocess.run([str(Path(sys.executable).with_name("sidplan")), "convert", path, "--map",
                         str(ROOT / "examples/hfb320-map.toml"), "--out", str(out)], check=True, capture_output=True)
-        from sid.data.record import FlightRecord
-
         record = FlightRecord.read(out)
     record = record.replace(data={k: v for k, v in record.data.items() if k not in HFB_LATERAL})
     return ("HFB-320 (flight data)", record, ModelSpec.read(ROOT / "examples/models/hfb320-longitudinal.toml"), ("de", "q"))
@@ -291,37 +296,63 @@ def compare(label, record, spec, pair, local=None, window_s=None) -> None:
     # linear and noise-free, so what its coherence lacks of 1 the windows lose on this record, not the data.
     flown = frequency.model_outputs[0][:, list(frequency.spec.outputs).index(pair[1])]
     clean = record.replace(data={**record.data, pair[1]: flown})
-    alone, (mode_hz, damping) = controls_only(record, frequency, pair[1], [pair[0], *others])
+    controls = [pair[0], *others]
+    alone, (mode_hz, damping) = controls_only(record, frequency, pair[1], controls)
     print(f"the frequency estimate's least damped oscillatory mode: {mode_hz:.3g} Hz, damping ratio {damping:.3g}, "
           f"its envelope decaying by e in {1.0 / (damping * 2.0 * np.pi * mode_hz):.3g} s")
-    excited = {}
+    excited, longest = {}, 0.0
     for kind, estimate in (("single", lambda r: record_response(r, *pair, others=others, window_s=window_s)),
                            ("composite", lambda r: composite_response(r, *pair, others=others))):
         response, ideal, pure = (estimate(r).within(band.low_hz, band.high_hz) for r in (record, clean, alone))
-        excited[kind] = response.excited_band()
+        excited[kind], longest = response.excited_band(), max(longest, response.windows_s[0])
         print(f"coherence {pair[1]}/{pair[0]} ({response.method}), over the excited band "
               f"({excited[kind]['definition']}: {', '.join(f'{a:.3g}-{b:.3g}' for a, b in excited[kind]['intervals_hz'])} Hz, "
               f"{excited[kind]['frequencies']} frequencies): {_coherences(excited[kind])}; the linear model's noise-free "
               f"output on the same record: {_coherences(ideal.excited_band())}; the same model driven by "
-              f"{', '.join([pair[0], *others])} alone from rest: {_coherences(pure.excited_band())}")
+              f"{', '.join(controls)} alone from rest: {_coherences(pure.excited_band())}")
+        print(f"  {response.kind} coherence at or below {COHERENT:g} in the excited band: {_dips(response, mode_hz, damping)}")
+    half_power = 2.0 * damping * mode_hz
+    print(f"the mode's half-power band, 2 zeta f = {half_power:.3g} Hz, holds {half_power * record.duration:.2g} of the "
+          f"record's frequency steps (1/T); a Hann window's noise bandwidth 1.5/T_w narrows to it at T_w = "
+          f"{1.5 / half_power:.3g} s; the longest window used, {longest:.3g} s, smears it over {1.5 / longest / half_power:.2g} "
+          "times its width")
+    repeated = {k: composite_response(controls_only(record, frequency, pair[1], controls, repeats=k)[0], *pair,
+                                      others=others).within(band.low_hz, band.high_hz) for k in REPEATS}
+    print(f"the same model driven by {', '.join(controls)} repeated back to back, from rest, noise-free (composite "
+          "windows; as repeats of the maneuver analysed together): "
+          + "; ".join(f"{k} times ({r.windows_s[0]:.3g} s longest window): {_coherences(r.excited_band())}"
+                      for k, r in repeated.items()))
     print(json.dumps({"record": label, "band": band.to_json([record]), "pair": f"{pair[1]}/{pair[0]}", "excited_band": excited,
                       "largest_difference_time_sd": worst, "wall_s": {"time": t_time, "frequency": t_freq}}))
 
 
-def controls_only(record, frequency, output: str, controls: list[str]):
-    """``record`` with ``output`` replaced by the frequency estimate's linear model driven by ``controls``
-    alone (their deviations from their means), from rest, without noise: a system with exactly those
-    inputs, whose partial and multiple coherence lack of 1 only what the spectral estimate loses; and
-    that model's least damped oscillatory mode (Hz, damping ratio)."""
+def controls_only(record, frequency, output: str, controls: list[str], repeats: int = 1):
+    """A record of ``controls`` (their deviations from their means, played ``repeats`` times back to
+    back) and ``output``, the frequency estimate's linear model driven by them alone from rest, without
+    noise: a system with exactly those inputs, whose partial and multiple coherence lack of 1 only what
+    the spectral estimate loses; and that model's least damped oscillatory mode (Hz, damping ratio)."""
     linear = frequency.extras["linear_models"][0]
     A, B, C, D = linear.arrays(frequency.values[: frequency.n_aero])
     cols, row = [linear.inputs.index(c) for c in controls], list(frequency.spec.outputs).index(output)
-    u = np.column_stack([record[c] - np.mean(record[c]) for c in controls])
-    _, y, _ = signal.lsim((A, B[:, cols], C[[row]], D[[row]][:, cols]), u, np.arange(record.n) * record.dt)
+    u = np.tile(np.column_stack([record[c] - np.mean(record[c]) for c in controls]), (repeats, 1))
+    t = np.arange(len(u)) * record.dt
+    _, y, _ = signal.lsim((A, B[:, cols], C[[row]], D[[row]][:, cols]), u, t)
     poles = [p for p in np.linalg.eigvals(A) if p.imag > 0.0]
     weakest = min(poles, key=lambda p: -p.real / abs(p)) if poles else complex(np.nan, np.nan)
-    return (record.replace(data={**record.data, output: np.reshape(y, -1)}),
+    return (FlightRecord({"t": t, **dict(zip(controls, u.T)), output: np.reshape(y, -1)}, source=f"{record.source} model"),
             (abs(weakest) / (2.0 * np.pi), -weakest.real / abs(weakest)))
+
+
+def _dips(response, mode_hz: float, damping: float) -> str:
+    """Where over ``response``'s excited band its coherence is at most :data:`COHERENT`: each frequency
+    with the input's power there (dB of its peak) and its distance from the mode in half-power bands."""
+    low = np.flatnonzero(response.excited & (response.coherence <= COHERENT))
+    if not len(low):
+        return "none"
+    peak, half_power = np.max(response.input_power), 2.0 * damping * mode_hz
+    return ", ".join(f"{response.frequency_hz[i]:.3g} Hz ({response.coherence[i]:.2f}; input "
+                     f"{10.0 * np.log10(response.input_power[i] / peak):.1f} dB, "
+                     f"{(response.frequency_hz[i] - mode_hz) / half_power:+.1f} half-power bands from the mode)" for i in low)
 
 
 def _most_moved(estimate, reference, spec, scale=None) -> tuple[str, float]:
