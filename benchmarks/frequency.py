@@ -297,10 +297,14 @@ def compare(label, record, spec, pair, local=None, window_s=None) -> None:
     flown = frequency.model_outputs[0][:, list(frequency.spec.outputs).index(pair[1])]
     clean = record.replace(data={**record.data, pair[1]: flown})
     controls = [pair[0], *others]
-    alone, (mode_hz, damping) = controls_only(record, frequency, pair[1], controls)
-    print(f"the frequency estimate's least damped oscillatory mode: {mode_hz:.3g} Hz, damping ratio {damping:.3g}, "
-          f"its envelope decaying by e in {1.0 / (damping * 2.0 * np.pi * mode_hz):.3g} s")
-    excited, longest = {}, 0.0
+    alone = controls_only(record, frequency, pair[1], controls)
+    mode = weakest_mode(frequency, band.low_hz, band.high_hz)
+    if mode is None:
+        print("the frequency estimate has no oscillatory mode within the band")
+    else:
+        print(f"the frequency estimate's least damped oscillatory mode within the band: {mode[0]:.3g} Hz, damping ratio "
+              f"{mode[1]:.3g}, its envelope decaying by e in {1.0 / (mode[1] * 2.0 * np.pi * mode[0]):.3g} s")
+    excited, longest, short = {}, 0.0, False
     for kind, estimate in (("single", lambda r: record_response(r, *pair, others=others, window_s=window_s)),
                            ("composite", lambda r: composite_response(r, *pair, others=others))):
         response, ideal, pure = (estimate(r).within(band.low_hz, band.high_hz) for r in (record, clean, alone))
@@ -310,18 +314,22 @@ def compare(label, record, spec, pair, local=None, window_s=None) -> None:
               f"{excited[kind]['frequencies']} frequencies): {_coherences(excited[kind])}; the linear model's noise-free "
               f"output on the same record: {_coherences(ideal.excited_band())}; the same model driven by "
               f"{', '.join(controls)} alone from rest: {_coherences(pure.excited_band())}")
-        print(f"  {response.kind} coherence at or below {COHERENT:g} in the excited band: {_dips(response, mode_hz, damping)}")
-    half_power = 2.0 * damping * mode_hz
-    print(f"the mode's half-power band, 2 zeta f = {half_power:.3g} Hz, holds {half_power * record.duration:.2g} of the "
-          f"record's frequency steps (1/T); a Hann window's noise bandwidth 1.5/T_w narrows to it at T_w = "
-          f"{1.5 / half_power:.3g} s; the longest window used, {longest:.3g} s, smears it over {1.5 / longest / half_power:.2g} "
-          "times its width")
-    repeated = {k: composite_response(controls_only(record, frequency, pair[1], controls, repeats=k)[0], *pair,
-                                      others=others).within(band.low_hz, band.high_hz) for k in REPEATS}
-    print(f"the same model driven by {', '.join(controls)} repeated back to back, from rest, noise-free (composite "
-          "windows; as repeats of the maneuver analysed together): "
-          + "; ".join(f"{k} times ({r.windows_s[0]:.3g} s longest window): {_coherences(r.excited_band())}"
-                      for k, r in repeated.items()))
+        dips = _dips(response, mode)
+        short = short or bool(dips)
+        print(f"  {response.kind} coherence at or below {COHERENT:g} in the excited band: {dips or 'nowhere'}")
+    if mode is not None:
+        half_power = 2.0 * mode[1] * mode[0]
+        print(f"the mode's half-power band, 2 zeta f = {half_power:.3g} Hz, holds {half_power * record.duration:.2g} of the "
+              f"record's frequency steps (1/T); a Hann window's noise bandwidth 1.5/T_w narrows to it at T_w = "
+              f"{1.5 / half_power:.3g} s; the longest window used, {longest:.3g} s, smears it over "
+              f"{1.5 / longest / half_power:.2g} times its width")
+    if short:
+        repeated = {k: composite_response(controls_only(record, frequency, pair[1], controls, repeats=k), *pair,
+                                          others=others).within(band.low_hz, band.high_hz) for k in REPEATS}
+        print(f"the same model driven by {', '.join(controls)} repeated back to back, from rest, noise-free (composite "
+              "windows; as repeats of the maneuver analysed together): "
+              + "; ".join(f"{k} times ({r.windows_s[0]:.3g} s longest window): {_coherences(r.excited_band())}"
+                          for k, r in repeated.items()))
     print(json.dumps({"record": label, "band": band.to_json([record]), "pair": f"{pair[1]}/{pair[0]}", "excited_band": excited,
                       "largest_difference_time_sd": worst, "wall_s": {"time": t_time, "frequency": t_freq}}))
 
@@ -330,29 +338,37 @@ def controls_only(record, frequency, output: str, controls: list[str], repeats: 
     """A record of ``controls`` (their deviations from their means, played ``repeats`` times back to
     back) and ``output``, the frequency estimate's linear model driven by them alone from rest, without
     noise: a system with exactly those inputs, whose partial and multiple coherence lack of 1 only what
-    the spectral estimate loses; and that model's least damped oscillatory mode (Hz, damping ratio)."""
+    the spectral estimate loses."""
     linear = frequency.extras["linear_models"][0]
     A, B, C, D = linear.arrays(frequency.values[: frequency.n_aero])
     cols, row = [linear.inputs.index(c) for c in controls], list(frequency.spec.outputs).index(output)
     u = np.tile(np.column_stack([record[c] - np.mean(record[c]) for c in controls]), (repeats, 1))
     t = np.arange(len(u)) * record.dt
     _, y, _ = signal.lsim((A, B[:, cols], C[[row]], D[[row]][:, cols]), u, t)
-    poles = [p for p in np.linalg.eigvals(A) if p.imag > 0.0]
-    weakest = min(poles, key=lambda p: -p.real / abs(p)) if poles else complex(np.nan, np.nan)
-    return (FlightRecord({"t": t, **dict(zip(controls, u.T)), output: np.reshape(y, -1)}, source=f"{record.source} model"),
-            (abs(weakest) / (2.0 * np.pi), -weakest.real / abs(weakest)))
+    return FlightRecord({"t": t, **dict(zip(controls, u.T)), output: np.reshape(y, -1)}, source=f"{record.source} model")
 
 
-def _dips(response, mode_hz: float, damping: float) -> str:
+def weakest_mode(frequency, low_hz: float, high_hz: float) -> tuple[float, float] | None:
+    """The frequency estimate's least damped oscillatory mode with its natural frequency within
+    ``low_hz``-``high_hz``, as (Hz, damping ratio); None without one."""
+    linear = frequency.extras["linear_models"][0]
+    A = linear.arrays(frequency.values[: frequency.n_aero])[0]
+    poles = [p for p in np.linalg.eigvals(A) if p.imag > 0.0 and low_hz <= abs(p) / (2.0 * np.pi) <= high_hz]
+    if not poles:
+        return None
+    weakest = min(poles, key=lambda p: -p.real / abs(p))
+    return abs(weakest) / (2.0 * np.pi), -weakest.real / abs(weakest)
+
+
+def _dips(response, mode: tuple[float, float] | None) -> str:
     """Where over ``response``'s excited band its coherence is at most :data:`COHERENT`: each frequency
-    with the input's power there (dB of its peak) and its distance from the mode in half-power bands."""
+    with the input's power there (dB of its peak) and its distance from ``mode`` (Hz, damping ratio) in
+    half-power bands; empty where there is none."""
     low = np.flatnonzero(response.excited & (response.coherence <= COHERENT))
-    if not len(low):
-        return "none"
-    peak, half_power = np.max(response.input_power), 2.0 * damping * mode_hz
+    peak = np.max(response.input_power)
+    away = (lambda f: f", {(f - mode[0]) / (2.0 * mode[1] * mode[0]):+.1f} half-power bands from the mode") if mode else (lambda f: "")
     return ", ".join(f"{response.frequency_hz[i]:.3g} Hz ({response.coherence[i]:.2f}; input "
-                     f"{10.0 * np.log10(response.input_power[i] / peak):.1f} dB, "
-                     f"{(response.frequency_hz[i] - mode_hz) / half_power:+.1f} half-power bands from the mode)" for i in low)
+                     f"{10.0 * np.log10(response.input_power[i] / peak):.1f} dB{away(response.frequency_hz[i])})" for i in low)
 
 
 def _most_moved(estimate, reference, spec, scale=None) -> tuple[str, float]:
