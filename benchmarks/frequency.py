@@ -18,17 +18,44 @@ pair (ordinary; partial and multiple, conditioned on the record's other moving c
 gives them for several inputs) over the excited band: where the input's auto-spectrum is within
 10 dB of its peak (:data:`sid.frequency.response.EXCITED_DB`; a 3-2-1-1 has nulls in its spectrum,
 where no estimator sees a response). They are given for the single window (a quarter of the record,
-or the multisine's period) and for the composite of windows from half to an eighth of the record,
-each beside the same figures of the frequency estimate's linear model flown in time on the same
-record, noise-free: what that output's coherence lacks of 1 the windows lose on the record (a
-response ringing past a window), not the data; and beside the same model driven by the record's
-moving controls alone from rest (no recorded channel among its inputs, no noise: a system with
-exactly the inputs conditioned on), with the model's least damped oscillatory mode. On the F-16
-lateral 3-2-1-1 that system too reaches 0.8 on 67 % of the band in partial and in multiple
-coherence: the Dutch roll (0.49 Hz, damping ratio 0.086) rings for 3.8 s per e-fold, near the 5 s
-windows, so a segment holds responses to inputs outside it; no conditioning on inputs removes that,
-and a 20 s record leaves no room for windows several times longer that still average the segments
-two inputs need. One JSON line per record states the band, the
+or the multisine's period) and for the composite of windows from half to an eighth of the record
+(each window weighed by the inverse fourth power of its random error,
+:data:`sid.frequency.response.COMPOSITE_POWER`), each beside the same figures of the frequency
+estimate's linear model flown in time on the same record, noise-free: what that output's coherence
+lacks of 1 the windows lose on the record (a response ringing past a window), not the data; and
+beside the same model driven by the record's moving controls alone from rest (no recorded channel
+among its inputs, no noise: a system with exactly the inputs conditioned on), with the model's least
+damped oscillatory mode within the band. Every frequency of the excited band where the coherence is
+at or below 0.8 is listed with the input's power there (dB of its peak) and its distance from that
+mode in half-power bands (``2 zeta f`` wide), and the mode's half-power band is set beside the
+longest window's resolution (a Hann window's noise bandwidth, 1.5 / T_w); where a coherence falls
+short, the same model is also driven by the record's controls repeated back to back
+(:data:`REPEATS`), as repeats of the maneuver analysed together would be.
+
+On the F-16 lateral 3-2-1-1 (aileron and rudder each alone, 20 s) the partial coherence of p/da is
+above 0.8 at 67 % of the excited band with 5 s windows (4 of 6 frequencies; multiple coherence
+alike) and at 38 % with the composite (3 of 8; 38 % with the inverse-variance weighting too). The
+frequencies below lie at 0.3-0.9 Hz, within 5 half-power bands of the Dutch roll (0.49 Hz, damping
+ratio 0.086; 0.4 and 0.6 Hz, 1.1 and 1.3 bands off, for the 5 s windows), where the aileron carries
+0 to -7 dB of its peak power: not at the 3-2-1-1's nulls, which lie above 1.3 Hz, outside the band
+10 dB defines, but at the resonance; the model's noise-free output, and the model driven by the
+controls alone, give the same figures, so it is the spectral estimate's bias, not noise. The mode's
+half-power band, 0.085 Hz, holds 1.7 of the 20 s record's frequency steps; a Hann window resolves it
+from 18 s, while the longest window that averages the four segments two inputs need is 6.7 s, whose
+resolution is 2.7 times the band: it smears the peak, and a segment holds the ringing of inputs
+outside it (the envelope decays by e in 3.8 s). The composite cannot weigh in a window that does not
+exist, so neither it nor any single window shows 0.8 at the Dutch roll on this record. Driven by the
+same controls repeated, the model's partial coherence is above 0.8 at 82 % (twice, 40 s), 100 % (three
+times, 60 s, min 0.99) and 100 % (four times): the target wants a record about three times as long,
+as the 60 s lateral multisine records are (100 %, single and composite, min 0.995). The polynomial
+truth's lateral record alike: its mode at 0.28 Hz, damping ratio 0.15, 1.7 steps wide; 50 % single,
+75 % composite (50 % with the inverse-variance weighting), 100 % with the controls played three times. Every other record is at 100 % with the
+composite (the F-16 longitudinal, minimum 0.88; its multisine, 0.82, was 95 % with the inverse-variance
+weighting; the HFB-320, 0.88; the polynomial longitudinal, 0.83); their single windows are at 100 %,
+the polynomial longitudinal's at 71 % (0.4 and 0.6 Hz, at its short period) and the HFB-320's at
+83 % (one frequency, 0.33 Hz, 0.76). On the HFB-320 the least damped mode within the band is the
+phugoid (0.022 Hz, decaying by e in 98 s), which rings across the repeats' joins: its repeated
+figures (60 %, 67 %, 100 %) say nothing of the record. One JSON line per record states the band, the
 excited band and the figures.
 
 The two estimates are fitted to the same structure: the frequency domain frees each integrated
