@@ -19,7 +19,7 @@ import numpy as np
 from maneuvers import Maneuver
 from planner.config import Experiment
 from planner.evaluate import IDENTIFIABLE_REL, Evaluation, evaluate, is_constant, outside_blanket_target
-from sid.display import Summarised
+from sid.display import NOT_IDENTIFIABLE, Summarised
 from sid.estimation.information import Information, fisher_information
 from sid.flight.condition import TrimPoint
 from sid.model.spec import CoefficientSpec, ModelSpec
@@ -174,8 +174,9 @@ class Comparison(Summarised):
 
     @property
     def ratio(self) -> float:
-        """The baseline's worst relative bound over the design's: how many times smaller the design's is."""
-        return self.worst("baseline")[1] / self.worst("design")[1]
+        """The baseline's worst relative bound over the design's: how many times smaller the design's
+        is; NaN where the two cannot be compared (:func:`_quotient`)."""
+        return _quotient(self.worst("baseline")[1], self.worst("design")[1])
 
     @property
     def d_efficiency(self) -> float:
@@ -194,16 +195,31 @@ class Comparison(Summarised):
         for n in self.names:
             against = f"{'truth' if n in self.truth else 'estimates'} {self.values[n]:.3g}"
             mark = "" if not outside_blanket_target(n) else "  (no blanket target)"
+            unknown = [label for label, rel in (("baseline", base[n]), ("designed", design[n])) if np.isinf(rel)]
+            if unknown:
+                mark += f"  ({' and '.join(unknown)} {NOT_IDENTIFIABLE})"
             lines.append(f"{n:>{width}} {against:>12} {100 * base[n]:11.2f} {100 * design[n]:11.2f} "
-                         f"{base[n] / design[n]:7.2f}{mark}")
+                         f"{_ratio(base[n], design[n]):>7}{mark}")
         for label, evaluation in (("baseline", self.own[0]), ("designed", self.own[1])):
             lacked = [n for n in self.names if n not in evaluation.parameters]
             lines.append(f"the {label} record's own structure lacked: {', '.join(lacked) or 'none'}")
         (nb, wb), (nd, wd) = self.worst("baseline"), self.worst("design")
-        lines.append(f"worst relative bound: baseline {nb} {100 * wb:.2f} %, designed {nd} {100 * wd:.2f} % "
-                     f"({self.ratio:.2f}x smaller)")
+        factor = f"{self.ratio:.2f}x smaller" if np.isfinite(self.ratio) else f"one is {NOT_IDENTIFIABLE}"
+        lines.append(f"worst relative bound: baseline {nb} {100 * wb:.2f} %, designed {nd} {100 * wd:.2f} % ({factor})")
         lines.append(f"D-efficiency of the design over the baseline: {self.d_efficiency:.2f}")
         return "\n".join(lines)
+
+
+def _quotient(baseline: float, design: float) -> float:
+    """``baseline / design`` for two relative bounds, NaN where either is infinite (a parameter the
+    flight cannot determine) or the design's is 0: no factor between them means anything."""
+    return baseline / design if np.isfinite(baseline) and np.isfinite(design) and design > 0.0 else float("nan")
+
+
+def _ratio(baseline: float, design: float) -> str:
+    """:func:`_quotient` as a summary shows it, ``–`` where there is none."""
+    quotient = _quotient(baseline, design)
+    return "–" if np.isnan(quotient) else f"{quotient:.2f}"
 
 
 def compare(baseline: Maneuver, design: Maneuver, experiment: Experiment, *, truth: TruthSimulator | None = None,

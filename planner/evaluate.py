@@ -17,7 +17,7 @@ import numpy as np
 from maneuvers import Maneuver
 from planner.config import Experiment
 from sid.flight.condition import TrimPoint
-from sid.display import Summarised
+from sid.display import Summarised, bound_text, json_number
 from sid.errors import ConfigError, EstimationError
 from sid.estimation.base import EstimationResult
 from sid.estimation.forced_noise import errors_in_variables, input_noise_responses
@@ -59,8 +59,9 @@ class ParameterBound:
     Attributes
     ----------
     value : the estimate from the simulated flight (units of the coefficient per unit of the term).
-    crb : predicted Cramér-Rao bound (standard deviation), same unit.
-    rel : ``crb / |value|``.
+    crb : predicted Cramér-Rao bound (standard deviation), same unit; ``inf`` where the flight cannot
+        determine the parameter (:func:`sid.estimation.information.undetermined`).
+    rel : ``crb / |value|`` (``inf`` where ``crb`` is, or the value is 0).
     target : the relative bound asked, or None.
     identifiable : ``rel <= target`` (or :data:`IDENTIFIABLE_REL` without a target), and not in a
         direction the data cannot separate.
@@ -73,10 +74,14 @@ class ParameterBound:
     identifiable: bool
 
     def to_json(self) -> dict[str, Any]:
-        return {"value": self.value, "crb": self.crb, "rel": self.rel, "identifiable": self.identifiable, "target": self.target}
+        """``crb`` and ``rel`` are null where infinite (JSON has no infinity)."""
+        return {"value": self.value, "crb": json_number(self.crb), "rel": json_number(self.rel),
+                "identifiable": self.identifiable, "target": self.target}
 
     def summary(self) -> str:
         target = "no target" if self.target is None else f"target {self.target:.3g}"
+        if np.isinf(self.crb):
+            return f"{self.value:.5g}, {bound_text(self.crb, '')} ({target})"
         return (f"{self.value:.5g} ± {self.crb:.3g} (rel. bound {self.rel:.3g}, {target}, "
                 f"{'identifiable' if self.identifiable else 'NOT identifiable'})")
 
@@ -150,8 +155,9 @@ class Evaluation(Summarised):
                  f"{'parameter':<{width}}  {'value':>11}  {'CRB':>9}  {'rel.':>7}  {'target':>7}  identifiable"]
         for n, b in self.parameters.items():
             target = "–" if b.target is None else f"{b.target:.3g}"
+            verdict = "yes" if b.identifiable else "NO" if np.isfinite(b.crb) else f"NO: {bound_text(b.crb, '')}"
             lines.append(f"{n:<{width}}  {b.value:>11.5g}  {b.crb:>9.3g}  {b.rel:>7.3g}  {target:>7}  "
-                         f"{'yes' if b.identifiable else 'NO'}")
+                         f"{verdict}")
         lines += [f"weak: {w.describe()}" for w in self.weak]
         return "\n".join(lines)
 

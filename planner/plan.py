@@ -10,7 +10,7 @@ import numpy as np
 from maneuvers import Maneuver
 from planner.config import Experiment
 from planner.evaluate import Evaluation, is_constant
-from sid.display import Summarised
+from sid.display import Summarised, json_number
 
 CONSISTENT = (0.8, 1.3)
 """Scatter over predicted bound that confirms the bounds: the median over the parameters must lie
@@ -46,7 +46,7 @@ class Iteration(Summarised):
     def to_json(self) -> dict[str, Any]:
         """The iteration as ``plan.json`` lists it."""
         return {"index": self.index, "change": self.change, "duration": self.evaluation.duration,
-                "worst": {"parameter": self.evaluation.worst[0], "rel_over_target": self.evaluation.worst[1]},
+                "worst": {"parameter": self.evaluation.worst[0], "rel_over_target": json_number(self.evaluation.worst[1])},
                 "parameters": self.bounds_json(), "predicted": dict(self.predicted)}
 
     def summary(self) -> str:
@@ -74,7 +74,7 @@ class TradePoint:
     iteration: int
 
     def to_json(self) -> dict[str, Any]:
-        return {"duration": self.duration, "worst_parameter": self.worst_parameter, "worst_rel_crb": self.worst_rel,
+        return {"duration": self.duration, "worst_parameter": self.worst_parameter, "worst_rel_crb": json_number(self.worst_rel),
                 "met": self.met, "iteration": self.iteration}
 
 

@@ -4,10 +4,12 @@ A result holds records, Jacobians and covariances; the dataclass ``repr`` of an 
 150,000 characters, which a notebook prints whole. A class that mixes in :class:`Summarised`
 (declared ``@dataclasses.dataclass(repr=False)``, so the mixin's ``__repr__`` stands) writes its
 ``summary()`` and gets ``repr`` as that summary's first line and ``_repr_html_`` as the whole of it.
+A bound the data cannot give (infinite) shows as :data:`NOT_IDENTIFIABLE`, and is null in JSON.
 """
 from __future__ import annotations
 
 import html
+import math
 
 REPR_WIDTH = 160
 """Longest ``repr``, characters."""
@@ -27,3 +29,19 @@ class Summarised:
 
     def _repr_html_(self) -> str:
         return f"<pre>{html.escape(self.summary())}</pre>"
+
+
+NOT_IDENTIFIABLE = "not identifiable (no information)"
+"""How a summary shows an infinite Cramér-Rao bound: a parameter the data cannot determine."""
+
+
+def bound_text(bound: float, spec: str) -> str:
+    """A Cramér-Rao bound (or a bound relative to a value) in format ``spec``, or
+    :data:`NOT_IDENTIFIABLE` where it is infinite."""
+    return NOT_IDENTIFIABLE if math.isinf(bound) else format(bound, spec)
+
+
+def json_number(value: float) -> float | None:
+    """``value`` as a JSON number: None (null) where it is infinite or NaN, which JSON cannot hold."""
+    value = float(value)
+    return value if math.isfinite(value) else None

@@ -16,7 +16,7 @@ from planner.linear import CHANNEL_AXES, SLOW_MODES, Mode
 from planner.optimal.allocation import allocate, score, target_index
 from planner.optimal.placement import Placed, refine
 from planner.optimal.problem import DesignProblem, record_information, record_peaks
-from sid.display import Summarised
+from sid.display import Summarised, json_number
 from sid.errors import ConfigError
 from sid.estimation.information import Information
 
@@ -102,7 +102,7 @@ class ClassicalDesign(Summarised):
         """The schedule as plain data (signals as in a maneuver file), predicted bounds, binding limits."""
         return {"criterion": self.criterion, "duration": self.duration, "layout": self.layout, "log_det": self.log_det(),
                 "schedule": [{"start": s, "channel": c, "signal": signal.to_dict()} for s, c, signal in self.schedule],
-                "crb": dict(zip(self.parameters, map(float, self.crb))), "binding": list(self.binding)}
+                "crb": dict(zip(self.parameters, map(json_number, self.crb))), "binding": list(self.binding)}
 
     def summary(self) -> str:
         lines = [f"{self.criterion}-optimal schedule of {len(self.schedule)} classical signals ({self.layout}) over "

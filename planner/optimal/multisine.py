@@ -13,7 +13,7 @@ from scipy.optimize import minimize_scalar
 from maneuvers import Maneuver, ManeuverError, Multisine, band_harmonics, design_multisines, interleave
 from planner.optimal.allocation import Allocation, allocate, score, target_index
 from planner.optimal.problem import DesignProblem, harmonic_information, multisine_information
-from sid.display import Summarised
+from sid.display import Summarised, json_number
 from sid.errors import ConfigError
 from sid.estimation.information import Information
 
@@ -64,7 +64,7 @@ class MultisineDesign(Summarised):
         return {"criterion": self.criterion, "period": self.period, "log_det": self.log_det(),
                 "channels": {c: {"harmonics": list(k), "frequencies_hz": self.frequencies_hz(c).tolist(),
                                  "amplitudes": list(self.amplitudes[c])} for c, k in self.harmonics.items()},
-                "crb": dict(zip(self.parameters, map(float, self.crb))), "binding": list(self.binding)}
+                "crb": dict(zip(self.parameters, map(json_number, self.crb))), "binding": list(self.binding)}
 
     def summary(self) -> str:
         lines = [f"{self.criterion}-optimal multisine of {self.period:g} s, log det M = {self.log_det():.4g}; "

@@ -28,7 +28,7 @@ import numpy as np
 
 from sid.estimation.parameters import ParameterLayout
 from sid.estimation.record_model import RecordModel
-from sid.estimation.information import Information, scaled_inverse
+from sid.estimation.information import Information, scaled_inverse, undetermined
 from sid.model.reference import Reference
 from sid.model.spec import ModelSpec
 from sid.data.record import FlightRecord
@@ -99,4 +99,4 @@ def errors_in_variables(
     middle = np.einsum("kip,i,kiq->pq", S, weight**2 * R, S) + g.T @ g / e.shape[0]
     M_w_inv = scaled_inverse(M_w)
     covariance = M_w_inv @ middle @ M_w_inv
-    return Information.from_covariance(covariance, names)
+    return Information.from_covariance(covariance, names, undetermined(M_w))

@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from sid.display import Summarised
+from sid.display import Summarised, bound_text, json_number
 
 UNEXCITED = 1e3
 """A parameter whose bound alone is this many times its magnitude (or 0.01) is taken as not excited."""
@@ -72,18 +72,45 @@ def scaled_inverse(A: np.ndarray) -> np.ndarray:
     """The inverse of the symmetric positive semi-definite ``A``, taken on ``D A D`` with
     ``D = diag(A)^-1/2`` (a unit diagonal) and scaled back: initial states, biases and aerodynamic
     derivatives differ in scale by many decades, and unscaled, a pseudo-inverse's cutoff relative to
-    the largest singular value drops the well-determined directions. Pseudo-inverse where singular."""
+    the largest singular value drops the well-determined directions. Pseudo-inverse where singular:
+    zero along a direction ``A`` has no information on (:func:`undetermined` names its parameters)."""
+    return _inverse(A)[0]
+
+
+def undetermined(A: np.ndarray) -> np.ndarray:
+    """Which parameters the information ``A`` cannot determine at all (bool, ``(p,)``): those with a
+    weight above :data:`UNDETERMINED` in a direction :func:`scaled_inverse` finds singular, an
+    unexcited parameter among them. Their Cramér-Rao bound is infinite; the pseudo-inverse gives
+    them a finite one, 0 for an unexcited parameter."""
+    return _inverse(A)[1]
+
+
+UNDETERMINED = 1e-8
+"""Squared weight in a singular direction of the normalised information above which a parameter
+counts as undetermined: a component of 1e-4, well above the round-off of an exactly null direction."""
+
+_SINGULAR = 1e-15
+"""Eigenvalues of the normalised information at most this times the largest are taken as zero (numpy's pinv default)."""
+
+
+def _inverse(A: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`scaled_inverse` and :func:`undetermined` of ``A``, from one factorisation."""
     d = np.sqrt(np.maximum(np.diag(A), 0.0))
     with np.errstate(divide="ignore"):
         scale = np.where(d > 0.0, 1.0 / d, 0.0)
     scaled = A * np.outer(scale, scale)
+    unknown = np.zeros(len(d), dtype=bool)
     try:
         inverse = np.linalg.inv(scaled)
         if not np.all(np.isfinite(inverse)) or np.any(np.diag(inverse)[d > 0.0] <= 0.0) or np.any(d <= 0.0):
             raise np.linalg.LinAlgError
     except np.linalg.LinAlgError:
-        inverse = np.linalg.pinv(scaled, hermitian=True)
-    return inverse * np.outer(scale, scale)
+        values, vectors = np.linalg.eigh(scaled)
+        singular = np.abs(values) <= _SINGULAR * np.max(np.abs(values), initial=0.0)
+        kept = vectors[:, ~singular]
+        inverse = (kept / values[~singular]) @ kept.T
+        unknown = np.sum(vectors[:, singular] ** 2, axis=1) > UNDETERMINED
+    return inverse * np.outer(scale, scale), unknown
 
 
 @dataclasses.dataclass(frozen=True)
@@ -114,8 +141,10 @@ class Information(Summarised):
     names : parameter names.
     matrix : the Fisher information ``M`` (``(p, p)``).
     covariance : ``M^-1`` (pseudo-inverse where ``M`` is singular).
-    crb : Cramér-Rao bounds (standard deviations), ``sqrt(diag(M^-1))``.
-    correlation : parameter correlation matrix from ``M^-1``.
+    crb : Cramér-Rao bounds (standard deviations), ``sqrt(diag(M^-1))``; ``inf`` for a parameter the
+        information cannot determine (:func:`undetermined`), where the pseudo-inverse's diagonal would
+        make it look well determined (0 for an unexcited one).
+    correlation : parameter correlation matrix from ``M^-1`` (NaN on the rows of an infinite bound).
     """
 
     names: tuple[str, ...]
@@ -127,21 +156,28 @@ class Information(Summarised):
     @classmethod
     def from_matrix(cls, M: np.ndarray, names: Sequence[str]) -> Information:
         M = 0.5 * (M + M.T)
-        return cls._of(names, M, scaled_inverse(M))
+        cov, unknown = _inverse(M)
+        return cls._of(names, M, cov, unknown)
 
     @classmethod
-    def from_covariance(cls, covariance: np.ndarray, names: Sequence[str]) -> Information:
+    def from_covariance(cls, covariance: np.ndarray, names: Sequence[str],
+                        unknown: np.ndarray | None = None) -> Information:
         """The information of an estimate known by its covariance (a sandwich covariance, say): the
         bounds come from the covariance itself, not from inverting its inverse, which on a flight
-        that hardly sees one parameter loses that parameter's large variance to round-off."""
+        that hardly sees one parameter loses that parameter's large variance to round-off.
+        ``unknown`` (bool, ``(p,)``) marks the parameters the information the covariance was built
+        from cannot determine (:func:`undetermined`); a singular direction of the covariance, as a
+        pseudo-inverse's sandwich gives, marks its parameters too."""
         cov = 0.5 * (covariance + covariance.T)
-        return cls._of(names, scaled_inverse(cov), cov)
+        M, singular = _inverse(cov)
+        return cls._of(names, M, cov, singular if unknown is None else singular | unknown)
 
     @classmethod
-    def _of(cls, names: Sequence[str], M: np.ndarray, cov: np.ndarray) -> Information:
-        crb = np.sqrt(np.maximum(np.diag(cov), 0.0))
+    def _of(cls, names: Sequence[str], M: np.ndarray, cov: np.ndarray, unknown: np.ndarray) -> Information:
+        crb = np.where(unknown, np.inf, np.sqrt(np.maximum(np.diag(cov), 0.0)))
         with np.errstate(invalid="ignore", divide="ignore"):
             corr = cov / np.outer(crb, crb)
+        corr[unknown, :] = corr[:, unknown] = np.nan
         return cls(tuple(names), M, cov, crb, corr)
 
     @classmethod
@@ -149,15 +185,16 @@ class Information(Summarised):
         return cls.from_matrix(fisher_information(S, R), names)
 
     def to_json(self) -> dict[str, Any]:
-        """Bounds, covariance and information as plain data (rows in :attr:`names` order)."""
-        return {"parameters": list(self.names), "crb": self.crb.tolist(), "covariance": self.covariance.tolist(),
-                "information": self.matrix.tolist()}
+        """Bounds, covariance and information as plain data (rows in :attr:`names` order); a bound
+        that is infinite (a parameter the data cannot determine) is null, as JSON has no infinity."""
+        return {"parameters": list(self.names), "crb": [json_number(b) for b in self.crb],
+                "covariance": self.covariance.tolist(), "information": self.matrix.tolist()}
 
     def summary(self) -> str:
         width = max([9] + [len(n) for n in self.names])
         lines = [f"Fisher information of {len(self.names)} parameters, condition number "
                  f"{np.linalg.cond(self.normalised()):.3g} (normalised)"]
-        lines += [f"{n:<{width}}  CRB {b:.4g}" for n, b in zip(self.names, self.crb)]
+        lines += [f"{n:<{width}}  CRB {bound_text(b, '.4g')}" for n, b in zip(self.names, self.crb)]
         lines += [f"weak: {w.describe()}" for w in self.weak_directions()]
         return "\n".join(lines)
 

@@ -1,5 +1,6 @@
 """Two maneuvers compared on one model, on the table aircraft (no JSBSim)."""
 import dataclasses
+import json
 from types import SimpleNamespace
 
 import numpy as np
@@ -120,3 +121,16 @@ def test_bound_growth_adds_the_unknowns_the_linear_design_cannot_see_in_turn():
     assert growth[1] == pytest.approx(1.0 / np.sqrt(1.0 - 0.36))
     assert growth[2] == pytest.approx(1.0 / np.sqrt(1.0 - 0.36 - 0.09))
     assert growth[3] == pytest.approx(growth[2])  # the initial state is orthogonal too
+
+
+def test_a_bound_the_flight_cannot_give_reads_not_identifiable_and_is_null_in_json(doubled):
+    # An undetermined parameter's bound is infinite (the pseudo-inverse had given 0, which the summary divided by).
+    bound = doubled.design.parameters["CY: dr"]
+    lost = dataclasses.replace(bound, crb=float("inf"), rel=float("inf"), identifiable=False)
+    design = dataclasses.replace(doubled.design, parameters={**doubled.design.parameters, "CY: dr": lost})
+    text = dataclasses.replace(doubled, design=design).summary()
+    row = next(line for line in text.splitlines() if line.strip().startswith("CY: dr"))
+    assert row.endswith("inf       –  (designed not identifiable (no information))")
+    assert "designed CY: dr inf %" in text and "one is not identifiable" in text
+    assert json.loads(json.dumps(lost.to_json(), allow_nan=False))["crb"] is None
+    assert "NO: not identifiable" in design.summary()

@@ -113,3 +113,13 @@ def test_bounds_hold_across_decades_of_sensitivity_scale():
                                ["CY: beta", "x0: v", "Cl: alpha^2*beta"])
     exact = np.sqrt(np.diag(np.linalg.inv(X.T @ X / 1e-6))) / scales
     assert np.allclose(info.crb, exact, rtol=1e-6)
+
+
+def test_a_parameter_the_flight_does_not_excite_has_an_infinite_bound():
+    # The sandwich of a pseudo-inverse is zero on such a parameter: a bound of 0, not infinity.
+    rng = np.random.default_rng(7)
+    S = rng.standard_normal((50, 2, 3))
+    S[:, :, 2] = 0.0
+    got = errors_in_variables([S], np.array([1.0, 0.1]), [0.1 * rng.standard_normal((8, 50, 2))], list("abc"))
+    assert np.all(np.isfinite(got.crb[:2])) and np.all(got.crb[:2] > 0.0)
+    assert np.isinf(got.crb[2])

@@ -1,7 +1,10 @@
 """Fisher information, Cramér-Rao bounds, coloured-residual correction, weak directions."""
-import numpy as np
+import json
 
-from sid.estimation.information import Information, coloured_covariance, fisher_information
+import numpy as np
+import pytest
+
+from sid.estimation.information import Information, coloured_covariance, fisher_information, undetermined
 
 
 def test_information_is_the_sum_over_samples():
@@ -69,3 +72,39 @@ def test_round_off_below_zero_on_the_diagonal_is_no_information():
         weak = info.unidentifiable(np.array([-0.5, -1.0]))
     assert np.allclose(normalised, [[1.0, 0.0], [0.0, 0.0]])
     assert weak[0].combination == {"Cm: de": 1.0}
+
+
+def test_an_unexcited_parameter_has_an_infinite_bound_not_zero():
+    # The pseudo-inverse gives a parameter with no information a variance of 0: perfectly determined.
+    x = np.random.default_rng(5).normal(size=200)
+    S = np.stack([x, np.zeros(200)], axis=-1)[:, None, :]
+    info = Information.from_sensitivities(S, np.array([0.5]), ["Cl: beta", "Cl: da"])
+    assert info.crb[0] == pytest.approx(1.0 / np.sqrt(np.sum(x**2) / 0.5), rel=1e-12)
+    assert np.isinf(info.crb[1])
+    assert "Cl: da     CRB not identifiable" in info.summary()
+    written = json.loads(json.dumps(info.to_json(), allow_nan=False))
+    assert written["crb"] == [pytest.approx(info.crb[0]), None]
+
+
+def test_an_exactly_collinear_pair_has_infinite_bounds_and_the_rest_its_own():
+    rng = np.random.default_rng(4)
+    x, y = rng.normal(size=200), rng.normal(size=200)
+    S = np.stack([x, 2 * x, y + 0.3 * x], axis=-1)[:, None, :]
+    info = Information.from_sensitivities(S, np.array([0.5]), ["a", "b", "c"])
+    assert np.all(np.isinf(info.crb[:2]))
+    # c's bound is the one with the pair replaced by the single column they span.
+    alone = Information.from_sensitivities(S[:, :, [0, 2]], np.array([0.5]), ["a", "c"])
+    assert info.crb[2] == pytest.approx(alone.crb[1], rel=1e-9)
+
+
+def test_a_well_determined_set_has_no_undetermined_parameter():
+    S = np.random.default_rng(6).normal(size=(100, 2, 3))
+    M = fisher_information(S, np.array([1.0, 2.0]))
+    assert not undetermined(M).any()
+    np.testing.assert_allclose(Information.from_matrix(M, list("abc")).crb, np.sqrt(np.diag(np.linalg.inv(M))), rtol=1e-12)
+
+
+def test_a_covariance_marks_what_its_information_could_not_determine():
+    # A sandwich built on a pseudo-inverse carries the undetermined parameter's finite (wrong) variance.
+    info = Information.from_covariance(np.diag([0.04, 0.09]), ["a", "b"], np.array([False, True]))
+    assert info.crb[0] == pytest.approx(0.2) and np.isinf(info.crb[1])
