@@ -55,7 +55,7 @@ from sid.errors import EstimationError
 from sid.estimation.base import EstimationResult, Estimator, IterationLog, output_fits
 from sid.estimation.parameters import LINE_SEARCH, ParameterId, ParameterLayout, levenberg_marquardt_step
 from sid.estimation.record_model import RecordModel
-from sid.estimation.information import Information
+from sid.estimation.information import Information, scaled_inverse
 from sid.model.spec import STATES, ModelSpec
 from sid.data.record import FlightRecord
 
@@ -204,8 +204,7 @@ class FilterError(Estimator):
             if iteration > self.max_iter:
                 break
             trial, trial_nu, damping = self._step(theta, M, g, J0, low, high, damping, filters, n_other, iteration)
-            scale = np.sqrt(np.maximum(np.diag(M), 1e-300))
-            crb = np.sqrt(np.maximum(np.diag(np.linalg.pinv(M / np.outer(scale, scale))), 0.0)) / scale
+            crb = np.sqrt(np.maximum(np.diag(scaled_inverse(M)), 1e-300))
             in_bounds = np.abs(trial - theta) / crb
             step = self._physical(trial) - self._physical(theta)
             theta = trial
@@ -224,7 +223,7 @@ class FilterError(Estimator):
         M = M * np.outer(per_unit, per_unit)
         # The named parameters' information with R unknown as well: the Schur complement of R's block.
         p = len(names) - len(self.spec.outputs)
-        info = Information.from_matrix(M[:p, :p] - M[:p, p:] @ np.linalg.solve(M[p:, p:], M[p:, :p]), names[:p])
+        info = Information.from_matrix(M[:p, :p] - M[:p, p:] @ scaled_inverse(M[p:, p:]) @ M[p:, :p], names[:p])
         residuals = np.split(nu[0], np.cumsum([m.n for m in models])[:-1])
         measured = [m.measured for m in models]
         self.result_ = EstimationResult(

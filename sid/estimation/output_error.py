@@ -19,7 +19,7 @@ from sid.errors import EstimationError
 from sid.estimation.base import EstimationResult, Estimator, IterationLog, output_fits
 from sid.estimation.parameters import LINE_SEARCH, ParameterLayout, levenberg_marquardt_step
 from sid.estimation.record_model import RecordModel
-from sid.estimation.information import Information, coloured_covariance
+from sid.estimation.information import Information, coloured_covariance, scaled_inverse
 from sid.model.spec import ModelSpec
 from sid.data.record import FlightRecord
 from sid.flight.tangent import NotConverged
@@ -135,7 +135,7 @@ class OutputError(Estimator):
             theta, S, v, point = trial, S_new, v_new, point_new
             R_new = _noise_of(v)
             cost_new = float(np.prod(R_new))
-            in_bounds = np.abs(step) / np.sqrt(np.maximum(np.diag(np.linalg.pinv(M)), 1e-300))
+            in_bounds = np.abs(step) / np.sqrt(np.maximum(np.diag(scaled_inverse(M)), 1e-300))
             relative_step = float(np.max(in_bounds))
             order = np.argsort(-in_bounds)[:3]
             entry = IterationLog(iteration, cost_new, relative_step, damping, tuple((names[i], float(step[i])) for i in order))

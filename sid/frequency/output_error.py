@@ -29,7 +29,7 @@ from sid.estimation.parameters import LINE_SEARCH, ParameterId, levenberg_marqua
 from sid.frequency.equation_error import constants, model_inputs
 from sid.frequency.fourier import Band, checked_band
 from sid.frequency.linear_model import LinearRecordModel
-from sid.estimation.information import Information
+from sid.estimation.information import Information, scaled_inverse
 from sid.model.spec import ModelSpec
 from sid.data.record import FlightRecord
 from sid.model.terms import CONSTANT
@@ -146,7 +146,7 @@ class FrequencyOutputError(Estimator):
             theta = trials[best]
             v, S = self._residuals(models, theta, slope_of)
             R_new = self._noise(wide, theta, slope_of)
-            in_bounds = np.abs(step) / np.sqrt(np.maximum(np.diag(np.linalg.pinv(M)), 1e-300))
+            in_bounds = np.abs(step) / np.sqrt(np.maximum(np.diag(scaled_inverse(M)), 1e-300))
             order = np.argsort(-in_bounds)[:3]
             entry = IterationLog(iteration, float(np.prod(R_new)), float(np.max(in_bounds)), damping,
                                  tuple((names[i], float(step[i])) for i in order))
@@ -230,7 +230,7 @@ def _coloured(models, v, S, R, M) -> np.ndarray:
         Wk = weighted[rows].reshape(2, n, *weighted.shape[1:])
         middle += np.einsum("cfip,fij,cfjq->pq", Wk, P.reshape(n, parts.shape[2], parts.shape[2]), Wk)
         start += 2 * n
-    inverse = np.linalg.pinv(M)
+    inverse = scaled_inverse(M)
     return inverse @ middle @ inverse
 
 

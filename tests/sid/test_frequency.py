@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import dataclasses
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -11,7 +12,7 @@ from sid.errors import RecordError
 from sid.frequency.equation_error import frequency_regression
 from sid.frequency.fourier import Band, RecursiveFourier, checked_band, excited_band, fourier
 from sid.frequency.linear_model import LinearRecordModel
-from sid.frequency.output_error import FrequencyOutputError, _fly_linear, _simulated_states, noise_band
+from sid.frequency.output_error import FrequencyOutputError, _coloured, _fly_linear, _simulated_states, noise_band
 from sid.frequency.response import record_response
 from sid.identification import identify
 from tests.known_truth import VALUES, fly, fly_inputs, local_derivative, model_spec
@@ -330,3 +331,16 @@ def test_a_slow_airspeed_trend_leaves_the_estimates_within_their_bounds():
     judged = [n for n in estimate.spec.parameter_names if n[:2] in ("CZ", "Cm") and not n.endswith(": 1")]
     misses = {n: (estimate.value(n) - VALUES[n]) / estimate.crb_coloured[estimate.names.index(n)] for n in judged}
     assert all(abs(m) < 3.0 for m in misses.values()), misses
+
+
+def test_the_bounds_with_the_residual_spectrum_keep_a_parameter_of_small_scale():
+    # Parameters in the units of slopes and of biases differ by decades: an unscaled pseudo-inverse's
+    # cutoff, relative to the largest singular value, had dropped the small one's direction, a variance of 0.
+    rng = np.random.default_rng(8)
+    n = 64
+    S = rng.standard_normal((2 * n, 1, 2)) * np.array([1e9, 1e-3])
+    R = np.array([1.0])
+    M = np.einsum("kip,kiq->pq", S, S)
+    covariance = _coloured([SimpleNamespace(omega=np.zeros(n))], rng.standard_normal((2 * n, 1)), S, R, M)
+    # white residuals of variance R: the covariance is the plain M^-1 within the spread of their spectrum
+    np.testing.assert_allclose(np.diag(covariance), np.diag(np.linalg.inv(M)), rtol=0.5)
