@@ -100,6 +100,43 @@ _RECORDED = (
     "accelerations/pdot-rad_sec2", "accelerations/qdot-rad_sec2", "accelerations/rdot-rad_sec2",
     "atmosphere/rho-slugs_ft3",
 )
+
+
+def _check_arguments(aircraft: str, rate_hz: float, integrator: str, pitch_hold_wn: float, pitch_hold_zeta: float) -> None:
+    """Refuse :class:`JSBSimTruth`'s arguments before any file is written: an aircraft not installed
+    (with the close names), a rate, integrator or pitch-hold tuning that cannot be flown."""
+    known = installed_aircraft()
+    if aircraft not in known:
+        close = difflib.get_close_matches(aircraft, known, n=5, cutoff=0.3)
+        raise ConfigError(
+            f"JSBSim aircraft '{aircraft}' is not installed"
+            + (f"; close names: {', '.join(close)}" if close else "")
+            + f" (installed: {len(known)} aircraft in {jsbsim.get_default_root_dir()}/aircraft)"
+        )
+    if not (math.isfinite(rate_hz) and rate_hz > 0.0):
+        raise ConfigError(f"rate_hz must be a positive number of Hz, got {rate_hz!r}")
+    if integrator != "jsbsim-default" and integrator not in INTEGRATORS:
+        raise ConfigError(
+            f"integrator '{integrator}' is unknown (known: {', '.join(INTEGRATORS)}, jsbsim-default)"
+        )
+    if not (pitch_hold_wn > 0.0 and pitch_hold_zeta > 0.0):
+        raise ConfigError(
+            f"pitch_hold_wn ({pitch_hold_wn!r} rad/s) and pitch_hold_zeta ({pitch_hold_zeta!r}) must be positive"
+        )
+
+
+def _held(aircraft: str, held: Mapping[str, float], hold: Mapping[str, float]) -> dict[str, float]:
+    """The fixed control properties of ``aircraft`` (``held``, property -> value) with the values
+    ``hold`` gives; a property in ``hold`` its tables do not read is refused."""
+    unknown = sorted(set(hold) - set(held))
+    if unknown:
+        raise ConfigError(
+            f"hold: {', '.join(unknown)} is not a fixed control property of '{aircraft}' "
+            f"(its tables read these besides elevator, aileron and rudder: {', '.join(held) or 'none'})"
+        )
+    return {**held, **{prop: float(value) for prop, value in hold.items()}}
+
+
 class JSBSimTruth(Trimming, TruthSimulator):
     """A JSBSim aircraft as a bare airframe: surfaces follow the commands, the engine is JSBSim's.
 
@@ -147,24 +184,7 @@ class JSBSimTruth(Trimming, TruthSimulator):
             aircraft=aircraft, pitch_hold=pitch_hold, rate_hz=rate_hz, integrator=integrator,
             hold=dict(hold or {}), pitch_hold_wn=pitch_hold_wn, pitch_hold_zeta=pitch_hold_zeta,
         )
-        known = installed_aircraft()
-        if aircraft not in known:
-            close = difflib.get_close_matches(aircraft, known, n=5, cutoff=0.3)
-            raise ConfigError(
-                f"JSBSim aircraft '{aircraft}' is not installed"
-                + (f"; close names: {', '.join(close)}" if close else "")
-                + f" (installed: {len(known)} aircraft in {jsbsim.get_default_root_dir()}/aircraft)"
-            )
-        if not (math.isfinite(rate_hz) and rate_hz > 0.0):
-            raise ConfigError(f"rate_hz must be a positive number of Hz, got {rate_hz!r}")
-        if integrator != "jsbsim-default" and integrator not in INTEGRATORS:
-            raise ConfigError(
-                f"integrator '{integrator}' is unknown (known: {', '.join(INTEGRATORS)}, jsbsim-default)"
-            )
-        if not (pitch_hold_wn > 0.0 and pitch_hold_zeta > 0.0):
-            raise ConfigError(
-                f"pitch_hold_wn ({pitch_hold_wn!r} rad/s) and pitch_hold_zeta ({pitch_hold_zeta!r}) must be positive"
-            )
+        _check_arguments(aircraft, rate_hz, integrator, pitch_hold_wn, pitch_hold_zeta)
         self.name = f"jsbsim:{aircraft}"
         self.pitch_hold = bool(pitch_hold)
         self.rate_hz = float(rate_hz)
@@ -172,14 +192,23 @@ class JSBSimTruth(Trimming, TruthSimulator):
         self.pitch_hold_wn = float(pitch_hold_wn)
         self.pitch_hold_zeta = float(pitch_hold_zeta)
 
-        root = jsbsim.get_default_root_dir()
         self.airframe = read_airframe(aircraft)
         self._writes = self.airframe.writes
         self._throttle_max = self.airframe.throttle_max
         self.alpha_range = self.airframe.alpha_range
         self.beta_range = self.airframe.beta_range
-        held = dict(self.airframe.held)
+        self._fdm = self._load(aircraft)
+        self._nodes: dict[str, Any] = {}
+        self.hold = _held(aircraft, self.airframe.held, hold or {})
+        self._n_engines = self._fdm.get_propulsion().get_num_engines()
+        self._deflections = {ch: 0.0 for ch in CHANNELS}
+        self._first_runs()
+        self.aircraft = self._read_aircraft(self._fdm.get_model_name() or aircraft)
+        self.default_condition: DefaultCondition = default_condition(aircraft, self.aircraft.mass, self.aircraft.S)
 
+    def _load(self, aircraft: str) -> jsbsim.FGFDMExec:
+        """JSBSim with the bare-airframe copy of ``aircraft`` on the non-rotating planet, in a folder
+        of its own (:attr:`_workdir`, with the canonical initial condition)."""
         jsbsim.FGJSBBase().debug_lvl = 0  # JSBSim's banner and load messages would litter the CLI's output
         # The folder lives as long as the simulator: JSBSim reads the canonical initial condition
         # from it before every trim evaluation and flight.
@@ -191,6 +220,7 @@ class JSBSimTruth(Trimming, TruthSimulator):
         for path, text in ((self._canonical_ic, _CANONICAL_IC_XML), (planet, _PLANET_XML)):
             with open(path, "w", encoding="utf-8") as fh:
                 fh.write(text)
+        root = jsbsim.get_default_root_dir()
         fdm = jsbsim.FGFDMExec(tmp)
         fdm.set_debug_level(0)
         fdm.set_engine_path(os.path.join(root, "engine"))
@@ -200,21 +230,12 @@ class JSBSimTruth(Trimming, TruthSimulator):
         if not fdm.load_planet(planet, False):
             raise SimulationError("JSBSim refused the non-rotating planet definition")
         fdm.disable_output()
-        self._fdm = fdm
-        self._nodes: dict[str, Any] = {}
+        return fdm
 
-        unknown = sorted(set(hold or {}) - set(held))
-        if unknown:
-            raise ConfigError(
-                f"hold: {', '.join(unknown)} is not a fixed control property of '{aircraft}' "
-                f"(its tables read these besides elevator, aileron and rudder: {', '.join(held) or 'none'})"
-            )
-        held.update({prop: float(value) for prop, value in (hold or {}).items()})
-        self.hold = held
-        self._n_engines = fdm.get_propulsion().get_num_engines()
-        self._deflections = {ch: 0.0 for ch in CHANNELS}
-
-        # A first IC run loads the tanks into the mass properties, which the very first one lacks.
+    def _first_runs(self) -> None:
+        """The runs before any flight: the first loads the tanks into the mass properties, which the
+        very first IC lacks, and probes the record's signs (and so the control limits in them); a
+        second starts an engine that gives no thrust yet."""
         self._reset()
         self._set_ic(3000.0 / FT, 100.0 / FT, math.radians(2.0), 0.0)
         self._run_ic()
@@ -222,15 +243,13 @@ class JSBSimTruth(Trimming, TruthSimulator):
         self.control_limits = {
             ch: tuple(sorted(self._signs[ch] * lim for lim in self.airframe.channel_limits[ch])) for ch in CHANNELS
         }
-        if fdm["forces/fbx-prop-lbs"] <= 0.0:
+        if self._fdm["forces/fbx-prop-lbs"] <= 0.0:
             # A piston engine starts only once the first IC run has filled its tanks, and a propeller
             # may windmill at 100 m/s: the thrust line is read where the engine pulls.
             self._reset()
             self._set_ic(3000.0 / FT, 30.0 / FT, math.radians(2.0), 0.0)
             self._set_controls({}, self._throttle_max)
             self._run_ic()
-        self.aircraft = self._read_aircraft(fdm.get_model_name() or aircraft)
-        self.default_condition: DefaultCondition = default_condition(aircraft, self.aircraft.mass, self.aircraft.S)
 
     def record_meta(self) -> dict[str, Any]:
         """The aircraft's default condition, for the record's sidecar."""
