@@ -26,6 +26,7 @@ from collections.abc import Sequence
 
 import numpy as np
 from scipy.optimize import minimize
+from scipy.sparse.linalg import svds
 
 from planner.optimal.problem import DesignProblem
 from planner.optimal.reach import InputBound, bounded_parameters
@@ -38,7 +39,7 @@ SEARCHED = 3
 """Parameters whose ``z`` is searched: those of the largest floors from the starting ``z`` (each
 floor holds either way, so the worst of them still bounds every input's worst relative bound). On
 the F-16 at 25 deg (5 s) the worst was CY: da's, 13.3 %; searching all fourteen gave 13.6 % in 44 s, three
-took 17 s."""
+took 17 s (both with a full SVD per step, before the Lanczos one)."""
 
 
 @dataclasses.dataclass(frozen=True, repr=False)
@@ -59,21 +60,27 @@ def floor(problem: DesignProblem, targets: Sequence[str] | None = None) -> Floor
     chosen, index = bounded_parameters(problem, targets)
     n_t, n_ch = int(round(problem.duration / problem.dt)), len(problem.channels)
     n = n_t * n_ch
-    pulses = np.zeros((n, n_t, n_ch))
-    pulses[np.arange(n), np.arange(n) // n_ch, np.arange(n) % n_ch] = 1.0
-    _, ds = problem.linear.simulate(pulses, problem.dt)  # (pulse, sample, output, q)
     n_out = len(problem.outputs)
-    limit = np.tile([problem.amplitude[c] for c in problem.channels], n_t)
-    # H[p] (rows: sample and output, noise-weighted; columns: pulse at its channel's limit)
-    H = np.moveaxis(ds[:, :, :n_out, :] / np.sqrt(problem.variances)[:, None] * limit[:, None, None, None],
-                    0, -2).reshape(n_t * n_out, n, len(names))
-    white = np.einsum("rap,raq->pq", H, H) + problem.prior  # an input of mean square A_c^2 on every sample alike
+    # The linear model flown from rest is time-invariant: the response to a pulse at sample i is the
+    # response to one at sample 0 delayed by i samples (bit for bit: the recursion starts from exact
+    # zeros), so one pulse per channel gives every column of H, and H_z is block Toeplitz.
+    pulses = np.zeros((n_ch, n_t, n_ch))
+    pulses[np.arange(n_ch), 0, np.arange(n_ch)] = 1.0
+    _, ds = problem.linear.simulate(pulses, problem.dt)  # (channel, sample, output, q)
+    amplitude = np.array([problem.amplitude[c] for c in problem.channels])
+    # base[c, d, o, p]: output o's sensitivity to parameter p, noise-weighted, d samples after a pulse
+    # of channel c at its limit
+    base = ds[:, :, :n_out, :] / np.sqrt(problem.variances)[:, None] * amplitude[:, None, None, None]
+    reads, ahead = _toeplitz(n_t, n_out, n_ch)
+    # an input of mean square A_c^2 on every sample alike: a response d samples late is seen n_t - d times
+    white = np.einsum("cdop,d,cdoq->pq", base, n_t - np.arange(n_t), base) + problem.prior
+
     def negative(z: np.ndarray, j: int) -> tuple[float, np.ndarray]:
         """``-z_j / sqrt(n sigma_max(H_z)^2 + z^T P z)`` (``P`` the prior information) and its gradient in ``z``."""
-        U, s, Vt = np.linalg.svd(H @ z, full_matrices=False)
+        sigma, dsigma = _largest(base, z, reads, ahead)
         prior = problem.prior @ z
-        r = np.sqrt(n * s[0] ** 2 + z @ prior)
-        grad = -(n * s[0] * np.einsum("r,rap,a->p", U[:, 0], H, Vt[0]) + prior) * z[j] / r**3
+        r = np.sqrt(n * sigma ** 2 + z @ prior)
+        grad = -(n * sigma * dsigma + prior) * z[j] / r**3
         grad[j] += 1.0 / r
         return -z[j] / r, -grad
 
@@ -85,3 +92,30 @@ def floor(problem: DesignProblem, targets: Sequence[str] | None = None) -> Floor
         found[j] = max(found[j], -float(result.fun))
     rel = [found[j] / abs(problem.values[j]) for j in index]
     return Floor(problem.duration, tuple(chosen), np.array(rel))
+
+
+def _toeplitz(n_t: int, n_out: int, n_ch: int) -> tuple[np.ndarray, np.ndarray]:
+    """Where :func:`_largest` reads ``H_z`` and the gradient's lags from the pulse responses: ``reads``
+    ``(n_t n_out, n_t n_ch)``, for row (sample ``k``, output ``o``) and column (sample ``i``, channel
+    ``c``), the flat index of ``pulse[c, k - i, o]`` in a pulse padded with a zero sample at delay
+    ``n_t``, which every ``k < i`` reads; ``ahead[d, i]`` the sample ``d`` after sample ``i``, ``n_t``
+    (a padded zero) past the end."""
+    k, o, i, c = np.meshgrid(np.arange(n_t), np.arange(n_out), np.arange(n_t), np.arange(n_ch), indexing="ij", sparse=True)
+    reads = ((c * (n_t + 1) + np.where(k >= i, k - i, n_t)) * n_out + o).reshape(n_t * n_out, n_t * n_ch)
+    return reads, np.minimum(np.arange(n_t)[:, None] + np.arange(n_t)[None, :], n_t)
+
+
+def _largest(base: np.ndarray, z: np.ndarray, reads: np.ndarray, ahead: np.ndarray) -> tuple[float, np.ndarray]:
+    """``sigma_max(H_z)`` and its gradient in ``z``, ``u^T H_p v`` for its singular vectors, from the
+    pulse responses ``base[c, d, o, p]`` (:func:`floor`) and the indices of :func:`_toeplitz`."""
+    n_ch, n_t, n_out, _ = base.shape
+    n = n_t * n_ch
+    pulse = np.concatenate([base @ z, np.zeros((n_ch, 1, n_out))], axis=1)  # (channel, delay, output)
+    # The largest singular triple alone, by Lanczos from a fixed start (the same bound run to run):
+    # a full SVD of H_z at every step was four fifths of the search.
+    u, s, vt = svds(pulse.reshape(-1)[reads], k=1, tol=0.0, v0=np.full(n, 1.0 / np.sqrt(n)))
+    U = np.concatenate([u[:, 0].reshape(n_t, n_out), np.zeros((1, n_out))])
+    V = vt[0].reshape(n_t, n_ch)
+    # u^T H_p v = sum over channel c, delay d, output o of base[c, d, o, p] sum_i V[i, c] U[i + d, o]
+    lagged = np.matmul(V.T, U[ahead]).transpose(1, 0, 2)  # (channel, delay, output)
+    return float(s[0]), np.tensordot(base, lagged, axes=([0, 1, 2], [0, 1, 2]))

@@ -5,6 +5,7 @@ import pytest
 
 from planner import optimal
 from planner.optimal.allocation import score
+from planner.optimal.floor import _largest, _toeplitz
 from planner.optimal.reach import reach
 from tests.planner.test_optimal import AMPLITUDE, EXCURSION, band, problem, setup  # noqa: F401 (fixtures)
 
@@ -107,7 +108,7 @@ def test_overdrive_stays_within_the_held_gain_where_a_control_law_flies(free, de
     assert optimal.overdrive(held, designs["free"], "worst").gain == HELD_GAIN
 
 
-@pytest.mark.slow  # about 100 s on 2 loaded cores: a singular value decomposition per step of the search
+@pytest.mark.slow  # about 16 s on 2 loaded cores: two floors of 5 s each and a multisine design
 def test_the_floor_is_below_every_designed_input_and_scales_with_the_amplitude(setup, free, band):
     floor = optimal.floor(free)
     name, worst = floor.worst
@@ -120,3 +121,39 @@ def test_the_floor_is_below_every_designed_input_and_scales_with_the_amplitude(s
     # the information grows as A^2 at most: twice the amplitudes, half the floor
     doubled = optimal.floor(problem(setup, amplitude={c: 2.0 * a for c, a in AMPLITUDE.items()}, **SHORT))
     np.testing.assert_allclose(doubled.worst[1], worst / 2.0, rtol=2e-2)
+
+
+def test_the_floor_from_its_starting_directions_is_the_dense_formula(setup):
+    # The floor builds H_z from one pulse per channel, by the linear model's shift invariance, and takes
+    # sigma_max by Lanczos; the module docstring's bound from every pulse simulated and a full SVD must agree.
+    small = problem(setup, duration=2.0, dt=0.1)
+    got = optimal.floor(small)
+    n_t, n_ch, n_out = 20, len(small.channels), len(small.outputs)
+    n = n_t * n_ch
+    pulses = np.zeros((n, n_t, n_ch))
+    pulses[np.arange(n), np.arange(n) // n_ch, np.arange(n) % n_ch] = 1.0
+    ds = small.linear.simulate(pulses, small.dt)[1][:, :, :n_out, :]
+    limit = np.tile([small.amplitude[c] for c in small.channels], n_t)
+    H = np.moveaxis(ds / np.sqrt(small.variances)[:, None] * limit[:, None, None, None], 0, -2).reshape(n_t * n_out, n, -1)
+    white = np.einsum("rap,raq->pq", H, H) + small.prior
+    index = [small.parameters.index(p) for p in got.parameters]
+    dense = []
+    for j, z in zip(index, np.linalg.solve(white, np.eye(len(small.parameters))[:, index]).T):
+        sigma = np.linalg.svd(H @ z, compute_uv=False)[0]
+        dense.append(abs(z[j]) / np.sqrt(n * sigma**2 + z @ small.prior @ z) / abs(small.values[j]))
+    dense = np.array(dense)
+    # the search raises only the SEARCHED largest starting floors, judged in the parameters' units
+    searched = np.argsort(dense * np.abs(small.values[index]))[-3:]
+    others = np.setdiff1d(np.arange(len(dense)), searched)
+    np.testing.assert_allclose(got.rel[others], dense[others], rtol=1e-10)
+    assert np.all(got.rel[searched] >= dense[searched] * (1 - 1e-12))
+    # and the search's sigma_max and its gradient are the dense matrix's
+    amplitude = np.array([small.amplitude[c] for c in small.channels])
+    base = ds[:n_ch] / np.sqrt(small.variances)[:, None] * amplitude[:, None, None, None]
+    z = np.random.default_rng(0).standard_normal(len(small.parameters))
+    sigma, gradient = _largest(base, z, *_toeplitz(n_t, n_out, n_ch))
+    dense_sigma = lambda z: np.linalg.svd(H @ z, compute_uv=False)[0]  # noqa: E731
+    assert sigma == pytest.approx(dense_sigma(z), rel=1e-12)
+    step = 1e-6 * np.eye(len(z))
+    np.testing.assert_allclose(gradient, [(dense_sigma(z + h) - dense_sigma(z - h)) / 2e-6 for h in step],
+                               rtol=1e-6, atol=1e-8 * np.max(np.abs(gradient)))
