@@ -167,7 +167,7 @@ def diagnose(
     clock = Clock()
     structure, before = _first_fit(originals, spec, start, confidence, max_iter, clock)
     spec = before.spec
-    setting = _Setting(originals, held, before.R, sum(r.n for r in originals), max_iter, confidence, screens, clock, say)
+    setting = _Setting(originals, held, before.R, max_iter, screens, clock, say)
     with clock("residual analyses"):
         analysis_before = analysis = analyse(before, originals, confidence=confidence)
     say(f"declared model: fit nrmse {before.nrmse:.4f}; {analysis.verdict()}")
@@ -192,10 +192,10 @@ def diagnose(
             if chosen is not None:
                 break
             trials[step.index[candidate.name]] = dataclasses.replace(trials[step.index[candidate.name]], verdict=verdict)
-        rounds.append(Round(step.examined, step.threshold, tuple(trials), chosen[0].name if chosen else None))
+        rounds.append(Round(step.examined, step.threshold, tuple(trials), candidate.name if chosen else None))
         if chosen is None:
             break
-        candidate, statistic, current_spec, current_records, full, corrections = chosen
+        current_spec, current_records, full, corrections = chosen.spec, chosen.records, chosen.fit, chosen.corrections
         verb = _record_addition(added, candidate, statistic, 1.0 - full.nrmse / current.nrmse)
         trials[step.index[candidate.name]] = dataclasses.replace(trials[step.index[candidate.name]], verdict=verb)
         rounds[-1] = dataclasses.replace(rounds[-1], trials=tuple(trials))
@@ -215,25 +215,34 @@ def diagnose(
 @dataclasses.dataclass(frozen=True)
 class _Setting:
     """What stays fixed through a diagnosis: the records as given and held out, the first fit's noise
-    covariance ``R``, the number of samples ``n``, the full fits' iterations, the tests' confidence,
-    the screens, the clock and the log."""
+    covariance ``R``, the full fits' iterations, the screens, the clock and the log (the tests'
+    confidence and the number of samples are each round's :class:`FitContext`'s)."""
 
     originals: Sequence[FlightRecord]
     held: Sequence[FlightRecord]
     R: np.ndarray
-    n: int
     max_iter: int
-    confidence: float
     screens: Screens
     clock: Clock
     say: Callable[[str], None]
 
 
+@dataclasses.dataclass(frozen=True)
+class _Accepted:
+    """A candidate that passed the full fit, the screens and the guards: its model, the records with
+    the sensor corrections applied, its fit, and the corrections so far (effect -> value, SI)."""
+
+    spec: ModelSpec
+    records: Sequence[FlightRecord]
+    fit: EstimationResult
+    corrections: Mapping[SensorEffect, float]
+
+
 def _tried(setting: _Setting, context: FitContext, corrections: Mapping[SensorEffect, float], candidate: Candidate,
-           statistic: float, quick_fit) -> tuple[str, list[Finding], tuple | None]:
+           statistic: float, quick_fit) -> tuple[str, list[Finding], _Accepted | None]:
     """``candidate`` added to ``context``'s model, fitted in full and put through the screens and
     guards: (the verdict that rejects it, "" if none; the findings of an immaterial one; where it is
-    accepted, (candidate, statistic, its model, its records, its fit, the sensor corrections))."""
+    accepted, what it brings, else None)."""
     current, records, clock = context.result, context.records, setting.clock
     totals = _merge(corrections, candidate)
     try:
@@ -249,15 +258,16 @@ def _tried(setting: _Setting, context: FitContext, corrections: Mapping[SensorEf
         return verdict, [], None
     with clock("guards"):
         verdict = (setting.screens.after(candidate, full, totals, context.analysis)
-                   or setting.screens.agree(candidate, current, full, records, new_records, setting.n, setting.confidence)
+                   or setting.screens.agree(candidate, current, full, records, new_records, context.n_samples,
+                                            context.confidence)
                    or _guard(candidate, current, full, setting.held, setting.originals, corrections, totals, setting.R,
-                             setting.n))
+                             context.n_samples))
     immaterial = [] if verdict else _immaterial(candidate, statistic, current, full, records, totals)
     verdict = verdict or (immaterial[0].note if immaterial else "")
     if verdict:
         setting.say(f"  {candidate.name}: {verdict}")
         return verdict, immaterial, None
-    return "", immaterial, (candidate, statistic, new_spec, new_records, full, totals)
+    return "", immaterial, _Accepted(new_spec, new_records, full, totals)
 
 
 def _record_addition(added: list[Added], candidate, statistic: float, gain: float) -> str:
