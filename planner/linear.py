@@ -33,7 +33,8 @@ from sid.model.aero import BODY_COEFFICIENTS, MEASURED_PREFIX, AeroModel, Polyno
 from sid.flight.aircraft import G0, Aircraft
 from sid.flight.condition import Condition, TrimPoint
 from sid.errors import ConfigError
-from sid.model.spec import ModelSpec
+from sid.model.spec import STATES, ModelSpec
+from sid.model.terms import REFERENCE_OFFSETS, AeroEffect, aero_variables, regressor_matrix
 from sid.model.reference import decide_reference
 from sid.truth.base import TruthSimulator
 
@@ -117,10 +118,14 @@ def identification_aero(spec: ModelSpec, theta: np.ndarray, aircraft: Aircraft, 
     The terms expand about the model's reference point and ``vhat`` divides by its speed; what the
     model file leaves out is the trim's (a record flown about the trim has it as its mean).
     """
+    return HeldAero(_polynomial(spec, theta, trim), held_coefficients(spec, aircraft, trim))
+
+
+def _polynomial(spec: ModelSpec, theta: np.ndarray, trim: TrimPoint) -> PolynomialAero:
     reference = decide_reference(spec.reference_alpha if spec.reference_alpha is not None else trim.state["alpha"],
                                  spec.reference_beta if spec.reference_beta is not None else trim.state["beta"],
                                  spec.reference_V if spec.reference_V is not None else trim.state["V"], [])
-    return HeldAero(PolynomialAero(spec, theta, reference), held_coefficients(spec, aircraft, trim))
+    return PolynomialAero(spec, theta, reference)
 
 
 def model_states(spec: ModelSpec) -> tuple[str, ...]:
@@ -261,26 +266,50 @@ class PerturbedLinearisation:
         ``(..., n_t, n_outputs, q)``, exact for the linear models over the finite record (no
         assumption that the response has died out).
         """
+        y, dy, _ = self.flight(u, dt)
+        return y, dy
+
+    def flight(self, u: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray, Flight]:
+        """:meth:`simulate`'s outputs and sensitivities, and the nominal :class:`Flight` they were flown on."""
         nx, nu = self.B.shape[-2:]
-        block = np.zeros(self.A.shape[:1] + (nx + nu, nx + nu))
-        block[:, :nx, :nx], block[:, :nx, nx:] = self.A, self.B
-        hold = expm(block * dt)
-        AdT, BdT = np.swapaxes(hold[:, :nx, :nx], -1, -2), np.swapaxes(hold[:, :nx, nx:], -1, -2)
+        AdT, BdT = self._hold(dt)
         u = np.asarray(u, dtype=float)
         lead, (n_t, _) = u.shape[:-2], u.shape[-2:]
         flat = np.moveaxis(u.reshape((-1, n_t, nu)), 1, 0)[:, None]  # (n_t, 1, m, nu): m signals
         if self.feedback is not None:
             flat = self._flown(flat, AdT[0], BdT[0])
-        drive = flat @ BdT  # (n_t, 1 + 2q, m, nx), every sample at once
-        x = np.zeros(drive.shape)
-        for n in range(n_t - 1):  # time-major, so each step works on one contiguous block
-            x[n + 1] = x[n] @ AdT + drive[n]
+        x = _propagate(AdT, flat @ BdT)  # (n_t, 1 + 2q, m, nx), every drive at once
         y = x @ np.swapaxes(self.C, -1, -2) + flat @ np.swapaxes(self.D, -1, -2)  # (n_t, 1 + 2q, m, ny)
         y = np.moveaxis(y, 0, 2)  # (1 + 2q, m, n_t, ny)
         q = len(self.steps)
         dy = (y[1:q + 1] - y[q + 1:]) / (2.0 * self.steps)[:, None, None, None]
         ny = y.shape[-1]
-        return y[0].reshape(lead + (n_t, ny)), np.moveaxis(dy, 0, -1).reshape(lead + (n_t, ny, q))
+        back = lambda a: np.moveaxis(a[:, 0], 0, 1).reshape(lead + (n_t, a.shape[-1]))  # noqa: E731
+        return (y[0].reshape(lead + (n_t, ny)), np.moveaxis(dy, 0, -1).reshape(lead + (n_t, ny, q)),
+                Flight(back(x), back(flat)))
+
+    def forced(self, forcing: np.ndarray, feedthrough: np.ndarray, initial: np.ndarray, dt: float) -> np.ndarray:
+        """The nominal open loop's outputs ``(..., n_t, n_outputs, r)`` for ``r`` responses at once:
+        driven by ``forcing`` (``(..., n_t, n_states, r)``, the state equations' extra rates, held
+        over each sample), plus ``feedthrough`` (``(..., n_t, n_outputs, r)``) added to the outputs,
+        from the initial states ``initial`` (``(n_states, r)``). The deflections are held as flown:
+        an estimator reads them from the record, whatever law flew them."""
+        nx = self.A.shape[-1]
+        block = np.zeros((2 * nx, 2 * nx))
+        block[:nx, :nx], block[:nx, nx:] = self.A[0], np.eye(nx)
+        hold = expm(block * dt)
+        AdT, GT = hold[:nx, :nx].T, hold[:nx, nx:].T
+        drive = np.moveaxis(np.swapaxes(forcing, -1, -2), -3, 0) @ GT  # (n_t, ..., r, nx)
+        x = _propagate(AdT, drive, np.swapaxes(initial, 0, 1))
+        return np.swapaxes(np.moveaxis(x @ self.C[0].T, 0, -3), -1, -2) + feedthrough
+
+    def _hold(self, dt: float) -> tuple[np.ndarray, np.ndarray]:
+        """``Ad^T, Bd^T`` of every model, zero-order hold at ``dt`` (s)."""
+        nx, nu = self.B.shape[-2:]
+        block = np.zeros(self.A.shape[:1] + (nx + nu, nx + nu))
+        block[:, :nx, :nx], block[:, :nx, nx:] = self.A, self.B
+        hold = expm(block * dt)
+        return np.swapaxes(hold[:, :nx, :nx], -1, -2), np.swapaxes(hold[:, :nx, nx:], -1, -2)
 
     def _flown(self, commands: np.ndarray, AdT: np.ndarray, BdT: np.ndarray) -> np.ndarray:
         """The deflections ``u + K x`` the nominal closed loop flies for ``commands`` (``(n_t, 1, m, nu)``)."""
@@ -291,6 +320,119 @@ class PerturbedLinearisation:
             flown[n] = commands[n] + x @ KT
             x = x @ AdT + flown[n] @ BdT
         return flown
+
+
+def _propagate(AdT: np.ndarray, drive: np.ndarray, start: np.ndarray | None = None) -> np.ndarray:
+    """States ``x[n+1] = x[n] Ad^T + drive[n]`` from ``start`` (zero if None), time on the first axis
+    of ``drive``: time-major, so each step works on one contiguous block."""
+    x = np.zeros(drive.shape)
+    if start is not None:
+        x[0] = start
+    for n in range(len(drive) - 1):
+        x[n + 1] = x[n] @ AdT + drive[n]
+    return x
+
+
+@dataclasses.dataclass(frozen=True)
+class Flight:
+    """A nominal flight on a linear model, deviations from trim: ``states`` ``(..., n_t, n_states)``
+    and the deflections ``flown`` ``(..., n_t, n_inputs)`` (the commands plus any control law's)."""
+
+    states: np.ndarray
+    flown: np.ndarray
+
+
+@dataclasses.dataclass(frozen=True)
+class Unknowns:
+    """What an output-error fit estimates beside the parameters a design aims at: the model's other
+    aerodynamic parameters (its constants, its terms of degree two or more), the initial states where
+    the model fits them (``fit_initial_state``) and its output biases (``output_bias``).
+
+    The linearisation at trim does not see them: a constant shifts the trim, not ``A`` or ``B``, and
+    a term of degree two is second order in the deviations from it. Yet each correlates with the
+    terms of degree one on a real flight, and the fit pays for them: on the F-16 at 20 deg alpha
+    with the pitch hold, whose flight carries a slow excursion of alpha, ``Cm: alpha`` flew at 8.3
+    times the bound predicted without them. :meth:`sensitivities` gives the outputs' sensitivities
+    to them along a flight predicted on the linear model, from the estimator's own sensitivity
+    equations linearised about that flight: parameter ``i`` of coefficient ``C`` with term
+    ``phi_i`` forces the state and output equations with ``d[xdot; y]/dC phi_i(t)``, both taken
+    along the flight (``phi`` = 1 for a constant; a term of degree two or more about the flight's
+    mean alpha and beta, as the estimator's reference is its record's mean), and propagates through
+    the nominal open loop (the deflections are read from the record); an initial state is the free
+    response from it; a bias is one on its output.
+
+    Attributes
+    ----------
+    aero : the identification model at its prior (one parameter set), reference at trim.
+    held : the coefficients it does not declare, at their trim values (:func:`held_coefficients`).
+    aircraft, trim : the airframe and the trimmed flight.
+    parameters : the aerodynamic unknowns: the model's, then any terms the fit may add.
+    initial : the states whose initial values are fitted.
+    biases : the outputs with a fitted bias.
+    """
+
+    aero: PolynomialAero
+    held: Mapping[str, float]
+    aircraft: Aircraft
+    trim: TrimPoint
+    parameters: tuple[AeroEffect, ...]
+    initial: tuple[str, ...]
+    biases: tuple[str, ...]
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        """The unknowns, in the order of :meth:`sensitivities`' last axis."""
+        return (tuple(e.name for e in self.parameters) + tuple(f"initial {s}" for s in self.initial)
+                + tuple(f"bias {o}" for o in self.biases))
+
+    def sensitivities(self, linear: PerturbedLinearisation, flight: Flight, dt: float, step: float = 1e-3) -> np.ndarray:
+        """The outputs' sensitivities (``(..., n_t, n_outputs, r)``, the output's unit per unit of each
+        of :attr:`names`) along ``flight`` (:meth:`PerturbedLinearisation.flight`, at ``dt`` s) on ``linear``."""
+        states, outputs = linear.states, linear.outputs
+        nx = len(states)
+        x = np.tile(np.array([self.trim.state[s] for s in STATES]), flight.states.shape[:-1] + (1,))
+        x[..., [dynamics.IDX[s] for s in states]] += flight.states
+        u = {k: np.full(x.shape[:-1], float(v)) for k, v in self.trim.controls.items()}
+        for j, name in enumerate(linear.inputs):
+            u[name] = u[name] + flight.flown[..., j]
+        coefficients = self.aero.coefficient_names
+        shifts = step * np.concatenate([np.eye(len(coefficients)), -np.eye(len(coefficients))])
+        rows = lambda a: np.broadcast_to(a, shifts.shape[:1] + a.shape)  # noqa: E731
+        rates = dynamics.state_and_output_rates(rows(x), {k: rows(v) for k, v in u.items()},
+                                                HeldAero(self.aero.shifted(shifts), self.held), self.aircraft,
+                                                self.trim.rho, states, outputs)
+        by_coefficient = np.moveaxis(rates[: len(coefficients)] - rates[len(coefficients):], 0, -1) / (2.0 * step)
+        variables = aero_variables(alpha=x[..., 1], beta=x[..., 2], p=x[..., 3], q=x[..., 4], r=x[..., 5], V=x[..., 0],
+                                   de=u["de"], da=u["da"], dr=u["dr"], b=self.aircraft.b, cbar=self.aircraft.cbar,
+                                   reference=self.aero.reference, rate_speed=self.aero.rate_speed)
+        spec = self.aero.spec
+        for angle, given in (("alpha", spec.reference_alpha), ("beta", spec.reference_beta)):
+            if given is None:
+                variables[REFERENCE_OFFSETS[angle]] = np.mean(variables[angle], axis=-1, keepdims=True)
+        phi = regressor_matrix([e.term for e in self.parameters], variables, x.shape[:-1])
+        which = [coefficients.index(e.coefficient) for e in self.parameters]
+        forced = by_coefficient[..., which] * phi[..., None, :]  # (..., n_t, nx + ny, r_aero)
+        extra = len(self.initial) + len(self.biases)
+        forced = np.concatenate([forced, np.zeros(forced.shape[:-1] + (extra,))], axis=-1)
+        initial = np.zeros((nx, forced.shape[-1]))
+        for k, s in enumerate(self.initial):
+            initial[states.index(s), len(self.parameters) + k] = 1.0
+        for k, o in enumerate(self.biases):
+            forced[..., nx + outputs.index(o), len(self.parameters) + len(self.initial) + k] = 1.0
+        # each sample's rates held over the interval that follows it: their mean over it, as the
+        # estimator's integration sees them, not its start's
+        rates = forced[..., :nx, :].copy()
+        rates[..., :-1, :, :] = 0.5 * (rates[..., :-1, :, :] + rates[..., 1:, :, :])
+        return linear.forced(rates, forced[..., nx:, :], initial, dt)
+
+
+def unknowns(spec: ModelSpec, theta: np.ndarray, aircraft: Aircraft, trim: TrimPoint, designed: Sequence[str],
+             added: Sequence[AeroEffect] = ()) -> Unknowns:
+    """The :class:`Unknowns` of a fit of ``spec`` (prior ``theta``) beside the ``designed`` parameters,
+    with the terms of ``added`` (of ``spec``'s coefficients) that the fit may add to it."""
+    return Unknowns(_polynomial(spec, np.asarray(theta, dtype=float), trim), held_coefficients(spec, aircraft, trim),
+                    aircraft, trim, tuple(e for e in spec.parameters if e.name not in designed) + tuple(added),
+                    tuple(s for s in model_states(spec)) if spec.fit_initial_state else (), tuple(spec.output_bias))
 
 
 def linearise_perturbed(

@@ -52,6 +52,8 @@ from planner.inputs import InputDesigner, InputRequest, classical_input, multisi
 from planner.parallel import monte_carlo
 from planner.plan import Iteration, Plan, TradePoint
 from sid.flight.condition import TrimPoint
+from sid.model.spec import ModelSpec
+from sid.model.terms import AeroEffect
 from sid.errors import ConfigError, EstimationError
 from sid.truth import make_truth
 from sid.truth.base import TruthSimulator
@@ -251,7 +253,19 @@ def design_problem(experiment: Experiment, model: Evaluation, duration: float, t
         spec=spec, theta=model.estimate.values[: len(spec.parameter_names)], aircraft=truth.aircraft, trim=trim,
         channels=limits.channels, amplitude=dict(limits.amplitude if amplitude is None else amplitude),
         duration=duration, dt=1.0 / experiment.rate_hz, noise=experiment.sensors.noise,
-        excursion=dict(limits.excursion), feedback=feedback)
+        excursion=dict(limits.excursion), feedback=feedback, added=alpha_powers(experiment.model, spec))
+
+
+def alpha_powers(offered: ModelSpec, spec: ModelSpec) -> tuple[AeroEffect, ...]:
+    """The powers of alpha among ``offered``'s candidates (the model file's) that ``spec`` lacks: the
+    terms the structure determination on a flight can add that the design still counts. A flight
+    with a slow excursion of alpha (the pitch hold's) selects them: on the F-16 at 20 deg alpha the
+    designed flight's structure gained CX: alpha^2, CZ: alpha^3, Cm: alpha^2 and alpha^5, which its
+    design's model, from flights that had selected none, lacked; they correlate with the terms of
+    degree one, whose bounds (Cm: alpha 5.7 times, CZ: alpha 3.2 times the prediction on that
+    model) come out as predicted once the design counts the pool's powers (0.9 and 1.35 times)."""
+    return tuple(AeroEffect(c, t) for c, coef in offered.coefficients.items() if c in spec.coefficients
+                 for t in coef.candidates if set(t.variables) == {"alpha"} and t not in spec.coefficients[c].terms)
 
 
 def reach_of(experiment: Experiment, model: Evaluation, duration: float, truth: TruthSimulator, trim: TrimPoint) -> Reach:

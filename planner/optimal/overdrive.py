@@ -27,8 +27,8 @@ import numpy as np
 
 from maneuvers import Maneuver, Tabulated
 from planner.optimal.allocation import score, target_index
-from planner.optimal.problem import DesignProblem
-from sid.estimation.information import Information, fisher_information
+from planner.optimal.problem import DesignProblem, flown_information
+from sid.estimation.information import Information
 
 GAINS = (1.0, 1.25, 1.6, 2.0, 2.5, 3.2, 4.0, 6.3, 10.0)
 """Gains tried (1: the design as it is). Beyond about 4 the input is nearly a square wave of the
@@ -78,7 +78,7 @@ def overdrive(problem: DesignProblem, maneuver: Maneuver, criterion: str, target
     limit = np.array([problem.amplitude[c] for c in problem.channels])
     g = np.asarray(gains, dtype=float)[:, None, None]
     clipped = np.clip(g * u[None], -limit, limit)
-    outputs, sensitivities = problem.linear.simulate(clipped, problem.dt)
+    outputs, informations = flown_information(problem, clipped)
     keep = np.ones(len(gains), dtype=bool)
     for output, bound in problem.excursion.items():
         keep &= np.max(np.abs(outputs[..., problem.linear.outputs.index(output)]), axis=-1) <= bound
@@ -87,8 +87,6 @@ def overdrive(problem: DesignProblem, maneuver: Maneuver, criterion: str, target
             keep &= np.max(np.abs(np.diff(clipped[..., j], axis=-1)), axis=-1) / problem.dt <= rate[channel]
     keep[0] |= not np.any(keep)
     index = target_index(problem, targets) if criterion != "D" else []
-    n_out = len(problem.outputs)
-    informations = np.stack([problem.prior + fisher_information(s[:, :n_out], problem.variances) for s in sensitivities])
     scores = np.where(keep, score(problem, informations, criterion, index), -np.inf)
     best = int(np.argmax(scores))
     if gains[best] == 1.0:

@@ -9,12 +9,12 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 
 from maneuvers import Maneuver
-from planner.linear import PerturbedLinearisation, linearise_perturbed
+from planner.linear import PerturbedLinearisation, Unknowns, linearise_perturbed, unknowns
 from sid.flight.aircraft import Aircraft
 from sid.flight.condition import TrimPoint
 from sid.errors import ConfigError
-from sid.estimation.information import fisher_information
 from sid.model.spec import ModelSpec
+from sid.model.terms import AeroEffect
 from sid.flight.sensors import DEFAULT_NOISE
 
 
@@ -37,8 +37,16 @@ class DesignProblem:
         sees neither the constants (their information comes from the trim, not the maneuver) nor
         the terms of degree two or more: expanded about the reference (the trim), they are second
         order in the deviations from it (Hall, Gupta and Tyler's Eq. (1); large-amplitude flight identifies them).
+        The fit estimates them all the same, and the initial states: the information of a record
+        flown from rest (:func:`record_information`) counts them as :attr:`unknowns` and leaves
+        them out of the bounds of ``parameters`` (the periodic steady state of the allocation,
+        :func:`multisine_information`, does not: there they carry nothing).
     prior : information already held about ``parameters`` (``(q, q)``), e.g. from earlier flights.
     outputs : the outputs the likelihood fits; default ``spec.outputs``.
+    added : terms the fit may add to ``spec`` (structure determination on the flight), counted
+        among the :attr:`unknowns`.
+    count_unknowns : whether the information of a record counts :attr:`unknowns` (False: the
+        parameters alone, as if the fit knew the rest).
     feedback : control -> state -> gain of a law flown with the input (the pitch hold), deviations:
         the predictions are the closed loop's (:func:`~planner.linear.linearise_perturbed`); the
         amplitude limit then holds for the command.
@@ -58,6 +66,8 @@ class DesignProblem:
     prior: np.ndarray | None = None
     outputs: tuple[str, ...] | None = None
     feedback: Mapping[str, Mapping[str, float]] = dataclasses.field(default_factory=dict)
+    added: tuple[AeroEffect, ...] = ()
+    count_unknowns: bool = True
 
     def __post_init__(self) -> None:
         theta = np.asarray(self.theta, dtype=float)
@@ -100,6 +110,11 @@ class DesignProblem:
         extra = tuple(y for y in self.excursion if y not in self.outputs)
         return linearise_perturbed(self.spec, self.theta, self.aircraft, self.trim, self.outputs + extra,
                                    self.channels, parameters=self.parameters, feedback=self.feedback)
+
+    @functools.cached_property
+    def unknowns(self) -> Unknowns:
+        """What the fit estimates beside :attr:`parameters` (:class:`~planner.linear.Unknowns`)."""
+        return unknowns(self.spec, self.theta, self.aircraft, self.trim, self.parameters, self.added)
 
     @property
     def values(self) -> np.ndarray:
@@ -145,10 +160,39 @@ def record_information(problem: DesignProblem, maneuver: Maneuver) -> np.ndarray
     """Information (prior included) of ``maneuver`` flown from trim on the linearised model.
 
     Simulated at ``problem.dt`` over the maneuver's duration with zero-order hold: transients from
-    rest and responses cut off at the record's end included.
+    rest and responses cut off at the record's end included; the :attr:`DesignProblem.unknowns`
+    counted (:func:`flown_information`).
     """
-    _, ds = fly(problem, maneuver)
-    return problem.prior + fisher_information(ds[:, : len(problem.outputs)], problem.variances)
+    return flown_information(problem, _commands(problem, maneuver))[1]
+
+
+def flown_information(problem: DesignProblem, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Outputs (``(..., n_t, n_outputs)``, every output of the linearisation) and information on the
+    parameters (``(..., q, q)``, prior included) of commands ``u`` (``(..., n_t, n_channels)``, rad)
+    flown from trim on the linear model. With :attr:`DesignProblem.count_unknowns` the information
+    is that left to the parameters once the fit has estimated the unknowns beside them too (the
+    Schur complement of the unknowns' block: its inverse is the parameters' block of the whole
+    inverse), so that a bound that an unknown correlates with is predicted as wide as it flies."""
+    y, ds, flight = problem.linear.flight(u, problem.dt)
+    n_out, q = len(problem.outputs), len(problem.parameters)
+    S = ds[..., :n_out, :]
+    if problem.count_unknowns and problem.unknowns.names:
+        S = np.concatenate([S, problem.unknowns.sensitivities(problem.linear, flight, problem.dt)[..., :n_out, :]], axis=-1)
+    W = S / np.sqrt(problem.variances)[:, None]
+    W = W.reshape(W.shape[:-3] + (-1, W.shape[-1]))
+    M = np.swapaxes(W, -1, -2) @ W
+    if M.shape[-1] > q:
+        scale = np.sqrt(np.maximum(np.diagonal(M, axis1=-2, axis2=-1), np.finfo(float).tiny))
+        scaled = M / (scale[..., :, None] * scale[..., None, :])  # unit diagonal, so one tolerance fits all units
+        cross = scaled[..., :q, q:]
+        kept = scaled[..., :q, :q] - cross @ np.linalg.pinv(scaled[..., q:, q:], rcond=1e-12, hermitian=True) @ np.swapaxes(cross, -1, -2)
+        M = kept * (scale[..., :q, None] * scale[..., None, :q])
+    return y, problem.prior + M
+
+
+def _commands(problem: DesignProblem, maneuver: Maneuver) -> np.ndarray:
+    samples = maneuver.sample(1.0 / problem.dt)
+    return np.stack([getattr(samples, c) for c in problem.channels], axis=-1)
 
 
 def record_peaks(problem: DesignProblem, maneuver: Maneuver) -> dict[str, float]:
@@ -158,6 +202,4 @@ def record_peaks(problem: DesignProblem, maneuver: Maneuver) -> dict[str, float]
 
 
 def fly(problem: DesignProblem, maneuver: Maneuver) -> tuple[np.ndarray, np.ndarray]:
-    samples = maneuver.sample(1.0 / problem.dt)
-    u = np.stack([getattr(samples, c) for c in problem.channels], axis=-1)
-    return problem.linear.simulate(u, problem.dt)
+    return problem.linear.simulate(_commands(problem, maneuver), problem.dt)

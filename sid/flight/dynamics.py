@@ -443,6 +443,19 @@ def _zero_variables(alpha: float) -> dict[str, np.ndarray]:
     return {name: zero for name in ("beta", "phat", "qhat", "rhat", "de", "da", "dr", "alphadot_hat")} | {"alpha": np.full(1, alpha)}
 
 
+def state_and_output_rates(x: np.ndarray, inputs: Mapping[str, np.ndarray], aero: AeroModel, aircraft: Aircraft,
+                           rho: float, states: Sequence[str], outputs: Sequence[str]) -> np.ndarray:
+    """``[xdot of states; outputs]`` at ``x`` (``(..., N_STATES)``): ``(..., n_states + n_outputs)``, each
+    output an integrated state of ``states`` or one of :data:`LINEAR_MEASUREMENTS` (the two halves of
+    a linearisation's ``[A B; C D]`` rows)."""
+    d = derivatives(x, inputs, aero, aircraft, rho)
+    measured = {"ax": d.specific_force[0], "ay": d.specific_force[1], "az": d.specific_force[2],
+                "pdot": d.xdot[..., 3], "qdot": d.xdot[..., 4], "rdot": d.xdot[..., 5]}
+    ys = [x[..., IDX[o]] if o in states else measured[o] for o in outputs]
+    y = np.stack(ys, axis=-1) if ys else np.zeros(x.shape[:-1] + (0,))
+    return np.concatenate([d.xdot[..., [IDX[s] for s in states]], y], axis=-1)
+
+
 def linear_arrays(
     aero: AeroModel,
     aircraft: Aircraft,
@@ -475,12 +488,7 @@ def linear_arrays(
     U = {k: np.full(batch + (2 * cols,), float(v)) for k, v in trim.controls.items()}
     for j, name in enumerate(inputs):
         U[name] = U[name] + perturb[:, nx + j]
-    d = derivatives(X, U, aero, aircraft, trim.rho)
-    measured = {"ax": d.specific_force[0], "ay": d.specific_force[1], "az": d.specific_force[2],
-                "pdot": d.xdot[..., 3], "qdot": d.xdot[..., 4], "rdot": d.xdot[..., 5]}
-    ys = [X[..., IDX[o]] if o in states else measured[o] for o in outputs]
-    y = np.stack(ys, axis=-1) if ys else np.zeros(X.shape[:-1] + (0,))
-    f = np.concatenate([d.xdot[..., idx], y], axis=-1)  # (..., 2 cols, nx + ny)
+    f = state_and_output_rates(X, U, aero, aircraft, trim.rho, states, outputs)  # (..., 2 cols, nx + ny)
     jac = (f[..., :cols, :] - f[..., cols:, :]) / (2.0 * scale)[:, None]  # (..., cols, nx + ny)
     jac = np.swapaxes(jac, -1, -2)  # (..., nx + ny, cols)
     return jac[..., :nx, :nx], jac[..., :nx, nx:], jac[..., nx:, :nx], jac[..., nx:, nx:]

@@ -141,20 +141,14 @@ def test_longitudinal_design_beats_the_baseline(longitudinal):
     assert both.ratio > 2.0, both.summary()
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "measured 2026-12-20 with the bounds taken from the sandwich covariance itself: on the model the "
-    "flights are ranked on, CZ: alpha and Cm: alpha fly 3.1 and 8.3 times the linear prediction (median "
-    "1.69), since that model's constants and powers of alpha (CZ: alpha^3, Cm: alpha^2, alpha^5), which "
-    "the linear design model does not see, correlate with them (planner.compare.bound_losses: Cm: alpha "
-    "0.010 without the constants, 0.30 with them). The bounds are right: 20 Monte Carlo draws give "
-    "scatter / bound 0.77-1.42. Before, the flown bounds were optimistic the same way as the prediction "
-    "and this passed; open in issue 15"))
 def test_longitudinal_design_predicts_the_closed_loop(longitudinal):
     experiment, plan = longitudinal
     final = plan.final
     both = compare(plan.iterations[0].maneuver, final.maneuver, experiment)
     # the linear design, with the hold's feedback in it, predicts the bounds flown on the truth, fitted on
-    # the model the flights are ranked on
+    # the model the flights are ranked on. Its prediction counts what that fit estimates beside the terms of
+    # degree one (planner.linear.Unknowns: constants, powers of alpha, initial states): without them CZ: alpha
+    # and Cm: alpha flew 3.1 and 8.3 times the prediction (median 1.69), with them 1.35 and 0.90 (median 0.90)
     flown = both.design.parameters
     shared = [n for n in final.predicted if n in flown]
     ratio = np.array([flown[n].crb / abs(both.values[n]) / final.predicted[n] for n in shared])

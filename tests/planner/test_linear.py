@@ -236,3 +236,72 @@ def test_feedback_flown_with_the_input_gives_the_closed_loop(truth, trim, spec, 
     plain = linear.linearise_perturbed(spec, theta, truth.aircraft, trim, spec.outputs, ("da", "dr"),
                                        parameters=["Cn: beta", "Cl: da"])
     assert not np.allclose(plain.sensitivities(freqs), lin.sensitivities(freqs), rtol=0.05)
+
+
+def test_unknowns_respond_as_the_nonlinear_model_does(truth, trim, spec, theta):
+    """The outputs' sensitivities to what a fit estimates beside the terms of degree one (a constant,
+    a term of degree three the fit may add, an initial state) along a flight predicted on the linear
+    model, against central differences of the identification model flown nonlinearly; and the
+    information left to the designed parameters is the parameters' block of the whole inverse."""
+    import dataclasses
+
+    from planner.optimal import DesignProblem, record_information
+    from sid.model.terms import AeroEffect, parse_term
+
+    estimated = dataclasses.replace(spec, fit_initial_state=True, reference_beta=0.0)
+    designed = [n for n in estimated.parameter_names if not n.endswith(": 1")]
+    cubic = AeroEffect("Cn", parse_term("beta^3"))
+    dt, t = 0.02, np.arange(0.0, 6.0, 0.02)
+    u = np.stack([np.where(t < 1.0, 0.05, np.where(t < 2.0, -0.05, 0.0)), np.zeros_like(t)], axis=-1)
+    lin = linear.linearise_perturbed(estimated, theta, truth.aircraft, trim, estimated.outputs, ("da", "dr"),
+                                     parameters=designed)
+    _, dy, flight = lin.flight(u, dt)
+    unknowns = linear.unknowns(estimated, theta, truth.aircraft, trim, designed, added=(cubic,))
+    assert unknowns.names == ("CY: 1", "Cl: 1", "Cn: 1", "Cn: beta^3", "initial beta", "initial p", "initial r",
+                              "initial phi")
+    S = unknowns.sensitivities(lin, flight, dt)[..., :4, :]  # the integrated states
+
+    # the same model with Cn: beta^3 at zero, flown nonlinearly with the lateral states integrated
+    text = LATERAL.replace('[coefficients.Cn]\nterms = ["beta", "phat", "rhat", "da", "dr"]',
+                           '[coefficients.Cn]\nterms = ["beta", "phat", "rhat", "da", "dr", "beta^3"]')
+    wider = dataclasses.replace(ModelSpec.from_dict(tomllib.loads(text), source="<lateral>"), reference_beta=0.0)
+    names = wider.parameter_names
+    base = np.insert(theta, names.index("Cn: beta^3"), 0.0)
+    steps = {"Cl: 1": 1e-5, "Cn: 1": 1e-5, "Cn: beta^3": 1e-1}
+    batch = []
+    for name, h in steps.items():
+        for sign in (1.0, -1.0):
+            batch.append(base.copy())
+            batch[-1][names.index(name)] += sign * h
+    batch += [base, base]
+    aero = linear.identification_aero(wider, np.array(batch), truth.aircraft, trim)
+    x0 = np.tile([trim.state[s] for s in STATES], (len(batch), 1))
+    x0[-2, STATES.index("beta")] += 1e-4
+    x0[-1, STATES.index("beta")] -= 1e-4
+    controls = {k: np.full(len(t), v) for k, v in trim.controls.items()}
+    controls["da"] = controls["da"] + flight.flown[:, 0]
+    held = {s: np.full(len(t), trim.state[s]) for s in STATES if s not in spec.states}
+    flown = dynamics.simulate(aero, truth.aircraft, x0, t, controls, rho=trim.rho, forced=held)
+    flown = flown.states[..., [STATES.index(s) for s in spec.states]]
+    differences = [(flown[2 * k] - flown[2 * k + 1]) / (2 * h) for k, h in enumerate(steps.values())]
+    differences.append((flown[-2] - flown[-1]) / 2e-4)
+    for name, direct in zip(list(steps) + ["initial beta"], differences):
+        scale = np.max(np.abs(direct), axis=0)
+        np.testing.assert_allclose(S[..., unknowns.names.index(name)] / scale, direct / scale, atol=0.03, err_msg=name)
+
+    problem = DesignProblem(estimated, theta, truth.aircraft, trim, ("da", "dr"), {"da": 0.1, "dr": 0.1}, 6.0, dt,
+                            parameters=tuple(designed), added=(cubic,))
+    whole = np.concatenate([dy[..., :5, :], unknowns.sensitivities(lin, flight, dt)[..., :5, :]], axis=-1)
+    M = np.einsum("tip,i,tiq->pq", whole, 1.0 / problem.variances, whole)
+    kept = np.linalg.inv(record_information(problem, _held(u, t)))
+    q = len(designed)
+    np.testing.assert_allclose(np.diag(kept), np.diag(np.linalg.inv(M))[:q], rtol=1e-6)
+    alone = np.linalg.inv(record_information(dataclasses.replace(problem, count_unknowns=False), _held(u, t)))
+    assert np.all(np.diag(kept) >= np.diag(alone)) and np.max(np.diag(kept) / np.diag(alone)) > 1.1
+
+
+def _held(u, t):
+    from maneuvers import Maneuver, Tabulated
+
+    return Maneuver(channels={c: [(0.0, Tabulated(t=tuple(t), u=tuple(u[:, j])))] for j, c in enumerate(("da", "dr"))},
+                    duration=float(t[-1] + t[1]), name="doublet")

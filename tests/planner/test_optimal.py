@@ -157,16 +157,21 @@ def test_classical_doublet_width_follows_the_dutch_roll(setup, band, dutch_roll)
 def test_classical_schedule_fits_and_keeps_its_limits(limited, band):
     design = optimal.design_classical(limited, band)
     assert design.program.is_dcp() and np.all(design.plays >= 0.0)
-    starts = [s for s, _, _ in design.schedule]
-    ends = [s + signal.duration for s, _, signal in design.schedule]
-    assert starts[0] == 0.0 and all(e <= s for e, s in zip(ends[:-1], starts[1:])) and ends[-1] <= DURATION
+    # in sequence every signal has a slot of its own; overlapping, each channel's signals follow one another
+    # (counting the initial states and constants the fit estimates, the overlap scores better here)
+    assert design.schedule[0][0] == 0.0
+    for lane in [None] if design.layout == "sequence" else ["da", "dr"]:
+        starts = [s for s, c, _ in design.schedule if lane in (None, c)]
+        ends = [s + signal.duration for s, c, signal in design.schedule if lane in (None, c)]
+        assert all(e <= s for e, s in zip(ends[:-1], starts[1:])) and ends[-1] <= DURATION
     assert {c for _, c, _ in design.schedule} == {"da", "dr"}
     maneuver = design.maneuver()
     maneuver.check_limits(amplitude=AMPLITUDE)
     peaks = optimal.record_peaks(limited, maneuver)
     for output, limit in EXCURSION.items():
         assert peaks[output] <= limit * (1 + 1e-9), output
-    assert "duration" in design.binding
+    # the relaxation's budget is the whole duration in sequence, each channel's when they overlap
+    assert {"duration"} <= set(design.binding) if design.layout == "sequence" else {"duration da", "duration dr"} <= set(design.binding)
     assert np.isfinite(design.log_det()) and np.all(design.crb / np.abs(limited.values) < 5.0)
 
 
