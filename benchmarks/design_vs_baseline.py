@@ -54,6 +54,14 @@ Nyquist frequency: its information lies below 0.6 Hz). The gap to the reach
 or three harmonics per channel at the peak factor it can reach, channels on disjoint harmonics,
 flown from rest (24.5 % periodic, 31.8 % from rest, 20.5 % overdriven, for one design at 25 deg).
 
+The linear model's prediction printed beside (``_losses``) and every design's information now count the
+fit's unknowns (:class:`planner.linear.Unknowns`: the constants, the terms of degree two or more, the powers
+of alpha the model file offers, the initial states), as the fit estimates them: CY: rhat flew 12.4 %
+against 12.6 % predicted at 12 deg, 21.4 against 22.3 % at 17.5 deg, CY: da 22.9 against 21.0 % at 25 deg
+(on the terms of degree one alone the prediction had been near the first figure of each line). Objective
+``bounds``, measured after (``--no-shared --no-classical``): 5.58x at 12 deg, 4.92x at 17.5 deg, 2.87x
+at 25 deg (the same plan as before), against 5.26x, 5.06x and 2.87x.
+
 Reach rows: on the shared model of each plan and the baseline (its estimate, linearised), the
 smallest worst relative bound that any input of the plan's duration, and of 5 s, within the same
 limits can give (:func:`planner.optimal.reach`): where it is above a target, no design meets it.

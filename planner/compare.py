@@ -78,7 +78,8 @@ def worst_relative(evaluation: Evaluation, values: Mapping[str, float], *, over_
 
 UNKNOWNS = ("the terms of degree two or more", "the constants", "the initial states and biases")
 """What a fit estimates beside the terms of degree one, in the order :func:`bound_growth` adds them.
-A design's linear model sees the terms of degree one only (:class:`planner.optimal.DesignProblem`)."""
+A linearisation at trim sees the terms of degree one only; a design counts the rest as the unknowns of
+its predicted bounds (:class:`planner.linear.Unknowns`)."""
 
 
 def _unknown(name: str, aerodynamic: set[str]) -> int:
@@ -94,7 +95,7 @@ def bound_growth(information: np.ndarray, names: Sequence[str], aerodynamic: Seq
     """The CRB of ``parameter`` (its units) estimated with the terms of degree one of ``aerodynamic``
     alone, then with each group of :data:`UNKNOWNS` added in turn (4 values, the last with every one
     of ``names``), from the Fisher ``information`` over ``names``: how much of a flight's bound the
-    linear design model cannot see. Cumulative, so the order matters where groups correlate."""
+    linearisation at trim cannot see. Cumulative, so the order matters where groups correlate."""
     group = np.array([_unknown(n, set(aerodynamic)) for n in names])
     crbs = []
     for last in range(len(UNKNOWNS) + 1):

@@ -262,8 +262,10 @@ def alpha_powers(offered: ModelSpec, spec: ModelSpec) -> tuple[AeroEffect, ...]:
     with a slow excursion of alpha (the pitch hold's) selects them: on the F-16 at 20 deg alpha the
     designed flight's structure gained CX: alpha^2, CZ: alpha^3, Cm: alpha^2 and alpha^5, which its
     design's model, from flights that had selected none, lacked; they correlate with the terms of
-    degree one, whose bounds (Cm: alpha 5.7 times, CZ: alpha 3.2 times the prediction on that
-    model) come out as predicted once the design counts the pool's powers (0.9 and 1.35 times)."""
+    degree one, whose flown bounds were 5.7 (Cm: alpha) and 3.2 times (CZ: alpha) the prediction on
+    that model with its own unknowns counted; with the pool's powers too, 0.90 and 1.35 times for the
+    same input. Counting every candidate of the pool instead overshot (CX: alpha flew at 0.57 times
+    the prediction, the median of the terms of degree one 0.77 against 0.90)."""
     return tuple(AeroEffect(c, t) for c, coef in offered.coefficients.items() if c in spec.coefficients
                  for t in coef.candidates if set(t.variables) == {"alpha"} and t not in spec.coefficients[c].terms)
 

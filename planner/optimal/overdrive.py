@@ -16,7 +16,8 @@ The gain does not drive the airframe out of the linear model's reach: on the F-1
 worst-bound design for CY: da flown at gains 1, 1.6, 2.5 and 4 had its bound on the terms of degree
 one within 2 % of the linear prediction at every gain, and the peaks of beta and p within 8 %; the
 flown bound (33 % down to 26 % as the gain rises) is 1.23-1.26 times the prediction at every gain,
-the unknowns the linear model leaves out (:func:`planner.compare.bound_losses`), not the gain.
+the unknowns the linear model left out then (:func:`planner.compare.bound_losses`), not the gain; its
+prediction now counts them (:func:`planner.optimal.problem.flown_information`).
 """
 from __future__ import annotations
 

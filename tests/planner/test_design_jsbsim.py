@@ -148,7 +148,8 @@ def test_longitudinal_design_predicts_the_closed_loop(longitudinal):
     # the linear design, with the hold's feedback in it, predicts the bounds flown on the truth, fitted on
     # the model the flights are ranked on. Its prediction counts what that fit estimates beside the terms of
     # degree one (planner.linear.Unknowns: constants, powers of alpha, initial states): without them CZ: alpha
-    # and Cm: alpha flew 3.1 and 8.3 times the prediction (median 1.69), with them 1.35 and 0.90 (median 0.90)
+    # and Cm: alpha flew 3.1 and 8.3 times the prediction (median 1.69); with them the design flew another input,
+    # and they flew 1.35 and 0.96 times its prediction (median 0.96, measured 2026-12-21)
     flown = both.design.parameters
     shared = [n for n in final.predicted if n in flown]
     ratio = np.array([flown[n].crb / abs(both.values[n]) / final.predicted[n] for n in shared])
