@@ -398,10 +398,10 @@ class Unknowns:
         coefficients = self.aero.coefficient_names
         shifts = step * np.concatenate([np.eye(len(coefficients)), -np.eye(len(coefficients))])
         rows = lambda a: np.broadcast_to(a, shifts.shape[:1] + a.shape)  # noqa: E731
-        rates = dynamics.state_and_output_rates(rows(x), {k: rows(v) for k, v in u.items()},
-                                                HeldAero(self.aero.shifted(shifts), self.held), self.aircraft,
-                                                self.trim.rho, states, outputs)
-        by_coefficient = np.moveaxis(rates[: len(coefficients)] - rates[len(coefficients):], 0, -1) / (2.0 * step)
+        stepped = dynamics.state_and_output_rates(rows(x), {k: rows(v) for k, v in u.items()},
+                                                  HeldAero(self.aero.shifted(shifts), self.held), self.aircraft,
+                                                  self.trim.rho, states, outputs)
+        by_coefficient = np.moveaxis(stepped[: len(coefficients)] - stepped[len(coefficients):], 0, -1) / (2.0 * step)
         variables = aero_variables(alpha=x[..., 1], beta=x[..., 2], p=x[..., 3], q=x[..., 4], r=x[..., 5], V=x[..., 0],
                                    de=u["de"], da=u["da"], dr=u["dr"], b=self.aircraft.b, cbar=self.aircraft.cbar,
                                    reference=self.aero.reference, rate_speed=self.aero.rate_speed)
