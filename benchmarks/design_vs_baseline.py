@@ -55,7 +55,7 @@ or three harmonics per channel at the peak factor it can reach, channels on disj
 flown from rest (24.5 % periodic, 31.8 % from rest, 20.5 % overdriven, for one design at 25 deg).
 
 The linear model's prediction printed beside (``_losses``) and every design's information now count the
-fit's unknowns (:class:`planner.linear.Unknowns`: the constants, the terms of degree two or more, the powers
+fit's unknowns (:class:`planner.unknowns.Unknowns`: the constants, the terms of degree two or more, the powers
 of alpha the model file offers, the initial states), as the fit estimates them: CY: rhat flew 12.4 %
 against 12.6 % predicted at 12 deg, 21.4 against 22.3 % at 17.5 deg, CY: da 22.9 against 21.0 % at 25 deg
 (on the terms of degree one alone the prediction had been near the first figure of each line). Objective

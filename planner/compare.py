@@ -81,7 +81,7 @@ def worst_relative(evaluation: Evaluation, values: Mapping[str, float], *, over_
 UNKNOWNS = ("the terms of degree two or more", "the constants", "the initial states and biases")
 """What a fit estimates beside the terms of degree one, in the order :func:`bound_growth` adds them.
 A linearisation at trim sees the terms of degree one only; a design counts the rest as the unknowns of
-its predicted bounds (:class:`planner.linear.Unknowns`)."""
+its predicted bounds (:class:`planner.unknowns.Unknowns`)."""
 
 
 def _unknown(name: str, aerodynamic: set[str]) -> int:

@@ -9,7 +9,8 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 
 from maneuvers import Maneuver
-from planner.linear import PerturbedLinearisation, Unknowns, linearise_perturbed, unknowns
+from planner.linear import PerturbedLinearisation, linearise_perturbed
+from planner.unknowns import Unknowns, unknowns
 from sid.flight.aircraft import Aircraft
 from sid.flight.condition import TrimPoint
 from sid.errors import ConfigError
@@ -113,7 +114,7 @@ class DesignProblem:
 
     @functools.cached_property
     def unknowns(self) -> Unknowns:
-        """What the fit estimates beside :attr:`parameters` (:class:`~planner.linear.Unknowns`)."""
+        """What the fit estimates beside :attr:`parameters` (:class:`~planner.unknowns.Unknowns`)."""
         return unknowns(self.spec, self.theta, self.aircraft, self.trim, self.parameters, self.added)
 
     @property

@@ -147,7 +147,7 @@ def test_longitudinal_design_predicts_the_closed_loop(longitudinal):
     both = compare(plan.iterations[0].maneuver, final.maneuver, experiment)
     # the linear design, with the hold's feedback in it, predicts the bounds flown on the truth, fitted on
     # the model the flights are ranked on. Its prediction counts what that fit estimates beside the terms of
-    # degree one (planner.linear.Unknowns: constants, powers of alpha, initial states): without them CZ: alpha
+    # degree one (planner.unknowns.Unknowns: constants, powers of alpha, initial states): without them CZ: alpha
     # and Cm: alpha flew 3.1 and 8.3 times the prediction (median 1.69); with them the design flew another input,
     # and they flew 1.35 and 0.96 times its prediction (median 0.96, measured 2026-12-21)
     flown = both.design.parameters

@@ -246,6 +246,7 @@ def test_unknowns_respond_as_the_nonlinear_model_does(truth, trim, spec, theta):
     import dataclasses
 
     from planner.optimal import DesignProblem, record_information
+    from planner.unknowns import unknowns as unknowns_of
     from sid.model.terms import AeroEffect, parse_term
 
     estimated = dataclasses.replace(spec, fit_initial_state=True, reference_beta=0.0)
@@ -256,7 +257,7 @@ def test_unknowns_respond_as_the_nonlinear_model_does(truth, trim, spec, theta):
     lin = linear.linearise_perturbed(estimated, theta, truth.aircraft, trim, estimated.outputs, ("da", "dr"),
                                      parameters=designed)
     _, dy, flight = lin.flight(u, dt)
-    unknowns = linear.unknowns(estimated, theta, truth.aircraft, trim, designed, added=(cubic,))
+    unknowns = unknowns_of(estimated, theta, truth.aircraft, trim, designed, added=(cubic,))
     assert unknowns.names == ("CY: 1", "Cl: 1", "Cn: 1", "Cn: beta^3", "initial beta", "initial p", "initial r",
                               "initial phi")
     S = unknowns.sensitivities(lin, flight, dt)[..., :4, :]  # the integrated states

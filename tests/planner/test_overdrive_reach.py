@@ -91,9 +91,12 @@ def test_the_loop_flies_the_best_scoring_of_each_assignment_and_phase_set(free, 
             assert driven.score == pytest.approx(-_worst(free, driven.maneuver), rel=1e-6)
             tried.append(-driven.score)
     assert chosen == pytest.approx(min(tried), rel=1e-6)
-    # one phase set of one assignment, as the loop flew before, scores worse
+    # one phase set of one assignment, as the loop flew before, scores worse: by 3 % or more when the score
+    # saw the terms of degree one alone, by 1.4 % (1.204 against 1.221) since it counts the constants,
+    # initial states and powers of alpha the fit estimates too (planner.unknowns.Unknowns), which take
+    # part of every candidate's information alike
     single = optimal.overdrive(free, designs["interleave"].maneuver(seed=request.seed), "worst")
-    assert chosen < 0.97 * -single.score, (chosen, -single.score, sorted(tried))
+    assert chosen < 0.995 * -single.score, (chosen, -single.score, sorted(tried))
 
 
 def test_overdrive_stays_within_the_held_gain_where_a_control_law_flies(free, designs):
