@@ -12,7 +12,7 @@ Cramér-Rao bounds themselves.
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Mapping, Sequence
+from collections.abc import Collection, Mapping, Sequence
 
 import numpy as np
 
@@ -53,27 +53,29 @@ def common_values(evaluations: Sequence[Evaluation], truth_values: Mapping[str, 
     return values, frozenset(known)
 
 
-def judged_bounds(evaluation: Evaluation, values: Mapping[str, float], *, over_target: bool = False
-                  ) -> dict[str, tuple[float, float]]:
+def judged_bounds(evaluation: Evaluation, values: Mapping[str, float], *, over_target: bool = False,
+                  excused: Collection[str] = ()) -> dict[str, tuple[float, float]]:
     """Parameter -> (bound relative to ``values``, CRB / |value|; the limit it is judged against, its
     target or else :data:`planner.evaluate.IDENTIFIABLE_REL`) of the parameters a blanket target
     covers (first-order terms, :func:`planner.evaluate.outside_blanket_target`), with ``over_target``
-    those a target names too."""
+    those a target names too; ``excused`` left out (estimated in the fit, not judged:
+    :meth:`planner.loop._Session.excused`)."""
     bounds = {}
     for n, b in evaluation.parameters.items():
-        if outside_blanket_target(n) and not (over_target and b.target is not None):
+        if n in excused or (outside_blanket_target(n) and not (over_target and b.target is not None)):
             continue
         rel = b.crb / abs(values[n]) if values[n] != 0.0 else float("inf")
         bounds[n] = (rel, b.target or IDENTIFIABLE_REL)
     return bounds
 
 
-def worst_relative(evaluation: Evaluation, values: Mapping[str, float], *, over_target: bool = False) -> tuple[str, float]:
+def worst_relative(evaluation: Evaluation, values: Mapping[str, float], *, over_target: bool = False,
+                   excused: Collection[str] = ()) -> tuple[str, float]:
     """The largest bound relative to ``values`` (CRB / |value|) among :func:`judged_bounds`: (name,
     relative bound); with ``over_target``, each relative bound over its limit (half without a target,
     as :attr:`planner.evaluate.Evaluation.worst`), a parameter named by a target counted too."""
     ratios = {n: rel / limit if over_target else rel
-              for n, (rel, limit) in judged_bounds(evaluation, values, over_target=over_target).items()}
+              for n, (rel, limit) in judged_bounds(evaluation, values, over_target=over_target, excused=excused).items()}
     name = max(ratios, key=ratios.get)
     return name, ratios[name]
 

@@ -28,7 +28,11 @@
    reach, the parameters that miss and the limits that bind. Flights are ranked (and ``bounds``
    stops) on one model holding every term their structures selected (:meth:`_Session.rank`): each
    on its own terms, a flight that selects fewer looks tighter. The plan's verdict (``met``) is
-   taken on the same model as its trade-table row, so that it never contradicts the ranking.
+   taken on the same model as its trade-table row, so that it never contradicts the ranking. A
+   flight is judged there on the targets; a term only other flights selected, which neither the
+   model file declares nor a target covers, is estimated in its fit (so it counts in the targeted
+   bounds) but not held to the rule for a term without a target (:meth:`_Session.excused`); the
+   plan names each such term it leaves unidentified and the flight that identifies it.
 
 The objectives never look inside a designer: the multisine and the classical sequence are two
 :data:`planner.inputs.InputDesigner`, and another form of input plugs in as a third.
@@ -50,7 +54,7 @@ from planner.linear import excitation_band, linearise_model, modes
 from planner.optimal import DesignProblem, Reach, reach
 from planner.inputs import InputDesigner, InputRequest, classical_input, multisine_input
 from planner.parallel import monte_carlo
-from planner.plan import Iteration, Plan, TradePoint
+from planner.plan import Iteration, Plan, TradePoint, WeakTerm
 from sid.flight.condition import TrimPoint
 from sid.model.spec import ModelSpec
 from sid.model.terms import AeroEffect
@@ -173,8 +177,31 @@ class _Session:
         fitted = [f for f in fits.values() if f is not None]
         values = common_values(fitted)[0] if fitted else {}
         self.values = values
-        return {i: ("", float("inf")) if f is None else worst_relative(f, values, over_target=over_target)
+        flown = {it.index: it for it in iterations}
+        return {i: ("", float("inf")) if f is None else worst_relative(
+                    f, values, over_target=over_target, excused=self.excused(flown[i], f) if over_target else ())
                 for i, f in fits.items()}
+
+    def excused(self, iteration: Iteration, fit: Evaluation) -> frozenset[str]:
+        """The parameters of ``fit`` (``iteration``'s record on the model of every flight) that its
+        verdict on the targets leaves out: terms another flight's structure selected that neither the
+        model file declares nor ``iteration``'s own structure selected, and that no target covers.
+
+        The targets are the user's: a target named, or a blanket one over every first-order term
+        selected. :data:`planner.evaluate.IDENTIFIABLE_REL` is the project's rule for a term without
+        one, which says whether a term a structure selected is identified. A term this flight's
+        structure left out is one its identification would not report, so that rule has nothing to
+        judge on it. It stays estimated in the fit, so that its uncertainty and its correlation with
+        the targeted terms count in their bounds: a flight that selects fewer terms does not look
+        tighter on the targets for it (:meth:`on_one_model`). Judged at that rule instead, the term one
+        flight found held every other one to it: on the table aircraft the truth's CY: rhat (0.5),
+        selected by one search candidate, was at 53 % on a 5.66 s flight and 65 % on 12 s ones that
+        met every target, and the ``time`` search found nothing shorter than the longest flight. The
+        plan names each term so left out and the flight that identifies it (:class:`planner.plan.WeakTerm`).
+        """
+        declared = set(self.experiment.model.parameter_names)
+        return frozenset(n for n, b in fit.parameters.items()
+                         if b.target is None and n not in declared and n not in iteration.evaluation.parameters)
 
     def _refit(self, iteration: Iteration, model: ModelSpec) -> Evaluation | None:
         """``iteration``'s record fitted on ``model`` (:meth:`on_one_model`); None where it cannot be.
@@ -364,8 +391,10 @@ def design(
         best = session.iterations[min(meeting, key=lambda p: (p.duration, p.worst_rel)).iteration]
     trade = trade_table(flights)
     timings["trade table"] = time.perf_counter() - clock
-    met, message = _verdict(best, session.bindings.get(best.index, ()), objective, _judged(session, best, flights))
-    plan = Plan(experiment, session.iterations, best.index, met, message, None, timings, objective, trade, flights)
+    judged = _judged(session, best, flights)
+    met, message = _verdict(best, session.bindings.get(best.index, ()), objective, judged)
+    plan = Plan(experiment, session.iterations, best.index, met, message, None, timings, objective, trade, flights,
+                judged.weak if judged is not None else ())
     draws = experiment.monte_carlo if monte_carlo_draws is None else monte_carlo_draws
     if draws > 0:
         clock = time.perf_counter()
@@ -502,11 +531,13 @@ def pitch_hold_feedback(experiment: Experiment, truth: TruthSimulator, trim: Tri
 @dataclasses.dataclass(frozen=True)
 class _Judged:
     """The plan on the model its flights were ranked on (:func:`on_one_model`): the targets it misses
-    there, parameter -> (relative bound, its limit), and its worst relative bound (parameter, bound)."""
+    there, parameter -> (relative bound, its limit), its worst relative bound (parameter, bound), its
+    parameter count and the terms its verdict leaves out unidentified (:meth:`_Session.excused`)."""
 
     misses: Mapping[str, tuple[float, float]]
     worst: tuple[str, float]
     count: int
+    weak: tuple[WeakTerm, ...] = ()
 
 
 def _judged(session: _Session, best: Iteration, flights: Sequence[TradePoint]) -> _Judged | None:
@@ -514,10 +545,17 @@ def _judged(session: _Session, best: Iteration, flights: Sequence[TradePoint]) -
     ``best`` is not among ``flights`` (it passed a limit, or cannot fit that model)."""
     if not any(p.iteration == best.index for p in flights):
         return None
-    fit = session.shared[best.index]
-    bounds = judged_bounds(fit, session.values, over_target=True)
+    fit, values = session.shared[best.index], session.values
+    excused = session.excused(best, fit)
+    bounds = judged_bounds(fit, values, over_target=True, excused=excused)
+    weak = []
+    for name, (rel, limit) in judged_bounds(fit, values, over_target=True).items():
+        if name in excused and rel > limit:
+            identifying = sorted((p.duration, p.iteration) for p in flights if name in session.shared[p.iteration].parameters
+                                 and session.shared[p.iteration].parameters[name].crb <= limit * abs(values[name]))
+            weak.append(WeakTerm(name, rel, limit, *(identifying[0] if identifying else (None, None))))
     return _Judged({n: (rel, limit) for n, (rel, limit) in bounds.items() if rel > limit},
-                   worst_relative(fit, session.values), len(fit.parameters))
+                   worst_relative(fit, values), len(fit.parameters), tuple(weak))
 
 
 def _line(iteration: Iteration) -> str:
@@ -537,17 +575,21 @@ def _verdict(best: Iteration, binding: tuple[str, ...], objective: str, judged: 
     else:
         missed = [f"{n} ({100 * rel:.0f} % against {100 * limit:.0f} %)" for n, (rel, limit) in judged.misses.items()]
         (name, rel), count, where = judged.worst, judged.count, "fitted on the model of every flight kept"
+    weak = "" if judged is None or not judged.weak else (
+        "; " + ", ".join(w.describe() for w in judged.weak) + ": estimated in this maneuver's fit, so counted in the "
+        f"bounds above, but not identified by it (over {100 * judged.weak[0].limit:.0f} %; only other flights' "
+        "structures selected it and no target covers it)")
     if not missed:
         reach = {"targets": "every target is met", "bounds": "the smallest worst bound found",
                  "time": "the shortest maneuver found that meets every target"}[objective]
         return True, (f"{reach} by iteration {best.index}: all {count} parameters {where} in "
-                      f"{evaluation.duration:.2f} s, worst relative bound {100 * rel:.1f} % ({name})")
+                      f"{evaluation.duration:.2f} s, worst relative bound {100 * rel:.1f} % ({name})" + weak)
     limit_text = ", ".join(binding) if binding else "the maneuver's duration"
     # ranked on one model, the smallest worst bound may be a flight whose own structure selected a term
     # that the others left out and that misses its target: the plan says both
     found = f"the smallest worst bound found by iteration {best.index}, but " if objective == "bounds" else ""
     return False, (f"{found}the targets cannot be met within the limits: {', '.join(missed)} miss; the best plan is "
-                   f"iteration {best.index}; binding: {limit_text}")
+                   f"iteration {best.index}; binding: {limit_text}" + weak)
 
 
 def _why_missed(name: str, bound: ParameterBound) -> str:

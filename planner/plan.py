@@ -78,6 +78,39 @@ class TradePoint:
                 "met": self.met, "iteration": self.iteration}
 
 
+@dataclasses.dataclass(frozen=True)
+class WeakTerm:
+    """A term the plan's fit estimates but does not identify, which the verdict leaves out
+    (:meth:`planner.loop._Session.excused`): another flight's structure selected it, neither the model
+    file nor the plan's own structure did, and no target covers it.
+
+    Attributes
+    ----------
+    parameter : ``"COEF: TERM"``.
+    rel : its relative bound on the plan (CRB / |value|, on the model of every flight kept).
+    limit : the relative bound that would count it identifiable (:data:`planner.evaluate.IDENTIFIABLE_REL`).
+    identified_at : the shortest duration (s) among the flights kept at which it is within ``limit``
+        on the same model, or None where none is.
+    iteration : that flight's iteration, or None.
+    """
+
+    parameter: str
+    rel: float
+    limit: float
+    identified_at: float | None
+    iteration: int | None
+
+    def to_json(self) -> dict[str, Any]:
+        return {"parameter": self.parameter, "rel_crb": self.rel, "limit": self.limit,
+                "identified_at_duration": self.identified_at, "iteration": self.iteration}
+
+    def describe(self) -> str:
+        """``CY: rhat 53 % (identified from 8.00 s, iteration 3)``."""
+        where = ("no flight flown identifies it" if self.identified_at is None
+                 else f"identified from {self.identified_at:.2f} s, iteration {self.iteration}")
+        return f"{self.parameter} {100 * self.rel:.0f} % ({where})"
+
+
 @dataclasses.dataclass(frozen=True, repr=False)
 class MonteCarlo(Summarised):
     """Actual scatter of maximum-likelihood estimates over noise draws against the predicted bounds.
@@ -173,6 +206,8 @@ class Plan(Summarised):
     trade : the trade table, shortest duration first (:class:`TradePoint`).
     flights : every iteration that kept the limits as a :class:`TradePoint`, its worst bound on the
         same model as every other's (:func:`planner.loop.on_one_model`): what ``trade`` is taken from.
+    weak : the terms the plan's fit estimates without identifying them and that the verdict leaves out
+        (:class:`WeakTerm`): found only by other flights, with no target.
     """
 
     experiment: Experiment
@@ -185,6 +220,7 @@ class Plan(Summarised):
     objective: str = "targets"
     trade: Sequence[TradePoint] = ()
     flights: Sequence[TradePoint] = ()
+    weak: Sequence[WeakTerm] = ()
 
     @property
     def final(self) -> Iteration:
@@ -207,6 +243,7 @@ class Plan(Summarised):
             "best_iteration": self.best,
             "trade": [p.to_json() for p in self.trade],
             "flights": [p.to_json() for p in self.flights],
+            "weak_terms": [w.to_json() for w in self.weak],
             "monte_carlo": None if self.monte_carlo is None else self.monte_carlo.to_json(),
             "truth": self.experiment.truth,
             "condition": self.experiment.condition.describe(),

@@ -85,6 +85,14 @@ def _summary_section(plan: Plan) -> Section:
                   "the plan's maneuver flown on the truth aircraft with sensor noise: what the test flight is "
                   "predicted to give."),
     ]
+    if plan.weak:
+        summary.append(Table(
+            ("parameter", "rel. bound", "identified from (s)", "by iteration"),
+            tuple((w.parameter, num(w.rel, 3), "none" if w.identified_at is None else f"{w.identified_at:.2f}",
+                   "–" if w.iteration is None else str(w.iteration)) for w in plan.weak),
+            f"Terms the plan's fit estimates but does not identify (over {100 * plan.weak[0].limit:.0f} %): another "
+            "flight's structure selected them, neither the model file nor the plan's did, and no target covers "
+            "them. They count in the other bounds; the flight named identifies them.", "lrrl"))
     if plan.timings:
         summary.append(Table(("stage", "wall time (s)"), tuple((k, f"{v:.2f}") for k, v in plan.timings.items()),
                              "Where the design's time went.", "lr"))

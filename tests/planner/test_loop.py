@@ -141,3 +141,60 @@ def test_a_carried_term_a_flight_cannot_separate_is_held_out_of_that_flights_fit
     assert "CX: abs_de" in session.values
     assert lines == ["iteration 1: CX: abs_de held out of its fit on the model of every flight (its record cannot tell "
                      "it from the other terms; the flights that can estimate it)"]
+
+
+def _constructed_flights(experiment, short_beta_rel):
+    """Two flights on ``experiment`` without flying: the first (8 s) selected CY: rhat and identifies it
+    at 20 %, the second (4 s) did not select it and, fitted on the model of both, has it at 60 % and
+    CY: beta at ``short_beta_rel``; every other first-order term at 10 %, every value 1."""
+    from types import SimpleNamespace
+
+    from planner.compare import shared_model
+    from planner.evaluate import ParameterBound
+
+    def bounds(spec, rel):
+        out = {}
+        for n in spec.parameter_names:
+            target = experiment.targets.get(n) if outside_blanket_target(n) else experiment.target(n)
+            out[n] = ParameterBound(1.0, rel.get(n, 0.1), rel.get(n, 0.1), target, True)
+        return out
+
+    cy = experiment.model.coefficients["CY"].terms
+    found = experiment.model.with_terms({"CY": cy + (parse_term("rhat"),)})
+    own = [SimpleNamespace(structure=SimpleNamespace(spec=spec), parameters=bounds(spec, {}), duration=duration)
+           for spec, duration in ((found, 8.0), (experiment.model, 4.0))]
+    flights = [Iteration(i, None, e, "") for i, e in enumerate(own)]
+    model = shared_model(own)
+    fits = [SimpleNamespace(structure=SimpleNamespace(spec=model), parameters=bounds(model, rel))
+            for rel in ({"CY: rhat": 0.2}, {"CY: rhat": 0.6, "CY: beta": short_beta_rel})]
+    session = _Session(experiment, None, None, multisine_input, lambda line: None, {})
+    terms = tuple((c, coef.terms) for c, coef in model.coefficients.items())
+    session.refits.update({(i, terms): fit for i, fit in enumerate(fits)})
+    return session, flights
+
+
+def test_a_term_only_another_flight_selected_is_estimated_but_not_held_to_the_rule_without_a_target(tmp_path):
+    from planner.loop import _judged, _verdict
+    from planner.plan import TradePoint, WeakTerm
+
+    experiment = Experiment.read(write_experiment(tmp_path / "experiment.toml", targets=REACHABLE))
+    session, flights = _constructed_flights(experiment, 0.1)
+    # the short flight meets the targets on the model of both: CY: rhat, which its own structure left out
+    # and no target covers, is estimated there, not judged at the 50 % that identifies a term
+    assert not session.rank(flights, "time")[1][0]
+    points = [TradePoint(d, "", 0.0, True, i) for i, d in ((0, 8.0), (1, 4.0))]
+    judged = _judged(session, flights[1], points)
+    assert judged.misses == {}
+    assert judged.weak == (WeakTerm("CY: rhat", 0.6, 0.5, 8.0, 0),)
+    met, message = _verdict(flights[1], (), "time", judged)
+    assert met and "CY: rhat 60 % (identified from 8.00 s, iteration 0)" in message
+    # the targets are judged on that model, not on the flight's own: with CY: rhat estimated beside it,
+    # CY: beta at 20 % misses its 15 %, though on its own structure it is at 10 %
+    session, flights = _constructed_flights(experiment, 0.2)
+    assert flights[1].evaluation.parameters["CY: beta"].rel == 0.1
+    assert session.rank(flights, "time")[1][0]
+    # a blanket target covers every first-order term selected: CY: rhat is the user's there, and at 60 % misses
+    blanket = Experiment.read(write_experiment(tmp_path / "blanket.toml", targets="rel_crb = 0.15"))
+    session, flights = _constructed_flights(blanket, 0.1)
+    assert session.rank(flights, "time")[1][0]
+    assert _judged(session, flights[1], points).misses == {"CY: rhat": (0.6, 0.15)}

@@ -25,7 +25,7 @@ from maneuvers import HalfSinePulse, Maneuver, SineDoublet, load_maneuver
 from planner.cli.app import app
 from planner.config import Experiment
 from planner.evaluate import evaluate
-from planner.plan import Iteration, MonteCarlo, Plan, TradePoint
+from planner.plan import Iteration, MonteCarlo, Plan, TradePoint, WeakTerm
 import planner.reporting as building
 from planner.reporting import common
 from reports.chart import STYLE, Chart, Panel, Series
@@ -123,6 +123,20 @@ def test_a_plan_with_a_trade_table_reports_it_after_the_iterations(run):
     assert line.x == (5.0, 10.0) and line.y == (0.21, 0.08)
     verdict = report.section("monte-carlo").paragraphs[1].text
     assert verdict.startswith(f"Monte Carlo ({run.plan.monte_carlo.draws} draws)")
+
+
+def test_a_plan_names_the_terms_its_fit_estimates_without_identifying_them(run):
+    weak = (WeakTerm("CY: rhat", 0.53, 0.5, 8.0, 1), WeakTerm("Cn: phat", 0.7, 0.5, None, None))
+    plan = dataclasses.replace(run.plan, weak=weak)
+    assert plan.to_json()["weak_terms"] == [
+        {"parameter": "CY: rhat", "rel_crb": 0.53, "limit": 0.5, "identified_at_duration": 8.0, "iteration": 1},
+        {"parameter": "Cn: phat", "rel_crb": 0.7, "limit": 0.5, "identified_at_duration": None, "iteration": None}]
+    table = building.plan_report(plan).section("plan").tables[1]
+    assert table.rows == (("CY: rhat", num(0.53, 3), "8.00", "1"), ("Cn: phat", num(0.7, 3), "none", "–"))
+    assert "over 50 %" in table.caption
+    assert run.plan.to_json()["weak_terms"] == [] and len(run.report.section("plan").tables) == 2  # facts and timings
+
+
 ALPHA_CURVES = "Identified coefficients against alpha"
 
 
