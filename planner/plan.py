@@ -197,8 +197,9 @@ class Plan(Summarised):
         model of every term the flights that kept the limits selected, each bound relative to one
         value per parameter (its row of ``flights``). On its own structure a plan can meet targets
         it misses on the terms another flight found (or the reverse), and the ranking would then
-        contradict the verdict. A plan that passed a limit, or cannot fit that model, is judged on
-        its own structure.
+        contradict the verdict. A term only other flights selected, that no target covers, is
+        estimated there but not judged (:attr:`weak`). A plan that passed a limit, or cannot fit
+        that model, is judged on its own structure.
     message : the verdict in a sentence (which parameters miss, which limit binds).
     monte_carlo : confirmation of the plan's bounds by noise draws, when run.
     timings : stage -> wall time, s.
