@@ -73,6 +73,14 @@ the constants, initial states and terms of degree two the fit estimates). Measur
 plans' models (2026-12-21): 10.3 % at 12 deg,
 13.4 % at 17.5 deg and 13.3 % at 25 deg (CY: da each time; the periodic reach said 14.6, 30.4 and
 19.3 %), all above the ``time`` objective's 10 %: no input of 5 s within the limits meets it there.
+With the fit's unknowns counted in the design the 12 and 17.5 deg plans changed, and so did the models
+these rows are taken on: re-measured (2026-12-21, ``--objective bounds time --no-shared --no-classical``),
+the floor is 7.9 % at 12 deg, 12.1 % at 17.5 deg and 13.3 % at 25 deg (reach 14.1, 28.4 and 19.3 %). At
+12 deg the floor no longer rules out 10 % in 5 s (it leaves out the unknowns the design now counts); the
+periodic reach still puts it out of reach. Objective ``time`` finds no flight of the full 10 s that meets
+the 10 % targets at any of the three trims (12 deg: CY: phat, CY: rhat, CY: da, Cn: phat at 11-12 %;
+17.5 deg: 11-20 %; 25 deg: CY: phat 14 %, CY: da 21 %), so there is nothing to shorten and it flies the
+plan of ``bounds`` (5.58x, 4.92x, 2.87x; Monte Carlo median 0.82, 0.95, 0.97).
 
 Shared-model rows (``shared_model_row``, :mod:`planner.compare`): the baseline and the designed
 input fitted on one model, every term either record's structure determination selected, with the

@@ -78,13 +78,14 @@ def test_time_is_shorter_than_targets_and_bounds_no_worse(lateral, request):
     experiment, plans = lateral
     if np.isclose(np.degrees(experiment.condition.alpha_rad), 12.0):
         request.applymarker(pytest.mark.xfail(strict=True, reason=(
-            "at 12 deg and 8 s no flight meets the 20 % targets on one model of every term flown (CY: da at 24 %), "
-            "so there is no met flight for the time search to shorten: open in issue 15")))
+            "at 12 deg and 8 s no flight meets the 20 % targets on one model of every term flown (the plan's "
+            "Cn: phat, which its own structure selected, at 21 %; measured 2026-12-21 with the fit's unknowns "
+            "counted in the design), so there is no met flight for the time search to shorten: open in issue 15")))
     else:
         request.applymarker(pytest.mark.xfail(strict=True, reason=(
-            "at 25 deg and 10 s (three iterations) the targets plan misses CY: phat at 25 % and CY: da at 154 % "
-            "against their 20 % targets (measured 2026-12-20), so there is no met flight for the time search to "
-            "shorten: open in issue 15")))
+            "at 25 deg and 10 s (three iterations) the targets plan misses CY: da, which its own structure "
+            "selected, at 20.3 % against its 20 % target (measured 2026-12-21 with the fit's unknowns counted in "
+            "the design; 154 % before), so there is no met flight for the time search to shorten: open in issue 15")))
     assert plans["targets"].met and plans["time"].met, (plans["targets"].message, plans["time"].message)
     assert plans["time"].final.evaluation.duration < plans["targets"].final.evaluation.duration
     # on one model (planner.compare): each on its own structure, a flight that selects fewer terms looks tighter
