@@ -194,10 +194,12 @@ class _Session:
         judge on it. It stays estimated in the fit, so that its uncertainty and its correlation with
         the targeted terms count in their bounds: a flight that selects fewer terms does not look
         tighter on the targets for it (:meth:`on_one_model`). Judged at that rule instead, the term one
-        flight found held every other one to it: on the table aircraft the truth's CY: rhat (0.5),
-        selected by one search candidate, was at 53 % on a 5.66 s flight and 65 % on 12 s ones that
-        met every target, and the ``time`` search found nothing shorter than the longest flight. The
-        plan names each term so left out and the flight that identifies it (:class:`planner.plan.WeakTerm`).
+        flight found held every other one to it: on the table aircraft (tests/planner/test_objectives.py)
+        the truth's CY: rhat (0.5), which one 8 s flight selected, was at 53 % on the 5.66 s candidate
+        that met every one of the user's targets, and at 65 % where the experiment allowed 12 s; the
+        ``time`` search kept the 8 s flight, and with 12 s met nothing. Judged so, it flies 5.66 s
+        (measured 2026-12-21). The plan names each term so left out and the flight that identifies it
+        (:class:`planner.plan.WeakTerm`).
         """
         declared = set(self.experiment.model.parameter_names)
         return frozenset(n for n, b in fit.parameters.items()
