@@ -80,7 +80,13 @@ the floor is 7.9 % at 12 deg, 12.1 % at 17.5 deg and 13.3 % at 25 deg (reach 14.
 periodic reach still puts it out of reach. Objective ``time`` finds no flight of the full 10 s that meets
 the 10 % targets at any of the three trims (12 deg: CY: phat, CY: rhat, CY: da, Cn: phat at 11-12 %;
 17.5 deg: 11-20 %; 25 deg: CY: phat 14 %, CY: da 21 %), so there is nothing to shorten and it flies the
-plan of ``bounds`` (5.58x, 4.92x, 2.87x; Monte Carlo median 0.82, 0.95, 0.97).
+plan of ``bounds`` (5.58x, 4.92x, 2.87x; Monte Carlo median 0.82, 0.95, 0.97). On the table aircraft
+(``--truth table --objective time``, same day) no plan meets them either: at 12 and 25 deg a full-length
+flight met them on the model of the flights flown by then, so the search ran, but on the model of every
+flight at the end nothing does (12 deg: the 7.07 s plan misses CY: da at 52 % and CY: rhat at 61 %,
+shared 1.22x; 17.5 deg: 10 s, CY: da 47 %, 1.49x; 25 deg: 9.41 s, CY: rhat 37 %, 2.66x; Monte Carlo median
+0.96, 1.01, 1.03). Where no flight meets them on that model, the plan stays the search's last choice, not
+the flight nearest the targets (open).
 
 Shared-model rows (``shared_model_row``, :mod:`planner.compare`): the baseline and the designed
 input fitted on one model, every term either record's structure determination selected, with the
