@@ -54,6 +54,14 @@ Nyquist frequency: its information lies below 0.6 Hz). The gap to the reach
 or three harmonics per channel at the peak factor it can reach, channels on disjoint harmonics,
 flown from rest (24.5 % periodic, 31.8 % from rest, 20.5 % overdriven, for one design at 25 deg).
 
+The linear model's prediction printed beside (``_losses``) and every design's information now count the
+fit's unknowns (:class:`planner.unknowns.Unknowns`: the constants, the terms of degree two or more, the powers
+of alpha the model file offers, the initial states), as the fit estimates them: CY: rhat flew 12.4 %
+against 12.6 % predicted at 12 deg, 21.4 against 22.3 % at 17.5 deg, CY: da 22.9 against 21.0 % at 25 deg
+(on the terms of degree one alone the prediction had been near the first figure of each line). Objective
+``bounds``, measured after (``--no-shared --no-classical``): 5.58x at 12 deg, 4.92x at 17.5 deg, 2.87x
+at 25 deg (the same plan as before), against 5.26x, 5.06x and 2.87x.
+
 Reach rows: on the shared model of each plan and the baseline (its estimate, linearised), the
 smallest worst relative bound that any periodic input of the plan's duration, and of 5 s, within the same
 limits can give (:func:`planner.optimal.reach`). It leaves out the transient from rest, so a record
@@ -65,6 +73,20 @@ the constants, initial states and terms of degree two the fit estimates). Measur
 plans' models (2026-12-21): 10.3 % at 12 deg,
 13.4 % at 17.5 deg and 13.3 % at 25 deg (CY: da each time; the periodic reach said 14.6, 30.4 and
 19.3 %), all above the ``time`` objective's 10 %: no input of 5 s within the limits meets it there.
+With the fit's unknowns counted in the design the 12 and 17.5 deg plans changed, and so did the models
+these rows are taken on: re-measured (2026-12-21, ``--objective bounds time --no-shared --no-classical``),
+the floor is 7.9 % at 12 deg, 12.1 % at 17.5 deg and 13.3 % at 25 deg (reach 14.1, 28.4 and 19.3 %). At
+12 deg the floor no longer rules out 10 % in 5 s (it leaves out the unknowns the design now counts); the
+periodic reach still puts it out of reach. Objective ``time`` finds no flight of the full 10 s that meets
+the 10 % targets at any of the three trims (12 deg: CY: phat, CY: rhat, CY: da, Cn: phat at 11-12 %;
+17.5 deg: 11-20 %; 25 deg: CY: phat 14 %, CY: da 21 %), so there is nothing to shorten and it flies the
+plan of ``bounds`` (5.58x, 4.92x, 2.87x; Monte Carlo median 0.82, 0.95, 0.97). On the table aircraft
+(``--truth table --objective time``, same day) no plan meets them either: at 12 and 25 deg a full-length
+flight met them on the model of the flights flown by then, so the search ran, but on the model of every
+flight at the end nothing does (12 deg: the 7.07 s plan misses CY: da at 52 % and CY: rhat at 61 %,
+shared 1.22x; 17.5 deg: 10 s, CY: da 47 %, 1.49x; 25 deg: 9.41 s, CY: rhat 37 %, 2.66x; Monte Carlo median
+0.96, 1.01, 1.03). Where no flight meets them on that model, the plan stays the search's last choice, not
+the flight nearest the targets (open).
 
 Shared-model rows (``shared_model_row``, :mod:`planner.compare`): the baseline and the designed
 input fitted on one model, every term either record's structure determination selected, with the

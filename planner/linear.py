@@ -117,10 +117,14 @@ def identification_aero(spec: ModelSpec, theta: np.ndarray, aircraft: Aircraft, 
     The terms expand about the model's reference point and ``vhat`` divides by its speed; what the
     model file leaves out is the trim's (a record flown about the trim has it as its mean).
     """
+    return HeldAero(_polynomial(spec, theta, trim), held_coefficients(spec, aircraft, trim))
+
+
+def _polynomial(spec: ModelSpec, theta: np.ndarray, trim: TrimPoint) -> PolynomialAero:
     reference = decide_reference(spec.reference_alpha if spec.reference_alpha is not None else trim.state["alpha"],
                                  spec.reference_beta if spec.reference_beta is not None else trim.state["beta"],
                                  spec.reference_V if spec.reference_V is not None else trim.state["V"], [])
-    return HeldAero(PolynomialAero(spec, theta, reference), held_coefficients(spec, aircraft, trim))
+    return PolynomialAero(spec, theta, reference)
 
 
 def model_states(spec: ModelSpec) -> tuple[str, ...]:
@@ -261,26 +265,50 @@ class PerturbedLinearisation:
         ``(..., n_t, n_outputs, q)``, exact for the linear models over the finite record (no
         assumption that the response has died out).
         """
+        y, dy, _ = self.flight(u, dt)
+        return y, dy
+
+    def flight(self, u: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray, Flight]:
+        """:meth:`simulate`'s outputs and sensitivities, and the nominal :class:`Flight` they were flown on."""
         nx, nu = self.B.shape[-2:]
-        block = np.zeros(self.A.shape[:1] + (nx + nu, nx + nu))
-        block[:, :nx, :nx], block[:, :nx, nx:] = self.A, self.B
-        hold = expm(block * dt)
-        AdT, BdT = np.swapaxes(hold[:, :nx, :nx], -1, -2), np.swapaxes(hold[:, :nx, nx:], -1, -2)
+        AdT, BdT = self._hold(dt)
         u = np.asarray(u, dtype=float)
         lead, (n_t, _) = u.shape[:-2], u.shape[-2:]
         flat = np.moveaxis(u.reshape((-1, n_t, nu)), 1, 0)[:, None]  # (n_t, 1, m, nu): m signals
         if self.feedback is not None:
             flat = self._flown(flat, AdT[0], BdT[0])
-        drive = flat @ BdT  # (n_t, 1 + 2q, m, nx), every sample at once
-        x = np.zeros(drive.shape)
-        for n in range(n_t - 1):  # time-major, so each step works on one contiguous block
-            x[n + 1] = x[n] @ AdT + drive[n]
+        x = _propagate(AdT, flat @ BdT)  # (n_t, 1 + 2q, m, nx), every drive at once
         y = x @ np.swapaxes(self.C, -1, -2) + flat @ np.swapaxes(self.D, -1, -2)  # (n_t, 1 + 2q, m, ny)
         y = np.moveaxis(y, 0, 2)  # (1 + 2q, m, n_t, ny)
         q = len(self.steps)
         dy = (y[1:q + 1] - y[q + 1:]) / (2.0 * self.steps)[:, None, None, None]
         ny = y.shape[-1]
-        return y[0].reshape(lead + (n_t, ny)), np.moveaxis(dy, 0, -1).reshape(lead + (n_t, ny, q))
+        back = lambda a: np.moveaxis(a[:, 0], 0, 1).reshape(lead + (n_t, a.shape[-1]))  # noqa: E731
+        return (y[0].reshape(lead + (n_t, ny)), np.moveaxis(dy, 0, -1).reshape(lead + (n_t, ny, q)),
+                Flight(back(x), back(flat)))
+
+    def forced(self, forcing: np.ndarray, feedthrough: np.ndarray, initial: np.ndarray, dt: float) -> np.ndarray:
+        """The nominal open loop's outputs ``(..., n_t, n_outputs, r)`` for ``r`` responses at once:
+        driven by ``forcing`` (``(..., n_t, n_states, r)``, the state equations' extra rates, held
+        over each sample), plus ``feedthrough`` (``(..., n_t, n_outputs, r)``) added to the outputs,
+        from the initial states ``initial`` (``(n_states, r)``). The deflections are held as flown:
+        an estimator reads them from the record, whatever law flew them."""
+        nx = self.A.shape[-1]
+        block = np.zeros((2 * nx, 2 * nx))
+        block[:nx, :nx], block[:nx, nx:] = self.A[0], np.eye(nx)
+        hold = expm(block * dt)
+        AdT, GT = hold[:nx, :nx].T, hold[:nx, nx:].T
+        drive = np.moveaxis(np.swapaxes(forcing, -1, -2), -3, 0) @ GT  # (n_t, ..., r, nx)
+        x = _propagate(AdT, drive, np.swapaxes(initial, 0, 1))
+        return np.swapaxes(np.moveaxis(x @ self.C[0].T, 0, -3), -1, -2) + feedthrough
+
+    def _hold(self, dt: float) -> tuple[np.ndarray, np.ndarray]:
+        """``Ad^T, Bd^T`` of every model, zero-order hold at ``dt`` (s)."""
+        nx, nu = self.B.shape[-2:]
+        block = np.zeros(self.A.shape[:1] + (nx + nu, nx + nu))
+        block[:, :nx, :nx], block[:, :nx, nx:] = self.A, self.B
+        hold = expm(block * dt)
+        return np.swapaxes(hold[:, :nx, :nx], -1, -2), np.swapaxes(hold[:, :nx, nx:], -1, -2)
 
     def _flown(self, commands: np.ndarray, AdT: np.ndarray, BdT: np.ndarray) -> np.ndarray:
         """The deflections ``u + K x`` the nominal closed loop flies for ``commands`` (``(n_t, 1, m, nu)``)."""
@@ -291,6 +319,26 @@ class PerturbedLinearisation:
             flown[n] = commands[n] + x @ KT
             x = x @ AdT + flown[n] @ BdT
         return flown
+
+
+def _propagate(AdT: np.ndarray, drive: np.ndarray, start: np.ndarray | None = None) -> np.ndarray:
+    """States ``x[n+1] = x[n] Ad^T + drive[n]`` from ``start`` (zero if None), time on the first axis
+    of ``drive``: time-major, so each step works on one contiguous block."""
+    x = np.zeros(drive.shape)
+    if start is not None:
+        x[0] = start
+    for n in range(len(drive) - 1):
+        x[n + 1] = x[n] @ AdT + drive[n]
+    return x
+
+
+@dataclasses.dataclass(frozen=True)
+class Flight:
+    """A nominal flight on a linear model, deviations from trim: ``states`` ``(..., n_t, n_states)``
+    and the deflections ``flown`` ``(..., n_t, n_inputs)`` (the commands plus any control law's)."""
+
+    states: np.ndarray
+    flown: np.ndarray
 
 
 def linearise_perturbed(

@@ -16,7 +16,8 @@ The gain does not drive the airframe out of the linear model's reach: on the F-1
 worst-bound design for CY: da flown at gains 1, 1.6, 2.5 and 4 had its bound on the terms of degree
 one within 2 % of the linear prediction at every gain, and the peaks of beta and p within 8 %; the
 flown bound (33 % down to 26 % as the gain rises) is 1.23-1.26 times the prediction at every gain,
-the unknowns the linear model leaves out (:func:`planner.compare.bound_losses`), not the gain.
+the unknowns the linear model left out then (:func:`planner.compare.bound_losses`), not the gain; its
+prediction now counts them (:func:`planner.optimal.problem.flown_information`).
 """
 from __future__ import annotations
 
@@ -27,8 +28,8 @@ import numpy as np
 
 from maneuvers import Maneuver, Tabulated
 from planner.optimal.allocation import score, target_index
-from planner.optimal.problem import DesignProblem
-from sid.estimation.information import Information, fisher_information
+from planner.optimal.problem import DesignProblem, flown_information
+from sid.estimation.information import Information
 
 GAINS = (1.0, 1.25, 1.6, 2.0, 2.5, 3.2, 4.0, 6.3, 10.0)
 """Gains tried (1: the design as it is). Beyond about 4 the input is nearly a square wave of the
@@ -78,7 +79,7 @@ def overdrive(problem: DesignProblem, maneuver: Maneuver, criterion: str, target
     limit = np.array([problem.amplitude[c] for c in problem.channels])
     g = np.asarray(gains, dtype=float)[:, None, None]
     clipped = np.clip(g * u[None], -limit, limit)
-    outputs, sensitivities = problem.linear.simulate(clipped, problem.dt)
+    outputs, informations = flown_information(problem, clipped)
     keep = np.ones(len(gains), dtype=bool)
     for output, bound in problem.excursion.items():
         keep &= np.max(np.abs(outputs[..., problem.linear.outputs.index(output)]), axis=-1) <= bound
@@ -87,8 +88,6 @@ def overdrive(problem: DesignProblem, maneuver: Maneuver, criterion: str, target
             keep &= np.max(np.abs(np.diff(clipped[..., j], axis=-1)), axis=-1) / problem.dt <= rate[channel]
     keep[0] |= not np.any(keep)
     index = target_index(problem, targets) if criterion != "D" else []
-    n_out = len(problem.outputs)
-    informations = np.stack([problem.prior + fisher_information(s[:, :n_out], problem.variances) for s in sensitivities])
     scores = np.where(keep, score(problem, informations, criterion, index), -np.inf)
     best = int(np.argmax(scores))
     if gains[best] == 1.0:
