@@ -85,8 +85,8 @@ plan of ``bounds`` (5.58x, 4.92x, 2.87x; Monte Carlo median 0.82, 0.95, 0.97). O
 flight met them on the model of the flights flown by then, so the search ran, but on the model of every
 flight at the end nothing does (12 deg: the 7.07 s plan misses CY: da at 52 % and CY: rhat at 61 %,
 shared 1.22x; 17.5 deg: 10 s, CY: da 47 %, 1.49x; 25 deg: 9.41 s, CY: rhat 37 %, 2.66x; Monte Carlo median
-0.96, 1.01, 1.03). Where no flight meets them on that model, the plan stays the search's last choice, not
-the flight nearest the targets (open).
+0.96, 1.01, 1.03). Those plans were the search's last choice; where no flight meets the targets on that
+model, ``time`` now plans the flight nearest them there (``planner.loop._chosen``).
 
 Shared-model rows (``shared_model_row``, :mod:`planner.compare`): the baseline and the designed
 input fitted on one model, every term either record's structure determination selected, with the

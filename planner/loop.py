@@ -384,13 +384,7 @@ def design(
     for duration in durations:
         session.fly(best, duration, "worst", None, " (trade table)")
     flights = on_one_model(session)
-    if objective == "bounds" and flights:  # within the duration, a shorter flight with a smaller worst bound is the plan
-        best = session.iterations[min(flights, key=lambda p: p.worst_rel).iteration]
-    meeting = [p for p in flights if p.met]
-    if objective != "bounds" and meeting and best.index not in {p.iteration for p in meeting}:
-        # the flights joined since it was chosen (the trade table's, the search's) selected terms on which it
-        # misses a target: the plan is the shortest, then tightest, flight that meets them on the model of all
-        best = session.iterations[min(meeting, key=lambda p: (p.duration, p.worst_rel)).iteration]
+    best = _chosen(session, best, flights, objective)
     trade = trade_table(flights)
     timings["trade table"] = time.perf_counter() - clock
     judged = _judged(session, best, flights)
@@ -491,6 +485,34 @@ def _shortest(session: _Session, longest: Iteration) -> Iteration:
         else:
             lower = duration
     return met
+
+
+def _chosen(session: _Session, best: Iteration, flights: Sequence[TradePoint], objective: str) -> Iteration:
+    """The plan, once every flight has joined: ``flights`` are those that kept the limits, on the model of
+    all of them (:func:`on_one_model`), and ``best`` is what the objective's iterations chose before the
+    trade table's and the search's flights joined.
+
+    ``bounds``: the flight with the smallest worst relative bound, within the duration. The others keep
+    ``best`` if it meets every target on that model; else the shortest, then tightest, flight that does
+    (the flights joined since selected terms on which ``best`` misses one). Where none meets them,
+    ``time`` takes the flight nearest them there (:meth:`_Session.rank`), not the search's last
+    candidate, which met them only on the model of the flights flown by then (on the table aircraft at
+    12 deg a 7.07 s flight with CY: da at 52 %); ``targets`` keeps the flight its iterations chose.
+    """
+    if not flights:
+        return best
+    if objective == "bounds":
+        return session.iterations[min(flights, key=lambda p: p.worst_rel).iteration]
+    meeting = [p for p in flights if p.met]
+    if meeting:
+        if best.index in {p.iteration for p in meeting}:
+            return best
+        return session.iterations[min(meeting, key=lambda p: (p.duration, p.worst_rel)).iteration]
+    if objective == "time":
+        ranks = session.rank([session.iterations[p.iteration] for p in flights], objective)
+        return session.iterations[min(ranks, key=ranks.get)]
+    return best
+
 
 
 def on_one_model(session: _Session) -> tuple[TradePoint, ...]:

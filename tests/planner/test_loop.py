@@ -143,10 +143,11 @@ def test_a_carried_term_a_flight_cannot_separate_is_held_out_of_that_flights_fit
                      "it from the other terms; the flights that can estimate it)"]
 
 
-def _constructed_flights(experiment, short_beta_rel):
+def _constructed_flights(experiment, short_beta_rel, long_beta_rel=0.1):
     """Two flights on ``experiment`` without flying: the first (8 s) selected CY: rhat and identifies it
-    at 20 %, the second (4 s) did not select it and, fitted on the model of both, has it at 60 % and
-    CY: beta at ``short_beta_rel``; every other first-order term at 10 %, every value 1."""
+    at 20 %, with CY: beta at ``long_beta_rel``; the second (4 s) did not select it and, fitted on the
+    model of both, has it at 60 % and CY: beta at ``short_beta_rel``; every other first-order term at
+    10 %, every value 1."""
     from types import SimpleNamespace
 
     from planner.compare import shared_model
@@ -166,8 +167,9 @@ def _constructed_flights(experiment, short_beta_rel):
     flights = [Iteration(i, None, e, "") for i, e in enumerate(own)]
     model = shared_model(own)
     fits = [SimpleNamespace(structure=SimpleNamespace(spec=model), parameters=bounds(model, rel))
-            for rel in ({"CY: rhat": 0.2}, {"CY: rhat": 0.6, "CY: beta": short_beta_rel})]
+            for rel in ({"CY: rhat": 0.2, "CY: beta": long_beta_rel}, {"CY: rhat": 0.6, "CY: beta": short_beta_rel})]
     session = _Session(experiment, None, None, multisine_input, lambda line: None, {})
+    session.iterations.extend(flights)
     terms = tuple((c, coef.terms) for c, coef in model.coefficients.items())
     session.refits.update({(i, terms): fit for i, fit in enumerate(fits)})
     return session, flights
@@ -198,3 +200,20 @@ def test_a_term_only_another_flight_selected_is_estimated_but_not_held_to_the_ru
     session, flights = _constructed_flights(blanket, 0.1)
     assert session.rank(flights, "time")[1][0]
     assert _judged(session, flights[1], points).misses == {"CY: rhat": (0.6, 0.15)}
+
+
+def test_where_no_flight_meets_the_targets_time_plans_the_one_nearest_them_not_the_searchs_last(tmp_path):
+    from planner.loop import _chosen
+    from planner.plan import TradePoint
+
+    experiment = Experiment.read(write_experiment(tmp_path / "experiment.toml", targets=REACHABLE))
+    # CY: beta misses its 15 % on both, at 30 % on the short flight the search ended on and 20 % on the long
+    session, flights = _constructed_flights(experiment, 0.3, long_beta_rel=0.2)
+    points = [TradePoint(d, "CY: beta", rel, False, i) for i, d, rel in ((0, 8.0, 0.2), (1, 4.0, 0.3))]
+    assert _chosen(session, flights[1], points, "time") is flights[0]
+    assert _chosen(session, flights[1], points, "targets") is flights[1]
+    # one that meets them on the model of all is kept, and the shortest that does replaces one that misses
+    met = [dataclasses.replace(p, met=True) for p in points]
+    assert _chosen(session, flights[0], met, "time") is flights[0]
+    assert _chosen(session, flights[0], [points[0], met[1]], "time") is flights[1]
+    assert _chosen(session, flights[0], points, "bounds") is flights[0]
