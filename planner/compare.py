@@ -18,12 +18,14 @@ import numpy as np
 
 from maneuvers import Maneuver
 from planner.config import Experiment
-from planner.evaluate import IDENTIFIABLE_REL, Evaluation, evaluate, is_constant, outside_blanket_target
+from planner.evaluate import IDENTIFIABLE_REL, Evaluation, assess, evaluate, is_constant, outside_blanket_target
+from sid.data.record import FlightRecord
 from sid.display import Summarised
 from sid.estimation.information import Information, fisher_information
 from sid.flight.condition import TrimPoint
 from sid.model.spec import CoefficientSpec, ModelSpec
 from sid.model.terms import parse_effect
+from sid.structure.determine import inseparable_terms
 from sid.truth.base import TruthSimulator
 
 
@@ -40,12 +42,51 @@ def shared_model(evaluations: list[Evaluation]) -> ModelSpec:
     return dataclasses.replace(first, coefficients=coefficients)
 
 
+@dataclasses.dataclass(frozen=True)
+class SharedFit:
+    """One flown record fitted on a shared model (:func:`fit_on_model`).
+
+    Attributes
+    ----------
+    evaluation : the fit, on the model less the terms in :attr:`held`.
+    held : parameter -> its target (relative bound; None without one) of each term held out of the
+        fit: its bound on this record is infinite (:func:`judged_bounds`).
+    """
+
+    evaluation: Evaluation
+    held: Mapping[str, float | None]
+
+
+def fit_on_model(maneuver: Maneuver, record: FlightRecord, trim: TrimPoint, experiment: Experiment,
+                 model: ModelSpec) -> SharedFit:
+    """``maneuver``'s flown ``record`` fitted on ``model`` (:func:`shared_model`), the terms the record
+    cannot separate held out. Raises :class:`sid.errors.EstimationError` where the fit fails.
+
+    A term another flight's structure selected (carried: not declared by ``experiment``'s model) whose
+    regressor on this record is zero or a combination of the others
+    (:func:`sid.structure.determine.inseparable_terms`) is held out: a flight whose elevator stays below
+    zero cannot tell ``abs_de`` from ``-de``, and the fit would refuse the two (JSBSim's F-16 at 10 deg,
+    ``abs_de`` offered in CX, failed the design). The flights that separate the term still estimate it.
+    A held term's bound is infinite, not absent: judged on fewer parameters the flight would look
+    tighter than one that estimates them all."""
+    declared = experiment.model.coefficients
+    carried = {c: [t for t in coef.terms if t not in declared[c].terms] for c, coef in model.coefficients.items()}
+    held = inseparable_terms(record, model, carried)
+    names = [f"{c}: {t.name}" for c, ts in held.items() for t in ts]
+    if held:
+        model = model.with_terms({c: [t for t in coef.terms if t not in held.get(c, ())]
+                                  for c, coef in model.coefficients.items()})
+    evaluation = assess(maneuver, record, trim, dataclasses.replace(experiment, model=model))
+    return SharedFit(evaluation, {n: experiment.targets.get(n) if outside_blanket_target(n) else experiment.target(n)
+                                  for n in names})
+
+
 def common_values(evaluations: Sequence[Evaluation], truth_values: Mapping[str, float] | None = None
                   ) -> tuple[dict[str, float], frozenset[str]]:
     """Parameter -> the value every bound of ``evaluations`` (fitted on one model, or on it less the
-    terms a record cannot separate, :meth:`planner.loop._Session.on_one_model`) is relative to: the
-    truth's where ``truth_values`` knows it, else the mean magnitude of the estimates that hold it; and
-    the parameters whose value is the truth's."""
+    terms a record cannot separate, :func:`fit_on_model`) is relative to: the truth's where
+    ``truth_values`` knows it, else the mean magnitude of the estimates that hold it; and the
+    parameters whose value is the truth's."""
     names = list(dict.fromkeys(n for e in evaluations for n in e.structure.spec.parameter_names))
     known = {n: v for n, v in (truth_values or {}).items() if n in names and v != 0.0}
     values = {n: known.get(n, float(np.mean([abs(e.parameters[n].value) for e in evaluations if n in e.parameters])))
@@ -53,27 +94,32 @@ def common_values(evaluations: Sequence[Evaluation], truth_values: Mapping[str, 
     return values, frozenset(known)
 
 
-def judged_bounds(evaluation: Evaluation, values: Mapping[str, float], *, over_target: bool = False
-                  ) -> dict[str, tuple[float, float]]:
+def judged_bounds(evaluation: Evaluation, values: Mapping[str, float], *, over_target: bool = False,
+                  held: Mapping[str, float | None] | None = None) -> dict[str, tuple[float, float]]:
     """Parameter -> (bound relative to ``values``, CRB / |value|; the limit it is judged against, its
     target or else :data:`planner.evaluate.IDENTIFIABLE_REL`) of the parameters a blanket target
     covers (first-order terms, :func:`planner.evaluate.outside_blanket_target`), with ``over_target``
-    those a target names too."""
+    those a target names too. The terms ``held`` out of the fit (parameter -> target,
+    :attr:`SharedFit.held`) are judged as the others, at an infinite bound."""
+    held = held or {}
+    targets = {**{n: b.target for n, b in evaluation.parameters.items()}, **held}
     bounds = {}
-    for n, b in evaluation.parameters.items():
-        if outside_blanket_target(n) and not (over_target and b.target is not None):
+    for n, target in targets.items():
+        if outside_blanket_target(n) and not (over_target and target is not None):
             continue
-        rel = b.crb / abs(values[n]) if values[n] != 0.0 else float("inf")
-        bounds[n] = (rel, b.target or IDENTIFIABLE_REL)
+        rel = float("inf") if n in held or values[n] == 0.0 else evaluation.parameters[n].crb / abs(values[n])
+        bounds[n] = (rel, target or IDENTIFIABLE_REL)
     return bounds
 
 
-def worst_relative(evaluation: Evaluation, values: Mapping[str, float], *, over_target: bool = False) -> tuple[str, float]:
-    """The largest bound relative to ``values`` (CRB / |value|) among :func:`judged_bounds`: (name,
-    relative bound); with ``over_target``, each relative bound over its limit (half without a target,
-    as :attr:`planner.evaluate.Evaluation.worst`), a parameter named by a target counted too."""
+def worst_relative(evaluation: Evaluation, values: Mapping[str, float], *, over_target: bool = False,
+                   held: Mapping[str, float | None] | None = None) -> tuple[str, float]:
+    """The largest bound relative to ``values`` (CRB / |value|) among :func:`judged_bounds` (the
+    terms ``held`` out of the fit at an infinite bound): (name, relative bound); with
+    ``over_target``, each relative bound over its limit (half without a target, as
+    :attr:`planner.evaluate.Evaluation.worst`), a parameter named by a target counted too."""
     ratios = {n: rel / limit if over_target else rel
-              for n, (rel, limit) in judged_bounds(evaluation, values, over_target=over_target).items()}
+              for n, (rel, limit) in judged_bounds(evaluation, values, over_target=over_target, held=held).items()}
     name = max(ratios, key=ratios.get)
     return name, ratios[name]
 
@@ -143,11 +189,12 @@ class Comparison(Summarised):
 
     Attributes
     ----------
-    baseline, design : the two evaluations on :attr:`model`.
+    baseline, design : the two evaluations on :attr:`model`, less the terms each record cannot separate.
     model : the shared model.
     values : parameter -> the value both bounds are relative to (units of the parameter).
     truth : the parameters whose value is the truth's.
     own : the two evaluations on the terms each record's own structure determination selected.
+    held : the baseline's and the design's terms held out of their fits (:attr:`SharedFit.held`).
     """
 
     baseline: Evaluation
@@ -156,6 +203,10 @@ class Comparison(Summarised):
     values: Mapping[str, float]
     truth: frozenset[str]
     own: tuple[Evaluation, Evaluation]
+    held: tuple[Mapping[str, float | None], Mapping[str, float | None]]
+
+    def _held(self, which: str) -> Mapping[str, float | None]:
+        return self.held[("baseline", "design").index(which)]
 
     @property
     def names(self) -> list[str]:
@@ -163,14 +214,16 @@ class Comparison(Summarised):
         return [n for n in self.model.parameter_names if not n.endswith(": 1")]
 
     def rel(self, which: str) -> dict[str, float]:
-        """``"baseline"`` or ``"design"``: parameter -> CRB / |value| (dimensionless)."""
-        params = getattr(self, which).parameters
-        return {n: params[n].crb / abs(self.values[n]) for n in self.names}
+        """``"baseline"`` or ``"design"``: parameter -> CRB / |value| (dimensionless), infinite for a
+        term held out of its fit."""
+        params, held = getattr(self, which).parameters, self._held(which)
+        return {n: float("inf") if n in held else params[n].crb / abs(self.values[n]) for n in self.names}
 
     def worst(self, which: str) -> tuple[str, float]:
         """The largest relative bound among the parameters a blanket target covers (first-order
-        terms: :func:`planner.evaluate.outside_blanket_target`): (name, relative bound)."""
-        return worst_relative(getattr(self, which), self.values)
+        terms: :func:`planner.evaluate.outside_blanket_target`): (name, relative bound), a term held out
+        of its fit at an infinite bound."""
+        return worst_relative(getattr(self, which), self.values, held=self._held(which))
 
     @property
     def ratio(self) -> float:
@@ -179,12 +232,15 @@ class Comparison(Summarised):
 
     @property
     def d_efficiency(self) -> float:
-        """``(det Cov_baseline / det Cov_design)^(1/p)`` over the compared parameters."""
+        """``(det Cov_baseline / det Cov_design)^(1/p)`` over the compared parameters that both
+        records estimate (a held term's infinite variance would make it infinite or zero whatever
+        the rest)."""
+        names = [n for n in self.names if n not in self.held[0] and n not in self.held[1]]
         covs = []
         for evaluation in (self.baseline, self.design):
-            idx = [evaluation.information.names.index(n) for n in self.names]
+            idx = [evaluation.information.names.index(n) for n in names]
             covs.append(evaluation.information.covariance[np.ix_(idx, idx)])
-        return float(np.exp((np.linalg.slogdet(covs[0])[1] - np.linalg.slogdet(covs[1])[1]) / len(self.names)))
+        return float(np.exp((np.linalg.slogdet(covs[0])[1] - np.linalg.slogdet(covs[1])[1]) / len(names)))
 
     def summary(self) -> str:
         """The table, parameter by parameter, then the worst bounds and the D-efficiency."""
@@ -199,6 +255,10 @@ class Comparison(Summarised):
         for label, evaluation in (("baseline", self.own[0]), ("designed", self.own[1])):
             lacked = [n for n in self.names if n not in evaluation.parameters]
             lines.append(f"the {label} record's own structure lacked: {', '.join(lacked) or 'none'}")
+        for label, held in zip(("baseline", "designed"), self.held):
+            if held:
+                lines.append(f"the {label} record cannot separate {', '.join(held)}: held out of its fit "
+                             "(an infinite bound)")
         (nb, wb), (nd, wd) = self.worst("baseline"), self.worst("design")
         lines.append(f"worst relative bound: baseline {nb} {100 * wb:.2f} %, designed {nd} {100 * wd:.2f} % "
                      f"({self.ratio:.2f}x smaller)")
@@ -208,12 +268,13 @@ class Comparison(Summarised):
 
 def compare(baseline: Maneuver, design: Maneuver, experiment: Experiment, *, truth: TruthSimulator | None = None,
             trim: TrimPoint | None = None, truth_values: Mapping[str, float] | None = None) -> Comparison:
-    """Fly both maneuvers on ``experiment``, select each record's structure, then fit both on the
-    :func:`shared_model` with the same sensors and noise; ``truth_values`` (parameter -> value) gives
-    the values the bounds are relative to where known."""
+    """Fly both maneuvers on ``experiment``, select each record's structure, then fit both records on the
+    :func:`shared_model` with the same sensors and noise, each less the terms it cannot separate
+    (:func:`fit_on_model`, as the design loop ranks its flights); ``truth_values`` (parameter -> value)
+    gives the values the bounds are relative to where known."""
     own = [evaluate(m, experiment, truth=truth, trim=trim) for m in (baseline, design)]
     model = shared_model(own)
-    fixed = dataclasses.replace(experiment, model=model)
-    on_base, on_design = (evaluate(m, fixed, truth=truth, trim=trim) for m in (baseline, design))
-    values, known = common_values([on_base, on_design], truth_values)
-    return Comparison(on_base, on_design, model, values, known, (own[0], own[1]))
+    on_base, on_design = (fit_on_model(e.maneuver, e.record, e.trim, experiment, model) for e in own)
+    values, known = common_values([on_base.evaluation, on_design.evaluation], truth_values)
+    return Comparison(on_base.evaluation, on_design.evaluation, model, values, known, (own[0], own[1]),
+                      (on_base.held, on_design.held))

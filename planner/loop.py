@@ -43,8 +43,8 @@ import numpy as np
 
 from maneuvers import Doublet, Maneuver
 from planner.config import Experiment
-from planner.compare import common_values, judged_bounds, shared_model, worst_relative
-from planner.evaluate import (IDENTIFIABLE_REL, Evaluation, ParameterBound, assess, evaluate, is_constant,
+from planner.compare import SharedFit, common_values, fit_on_model, judged_bounds, shared_model, worst_relative
+from planner.evaluate import (IDENTIFIABLE_REL, Evaluation, ParameterBound, evaluate, is_constant,
                               outside_blanket_target)
 from planner.linear import excitation_band, linearise_model, modes
 from planner.optimal import DesignProblem, Reach, reach
@@ -53,7 +53,6 @@ from planner.parallel import monte_carlo
 from planner.plan import Iteration, Plan, TradePoint
 from sid.flight.condition import TrimPoint
 from sid.model.spec import ModelSpec
-from sid.structure.determine import inseparable_terms
 from sid.errors import ConfigError, EstimationError
 from sid.truth import make_truth
 from sid.truth.base import TruthSimulator
@@ -139,8 +138,9 @@ class _Session:
     scale: float = 1.0  # of the amplitude limits, after the nonlinear flights' overshoots
     bindings: dict[int, tuple[str, ...]] = dataclasses.field(default_factory=dict)  # iteration -> limits at their bound
     command: dict[str, float] = dataclasses.field(default_factory=dict)  # see :data:`COMMAND_MARGIN`
-    refits: dict[tuple, Evaluation | None] = dataclasses.field(default_factory=dict)  # (index, model) -> fit on it
+    refits: dict[tuple, SharedFit | None] = dataclasses.field(default_factory=dict)  # (index, model) -> fit on it
     shared: dict[int, Evaluation] = dataclasses.field(default_factory=dict)  # index -> its fit in the latest ranking
+    held_of: dict[int, Mapping[str, float | None]] = dataclasses.field(default_factory=dict)  # index -> held in it
     values: dict[str, float] = dataclasses.field(default_factory=dict)  # what the latest ranking's bounds are relative to
     held: set[tuple[int, str]] = dataclasses.field(default_factory=set)  # (index, parameter) held out of a fit, said once
 
@@ -148,11 +148,17 @@ class _Session:
         """Iteration index -> what ranks it among ``iterations`` (smallest first) on one model
         (:meth:`on_one_model`). ``bounds`` ranks by the worst relative bound of the first-order
         terms; the other objectives by whether every target is met on that model, then by the worst
-        relative bound over its target."""
+        relative bound over its target. A term a flight cannot separate, held out of its fit
+        (:meth:`_refit`), counts at an infinite bound (its target missed): on the terms it does
+        estimate such a flight would look tighter than one that estimates them all. Flights tied
+        there follow by the worst bound on the terms they estimate."""
         worst = self.on_one_model(iterations, over_target=objective != "bounds")
-        return {i: (rel,) if objective == "bounds" else (rel > 1.0, rel) for i, (_, rel) in worst.items()}
+        rest = self.on_one_model(iterations, over_target=objective != "bounds", held=False)
+        return {i: (rel, rest[i][1]) if objective == "bounds" else (rel > 1.0, rel, rest[i][1])
+                for i, (_, rel) in worst.items()}
 
-    def on_one_model(self, iterations: Sequence[Iteration], *, over_target: bool = False) -> dict[int, tuple[str, float]]:
+    def on_one_model(self, iterations: Sequence[Iteration], *, over_target: bool = False,
+                     held: bool = True) -> dict[int, tuple[str, float]]:
         """Iteration index -> (parameter, relative bound) of the worst relative bound (over its target
         with ``over_target``) of each of ``iterations`` on one model, every term any of their structures
         selected, each bound relative to one value per parameter (:mod:`planner.compare`); ``("", inf)``
@@ -160,7 +166,8 @@ class _Session:
         looks tighter: on the F-16 at 12 deg the opening half-amplitude doublets, which leave out
         CY: rhat, ranked first, though CY: phat's bound was 4 times its target on the model with CY: rhat.
         A term carried from another flight that this one's record cannot separate is held out of its
-        fit alone (:meth:`_refit`), rather than failing the design."""
+        fit alone (:meth:`_refit`), rather than failing the design, and counts at an infinite bound
+        (with ``held``; without it, the worst of the terms the flight estimates)."""
         model = shared_model([it.evaluation for it in iterations])
         terms = tuple((c, coef.terms) for c, coef in model.coefficients.items())
         fits = {}
@@ -168,40 +175,31 @@ class _Session:
             if (it.index, terms) not in self.refits:
                 self.refits[it.index, terms] = self._refit(it, model)
             fits[it.index] = self.refits[it.index, terms]
-        self.shared.update({i: f for i, f in fits.items() if f is not None})
-        fitted = [f for f in fits.values() if f is not None]
+        self.shared.update({i: f.evaluation for i, f in fits.items() if f is not None})
+        self.held_of.update({i: f.held for i, f in fits.items() if f is not None})
+        fitted = [f.evaluation for f in fits.values() if f is not None]
         values = common_values(fitted)[0] if fitted else {}
         self.values = values
-        return {i: ("", float("inf")) if f is None else worst_relative(f, values, over_target=over_target)
+        return {i: ("", float("inf")) if f is None else
+                worst_relative(f.evaluation, values, over_target=over_target, held=f.held if held else None)
                 for i, f in fits.items()}
 
-    def _refit(self, iteration: Iteration, model: ModelSpec) -> Evaluation | None:
-        """``iteration``'s record fitted on ``model`` (:meth:`on_one_model`); None where it cannot be.
-
-        A term another flight's structure selected (carried, not declared by the experiment's model)
-        whose regressor on this record is zero or a combination of the others
-        (:func:`sid.structure.determine.inseparable_terms`) is held out of this flight's fit, and a line
-        says so: a flight whose elevator stays below zero cannot tell ``abs_de`` from ``-de``, and
-        the fit would refuse the two (JSBSim's F-16 at 10 deg, ``abs_de`` offered in CX, failed the
-        design). The flights that separate the term still estimate it and the model of every flight
-        keeps it; the bounds of this flight are those of the terms it can separate."""
-        declared = self.experiment.model.coefficients
-        carried = {c: [t for t in coef.terms if t not in declared[c].terms] for c, coef in model.coefficients.items()}
-        held = inseparable_terms(iteration.evaluation.record, model, carried)
-        names = [f"{c}: {t.name}" for c, ts in held.items() for t in ts]
+    def _refit(self, iteration: Iteration, model: ModelSpec) -> SharedFit | None:
+        """``iteration``'s record fitted on ``model`` (:meth:`on_one_model`), less the carried terms it
+        cannot separate (:func:`planner.compare.fit_on_model`), and a line says which; None where it
+        cannot be fitted. The flights that separate such a term still estimate it and the model of
+        every flight keeps it."""
+        try:
+            fit = fit_on_model(iteration.maneuver, iteration.evaluation.record, self.trim, self.experiment, model)
+        except EstimationError:  # the flight cannot fit the richer model: it ranks last
+            return None
+        names = list(fit.held)
         if any((iteration.index, n) not in self.held for n in names):  # each new model of every flight refits it
             self.held.update((iteration.index, n) for n in names)
             them = "it" if len(names) == 1 else "them"
             self.say(f"iteration {iteration.index}: {', '.join(names)} held out of its fit on the model of every flight "
                      f"(its record cannot tell {them} from the other terms; the flights that can estimate {them})")
-        if held:
-            model = model.with_terms({c: [t for t in coef.terms if t not in held.get(c, ())]
-                                      for c, coef in model.coefficients.items()})
-        try:
-            return assess(iteration.maneuver, iteration.evaluation.record, self.trim,
-                          dataclasses.replace(self.experiment, model=model))
-        except EstimationError:  # the flight cannot fit the richer model: it ranks last
-            return None
+        return fit
 
     def model_of(self, iteration: Iteration) -> Evaluation:
         """The model the next design starts from after ``iteration``: its fit in the latest ranking,
@@ -499,10 +497,10 @@ def _judged(session: _Session, best: Iteration, flights: Sequence[TradePoint]) -
     ``best`` is not among ``flights`` (it passed a limit, or cannot fit that model)."""
     if not any(p.iteration == best.index for p in flights):
         return None
-    fit = session.shared[best.index]
-    bounds = judged_bounds(fit, session.values, over_target=True)
+    fit, held = session.shared[best.index], session.held_of[best.index]
+    bounds = judged_bounds(fit, session.values, over_target=True, held=held)
     return _Judged({n: (rel, limit) for n, (rel, limit) in bounds.items() if rel > limit},
-                   worst_relative(fit, session.values), len(fit.parameters))
+                   worst_relative(fit, session.values, held=held), len(fit.parameters) + len(held))
 
 
 def _line(iteration: Iteration) -> str:

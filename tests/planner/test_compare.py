@@ -103,7 +103,9 @@ def test_the_loop_ranks_its_flights_on_the_shared_model(doubled, tmp_path):
     session = _Session(experiment, None, doubled.own[0].trim, multisine_input, lambda line: None, {})
     ranks = session.rank(flights, "bounds")
     values, _ = common_values([doubled.baseline, doubled.design])
-    assert ranks == {0: (worst_relative(doubled.baseline, values)[1],), 1: (worst_relative(doubled.design, values)[1],)}
+    # neither record holds a term out: the tie-breaker (the worst on the terms estimated) is the worst itself
+    assert ranks == {i: (w, w) for i, w in ((0, worst_relative(doubled.baseline, values)[1]),
+                                            (1, worst_relative(doubled.design, values)[1]))}
     assert ranks[1] < ranks[0]
     assert session.model_of(flights[1]).structure.spec.parameter_names == doubled.model.parameter_names
 
@@ -120,3 +122,26 @@ def test_bound_growth_adds_the_unknowns_the_linear_design_cannot_see_in_turn():
     assert growth[1] == pytest.approx(1.0 / np.sqrt(1.0 - 0.36))
     assert growth[2] == pytest.approx(1.0 / np.sqrt(1.0 - 0.36 - 0.09))
     assert growth[3] == pytest.approx(growth[2])  # the initial state is orthogonal too
+
+
+def test_compare_holds_out_a_term_one_record_cannot_separate_as_the_loop_does(tmp_path):
+    # On the table aircraft (trim at -5.5 deg of elevator) a 0.09 rad elevator doublet stays below zero,
+    # where abs_de is -de; a 0.15 rad one crosses zero and selects abs_de beside de. The baseline's fit
+    # on both structures cannot hold the two (the fit refused them before the hold-out): it holds
+    # abs_de out at an infinite bound, the same helper as the loop's ranking (planner.compare.fit_on_model).
+    experiment = Experiment.read(write_experiment(tmp_path / "experiment.toml", limits="duration = 8.0\nde = 0.2\nalpha = 0.2",
+                                                  model="longitudinal"))
+    coefficients = dict(experiment.model.coefficients)
+    coefficients["CX"] = CoefficientSpec("CX", coefficients["CX"].terms, (parse_term("de"), parse_term("abs_de")))
+    experiment = dataclasses.replace(experiment, model=dataclasses.replace(experiment.model, coefficients=coefficients))
+    elevator = [Maneuver(channels={"de": [(0.5, Doublet(amplitude=a, dt=1.0))]}, duration=8.0, name=f"{a} rad")
+                for a in (0.09, 0.15)]
+    result = compare(*elevator, experiment)
+    assert "CX: abs_de" in result.own[1].parameters and "CX: abs_de" not in result.own[0].parameters
+    assert result.held == ({"CX: abs_de": 0.15}, {})
+    assert "CX: abs_de" not in result.baseline.parameters and "CX: de" in result.baseline.parameters
+    assert "CX: abs_de" in result.design.parameters
+    assert result.rel("baseline")["CX: abs_de"] == float("inf") and np.isfinite(result.rel("design")["CX: abs_de"])
+    assert result.worst("baseline") == ("CX: abs_de", float("inf"))
+    assert np.isfinite(result.d_efficiency) and result.d_efficiency > 1.0  # on the parameters both estimate
+    assert "the baseline record cannot separate CX: abs_de" in result.summary()

@@ -114,10 +114,11 @@ def test_a_missed_parameter_says_why_it_missed():
         assert _why_missed(name, ParameterBound(1.0, 0.02, 0.02, target, False)) == f"{name} (not separable from the others)"
 
 
-def test_a_carried_term_a_flight_cannot_separate_is_held_out_of_that_flights_fit(tmp_path):
-    # The table aircraft trims at -5.5 deg of elevator: a 9 deg doublet crosses zero, a 1 deg one stays
-    # below it, where abs_de is -de. The first flight's structure (de and abs_de declared to stand
-    # for a selection) is carried to the second's fit on the model of both, which must not refuse the two.
+def _abs_de_flights(tmp_path, crossing: float, below: float):
+    """The table aircraft trims at -5.5 deg of elevator: an elevator doublet of ``crossing`` rad crosses
+    zero, one of ``below`` rad stays below it, where abs_de is -de. The first flight's structure (de
+    and abs_de declared to stand for a selection) is carried to the second's fit on the model of both.
+    Returns the experiment (de and abs_de not declared), the truth, the trim and the two flights."""
     experiment = Experiment.read(write_experiment(tmp_path / "experiment.toml", limits="duration = 8.0\nde = 0.2\nalpha = 0.2",
                                                   model="longitudinal"))
     truth = make_truth(experiment.truth)
@@ -125,19 +126,42 @@ def test_a_carried_term_a_flight_cannot_separate_is_held_out_of_that_flights_fit
     assert trim.controls["de"] < -0.09
     cx = experiment.model.coefficients["CX"]
     both = cx.terms + (parse_term("de"), parse_term("abs_de"))
-    crossing = dataclasses.replace(experiment, model=experiment.model.with_terms({"CX": both}))
+    crossed = dataclasses.replace(experiment, model=experiment.model.with_terms({"CX": both}))
     flights = []
-    for index, (amplitude, setup) in enumerate(((0.15, crossing), (0.02, experiment))):
+    for index, (amplitude, setup) in enumerate(((crossing, crossed), (below, experiment))):
         maneuver = Maneuver(channels={"de": [(0.5, Doublet(amplitude=amplitude, dt=1.0))]}, duration=8.0, name=f"{amplitude} rad")
         flights.append(Iteration(index, maneuver, evaluate(maneuver, setup, truth=truth, trim=trim), ""))
     assert np.max(flights[1].evaluation.record["de"]) < 0.0 < np.max(flights[0].evaluation.record["de"])
+    return experiment, truth, trim, flights
+
+
+def test_a_carried_term_a_flight_cannot_separate_is_held_out_of_that_flights_fit(tmp_path):
+    # the fit of the second flight on the model of both must not refuse the two
+    experiment, truth, trim, flights = _abs_de_flights(tmp_path, 0.15, 0.02)
     lines = []
     session = _Session(experiment, truth, trim, multisine_input, lines.append, {})
     ranks = session.rank(flights, "bounds")
-    assert all(np.isfinite(r[0]) for r in ranks.values())
+    assert np.isfinite(ranks[0][0]) and np.isfinite(ranks[1][1])
     assert "CX: abs_de" in session.model_of(flights[0]).parameters  # the flight that crosses zero estimates it
     assert "CX: abs_de" not in session.model_of(flights[1]).parameters
     assert "CX: de" in session.model_of(flights[1]).parameters
     assert "CX: abs_de" in session.values
     assert lines == ["iteration 1: CX: abs_de held out of its fit on the model of every flight (its record cannot tell "
                      "it from the other terms; the flights that can estimate it)"]
+
+
+def test_a_flight_that_holds_a_term_out_ranks_after_one_that_estimates_every_term(tmp_path):
+    # 0.11 rad barely crosses zero: abs_de and de nearly one regressor, CX: de's bound 7 times its value;
+    # at 0.09 rad the flight holds abs_de out and bounds CX: de at under 1: ranked on the terms it
+    # estimates, it would be the better flight, though it leaves a term of the model unestimated
+    experiment, truth, trim, flights = _abs_de_flights(tmp_path, 0.11, 0.09)
+    session = _Session(experiment, truth, trim, multisine_input, lambda line: None, {})
+    full, holding = session.on_one_model(flights, held=False)[0][1], session.on_one_model(flights, held=False)[1][1]
+    assert holding < full, "the case this test guards: on the terms it estimates the holding flight looks tighter"
+    for objective in ("bounds", "targets", "time"):
+        ranks = session.rank(flights, objective)
+        assert ranks[0] < ranks[1], objective
+    assert session.on_one_model(flights)[1] == ("CX: abs_de", float("inf"))
+    assert session.rank(flights, "targets")[1][0]  # its target counted as missed
+    assert "CX: abs_de" not in session.model_of(flights[1]).parameters  # its fit, on the terms it separates, is kept
+    assert session.model_of(flights[1]) is session.shared[1]
