@@ -27,7 +27,8 @@
    The plan ends with the best admissible flight for the objective and, when a target is out of
    reach, the parameters that miss and the limits that bind. Flights are ranked (and ``bounds``
    stops) on one model holding every term their structures selected (:meth:`_Session.rank`): each
-   on its own terms, a flight that selects fewer looks tighter. The plan's verdict (``met``) is
+   on its own terms, a flight that selects fewer looks tighter; for the same reason a term one
+   flight's record cannot separate, held out of its fit there, counts at an infinite bound. The plan's verdict (``met``) is
    taken on the same model as its trade-table row, so that it never contradicts the ranking.
 
 The objectives never look inside a designer: the multisine and the classical sequence are two
@@ -449,13 +450,13 @@ def on_one_model(session: _Session) -> tuple[TradePoint, ...]:
     """Every flight of ``session`` that kept the limits, its duration against its worst relative
     bound on one model of every term any of them selected (:meth:`_Session.on_one_model`), and
     whether it meets every target there: what the trade table and the ``bounds`` plan are chosen from
-    (a flight that cannot fit that model is left out)."""
+    (a flight that cannot fit that model, or holds one of its terms out at an infinite bound, is left out)."""
     kept = [it for it in session.iterations if session.admissible(it)]
     if not kept:
         return ()
     worst, over = session.on_one_model(kept), session.on_one_model(kept, over_target=True)
     return tuple(TradePoint(it.evaluation.duration, *worst[it.index], over[it.index][1] <= 1.0, it.index)
-                 for it in kept if np.isfinite(worst[it.index][1]))  # one that cannot fit the model has no bound on it
+                 for it in kept if np.isfinite(worst[it.index][1]))  # no finite bound on every term of the model
 
 
 def trade_table(flights: Sequence[TradePoint]) -> tuple[TradePoint, ...]:
