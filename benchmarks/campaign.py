@@ -26,10 +26,10 @@ and each campaign's wall time with 2 Dask workers and (unless ``--no-speedup``) 
 speed-up and the machine's load average beside them (the cores are shared).
 
 The longitudinal family offers the absolute elevator deflection ``abs_de`` in CX (``Family.offered``;
-the linear spline with its corner at zero, :data:`sid.model.terms.ABSOLUTE`). Measured with it, 44
-of 45 (``--no-speedup --families longitudinal``, all six points identified; lateral 75 of 75 and
-table 44 of 44 without it); the miss is CX: alpha at 22.5 deg (0.124 +- 0.017 against 0.063, the
-fragile cell below). Without it, 43 of 45, both misses CX: de at 7.5 and 12.5 deg: JSBSim's F-16
+the linear spline with its corner at zero, :data:`sid.model.terms.ABSOLUTE`). Measured with it, 45
+of 45 (``--no-speedup --families longitudinal``, all six points identified; lateral 75 of 75). Without
+it, 43 of 45 when last measured (before the values at the trims below), both misses CX: de at 7.5
+and 12.5 deg: JSBSim's F-16
 tables CX in alpha and elevator with linear interpolation, and the drag table has a break at zero
 elevator. A trim at 5 deg sits at -1.4 deg, where the slope is +0.080 (the probe's) on the left and
 -0.095 on the right, and every flight's elevator crosses the break: with ``de`` alone a local model
@@ -38,17 +38,20 @@ estimates the secant (0.020 +- 0.003 at 5 deg), and the global CX: de is a const
 overdriven inputs (:mod:`planner.optimal.overdrive`) tighten the bounds around that secant; they
 stay. Offering ``de^2`` does not help: about a symmetric excursion a quadratic's slope at the trim
 is the same secant (measured: 0.043 at 5 deg, 40 of 45). Before the design loop held a carried term
-out of the fit of a flight that cannot separate it (:meth:`planner.loop._Session.on_one_model`),
+out of the fit of a flight that cannot separate it (:func:`planner.compare.fit_on_model`),
 ``abs_de`` failed the 10 deg point's design: its baseline's elevator stays below zero, where
-``abs_de`` is ``-de``; that flight is now fitted without it, and its progress line says so.
+``abs_de`` is ``-de``; that flight is now fitted without it, its progress line says so, and it ranks
+with that term at an infinite bound.
 
 CX: alpha at 17.5 and 22.5 deg, between the table's rows at 15, 20 and 25 deg where the slope
 swings from 0.41 to 0.06 and back to 0.27, follows the cell slopes from the values at the trims since a step of the global curve is removed
 by its own test (:func:`sid.estimation.global_model._select_knots`; before, 41 of 45 with the
-curve past 15 deg one constant, 0.25). The cell at 20-25 deg is the fragile one: the 20 deg
-point's value is 0.1211 against the truth's 0.1275 (most likely its polynomial in alpha rounding the
-table's corner at that row), which puts the cell at 0.127 against 0.063. Without ``abs_de`` it passed on its bound (0.10 +-
-0.05); with it, on one run, the bound is 0.017 and it misses.
+curve past 15 deg one constant, 0.25). A cell slope divides the change of the values at two trims
+by their 5 deg, so a value 0.006 off moves it by 0.07: with each point's local model's value (its
+polynomial in alpha rounding the table's row at the trim: 0.1211 at 20 deg against the probe's
+0.1275) the 20-25 deg cell put CX: alpha at 22.5 deg at 0.124 +- 0.017 against 0.063 (44 of 45, and
+17.5 deg at 0.370 against 0.412). The values are now the trims' equilibrium
+(:func:`planner.campaign._at_trim`; 0.1278 at 20 deg): 0.059 +- 0.016 at 22.5 deg, 0.416 at 17.5 deg.
 """
 from __future__ import annotations
 

@@ -40,6 +40,8 @@ from sid.errors import ConfigError, SidplanError, SimulationError
 from sid.data.files import atomic_write, read_toml
 from sid.estimation.global_model import PARTIAL_VARIABLES, GlobalModel, TrimValues, fit_global, trim_values
 from sid.estimation.output_error import OutputError
+from sid.flight.aircraft import Aircraft
+from sid.structure.equation_error import trim_coefficients
 from sid.model.terms import AeroEffect, aero_variables
 from sid.truth import make_truth
 
@@ -290,7 +292,7 @@ def fly_point(config: CampaignConfig, index: int) -> CampaignPoint:
     estimates = {n: (float(v), float(s)) for n, v, s in zip(estimate.names[: estimate.n_aero], estimate.values, estimate.crb_coloured)}
     left_out = _left_out(flight)
     return CampaignPoint(alpha_deg, "identified", "", estimates=estimates, peaks=peaks, probe=_probe(truth, trim),
-                         at_trim=_at_trim(estimate, trim, left_out), left_out={e.name: v for e, v in left_out.items()}, **common)
+                         at_trim=_at_trim(estimate, trim, left_out, flight.record.aircraft), left_out={e.name: v for e, v in left_out.items()}, **common)
 
 
 def _left_out(flight) -> dict[AeroEffect, tuple[float, float]]:
@@ -322,10 +324,23 @@ def _left_out(flight) -> dict[AeroEffect, tuple[float, float]]:
             if np.isfinite(found[e.name][1]) and found[e.name][1] > 0.0}
 
 
-def _at_trim(estimate, trim: TrimPoint, left_out: Mapping[AeroEffect, tuple[float, float]]) -> dict[str, TrimValues]:
+def _at_trim(estimate, trim: TrimPoint, left_out: Mapping[AeroEffect, tuple[float, float]],
+             aircraft: Aircraft) -> dict[str, TrimValues]:
     """The local model at its trim; the covariance is the plain bounds' correlation scaled to the
     coloured bounds (the ones every point states). A derivative ``left_out`` adds its estimate to its
-    partial only (its value at the trim is the local model's), taken as uncorrelated with the rest."""
+    partial only, taken as uncorrelated with the rest.
+
+    Each coefficient's value at the trim is the one the trim's equilibrium implies
+    (:func:`sid.structure.equation_error.trim_coefficients`, the accelerometers' steady reading with
+    the mass and thrust the local model is fitted with), not the local model's there: a polynomial in
+    alpha fitted over a maneuver's excursion rounds a table's breakpoint at the trim, and the values
+    make the cell slopes, divided by the 5 deg between trims. JSBSim's F-16 tables its coefficients
+    on a 5 deg alpha grid and every campaign trim sits on a row: at 20 deg, where the drag table's
+    slope steps up, the local CX was 0.1211, the equilibrium's 0.1278 (the probe's, JSBSim's own
+    forces, 0.1275), and the 0.0064 put the global CX: alpha at 22.5 deg at 0.124 against the
+    probe's 0.063 (with the equilibrium's values, 0.059: ``benchmarks/campaign.py``).
+    The value keeps the local estimate's variance, uncorrelated with its partials: the equilibrium
+    rests on the thrust and mass, known to the identification no better than the fit assumes them."""
     n = estimate.n_aero
     std = estimate.crb_coloured[:n]
     covariance = np.nan_to_num(estimate.information.correlation[:n, :n]) * np.outer(std, std)
@@ -335,6 +350,14 @@ def _at_trim(estimate, trim: TrimPoint, left_out: Mapping[AeroEffect, tuple[floa
     variables = aero_variables(alpha=s["alpha"], beta=s["beta"], p=s["p"], q=s["q"], r=s["r"], V=s["V"], de=c["de"],
                                da=c["da"], dr=c["dr"], b=1.0, cbar=1.0, reference=estimate.reference)
     out = trim_values(estimate.spec.parameters, estimate.values[:n], covariance, variables)
+    steady = trim_coefficients(trim, aircraft, out)
+    for coefficient, values in out.items():
+        k = values.index("value")
+        mean, cov = values.mean.copy(), values.covariance.copy()
+        mean[k] = steady[coefficient]
+        cov[k, :], cov[:, k] = 0.0, 0.0
+        cov[k, k] = values.covariance[k, k]
+        out[coefficient] = dataclasses.replace(values, mean=mean, covariance=cov)
     for effect, (value, bound) in left_out.items():
         values = out[effect.coefficient]
         k = values.index(f"d/{effect.term.factors[0][0]}")

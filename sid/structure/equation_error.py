@@ -21,6 +21,8 @@ import numpy as np
 from sid.data.differentiate import fourier_smooth, savgol
 from sid.errors import RecordError
 from sid.data.record import FlightRecord
+from sid.flight.aircraft import G0, Aircraft
+from sid.flight.condition import TrimPoint
 from sid.model.reference import Reference, decide_reference
 from sid.model.terms import ABSOLUTE, aero_variables
 
@@ -79,6 +81,22 @@ def measured_coefficients(record: FlightRecord, coefficients: Iterable[str]) -> 
         qdot = angular_acceleration(record, "q")
         out["Cm"] = (Iyy * qdot + (Ixx - Izz) * p * r + Ixz * (p**2 - r**2) - thrust * ct * ac.thrust_z) / (qbar_s * ac.cbar)
     return out
+
+
+def trim_coefficients(trim: TrimPoint, aircraft: Aircraft, coefficients: Iterable[str]) -> dict[str, float]:
+    """The coefficients a steady ``trim`` implies, by the formulas of the module docstring: what the
+    accelerometers read while it is held, every acceleration zero, is gravity and the steady rates'
+    part alone (``ax = q w - r v + g sin(theta)`` ...), and the angular accelerations are zero."""
+    s = trim.state
+    u, v, w = (s["V"] * np.cos(s["alpha"]) * np.cos(s["beta"]), s["V"] * np.sin(s["beta"]),
+               s["V"] * np.sin(s["alpha"]) * np.cos(s["beta"]))
+    p, q, r, phi, theta = (s[k] for k in ("p", "q", "r", "phi", "theta"))
+    held = {"V": s["V"], "alpha": s["alpha"], "p": p, "q": q, "r": r, "pdot": 0.0, "qdot": 0.0, "rdot": 0.0,
+            "ax": q * w - r * v + G0 * np.sin(theta), "ay": r * u - p * w - G0 * np.cos(theta) * np.sin(phi),
+            "az": p * v - q * u - G0 * np.cos(theta) * np.cos(phi), "thrust": trim.controls["thrust"]}
+    record = FlightRecord({"t": np.array([0.0, 1.0]), **{k: np.full(2, float(x)) for k, x in held.items()}},
+                          aircraft_data=aircraft, rho=trim.rho, source="the trim")
+    return {c: float(values[0]) for c, values in measured_coefficients(record, coefficients).items()}
 
 
 SMOOTHED = ("V", "alpha", "beta", "p", "q", "r")

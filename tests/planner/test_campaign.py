@@ -83,6 +83,23 @@ def test_a_derivative_left_out_at_a_point_is_estimated_from_its_flight_and_joine
         assert len(campaign.global_model.terms[name].alpha) == len(campaign.identified), name
 
 
+def test_each_points_value_at_its_trim_is_the_trims_equilibrium(flown):
+    # the cell slopes divide the values' change by the trims' spacing: the local model's value there
+    # carries its polynomial's rounding of the truth (planner.campaign._at_trim); the trim's does not
+    from sid.structure.equation_error import trim_coefficients
+    from sid.truth import make_truth
+
+    path, campaign = flown
+    aircraft = make_truth(CampaignConfig.read(path).experiment.truth).aircraft
+    for point in campaign.identified:
+        steady = trim_coefficients(point.trim, aircraft, point.at_trim)
+        for coefficient, values in point.at_trim.items():
+            k = values.index("value")
+            assert values.mean[k] == pytest.approx(steady[coefficient], abs=1e-12), (point.alpha_deg, coefficient)
+            others = np.delete(values.covariance[k], k)
+            assert values.covariance[k, k] > 0.0 and not np.any(others), (point.alpha_deg, coefficient)
+
+
 def test_the_untrimmable_point_is_reported_not_joined(flown):
     path, campaign = flown
     (bad,) = campaign.reported

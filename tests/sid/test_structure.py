@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from sid.flight.condition import Condition
-from sid.structure.equation_error import excitation, measured_coefficients, record_variables
+from sid.structure.equation_error import excitation, measured_coefficients, record_variables, trim_coefficients
 from sid.model.spec import ModelSpec
 from sid.flight.sensors import SensorModel
 from sid.structure.determine import determine_structure, inseparable_terms
@@ -44,6 +44,23 @@ def test_measured_coefficients_are_the_true_ones():
     # Moments from the recorded angular accelerations agree exactly; the rolling/yawing moments too.
     np.testing.assert_allclose(measured["Cl"], model["Cl"], atol=2e-6)
     np.testing.assert_allclose(measured["Cn"], model["Cn"], atol=2e-6)
+
+
+@pytest.mark.parametrize("alpha_deg", [5.0, 20.0])
+def test_the_coefficients_a_trim_implies_are_the_truths_there(alpha_deg):
+    # the table aircraft's own trim: its tables at the trim state hold every acceleration at zero
+    from sid.model.terms import aero_variables
+
+    truth = TableTruth()
+    trim = truth.trim(Condition(4572.0, alpha_rad=np.radians(alpha_deg)))
+    s, c, ac = trim.state, trim.controls, truth.aircraft
+    variables = aero_variables(alpha=s["alpha"], beta=s["beta"], p=s["p"], q=s["q"], r=s["r"], V=s["V"], de=c["de"],
+                               da=c["da"], dr=c["dr"], b=ac.b, cbar=ac.cbar, reference=truth.aero.reference)
+    true = truth.aero(variables)
+    implied = trim_coefficients(trim, ac, ["CX", "CY", "CZ", "Cl", "Cm", "Cn"])
+    assert abs(implied["CX"]) > 1e-3 and abs(implied["CZ"]) > 0.1  # gravity and thrust at work, not zeros
+    for coef, value in implied.items():
+        assert value == pytest.approx(float(np.asarray(true[coef])), abs=1e-6), coef
 
 
 @pytest.mark.parametrize("multiplicity", ["none", "sidak"])
