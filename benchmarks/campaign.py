@@ -27,7 +27,8 @@ speed-up and the machine's load average beside them (the cores are shared).
 
 The longitudinal family offers the absolute elevator deflection ``abs_de`` in CX (``Family.offered``;
 the linear spline with its corner at zero, :data:`sid.model.terms.ABSOLUTE`). Measured with it, 45
-of 45 (``--no-speedup --families longitudinal``, all six points identified; lateral 75 of 75). Without
+of 45 (``--no-speedup --families longitudinal``, all six points identified; lateral 75 of 75, table
+44 of 44, its 30 deg point untrimmable). Without
 it, 43 of 45 when last measured (before the values at the trims below), both misses CX: de at 7.5
 and 12.5 deg: JSBSim's F-16
 tables CX in alpha and elevator with linear interpolation, and the drag table has a break at zero
