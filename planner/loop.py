@@ -27,12 +27,14 @@
    The plan ends with the best admissible flight for the objective and, when a target is out of
    reach, the parameters that miss and the limits that bind. Flights are ranked (and ``bounds``
    stops) on one model holding every term their structures selected (:meth:`_Session.rank`): each
-   on its own terms, a flight that selects fewer looks tighter. The plan's verdict (``met``) is
-   taken on the same model as its trade-table row, so that it never contradicts the ranking. A
-   flight is judged there on the targets; a term only other flights selected, which neither the
-   model file declares nor a target covers, is estimated in its fit (so it counts in the targeted
-   bounds) but not held to the rule for a term without a target (:meth:`_Session.excused`); the
-   plan names each such term it leaves unidentified and the flight that identifies it.
+   on its own terms, a flight that selects fewer looks tighter; for the same reason a term one
+   flight's record cannot separate, held out of its fit there, counts at an infinite bound. The
+   plan's verdict (``met``) is taken on the same model as its trade-table row, so that it never
+   contradicts the ranking. A flight is judged there on the targets; a term only other flights
+   selected, which neither the model file declares nor a target covers, is estimated in its fit (so
+   it counts in the targeted bounds) but not held to the rule for a term without a target
+   (:meth:`_Session.excused`); the plan names each such term it leaves unidentified and the flight
+   that identifies it.
 
 The objectives never look inside a designer: the multisine and the classical sequence are two
 :data:`planner.inputs.InputDesigner`, and another form of input plugs in as a third.
@@ -47,8 +49,8 @@ import numpy as np
 
 from maneuvers import Doublet, Maneuver
 from planner.config import Experiment
-from planner.compare import common_values, judged_bounds, shared_model, worst_relative
-from planner.evaluate import (IDENTIFIABLE_REL, Evaluation, ParameterBound, assess, evaluate, is_constant,
+from planner.compare import SharedFit, common_values, fit_on_model, judged_bounds, shared_model, worst_relative
+from planner.evaluate import (IDENTIFIABLE_REL, Evaluation, ParameterBound, evaluate, is_constant,
                               outside_blanket_target)
 from planner.linear import excitation_band, linearise_model, modes
 from planner.optimal import DesignProblem, Reach, reach
@@ -58,7 +60,6 @@ from planner.plan import Iteration, Plan, TradePoint, WeakTerm
 from sid.flight.condition import TrimPoint
 from sid.model.spec import ModelSpec
 from sid.model.terms import AeroEffect
-from sid.structure.determine import inseparable_terms
 from sid.errors import ConfigError, EstimationError
 from sid.truth import make_truth
 from sid.truth.base import TruthSimulator
@@ -144,8 +145,9 @@ class _Session:
     scale: float = 1.0  # of the amplitude limits, after the nonlinear flights' overshoots
     bindings: dict[int, tuple[str, ...]] = dataclasses.field(default_factory=dict)  # iteration -> limits at their bound
     command: dict[str, float] = dataclasses.field(default_factory=dict)  # see :data:`COMMAND_MARGIN`
-    refits: dict[tuple, Evaluation | None] = dataclasses.field(default_factory=dict)  # (index, model) -> fit on it
+    refits: dict[tuple, SharedFit | None] = dataclasses.field(default_factory=dict)  # (index, model) -> fit on it
     shared: dict[int, Evaluation] = dataclasses.field(default_factory=dict)  # index -> its fit in the latest ranking
+    held_of: dict[int, Mapping[str, float | None]] = dataclasses.field(default_factory=dict)  # index -> held in it
     values: dict[str, float] = dataclasses.field(default_factory=dict)  # what the latest ranking's bounds are relative to
     held: set[tuple[int, str]] = dataclasses.field(default_factory=set)  # (index, parameter) held out of a fit, said once
 
@@ -153,11 +155,17 @@ class _Session:
         """Iteration index -> what ranks it among ``iterations`` (smallest first) on one model
         (:meth:`on_one_model`). ``bounds`` ranks by the worst relative bound of the first-order
         terms; the other objectives by whether every target is met on that model, then by the worst
-        relative bound over its target."""
+        relative bound over its target. A term a flight cannot separate, held out of its fit
+        (:meth:`_refit`), counts at an infinite bound (its target missed): on the terms it does
+        estimate such a flight would look tighter than one that estimates them all. Flights tied
+        there follow by the worst bound on the terms they estimate."""
         worst = self.on_one_model(iterations, over_target=objective != "bounds")
-        return {i: (rel,) if objective == "bounds" else (rel > 1.0, rel) for i, (_, rel) in worst.items()}
+        rest = self.on_one_model(iterations, over_target=objective != "bounds", held=False)
+        return {i: (rel, rest[i][1]) if objective == "bounds" else (rel > 1.0, rel, rest[i][1])
+                for i, (_, rel) in worst.items()}
 
-    def on_one_model(self, iterations: Sequence[Iteration], *, over_target: bool = False) -> dict[int, tuple[str, float]]:
+    def on_one_model(self, iterations: Sequence[Iteration], *, over_target: bool = False,
+                     held: bool = True) -> dict[int, tuple[str, float]]:
         """Iteration index -> (parameter, relative bound) of the worst relative bound (over its target
         with ``over_target``) of each of ``iterations`` on one model, every term any of their structures
         selected, each bound relative to one value per parameter (:mod:`planner.compare`); ``("", inf)``
@@ -165,7 +173,8 @@ class _Session:
         looks tighter: on the F-16 at 12 deg the opening half-amplitude doublets, which leave out
         CY: rhat, ranked first, though CY: phat's bound was 4 times its target on the model with CY: rhat.
         A term carried from another flight that this one's record cannot separate is held out of its
-        fit alone (:meth:`_refit`), rather than failing the design."""
+        fit alone (:meth:`_refit`), rather than failing the design, and counts at an infinite bound
+        (with ``held``; without it, the worst of the terms the flight estimates)."""
         model = shared_model([it.evaluation for it in iterations])
         terms = tuple((c, coef.terms) for c, coef in model.coefficients.items())
         fits = {}
@@ -173,13 +182,15 @@ class _Session:
             if (it.index, terms) not in self.refits:
                 self.refits[it.index, terms] = self._refit(it, model)
             fits[it.index] = self.refits[it.index, terms]
-        self.shared.update({i: f for i, f in fits.items() if f is not None})
-        fitted = [f for f in fits.values() if f is not None]
+        self.shared.update({i: f.evaluation for i, f in fits.items() if f is not None})
+        self.held_of.update({i: f.held for i, f in fits.items() if f is not None})
+        fitted = [f.evaluation for f in fits.values() if f is not None]
         values = common_values(fitted)[0] if fitted else {}
         self.values = values
         flown = {it.index: it for it in iterations}
         return {i: ("", float("inf")) if f is None else worst_relative(
-                    f, values, over_target=over_target, excused=self.excused(flown[i], f) if over_target else ())
+                    f.evaluation, values, over_target=over_target, held=f.held if held else None,
+                    excused=self.excused(flown[i], f.evaluation) if over_target else ())
                 for i, f in fits.items()}
 
     def excused(self, iteration: Iteration, fit: Evaluation) -> frozenset[str]:
@@ -199,39 +210,30 @@ class _Session:
         that met every one of the user's targets, and at 65 % where the experiment allowed 12 s; the
         ``time`` search kept the 8 s flight, and with 12 s met nothing. Judged so, it flies 5.66 s
         (measured 2026-12-21). The plan names each term so left out and the flight that identifies it
-        (:class:`planner.plan.WeakTerm`).
+        (:class:`planner.plan.WeakTerm`). A term held out of the fit (:meth:`_refit`) is not among its
+        parameters and is never excused: a flight that cannot estimate it at all counts it at an
+        infinite bound.
         """
         declared = set(self.experiment.model.parameter_names)
         return frozenset(n for n, b in fit.parameters.items()
                          if b.target is None and n not in declared and n not in iteration.evaluation.parameters)
 
-    def _refit(self, iteration: Iteration, model: ModelSpec) -> Evaluation | None:
-        """``iteration``'s record fitted on ``model`` (:meth:`on_one_model`); None where it cannot be.
-
-        A term another flight's structure selected (carried, not declared by the experiment's model)
-        whose regressor on this record is zero or a combination of the others
-        (:func:`sid.structure.determine.inseparable_terms`) is held out of this flight's fit, and a line
-        says so: a flight whose elevator stays below zero cannot tell ``abs_de`` from ``-de``, and
-        the fit would refuse the two (JSBSim's F-16 at 10 deg, ``abs_de`` offered in CX, failed the
-        design). The flights that separate the term still estimate it and the model of every flight
-        keeps it; the bounds of this flight are those of the terms it can separate."""
-        declared = self.experiment.model.coefficients
-        carried = {c: [t for t in coef.terms if t not in declared[c].terms] for c, coef in model.coefficients.items()}
-        held = inseparable_terms(iteration.evaluation.record, model, carried)
-        names = [f"{c}: {t.name}" for c, ts in held.items() for t in ts]
+    def _refit(self, iteration: Iteration, model: ModelSpec) -> SharedFit | None:
+        """``iteration``'s record fitted on ``model`` (:meth:`on_one_model`), less the carried terms it
+        cannot separate (:func:`planner.compare.fit_on_model`), and a line says which; None where it
+        cannot be fitted. The flights that separate such a term still estimate it and the model of
+        every flight keeps it."""
+        try:
+            fit = fit_on_model(iteration.maneuver, iteration.evaluation.record, self.trim, self.experiment, model)
+        except EstimationError:  # the flight cannot fit the richer model: it ranks last
+            return None
+        names = list(fit.held)
         if any((iteration.index, n) not in self.held for n in names):  # each new model of every flight refits it
             self.held.update((iteration.index, n) for n in names)
             them = "it" if len(names) == 1 else "them"
             self.say(f"iteration {iteration.index}: {', '.join(names)} held out of its fit on the model of every flight "
                      f"(its record cannot tell {them} from the other terms; the flights that can estimate {them})")
-        if held:
-            model = model.with_terms({c: [t for t in coef.terms if t not in held.get(c, ())]
-                                      for c, coef in model.coefficients.items()})
-        try:
-            return assess(iteration.maneuver, iteration.evaluation.record, self.trim,
-                          dataclasses.replace(self.experiment, model=model))
-        except EstimationError:  # the flight cannot fit the richer model: it ranks last
-            return None
+        return fit
 
     def model_of(self, iteration: Iteration) -> Evaluation:
         """The model the next design starts from after ``iteration``: its fit in the latest ranking,
@@ -519,13 +521,13 @@ def on_one_model(session: _Session) -> tuple[TradePoint, ...]:
     """Every flight of ``session`` that kept the limits, its duration against its worst relative
     bound on one model of every term any of them selected (:meth:`_Session.on_one_model`), and
     whether it meets every target there: what the trade table and the ``bounds`` plan are chosen from
-    (a flight that cannot fit that model is left out)."""
+    (a flight that cannot fit that model, or holds one of its terms out at an infinite bound, is left out)."""
     kept = [it for it in session.iterations if session.admissible(it)]
     if not kept:
         return ()
     worst, over = session.on_one_model(kept), session.on_one_model(kept, over_target=True)
     return tuple(TradePoint(it.evaluation.duration, *worst[it.index], over[it.index][1] <= 1.0, it.index)
-                 for it in kept if np.isfinite(worst[it.index][1]))  # one that cannot fit the model has no bound on it
+                 for it in kept if np.isfinite(worst[it.index][1]))  # no finite bound on every term of the model
 
 
 def trade_table(flights: Sequence[TradePoint]) -> tuple[TradePoint, ...]:
@@ -569,9 +571,9 @@ def _judged(session: _Session, best: Iteration, flights: Sequence[TradePoint]) -
     ``best`` is not among ``flights`` (it passed a limit, or cannot fit that model)."""
     if not any(p.iteration == best.index for p in flights):
         return None
-    fit, values = session.shared[best.index], session.values
+    fit, held, values = session.shared[best.index], session.held_of[best.index], session.values
     excused = session.excused(best, fit)
-    bounds = judged_bounds(fit, values, over_target=True, excused=excused)
+    bounds = judged_bounds(fit, values, over_target=True, excused=excused, held=held)
     weak = []
     for name, (rel, limit) in judged_bounds(fit, values, over_target=True).items():
         if name in excused and rel > limit:
@@ -579,7 +581,7 @@ def _judged(session: _Session, best: Iteration, flights: Sequence[TradePoint]) -
                                  and session.shared[p.iteration].parameters[name].crb <= limit * abs(values[name]))
             weak.append(WeakTerm(name, rel, limit, *(identifying[0] if identifying else (None, None))))
     return _Judged({n: (rel, limit) for n, (rel, limit) in bounds.items() if rel > limit},
-                   worst_relative(fit, values), len(fit.parameters), tuple(weak))
+                   worst_relative(fit, values, held=held), len(fit.parameters) + len(held), tuple(weak))
 
 
 def _line(iteration: Iteration) -> str:
