@@ -222,3 +222,38 @@ def test_a_pickled_simulator_flies_the_same(f16: JSBSimTruth, level) -> None:
     copy = pickle.loads(pickle.dumps(f16))
     t = times(0.5)
     assert np.array_equal(copy.fly_clean({"t": t}, level)["alpha"], f16.fly_clean({"t": t}, level)["alpha"])
+
+
+def test_sids_equations_with_jsbsims_coefficients_give_jsbsims_accelerations(f16: JSBSimTruth, level) -> None:
+    """The rigid-body equations every estimate integrates, fed JSBSim's own coefficients along a
+    flight, reproduce JSBSim's angular accelerations and specific forces, and the sideslip rate of
+    the flight (gravity, kinematics and the side force in ``beta``'s equation): where an estimate
+    on a JSBSim record is biased, the equations are not the cause (the 7.5 deg ``CY: da`` of
+    ``benchmarks/structure.py`` was suspected of it)."""
+    from sid.flight import dynamics
+    from sid.model.aero import AeroModel
+    from sid.model.spec import STATES
+
+    t = times(6.0)
+    da = 0.05 * (((t >= 0.5) & (t < 1.5)).astype(float) - ((t >= 1.5) & (t < 2.5)))
+    dr = 0.05 * (((t >= 3.0) & (t < 4.0)).astype(float) - ((t >= 4.0) & (t < 5.0)))
+    out = f16.fly_clean({"t": t, "da": da, "dr": dr}, level)
+    coefficients = f16.aero_coefficients(level, {k: out[k] for k in ("V", "alpha", "beta", "p", "q", "r")},
+                                         {k: out[k] for k in ("de", "da", "dr")})
+
+    class JSBSimAlong(AeroModel):
+        def __call__(self, variables):
+            return coefficients
+
+    x = np.column_stack([out[s] for s in STATES])
+    inputs = {k: out[k] for k in ("de", "da", "dr", "thrust")}
+    d = dynamics.derivatives(x, inputs, JSBSimAlong(), f16.aircraft, out["rho"])
+    assert np.ptp(out["p"]) > 0.2 and np.ptp(out["beta"]) > math.radians(1.0)  # a lateral maneuver
+    for k, name in ((3, "pdot"), (4, "qdot"), (5, "rdot")):
+        # measured: within 6e-5 of each acceleration's range (a difference not traced, far below
+        # any estimate's bound); a wrong sign of Ixz or of an Euler term is of the order of 1e-2
+        assert np.allclose(d.xdot[:, k], out[name], rtol=0.0, atol=1e-4 * np.ptp(out[name])), name
+    for force, name in zip(d.specific_force, ("ax", "ay", "az")):
+        assert np.allclose(force, out[name], rtol=0.0, atol=1e-5), name  # m/s^2 (measured: 3e-7)
+    beta_dot = np.gradient(out["beta"], t)
+    assert np.sqrt(np.mean((d.xdot[:, 2] - beta_dot)[5:-5] ** 2)) < 2e-3 * np.std(beta_dot)
