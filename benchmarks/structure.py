@@ -49,11 +49,9 @@ Then why each dominant term was missed, in the record's own figures (:func:`evid
 contribution, its partial F with the truth's dominant terms alone on the measured record against
 the rule's F-in, its variance inflation, the noise-free least-squares error on those terms, and the
 coefficients whose truth the pool cannot represent (the truth's fit short of R^2 0.99); then the
-local estimates off by more than 15 % with their standard errors, the signal-to-noise ratio of
-their measured regressor and least squares on the probe's terms alone on the measured and on the
-noise-free record (how much the records allow any rule), the compared derivatives at which the
-probe's one-sided differences disagree, and how many of the missed dominant terms are collinear or
-mostly noise.
+local estimates off by more than 15 %, each classified (below), the compared derivatives at which
+the probe's one-sided differences disagree, and how many of the missed dominant terms are
+collinear or mostly noise.
 
 **Which local estimate.** The "local within 15 %" column of each rule is the regression's: the
 least-squares estimates of the structure step (equation error), on the measured states. Those carry
@@ -65,14 +63,47 @@ integrates the states from the measured controls and has no regressor noise to s
 "then output error (identify)" is that final estimate, :func:`sid.identification.identify` on each
 local record with the default rule's terms as the model (:func:`benchmarks.structure_f16.chain_estimate`,
 standard errors the coloured-residual bounds ``identify`` reports); the list of estimates off by more
-than 15 % prints both. The probe and the 15 % target are the same for both columns. Output error
-is not better everywhere: on the 7.5 deg lateral record it puts ``CY: da`` 83 % off (57-62 % in two of
-three other noise draws) though the same fit on the noise-free record is 1 % off and on the record
-with a noise-free ``ay`` 0.3 %. How far it goes moves with which outputs' noise weights the fit,
-which points at the lateral state equations against JSBSim's, not at the regression: left for its
-own issue. Figures (output error / filter error, ``--f16-method filter-error``, about ten minutes of
-CPU): 88 / 92 of the 98 local estimates within 15 % against the regression's 87, ``CZ: de`` 0-3 % /
-0-3 %, ``CY: da`` at 7.5 deg 83 % / 28 %.
+than 15 % prints both. The probe and the 15 % target are the same for both columns. Figures
+(output error / filter error, ``--f16-method filter-error``, about 25 minutes of CPU with the
+completed-structure fits below): 88 / 92 of the 98 local estimates within 15 % against the
+regression's 87, ``CZ: de`` 0-3 % / 0-3 %, ``CY: da`` at 7.5 deg 83 % / 28 % (filter error: 4.3
+bounds, 24 % with the completed structure; its process noise takes part of the yaw equation's
+error, and what is left was not diagnosed over draws).
+
+**CY: da at 7.5 deg.** Output error puts it 83 % off the probe (4.5 of its coloured bounds, 12.8 of
+its plain ones) though the same fit on the noise-free record is 1 % off. Diagnosed by
+``benchmarks/f16_lateral_bias.py`` (its docstring has the figures): not the lateral equations (fed
+JSBSim's own coefficients along the flight, sid's give JSBSim's roll and yaw accelerations and side
+force to 1e-15, a test holds it), not the weight of ``ay``'s noise (the fitted residuals are the
+sensors' noise, 0.054 against 0.05 m/s^2) and not the draw (over six fresh draws 59 % off on average,
+spread 8 %): the structure. The rule leaves Cn's ``phat`` out (partial F 4.9 against F-in 8.6 in the
+regression, 1.6 % of Cn's variation: not dominant), and output error, which integrates the coupled
+states, offsets the yaw equation's missing term with CY's ``da`` and ``rhat``. With ``Cn: phat``
+added ``CY: da`` is 2 % off on average over the draws, spread 8 %, as its bound (7 %) says. The
+noise-free fit is near the probe because it weighs ``beta`` by its tiny residual and hardly sees the
+yaw equation's error.
+
+**Classified misses.** Each local estimate off by more than 15 % is printed with the probe's
+derivative, the estimate, its error and bound relative to the probe, the error in bounds, the same
+estimator's with the completed structure (the default rule's terms and the probe's linear terms it
+left out, :func:`benchmarks.structure_f16.completed`), the regression's mean and spread over fresh
+noise draws, and its class (:func:`benchmarks.structure_f16_print.classify`): information-limited
+(within 3 bounds, and for the regression a mean over draws within 15 %), structure (not, but the
+completed structure halves the error, or without draws brings it within 3 bounds) or bias (neither:
+what the pool or the equations cannot represent, or the regressors' noise). Measured: of the
+regression's 11 misses 7 information and 4 bias (``CZ: de`` at 12.5 deg, 3.1 bounds and a mean of
+15 % over draws: the regressors' noise, least squares on noise-free regressors with the measured
+coefficient is 2 % off; ``CX: qhat`` at 12.5 and 17.5 deg and ``CX: de`` at 27.5 deg, means over
+draws 23-44 %: CX's kinks, below); of output error's 10, 8 information, 1 structure (``CY: da`` at
+7.5 deg, above) and 1 bias (``CX: de`` at 27.5 deg); of filter error's 6, 4 information and 2 bias
+(``CY: da`` at 7.5 deg, ``CX: de`` at 27.5 deg). The information-limited ones are CY's ``da``,
+``phat``, ``rhat`` and ``dr`` (bounds of 8-35 % of the probe's value: the side force of a small
+maneuver is near the accelerometers' noise), ``CX: qhat`` at 7.5 deg (bound 23 %), ``CZ: de`` at
+7.5 and 27.5 deg (the regression's, with the regressors' noise: 11 and 6 % over draws) and
+``Cn: rhat`` at 27.5 deg (output error, 2.2 bounds). Changed with issue 12's follow-up, printing only (no figure of the table
+moves): the completed-structure fits, the classification, and for the missed dominant terms the
+rule's selection on the noise-free record and over the noise draws, so that each miss carries the
+evidence of its cause.
 
 **Noise draws.** Each estimate off by more than 15 % is also shown over :data:`NOISE_DRAWS
 <benchmarks.structure_f16.NOISE_DRAWS>` fresh draws of the sensors' noise on the same noise-free
@@ -88,7 +119,16 @@ deg, where the pitch hold swings the elevator across the breakpoints of CX's tab
 -10 deg: at 22.5 deg it moves from -12.6 to 3.4 deg). Per miss the list prints the whole pool's
 least squares on the noise-free record (:func:`benchmarks.structure_f16.representation`): R^2 0.986,
 0.889 and 0.912 of JSBSim's own CX, and the missed term's coefficient 13-69 % off the truth's fit
-with no noise at all, so no rule can recover those terms from these records with this pool. Powers
+with no noise at all. That was read as a pool limit no rule can pass; checked, it is only half of
+it. On the noise-free record the default rule keeps all five (among the 8 to 11 terms it keeps
+there), and over 20 fresh noise draws it keeps them in 20, 10, 60, 55 and 30 % of the draws
+(``alpha^2`` at 17.5, ``alpha^2`` and ``de`` at 22.5, ``alpha^2`` and ``qhat`` at 27.5 deg). With the
+truth's own terms their partial F on the measured record is 11.0, 0.4, 7.6, 8.6 and 5.4 against
+F-ins of 7.5 to 7.9: three below. So the misses are the sensors' noise against small effects (the
+information the records carry), on coefficients where the pool is a poor representation of the
+truth (the truth's fit R^2 0.81 to 0.96), so that what a "dominant" term stands for is itself the
+pool's approximation of CX's table kinks, and its value along the record (13-69 % off without
+noise) not a derivative of the truth. Powers
 of the control (``de^2``, ``de^3``, ``alpha*de^2``: within the term grammar, beyond Eq. (1)'s one
 control per term) let the pool follow the kinks (the truth's fit R^2 0.96, 0.81, 0.83 -> 0.997,
 0.971, 0.972), but they add dominant terms the records show even less: the default rule then finds
@@ -127,7 +167,8 @@ import numpy as np
 # Measure the sid of this checkout, not whichever one an editable install elsewhere points at.
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from sid.structure.stepwise import stepwise  # noqa: E402
-from benchmarks.structure_f16 import REPEATS, f16_family, print_f16  # noqa: E402
+from benchmarks.structure_f16 import REPEATS, f16_family  # noqa: E402
+from benchmarks.structure_f16_print import print_f16  # noqa: E402
 
 SIGNALS = ("alpha", "beta", "p", "q", "r", "de", "da", "dr")
 SNR_BANDS = ((5.0, 10.0), (10.0, 20.0), (20.0, 50.0))

@@ -49,7 +49,9 @@ keeps them apart. The lateral maneuvers flown four times (48 s, ``benchmarks/str
 the output error's from 88 to 92 (CY's misses from four to one, ``phat`` at 17.5 deg, 19 % with a
 spread of 13 % over noise draws), but the 7.5 deg record's ``CY: da`` then has a mean 16 % off the
 probe over noise draws with a spread of 3 % (flown twice: 1 % and 7 %), a bias the longer record
-brings with it (not diagnosed). The records stay flown twice, the benchmark's figures comparable
+brings with it: its structure's, not the record's. With the probe's linear terms the rule left out
+of CY added (the completed structure of :func:`completed`) it is 7 % off, and output error's 21 %
+becomes 6 % (re-measured with the option: regression 90 and output error 92 of 98 within 15 %). The records stay flown twice, the benchmark's figures comparable
 with those before; the four-times figures are the option's. The longitudinal maneuver is not offered
 four times: flown so, the run had not got past the 40 s record at 27.5 deg after 6 minutes of CPU
 (not diagnosed)."""
@@ -160,9 +162,10 @@ def _swept(f16, trim, t, ramp, to_alpha):
     return a1 * ramp
 
 
-def f16_cases(repeats=REPEATS):
+def f16_cases(repeats=REPEATS, trims=F16_TRIMS_DEG, sweeps=F16_SWEEPS):
     """Records flown on JSBSim's F-16 (pitch hold on), each with its noise-free twin and the probe at
-    its trim; the lateral maneuvers flown ``repeats`` times."""
+    its trim; the lateral maneuvers flown ``repeats`` times, at ``trims`` (deg) and the ``sweeps``
+    (each record's noise drawn by its place in the list: the first trim's are those of the whole family)."""
     from sid.flight.condition import Condition
     from sid.flight.sensors import SensorModel
     from sid.truth.jsbsim import JSBSimTruth
@@ -176,7 +179,7 @@ def f16_cases(repeats=REPEATS):
         cases.append(FlightCase(label, kind, f16.fly(inputs, trim, seed=len(cases)), clean, probe_derivatives(f16, trim),
                                 truth_design(f16, trim, clean, np.random.default_rng(len(cases)))))
 
-    for alpha in F16_TRIMS_DEG:
+    for alpha in trims:
         trim = f16.trim(Condition(4572.0, alpha_rad=np.radians(alpha)))
         t = np.arange(0.0, repeats * LATERAL_S + 1e-9, 1.0 / F16_RATE_HZ)
         da = sum(_doublet(t, LATERAL_DA_S + k * LATERAL_S, 1.0, (-1.0) ** k) for k in range(repeats))
@@ -185,7 +188,7 @@ def f16_cases(repeats=REPEATS):
         t = np.arange(0.0, REPEATS * LONGITUDINAL_S + 1e-9, 1.0 / F16_RATE_HZ)
         de = sum(_multistep(t, LONGITUDINAL_DE_S + 9.0 * k, 0.5, (-1.0) ** k) for k in range(REPEATS))
         fly(f"{alpha:g} deg longitudinal", "longitudinal", {"t": t, "de": _sized(f16, trim, t, "de", de)}, trim)
-    for alpha, to_deg in F16_SWEEPS:
+    for alpha, to_deg in sweeps:
         trim = f16.trim(Condition(4572.0, alpha_rad=np.radians(alpha)))
         t = np.arange(0.0, 20.0 + 1e-9, 1.0 / F16_RATE_HZ)
         ramp = np.interp(t, [0.0, 1.0, 9.0, 11.0, 19.0, 20.0], [0.0, 0.0, 1.0, 1.0, 0.0, 0.0])
@@ -264,10 +267,11 @@ def inflation(X, names, terms):
     return out
 
 
-def f16_family(rules, repeats=REPEATS, method="output-error"):
+def f16_family(rules, repeats=REPEATS, method="output-error", **which):
     """Per record and coefficient: the dominant terms, and per rule what it selected and how long it
     took (the lateral maneuvers flown ``repeats`` times); on the local records, what ``identify`` with
-    ``method`` makes of the default rule's structure."""
+    ``method`` makes of the default rule's structure. ``which``: :func:`f16_cases`' ``trims`` and
+    ``sweeps``, all of them unless given."""
     from sid.structure.determine import EXCITATION_FLOOR
     from sid.structure.equation_error import excitation, measured_coefficients, record_variables
     from sid.model.reference import decide_reference
@@ -275,7 +279,7 @@ def f16_family(rules, repeats=REPEATS, method="output-error"):
 
     default = next(iter(rules))
     rows = []
-    for case in f16_cases(repeats):
+    for case in f16_cases(repeats, **which):
         coefficients = {"lateral": LATERAL_COEFFICIENTS, "longitudinal": LONGITUDINAL_COEFFICIENTS}.get(
             case.kind, LATERAL_COEFFICIENTS + LONGITUDINAL_COEFFICIENTS)
         reference = decide_reference(None, None, None, [case.record])  # the record's mean, as sidplan's default
@@ -324,6 +328,9 @@ def f16_family(rules, repeats=REPEATS, method="output-error"):
                 seconds = time.process_time() - start
                 row["rules"][rule] = {"selected": set(result.selected) - {"1"}, "seconds": seconds, "f_in": result.f_in,
                                       "local": local_errors(case, coef, row["dominant"], result.fit, reference)}
+            # The default rule on the noise-free record: a dominant term it misses there too is not
+            # lost to the sensors' noise but to the record and the pool.
+            row["noise_free_selected"] = set(rules[default](Xc_clean, y_clean[coef], names_c).selected) - {"1"}
             # The floor the record allows: least squares on the probe's own terms, no selection, on
             # the measured record and on its noise-free twin (what the truth's curvature and the
             # record's correlations leave of a linear model with no noise at all).
@@ -334,30 +341,48 @@ def f16_family(rules, repeats=REPEATS, method="output-error"):
             # The noise-free regressors with the measured coefficient: what the regressors' own noise
             # (errors in the variables) takes, apart from the coefficient's.
             row["linear_clean_x"] = local_errors(case, coef, row["dominant"], least_squares(Xc_clean[:, columns], y[coef], linear), reference)
+            # The default rule's terms with the probe's linear terms it left out added (:func:`completed`):
+            # an estimate off by a term missing from its structure, not by the record or the equations,
+            # comes back with it.
+            row["offered"] = names_c
+            full = ["1", *completed(row["rules"][default]["selected"], coef, names_c)]
+            row["completed"] = local_errors(case, coef, row["dominant"], least_squares(Xc[:, [names_c.index(n) for n in full]], y[coef], full), reference)
             rows.append(row)
         if case.kind != "sweep":
             record_rows = rows[-len(coefficients):]
             selected = {r["coef"]: r["rules"][default]["selected"] for r in record_rows}
             estimate = chain_estimate(case, selected, method)
+            estimate_full = chain_estimate(case, {r["coef"]: completed(selected[r["coef"]], r["coef"], r["offered"]) for r in record_rows}, method)
             for r in record_rows:
-                r["chain"] = estimate if isinstance(estimate, str) else local_errors(
-                    case, r["coef"], r["dominant"], CoefficientEstimate.of(estimate, r["coef"]), estimate.reference)
-            draws = noise_draws(case, pool, selected, reference)
+                r["chain"], r["chain_completed"] = (e if isinstance(e, str) else local_errors(
+                    case, r["coef"], r["dominant"], CoefficientEstimate.of(e, r["coef"]), e.reference) for e in (estimate, estimate_full))
+            missed = {r["coef"]: (r["offered"], r["dominant"] - r["rules"][default]["selected"]) for r in record_rows}
+            draws, kept = noise_draws(case, pool, selected, reference, rules[default], missed)
             for r in record_rows:
                 r["draws"] = {term: draws[r["coef"]][term] for term in r["rules"][default]["local"]}
+                r["kept_over_draws"] = kept[r["coef"]]
     return rows
+
+
+def completed(selected, coef, offered):
+    """``selected`` (terms) with the probe's linear terms of ``coef`` (:data:`LOCAL_TERMS`) that the
+    record offers added: the local structure a small-perturbation model is expected to need."""
+    return sorted(set(selected) | {n for n in LOCAL_TERMS[coef] if n in offered})
 
 
 NOISE_DRAWS = 20
 """Fresh draws of the sensors' noise on a local record's noise-free flight, for :func:`noise_draws`."""
 
 
-def noise_draws(case, pool, selected, reference):
+def noise_draws(case, pool, selected, reference, select, missed):
     """The regression's local derivatives with the structure held (``selected``: coefficient ->
     terms) over :data:`NOISE_DRAWS` fresh draws of the sensors' noise on the same noise-free flight:
     per coefficient and probe variable, (the mean estimate's relative error against the probe, the
     spread's, the fraction of draws within 15 %). A mean near the probe with a spread near the
-    standard error says an estimate beyond 15 % was the draw's, not a bias of the method."""
+    standard error says an estimate beyond 15 % was the draw's, not a bias of the method. And per
+    coefficient and dominant term the record's selection missed (``missed``: coefficient -> (the
+    terms offered, the missed ones)), the fraction of draws in which ``select`` keeps it: a term
+    the rule keeps in most draws was lost to this draw's noise, one it keeps in none to the record."""
     from sid.data.record import FlightRecord
     from sid.flight.sensors import SensorModel
     from sid.model.terms import regressor_matrix
@@ -366,6 +391,7 @@ def noise_draws(case, pool, selected, reference):
     rng = np.random.default_rng([NOISE_DRAWS, case.record.meta["seed"]])
     names = [t.name for t in pool]
     estimates = {coef: {v: [] for v in LOCAL_TERMS[coef]} for coef in selected}
+    kept = {coef: dict.fromkeys(terms, 0.0) for coef, (_, terms) in missed.items()}
     for _ in range(NOISE_DRAWS):
         record = FlightRecord(SensorModel().apply(case.clean.data, rng), case.record.aircraft_data, case.record.rho, source=case.label)
         X, y = regressor_matrix(pool, record_variables(record, reference)), measured_coefficients(record, list(selected))
@@ -375,6 +401,11 @@ def noise_draws(case, pool, selected, reference):
             derivatives = case.probe.model_derivatives(fit.names, fit.theta, reference)
             for v in estimates[coef]:
                 estimates[coef][v].append(derivatives[v][0])
+            offered, terms = missed[coef]
+            if terms:
+                chosen = set(select(X[:, [names.index(n) for n in offered]], y[coef], offered).selected)
+                for term in terms:
+                    kept[coef][term] += (term in chosen) / NOISE_DRAWS
     out = {}
     for coef, per in estimates.items():
         out[coef] = {}
@@ -382,7 +413,7 @@ def noise_draws(case, pool, selected, reference):
             truth = case.probe.derivative(coef, v)
             errors = np.abs(np.array(values) - truth) / abs(truth)
             out[coef][v] = (float(abs(np.mean(values) - truth) / abs(truth)), float(np.std(values) / abs(truth)), float(np.mean(errors <= 0.15)))
-    return out
+    return out, kept
 
 
 CHAIN_MODELS = {"lateral": {"states": ["beta", "p", "r", "phi"], "outputs": ["beta", "p", "r", "phi", "ay"]},
@@ -469,7 +500,7 @@ def evidence(X, X_clean, y, y_clean, names, dominant):
 def local_errors(case, coef, dominant, fit, reference):
     """Per dominant linear term of the probe (local records only): (relative error of the fitted
     model's derivative at the probe's trim against the probe's, its standard error relative to the
-    probe's value). The model's derivative is taken at the trim, not read off its linear
+    probe's value, the model's derivative itself). The model's derivative is taken at the trim, not read off its linear
     coefficient, which is the slope at the reference, the record's mean
     (:meth:`sid.truth.probe.TruthDerivatives.model_derivatives`)."""
     if case.kind == "sweep":
@@ -479,127 +510,8 @@ def local_errors(case, coef, dominant, fit, reference):
     for variable in LOCAL_TERMS[coef]:
         if variable in dominant and variable in fit.names:
             (estimate, std), truth = derivatives[variable], case.probe.derivative(coef, variable)
-            out[variable] = (abs(estimate - truth) / abs(truth), std / abs(truth))
+            out[variable] = (abs(estimate - truth) / abs(truth), std / abs(truth), estimate)
     return out
 
 
-def print_f16(rows, rules, method="output-error"):
-    rule_width = max(len(name) for name in rules)
-    print("Third-party truth: JSBSim F-16 (jsbsim:f16, pitch hold), "
-          f"{len({id(r['case']) for r in rows})} records, the Eq. (1) pool of the variables each moves, "
-          f"the rates and controls of each coefficient's own axis (Table 1); dominant: >= {100 * DOMINANT_SHARE:g} % of the truth's RMS "
-          "variation along the record, in the truth's fit on the record's variables decorrelated")
-    shown = [r for r in rules if r in TABLE_RULES]
-    print(f"{'record':<24} {'coef':<4} {'dominant':>8}  " + "  ".join(f"{r + ': kept / missed':<40}" for r in shown))
-    for row in rows:
-        cells = []
-        for rule in shown:
-            chosen = row["rules"][rule]["selected"]
-            missed = [t + ("~" if row["vif"][t] > COLLINEAR_VIF else "") for t in sorted(row["dominant"] - chosen)]
-            cells.append(f"{len(chosen):>3} / {', '.join(missed) or '-':<34}")
-        print(f"{row['case'].label:<24} {row['coef']:<4} {len(row['dominant']):>8}  " + "  ".join(cells))
-    print("(~: collinear with the record's other dominant terms, variance inflation above "
-          f"{COLLINEAR_VIF:g} in the noise-free record)")
-    print()
-    print(f"{'rule':<{rule_width}} {'dominant found':>14} {'coefficients all found':>22} {'local within 15 %':>17} "
-          f"{'worst local':>11} {'CPU ms / coefficient':>20}")
-    for rule in rules:
-        found = sum(len(r["dominant"] & r["rules"][rule]["selected"]) for r in rows)
-        total = sum(len(r["dominant"]) for r in rows)
-        complete = sum(r["dominant"] <= r["rules"][rule]["selected"] for r in rows)
-        local = [e for r in rows for e, _ in r["rules"][rule]["local"].values()]
-        times = [1e3 * r["rules"][rule]["seconds"] for r in rows]
-        print(f"{rule:<{rule_width}} {found:>6} of {total:<5} {complete:>11} of {len(rows):<8} "
-              f"{sum(e <= 0.15 for e in local):>8} of {len(local):<6} {100 * max(local, default=0.0):>10.1f}% {np.median(times):>7.1f} median, {max(times):.1f} max")
-    first = next(iter(rules))
-    chain = [e for r in rows if isinstance(r.get("chain"), dict) for e, _ in r["chain"].values()]
-    failed = sorted({r["case"].label for r in rows if isinstance(r.get("chain"), str)})
-    print(f"{'  then ' + method + ' (identify)':<{rule_width}} {'':>14} {'':>22} {sum(e <= 0.15 for e in chain):>8} of {len(chain):<6} "
-          f"{100 * max(chain, default=0.0):>10.1f}%   (sidplan identify's final estimate, {method} from '{first}''s structure"
-          f"{'; failed on ' + ', '.join(failed) + ', whose estimates are not counted' if failed else ''})")
-    for label in failed:
-        print(f"  {method} on {label}: {next(r['chain'] for r in rows if r['case'].label == label)}")
-    print_misses(rows, first)
-    print(f"local estimates of '{first}' or of the {method} from its structure off the probe by more than 15 % (the "
-          f"regression's error and its standard error, the {method}'s; the measured regressor's signal-to-noise ratio; "
-          "least squares on the probe's terms alone on the measured record, on its noise-free regressors with the measured "
-          "coefficient, and on the noise-free record):")
-    for r in rows:
-        for term, (e, sd) in r["rules"][first]["local"].items():
-            oe, oe_sd = r["chain"][term] if isinstance(r["chain"], dict) else (np.nan, np.nan)
-            if e > 0.15 or oe > 0.15:
-                alone = "  ".join(f"{100 * r[key][term][0]:4.0f} %" if term in r[key] else "   - " for key in ("linear", "linear_clean_x", "linear_clean"))
-                bias, spread, within = r["draws"][term]
-                print(f"  {r['case'].label:<24} {r['coef']:<3} {term:<6} {100 * e:4.0f} % +-{100 * sd:3.0f} %  {method} {100 * oe:4.0f} % +-{100 * oe_sd:3.0f} %"
-                      f"  SNR {r['snr'][term]:5.1f}   alone {alone}   {NOISE_DRAWS} draws: mean {100 * bias:3.0f} %, spread {100 * spread:3.0f} %, "
-                      f"within 15 % {100 * within:3.0f} %")
-    for key, what in (("linear", "measured record"), ("linear_clean", "noise-free record")):
-        errors = [e for r in rows for e, _ in r[key].values()]
-        print(f"least squares on the probe's terms, no selection, on the {what}: {sum(e <= 0.15 for e in errors)} "
-              f"of {len(errors)} local estimates within 15 %, worst {100 * max(errors, default=0.0):.1f} %")
-    kinked = [f"{r['case'].label} {r['coef']}: {t}" for r in rows for t in r["rules"][first]["local"]
-              if r["case"].probe.asymmetry(r["coef"], t) > 0.1]
-    print(f"probe derivatives compared whose one-sided differences differ by more than 10 % (a breakpoint or strong curvature at the trim): "
-          f"{', '.join(kinked) or 'none'}")
-    missed = [(r["snr"][term], term) for r in rows for term in r["dominant"] - r["rules"][first]["selected"]]
-    collinear = sum(r["vif"][term] > COLLINEAR_VIF for r in rows for term in r["dominant"] - r["rules"][first]["selected"])
-    print(f"dominant terms '{first}' missed: {len(missed)}, of which {collinear} collinear (~) and "
-          f"{sum(snr < 1.0 for snr, _ in missed)} with a measured regressor that is more noise than signal (SNR < 1); "
-          f"median regressor SNR of the missed {np.median([snr for snr, _ in missed]) if missed else float('nan'):.2f}, "
-          f"of all dominant terms {np.median([r['snr'][t] for r in rows for t in r['dominant']]):.2f}")
-    print()
-
-
-def miss_cause(row, term, f_in):
-    """Why a dominant term was missed, from :func:`evidence` and the variance inflation: the record
-    does not separate it from the other dominant terms (collinear, or least squares on them is off by
-    more than 15 % even without noise: the pool's terms only approximate the truth along the record),
-    the record does not excite it above the noise (partial F below F-in on the truth's own terms), or
-    the rule passed over a term the record shows."""
-    f, clean_error = row["evidence"][term]
-    if row["vif"][term] > COLLINEAR_VIF:
-        return "collinear"
-    if clean_error > 0.15:
-        return "not separable without noise"
-    return "excitation: F below F-in" if f < f_in else "rule: the record shows it"
-
-
-def print_misses(rows, rule):
-    """Per dominant term ``rule`` missed: why, in the record's own figures (:func:`evidence`)."""
-    print(f"dominant terms '{rule}' missed: contribution (of the truth's RMS variation along the record, beyond the truth's "
-          "other terms, and alone), partial F "
-          "with the truth's dominant terms alone on the measured record against the rule's F-in, variance inflation "
-          "among them (noise-free), the noise-free least-squares error of the coefficient on them, and the cause:")
-    shown = 0
-    missed = [(r, t) for r in rows for t in sorted(r["dominant"] - r["rules"][rule]["selected"])]
-    for r, term in missed:
-        f, clean_error = r["evidence"][term]
-        f_in = r["rules"][rule]["f_in"]
-        shows = f >= f_in and clean_error <= 0.15
-        shown += shows
-        unique, alone = r["contribution"][term]
-        pool_r2, pool_error = r["representation"]
-        print(f"  {r['case'].label:<24} {r['coef']:<3} {term:<16} {100 * unique:6.1f} % ({100 * alone:5.1f} % alone)  F {f:9.1f} / {f_in:4.1f}"
-              f"  VIF {r['vif'][term]:7.1f}  noise-free error {100 * clean_error:6.0f} %  {miss_cause(r, term, f_in)}; "
-              f"the whole pool, noise-free: R^2 {pool_r2:.3f} of the truth, the term off by {100 * pool_error[term]:.0f} %")
-    for r in rows:
-        if "control_powers" in r:
-            c = r["control_powers"]
-            print(f"  {r['case'].label:<24} {r['coef']:<3} with the controls' powers offered: the truth's fit R^2 {r['truth_r2']:.3f} -> "
-                  f"{c['truth_r2']:.3f}, the whole pool's noise-free R^2 {r['representation'][0]:.3f} -> {c['pool_r2']:.3f}; dominant found "
-                  f"{len(r['dominant'] & r['rules'][rule]['selected'])} of {len(r['dominant'])} -> {len(c['found'])} of {len(c['dominant'])}"
-                  f" (missed {', '.join(sorted(c['dominant'] - c['found'])) or '-'})")
-    short = [f"{r['case'].label} {r['coef']} {r['truth_r2']:.2f}" for r in rows if r["truth_r2"] < TRUTH_R2]
-    print(f"  the truth's fit short of R^2 0.99 on the pool (its dominant terms are the pool's approximation of a truth it "
-          f"cannot represent, e.g. a table's kink the record crosses): {', '.join(short) or 'none'}")
-    represented = [r for r in rows if r["truth_r2"] >= TRUTH_R2]
-    print(f"  on the {len(represented)} coefficients the pool represents: {sum(len(r['dominant'] & r['rules'][rule]['selected']) for r in represented)} "
-          f"of {sum(len(r['dominant']) for r in represented)} dominant terms found, all in {sum(r['dominant'] <= r['rules'][rule]['selected'] for r in represented)}")
-    print(f"  {shown} of {len(missed)} missed terms are shown by the record (partial F at least F-in with the truth's own terms, "
-          "and least squares on them within 15 % without noise); the others no rule testing significance can keep")
-
-
-
 SMOOTHED_RULES = {"to the end, Sidak, smoothed states"}
-TABLE_RULES = ("to the end, Sidak (default)", "to the end, Sidak, hierarchy", "to the end, Sidak, smoothed states", "total F, Sidak (old default)")
-"""The rules the per-record table shows (the summary shows all)."""
