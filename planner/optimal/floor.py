@@ -26,7 +26,7 @@ from collections.abc import Sequence
 
 import numpy as np
 from scipy.optimize import minimize
-from scipy.sparse.linalg import svds
+from scipy.sparse.linalg import ArpackNoConvergence, svds
 
 from planner.optimal.problem import DesignProblem
 from planner.optimal.reach import InputBound, bounded_parameters
@@ -111,9 +111,15 @@ def _largest(base: np.ndarray, z: np.ndarray, reads: np.ndarray, ahead: np.ndarr
     n_ch, n_t, n_out, _ = base.shape
     n = n_t * n_ch
     pulse = np.concatenate([base @ z, np.zeros((n_ch, 1, n_out))], axis=1)  # (channel, delay, output)
+    H = pulse.reshape(-1)[reads]
     # The largest singular triple alone, by Lanczos from a fixed start (the same bound run to run):
-    # a full SVD of H_z at every step was four fifths of the search.
-    u, s, vt = svds(pulse.reshape(-1)[reads], k=1, tol=0.0, v0=np.full(n, 1.0 / np.sqrt(n)))
+    # a full SVD of H_z at every step was four fifths of the search. Where the largest singular values
+    # cluster, Lanczos may not converge (the table aircraft at 12 deg): then the full SVD.
+    try:
+        u, s, vt = svds(H, k=1, tol=0.0, v0=np.full(n, 1.0 / np.sqrt(n)))
+    except ArpackNoConvergence:
+        full_u, full_s, full_vt = np.linalg.svd(H, full_matrices=False)
+        u, s, vt = full_u[:, :1], full_s[:1], full_vt[:1]
     U = np.concatenate([u[:, 0].reshape(n_t, n_out), np.zeros((1, n_out))])
     V = vt[0].reshape(n_t, n_ch)
     # u^T H_p v = sum over channel c, delay d, output o of base[c, d, o, p] sum_i V[i, c] U[i + d, o]

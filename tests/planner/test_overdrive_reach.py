@@ -1,5 +1,7 @@
 """planner.optimal.overdrive (more power within the amplitude limits) and planner.optimal.reach (the
 smallest worst bound any input within the limits can give), on the table aircraft's lateral case."""
+import sys
+
 import numpy as np
 import pytest
 
@@ -126,7 +128,7 @@ def test_the_floor_is_below_every_designed_input_and_scales_with_the_amplitude(s
     np.testing.assert_allclose(doubled.worst[1], worst / 2.0, rtol=2e-2)
 
 
-def test_the_floor_from_its_starting_directions_is_the_dense_formula(setup):
+def test_the_floor_from_its_starting_directions_is_the_dense_formula(setup, monkeypatch):
     # The floor builds H_z from one pulse per channel, by the linear model's shift invariance, and takes
     # sigma_max by Lanczos; the module docstring's bound from every pulse simulated and a full SVD must agree.
     small = problem(setup, duration=2.0, dt=0.1)
@@ -160,3 +162,13 @@ def test_the_floor_from_its_starting_directions_is_the_dense_formula(setup):
     step = 1e-6 * np.eye(len(z))
     np.testing.assert_allclose(gradient, [(dense_sigma(z + h) - dense_sigma(z - h)) / 2e-6 for h in step],
                                rtol=1e-6, atol=1e-8 * np.max(np.abs(gradient)))
+    # where Lanczos does not converge (clustered singular values), the full SVD gives the same triple
+    floor_module = sys.modules["planner.optimal.floor"]  # the package's ``floor`` is the function
+
+    def unconverged(*args, **kwargs):
+        raise floor_module.ArpackNoConvergence("no convergence", np.empty(0), np.empty((0, 0)))
+
+    monkeypatch.setattr(floor_module, "svds", unconverged)
+    fallback = _largest(base, z, *_toeplitz(n_t, n_out, n_ch))
+    assert fallback[0] == pytest.approx(sigma, rel=1e-12)
+    np.testing.assert_allclose(np.abs(fallback[1]), np.abs(gradient), rtol=1e-9)
