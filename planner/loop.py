@@ -26,14 +26,14 @@
    :data:`TRADE_FRACTIONS` of the duration. Its bounds are taken on one model, as the ranking's.
    The plan ends with the best admissible flight for the objective and, when a target is out of
    reach, the parameters that miss and the limits that bind. Flights are ranked (and ``bounds``
-   stops) on one model holding every term their structures selected (:meth:`_Session.rank`): each
+   stops) on one model holding every term their structures selected (:meth:`planner.loop._Session.rank`): each
    on its own terms, a flight that selects fewer looks tighter; for the same reason a term one
    flight's record cannot separate, held out of its fit there, counts at an infinite bound. The
    plan's verdict (``met``) is taken on the same model as its trade-table row, so that it never
    contradicts the ranking. A flight is judged there on the targets; a term only other flights
    selected, which neither the model file declares nor a target covers, is estimated in its fit (so
    it counts in the targeted bounds) but not held to the rule for a term without a target
-   (:meth:`_Session.excused`); the plan names each such term it leaves unidentified and the flight
+   (:meth:`planner.loop._Session.excused`); the plan names each such term it leaves unidentified and the flight
    that identifies it.
 
 The objectives never look inside a designer: the multisine and the classical sequence are two
@@ -49,14 +49,14 @@ import numpy as np
 
 from maneuvers import Doublet, Maneuver
 from planner.config import Experiment
-from planner.compare import SharedFit, common_values, fit_on_model, judged_bounds, shared_model, worst_relative
-from planner.evaluate import (IDENTIFIABLE_REL, Evaluation, ParameterBound, evaluate, is_constant,
-                              outside_blanket_target)
+from planner.compare import SharedFit, common_values, fit_on_model, shared_model, worst_relative
+from planner.evaluate import Evaluation, evaluate, is_constant
 from planner.linear import excitation_band, linearise_model, modes
 from planner.optimal import DesignProblem, Reach, reach
 from planner.inputs import InputDesigner, InputRequest, classical_input, multisine_input
 from planner.parallel import monte_carlo
-from planner.plan import Iteration, Plan, TradePoint, WeakTerm
+from planner.plan import Iteration, Plan
+from planner.verdict import chosen, judge, on_one_model, trade_table, verdict
 from sid.flight.condition import TrimPoint
 from sid.model.spec import ModelSpec
 from sid.model.terms import AeroEffect
@@ -86,7 +86,7 @@ where the information is, so more harmonics can only help the linear design. Twi
 left the F-16's Cl: rhat at 7.9 % (10 s, 17.5 deg alpha); four times gave 4.6 %."""
 
 MIN_HARMONICS = 3
-"""Harmonics per channel the excitation band must hold at any duration (see :meth:`_Session.fly`)."""
+"""Harmonics per channel the excitation band must hold at any duration (see :meth:`planner.loop._Session.fly`)."""
 
 SEARCH_STEPS = 4
 """Objective ``time``: candidate durations flown after the longest one."""
@@ -386,11 +386,11 @@ def design(
     for duration in durations:
         session.fly(best, duration, "worst", None, " (trade table)")
     flights = on_one_model(session)
-    best = _chosen(session, best, flights, objective)
+    best = chosen(session, best, flights, objective)
     trade = trade_table(flights)
     timings["trade table"] = time.perf_counter() - clock
-    judged = _judged(session, best, flights)
-    met, message = _verdict(best, session.bindings.get(best.index, ()), objective, judged)
+    judged = judge(session, best, flights)
+    met, message = verdict(best, session.bindings.get(best.index, ()), objective, judged)
     plan = Plan(experiment, session.iterations, best.index, met, message, None, timings, objective, trade, flights,
                 judged.weak if judged is not None else ())
     draws = experiment.monte_carlo if monte_carlo_draws is None else monte_carlo_draws
@@ -407,7 +407,7 @@ def _refine(session: _Session, start: Iteration, duration: float, objective: str
     """Iterations at ``duration`` from ``start``'s estimate until the objective's stop; the best admissible one.
 
     ``targets`` and ``time`` stop when every target is met on the model of every term flown
-    (:meth:`_Session.rank`); ``bounds`` keeps going until, with no target missed on the prior,
+    (:meth:`planner.loop._Session.rank`); ``bounds`` keeps going until, with no target missed on the prior,
     :data:`PATIENCE` iterations in a row have not lowered the best worst relative bound by
     :data:`IMPROVEMENT`. Both stop at the iteration budget.
     """
@@ -477,7 +477,7 @@ def _shortest(session: _Session, longest: Iteration) -> Iteration:
             duration = float(np.sqrt(upper * lower))
         duration = max(duration, shortest)
         for criterion in SEARCH_CRITERIA:
-            # met on the model of both (:meth:`_Session.rank`): on its own structure a shorter flight
+            # met on the model of both (:meth:`planner.loop._Session.rank`): on its own structure a shorter flight
             # that selects fewer terms meets targets it would miss on the terms the longer one found
             current = session.fly(met, duration, criterion, None, " (shortest-time search)")
             if (current is not None and session.admissible(current)
@@ -487,61 +487,6 @@ def _shortest(session: _Session, longest: Iteration) -> Iteration:
         else:
             lower = duration
     return met
-
-
-def _chosen(session: _Session, best: Iteration, flights: Sequence[TradePoint], objective: str) -> Iteration:
-    """The plan, once every flight has joined: ``flights`` are those that kept the limits, on the model of
-    all of them (:func:`on_one_model`), and ``best`` is what the objective's iterations chose before the
-    trade table's and the search's flights joined.
-
-    ``bounds``: the flight with the smallest worst relative bound, within the duration. The others keep
-    ``best`` if it meets every target on that model; else the shortest, then tightest, flight that does
-    (the flights joined since selected terms on which ``best`` misses one). Where none meets them,
-    ``time`` takes the flight nearest them there (:meth:`_Session.rank`), not the search's last
-    candidate, which met them only on the model of the flights flown by then (on the table aircraft at
-    12 deg a 7.07 s flight with CY: da at 52 %); ``targets`` keeps the flight its iterations chose.
-    """
-    if not flights:
-        return best
-    if objective == "bounds":
-        return session.iterations[min(flights, key=lambda p: p.worst_rel).iteration]
-    meeting = [p for p in flights if p.met]
-    if meeting:
-        if best.index in {p.iteration for p in meeting}:
-            return best
-        return session.iterations[min(meeting, key=lambda p: (p.duration, p.worst_rel)).iteration]
-    if objective == "time":
-        ranks = session.rank([session.iterations[p.iteration] for p in flights], objective)
-        return session.iterations[min(ranks, key=ranks.get)]
-    return best
-
-
-
-def on_one_model(session: _Session) -> tuple[TradePoint, ...]:
-    """Every flight of ``session`` that kept the limits, its duration against its worst relative
-    bound on one model of every term any of them selected (:meth:`_Session.on_one_model`), and
-    whether it meets every target there: what the trade table and the ``bounds`` plan are chosen from
-    (a flight that cannot fit that model, or holds one of its terms out at an infinite bound, is left out)."""
-    kept = [it for it in session.iterations if session.admissible(it)]
-    if not kept:
-        return ()
-    worst, over = session.on_one_model(kept), session.on_one_model(kept, over_target=True)
-    return tuple(TradePoint(it.evaluation.duration, *worst[it.index], over[it.index][1] <= 1.0, it.index)
-                 for it in kept if np.isfinite(worst[it.index][1]))  # no finite bound on every term of the model
-
-
-def trade_table(flights: Sequence[TradePoint]) -> tuple[TradePoint, ...]:
-    """How long the maneuver must fly for a worst bound: shortest first, each row a flight whose worst
-    relative bound (on one model, :func:`on_one_model`) is below every shorter row's. A flight that is
-    longer and no better than a shorter one buys nothing and is left out (the shorter maneuver can be
-    flown instead). The loop's own baseline counts: where no design beats it, it is the plan, and the
-    table must say so."""
-    points: list[TradePoint] = []
-    for point in sorted(flights, key=lambda p: (p.duration, p.worst_rel)):
-        if points and (point.worst_rel >= points[-1].worst_rel or abs(point.duration - points[-1].duration) < 1e-9):
-            continue
-        points.append(point)
-    return tuple(points)
 
 
 def pitch_hold_feedback(experiment: Experiment, truth: TruthSimulator, trim: TrimPoint) -> dict[str, dict[str, float]]:
@@ -554,74 +499,8 @@ def pitch_hold_feedback(experiment: Experiment, truth: TruthSimulator, trim: Tri
     return {"de": {"alpha": k_alpha, "q": k_q}}
 
 
-@dataclasses.dataclass(frozen=True)
-class _Judged:
-    """The plan on the model its flights were ranked on (:func:`on_one_model`): the targets it misses
-    there, parameter -> (relative bound, its limit), its worst relative bound (parameter, bound), its
-    parameter count and the terms its verdict leaves out unidentified (:meth:`_Session.excused`)."""
-
-    misses: Mapping[str, tuple[float, float]]
-    worst: tuple[str, float]
-    count: int
-    weak: tuple[WeakTerm, ...] = ()
-
-
-def _judged(session: _Session, best: Iteration, flights: Sequence[TradePoint]) -> _Judged | None:
-    """``best`` judged as :func:`on_one_model` ranked it, which its ``met`` agrees with; None where
-    ``best`` is not among ``flights`` (it passed a limit, or cannot fit that model)."""
-    if not any(p.iteration == best.index for p in flights):
-        return None
-    fit, held, values = session.shared[best.index], session.held_of[best.index], session.values
-    excused = session.excused(best, fit)
-    bounds = judged_bounds(fit, values, over_target=True, excused=excused, held=held)
-    weak = []
-    for name, (rel, limit) in judged_bounds(fit, values, over_target=True).items():
-        if name in excused and rel > limit:
-            identifying = sorted((p.duration, p.iteration) for p in flights if name in session.shared[p.iteration].parameters
-                                 and session.shared[p.iteration].parameters[name].crb <= limit * abs(values[name]))
-            weak.append(WeakTerm(name, rel, limit, *(identifying[0] if identifying else (None, None))))
-    return _Judged({n: (rel, limit) for n, (rel, limit) in bounds.items() if rel > limit},
-                   worst_relative(fit, values, held=held), len(fit.parameters) + len(held), tuple(weak))
-
-
 def _line(iteration: Iteration) -> str:
     name, ratio = iteration.evaluation.worst
     ok = sum(b.identifiable for b in iteration.evaluation.parameters.values())
     return (f"iteration {iteration.index}: {ok}/{len(iteration.evaluation.parameters)} parameters meet their "
             f"targets; worst {name} at {ratio:.2f} x its target ({iteration.change})")
-
-
-def _verdict(best: Iteration, binding: tuple[str, ...], objective: str, judged: _Judged | None) -> tuple[bool, str]:
-    """Whether the plan meets every target, and the sentence that says so: on the model its flights
-    were ranked on where ``judged`` is given (:func:`_judged`), else on its own structure."""
-    evaluation = best.evaluation
-    if judged is None:
-        missed = [_why_missed(n, b) for n, b in evaluation.parameters.items() if not b.identifiable]
-        (name, rel), count, where = evaluation.worst_bound, len(evaluation.parameters), "identifiable"
-    else:
-        missed = [f"{n} ({100 * rel:.0f} % against {100 * limit:.0f} %)" for n, (rel, limit) in judged.misses.items()]
-        (name, rel), count, where = judged.worst, judged.count, "fitted on the model of every flight kept"
-    weak = "" if judged is None or not judged.weak else (
-        "; " + ", ".join(w.describe() for w in judged.weak) + ": estimated in this maneuver's fit, so counted in the "
-        f"bounds above, but not identified by it (over {100 * judged.weak[0].limit:.0f} %; only other flights' "
-        "structures selected it and no target covers it)")
-    if not missed:
-        reach = {"targets": "every target is met", "bounds": "the smallest worst bound found",
-                 "time": "the shortest maneuver found that meets every target"}[objective]
-        return True, (f"{reach} by iteration {best.index}: all {count} parameters {where} in "
-                      f"{evaluation.duration:.2f} s, worst relative bound {100 * rel:.1f} % ({name})" + weak)
-    limit_text = ", ".join(binding) if binding else "the maneuver's duration"
-    # ranked on one model, the smallest worst bound may be a flight whose own structure selected a term
-    # that the others left out and that misses its target: the plan says both
-    found = f"the smallest worst bound found by iteration {best.index}, but " if objective == "bounds" else ""
-    return False, (f"{found}the targets cannot be met within the limits: {', '.join(missed)} miss; the best plan is "
-                   f"iteration {best.index}; binding: {limit_text}" + weak)
-
-
-def _why_missed(name: str, bound: ParameterBound) -> str:
-    """``name (rel % against limit %)``, or, where the bound is within its limit (or none applies: a
-    constant or a higher-order term), that the flight cannot tell it from the others."""
-    limit = bound.target if bound.target is not None else None if outside_blanket_target(name) else IDENTIFIABLE_REL
-    if limit is not None and bound.rel > limit:
-        return f"{name} ({100 * bound.rel:.0f} % against {100 * limit:.0f} %)"
-    return f"{name} (not separable from the others)"

@@ -62,7 +62,7 @@ class TradePoint:
     duration : the maneuver's length, s.
     worst_parameter, worst_rel : the parameter with the largest relative bound and that bound
         (``crb / |value|``, first-order terms), flown on the truth and fitted on one model with the
-        other flights (:func:`planner.loop.on_one_model`).
+        other flights (:func:`planner.verdict.on_one_model`).
     met : whether every target is met on that model.
     iteration : the iteration flown.
     """
@@ -206,7 +206,7 @@ class Plan(Summarised):
     objective : the experiment's objective (``targets``, ``bounds`` or ``time``).
     trade : the trade table, shortest duration first (:class:`TradePoint`).
     flights : every iteration that kept the limits as a :class:`TradePoint`, its worst bound on the
-        same model as every other's (:func:`planner.loop.on_one_model`): what ``trade`` is taken from.
+        same model as every other's (:func:`planner.verdict.on_one_model`): what ``trade`` is taken from.
     weak : the terms the plan's fit estimates without identifying them and that the verdict leaves out
         (:class:`WeakTerm`): found only by other flights, with no target.
     """

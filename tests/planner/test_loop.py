@@ -88,30 +88,30 @@ def test_the_verdict_follows_the_model_the_flights_are_ranked_on():
     from types import SimpleNamespace
 
     from planner.evaluate import ParameterBound
-    from planner.loop import _Judged, _verdict
+    from planner.verdict import Judged, verdict
 
     own = {"CY: beta": ParameterBound(-0.5, 0.05, 0.1, None, True), "CY: rhat": ParameterBound(0.3, 0.03, 0.1, None, True)}
     best = SimpleNamespace(index=2, evaluation=SimpleNamespace(parameters=own, worst_bound=("CY: beta", 0.1), duration=8.0))
-    missed = _Judged({"CY: rhat": (0.25, 0.2)}, ("CY: rhat", 0.25), 3)
-    met, message = _verdict(best, ("amplitude da",), "targets", missed)
+    missed = Judged({"CY: rhat": (0.25, 0.2)}, ("CY: rhat", 0.25), 3)
+    met, message = verdict(best, ("amplitude da",), "targets", missed)
     assert not met and "CY: rhat (25 % against 20 %) miss" in message and "binding: amplitude da" in message
-    met, message = _verdict(best, (), "bounds", _Judged({}, ("CY: rhat", 0.15), 3))
+    met, message = verdict(best, (), "bounds", Judged({}, ("CY: rhat", 0.15), 3))
     assert met and "all 3 parameters fitted on the model of every flight kept" in message and "15.0 % (CY: rhat)" in message
     # a plan outside that model (it passed a limit, or cannot fit it) is judged on its own structure
     own["CY: rhat"] = ParameterBound(0.3, 0.09, 0.3, 0.2, False)
-    met, message = _verdict(best, (), "targets", None)
+    met, message = verdict(best, (), "targets", None)
     assert not met and "CY: rhat (30 % against 20 %)" in message
 
 
 def test_a_missed_parameter_says_why_it_missed():
     from planner.evaluate import ParameterBound
-    from planner.loop import _why_missed
+    from planner.verdict import why_missed
 
-    assert _why_missed("Cn: rhat", ParameterBound(-0.4, 0.088, 0.22, 0.15, False)) == "Cn: rhat (22 % against 15 %)"
-    assert _why_missed("Cl: beta", ParameterBound(-0.1, 0.06, 0.6, None, False)) == "Cl: beta (60 % against 50 %)"
+    assert why_missed("Cn: rhat", ParameterBound(-0.4, 0.088, 0.22, 0.15, False)) == "Cn: rhat (22 % against 15 %)"
+    assert why_missed("Cl: beta", ParameterBound(-0.1, 0.06, 0.6, None, False)) == "Cl: beta (60 % against 50 %)"
     # within its bound, or a constant or higher-order term with no target: lost in a direction the flight cannot separate
     for name, target in (("Cm: de", 0.1), ("Cm: alpha^4", None), ("Cm: 1", None)):
-        assert _why_missed(name, ParameterBound(1.0, 0.02, 0.02, target, False)) == f"{name} (not separable from the others)"
+        assert why_missed(name, ParameterBound(1.0, 0.02, 0.02, target, False)) == f"{name} (not separable from the others)"
 
 
 def _abs_de_flights(tmp_path, crossing: float, below: float):
@@ -183,7 +183,7 @@ def _constructed_flights(experiment, short_beta_rel, long_beta_rel=0.1):
 
 
 def test_a_term_only_another_flight_selected_is_estimated_but_not_held_to_the_rule_without_a_target(tmp_path):
-    from planner.loop import _judged, _verdict
+    from planner.verdict import judge, verdict
     from planner.plan import TradePoint, WeakTerm
 
     experiment = Experiment.read(write_experiment(tmp_path / "experiment.toml", targets=REACHABLE))
@@ -192,10 +192,10 @@ def test_a_term_only_another_flight_selected_is_estimated_but_not_held_to_the_ru
     # and no target covers, is estimated there, not judged at the 50 % that identifies a term
     assert not session.rank(flights, "time")[1][0]
     points = [TradePoint(d, "", 0.0, True, i) for i, d in ((0, 8.0), (1, 4.0))]
-    judged = _judged(session, flights[1], points)
+    judged = judge(session, flights[1], points)
     assert judged.misses == {}
     assert judged.weak == (WeakTerm("CY: rhat", 0.6, 0.5, 8.0, 0),)
-    met, message = _verdict(flights[1], (), "time", judged)
+    met, message = verdict(flights[1], (), "time", judged)
     assert met and "CY: rhat 60 % (identified from 8.00 s, iteration 0)" in message
     # the targets are judged on that model, not on the flight's own: with CY: rhat estimated beside it,
     # CY: beta at 20 % misses its 15 %, though on its own structure it is at 10 %
@@ -206,24 +206,24 @@ def test_a_term_only_another_flight_selected_is_estimated_but_not_held_to_the_ru
     blanket = Experiment.read(write_experiment(tmp_path / "blanket.toml", targets="rel_crb = 0.15"))
     session, flights = _constructed_flights(blanket, 0.1)
     assert session.rank(flights, "time")[1][0]
-    assert _judged(session, flights[1], points).misses == {"CY: rhat": (0.6, 0.15)}
+    assert judge(session, flights[1], points).misses == {"CY: rhat": (0.6, 0.15)}
 
 
 def test_where_no_flight_meets_the_targets_time_plans_the_one_nearest_them_not_the_searchs_last(tmp_path):
-    from planner.loop import _chosen
+    from planner.verdict import chosen
     from planner.plan import TradePoint
 
     experiment = Experiment.read(write_experiment(tmp_path / "experiment.toml", targets=REACHABLE))
     # CY: beta misses its 15 % on both, at 30 % on the short flight the search ended on and 20 % on the long
     session, flights = _constructed_flights(experiment, 0.3, long_beta_rel=0.2)
     points = [TradePoint(d, "CY: beta", rel, False, i) for i, d, rel in ((0, 8.0, 0.2), (1, 4.0, 0.3))]
-    assert _chosen(session, flights[1], points, "time") is flights[0]
-    assert _chosen(session, flights[1], points, "targets") is flights[1]
+    assert chosen(session, flights[1], points, "time") is flights[0]
+    assert chosen(session, flights[1], points, "targets") is flights[1]
     # one that meets them on the model of all is kept, and the shortest that does replaces one that misses
     met = [dataclasses.replace(p, met=True) for p in points]
-    assert _chosen(session, flights[0], met, "time") is flights[0]
-    assert _chosen(session, flights[0], [points[0], met[1]], "time") is flights[1]
-    assert _chosen(session, flights[0], points, "bounds") is flights[0]
+    assert chosen(session, flights[0], met, "time") is flights[0]
+    assert chosen(session, flights[0], [points[0], met[1]], "time") is flights[1]
+    assert chosen(session, flights[0], points, "bounds") is flights[0]
 
 
 def test_a_flight_that_holds_a_term_out_ranks_after_one_that_estimates_every_term(tmp_path):
