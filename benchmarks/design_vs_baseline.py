@@ -86,7 +86,11 @@ flight met them on the model of the flights flown by then, so the search ran, bu
 flight at the end nothing does (12 deg: the 7.07 s plan misses CY: da at 52 % and CY: rhat at 61 %,
 shared 1.22x; 17.5 deg: 10 s, CY: da 47 %, 1.49x; 25 deg: 9.41 s, CY: rhat 37 %, 2.66x; Monte Carlo median
 0.96, 1.01, 1.03). Those plans were the search's last choice; where no flight meets the targets on that
-model, ``time`` now plans the flight nearest them there (``planner.verdict.chosen``).
+model, ``time`` now plans the flight nearest them there (``planner.verdict.chosen``), measured after
+(same command): 12 deg 10 s, shared 1.08x; 17.5 deg 7.07 s, 2.45x; 25 deg 9.41 s, 1.45x; Monte Carlo
+median 0.87, 1.02, 1.10. Nearest is judged over the targets with the rule for terms without one, as the
+loop ranks; the shared column is the worst first-order bound against the baseline's, so the two can
+disagree (at 12 deg the nearer flight is the less tight one there).
 
 Shared-model rows (``shared_model_row``, :mod:`planner.compare`): the baseline and the designed
 input fitted on one model, every term either record's structure determination selected, with the
