@@ -220,9 +220,11 @@ class Comparison(Summarised):
 
     def rel(self, which: str) -> dict[str, float]:
         """``"baseline"`` or ``"design"``: parameter -> CRB / |value| (dimensionless), infinite for a
-        term held out of its fit."""
+        term held out of its fit or whose shared value is 0 (no bound relative to it), as
+        :func:`judged_bounds`."""
         params, held = getattr(self, which).parameters, self._held(which)
-        return {n: float("inf") if n in held else params[n].crb / abs(self.values[n]) for n in self.names}
+        return {n: float("inf") if n in held or self.values[n] == 0.0 else params[n].crb / abs(self.values[n])
+                for n in self.names}
 
     def worst(self, which: str) -> tuple[str, float]:
         """The largest relative bound among the parameters a blanket target covers (first-order

@@ -159,3 +159,15 @@ def test_compare_holds_out_a_term_one_record_cannot_separate_as_the_loop_does(tm
     assert result.worst("baseline") == ("CX: abs_de", float("inf"))
     assert np.isfinite(result.d_efficiency) and result.d_efficiency > 1.0  # on the parameters both estimate
     assert "the baseline record cannot separate CX: abs_de" in result.summary()
+
+
+def test_a_shared_value_of_zero_gives_an_infinite_relative_bound_as_the_ranking_does(doubled):
+    # Two estimates of exactly 0 (common_values passes over a truth of 0) leave nothing to be relative to:
+    # the bound relative to it is infinite, as judged_bounds has it, and the summary says so.
+    values = {**doubled.values, "CY: dr": 0.0}
+    zero = dataclasses.replace(doubled, values=values)
+    assert zero.rel("baseline")["CY: dr"] == zero.rel("design")["CY: dr"] == float("inf")
+    assert zero.rel("design")["Cl: da"] == doubled.rel("design")["Cl: da"]
+    row = next(line for line in zero.summary().splitlines() if line.strip().startswith("CY: dr"))
+    assert row.endswith("(baseline and designed not identifiable (no information))")
+    assert worst_relative(zero.design, values)[1] == float("inf")
