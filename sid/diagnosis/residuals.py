@@ -26,7 +26,7 @@ from typing import Any
 
 import numpy as np
 
-from sid.display import Summarised
+from sid.display import Summarised, json_number
 from sid.data.differentiate import savgol
 from sid.structure.equation_error import measured_coefficients
 from sid.estimation.base import EstimationResult
@@ -151,7 +151,8 @@ class OutputResidual:
         values = {"rms": self.rms, "ljung_box": self.ljung_box, "dof": self.dof, "p_value": self.p_value,
                   "outside_95": self.outside, "skewness": self.skewness, "kurtosis": self.kurtosis,
                   "normality_p": self.normality_p, "peak_hz": self.peak_hz}
-        return {k: (v if np.isfinite(v) else None) for k, v in values.items()}
+        # the degrees of freedom stay an integer
+        return {k: v if k == "dof" else json_number(v) for k, v in values.items()}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -176,8 +177,8 @@ class CoefficientResidual:
     p_value: float
 
     def to_json(self) -> dict[str, Any]:
-        values = {"rms": self.rms, "unexplained": self.unexplained, "p_value": self.p_value}
-        return {k: (v if np.isfinite(v) else None) for k, v in values.items()}
+        return {k: json_number(v) for k, v in
+                {"rms": self.rms, "unexplained": self.unexplained, "p_value": self.p_value}.items()}
 
 
 @dataclasses.dataclass(frozen=True, repr=False)
