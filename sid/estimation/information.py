@@ -212,18 +212,21 @@ class Information(Summarised):
         return self.matrix * np.outer(scale, scale)
 
     def weak_directions(self, count: int = 3, threshold: float = 0.1) -> list[WeakDirection]:
-        """The ``count`` weakest directions, each named by the parameters with weight above ``threshold``."""
-        values, vectors = np.linalg.eigh(self.normalised())
+        """The ``count`` weakest directions, each named by the parameters with weight above ``threshold``:
+        first each unexcited parameter (no information) alone, then the eigenvectors of the others'
+        normalised information. An unexcited parameter's row of :meth:`normalised` is zero, so it is
+        an eigenvector of eigenvalue 0 too; decomposing the excited parameters alone keeps it from
+        being listed twice."""
         unexcited = self._diagonal() <= 0.0
-        out = []
+        out = [WeakDirection(0.0, {self.names[i]: 1.0}) for i in np.flatnonzero(unexcited)]
+        excited = np.flatnonzero(~unexcited)
+        values, vectors = np.linalg.eigh(self.normalised()[np.ix_(excited, excited)])
         for k in range(min(count, len(values))):
             vec = vectors[:, k]
             vec = vec * np.sign(vec[np.argmax(np.abs(vec))])
             order = np.argsort(-np.abs(vec))
-            combo = {self.names[i]: float(vec[i]) for i in order if abs(vec[i]) >= threshold}
+            combo = {self.names[excited[i]]: float(vec[i]) for i in order if abs(vec[i]) >= threshold}
             out.append(WeakDirection(float(max(values[k], 0.0)), combo))
-        for i in np.flatnonzero(unexcited):
-            out.insert(0, WeakDirection(0.0, {self.names[i]: 1.0}))
         return out[:count]
 
     def unidentifiable(self, values: np.ndarray | None = None, threshold: float = UNIDENTIFIABLE) -> list[WeakDirection]:

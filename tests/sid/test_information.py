@@ -63,6 +63,19 @@ def test_unexcited_parameter_is_reported():
     assert info.unidentifiable()[0].combination == {"CY: da": 1.0}
 
 
+def test_an_unexcited_parameter_is_listed_once_then_the_weakest_of_the_rest():
+    # Its row of the normalised information is zero, an eigenvector of eigenvalue 0 as well.
+    rng = np.random.default_rng(7)
+    x = rng.normal(size=200)
+    S = np.stack([x, 2 * x + 1e-3 * rng.normal(size=200), np.zeros(200), rng.normal(size=200)], axis=-1)[:, None, :]
+    info = Information.from_sensitivities(S, np.array([1.0]), ["Cl: beta", "Cl: alpha*beta", "Cl: da", "Cl: dr"])
+    weak = info.weak_directions(count=4)
+    assert sum("Cl: da" in w.combination for w in weak) == 1
+    assert weak[0].combination == {"Cl: da": 1.0} and len(weak) == 4
+    assert set(weak[1].combination) == {"Cl: beta", "Cl: alpha*beta"} and 0.0 < weak[1].eigenvalue < 1e-4
+    assert weak[1].eigenvalue <= weak[2].eigenvalue <= weak[3].eigenvalue
+
+
 def test_round_off_below_zero_on_the_diagonal_is_no_information():
     # The inverse of an ill-conditioned covariance can put -1e-12 where the data give nothing.
     M = np.array([[4.0, 0.0], [0.0, -1e-12]])
