@@ -62,6 +62,7 @@ from scipy.optimize import brentq, minimize
 from scipy.stats import f as f_distribution
 
 from sid.errors import ModelError
+from sid.estimation.information import scaled_inverse
 from sid.model.terms import ABSOLUTE, REFERENCE_OFFSETS, Term
 
 MAX_ORDER = 3
@@ -205,7 +206,7 @@ def _weighted_fit(A: NDArray, y: NDArray, C: NDArray) -> tuple[NDArray, NDArray]
     """Coefficients and ``(A^T C^-1 A)^-1``."""
     Aw, yw = _whiten(A, y, C)
     coefficients, *_ = np.linalg.lstsq(Aw, yw, rcond=None)
-    return coefficients, np.linalg.pinv(Aw.T @ Aw)
+    return coefficients, scaled_inverse(Aw.T @ Aw)
 
 
 def _rss(A: NDArray, y: NDArray, C: NDArray) -> float:

@@ -35,7 +35,7 @@ from sid.diagnosis.effects.sensors import CorrectionCandidate, describe_value, e
 from sid.display import Summarised
 from sid.errors import RecordError
 from sid.estimation.parameters import levenberg_marquardt_step
-from sid.estimation.information import coloured_covariance
+from sid.estimation.information import coloured_covariance, scaled_inverse
 from sid.data.record import FlightRecord
 from sid.model.terms import SensorEffect
 
@@ -223,7 +223,8 @@ def reconstruct(record: FlightRecord, errors: Sequence[SensorEffect] = (), *, te
         M = np.einsum("kip,kiq->pq", S / R[None, :, None], S)
         # Scaled to a unit diagonal: initial speeds and angles differ by 1e4 in size.
         theta = theta + levenberg_marquardt_step(M, np.einsum("kip,ki->p", S / R[None, :, None], v), 0.0)
-    covariance = np.linalg.pinv(np.einsum("kip,kiq->pq", S / R[None, :, None], S))
+    # scaled: the initial speeds and angles beside the sensor errors differ by decades in size
+    covariance = scaled_inverse(np.einsum("kip,kiq->pq", S / R[None, :, None], S))
     names = tuple(f"{INITIAL[i]}0" for i in model.initial) + tuple(e.name for e in errors)
     if not tests:
         return Reconstruction(model.outputs, names, errors, theta, v, R, covariance, covariance, S)
