@@ -410,6 +410,17 @@ def _refine(session: _Session, start: Iteration, duration: float, objective: str
     (:meth:`_Session.rank`); ``bounds`` keeps going until, with no target missed on the prior,
     :data:`PATIENCE` iterations in a row have not lowered the best worst relative bound by
     :data:`IMPROVEMENT`. Both stop at the iteration budget.
+
+    The next design aims at every term of the prior's fit on the model of every flight short of its
+    target (or of :data:`planner.evaluate.IDENTIFIABLE_REL`), a term the verdict excuses
+    (:meth:`_Session.excused`) among them, and that is meant. Excused is the verdict's word, not the
+    data's: a flight's structure selected the term, so it may be real (the table aircraft's CY: rhat,
+    0.5 in the truth), it stays in every fit, and its uncertainty and correlation count in the
+    targets' bounds; a flight designed for it is how the plan comes to name one that identifies it
+    (:class:`planner.plan.WeakTerm`). The stop does not wait on it under ``targets`` and ``time``: the
+    ranking that stops them leaves it out. Under ``bounds`` a missed excused term does hold off the
+    :data:`PATIENCE` stop, spending flights up to the budget on it; the verdict and the measured
+    durations of :meth:`_Session.excused` were taken with this rule.
     """
     experiment = session.experiment
     flown = [start] if session.admissible(start) else []
