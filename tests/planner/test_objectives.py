@@ -15,7 +15,8 @@ from tests.planner.conftest import REACHABLE, write_experiment
 
 @pytest.fixture(scope="module")
 def plans(tmp_path_factory):
-    """The three objectives on one experiment (about 30 s of designs, hence the tests' slow mark)."""
+    """The three objectives on one experiment (about 90 s of designs on two shared cores, 2026-12-21,
+    and 100 s for the file: hence the tests' slow mark)."""
     experiment = Experiment.read(write_experiment(tmp_path_factory.mktemp("objectives") / "exp.toml", targets=REACHABLE,
                                                   design="rate_hz = 25.0\niterations = 4\nmonte_carlo = 0"))
     return experiment, {o: design(dataclasses.replace(experiment, objective=o)) for o in ("targets", "bounds", "time")}
