@@ -8,7 +8,8 @@ decides between them:
 
 1. **The equations.** sid's rigid-body equations fed JSBSim's own coefficients along the noise-free
    flight: their roll and yaw accelerations and side force against JSBSim's. (Measured: equal to
-   round-off; ``tests/sid/test_truth_jsbsim.py`` holds it.)
+   round-off on this flight; ``tests/sid/test_truth_jsbsim.py`` holds them within 1e-4 of each range
+   on its own Mach 0.6 flight, where they agree to 6e-5, a difference not traced.)
 2. **The estimate and its bounds**: output error with the default rule's terms (those of
    ``identify``'s structure step), ``CY: da``'s error in Cramér-Rao bounds (plain and corrected for
    coloured residuals) and the parameters most correlated with it.

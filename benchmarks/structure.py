@@ -74,7 +74,8 @@ error, and what is left was not diagnosed over draws).
 its plain ones) though the same fit on the noise-free record is 1 % off. Diagnosed by
 ``benchmarks/f16_lateral_bias.py`` (its docstring has the figures): not the lateral equations (fed
 JSBSim's own coefficients along the flight, sid's give JSBSim's roll and yaw accelerations and side
-force to 1e-15, a test holds it), not the weight of ``ay``'s noise (the fitted residuals are the
+force to 1e-15 on this flight; ``tests/sid/test_truth_jsbsim.py`` holds them within 1e-4 of each
+range on its own Mach 0.6 flight, where they agree to 6e-5, a difference not traced), not the weight of ``ay``'s noise (the fitted residuals are the
 sensors' noise, 0.054 against 0.05 m/s^2) and not the draw (over six fresh draws 59 % off on average,
 spread 8 %): the structure. The rule leaves Cn's ``phat`` out (partial F 4.9 against F-in 8.6 in the
 regression, 1.6 % of Cn's variation: not dominant), and output error, which integrates the coupled

@@ -50,7 +50,8 @@ the output error's from 88 to 92 (CY's misses from four to one, ``phat`` at 17.5
 spread of 13 % over noise draws), but the 7.5 deg record's ``CY: da`` then has a mean 16 % off the
 probe over noise draws with a spread of 3 % (flown twice: 1 % and 7 %), a bias the longer record
 brings with it: its structure's, not the record's. With the probe's linear terms the rule left out
-of CY added (the completed structure of :func:`completed`) it is 7 % off, and output error's 21 %
+added to each coefficient (the completed structure of :func:`completed`; at 7.5 deg on the twice-flown
+record the term that matters is Cn's ``phat``, ``benchmarks/f16_lateral_bias.py``) it is 7 % off, and output error's 21 %
 becomes 6 % (re-measured with the option: regression 90 and output error 92 of 98 within 15 %). The records stay flown twice, the benchmark's figures comparable
 with those before; the four-times figures are the option's. The longitudinal maneuver is not offered
 four times: flown so, the run had not got past the 40 s record at 27.5 deg after 6 minutes of CPU

@@ -101,7 +101,7 @@ class WeakTerm:
     iteration: int | None
 
     def to_json(self) -> dict[str, Any]:
-        return {"parameter": self.parameter, "rel_crb": self.rel, "limit": self.limit,
+        return {"parameter": self.parameter, "rel_crb": json_number(self.rel), "limit": self.limit,
                 "identified_at_duration": self.identified_at, "iteration": self.iteration}
 
     def describe(self) -> str:
@@ -172,7 +172,7 @@ class MonteCarlo(Summarised):
 
     def to_json(self) -> dict[str, Any]:
         return {"draws": self.draws, "parameters": {
-            n: {"mean": float(m), "std": float(s), "crb": float(c), "ratio": float(s / c)}
+            n: {"mean": float(m), "std": float(s), "crb": json_number(c), "ratio": json_number(s / c) if np.isfinite(c) else None}
             for n, m, s, c in zip(self.names, self.mean, self.std, self.crb)}}
 
     def summary(self) -> str:

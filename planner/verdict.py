@@ -42,17 +42,18 @@ def chosen(session: _Session, best: Iteration, flights: Sequence[TradePoint], ob
             return best
         return session.iterations[min(meeting, key=lambda p: (p.duration, p.worst_rel)).iteration]
     if objective == "time":
-        ranks = session.rank([session.iterations[p.iteration] for p in flights], objective)
-        return session.iterations[min(ranks, key=ranks.get)]
+        # ranked among every flight kept, as ``flights`` were, so that the fits the verdict reads
+        # (:func:`judge`) stay those of the trade table's model
+        ranks = session.rank([it for it in session.iterations if session.admissible(it)], objective)
+        return session.iterations[min((p.iteration for p in flights), key=ranks.get)]
     return best
-
 
 
 def on_one_model(session: _Session) -> tuple[TradePoint, ...]:
     """Every flight of ``session`` that kept the limits, its duration against its worst relative
     bound on one model of every term any of them selected (:meth:`planner.loop._Session.on_one_model`), and
     whether it meets every target there: what the trade table and the ``bounds`` plan are chosen from
-    (a flight that cannot fit that model, or holds one of its terms out at an infinite bound, is left out)."""
+    (a flight that cannot fit that model, or holds one of its first-order terms out at an infinite bound, is left out)."""
     kept = [it for it in session.iterations if session.admissible(it)]
     if not kept:
         return ()
@@ -102,7 +103,7 @@ def judge(session: _Session, best: Iteration, flights: Sequence[TradePoint]) -> 
                                  and session.shared[p.iteration].parameters[name].crb <= limit * abs(values[name]))
             weak.append(WeakTerm(name, rel, limit, *(identifying[0] if identifying else (None, None))))
     return Judged({n: (rel, limit) for n, (rel, limit) in bounds.items() if rel > limit},
-                   worst_relative(fit, values, held=held), len(fit.parameters) + len(held), tuple(weak))
+                   worst_relative(fit, values, held=held), len(fit.parameters), tuple(weak))
 
 
 def verdict(best: Iteration, binding: tuple[str, ...], objective: str, judged: Judged | None) -> tuple[bool, str]:
@@ -115,10 +116,11 @@ def verdict(best: Iteration, binding: tuple[str, ...], objective: str, judged: J
     else:
         missed = [f"{n} ({100 * rel:.0f} % against {100 * limit:.0f} %)" for n, (rel, limit) in judged.misses.items()]
         (name, rel), count, where = judged.worst, judged.count, "fitted on the model of every flight kept"
+    them = "them" if judged is not None and len(judged.weak) > 1 else "it"
     weak = "" if judged is None or not judged.weak else (
         "; " + ", ".join(w.describe() for w in judged.weak) + ": estimated in this maneuver's fit, so counted in the "
         f"bounds above, but not identified by it (over {100 * judged.weak[0].limit:.0f} %; only other flights' "
-        "structures selected it and no target covers it)")
+        f"structures selected {them} and no target covers {them})")
     if not missed:
         reach = {"targets": "every target is met", "bounds": "the smallest worst bound found",
                  "time": "the shortest maneuver found that meets every target"}[objective]

@@ -109,14 +109,14 @@ def _largest(base: np.ndarray, z: np.ndarray, reads: np.ndarray, ahead: np.ndarr
     """``sigma_max(H_z)`` and its gradient in ``z``, ``u^T H_p v`` for its singular vectors, from the
     pulse responses ``base[c, d, o, p]`` (:func:`floor`) and the indices of :func:`_toeplitz`."""
     n_ch, n_t, n_out, _ = base.shape
-    n = n_t * n_ch
     pulse = np.concatenate([base @ z, np.zeros((n_ch, 1, n_out))], axis=1)  # (channel, delay, output)
     H = pulse.reshape(-1)[reads]
     # The largest singular triple alone, by Lanczos from a fixed start (the same bound run to run):
     # a full SVD of H_z at every step was four fifths of the search. Where the largest singular values
     # cluster, Lanczos may not converge (the table aircraft at 12 deg): then the full SVD.
     try:
-        u, s, vt = svds(H, k=1, tol=0.0, v0=np.full(n, 1.0 / np.sqrt(n)))
+        m = min(H.shape)  # svds starts from a vector of the smaller side
+        u, s, vt = svds(H, k=1, tol=0.0, v0=np.full(m, 1.0 / np.sqrt(m)))
     except ArpackNoConvergence:
         full_u, full_s, full_vt = np.linalg.svd(H, full_matrices=False)
         u, s, vt = full_u[:, :1], full_s[:1], full_vt[:1]

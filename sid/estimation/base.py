@@ -17,7 +17,7 @@ import numpy as np
 from sid.estimation.information import Information
 from sid.model.spec import ModelSpec
 from sid.data.record import CHANNELS, FlightRecord
-from sid.display import Summarised
+from sid.display import Summarised, json_number
 from sid.model.reference import Reference
 
 if TYPE_CHECKING:
@@ -144,11 +144,11 @@ class EstimationResult(Summarised):
         for i, parameter in enumerate(self.spec.parameters):
             coefficients.setdefault(parameter.coefficient, {})[parameter.term.name] = {
                 "value": float(self.values[i]),
-                "std": float(self.crb_coloured[i]),
-                "std_plain": float(self.crb[i]),
+                "std": json_number(self.crb_coloured[i]),
+                "std_plain": json_number(self.crb[i]),
             }
         others = {
-            name: {"value": float(self.values[i]), "std": float(self.crb_coloured[i])}
+            name: {"value": float(self.values[i]), "std": json_number(self.crb_coloured[i])}
             for i, name in enumerate(self.names) if i >= self.n_aero
         }
         return {

@@ -58,8 +58,10 @@ Remple, ch. 7; the fourth power as pyAircraftIden, an open rendering of that com
 the inverse variance (power 2), optimal only among unbiased estimates: at a lightly damped mode a
 short window smears the resonance over its coarse resolution (Bendat and Piersol's resolution bias),
 which lowers its coherence but never shows in its variance, so its many averages outvoted the long
-window that resolves the mode (on a 0.5 Hz mode damped at 10 %, the composite's median coherence
-over the half-power band was 0.79 against the 40 s window's 0.95; with this power 0.90)."""
+window that resolves the mode. The power is the source's, not fitted: on the known 0.5 Hz mode damped
+at 10 % of tests/sid/test_frequency_response.py the composite's median coherence over the half-power
+band was 0.79 with the inverse variance against the 40 s window's 0.95, and 0.90 with this power
+(0.79-0.91 over twelve noise draws)."""
 
 SPARE_AVERAGES = 2
 """A window must average at least this many segments more than the inputs it is conditioned on
@@ -254,10 +256,10 @@ def composite_response(record: FlightRecord, input: str, output: str, *, others:
         on_f[covered] = _resampled(f[covered], fi, Gi)
         g2 = np.zeros(len(f))
         g2[covered] = _pair_coherence(on_f[covered], len(others))
-        # e^-2 = 2 n g^2 / (1 - g^2); a floor keeps a frequency every window sees as incoherent at the
-        # windows' plain mean, not 0/0.
-        inverse_variance = (averages - len(others)) * np.maximum(g2, 1e-9) / np.maximum(1.0 - g2, 1e-9)
-        w = np.where(covered, inverse_variance ** (COMPOSITE_POWER / 2.0), 0.0)
+        # n g^2 / (1 - g^2) is half e^-2, a factor common to every window; a floor keeps a frequency every
+        # window sees as incoherent at a mean weighted by the windows' averages, not 0/0.
+        half_inverse_variance = (averages - len(others)) * np.maximum(g2, 1e-9) / np.maximum(1.0 - g2, 1e-9)
+        w = np.where(covered, half_inverse_variance ** (COMPOSITE_POWER / 2.0), 0.0)
         total += w[:, None, None] * on_f
         weights += w
     return _response(input, output, others, f, total / weights[:, None, None], tuple(windows), tuple(e[2] for e in estimates))

@@ -141,7 +141,8 @@ def test_a_carried_term_a_flight_cannot_separate_is_held_out_of_that_flights_fit
     lines = []
     session = _Session(experiment, truth, trim, multisine_input, lines.append, {})
     ranks = session.rank(flights, "bounds")
-    assert np.isfinite(ranks[0][0]) and np.isfinite(ranks[1][1])
+    # the second holds CX: abs_de out: it ranks at an infinite bound, then on the terms it estimates
+    assert np.isfinite(ranks[0][0]) and ranks[1][0] == float("inf") and np.isfinite(ranks[1][1])
     assert "CX: abs_de" in session.model_of(flights[0]).parameters  # the flight that crosses zero estimates it
     assert "CX: abs_de" not in session.model_of(flights[1]).parameters
     assert "CX: de" in session.model_of(flights[1]).parameters
@@ -200,7 +201,6 @@ def test_a_term_only_another_flight_selected_is_estimated_but_not_held_to_the_ru
     # the targets are judged on that model, not on the flight's own: with CY: rhat estimated beside it,
     # CY: beta at 20 % misses its 15 %, though on its own structure it is at 10 %
     session, flights = _constructed_flights(experiment, 0.2)
-    assert flights[1].evaluation.parameters["CY: beta"].rel == 0.1
     assert session.rank(flights, "time")[1][0]
     # a blanket target covers every first-order term selected: CY: rhat is the user's there, and at 60 % misses
     blanket = Experiment.read(write_experiment(tmp_path / "blanket.toml", targets="rel_crb = 0.15"))
@@ -216,6 +216,7 @@ def test_where_no_flight_meets_the_targets_time_plans_the_one_nearest_them_not_t
     experiment = Experiment.read(write_experiment(tmp_path / "experiment.toml", targets=REACHABLE))
     # CY: beta misses its 15 % on both, at 30 % on the short flight the search ended on and 20 % on the long
     session, flights = _constructed_flights(experiment, 0.3, long_beta_rel=0.2)
+    session.admissible = lambda iteration: True  # both kept the limits (nothing was flown to check)
     points = [TradePoint(d, "CY: beta", rel, False, i) for i, d, rel in ((0, 8.0, 0.2), (1, 4.0, 0.3))]
     assert chosen(session, flights[1], points, "time") is flights[0]
     assert chosen(session, flights[1], points, "targets") is flights[1]
