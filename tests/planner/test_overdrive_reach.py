@@ -130,8 +130,9 @@ def test_the_floor_is_below_every_designed_input_and_scales_with_the_amplitude(s
 
 def test_the_floor_from_its_starting_directions_is_the_dense_formula(setup, monkeypatch):
     # The floor builds H_z from one pulse per channel, by the linear model's shift invariance, and takes
-    # sigma_max by Lanczos; the module docstring's bound from every pulse simulated and a full SVD must agree.
-    small = problem(setup, duration=2.0, dt=0.1)
+    # sigma_max by Lanczos; the module docstring's bound from every pulse simulated and a full SVD must agree
+    # (the parameters alone here: the nuisances counted are the next test's).
+    small = problem(setup, duration=2.0, dt=0.1, count_unknowns=False)
     got = optimal.floor(small)
     n_t, n_ch, n_out = 20, len(small.channels), len(small.outputs)
     n = n_t * n_ch
@@ -172,3 +173,64 @@ def test_the_floor_from_its_starting_directions_is_the_dense_formula(setup, monk
     fallback = _largest(base, z, *_toeplitz(n_t, n_out, n_ch))
     assert fallback[0] == pytest.approx(sigma, rel=1e-12)
     np.testing.assert_allclose(np.abs(fallback[1]), np.abs(gradient), rtol=1e-9)
+
+
+@pytest.fixture(scope="module")
+def fitted(setup):
+    """The short problem of a fit that also estimates the initial states and a bias on ay, beside the constants."""
+    import dataclasses
+
+    small = problem(setup, duration=2.0, dt=0.1)
+    return dataclasses.replace(small, spec=dataclasses.replace(small.spec, fit_initial_state=True, output_bias=("ay",)))
+
+
+def test_the_counted_floor_is_the_dense_formula_and_no_input_beats_it(fitted):
+    # The bound counting the nuisances, from one pulse per channel and Lanczos, against the module
+    # docstring's from every pulse simulated, the nuisances' sensitivities from rest by
+    # Unknowns.sensitivities, the projection off their span and a full SVD.
+    import dataclasses
+
+    from planner.optimal.floor import _Bound, _fixed
+    from planner.optimal.problem import flown_information
+
+    n_t, n_ch, n_out = 20, len(fitted.channels), len(fitted.outputs)
+    n = n_t * n_ch
+    # on the symmetric airframe the lateral constants' forcing does not change to first order with the
+    # lateral input: with the initial states and the bias, every nuisance of this fit is counted
+    assert fitted.unknowns.names == ("CY: 1", "Cl: 1", "Cn: 1", "initial beta", "initial p", "initial r",
+                                     "initial phi", "bias ay")
+    pulses = np.zeros((n, n_t, n_ch))
+    pulses[np.arange(n), np.arange(n) // n_ch, np.arange(n) % n_ch] = 1.0
+    ds = fitted.linear.simulate(pulses, fitted.dt)[1][:, :, :n_out, :]
+    weight = 1.0 / np.sqrt(fitted.variances)[:, None]
+    limit = np.tile([fitted.amplitude[c] for c in fitted.channels], n_t)
+    H = np.moveaxis(ds * weight * limit[:, None, None, None], 0, -2).reshape(n_t * n_out, n, -1)
+    _, _, rest = fitted.linear.flight(np.zeros((n_t, n_ch)), fitted.dt)
+    G = (fitted.unknowns.sensitivities(fitted.linear, rest, fitted.dt)[:, :n_out, :] * weight).reshape(n_t * n_out, -1)
+    Pi = np.eye(len(G)) - G @ np.linalg.pinv(G)
+    prior = np.diag(1e4 / fitted.values**2)  # a prior, so that its term is checked too
+
+    def dense(z, j):
+        return z[j] / np.sqrt(n * np.linalg.svd(Pi @ (H @ z), compute_uv=False)[0] ** 2 + z @ prior @ z)
+
+    amplitude = np.array([fitted.amplitude[c] for c in fitted.channels])[:, None, None, None]
+    bound = _Bound(ds[:n_ch] * weight * amplitude, prior, (_fixed(fitted, pulses[:n_ch]) * weight).reshape(n_t * n_out, -1))
+    rng = np.random.default_rng(1)
+    for j in (0, 3):
+        z = rng.standard_normal(len(fitted.parameters))
+        value, gradient = bound.negative(z, j)
+        assert -value == pytest.approx(dense(z, j), rel=1e-9)
+        step = 1e-6 * np.eye(len(z))
+        np.testing.assert_allclose(-gradient, [(dense(z + h, j) - dense(z - h, j)) / 2e-6 for h in step],
+                                   rtol=1e-5, atol=1e-7 * np.max(np.abs(gradient)))
+
+    # counting the nuisances raises the floor (here by a third on CY: phat), never lowers it, and no
+    # input within the limits beats it on any parameter, counted as the design counts them
+    got, alone = optimal.floor(fitted), optimal.floor(dataclasses.replace(fitted, count_unknowns=False))
+    assert np.all(got.rel >= alone.rel) and np.max(got.rel / alone.rel) > 1.2
+    index = [fitted.parameters.index(p) for p in got.parameters]
+    limits = np.array([fitted.amplitude[c] for c in fitted.channels])
+    for draw in range(8):
+        u = limits * (np.sign(rng.standard_normal((n_t, n_ch))) if draw % 2 else rng.uniform(-1, 1, (n_t, n_ch)))
+        crb = np.sqrt(np.diag(np.linalg.inv(flown_information(fitted, u)[1])))[index]
+        assert np.all(crb / np.abs(fitted.values[index]) >= got.rel), draw
