@@ -184,7 +184,7 @@ def fitted(setup):
     return dataclasses.replace(small, spec=dataclasses.replace(small.spec, fit_initial_state=True, output_bias=("ay",)))
 
 
-def test_the_counted_floor_is_the_dense_formula_and_no_input_beats_it(fitted):
+def test_the_counted_floor_is_the_dense_formula_and_no_input_beats_it(fitted, monkeypatch):
     # The bound counting the nuisances, from one pulse per channel and Lanczos, against the module
     # docstring's from every pulse simulated, the nuisances' sensitivities from rest by
     # Unknowns.sensitivities, the projection off their span and a full SVD.
@@ -224,9 +224,18 @@ def test_the_counted_floor_is_the_dense_formula_and_no_input_beats_it(fitted):
         np.testing.assert_allclose(-gradient, [(dense(z + h, j) - dense(z - h, j)) / 2e-6 for h in step],
                                    rtol=1e-5, atol=1e-7 * np.max(np.abs(gradient)))
 
+    # the floor projects off that span, noise-weighted
+    floor_module = sys.modules["planner.optimal.floor"]
+    built = []
+    monkeypatch.setattr(floor_module, "_Bound", lambda *args: built.append(_Bound(*args)) or built[-1])
+    got = optimal.floor(fitted)
+    assert built[0].span is None and built[1].span.shape[1] == G.shape[1]
+    np.testing.assert_allclose(built[1].span @ built[1].span.T, np.eye(len(G)) - Pi, atol=1e-9)
+    monkeypatch.undo()
+
     # counting the nuisances raises the floor (here by a third on CY: phat), never lowers it, and no
     # input within the limits beats it on any parameter, counted as the design counts them
-    got, alone = optimal.floor(fitted), optimal.floor(dataclasses.replace(fitted, count_unknowns=False))
+    alone = optimal.floor(dataclasses.replace(fitted, count_unknowns=False))
     assert np.all(got.rel >= alone.rel) and np.max(got.rel / alone.rel) > 1.2
     index = [fitted.parameters.index(p) for p in got.parameters]
     limits = np.array([fitted.amplitude[c] for c in fitted.channels])
