@@ -69,7 +69,8 @@ flown from rest may beat it. Floor rows: on the same model, a bound that no inpu
 amplitude limits, of any form, flown from rest, beats on the linear model (:func:`planner.optimal.floor`,
 from the mean square the limits allow each channel): where it is above a target, no 5 s design meets
 it; where it is below, the target may still be out of reach (it leaves out the excursion limits and
-the constants, initial states and terms of degree two the fit estimates). Measured at 5 s on the
+the terms of degree two the fit estimates; since the run below it counts the constants and initial
+states). Measured at 5 s on the
 plans' models (2026-12-21): 10.3 % at 12 deg,
 13.4 % at 17.5 deg and 13.3 % at 25 deg (CY: da each time; the periodic reach said 14.6, 30.4 and
 19.3 %), all above the ``time`` objective's 10 %: no input of 5 s within the limits meets it there.
@@ -77,7 +78,15 @@ With the fit's unknowns counted in the design the 12 and 17.5 deg plans changed,
 these rows are taken on: re-measured (2026-12-21, ``--objective bounds time --no-shared --no-classical``),
 the floor is 7.9 % at 12 deg, 12.1 % at 17.5 deg and 13.3 % at 25 deg (reach 14.1, 28.4 and 19.3 %). At
 12 deg the floor no longer rules out 10 % in 5 s (it leaves out the unknowns the design now counts); the
-periodic reach still puts it out of reach. Objective ``time`` finds no flight of the full 10 s that meets
+periodic reach still puts it out of reach. The floor now counts, as the design does, the nuisances the input does not
+change (the initial states, biases and the lateral constants, projected off: :mod:`planner.optimal.floor`),
+and the row prints the floor of the parameters alone beside it. Re-measured (2026-12-21, ``--objective
+bounds --no-shared --no-classical``): 9.6 % at 12 deg (CY: rhat; 7.9 % alone), 20.8 % at 17.5 deg (20.7 %
+alone) and 14.1 % at 25 deg (13.3 % alone). At 12 deg it is still below the 10 % target, so the floor
+alone does not prove 10 % in 5 s out of reach there; at 17.5 and 25 deg it does. The 17.5 deg plan of
+that run was not the one above (3.74x, CY: rhat 28.1 % on the shared model, reach 29.3 % at 5 s), so its
+floor is taken on another model; its 20.7 % alone against the earlier 12.1 % is that model's, not the
+counting's. Objective ``time`` finds no flight of the full 10 s that meets
 the 10 % targets at any of the three trims (12 deg: CY: phat, CY: rhat, CY: da, Cn: phat at 11-12 %;
 17.5 deg: 11-20 %; 25 deg: CY: phat 14 %, CY: da 21 %), so there is nothing to shorten and it flies the
 plan of ``bounds`` (5.58x, 4.92x, 2.87x; Monte Carlo median 0.82, 0.95, 0.97). On the table aircraft
@@ -262,8 +271,11 @@ def main() -> None:
                 reaches = [reach_of(experiment, shared.design, d, simulator, trim)
                            for d in sorted({plan.final.evaluation.duration, REACH_DURATION})]
                 print("    reach: " + "; ".join(r.summary() for r in reaches))
-                print("    floor: " + floor(design_problem(experiment, shared.design, REACH_DURATION, simulator, trim,
-                                                       pitch_hold_feedback(experiment, simulator, trim))).summary())
+                problem = design_problem(experiment, shared.design, REACH_DURATION, simulator, trim,
+                                         pitch_hold_feedback(experiment, simulator, trim))
+                alone = floor(dataclasses.replace(problem, count_unknowns=False)).worst
+                print("    floor: " + floor(problem).summary()
+                      + f"; {100 * alone[1]:.1f} % ({alone[0]}) on the parameters alone, as if the fit knew the rest")
                 print(f"    flown against predicted: {_losses(experiment, shared, plan.final.maneuver, simulator, trim)}")
     if not args.no_shared and "jsbsim:f16" in args.truth:
         for alpha in args.alpha:

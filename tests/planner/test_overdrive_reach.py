@@ -128,6 +128,20 @@ def test_the_floor_is_below_every_designed_input_and_scales_with_the_amplitude(s
     np.testing.assert_allclose(doubled.worst[1], worst / 2.0, rtol=2e-2)
 
 
+
+@pytest.mark.slow  # about 40 s on 2 loaded cores: two floors counting the nuisances and a multisine design
+def test_the_counted_floor_is_below_every_designed_input_that_the_fit_counts_alike(free, band):
+    import dataclasses
+
+    fitted = dataclasses.replace(free, spec=dataclasses.replace(free.spec, fit_initial_state=True, output_bias=("ay",)))
+    counted, alone = optimal.floor(fitted), optimal.floor(dataclasses.replace(fitted, count_unknowns=False))
+    assert np.all(counted.rel >= alone.rel) and counted.worst[1] > 1.1 * alone.worst[1]
+    # the designed multisine and its overdriven version, their bounds counting the same nuisances and more
+    start = optimal.design_multisine(fitted, band, criterion="worst").maneuver(seed=1)
+    for maneuver in (start, optimal.overdrive(fitted, start, "worst").maneuver):
+        assert _worst(fitted, maneuver) >= counted.worst[1] ** 2
+
+
 def test_the_floor_from_its_starting_directions_is_the_dense_formula(setup, monkeypatch):
     # The floor builds H_z from one pulse per channel, by the linear model's shift invariance, and takes
     # sigma_max by Lanczos; the module docstring's bound from every pulse simulated and a full SVD must agree
