@@ -65,7 +65,8 @@ SEARCHED = 3
 """Parameters whose ``z`` is searched: those of the largest floors from the starting ``z`` (each
 floor holds either way, so the worst of them still bounds every input's worst relative bound). On
 the F-16 at 25 deg (5 s) the worst was CY: da's, 13.3 %; searching all fourteen gave 13.6 % in 44 s, three
-took 17 s (both with a full SVD per step, before the Lanczos one)."""
+took 17 s (both with a full SVD per step, before the Lanczos one). Counting the nuisances searches
+again from the parameters' directions, projected: about twice the time."""
 
 
 @dataclasses.dataclass(frozen=True, repr=False)

@@ -113,7 +113,7 @@ def test_overdrive_stays_within_the_held_gain_where_a_control_law_flies(free, de
     assert optimal.overdrive(held, designs["free"], "worst").gain == HELD_GAIN
 
 
-@pytest.mark.slow  # about 16 s on 2 loaded cores: two floors of 5 s each and a multisine design
+@pytest.mark.slow  # about 28 s on 2 loaded cores: two floors of 5 s each (counting the constants) and a multisine design
 def test_the_floor_is_below_every_designed_input_and_scales_with_the_amplitude(setup, free, band):
     floor = optimal.floor(free)
     name, worst = floor.worst
@@ -129,7 +129,7 @@ def test_the_floor_is_below_every_designed_input_and_scales_with_the_amplitude(s
 
 
 
-@pytest.mark.slow  # about 40 s on 2 loaded cores: two floors counting the nuisances and a multisine design
+@pytest.mark.slow  # about 21 s on 2 loaded cores: two floors, one counting the nuisances, and a multisine design
 def test_the_counted_floor_is_below_every_designed_input_that_the_fit_counts_alike(free, band):
     import dataclasses
 
