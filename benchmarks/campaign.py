@@ -53,6 +53,13 @@ polynomial in alpha rounding the table's row at the trim: 0.1211 at 20 deg again
 0.1275) the 20-25 deg cell put CX: alpha at 22.5 deg at 0.124 +- 0.017 against 0.063 (44 of 45, and
 17.5 deg at 0.370 against 0.412). The values are now the trims' equilibrium
 (:func:`planner.campaign._at_trim`; 0.1278 at 20 deg): 0.059 +- 0.016 at 22.5 deg, 0.416 at 17.5 deg.
+
+Those figures are the campaign branch's. On the merged tree, whose designs also count the fit's
+unknowns (:class:`planner.unknowns.Unknowns`) and take their inverses through ``scaled_inverse``
+(2026-12-21): longitudinal 44 of 45, the miss CX: de at 7.5 deg (0.016 +- 0.017 against 0.077; CX:
+alpha at 22.5 deg 0.0675 +- 0.016 against 0.063 passes); lateral 75 of 75; table 42 of 44, the misses
+CY: phat at 7.5 deg (0.006 +- 0.014 against 0.048) and 12.5 deg (-0.039 +- 0.014 against 0.013), not
+yet traced. Speed-up, longitudinal, at load 1.2: 2 workers 48.3 s, 1 worker 79.5 s, 1.65.
 """
 from __future__ import annotations
 

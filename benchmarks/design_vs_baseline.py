@@ -60,7 +60,11 @@ of alpha the model file offers, the initial states), as the fit estimates them: 
 against 12.6 % predicted at 12 deg, 21.4 against 22.3 % at 17.5 deg, CY: da 22.9 against 21.0 % at 25 deg
 (on the terms of degree one alone the prediction had been near the first figure of each line). Objective
 ``bounds``, measured after (``--no-shared --no-classical``): 5.58x at 12 deg, 4.92x at 17.5 deg, 2.87x
-at 25 deg (the same plan as before), against 5.26x, 5.06x and 2.87x.
+at 25 deg (the same plan as before), against 5.26x, 5.06x and 2.87x. On the merged tree (2026-12-21,
+Monte Carlo medians 0.82, 0.94, 0.97): 5.58x, 3.74x and 2.87x. The 17.5 deg plan changed with
+nothing but the information inverses taken through ``scaled_inverse`` (the change alone, flown on
+the tree above, gives 3.74x; the bounds it gives differ by about 1e-13): the loop's path there turns on a
+near tie, so the figure at 17.5 deg is one of at least two the same design gives, 3.7-4.9x.
 
 Reach rows: on the shared model of each plan and the baseline (its estimate, linearised), the
 smallest worst relative bound that any periodic input of the plan's duration, and of 5 s, within the same
