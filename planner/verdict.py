@@ -7,6 +7,7 @@ The design loop (:mod:`planner.loop`) flies the flights and fits them on that mo
 from __future__ import annotations
 
 import dataclasses
+import math
 from collections.abc import Mapping, Sequence
 from typing import TYPE_CHECKING
 
@@ -114,7 +115,7 @@ def verdict(best: Iteration, binding: tuple[str, ...], objective: str, judged: J
         missed = [why_missed(n, b) for n, b in evaluation.parameters.items() if not b.identifiable]
         (name, rel), count, where = evaluation.worst_bound, len(evaluation.parameters), "identifiable"
     else:
-        missed = [f"{n} ({100 * rel:.0f} % against {100 * limit:.0f} %)" for n, (rel, limit) in judged.misses.items()]
+        missed = [_against(n, rel, limit) for n, (rel, limit) in judged.misses.items()]
         (name, rel), count, where = judged.worst, judged.count, "fitted on the model of every flight kept"
     them = "them" if judged is not None and len(judged.weak) > 1 else "it"
     weak = "" if judged is None or not judged.weak else (
@@ -139,5 +140,13 @@ def why_missed(name: str, bound: ParameterBound) -> str:
     constant or a higher-order term), that the flight cannot tell it from the others."""
     limit = bound.target if bound.target is not None else None if outside_blanket_target(name) else IDENTIFIABLE_REL
     if limit is not None and bound.rel > limit:
-        return f"{name} ({100 * bound.rel:.0f} % against {100 * limit:.0f} %)"
+        return _against(name, bound.rel, limit)
     return f"{name} (not separable from the others)"
+
+
+def _against(name: str, rel: float, limit: float) -> str:
+    """``name (rel % against limit %)``; a bound the flight cannot give (held out of its fit, or no
+    information) reads as none, not as ``inf %``."""
+    if math.isinf(rel):
+        return f"{name} (no finite bound, against {100 * limit:.0f} %)"
+    return f"{name} ({100 * rel:.0f} % against {100 * limit:.0f} %)"

@@ -242,3 +242,11 @@ def test_a_flight_that_holds_a_term_out_ranks_after_one_that_estimates_every_ter
     assert session.rank(flights, "targets")[1][0]  # its target counted as missed
     assert "CX: abs_de" not in session.model_of(flights[1]).parameters  # its fit, on the terms it separates, is kept
     assert session.model_of(flights[1]) is session.shared[1]
+
+
+def test_a_bound_the_flight_cannot_give_is_said_so_not_as_inf_percent():
+    from planner.evaluate import ParameterBound
+    from planner.verdict import why_missed
+
+    assert why_missed("CY: da", ParameterBound(0.1, float("inf"), float("inf"), 0.1, False)) == \
+        "CY: da (no finite bound, against 10 %)"
