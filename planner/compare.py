@@ -18,7 +18,8 @@ import numpy as np
 
 from maneuvers import Maneuver
 from planner.config import Experiment
-from planner.evaluate import IDENTIFIABLE_REL, Evaluation, assess, evaluate, is_constant, outside_blanket_target
+from planner.evaluate import (IDENTIFIABLE_REL, Evaluation, assess, evaluate, is_constant, outside_blanket_target,
+                              parameter_target)
 from sid.data.record import FlightRecord
 from sid.display import NOT_IDENTIFIABLE, Summarised
 from sid.estimation.information import Information, fisher_information
@@ -77,8 +78,7 @@ def fit_on_model(maneuver: Maneuver, record: FlightRecord, trim: TrimPoint, expe
         model = model.with_terms({c: [t for t in coef.terms if t not in held.get(c, ())]
                                   for c, coef in model.coefficients.items()})
     evaluation = assess(maneuver, record, trim, dataclasses.replace(experiment, model=model))
-    return SharedFit(evaluation, {n: experiment.targets.get(n) if outside_blanket_target(n) else experiment.target(n)
-                                  for n in names})
+    return SharedFit(evaluation, {n: parameter_target(experiment, n) for n in names})
 
 
 def common_values(evaluations: Sequence[Evaluation], truth_values: Mapping[str, float] | None = None

@@ -52,6 +52,12 @@ def outside_blanket_target(name: str) -> bool:
     return is_constant(name) or parse_effect(name).term.degree >= 2
 
 
+def parameter_target(experiment: Experiment, name: str) -> float | None:
+    """The relative bound ``experiment`` asks of ``name``: a target naming it, or the blanket one
+    unless :func:`outside_blanket_target` leaves it out; None when none applies."""
+    return experiment.targets.get(name) if outside_blanket_target(name) else experiment.target(name)
+
+
 @dataclasses.dataclass(frozen=True)
 class ParameterBound:
     """One parameter's predicted accuracy.
@@ -218,7 +224,7 @@ def assess(maneuver: Maneuver, record: FlightRecord, trim: TrimPoint, experiment
         value, crb = float(estimate.values[i]), float(info.crb[i])
         rel = crb / abs(value) if value != 0.0 else float("inf")
         blanket = outside_blanket_target(name)
-        target = experiment.targets.get(name) if blanket else experiment.target(name)
+        target = parameter_target(experiment, name)
         if target is None and blanket:
             ok = name not in unseparable
         else:

@@ -8,7 +8,7 @@ import pytest
 
 from maneuvers import Doublet, Maneuver
 from planner.config import Experiment
-from planner.evaluate import evaluate, outside_blanket_target
+from planner.evaluate import evaluate, outside_blanket_target, parameter_target
 from planner.inputs import multisine_input
 from planner.loop import _Session, design, peak_excursions
 from planner.parallel import monte_carlo
@@ -164,7 +164,7 @@ def _constructed_flights(experiment, short_beta_rel, long_beta_rel=0.1):
     def bounds(spec, rel):
         out = {}
         for n in spec.parameter_names:
-            target = experiment.targets.get(n) if outside_blanket_target(n) else experiment.target(n)
+            target = parameter_target(experiment, n)
             out[n] = ParameterBound(1.0, rel.get(n, 0.1), rel.get(n, 0.1), target, True)
         return out
 
