@@ -162,6 +162,32 @@ and taken back: counting the first-order candidates apart from the higher-order 
 count found 144 of 149 and 93 of 99 here, but lowered both bars, and on the table aircraft the
 design loop then kept terms with bounds of 230 % and flew worse designs than the baseline.
 
+**Longitudinal repeats** (``--f16-longitudinal-repeats``, added with issue 12's last miss list: the
+seven misses above are the records' information, so the maneuver was flown more times, as a card
+would). Measured (``--no-stlsq --f16-retest --cases 0``), the longitudinal 3-2-1-1 flown twice
+(20 s, the default, before) / three times (30 s) / four times (40 s, without the re-test, whose fits
+on the 12.5 deg record take minutes each): dominant terms found 142 of 149 / 145 of 150 / 146 of 150
+(all of them in 39 / 39 / 40 of 42 coefficients); the regression's local estimates within 15 % 86 of
+97 / 88 of 98 / 90 of 99; output error's 88 of 97 / 72 of 81 / 78 of 90; with the re-test 89 of 97 /
+73 of 81 / not measured; CPU 3.1 / 3.6 / 3.6 ms median per coefficient (13.2 ms at most). The misses
+left are CX's: flown three times ``de`` at 17.5 deg, ``alpha`` and ``de`` at 22.5 deg, ``alpha^2``
+and ``qhat`` at 27.5 deg (partial F with the truth's own terms 0.0-6.2 against F-ins of 7.5-7.7, each
+kept on the noise-free record: the information still); four times ``alpha``, ``alpha*de`` and ``de``
+at 22.5 deg (0.2-2.8 against 7.7) and ``qhat`` at 7.5 deg (14.3 against 7.2, kept in 20 of 20 fresh
+noise draws: this draw's). But output error, the estimate ``identify`` gives, fails: JSBSim's F-16 is
+statically unstable at 12.5 and 27.5 deg (the probe's ``Cm_alpha`` +0.108 and +0.096 /rad), the
+truth flies the record through its pitch hold, and output error integrates the model open loop, so
+the longer record lets the unstable mode grow. Three times, the regression's start values depart on
+both records (``identify``: "the model diverges ... already at the start values"); four times, on the
+27.5 deg record, and on the 12.5 deg one the fit stops at its 40 iterations unconverged, 170 s of CPU
+a fit, its bounds not finite and five of its estimates 19-106 % off the probe
+(:data:`benchmarks.structure_f16.REPEATS` gives the diagnosis). So the records stay flown twice, the
+same for every record: more repeats in one record buy three or four dominant terms and two to four
+regression estimates at the cost of output error on the unstable trims, and do not close the gap
+(four and five CX terms still missed). A card's repeats as separate records, each from its trim,
+would give the information without the length; the benchmark's chain fits one record, and that is
+not measured.
+
 **Randomised family.** Each case builds a candidate pool of polynomial terms (up to degree 3) in a
 few flight-like signals (sums of low-frequency sines, mixed so that they are correlated, around a
 non-zero operating point), draws a sparse truth among the candidates, adds white noise at a given
@@ -174,7 +200,7 @@ deviations' worth, so all are meant to be found. With ``--weak`` the factor is l
 F1 of the selected terms (the constant not counted), pooled over the cases of each SNR band and
 overall, the fraction of cases recovered exactly, and the CPU time per selection. Usage::
 
-    OPENBLAS_NUM_THREADS=1 python benchmarks/structure.py [--cases 200 (0: the F-16 alone)] [--seed 0] [--weak] [--no-f16] [--no-stlsq] [--f16-lateral-repeats 2] [--f16-method output-error] [--f16-retest]
+    OPENBLAS_NUM_THREADS=1 python benchmarks/structure.py [--cases 200 (0: the F-16 alone)] [--seed 0] [--weak] [--no-f16] [--no-stlsq] [--f16-lateral-repeats 2] [--f16-longitudinal-repeats 2] [--f16-method output-error] [--f16-retest]
 
 About four minutes of CPU, most of it STLSQ's cross-validation (``--no-stlsq`` leaves it out: 34 s); the F-16's
 records are flown afresh, their inputs sized by flying them first (about 20 s).
@@ -325,6 +351,8 @@ def main(argv=None) -> int:
     parser.add_argument("--no-f16", action="store_true", help="leave out the JSBSim F-16 family")
     parser.add_argument("--no-stlsq", action="store_true", help="leave out STLSQ (its cross-validation takes most of the run)")
     parser.add_argument("--f16-lateral-repeats", type=int, default=REPEATS, help=f"times each F-16 lateral maneuver is flown ({REPEATS})")
+    parser.add_argument("--f16-longitudinal-repeats", type=int, default=REPEATS,
+                        help=f"times each F-16 longitudinal maneuver is flown ({REPEATS})")
     parser.add_argument("--f16-method", choices=("output-error", "filter-error"), default="output-error",
                         help="the maximum likelihood after the F-16's structure (output-error; filter-error takes minutes)")
     parser.add_argument("--f16-retest", action="store_true",
@@ -343,7 +371,8 @@ def main(argv=None) -> int:
     except ImportError:
         print("(threadpoolctl is not installed: run with OPENBLAS_NUM_THREADS=1 for single-threaded timings)")
     if not args.no_f16:
-        print_f16(f16_family(F16_RULES, args.f16_lateral_repeats, args.f16_method, args.f16_retest), F16_RULES, args.f16_method)
+        print_f16(f16_family(F16_RULES, args.f16_lateral_repeats, args.f16_method, args.f16_retest,
+                                args.f16_longitudinal_repeats), F16_RULES, args.f16_method)
     if args.cases == 0:
         return 0
 

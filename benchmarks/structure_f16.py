@@ -53,9 +53,27 @@ brings with it: its structure's, not the record's. With the probe's linear terms
 added to each coefficient (the completed structure of :func:`completed`; at 7.5 deg on the twice-flown
 record the term that matters is Cn's ``phat``, ``benchmarks/f16_lateral_bias.py``) it is 7 % off, and output error's 21 %
 becomes 6 % (re-measured with the option: regression 90 and output error 92 of 98 within 15 %). The records stay flown twice, the benchmark's figures comparable
-with those before; the four-times figures are the option's. The longitudinal maneuver is not offered
-four times: flown so, the run had not got past the 40 s record at 27.5 deg after 6 minutes of CPU
-(not diagnosed)."""
+with those before; the four-times figures are the option's. The longitudinal maneuver is offered
+three and four times too (``--f16-longitudinal-repeats``: 30 and 40 s, ``longitudinal_repeats`` of
+:func:`f16_cases`) and stays flown twice, for the reason and with the figures of
+:mod:`benchmarks.structure`'s paragraph "Longitudinal repeats". The stall once reported on the 40 s
+records (6 minutes of CPU, placed at 27.5 deg) was not the flight, the trim, the probe, the truth's design nor the
+selection (the 27.5 deg case flown four times, alone, takes 18 s of CPU with its chain; the elevator
+stays within -12.0..+0.7 deg, 0.9 % of the record past zero, and at 12.5 deg within -4.7..+0.6 deg,
+2.6 %, alpha 10.5..14.5 deg: in its cell, as :data:`F16_PITCH_HOLD_WN` asks) but output error at 12.5
+deg, where JSBSim's F-16 is statically unstable (the probe's ``Cm_alpha`` +0.108 /rad; +0.096 at 27.5
+deg, -0.09 to -0.16 at the other trims). The truth flies the record through its pitch hold; output
+error integrates the model open loop from the recorded elevator, and the longer the record the
+further the unstable mode grows. Flown three times (30 s), the regression's start values depart at
+both unstable trims, and ``identify`` says so ("the model diverges ... already at the start values"):
+at 12.5 deg the model's alpha falls from 12.2 deg at 5 s to 1.7 deg at 15 s and leaves the envelope at
+18.3 s, where the measured alpha stays within 11.5-12.9 deg. Flown four times (40 s), they depart at
+27.5 deg; at 12.5 deg they stay in the envelope, but Newton's method on the RK4 recursion does not
+converge from the measured states, each iteration flies its 41 perturbed parameter sets in the time
+loop (about 5 s of CPU, against 0.1 s on the 20 s record), and the fit stops at its 40 iterations
+unconverged (170 to 207 s a fit, three fits a record, several more with the re-test: the stall).
+Not a defect of sidplan's code: output error on an unstable airframe over a record longer than its
+divergence allows."""
 F16_PITCH_HOLD_WN = 1.0
 """Short-period frequency the pitch hold places, rad/s. The trims sit in the middles of the tables'
 alpha cells so that a local derivative describes the truth; the hold's gain keeps the elevator in
@@ -173,10 +191,11 @@ def _swept(f16, trim, t, ramp, to_alpha):
     return a1 * ramp
 
 
-def f16_cases(repeats=REPEATS, trims=F16_TRIMS_DEG, sweeps=F16_SWEEPS):
+def f16_cases(repeats=REPEATS, trims=F16_TRIMS_DEG, sweeps=F16_SWEEPS, longitudinal_repeats=REPEATS):
     """Records flown on JSBSim's F-16 (pitch hold on), each with its noise-free twin and the probe at
-    its trim; the lateral maneuvers flown ``repeats`` times, at ``trims`` (deg) and the ``sweeps``
-    (each record's noise drawn by its place in the list: the first trim's are those of the whole family)."""
+    its trim; the lateral maneuvers flown ``repeats`` times and the longitudinal ones
+    ``longitudinal_repeats`` times, at ``trims`` (deg) and the ``sweeps`` (each record's noise drawn
+    by its place in the list: the first trim's are those of the whole family)."""
     from sid.flight.condition import Condition
     from sid.flight.sensors import SensorModel
     from sid.truth.jsbsim import JSBSimTruth
@@ -196,8 +215,8 @@ def f16_cases(repeats=REPEATS, trims=F16_TRIMS_DEG, sweeps=F16_SWEEPS):
         da = sum(_doublet(t, LATERAL_DA_S + k * LATERAL_S, 1.0, (-1.0) ** k) for k in range(repeats))
         dr = sum(_doublet(t, LATERAL_DR_S + k * LATERAL_S, 1.2, (-1.0) ** k) for k in range(repeats))
         fly(f"{alpha:g} deg lateral", "lateral", {"t": t, "da": _sized(f16, trim, t, "da", da), "dr": _sized(f16, trim, t, "dr", dr)}, trim)
-        t = np.arange(0.0, REPEATS * LONGITUDINAL_S + 1e-9, 1.0 / F16_RATE_HZ)
-        de = sum(_multistep(t, LONGITUDINAL_DE_S + 9.0 * k, 0.5, (-1.0) ** k) for k in range(REPEATS))
+        t = np.arange(0.0, longitudinal_repeats * LONGITUDINAL_S + 1e-9, 1.0 / F16_RATE_HZ)
+        de = sum(_multistep(t, LONGITUDINAL_DE_S + 9.0 * k, 0.5, (-1.0) ** k) for k in range(longitudinal_repeats))
         fly(f"{alpha:g} deg longitudinal", "longitudinal", {"t": t, "de": _sized(f16, trim, t, "de", de)}, trim)
     for alpha, to_deg in sweeps:
         trim = f16.trim(Condition(4572.0, alpha_rad=np.radians(alpha)))
@@ -278,12 +297,13 @@ def inflation(X, names, terms):
     return out
 
 
-def f16_family(rules, repeats=REPEATS, method="output-error", retest=False, **which):
+def f16_family(rules, repeats=REPEATS, method="output-error", retest=False, longitudinal_repeats=REPEATS, **which):
     """Per record and coefficient: the dominant terms, and per rule what it selected and how long it
-    took (the lateral maneuvers flown ``repeats`` times); on the local records, what ``identify`` with
-    ``method`` makes of the default rule's structure, and with ``retest`` what ``identify --retest``
-    makes of it (the left-out candidates offered: :func:`chain_estimate`). ``which``: :func:`f16_cases`'
-    ``trims`` and ``sweeps``, all of them unless given."""
+    took (the lateral maneuvers flown ``repeats`` times, the longitudinal ``longitudinal_repeats``
+    times); on the local records, what ``identify`` with ``method`` makes of the default rule's
+    structure, and with ``retest`` what ``identify --retest`` makes of it (the left-out candidates
+    offered: :func:`chain_estimate`). ``which``: :func:`f16_cases`' ``trims`` and ``sweeps``, all of
+    them unless given."""
     from sid.structure.determine import EXCITATION_FLOOR
     from sid.structure.equation_error import excitation, measured_coefficients, record_variables
     from sid.model.reference import decide_reference
@@ -291,7 +311,7 @@ def f16_family(rules, repeats=REPEATS, method="output-error", retest=False, **wh
 
     default = next(iter(rules))
     rows = []
-    for case in f16_cases(repeats, **which):
+    for case in f16_cases(repeats, longitudinal_repeats=longitudinal_repeats, **which):
         coefficients = {"lateral": LATERAL_COEFFICIENTS, "longitudinal": LONGITUDINAL_COEFFICIENTS}.get(
             case.kind, LATERAL_COEFFICIENTS + LONGITUDINAL_COEFFICIENTS)
         reference = decide_reference(None, None, None, [case.record])  # the record's mean, as sidplan's default
