@@ -13,8 +13,9 @@ cross-validation) joins the randomised family when PySINDy is installed.
 1.0 rad/s (:data:`F16_PITCH_HOLD_WN`, which keeps the elevator in its table cell): at trims of 7.5, 12.5, 17.5, 22.5 and 27.5 deg alpha, the
 middles of the tables' 5 deg cells (at a breakpoint the slopes on either side differ, by 30 to 170 %
 for Cm_alpha at 5, 15, 20 and 30 deg, and no local derivative describes the truth), a lateral record
-(aileron and rudder doublets, 24 s) and a longitudinal one (an elevator 3-2-1-1, 20 s), each
-maneuver flown twice, the second time mirrored (:data:`benchmarks.structure_f16.REPEATS`), each input sized as a
+(aileron and rudder doublets, 24 s: the maneuver flown twice, the second time mirrored,
+:data:`benchmarks.structure_f16.REPEATS`) and a longitudinal one (four elevator 3-2-1-1s, every other
+one mirrored, in 20 s: :data:`benchmarks.structure_f16.LONGITUDINAL_REPEATS`), each input sized as a
 flight-test card asks of a small-perturbation maneuver (:data:`LOCAL_PEAKS`: 2 deg alpha, 20 deg/s
 roll rate, 2 deg sideslip, within the surface's travel); and two alpha sweeps (a slow elevator ramp
 out and back, sized to carry alpha from 5 to 20 deg and from 20 to 8 deg, with elevator 3-2-1-1s and
@@ -162,31 +163,44 @@ and taken back: counting the first-order candidates apart from the higher-order 
 count found 144 of 149 and 93 of 99 here, but lowered both bars, and on the table aircraft the
 design loop then kept terms with bounds of 230 % and flew worse designs than the baseline.
 
-**Longitudinal repeats** (``--f16-longitudinal-repeats``, added with issue 12's last miss list: the
-seven misses above are the records' information, so the maneuver was flown more times, as a card
-would). Measured (``--no-stlsq --f16-retest --cases 0``), the longitudinal 3-2-1-1 flown twice
-(20 s, the default, before) / three times (30 s) / four times (40 s, without the re-test, whose fits
-on the 12.5 deg record take minutes each): dominant terms found 142 of 149 / 145 of 150 / 146 of 150
-(all of them in 39 / 39 / 40 of 42 coefficients); the regression's local estimates within 15 % 86 of
-97 / 88 of 98 / 90 of 99; output error's 88 of 97 / 72 of 81 / 78 of 90; with the re-test 89 of 97 /
-73 of 81 / not measured; CPU 3.1 / 3.6 / 3.6 ms median per coefficient (13.2 ms at most). The misses
-left are CX's: flown three times ``de`` at 17.5 deg, ``alpha`` and ``de`` at 22.5 deg, ``alpha^2``
-and ``qhat`` at 27.5 deg (partial F with the truth's own terms 0.0-6.2 against F-ins of 7.5-7.7, each
-kept on the noise-free record: the information still); four times ``alpha``, ``alpha*de`` and ``de``
-at 22.5 deg (0.2-2.8 against 7.7) and ``qhat`` at 7.5 deg (14.3 against 7.2, kept in 20 of 20 fresh
-noise draws: this draw's). But output error, the estimate ``identify`` gives, fails: JSBSim's F-16 is
-statically unstable at 12.5 and 27.5 deg (the probe's ``Cm_alpha`` +0.108 and +0.096 /rad), the
-truth flies the record through its pitch hold, and output error integrates the model open loop, so
-the longer record lets the unstable mode grow. Three times, the regression's start values depart on
-both records (``identify``: "the model diverges ... already at the start values"); four times, on the
-27.5 deg record, and on the 12.5 deg one the fit stops at its 40 iterations unconverged, 170 s of CPU
-a fit, its bounds not finite and five of its estimates 19-106 % off the probe
-(:data:`benchmarks.structure_f16.REPEATS` gives the diagnosis). So the records stay flown twice, the
-same for every record: more repeats in one record buy three or four dominant terms and two to four
-regression estimates at the cost of output error on the unstable trims, and do not close the gap
-(four and five CX terms still missed). A card's repeats as separate records, each from its trim,
-would give the information without the length; the benchmark's chain fits one record, and that is
-not measured.
+**Longitudinal repeats** (``--f16-longitudinal-repeats``, ``--f16-longitudinal-s``; added with
+issue 12's last miss list, whose seven misses, above, were the records' information): the
+longitudinal 3-2-1-1 is flown four times in its 20 s (:data:`benchmarks.structure_f16.LONGITUDINAL_REPEATS`
+says how and why), the same on every record, no longer twice. Measured (``--no-stlsq --f16-retest
+--cases 0``), flown twice in 20 s (before) / three times in 20 s / four times in 20 s (now) / three
+times in 30 s / four times in 40 s (without the re-test, whose fits there take minutes each):
+
+- dominant terms found 142 / 142 / 145 / 145 / 146 of 149, 149, 149, 150, 150 (all of them in 39 /
+  39 / 40 / 39 / 40 of 42 coefficients);
+- the regression's local estimates within 15 % 86 of 97 / 88 of 97 / 93 of 99 / 88 of 98 / 90 of 99;
+- output error's (``identify``) 88 of 97 / 90 of 97 / 92 of 99 / 72 of 81 / 78 of 90, with the
+  re-test 89 of 97 / 91 of 97 / 93 of 99 / 73 of 81 / not measured;
+- least squares on the probe's terms on the noise-free records 101 of 101 (worst 9 %) / 98 of 101
+  (20 %) / 101 of 101 (9 %) / 100 of 102 (26 %) / 102 of 102 (9 %);
+- CPU 3.6 / 2.6 / 3.4 / 3.6 / 3.6 ms median per coefficient, 13.2 / 13.2 / 7.8 / 11.8 / 13.2 ms at most
+  (the twice-flown figure re-measured on the same tree, 3.1 ms in the paragraph above; four in 20 s
+  run again as the default, 3.2 and 12.0 ms, every other figure the same: the machine's load).
+
+The randomised family is not flown: its F1 stays 0.996 (default rule, 200 cases, seed 0).
+
+Four in 20 s is better than twice in every column (the noise-free check equal), and better than the longer records in all but
+one dominant term. The longer records fail output error on the statically unstable trims (12.5 and
+27.5 deg): three times over 30 s, the regression's start values depart on both records (``identify``:
+"the model diverges ... already at the start values"); four times over 40 s, on the 27.5 deg record,
+and on the 12.5 deg one the fit stops at its 40 iterations unconverged, 170 s of CPU a fit, its bounds
+not finite and five of its estimates 19-106 % off the probe. Three in 20 s leaves the 3-2-1-1s'
+mirroring odd (two of one sign, one of the other), and its noise-free check falls to 98 of 101.
+
+What four in 20 s does not close: four dominant terms, all CX's, are still missed (``alpha*de`` and
+``de`` at 22.5 deg, partial F with the truth's own terms 2.1 and 1.1 against an F-in of 7.5, kept in
+10 and 5 % of 20 fresh noise draws; ``alpha^2`` and ``qhat`` at 27.5 deg, 1.3 and 7.8 against 7.5,
+kept in 15 and 50 %), each kept by the rule on the noise-free record: the information still, but for
+``qhat`` at 27.5 deg, which the record shows at F 7.8 and this draw's selection does not keep. Local
+estimates off by more than 15 %: the regression's 6, all classed information-limited (CY's ``da``,
+``phat`` and ``dr`` on the lateral records and ``CX: qhat`` at 7.5 and 22.5 deg, 22 % each, 0.9
+bounds); output error's 7, six information-limited (``CX: qhat`` at 12.5 deg 27 %, 1.4 bounds, and
+at 22.5 deg among them) and ``CY: da`` at 7.5 deg (structure, above). The lateral records were not
+re-measured with their doublets closer together (their option flies them over a longer record).
 
 **Randomised family.** Each case builds a candidate pool of polynomial terms (up to degree 3) in a
 few flight-like signals (sums of low-frequency sines, mixed so that they are correlated, around a
@@ -200,7 +214,7 @@ deviations' worth, so all are meant to be found. With ``--weak`` the factor is l
 F1 of the selected terms (the constant not counted), pooled over the cases of each SNR band and
 overall, the fraction of cases recovered exactly, and the CPU time per selection. Usage::
 
-    OPENBLAS_NUM_THREADS=1 python benchmarks/structure.py [--cases 200 (0: the F-16 alone)] [--seed 0] [--weak] [--no-f16] [--no-stlsq] [--f16-lateral-repeats 2] [--f16-longitudinal-repeats 2] [--f16-method output-error] [--f16-retest]
+    OPENBLAS_NUM_THREADS=1 python benchmarks/structure.py [--cases 200 (0: the F-16 alone)] [--seed 0] [--weak] [--no-f16] [--no-stlsq] [--f16-lateral-repeats 2] [--f16-longitudinal-repeats 4] [--f16-longitudinal-s 20] [--f16-method output-error] [--f16-retest]
 
 About four minutes of CPU, most of it STLSQ's cross-validation (``--no-stlsq`` leaves it out: 34 s); the F-16's
 records are flown afresh, their inputs sized by flying them first (about 20 s).
@@ -220,7 +234,7 @@ import numpy as np
 # Measure the sid of this checkout, not whichever one an editable install elsewhere points at.
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from sid.structure.stepwise import stepwise  # noqa: E402
-from benchmarks.structure_f16 import REPEATS, f16_family  # noqa: E402
+from benchmarks.structure_f16 import LONGITUDINAL_RECORD_S, LONGITUDINAL_REPEATS, REPEATS, f16_family  # noqa: E402
 from benchmarks.structure_f16_print import print_f16  # noqa: E402
 
 SIGNALS = ("alpha", "beta", "p", "q", "r", "de", "da", "dr")
@@ -351,8 +365,10 @@ def main(argv=None) -> int:
     parser.add_argument("--no-f16", action="store_true", help="leave out the JSBSim F-16 family")
     parser.add_argument("--no-stlsq", action="store_true", help="leave out STLSQ (its cross-validation takes most of the run)")
     parser.add_argument("--f16-lateral-repeats", type=int, default=REPEATS, help=f"times each F-16 lateral maneuver is flown ({REPEATS})")
-    parser.add_argument("--f16-longitudinal-repeats", type=int, default=REPEATS,
-                        help=f"times each F-16 longitudinal maneuver is flown ({REPEATS})")
+    parser.add_argument("--f16-longitudinal-repeats", type=int, default=LONGITUDINAL_REPEATS,
+                        help=f"times each F-16 longitudinal maneuver is flown ({LONGITUDINAL_REPEATS})")
+    parser.add_argument("--f16-longitudinal-s", type=float, default=LONGITUDINAL_RECORD_S,
+                        help=f"length of each F-16 longitudinal record, s ({LONGITUDINAL_RECORD_S:g})")
     parser.add_argument("--f16-method", choices=("output-error", "filter-error"), default="output-error",
                         help="the maximum likelihood after the F-16's structure (output-error; filter-error takes minutes)")
     parser.add_argument("--f16-retest", action="store_true",
@@ -372,7 +388,7 @@ def main(argv=None) -> int:
         print("(threadpoolctl is not installed: run with OPENBLAS_NUM_THREADS=1 for single-threaded timings)")
     if not args.no_f16:
         print_f16(f16_family(F16_RULES, args.f16_lateral_repeats, args.f16_method, args.f16_retest,
-                                args.f16_longitudinal_repeats), F16_RULES, args.f16_method)
+                                args.f16_longitudinal_repeats, args.f16_longitudinal_s), F16_RULES, args.f16_method)
     if args.cases == 0:
         return 0
 

@@ -31,9 +31,10 @@ the card's 2 deg and 20 deg/s, and CY's ``da`` stood at a partial F of 12.5 agai
 truth's own terms."""
 REPEATS = 2
 LATERAL_S, LATERAL_DA_S, LATERAL_DR_S = 12.0, 1.0, 5.0
-LONGITUDINAL_S, LONGITUDINAL_DE_S = 10.0, 1.0
-"""A local record's length per repeat and its pulses' start times in the first, s (the ``k``-th
-repeat's start ``k`` lengths later, the elevator's ``9 k`` s): each maneuver flown :data:`REPEATS`
+LONGITUDINAL_DE_S = 1.0
+"""A lateral record's length per repeat and its pulses' start times in the first, s (the ``k``-th
+repeat's start ``k`` lengths later), and the first elevator 3-2-1-1's (the longitudinal record's
+repeats are :data:`LONGITUDINAL_REPEATS`'): the lateral maneuver flown :data:`REPEATS`
 times, every other one mirrored (an aileron doublet of 1 s, a rudder doublet of 1.2 s; an elevator 3-2-1-1 of 0.5 s
 unit), as a card repeats a maneuver to average the noise. Flown once (12 s lateral, 10 s
 longitudinal), the records left standard errors of 9 to 16 % of the probe's value on CY's ``da``
@@ -52,28 +53,37 @@ probe over noise draws with a spread of 3 % (flown twice: 1 % and 7 %), a bias t
 brings with it: its structure's, not the record's. With the probe's linear terms the rule left out
 added to each coefficient (the completed structure of :func:`completed`; at 7.5 deg on the twice-flown
 record the term that matters is Cn's ``phat``, ``benchmarks/f16_lateral_bias.py``) it is 7 % off, and output error's 21 %
-becomes 6 % (re-measured with the option: regression 90 and output error 92 of 98 within 15 %). The records stay flown twice, the benchmark's figures comparable
-with those before; the four-times figures are the option's. The longitudinal maneuver is offered
-three and four times too (``--f16-longitudinal-repeats``: 30 and 40 s, ``longitudinal_repeats`` of
-:func:`f16_cases`) and stays flown twice, for the reason and with the figures of
-:mod:`benchmarks.structure`'s paragraph "Longitudinal repeats". The stall once reported on the 40 s
-records (6 minutes of CPU, placed at 27.5 deg) was not the flight, the trim, the probe, the truth's design nor the
-selection (the 27.5 deg case flown four times, alone, takes 18 s of CPU with its chain; the elevator
-stays within -12.0..+0.7 deg, 0.9 % of the record past zero, and at 12.5 deg within -4.7..+0.6 deg,
-2.6 %, alpha 10.5..14.5 deg: in its cell, as :data:`F16_PITCH_HOLD_WN` asks) but output error at 12.5
-deg, where JSBSim's F-16 is statically unstable (the probe's ``Cm_alpha`` +0.108 /rad; +0.096 at 27.5
-deg, -0.09 to -0.16 at the other trims). The truth flies the record through its pitch hold; output
-error integrates the model open loop from the recorded elevator, and the longer the record the
-further the unstable mode grows. Flown three times (30 s), the regression's start values depart at
-both unstable trims, and ``identify`` says so ("the model diverges ... already at the start values"):
-at 12.5 deg the model's alpha falls from 12.2 deg at 5 s to 1.7 deg at 15 s and leaves the envelope at
-18.3 s, where the measured alpha stays within 11.5-12.9 deg. Flown four times (40 s), they depart at
-27.5 deg; at 12.5 deg they stay in the envelope, but Newton's method on the RK4 recursion does not
+becomes 6 % (re-measured with the option: regression 90 and output error 92 of 98 within 15 %). The lateral records stay flown twice, the benchmark's figures comparable
+with those before; the four-times figures are the option's. The longitudinal record's repeats are :data:`LONGITUDINAL_REPEATS`'."""
+LONGITUDINAL_REPEATS, LONGITUDINAL_RECORD_S = 4, 20.0
+"""The longitudinal record: four elevator 3-2-1-1s (0.5 s unit, every other one mirrored, sized as
+:data:`LOCAL_PEAKS` asks) in 20 s, the ``k``-th starting at ``1 + 0.9 k L / N`` s (4.5 s apart; flown
+twice, before issue 12's last miss list, at 1 and 10 s). The seven dominant terms the twice-flown
+records missed were their information (partial F 0.0-5.5 with the truth's own terms against F-ins of
+7.5-7.9), so the maneuver is repeated as a card would, within the same 20 s: alpha's RMS goes from
+0.69 to 0.96 deg at every trim with the same 2 deg peaks, and the elevator stays on its side of zero
+(-2.9..-0.9 deg at 7.5 deg to -11.4..+0.2 deg at 27.5 deg, 0 to 3.4 % of each record past zero, by
+0.3 deg at most; twice flown 0.7 deg), as :data:`F16_PITCH_HOLD_WN` asks. The figures, before and
+after, are :mod:`benchmarks.structure`'s paragraph "Longitudinal repeats"
+(``--f16-longitudinal-repeats``, ``--f16-longitudinal-s``).
+
+Why not the maneuver flown more times over a longer record, as the lateral option does: JSBSim's
+F-16 is statically unstable at 12.5 and 27.5 deg (the probe's ``Cm_alpha`` +0.108 and +0.096 /rad;
+-0.09 to -0.16 at the other trims) and flies the record through its pitch hold, while output error
+integrates the model open loop from the recorded elevator, so the longer the record the further the
+unstable mode grows. Flown three times over 30 s, the regression's start values depart at both
+unstable trims and ``identify`` says so ("the model diverges ... already at the start values"): at
+12.5 deg the model's alpha falls from 12.2 deg at 5 s to 1.7 deg at 15 s and leaves the envelope at
+18.3 s, where the measured alpha stays within 11.5-12.9 deg. Flown four times over 40 s, they depart
+at 27.5 deg; at 12.5 deg they stay in the envelope, but Newton's method on the RK4 recursion does not
 converge from the measured states, each iteration flies its 41 perturbed parameter sets in the time
-loop (about 5 s of CPU, against 0.1 s on the 20 s record), and the fit stops at its 40 iterations
-unconverged (170 to 207 s a fit, three fits a record, several more with the re-test: the stall).
-Not a defect of sidplan's code: output error on an unstable airframe over a record longer than its
-divergence allows."""
+loop (about 5 s of CPU, against 0.1 s on a 20 s record), and the fit stops at its 40 iterations
+unconverged (170 to 207 s a fit, three fits a record, several more with the re-test). That was the
+stall once reported on the 40 s records (6 minutes of CPU, placed at 27.5 deg): not the flight, the
+trim, the probe, the truth's design nor the selection (the 27.5 deg case flown so, alone, takes 18 s
+of CPU with its chain, its elevator within -12.0..+0.7 deg, 0.9 % past zero; at 12.5 deg within
+-4.7..+0.6 deg, 2.6 %, alpha 10.5..14.5 deg: in its cell) and not a defect of sidplan's code, but
+output error on an unstable airframe over a record longer than its divergence allows."""
 F16_PITCH_HOLD_WN = 1.0
 """Short-period frequency the pitch hold places, rad/s. The trims sit in the middles of the tables'
 alpha cells so that a local derivative describes the truth; the hold's gain keeps the elevator in
@@ -191,11 +201,12 @@ def _swept(f16, trim, t, ramp, to_alpha):
     return a1 * ramp
 
 
-def f16_cases(repeats=REPEATS, trims=F16_TRIMS_DEG, sweeps=F16_SWEEPS, longitudinal_repeats=REPEATS):
+def f16_cases(repeats=REPEATS, trims=F16_TRIMS_DEG, sweeps=F16_SWEEPS, longitudinal_repeats=LONGITUDINAL_REPEATS,
+              longitudinal_s=LONGITUDINAL_RECORD_S):
     """Records flown on JSBSim's F-16 (pitch hold on), each with its noise-free twin and the probe at
     its trim; the lateral maneuvers flown ``repeats`` times and the longitudinal ones
-    ``longitudinal_repeats`` times, at ``trims`` (deg) and the ``sweeps`` (each record's noise drawn
-    by its place in the list: the first trim's are those of the whole family)."""
+    ``longitudinal_repeats`` times in ``longitudinal_s`` (s), at ``trims`` (deg) and the ``sweeps``
+    (each record's noise drawn by its place in the list: the first trim's are those of the whole family)."""
     from sid.flight.condition import Condition
     from sid.flight.sensors import SensorModel
     from sid.truth.jsbsim import JSBSimTruth
@@ -215,8 +226,9 @@ def f16_cases(repeats=REPEATS, trims=F16_TRIMS_DEG, sweeps=F16_SWEEPS, longitudi
         da = sum(_doublet(t, LATERAL_DA_S + k * LATERAL_S, 1.0, (-1.0) ** k) for k in range(repeats))
         dr = sum(_doublet(t, LATERAL_DR_S + k * LATERAL_S, 1.2, (-1.0) ** k) for k in range(repeats))
         fly(f"{alpha:g} deg lateral", "lateral", {"t": t, "da": _sized(f16, trim, t, "da", da), "dr": _sized(f16, trim, t, "dr", dr)}, trim)
-        t = np.arange(0.0, longitudinal_repeats * LONGITUDINAL_S + 1e-9, 1.0 / F16_RATE_HZ)
-        de = sum(_multistep(t, LONGITUDINAL_DE_S + 9.0 * k, 0.5, (-1.0) ** k) for k in range(longitudinal_repeats))
+        t = np.arange(0.0, longitudinal_s + 1e-9, 1.0 / F16_RATE_HZ)
+        spacing = 0.9 * longitudinal_s / longitudinal_repeats
+        de = sum(_multistep(t, LONGITUDINAL_DE_S + spacing * k, 0.5, (-1.0) ** k) for k in range(longitudinal_repeats))
         fly(f"{alpha:g} deg longitudinal", "longitudinal", {"t": t, "de": _sized(f16, trim, t, "de", de)}, trim)
     for alpha, to_deg in sweeps:
         trim = f16.trim(Condition(4572.0, alpha_rad=np.radians(alpha)))
@@ -297,10 +309,11 @@ def inflation(X, names, terms):
     return out
 
 
-def f16_family(rules, repeats=REPEATS, method="output-error", retest=False, longitudinal_repeats=REPEATS, **which):
+def f16_family(rules, repeats=REPEATS, method="output-error", retest=False, longitudinal_repeats=LONGITUDINAL_REPEATS,
+               longitudinal_s=LONGITUDINAL_RECORD_S, **which):
     """Per record and coefficient: the dominant terms, and per rule what it selected and how long it
     took (the lateral maneuvers flown ``repeats`` times, the longitudinal ``longitudinal_repeats``
-    times); on the local records, what ``identify`` with ``method`` makes of the default rule's
+    times over ``longitudinal_s``); on the local records, what ``identify`` with ``method`` makes of the default rule's
     structure, and with ``retest`` what ``identify --retest`` makes of it (the left-out candidates
     offered: :func:`chain_estimate`). ``which``: :func:`f16_cases`' ``trims`` and ``sweeps``, all of
     them unless given."""
@@ -311,7 +324,7 @@ def f16_family(rules, repeats=REPEATS, method="output-error", retest=False, long
 
     default = next(iter(rules))
     rows = []
-    for case in f16_cases(repeats, longitudinal_repeats=longitudinal_repeats, **which):
+    for case in f16_cases(repeats, longitudinal_repeats=longitudinal_repeats, longitudinal_s=longitudinal_s, **which):
         coefficients = {"lateral": LATERAL_COEFFICIENTS, "longitudinal": LONGITUDINAL_COEFFICIENTS}.get(
             case.kind, LATERAL_COEFFICIENTS + LONGITUDINAL_COEFFICIENTS)
         reference = decide_reference(None, None, None, [case.record])  # the record's mean, as sidplan's default
