@@ -199,8 +199,15 @@ kept in 15 and 50 %), each kept by the rule on the noise-free record: the inform
 estimates off by more than 15 %: the regression's 6, all classed information-limited (CY's ``da``,
 ``phat`` and ``dr`` on the lateral records and ``CX: qhat`` at 7.5 and 22.5 deg, 22 % each, 0.9
 bounds); output error's 7, six information-limited (``CX: qhat`` at 12.5 deg 27 %, 1.4 bounds, and
-at 22.5 deg among them) and ``CY: da`` at 7.5 deg (structure, above). The lateral records were not
-re-measured with their doublets closer together (their option flies them over a longer record).
+at 22.5 deg among them) and ``CY: da`` at 7.5 deg (structure, above). The lateral doublets flown four
+times in their 24 s (``--f16-lateral-repeats 4 --f16-lateral-s 24``, the pulses' starts halved,
+beside the longitudinal default) were measured too and not adopted: local estimates within 15 % go
+to 94 of 98 (regression), 95 of 98 (output error, ``CY: da`` at 7.5 deg back within 15 %) and 95 of
+99 (re-test), and the noise-free check to 102 of 102, but dominant terms found fall to 144 of 150:
+at 12.5 deg the rule drops CY's ``da`` and ``phat`` (partial F 164 and 74 against 8.5, kept in 85
+and 75 % of fresh noise draws and by the hierarchy rule: this draw's), and the sideslip's RMS at
+27.5 deg falls from 1.39 to 0.50 deg (the overlapping responses reach the card's peaks with smaller
+inputs), so it trades the first target for the second.
 
 **Randomised family.** Each case builds a candidate pool of polynomial terms (up to degree 3) in a
 few flight-like signals (sums of low-frequency sines, mixed so that they are correlated, around a
@@ -214,7 +221,7 @@ deviations' worth, so all are meant to be found. With ``--weak`` the factor is l
 F1 of the selected terms (the constant not counted), pooled over the cases of each SNR band and
 overall, the fraction of cases recovered exactly, and the CPU time per selection. Usage::
 
-    OPENBLAS_NUM_THREADS=1 python benchmarks/structure.py [--cases 200 (0: the F-16 alone)] [--seed 0] [--weak] [--no-f16] [--no-stlsq] [--f16-lateral-repeats 2] [--f16-longitudinal-repeats 4] [--f16-longitudinal-s 20] [--f16-method output-error] [--f16-retest]
+    OPENBLAS_NUM_THREADS=1 python benchmarks/structure.py [--cases 200 (0: the F-16 alone)] [--seed 0] [--weak] [--no-f16] [--no-stlsq] [--f16-lateral-repeats 2] [--f16-lateral-s 24] [--f16-longitudinal-repeats 4] [--f16-longitudinal-s 20] [--f16-method output-error] [--f16-retest]
 
 About four minutes of CPU, most of it STLSQ's cross-validation (``--no-stlsq`` leaves it out: 34 s); the F-16's
 records are flown afresh, their inputs sized by flying them first (about 20 s).
@@ -365,6 +372,8 @@ def main(argv=None) -> int:
     parser.add_argument("--no-f16", action="store_true", help="leave out the JSBSim F-16 family")
     parser.add_argument("--no-stlsq", action="store_true", help="leave out STLSQ (its cross-validation takes most of the run)")
     parser.add_argument("--f16-lateral-repeats", type=int, default=REPEATS, help=f"times each F-16 lateral maneuver is flown ({REPEATS})")
+    parser.add_argument("--f16-lateral-s", type=float, default=None,
+                        help="length of each F-16 lateral record, s (12 s a repeat)")
     parser.add_argument("--f16-longitudinal-repeats", type=int, default=LONGITUDINAL_REPEATS,
                         help=f"times each F-16 longitudinal maneuver is flown ({LONGITUDINAL_REPEATS})")
     parser.add_argument("--f16-longitudinal-s", type=float, default=LONGITUDINAL_RECORD_S,
@@ -388,7 +397,7 @@ def main(argv=None) -> int:
         print("(threadpoolctl is not installed: run with OPENBLAS_NUM_THREADS=1 for single-threaded timings)")
     if not args.no_f16:
         print_f16(f16_family(F16_RULES, args.f16_lateral_repeats, args.f16_method, args.f16_retest,
-                                args.f16_longitudinal_repeats, args.f16_longitudinal_s), F16_RULES, args.f16_method)
+                                args.f16_longitudinal_repeats, args.f16_longitudinal_s, args.f16_lateral_s), F16_RULES, args.f16_method)
     if args.cases == 0:
         return 0
 

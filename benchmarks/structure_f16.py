@@ -54,7 +54,9 @@ brings with it: its structure's, not the record's. With the probe's linear terms
 added to each coefficient (the completed structure of :func:`completed`; at 7.5 deg on the twice-flown
 record the term that matters is Cn's ``phat``, ``benchmarks/f16_lateral_bias.py``) it is 7 % off, and output error's 21 %
 becomes 6 % (re-measured with the option: regression 90 and output error 92 of 98 within 15 %). The lateral records stay flown twice, the benchmark's figures comparable
-with those before; the four-times figures are the option's. The longitudinal record's repeats are :data:`LONGITUDINAL_REPEATS`'."""
+with those before; the four-times figures are the option's, and those of four times in the same
+24 s (``--f16-lateral-s 24``) are in :mod:`benchmarks.structure`'s paragraph "Longitudinal repeats".
+The longitudinal record's repeats are :data:`LONGITUDINAL_REPEATS`'."""
 LONGITUDINAL_REPEATS, LONGITUDINAL_RECORD_S = 4, 20.0
 """The longitudinal record: four elevator 3-2-1-1s (0.5 s unit, every other one mirrored, sized as
 :data:`LOCAL_PEAKS` asks) in 20 s, the ``k``-th starting at ``1 + 0.9 k L / N`` s (4.5 s apart; flown
@@ -202,9 +204,10 @@ def _swept(f16, trim, t, ramp, to_alpha):
 
 
 def f16_cases(repeats=REPEATS, trims=F16_TRIMS_DEG, sweeps=F16_SWEEPS, longitudinal_repeats=LONGITUDINAL_REPEATS,
-              longitudinal_s=LONGITUDINAL_RECORD_S):
+              longitudinal_s=LONGITUDINAL_RECORD_S, lateral_s=None):
     """Records flown on JSBSim's F-16 (pitch hold on), each with its noise-free twin and the probe at
-    its trim; the lateral maneuvers flown ``repeats`` times and the longitudinal ones
+    its trim; the lateral maneuvers flown ``repeats`` times (in ``lateral_s``, s, the pulses' starts
+    scaled with it: :data:`LATERAL_S` a repeat unless given) and the longitudinal ones
     ``longitudinal_repeats`` times in ``longitudinal_s`` (s), at ``trims`` (deg) and the ``sweeps``
     (each record's noise drawn by its place in the list: the first trim's are those of the whole family)."""
     from sid.flight.condition import Condition
@@ -222,9 +225,10 @@ def f16_cases(repeats=REPEATS, trims=F16_TRIMS_DEG, sweeps=F16_SWEEPS, longitudi
 
     for alpha in trims:
         trim = f16.trim(Condition(4572.0, alpha_rad=np.radians(alpha)))
-        t = np.arange(0.0, repeats * LATERAL_S + 1e-9, 1.0 / F16_RATE_HZ)
-        da = sum(_doublet(t, LATERAL_DA_S + k * LATERAL_S, 1.0, (-1.0) ** k) for k in range(repeats))
-        dr = sum(_doublet(t, LATERAL_DR_S + k * LATERAL_S, 1.2, (-1.0) ** k) for k in range(repeats))
+        scale = (lateral_s or repeats * LATERAL_S) / (repeats * LATERAL_S)
+        t = np.arange(0.0, scale * repeats * LATERAL_S + 1e-9, 1.0 / F16_RATE_HZ)
+        da = sum(_doublet(t, scale * (LATERAL_DA_S + k * LATERAL_S), 1.0, (-1.0) ** k) for k in range(repeats))
+        dr = sum(_doublet(t, scale * (LATERAL_DR_S + k * LATERAL_S), 1.2, (-1.0) ** k) for k in range(repeats))
         fly(f"{alpha:g} deg lateral", "lateral", {"t": t, "da": _sized(f16, trim, t, "da", da), "dr": _sized(f16, trim, t, "dr", dr)}, trim)
         t = np.arange(0.0, longitudinal_s + 1e-9, 1.0 / F16_RATE_HZ)
         spacing = 0.9 * longitudinal_s / longitudinal_repeats
@@ -310,9 +314,9 @@ def inflation(X, names, terms):
 
 
 def f16_family(rules, repeats=REPEATS, method="output-error", retest=False, longitudinal_repeats=LONGITUDINAL_REPEATS,
-               longitudinal_s=LONGITUDINAL_RECORD_S, **which):
+               longitudinal_s=LONGITUDINAL_RECORD_S, lateral_s=None, **which):
     """Per record and coefficient: the dominant terms, and per rule what it selected and how long it
-    took (the lateral maneuvers flown ``repeats`` times, the longitudinal ``longitudinal_repeats``
+    took (the lateral maneuvers flown ``repeats`` times in ``lateral_s``, the longitudinal ``longitudinal_repeats``
     times over ``longitudinal_s``); on the local records, what ``identify`` with ``method`` makes of the default rule's
     structure, and with ``retest`` what ``identify --retest`` makes of it (the left-out candidates
     offered: :func:`chain_estimate`). ``which``: :func:`f16_cases`' ``trims`` and ``sweeps``, all of
@@ -324,7 +328,8 @@ def f16_family(rules, repeats=REPEATS, method="output-error", retest=False, long
 
     default = next(iter(rules))
     rows = []
-    for case in f16_cases(repeats, longitudinal_repeats=longitudinal_repeats, longitudinal_s=longitudinal_s, **which):
+    for case in f16_cases(repeats, longitudinal_repeats=longitudinal_repeats, longitudinal_s=longitudinal_s,
+                          lateral_s=lateral_s, **which):
         coefficients = {"lateral": LATERAL_COEFFICIENTS, "longitudinal": LONGITUDINAL_COEFFICIENTS}.get(
             case.kind, LATERAL_COEFFICIENTS + LONGITUDINAL_COEFFICIENTS)
         reference = decide_reference(None, None, None, [case.record])  # the record's mean, as sidplan's default
