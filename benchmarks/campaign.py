@@ -134,6 +134,28 @@ which they do not offer either). With ``alpha^2`` freed besides: 131 of 135, 42 
 qhat at 12.5 deg 2 of 3), the 10 deg point's CX: de 0.044, 0.035, 0.075. Measured again with
 ``abs_X`` freed beside X's own left-out derivative only (load 2.4-2.6): the same figures in every
 family.
+
+CX: de at 27.5 deg, the single draw's miss, traced (2026-12-21; :mod:`sid.estimation.global_model`'s
+docstring has the order test's figures). The global CX: de is a constant in two draws (slope F 11.4
+and 6.9 against its 15.5) and a line in the third (20.4). The test can show the slope: with the
+probe's own values at the points' bounds its F is 23. The points' ten-draw means are biased by up to
+1.5 of their bounds (20 deg +0.03, 10 deg -0.016), and with them it is 19; with noise at the bounds
+besides, which the bounds measure well (ten draws' scatter against them: 0.032/0.037, 0.020/0.019,
+0.017/0.015, 0.017/0.024 at 5-20 deg), the slope enters in 56 % of draws about the probe's values
+and 43 % about the biased means, and the cell passes in 85 % and 67 %: the campaign's one draw in
+three is that. So the points carry too little information for the slope at six trims, and the local
+models' bias takes some of what there is. The designs at 20-30 deg do not ask for CX: de (their
+structure left it out, and their unmet targets name CX: alpha, CX: qhat, CZ: de and Cm: alpha);
+asked for it (``de`` among CX's terms, measured): the 25 deg bound 0.030 becomes 0.018-0.027, but
+the 30 deg design's best plan is its baseline (bound 0.054-0.067, was 0.021), and a kept ``de``
+without ``abs_de`` is the secant across the break at zero elevator (15 deg: 0.034, 0.006, 0.031
+against 0.048); 133 of 135 over the draws, the campaign's draw then missing CX: de at 12.5 deg
+instead. Not adopted. Nor is a kink of CX at the trim's alpha (``|alpha - alpha_trim|`` beside the
+freed ``de``: each trim sits on a row of the drag table): the 20 deg point's CX: de 0.013, 0.041,
+0.048 (was 0.017, 0.045, 0.054), the 10 deg point's mean over the draws 0.033 (0.030 without it;
+both fitted without the freed qhat) against 0.074. The 20 deg point's freed ``de`` without
+``abs_de`` beside it is 0.001, 0.028, 0.037: there ``abs_de``, which the elevator past zero in part
+of the flight separates, moves the partial by +0.017 on average, not traced further.
 """
 from __future__ import annotations
 

@@ -98,6 +98,23 @@ def test_bounds_that_understate_the_errors_do_not_let_a_constant_gain_a_power_of
         assert np.mean(np.array(orders) > 0) <= 0.10, (factor, np.bincount(orders))  # the test's level is 5 %
 
 
+def test_the_probes_cx_de_slope_is_found_from_its_own_values_at_the_campaigns_bounds():
+    # JSBSim's F-16 CX_de (the probe's at the longitudinal campaign's trims) falls from 0.080 at 5 deg
+    # to -0.036 at 30; the campaign's points bound it by 0.015-0.037 (benchmarks/campaign.py, the mean
+    # over three noise draws). With the truth's values at those bounds the slope's partial F is 23
+    # against F(1, 4) at Sidak's 0.983, 15.5: the order test can show the slope, and a campaign whose
+    # curve stays a constant lost it to its points' errors (the module docstring), not to the test.
+    alpha = np.radians(np.arange(5.0, 31.0, 5.0))
+    probe = np.array([0.0800, 0.0736, 0.0480, 0.0035, -0.0318, -0.0362])
+    std = np.array([0.0368, 0.0186, 0.0151, 0.0237, 0.0297, 0.0208])
+    fit = fit_term("CX: de", alpha, probe, std)
+    slope = fit.steps[0]
+    assert (slope.lower, slope.order) == (0, 1) and slope.entered, fit.steps
+    assert fit.order == 1, fit.steps
+    at, band = (float(v[0]) for v in fit.evaluate(math.radians(27.5)))
+    assert abs(at - -0.0339) < 3.0 * band, (at, band)  # the probe's at 27.5 deg
+
+
 def test_points_that_agree_better_than_their_bounds_get_no_power_of_alpha_and_the_bounds_band():
     # On a line exactly, rising by one bound over the span: no scatter is left, and the bounds cannot
     # tell the slope from a constant. Divided by the residual mean square (zero here) the slope's partial
