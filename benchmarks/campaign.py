@@ -1,7 +1,8 @@
 """A campaign across the envelope, judged at the alphas it did not fly: JSBSim's F-16 and known functions of alpha.
 
 Run as ``OPENBLAS_NUM_THREADS=1 .venv/bin/python benchmarks/campaign.py`` (``--alpha-deg 5 15 25
---no-speedup --draws 1`` for a quick run; ``--out DIR`` writes every campaign's outputs and report). Three families, each the example experiment with ``[campaign]
+--no-speedup --draws 1`` for a quick run; ``--out DIR`` writes every campaign's outputs and report;
+``--duration S`` flies every point's card for at most S s, below). Three families, each the example experiment with ``[campaign]
 alpha_deg`` at 5-30 deg in 5 deg steps, designed, flown, identified and joined by ``sidplan
 campaign``'s :func:`planner.campaign.run_campaign`:
 
@@ -155,7 +156,46 @@ freed ``de``: each trim sits on a row of the drag table): the 20 deg point's CX:
 0.048 (was 0.017, 0.045, 0.054), the 10 deg point's mean over the draws 0.033 (0.030 without it;
 both fitted without the freed qhat) against 0.074. The 20 deg point's freed ``de`` without
 ``abs_de`` beside it is 0.001, 0.028, 0.037: there ``abs_de``, which the elevator past zero in part
-of the flight separates, moves the partial by +0.017 on average, not traced further.
+of the flight separates, moves the partial by +0.017 on average (traced in the next paragraph).
+
+The 20 deg point's CX: de, traced (2026-12-21, ``benchmarks/campaign_cx_de.py``, which has the
+figures per point): the bias is its local model's structure, not the noise and not the probe. The
+probe straddles no break there (trim elevator -3.6 deg; its one-sided differences are equal,
+0.0035), and no flight of the 10 s card reaches the tables' +-12.5 deg break; the 20 deg flight's
+elevator passes zero in 30 % of the flight by 0.4 deg at most. Least squares of JSBSim's own CX
+along the noise-free flight on the campaign's terms gives +0.027 (the three draws 0.017, 0.045,
+0.054): the flight spans alpha 13.6-26.7 deg, three of the table's rows, over which the truth's
+CX_de runs from +0.05 to -0.04, and ``de`` with ``abs_de`` averages it (+0.037 of the whole from
+the elevator's own part). With the truth's structure (``alpha*de`` and hinges at the table's rows)
+the same flight gives +0.0001: a local model of the flight can state the probe's value, so the
+judgement of the point stands, and no one-sided slope is called for.
+
+**The card's duration** (``--duration S``, added 2026-12-21: every point's longest maneuver in place
+of the experiment file's ``[limits] duration``, the file left as users run it). A flight-test card
+gives more time per point; measured on the longitudinal family, ``--families longitudinal
+--no-speedup --draws 3``, the same 20 %/3-bound judgement:
+
+==========  ============  ==============  ==============  ======================================
+duration    campaign's    over the draws  in every draw   wall time, 2 workers + 2 more draws
+==========  ============  ==============  ==============  ======================================
+10 s        44 of 45      132 of 135      43 of 45        62.0 s + 14.1 s (load 2.6)
+15 s        42 of 45      132 of 135      42 of 45        55.3 s + 11.9 s (load 1.7)
+20 s        44 of 45      123 of 126      34 of 45        69.7 s + 33.2 s (load 2.8)
+==========  ============  ==============  ==============  ======================================
+
+10 s (the file's): the miss CX: de at 27.5 deg (0.0277 +- 0.0191 against -0.0339; 1 of 3), CX:
+qhat at 17.5 deg 2 of 3. 15 s: the pitch hold at 10, 15 and 25 deg (10 s: at 10 only); misses CX:
+de at 22.5 and 27.5 deg (the global CX: de a constant 0.0376 +- 0.0158 against -0.0143 and -0.0339)
+and CX: qhat at 27.5 (3.82 +- 0.53 against 1.76), each 2 of 3. 20 s: the 30 deg point not
+identified in the second draw (its design's best plan is the baseline doublets, and that draw's
+structure leaves ``Cm: 1`` and ``Cm: alpha`` inseparable; so its 27.5 deg cells are judged in two
+draws and none counts in every draw); CX: de at 27.5 deg misses (0.0337 +- 0.0161; 1 of 2), at 22.5 2 of 3, CX: qhat at 12.5
+2 of 3. The global CX: de is a constant in the campaign's draw at every duration. The longer card
+moves the 20 deg point's noise-free CX: de to +0.025 (15 s; alpha 15.4-26.0 deg, the polynomial's
+misfit in alpha now taken up by ``de``) and -0.011 (20 s; its draw -0.0025 +- 0.0195 against
+0.0035), but the 25 deg point's draw is then +0.011 +- 0.025 (15 s) and +0.006 +- 0.034 (20 s;
+10 s: -0.020 +- 0.030) against -0.032, its structure noise-free -0.035 and -0.050, and the six points still do not carry the slope. Not adopted: the card stays the
+file's 10 s.
 """
 from __future__ import annotations
 
@@ -233,12 +273,15 @@ FAMILIES = {
 }
 
 
-def config(family: Family, alphas: list[float], scratch: Path) -> CampaignConfig:
+def config(family: Family, alphas: list[float], scratch: Path, duration: float | None = None) -> CampaignConfig:
     """The family's experiment at ``alphas``; its model's candidate pools without powers of beta
     (a longitudinal flight holds beta near zero, and a beta term picked from noise would ask the
-    design for an input the elevator cannot give), with the family's ``offered`` candidates besides."""
+    design for an input the elevator cannot give), with the family's ``offered`` candidates besides,
+    and every point's longest maneuver ``duration`` s where given (None: the file's ``[limits]``)."""
     path = family.experiment
     data = dict(read_toml(path, "experiment file", ConfigError))
+    if duration is not None:
+        data["limits"] = {**data["limits"], "duration": duration}
     model = read_toml(path.parent / data["model"]["file"], "model file", ConfigError)
     for name, table in model.get("coefficients", {}).items():
         if "pool" in table:
@@ -282,16 +325,20 @@ def main() -> None:
     parser.add_argument("--draws", type=int, default=3,
                         help="noise draws of the campaign flights per family, the campaign's own the first (default 3)")
     parser.add_argument("--out", type=Path, help="write each family's campaign.json, global.json and report into OUT/FAMILY")
+    parser.add_argument("--duration", type=float,
+                        help="every point's longest maneuver, s, in place of the experiment files' [limits] duration")
     args = parser.parse_args()
     if args.draws < 1:
         parser.error("--draws must be at least 1")
+    if args.duration is not None and args.duration <= 0.0:
+        parser.error("--duration must be positive (s)")
     alphas = sorted(args.alpha_deg)
     between = [0.5 * (a + b) for a, b in zip(alphas, alphas[1:])]
     scratch = Path(tempfile.mkdtemp(prefix="campaign-benchmark-"))
     totals, times = {}, []
     for key in args.families:
         family = FAMILIES[key]
-        cfg = config(family, alphas, scratch / f"{key}-model.toml")
+        cfg = config(family, alphas, scratch / f"{key}-model.toml", args.duration)
         campaign, two = timed(cfg, workers=2)
         print(f"\n== {family.label}: {campaign.summary()}")
         if args.out is not None and campaign.global_model is not None:
