@@ -183,19 +183,20 @@ duration    campaign's    over the draws  in every draw   wall time, 2 workers +
 20 s        44 of 45      123 of 126      34 of 45        69.7 s + 33.2 s (load 2.8)
 ==========  ============  ==============  ==============  ======================================
 
-10 s (the file's): the miss CX: de at 27.5 deg (0.0277 +- 0.0191 against -0.0339; 1 of 3), CX:
-qhat at 17.5 deg 2 of 3. 15 s: the pitch hold at 10, 15 and 25 deg (10 s: at 10 only); misses CX:
-de at 22.5 and 27.5 deg (the global CX: de a constant 0.0376 +- 0.0158 against -0.0143 and -0.0339)
-and CX: qhat at 27.5 (3.82 +- 0.53 against 1.76), each 2 of 3. 20 s: the 30 deg point not
-identified in the second draw (its design's best plan is the baseline doublets, and that draw's
+10 s (the file's): the miss CX: de at 27.5 deg (0.0277 +- 0.0191 against -0.0339; 1 of 3), CX: qhat
+at 17.5 deg 2 of 3. 15 s (and 20 s): the pitch hold at 10, 15 and 25 deg (10 s: at 10 only); 15 s
+misses CX: de at 22.5 and 27.5 deg (the global CX: de a constant 0.0376 +- 0.0158 against -0.0143
+and -0.0339) and CX: qhat at 27.5 (3.82 +- 0.53 against 1.76), each 2 of 3. 20 s: the 30 deg point
+not identified in the second draw (its design's best plan is the baseline doublets, and that draw's
 structure leaves ``Cm: 1`` and ``Cm: alpha`` inseparable; so its 27.5 deg cells are judged in two
-draws and none counts in every draw); CX: de at 27.5 deg misses (0.0337 +- 0.0161; 1 of 2), at 22.5 2 of 3, CX: qhat at 12.5
-2 of 3. The global CX: de is a constant in the campaign's draw at every duration. The longer card
-moves the 20 deg point's noise-free CX: de to +0.025 (15 s; alpha 15.4-26.0 deg, the polynomial's
-misfit in alpha now taken up by ``de``) and -0.011 (20 s; its draw -0.0025 +- 0.0195 against
-0.0035), but the 25 deg point's draw is then +0.011 +- 0.025 (15 s) and +0.006 +- 0.034 (20 s;
-10 s: -0.020 +- 0.030) against -0.032, its structure noise-free -0.035 and -0.050, and the six points still do not carry the slope. Not adopted: the card stays the
-file's 10 s.
+draws and none counts in every draw); CX: de at 27.5 deg misses (0.0337 +- 0.0161; 1 of 2), at 22.5
+2 of 3, CX: qhat at 12.5 2 of 3. The global CX: de is a constant in the campaign's draw at every
+duration. The longer card moves the 20 deg point's noise-free CX: de to +0.025 (15 s; alpha
+15.4-26.0 deg, the polynomial's misfit in alpha now taken up by ``de``) and -0.011 (20 s; its draw
+-0.0025 +- 0.0195 against 0.0035), but the 25 deg point's draw is then +0.011 +- 0.025 (15 s) and
++0.006 +- 0.034 (20 s; 10 s: -0.020 +- 0.030) against -0.032, its structure noise-free -0.035 and
+-0.050, and the six points still do not carry the slope. Not adopted: the card stays the file's 10
+s.
 """
 from __future__ import annotations
 

@@ -19,44 +19,44 @@ same index, seeds and design: :func:`planner.campaign.fly_point`), and printed p
   flight spans (every 5 deg) as hinges ``max(0, alpha - row)`` besides: the truth's own structure,
   which no model of the tool offers (the rows are JSBSim's), to tell a model's structure from the record.
 
-Measured (2026-12-21, about 2 min; ``--duration 15`` and ``20 --alpha-deg 20 25`` beside). Trim
-elevator -1.4, -2.5, -1.8, -3.6, -5.7 and -5.7 deg at 5-30 deg; the 10 s flights' elevator passes
-zero at 5, 10, 15 and 20 deg (in 10, 3, 42 and 30 % of the flight, by 0.6, 1.2, 1.7 and 0.4 deg),
-never at 25 and 30, and none reaches +-12.5 deg. Every probe's one-sided differences are equal: no
-trim is within its 0.5 deg step of a break, so the probe is the truth's derivative on the trim's
-side. At 20 deg (probe 0.0035) the flight spans alpha 13.6-26.7 deg (the excursion limit's 6.9
-deg), three of the tables' rows, over which the truth's own slope in ``de`` runs from +0.05 at its
-lowest alpha to -0.04 at its highest (its mean along the flight on the trim's side +0.020). Noise-free, the campaign's terms ``1 alpha alpha^2
-alpha^4 qhat de abs_de`` give +0.027 (the point's three draws 0.017, 0.045 and 0.054, ten draws'
-mean 0.035): the bias is the structure's, not the noise's; of it +0.037 is the elevator's own part
-(its slope changing with alpha, which ``de`` and ``abs_de`` average over the flight; with
-``alpha*de``, +0.003), +0.002 alpha's and -0.012 the rate's. With ``alpha*de`` the whole is +0.043,
-the alpha polynomial's misfit of the rows entering through it (alpha part +0.041); with the rows'
-hinges besides, +0.0001. The 15 s card's flight (alpha 15.4-26.0, the elevator never past zero, no
-``abs_de``): +0.025, of it +0.023 alpha's part, the polynomial's misfit now taken up by ``de``
-(hinges and ``alpha*de``: +0.0035; the point's draw 0.059 +- 0.019); the 20 s card's (14.4-24.8
-deg): -0.011 (+0.0017; the draw -0.0025 +- 0.0195). So a local model of the flight states the
-probe's value once its structure follows the tables, and which part lets the bias in depends on
-the flight: the judgement of the point is not at issue. The other trims, noise-free on the
-campaign's terms against the probe (with ``alpha*de`` and hinges): 5 deg 0.101 (0.089) against
-0.080, 10 deg 0.062 (0.074) against 0.074, 15 deg 0.059 (0.050) against 0.048, 25 deg -0.020
-(-0.032) against -0.032, 30 deg -0.036 (+0.061, ``alpha*de`` not separable on a flight that only
-falls from its trim) against -0.036; at 25 deg on the longer cards -0.035 and -0.050 (hinges
--0.031), their draws +0.011 +- 0.025 and +0.006 +- 0.034: there the noise. Not adopted: offering
-``alpha*de`` to CX (noise-free on the 10 s flights 20 deg +0.043, 30 deg +0.076, 5 deg +0.151); the
-rows' hinges are the truth's own knowledge, which the tool does not have.
+Measured (2026-12-21, about 2 min; beside it ``--duration 15 --alpha-deg 20 25`` and ``--duration 20
+--alpha-deg 20 25``). Trim elevator -1.4, -2.5, -1.8, -3.6, -5.7 and -5.7 deg at 5-30 deg; the 10 s
+flights' elevator passes zero at 5, 10, 15 and 20 deg (in 10, 3, 42 and 30 % of the flight, by 0.6,
+1.2, 1.7 and 0.4 deg), never at 25 and 30, and none reaches +-12.5 deg. Every probe's one-sided
+differences are equal: no trim is within its 0.5 deg step of a break, so the probe is the truth's
+derivative on the trim's side. At 20 deg (probe 0.0035) the flight spans alpha 13.6-26.7 deg (the
+excursion limit's 6.9 deg), three of the tables' rows, over which the truth's own slope in ``de``
+runs from +0.05 at its lowest alpha to -0.04 at its highest (its mean along the flight on the trim's
+side +0.020). Noise-free, the campaign's terms ``1 alpha alpha^2 alpha^4 qhat de abs_de`` give
++0.027 (the point's three draws 0.017, 0.045 and 0.054, ten draws' mean 0.035): the bias is the
+structure's, not the noise's; of it +0.037 is the elevator's own part (its slope changing with
+alpha, which ``de`` and ``abs_de`` average over the flight; with ``alpha*de``, +0.003), +0.002
+alpha's and -0.012 the rate's. With ``alpha*de`` the whole is +0.043, the alpha polynomial's misfit
+of the rows entering through it (alpha part +0.041); with the rows' hinges besides, +0.0001. The 15
+s card's flight (alpha 15.4-26.0, the elevator never past zero, no ``abs_de``): +0.025, of it +0.023
+alpha's part, the polynomial's misfit now taken up by ``de`` (hinges and ``alpha*de``: +0.0035; the
+point's draw 0.059 +- 0.019); the 20 s card's (14.4-24.8 deg): -0.011 (+0.0017; the draw -0.0025 +-
+0.0195). So a local model of the flight states the probe's value once its structure follows the
+tables, and which part lets the bias in depends on the flight: the judgement of the point is not at
+issue. The other trims, noise-free on the campaign's terms against the probe (with ``alpha*de`` and
+hinges): 5 deg 0.101 (0.089) against 0.080, 10 deg 0.062 (0.074) against 0.074, 15 deg 0.059 (0.050)
+against 0.048, 25 deg -0.020 (-0.032) against -0.032, 30 deg -0.036 (+0.061: there ``alpha*de``
+takes up alpha's part, +0.097, not traced) against -0.036; at 25 deg on the longer cards -0.035 and
+-0.050 (hinges -0.031), their draws +0.011 +- 0.025 and +0.006 +- 0.034: there the noise. Not
+adopted: offering ``alpha*de`` to CX (noise-free on the 10 s flights 20 deg +0.043, 30 deg +0.076, 5
+deg +0.151); the rows' hinges are the truth's own knowledge, which the tool does not have.
 """
 from __future__ import annotations
 
 import argparse
 import dataclasses
 import math
+import sys
 import tempfile
 from pathlib import Path
 
 import numpy as np
 
-from benchmarks.campaign import FAMILIES, config
 from maneuvers.schedule import Maneuver
 from planner.campaign import DRAW_SEED, _left_out, _point_experiment, fly_point
 from planner.evaluate import evaluate, fly
@@ -64,6 +64,9 @@ from sid.model.terms import parse_term, regressor_matrix
 from sid.structure.equation_error import record_variables
 from sid.truth import make_truth
 from sid.truth.probe import probe_derivatives
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # run as a script: the project root, for benchmarks.*
+from benchmarks.campaign import FAMILIES, config  # noqa: E402
 
 ALPHAS = (5.0, 10.0, 15.0, 20.0, 25.0, 30.0)
 TABLE_ROW_DEG = 5.0
