@@ -78,8 +78,9 @@ def identify(
 
     Parameters
     ----------
-    records : one record or several. The time-domain structure step regresses the first record
-        (several are fitted together by the estimator); ``method="frequency"`` regresses all of them.
+    records : one record or several, flown at one condition: the structure step regresses all of
+        them together and the estimator fits them together, so a term that only a later record
+        excites (a rudder flown in the second maneuver alone) is found and fitted.
     model : the model; ``terms`` are forced in, ``candidates`` offered.
     method : ``"output-error"`` (default), ``"filter-error"`` (with process noise) or ``"frequency"``
         (the linear part, on ``band``: a :class:`sid.frequency.fourier.Band`, default the excited one).
@@ -108,7 +109,7 @@ def identify(
         structure, band = found.structure, found.band
         options["band"] = band
     else:
-        structure = determine_structure(records[0], model, confidence=confidence)
+        structure = determine_structure(records, model, confidence=confidence)
         if method == "output-error":
             from sid.estimation.output_error import OutputError as Method
         else:

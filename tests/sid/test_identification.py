@@ -3,7 +3,7 @@ import pytest
 
 import sid
 from sid.errors import ConfigError
-from tests.known_truth import LATERAL_MODEL, VALUES, fly, model_spec
+from tests.known_truth import LATERAL_MODEL, VALUES, fly, fly_inputs, lateral_inputs, model_spec
 
 # The declared lateral model with two candidates the truth lacks: the structure step must leave them out.
 MODEL = LATERAL_MODEL.replace('terms = ["beta", "phat", "rhat", "da", "dr"]',
@@ -36,3 +36,21 @@ def test_unknown_method_and_misplaced_initial_states_are_refused():
         sid.identify(record, spec, method="least-squares")
     with pytest.raises(ConfigError, match="output error only"):
         sid.identify(record, spec, method="filter-error", initial_states=[{"beta": 0.0}])
+
+
+def test_the_structure_step_regresses_every_record_so_a_term_only_the_second_excites_is_found():
+    # Two maneuvers fitted together, as the command line offers: the aileron alone, then the rudder
+    # alone, the rudder's terms offered as candidates. Regressed on the first record only (as it once
+    # was) the rudder does not move, its terms are not offered, and the fit of both records without
+    # them neither converges nor recovers the truth (Cn: rhat +3.7 against -0.36).
+    spec = model_spec(LATERAL_MODEL.replace('terms = ["beta", "rhat", "da", "dr"]', 'terms = ["beta", "rhat", "da"]\ncandidates = ["dr"]')
+                      .replace('"rhat", "da", "dr"]', '"rhat", "da"]\ncandidates = ["dr"]'))
+    records = [fly_inputs(lateral_inputs(dr=0.0), 6.0, seed=3), fly_inputs(lateral_inputs(da=0.0), 6.0, seed=4)]
+    identified = sid.identify(records, spec)
+    assert identified.converged
+    for coefficient in ("CY", "Cl", "Cn"):
+        assert "dr" in identified.structure.steps[coefficient].selected, coefficient
+    estimate = identified.estimate
+    for name in estimate.names[:estimate.n_aero]:
+        i = estimate.names.index(name)
+        assert abs(estimate.values[i] - VALUES.get(name, 0.0)) < 3.0 * estimate.crb[i], name
