@@ -221,7 +221,7 @@ deviations' worth, so all are meant to be found. With ``--weak`` the factor is l
 F1 of the selected terms (the constant not counted), pooled over the cases of each SNR band and
 overall, the fraction of cases recovered exactly, and the CPU time per selection. Usage::
 
-    OPENBLAS_NUM_THREADS=1 python benchmarks/structure.py [--cases 200 (0: the F-16 alone)] [--seed 0] [--weak] [--no-f16] [--no-stlsq] [--f16-lateral-repeats 2] [--f16-lateral-s 24] [--f16-longitudinal-repeats 4] [--f16-longitudinal-s 20] [--f16-method output-error] [--f16-retest]
+    OPENBLAS_NUM_THREADS=1 python benchmarks/structure.py [--cases 200 (0: the F-16 alone)] [--seed 0] [--weak] [--no-f16] [--no-stlsq] [--f16-lateral-repeats 2] [--f16-lateral-s 24] [--f16-longitudinal-repeats 4] [--f16-longitudinal-s 20] [--f16-records 1] [--f16-method output-error] [--f16-retest]
 
 About four minutes of CPU, most of it STLSQ's cross-validation (``--no-stlsq`` leaves it out: 34 s); the F-16's
 records are flown afresh, their inputs sized by flying them first (about 20 s).
@@ -241,7 +241,7 @@ import numpy as np
 # Measure the sid of this checkout, not whichever one an editable install elsewhere points at.
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from sid.structure.stepwise import stepwise  # noqa: E402
-from benchmarks.structure_f16 import LONGITUDINAL_RECORD_S, LONGITUDINAL_REPEATS, REPEATS, f16_family  # noqa: E402
+from benchmarks.structure_f16 import LONGITUDINAL_RECORD_S, LONGITUDINAL_REPEATS, RECORDS, REPEATS, f16_family  # noqa: E402
 from benchmarks.structure_f16_print import print_f16  # noqa: E402
 
 SIGNALS = ("alpha", "beta", "p", "q", "r", "de", "da", "dr")
@@ -378,6 +378,8 @@ def main(argv=None) -> int:
                         help=f"times each F-16 longitudinal maneuver is flown ({LONGITUDINAL_REPEATS})")
     parser.add_argument("--f16-longitudinal-s", type=float, default=LONGITUDINAL_RECORD_S,
                         help=f"length of each F-16 longitudinal record, s ({LONGITUDINAL_RECORD_S:g})")
+    parser.add_argument("--f16-records", type=int, default=RECORDS,
+                        help=f"times each F-16 local record is flown as a separate record, fitted together ({RECORDS})")
     parser.add_argument("--f16-method", choices=("output-error", "filter-error"), default="output-error",
                         help="the maximum likelihood after the F-16's structure (output-error; filter-error takes minutes)")
     parser.add_argument("--f16-retest", action="store_true",
@@ -385,6 +387,8 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     if args.cases < 0:
         parser.error("--cases must be 0 (the F-16 family alone) or more")
+    if args.f16_records < 1:
+        parser.error("--f16-records must be 1 or more")
     if args.f16_retest and args.f16_method != "output-error":
         parser.error("--f16-retest follows output error: leave out --f16-method filter-error")
     # These problems are small: a multi-threaded BLAS spends more on threads than on arithmetic,
@@ -397,7 +401,8 @@ def main(argv=None) -> int:
         print("(threadpoolctl is not installed: run with OPENBLAS_NUM_THREADS=1 for single-threaded timings)")
     if not args.no_f16:
         print_f16(f16_family(F16_RULES, args.f16_lateral_repeats, args.f16_method, args.f16_retest,
-                                args.f16_longitudinal_repeats, args.f16_longitudinal_s, args.f16_lateral_s), F16_RULES, args.f16_method)
+                                args.f16_longitudinal_repeats, args.f16_longitudinal_s, args.f16_lateral_s,
+                                args.f16_records), F16_RULES, args.f16_method)
     if args.cases == 0:
         return 0
 

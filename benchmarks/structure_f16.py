@@ -5,7 +5,7 @@ against them and against the truth-derivative probe (the module docstring of
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -86,6 +86,16 @@ trim, the probe, the truth's design nor the selection (the 27.5 deg case flown s
 of CPU with its chain, its elevator within -12.0..+0.7 deg, 0.9 % past zero; at 12.5 deg within
 -4.7..+0.6 deg, 2.6 %, alpha 10.5..14.5 deg: in its cell) and not a defect of sidplan's code, but
 output error on an unstable airframe over a record longer than its divergence allows."""
+RECORDS, RECORDS_TAG = 1, 0x5E9A
+"""Times each local record (lateral and longitudinal) is flown as a separate record from the same
+trim, its inputs the same and its noise drawn afresh (deterministically, :func:`f16_cases`), the
+chain (selection, regression, output error, re-test) fitting them together as ``sidplan identify``
+fits several records (``--f16-records``): the information of a longer record without its length,
+over which output error on the unstable trims diverges (:data:`LONGITUDINAL_REPEATS`). The dominant
+terms and the probe are those of one record: the repeats' noise-free flights are the same flight,
+so the dominance test on all of them stacked is the test on the first, and the noise-free checks
+(the rule and least squares on the noise-free record) stay the one record's, where copies of the
+same rows would only inflate the F statistics. The sweeps are flown once."""
 F16_PITCH_HOLD_WN = 1.0
 """Short-period frequency the pitch hold places, rad/s. The trims sit in the middles of the tables'
 alpha cells so that a local derivative describes the truth; the hold's gain keeps the elevator in
@@ -130,6 +140,14 @@ class FlightCase:
     """The truth's aerodynamic coefficients (``CX`` ...) on the record's own values of each state and
     surface shuffled independently (``alpha`` ...: rad, rad/s, m/s), and along the noise-free record
     (``along``)."""
+    more: tuple = field(default=())
+    """The local record's repeats flown as separate records (:data:`RECORDS`): the same inputs from
+    the same trim, so the same noise-free flight (``clean``), each with its own draw of the sensors' noise."""
+
+    @property
+    def records(self):
+        """The records fitted together: ``record`` and its repeats."""
+        return [self.record, *self.more]
 
 
 def eq1_pool():
@@ -204,12 +222,15 @@ def _swept(f16, trim, t, ramp, to_alpha):
 
 
 def f16_cases(repeats=REPEATS, trims=F16_TRIMS_DEG, sweeps=F16_SWEEPS, longitudinal_repeats=LONGITUDINAL_REPEATS,
-              longitudinal_s=LONGITUDINAL_RECORD_S, lateral_s=None):
+              longitudinal_s=LONGITUDINAL_RECORD_S, lateral_s=None, records=RECORDS):
     """Records flown on JSBSim's F-16 (pitch hold on), each with its noise-free twin and the probe at
     its trim; the lateral maneuvers flown ``repeats`` times (in ``lateral_s``, s, the pulses' starts
     scaled with it: :data:`LATERAL_S` a repeat unless given) and the longitudinal ones
     ``longitudinal_repeats`` times in ``longitudinal_s`` (s), at ``trims`` (deg) and the ``sweeps``
-    (each record's noise drawn by its place in the list: the first trim's are those of the whole family)."""
+    (each record's noise drawn by its place in the list: the first trim's are those of the whole family);
+    each local one flown ``records`` times (:data:`RECORDS`), the ``k``-th repeat's noise drawn from
+    ``[RECORDS_TAG, place, k]``, apart from every first record's and from the noise draws'."""
+    from sid.data.record import FlightRecord
     from sid.flight.condition import Condition
     from sid.flight.sensors import SensorModel
     from sid.truth.jsbsim import JSBSimTruth
@@ -220,8 +241,12 @@ def f16_cases(repeats=REPEATS, trims=F16_TRIMS_DEG, sweeps=F16_SWEEPS, longitudi
 
     def fly(label, kind, inputs, trim):
         clean = f16.fly(inputs, trim, sensors=SensorModel.noiseless())
-        cases.append(FlightCase(label, kind, f16.fly(inputs, trim, seed=len(cases)), clean, probe_derivatives(f16, trim),
-                                truth_design(f16, trim, clean, np.random.default_rng(len(cases)))))
+        record = f16.fly(inputs, trim, seed=len(cases))
+        more = tuple(FlightRecord(SensorModel().apply(clean.data, np.random.default_rng([RECORDS_TAG, len(cases), k])),
+                                  record.aircraft_data, record.rho, meta={**record.meta, "seed": None}, source=f"{label}, repeat {k}")
+                     for k in range(1, records if kind != "sweep" else 1))
+        cases.append(FlightCase(label, kind, record, clean, probe_derivatives(f16, trim),
+                                truth_design(f16, trim, clean, np.random.default_rng(len(cases))), more))
 
     for alpha in trims:
         trim = f16.trim(Condition(4572.0, alpha_rad=np.radians(alpha)))
@@ -301,6 +326,22 @@ def dominant_terms(X_design, y_design, X_flown, y_flown, names, r2=0.999, most=1
     return {n: v for n, v in shares.items() if v[1] >= DOMINANT_SHARE}, path[steps - 1]["r2"]
 
 
+def stacked(pool, variables):
+    """The regressors of ``pool`` on each of ``variables`` (one mapping per record), one record's
+    rows after another's, as the structure step regresses several records."""
+    from sid.model.terms import regressor_matrix
+
+    return np.vstack([regressor_matrix(pool, v) for v in variables])
+
+
+def stacked_coefficients(records, coefficients):
+    """The measured ``coefficients`` of ``records``, one record's samples after another's."""
+    from sid.structure.equation_error import measured_coefficients
+
+    per = [measured_coefficients(r, coefficients) for r in records]
+    return {coef: np.concatenate([p[coef] for p in per]) for coef in coefficients}
+
+
 def inflation(X, names, terms):
     """Variance inflation factor of each of ``terms`` among them all (and the constant) in ``X``:
     1 / (1 - R^2) of its regressor on the others'. Above 10 the record hardly tells it from them."""
@@ -314,10 +355,11 @@ def inflation(X, names, terms):
 
 
 def f16_family(rules, repeats=REPEATS, method="output-error", retest=False, longitudinal_repeats=LONGITUDINAL_REPEATS,
-               longitudinal_s=LONGITUDINAL_RECORD_S, lateral_s=None, **which):
+               longitudinal_s=LONGITUDINAL_RECORD_S, lateral_s=None, records=RECORDS, **which):
     """Per record and coefficient: the dominant terms, and per rule what it selected and how long it
     took (the lateral maneuvers flown ``repeats`` times in ``lateral_s``, the longitudinal ``longitudinal_repeats``
-    times over ``longitudinal_s``); on the local records, what ``identify`` with ``method`` makes of the default rule's
+    times over ``longitudinal_s``, each local record flown ``records`` times as separate records and
+    regressed together, :data:`RECORDS`); on the local records, what ``identify`` with ``method`` makes of the default rule's
     structure, and with ``retest`` what ``identify --retest`` makes of it (the left-out candidates
     offered: :func:`chain_estimate`). ``which``: :func:`f16_cases`' ``trims`` and ``sweeps``, all of
     them unless given."""
@@ -329,19 +371,22 @@ def f16_family(rules, repeats=REPEATS, method="output-error", retest=False, long
     default = next(iter(rules))
     rows = []
     for case in f16_cases(repeats, longitudinal_repeats=longitudinal_repeats, longitudinal_s=longitudinal_s,
-                          lateral_s=lateral_s, **which):
+                          lateral_s=lateral_s, records=records, **which):
         coefficients = {"lateral": LATERAL_COEFFICIENTS, "longitudinal": LONGITUDINAL_COEFFICIENTS}.get(
             case.kind, LATERAL_COEFFICIENTS + LONGITUDINAL_COEFFICIENTS)
-        reference = decide_reference(None, None, None, [case.record])  # the record's mean, as sidplan's default
+        reference = decide_reference(None, None, None, case.records)  # the first record's mean, as sidplan's default
         clean_variables = record_variables(case.clean, reference)
-        # sidplan's excitation guard on the measured record, as determine_structure applies it.
-        moving = excitation([case.record])
+        # sidplan's excitation guard on the measured records, as determine_structure applies it.
+        moving = excitation(case.records)
         pool = [CONSTANT] + [t for t in offered(eq1_pool(), clean_variables) if all(moving[v] >= EXCITATION_FLOOR for v in t.variables)]
         names = [t.name for t in pool]
-        measured_variables = record_variables(case.record, reference)
-        X, X_clean = regressor_matrix(pool, measured_variables), regressor_matrix(pool, clean_variables)
-        X_smooth = regressor_matrix(pool, record_variables(case.record, reference, smooth=True))
-        y, y_clean = measured_coefficients(case.record, coefficients), measured_coefficients(case.clean, coefficients)
+        # The measured records stacked, as the structure step regresses several; the noise-free
+        # record once (its repeats are the same flight) except beside the measured rows (X_clean_rows).
+        measured_variables = [record_variables(r, reference) for r in case.records]
+        X, X_clean = stacked(pool, measured_variables), regressor_matrix(pool, clean_variables)
+        X_clean_rows = np.tile(X_clean, (len(case.records), 1))
+        X_smooth = stacked(pool, [record_variables(r, reference, smooth=True) for r in case.records])
+        y, y_clean = stacked_coefficients(case.records, coefficients), measured_coefficients(case.clean, coefficients)
         d = case.design
         design_variables = aero_variables(alpha=d["alpha"], beta=d["beta"], p=d["p"], q=d["q"], r=d["r"], V=d["V"],
                                           de=d["de"], da=d["da"], dr=d["dr"], b=case.record.aircraft.b,
@@ -350,7 +395,7 @@ def f16_family(rules, repeats=REPEATS, method="output-error", retest=False, long
         # How far each measured regressor stands above what the sensors' noise adds to it: an
         # equation-error estimate on a regressor at a signal-to-noise of 2 is biased low by about 20 %
         # (errors in the variables), and a term whose regressor is mostly noise no rule can find.
-        noise = np.std(X - X_clean, axis=0)
+        noise = np.std(X - X_clean_rows, axis=0)
         regressor_snr = dict(zip(names, np.where(noise > 0.0, np.std(X_clean, axis=0) / np.where(noise > 0.0, noise, 1.0), np.inf)))
         for coef in coefficients:
             # Hall, Gupta and Tyler's Table 1: each coefficient's static part in alpha and beta, its
@@ -358,6 +403,7 @@ def f16_family(rules, repeats=REPEATS, method="output-error", retest=False, long
             keep = [j for j, t in enumerate(pool) if set(t.variables) <= {"alpha", "beta", *TABLE_1[coef]}]
             names_c = [names[j] for j in keep]
             Xc, Xc_clean, Xc_smooth, Xc_design = X[:, keep], X_clean[:, keep], X_smooth[:, keep], X_design[:, keep]
+            Xc_clean_rows = X_clean_rows[:, keep]
             shares, truth_r2 = dominant_terms(Xc_design, case.design[coef], Xc_clean, case.design["along"][coef], names_c)
             dominant = {n: theta for n, (theta, _, _) in shares.items()}
             row = {"case": case, "coef": coef, "dominant": set(dominant), "rules": {}, "snr": regressor_snr, "truth_r2": truth_r2,
@@ -370,7 +416,7 @@ def f16_family(rules, repeats=REPEATS, method="output-error", retest=False, long
                           for a, k in (("", 2), ("", 3), ("alpha*", 2))]
                 extended = [pool[j] for j in keep] + powers
                 row["control_powers"] = control_powers(
-                    *(regressor_matrix(extended, v) for v in (measured_variables, clean_variables, design_variables)),
+                    stacked(extended, measured_variables), *(regressor_matrix(extended, v) for v in (clean_variables, design_variables)),
                     y[coef], case.design[coef], case.design["along"][coef], [t.name for t in extended], rules[default])
             for rule, select in rules.items():
                 start = time.process_time()
@@ -390,7 +436,7 @@ def f16_family(rules, repeats=REPEATS, method="output-error", retest=False, long
             row["linear_clean"] = local_errors(case, coef, row["dominant"], least_squares(Xc_clean[:, columns], y_clean[coef], linear), reference)
             # The noise-free regressors with the measured coefficient: what the regressors' own noise
             # (errors in the variables) takes, apart from the coefficient's.
-            row["linear_clean_x"] = local_errors(case, coef, row["dominant"], least_squares(Xc_clean[:, columns], y[coef], linear), reference)
+            row["linear_clean_x"] = local_errors(case, coef, row["dominant"], least_squares(Xc_clean_rows[:, columns], y[coef], linear), reference)
             # The default rule's terms with the probe's linear terms it left out added (:func:`completed`):
             # an estimate off by a term missing from its structure, not by the record or the equations,
             # comes back with it.
@@ -455,16 +501,17 @@ def noise_draws(case, pool, selected, reference, select, missed):
     the rule keeps in most draws was lost to this draw's noise, one it keeps in none to the record."""
     from sid.data.record import FlightRecord
     from sid.flight.sensors import SensorModel
-    from sid.model.terms import regressor_matrix
-    from sid.structure.equation_error import measured_coefficients, record_variables
+    from sid.structure.equation_error import record_variables
 
     rng = np.random.default_rng([NOISE_DRAWS, case.record.meta["seed"]])
     names = [t.name for t in pool]
     estimates = {coef: {v: [] for v in LOCAL_TERMS[coef]} for coef in selected}
     kept = {coef: dict.fromkeys(terms, 0.0) for coef, (_, terms) in missed.items()}
     for _ in range(NOISE_DRAWS):
-        record = FlightRecord(SensorModel().apply(case.clean.data, rng), case.record.aircraft_data, case.record.rho, source=case.label)
-        X, y = regressor_matrix(pool, record_variables(record, reference)), measured_coefficients(record, list(selected))
+        records = [FlightRecord(SensorModel().apply(case.clean.data, rng), case.record.aircraft_data, case.record.rho, source=case.label)
+                   for _ in case.records]
+        X = stacked(pool, [record_variables(r, reference) for r in records])
+        y = stacked_coefficients(records, list(selected))
         for coef, terms in selected.items():
             chosen = ["1", *sorted(terms)]
             fit = least_squares(X[:, [names.index(n) for n in chosen]], y[coef], chosen)
@@ -530,8 +577,8 @@ def chain_estimate(case, selected, method="output-error", candidates=None):
              "coefficients": {coef: {"terms": sorted(terms), **({"candidates": list(candidates[coef])} if candidates else {})}
                               for coef, terms in selected.items()}}
     try:
-        identification = identify(case.record, ModelSpec.from_dict(model), method=method)
-        return identification.estimate if candidates is None else retest(identification, case.record)
+        identification = identify(case.records, ModelSpec.from_dict(model), method=method)
+        return identification.estimate if candidates is None else retest(identification, case.records)
     except EstimationError as err:
         return str(err)
 

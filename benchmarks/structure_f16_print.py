@@ -12,10 +12,16 @@ TABLE_RULES = ("to the end, Sidak (default)", "to the end, Sidak, hierarchy", "t
 """The rules the per-record table shows (the summary shows all)."""
 
 
+def flown_apart(rows):
+    """The header's note of the local records' repeats flown as separate records, if any."""
+    times = max(len(r["case"].records) for r in rows)
+    return f" (each local one flown {times} times as separate records, fitted together)" if times > 1 else ""
+
+
 def print_f16(rows, rules, method="output-error"):
     rule_width = max(len(name) for name in rules)
     print("Third-party truth: JSBSim F-16 (jsbsim:f16, pitch hold), "
-          f"{len({id(r['case']) for r in rows})} records, the Eq. (1) pool of the variables each moves, "
+          f"{len({id(r['case']) for r in rows})} records{flown_apart(rows)}, the Eq. (1) pool of the variables each moves, "
           f"the rates and controls of each coefficient's own axis (Table 1); dominant: >= {100 * DOMINANT_SHARE:g} % of the truth's RMS "
           "variation along the record, in the truth's fit on the record's variables decorrelated")
     shown = [r for r in rules if r in TABLE_RULES]
