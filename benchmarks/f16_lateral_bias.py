@@ -107,7 +107,9 @@ def main(argv=None) -> int:
     from sid.data.record import FlightRecord
     from sid.flight.sensors import SensorModel
 
-    rows = [r for r in f16_family({DEFAULT: RULES[DEFAULT]}, trims=(7.5,), sweeps=()) if r["case"].kind == "lateral"]
+    # One record: the diagnosis swaps the case's record for its noise-free twin and for fresh draws,
+    # which would leave separately flown repeats (structure_f16.RECORDS) beside them.
+    rows = [r for r in f16_family({DEFAULT: RULES[DEFAULT]}, trims=(7.5,), sweeps=(), records=1) if r["case"].kind == "lateral"]
     case = rows[0]["case"]
     selected = {r["coef"]: sorted(r["rules"][DEFAULT]["selected"]) for r in rows}
     added = {**selected, ADDED[0]: sorted(selected[ADDED[0]] + [ADDED[1]])}

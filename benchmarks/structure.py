@@ -15,7 +15,9 @@ middles of the tables' 5 deg cells (at a breakpoint the slopes on either side di
 for Cm_alpha at 5, 15, 20 and 30 deg, and no local derivative describes the truth), a lateral record
 (aileron and rudder doublets, 24 s: the maneuver flown twice, the second time mirrored,
 :data:`benchmarks.structure_f16.REPEATS`) and a longitudinal one (four elevator 3-2-1-1s, every other
-one mirrored, in 20 s: :data:`benchmarks.structure_f16.LONGITUDINAL_REPEATS`), each input sized as a
+one mirrored, in 20 s: :data:`benchmarks.structure_f16.LONGITUDINAL_REPEATS`), each flown three
+times as separate records from the trim and fitted together (:data:`benchmarks.structure_f16.RECORDS`,
+paragraph "Separate records" below), each input sized as a
 flight-test card asks of a small-perturbation maneuver (:data:`LOCAL_PEAKS`: 2 deg alpha, 20 deg/s
 roll rate, 2 deg sideslip, within the surface's travel); and two alpha sweeps (a slow elevator ramp
 out and back, sized to carry alpha from 5 to 20 deg and from 20 to 8 deg, with elevator 3-2-1-1s and
@@ -209,6 +211,46 @@ and 75 % of fresh noise draws and by the hierarchy rule: this draw's), and the s
 27.5 deg falls from 1.39 to 0.50 deg (the overlapping responses reach the card's peaks with smaller
 inputs), so it trades the first target for the second.
 
+**Separate records** (``--f16-records N``, :data:`benchmarks.structure_f16.RECORDS`; added with
+issue 12's remaining misses, the records' information still): each local record flown ``N`` times
+as separate records from its trim, the same inputs (so the same noise-free flight), each with its
+own draw of the sensors' noise, and the chain run on them together as ``sidplan identify`` fits
+several records (the structure step regresses them stacked; output error and the re-test fit them
+jointly, each record its own initial state). A longer record would carry the information too, but
+output error integrates it open loop and diverges on the unstable trims (above); each separate
+record starts from its trim. The sweeps are flown once. The dominant terms and the probe are the
+one record's: the repeats' noise-free flights are one flight, so the dominance test on their twins
+stacked is the test on the first; so are the noise-free checks (the rule and least squares on the
+noise-free record), where copies of the same rows would only inflate the F statistics. Measured
+(``--no-stlsq --f16-retest --cases 0``), N = 1 (before) / 2 / 3 (now) / 4:
+
+- dominant terms found 145 / 146 / 147 / 147 of 149 (all of them in 40 / 40 / 41 / 41 of 42 coefficients);
+- the regression's local estimates within 15 % 93 / 95 / 97 / 98 of 99; output error's 92 / 96 / 98 /
+  97 of 99; with the re-test 93 / 96 / 97 / 97 of 99 (terms entered 4 / 1 / 7 / 8);
+- least squares on the probe's terms on the measured records 95 / 94 / 98 / 97 of 101; on the noise-free
+  record 101 of 101 (worst 9 %) throughout, as it must;
+- CPU 2.8 / 3.8 / 5.6 / 5.8 ms median per coefficient, 12.0 / 11.7 / 11.0 / 10.6 ms at most; the run
+  about 4 / 5 / 6 / 8.5 minutes on the shared machine.
+
+Every column gains from one record to three; four gains one of the regression's estimates and
+loses one of output error's (``CX: qhat`` at 12.5 deg, 16 %, 1.7 bounds: information) at half as
+much time again, so the default flies three (before: one; the paragraphs above give one record's figures). What three
+leave: two dominant terms, CX's ``alpha`` and ``de`` at 22.5 deg (partial F with the truth's own
+terms 0.8 and 1.9 against an F-in of 7.4, kept by the rule on the noise-free record and in 80 and
+25 % of fresh noise draws). ``de``'s partial F there is 1.1 / 3.1 / 1.9 / 5.5 from one record to
+four (kept in 5 / 10 / 25 / 40 % of the draws): about 1.1 a record, as the information alone
+would give, and so at the F-in near seven records (extrapolated, not flown). ``alpha`` was found
+with one and two records; with three and four its partial F is 0.8 and 1.4 (variance inflation 8.8
+among the dominant terms, least squares on them 18 % off without noise: the record hardly tells it
+from them) and the rule keeps it in 80 and 75 % of the draws: this draw's. Local estimates off by more than 15 %: the
+regression's ``CX: qhat`` at 7.5 deg (25 %, 1.8 bounds; over fresh draws a mean 11 % off, spread 14
+%: information) and ``CZ: de`` at 27.5 deg (16 %, 3.1 bounds: the regressors' noise, as above;
+output error 5 %); output error's ``CX: qhat`` at 7.5 deg (19 %, 1.4 bounds: information); the
+re-test's that one and ``CY: phat`` at 22.5 deg (14.2 -> 15.0 %, 2.0 bounds, after ``Cl: beta*dr``
+entered: the one estimate the re-test moves out of 15 %). ``CY: da`` at 7.5 deg, output error's
+structure miss of one record (80 %, ``Cn: phat`` left out), is 16 % off with two records (``Cn:
+phat`` kept; 3.2 bounds) and within 15 % with three.
+
 **Randomised family.** Each case builds a candidate pool of polynomial terms (up to degree 3) in a
 few flight-like signals (sums of low-frequency sines, mixed so that they are correlated, around a
 non-zero operating point), draws a sparse truth among the candidates, adds white noise at a given
@@ -221,7 +263,7 @@ deviations' worth, so all are meant to be found. With ``--weak`` the factor is l
 F1 of the selected terms (the constant not counted), pooled over the cases of each SNR band and
 overall, the fraction of cases recovered exactly, and the CPU time per selection. Usage::
 
-    OPENBLAS_NUM_THREADS=1 python benchmarks/structure.py [--cases 200 (0: the F-16 alone)] [--seed 0] [--weak] [--no-f16] [--no-stlsq] [--f16-lateral-repeats 2] [--f16-lateral-s 24] [--f16-longitudinal-repeats 4] [--f16-longitudinal-s 20] [--f16-records 1] [--f16-method output-error] [--f16-retest]
+    OPENBLAS_NUM_THREADS=1 python benchmarks/structure.py [--cases 200 (0: the F-16 alone)] [--seed 0] [--weak] [--no-f16] [--no-stlsq] [--f16-lateral-repeats 2] [--f16-lateral-s 24] [--f16-longitudinal-repeats 4] [--f16-longitudinal-s 20] [--f16-records 3] [--f16-method output-error] [--f16-retest]
 
 About four minutes of CPU, most of it STLSQ's cross-validation (``--no-stlsq`` leaves it out: 34 s); the F-16's
 records are flown afresh, their inputs sized by flying them first (about 20 s).

@@ -86,7 +86,7 @@ trim, the probe, the truth's design nor the selection (the 27.5 deg case flown s
 of CPU with its chain, its elevator within -12.0..+0.7 deg, 0.9 % past zero; at 12.5 deg within
 -4.7..+0.6 deg, 2.6 %, alpha 10.5..14.5 deg: in its cell) and not a defect of sidplan's code, but
 output error on an unstable airframe over a record longer than its divergence allows."""
-RECORDS, RECORDS_TAG = 1, 0x5E9A
+RECORDS, RECORDS_TAG = 3, 0x5E9A
 """Times each local record (lateral and longitudinal) is flown as a separate record from the same
 trim, its inputs the same and its noise drawn afresh (deterministically, :func:`f16_cases`), the
 chain (selection, regression, output error, re-test) fitting them together as ``sidplan identify``
@@ -95,7 +95,9 @@ over which output error on the unstable trims diverges (:data:`LONGITUDINAL_REPE
 terms and the probe are those of one record: the repeats' noise-free flights are the same flight,
 so the dominance test on all of them stacked is the test on the first, and the noise-free checks
 (the rule and least squares on the noise-free record) stay the one record's, where copies of the
-same rows would only inflate the F statistics. The sweeps are flown once."""
+same rows would only inflate the F statistics. The sweeps are flown once. Three, not one (before):
+every column of the benchmark gains (:mod:`benchmarks.structure`'s paragraph "Separate records" has
+the figures of one to four)."""
 F16_PITCH_HOLD_WN = 1.0
 """Short-period frequency the pitch hold places, rad/s. The trims sit in the middles of the tables'
 alpha cells so that a local derivative describes the truth; the hold's gain keeps the elevator in
