@@ -6,8 +6,9 @@ Gauss-Newton step on ``J = 1/2 sum v^T R^-1 v`` with Levenberg-Marquardt damping
 again. The outputs and their sensitivities come from Newton's method on the RK4 recursion over the
 whole record (:mod:`sid.flight.tangent`), started from the last iterate's trajectory moved along its
 sensitivities, so an iteration needs no time loop over the equations; where that does not converge,
-central differences from ONE batched simulation of the 2p + 1 perturbed parameter sets per record
-take over. The line search flies its candidate step lengths as one batch.
+the loop flies the iterate once and Newton starts again from that flight, and only where that fails
+too, central differences from ONE batched simulation of the 2p + 1 perturbed parameter sets per
+record take over. The line search flies its candidate step lengths as one batch.
 """
 from __future__ import annotations
 
@@ -18,7 +19,7 @@ import numpy as np
 from sid.errors import EstimationError
 from sid.estimation.base import EstimationResult, Estimator, IterationLog, limit_message, output_fits
 from sid.estimation.parameters import LINE_SEARCH, ParameterLayout, levenberg_marquardt_step
-from sid.estimation.record_model import RecordModel
+from sid.estimation.record_model import Flight, RecordModel
 from sid.estimation.information import Information, coloured_covariance, scaled_inverse
 from sid.model.spec import ModelSpec
 from sid.data.record import FlightRecord
@@ -66,14 +67,19 @@ class OutputError(Estimator):
 
         A departed trajectory raises :class:`_Diverged`, or with ``departures`` is left as NaN.
         """
+        return [flight.outputs + bias[:, None, :]
+                for flight, (_, _, bias) in zip(self._flights(theta, layout, departures=departures), layout.split(theta))]
+
+    def _flights(self, theta: np.ndarray, layout: ParameterLayout, *, departures: bool = False) -> list[Flight]:
+        """The time loop's flights of :meth:`_outputs`, one per record."""
         result = []
-        for m, (aero, x0, bias) in zip(layout.models, layout.split(theta)):
+        for m, (aero, x0, _) in zip(layout.models, layout.split(theta)):
             # A trial step may make a trajectory depart; its overflow is detected and handled here.
             with np.errstate(over="ignore", invalid="ignore"):
                 flight = m.fly(aero, x0)
             if flight.diverged.any() and not departures:
                 raise _Diverged(np.flatnonzero(flight.diverged), m)
-            result.append(flight.outputs + bias[:, None, :])
+            result.append(flight)
         return result
 
     # -- fitting --------------------------------------------------------------------------------
@@ -217,29 +223,38 @@ class OutputError(Estimator):
         trajectory), from which the next call (``around``) predicts its guess.
 
         Newton's method on the RK4 recursion (:meth:`RecordModel.linearise`) gives them without
-        the time loop; where it does not converge (the model departs, or the step went far), the
-        loop flies the 2P + 1 perturbed parameter sets as one batch and tells the departure.
+        the time loop; where it does not converge (the model departs, or the guess was far: the
+        record's states at the start, on a model that drifts from the record), the loop flies
+        ``theta`` once, and Newton starts again from that flight, the solution itself. Only where
+        that fails too does the loop fly the 2P + 1 perturbed parameter sets as one batch, and
+        the next call starts from the record's states again. Without the restart from the flight, a fit
+        whose model drifts from the record (an unstable airframe over 40 s) failed Newton from the
+        record at every iteration until it came back near the record, each iteration in the loop.
         """
         try:
             return self._linearised(theta, layout, measured, around)
         except NotConverged:
             pass
-        if start:
-            try:
-                self._outputs(theta[None], layout)
-            except _Diverged as err:
+        try:
+            flown = [flight.states[0] for flight in self._flights(theta[None], layout)]
+        except _Diverged as err:
+            if start:
                 raise EstimationError(f"the model diverges along {err.model.record.source} already at the start values; "
                                       "check the start values (run 'sidplan regress') and the model's states") from None
-        return (*self._differences(theta, layout, measured), None)
+            raise _departs(err) from None
+        try:
+            return self._linearised(theta, layout, measured, flown=flown)
+        except NotConverged:
+            return (*self._differences(theta, layout, measured), None)
 
-    def _linearised(self, theta, layout, measured, around):
+    def _linearised(self, theta, layout, measured, around=None, flown=None):
         p = len(self.spec.parameter_names)
         bias_of = [self.spec.outputs.index(o) for o in self.spec.output_bias]
         S, v, point = [], [], []
         for k, (m, (aero, x0, bias), (x0_cols, bias_cols)) in enumerate(zip(layout.models, layout.split(theta), layout.columns())):
             here = np.concatenate([aero[0], x0[0]])
             if around is None:
-                lin = m.linearise(aero[0], x0[0])
+                lin = m.linearise(aero[0], x0[0], flown=None if flown is None else flown[k])
             else:
                 before, trajectory = around[k]
                 lin = m.linearise(aero[0], x0[0], trajectory, here - before)
@@ -265,8 +280,7 @@ class OutputError(Estimator):
         try:
             y = self._outputs(batch, layout)
         except _Diverged as err:
-            raise EstimationError(f"the model departs along {err.model.record.source} for a small perturbation of the "
-                                  "parameters; the estimate is at the edge of stability") from None
+            raise _departs(err) from None
         S = np.concatenate([(yy[1:P + 1] - yy[P + 1:]).transpose(1, 2, 0) / (2.0 * delta) for yy in y])
         v = np.concatenate([z - yy[0] for z, yy in zip(measured, y)])
         return S, v
@@ -275,6 +289,11 @@ class OutputError(Estimator):
 class _Diverged(Exception):
     def __init__(self, rows: np.ndarray, model: RecordModel) -> None:
         self.rows, self.model = rows, model
+
+
+def _departs(err: _Diverged) -> EstimationError:
+    return EstimationError(f"the model departs along {err.model.record.source} for a small perturbation of the "
+                           "parameters; the estimate is at the edge of stability")
 
 
 def _normal_equations(S: np.ndarray, v: np.ndarray, R: np.ndarray, block: int = 4096) -> tuple[np.ndarray, np.ndarray]:

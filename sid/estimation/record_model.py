@@ -173,23 +173,26 @@ class RecordModel:
         return np.stack([measured[o][0] for o in self.spec.outputs], axis=-1)
 
     def linearise(self, theta: np.ndarray, x0: np.ndarray, around: tangent.Tangent | None = None,
-                  change: np.ndarray | None = None) -> Linearised:
+                  change: np.ndarray | None = None, *, flown: np.ndarray | None = None) -> Linearised:
         """Outputs and sensitivities of one parameter set ``theta`` (``(p,)``) from ``x0``
-        (``(n_states,)``), by :func:`sid.flight.tangent.solve` from the record's states, or from the
-        trajectory ``around`` moved by ``change`` (of parameters and initial states) to first order.
+        (``(n_states,)``), by :func:`sid.flight.tangent.solve` from the record's states, from the
+        states ``flown`` (``(n, N_STATES)``, a flight of :meth:`fly`), or from the trajectory
+        ``around`` moved by ``change`` (of parameters and initial states) to first order.
 
         Raises :class:`sid.flight.tangent.NotConverged` where the loop of :meth:`fly` must decide.
         """
-        if around is None:
+        if around is not None:
+            guess = around.predict(self.state_index, change)
+        else:
             samples = np.arange(self.n) * self.substeps
             steps = np.arange((self.n - 1) * self.substeps + 1)
-            recorded = self.initial_states(self.x0)[0]
-            guess = np.tile(recorded, (len(steps), 1))
-            for i, name in zip(self.state_index, self.spec.states):
-                if name in self.record:
-                    guess[:, i] = np.interp(steps, samples, self.record[name])
-        else:
-            guess = around.predict(self.state_index, change)
+            if flown is None:
+                guess = np.tile(self.initial_states(self.x0)[0], (len(steps), 1))
+                for i, name in zip(self.state_index, self.spec.states):
+                    if name in self.record:
+                        guess[:, i] = np.interp(steps, samples, self.record[name])
+            else:
+                guess = np.column_stack([np.interp(steps, samples, column) for column in flown.T])
         x_start = self.initial_states(x0)[0]
         solved = tangent.solve(self._aero.with_parameters(theta), self.record.aircraft, self._series, x_start,
                                np.array(self.state_index), guess)

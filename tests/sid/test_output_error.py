@@ -147,3 +147,30 @@ def test_json_is_the_interface_shape(fitted):
     assert out["fit"]["nrmse"] == pytest.approx(np.mean([o["nrmse"] for o in out["fit"]["outputs"].values()]))
     assert set(out["fit"]["outputs"]) == {"beta", "p", "r", "phi", "ay"}
     assert "std_kind" in out
+
+
+def test_after_newton_fails_from_the_record_the_fit_restarts_from_its_own_flight(record, fitted, monkeypatch):
+    # A model that drifts from the record (an unstable airframe over a long record) is where Newton's
+    # method from the record's states does not converge. Planted here: it never converges from them.
+    # The fit then flies the iterate once and restarts Newton from that flight; it must not fall back
+    # to the 2P + 1 perturbed flights of the time loop, which it did at every iteration while each
+    # one restarted from the record, and its estimate must be the usual one.
+    from sid.estimation.record_model import RecordModel
+    from sid.flight.tangent import NotConverged
+
+    linearise = RecordModel.linearise
+
+    def drifting(self, theta, x0, around=None, change=None, *, flown=None):
+        if around is None and flown is None:
+            raise NotConverged("planted: the record's states are too far from the model's trajectory")
+        return linearise(self, theta, x0, around, change, flown=flown)
+
+    def perturbed(self, *args):
+        pytest.fail("the fit flew the 2P + 1 perturbed parameter sets in the time loop")
+
+    monkeypatch.setattr(RecordModel, "linearise", drifting)
+    monkeypatch.setattr(OutputError, "_differences", perturbed)
+    spec = _spec()
+    again = OutputError(spec).fit(record, _truth(spec, 0.5)).result_
+    assert again.converged
+    assert np.all(np.abs(again.values - fitted.values) < 0.05 * fitted.crb)
