@@ -100,15 +100,17 @@ its parameters' own and carries ``inv``'s round-off of a few per cent."""
 def _inverse(A: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """:func:`scaled_inverse` and :func:`undetermined` of ``A``.
 
-    The rank is decided first, on the eigenvalues (:data:`_SINGULAR`): on an exactly singular matrix
-    ``inv`` often returns without error and a huge finite bound. Of full rank, the inverse is ``inv``'s,
+    The rank is decided first, on the eigenvalues (:data:`_SINGULAR`; a negative one is a singular
+    direction too): on an exactly singular matrix ``inv`` often returns without error and a huge finite bound. Of full rank, the inverse is ``inv``'s,
     unless that fails or is not positive on the diagonal (``A`` indefinite by round-off)."""
     d = np.sqrt(np.maximum(np.diag(A), 0.0))
     with np.errstate(divide="ignore"):
         scale = np.where(d > 0.0, 1.0 / d, 0.0)
     scaled = A * np.outer(scale, scale)
     values, vectors = np.linalg.eigh(scaled)
-    singular = np.abs(values) <= _SINGULAR * np.max(np.abs(values), initial=0.0)
+    # A negative eigenvalue is no information, whatever its size: an information (or covariance) has
+    # none but by round-off, and inverted it made the diagonal negative, floored to a bound of 0.
+    singular = values <= _SINGULAR * np.max(np.abs(values), initial=0.0)
     if not singular.any():
         try:
             inverse = np.linalg.inv(scaled)

@@ -155,8 +155,8 @@ class OutputError(Estimator):
                 converged, message = True, f"det(R) changed by {change:.1e}, parameters by {relative_step:.1e} bounds"
                 break
 
-        message = message or limit_message(log, self.max_iter)
         info = Information.from_sensitivities(S, R, names)
+        message = (message or limit_message(log, self.max_iter)) + _undetermined_text(info)
         residuals = np.split(v, np.cumsum([m.n for m in models])[:-1])
         S_parts = np.split(S, np.cumsum([m.n for m in models])[:-1])
         coloured = sum(coloured_covariance(Sk, vk, R, info.covariance) for Sk, vk in zip(S_parts, residuals))
@@ -289,6 +289,18 @@ class OutputError(Estimator):
 class _Diverged(Exception):
     def __init__(self, rows: np.ndarray, model: RecordModel) -> None:
         self.rows, self.model = rows, model
+
+
+def _undetermined_text(info: Information) -> str:
+    """What the message adds where the information at the estimate cannot determine some parameters
+    (their bounds infinite, :func:`~sid.estimation.information.undetermined`): which, and the weakest
+    combination. Seen at the end of an unconverged 40 s fit on an unstable airframe, whose growing
+    sensitivities leave the information singular at working precision."""
+    unknown = [name for name, bound in zip(info.names, info.crb) if np.isinf(bound)]
+    if not unknown:
+        return ""
+    return (f"; the information at the estimate is singular, so the bounds of {', '.join(unknown)} are infinite "
+            f"(weakest: {info.weak_directions(1)[0].describe()})")
 
 
 def _departs(err: _Diverged) -> EstimationError:

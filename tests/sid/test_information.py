@@ -123,6 +123,20 @@ def test_every_exactly_dependent_parameter_has_an_infinite_bound():
         assert np.isinf(info.crb[k]) and np.all(np.isfinite(info.crb[k + 1:]))
 
 
+def test_an_information_negative_in_one_direction_gives_infinite_bounds_never_zero():
+    # An information (a sum of squares) has no negative eigenvalue but by round-off; one beyond the
+    # rank test's threshold, inverted, made every diagonal of the covariance negative, and the floor
+    # at zero turned that into bounds of 0: perfect knowledge, where the matrix holds none to trust.
+    rng = np.random.default_rng(1)
+    Q, _ = np.linalg.qr(rng.normal(size=(4, 4)))
+    M = (Q * np.array([3.0, 1.0, 0.5, -1e-12])) @ Q.T
+    info = Information.from_matrix(M, list("abcd"))
+    assert np.all(np.isinf(info.crb)) and undetermined(M).all()
+    # As the same matrix with that direction exactly null.
+    proper = (Q[:, :3] * np.array([3.0, 1.0, 0.5])) @ Q[:, :3].T
+    np.testing.assert_array_equal(Information.from_matrix(proper, list("abcd")).crb, info.crb)
+
+
 def test_a_well_determined_set_has_no_undetermined_parameter():
     S = np.random.default_rng(6).normal(size=(100, 2, 3))
     M = fisher_information(S, np.array([1.0, 2.0]))

@@ -174,3 +174,24 @@ def test_after_newton_fails_from_the_record_the_fit_restarts_from_its_own_flight
     again = OutputError(spec).fit(record, _truth(spec, 0.5)).result_
     assert again.converged
     assert np.all(np.abs(again.values - fitted.values) < 0.05 * fitted.crb)
+
+
+def test_a_fit_its_information_cannot_determine_says_which_bounds_are_infinite():
+    # Without the identifiability check, a record without aileron still fits; the aileron terms'
+    # bounds are infinite, never a finite (or zero) number, and the message says so and why.
+    t = np.arange(0.0, 8.0 + 1e-9, 0.04)
+    inputs = maneuver(t)
+    inputs["da"] = np.zeros_like(t)
+    from tests.known_truth import polynomial_truth
+
+    truth = polynomial_truth()
+    record = truth.fly(inputs, truth.trim(Condition(4572.0, alpha_rad=np.radians(6.0))), seed=1)
+    spec = _spec()
+    result = OutputError(spec, check_identifiable=False, max_iter=3).fit(record, _truth(spec)).result_
+    unknown = [name for name, bound in zip(result.names, result.crb) if np.isinf(bound)]
+    assert {"CY: da", "Cl: da", "Cn: da"} <= set(unknown)
+    assert np.all(np.isinf(result.crb_coloured[[result.names.index(n) for n in unknown]]))
+    assert np.all(np.isfinite(result.crb[[i for i, n in enumerate(result.names) if n not in unknown]]))
+    assert f"the information at the estimate is singular, so the bounds of {', '.join(unknown)} are infinite" in result.message
+    weakest = result.message.split("(weakest: ")[1]
+    assert any(f"[{name}]" in weakest for name in ("CY: da", "Cl: da", "Cn: da"))
