@@ -85,7 +85,13 @@ stall once reported on the 40 s records (6 minutes of CPU, placed at 27.5 deg): 
 trim, the probe, the truth's design nor the selection (the 27.5 deg case flown so, alone, takes 18 s
 of CPU with its chain, its elevator within -12.0..+0.7 deg, 0.9 % past zero; at 12.5 deg within
 -4.7..+0.6 deg, 2.6 %, alpha 10.5..14.5 deg: in its cell) and not a defect of sidplan's code, but
-output error on an unstable airframe over a record longer than its divergence allows."""
+output error on an unstable airframe over a record longer than its divergence allows. Part of the
+time was sidplan's: after a failure Newton restarted from the measured states, which the model had
+left, and failed again. It now restarts from the iterate's own flight; that fit (12.5 deg, 40 s, the
+default rule's terms, measured alone) went from 216 to 154 s of CPU and det(R) 3.9e-20 to 1.2e-20,
+still unconverged at 40 iterations, and its bounds are infinite, not zero (what ``CoefficientEstimate.of``
+turned into NaN): the growing sensitivities leave the information singular at working precision
+(16 of 20 parameters, the weakest ``Cm: 1`` against ``Cm: alpha``), which the estimate's message now says."""
 F16_PITCH_HOLD_WN = 1.0
 """Short-period frequency the pitch hold places, rad/s. The trims sit in the middles of the tables'
 alpha cells so that a local derivative describes the truth; the hold's gain keeps the elevator in
