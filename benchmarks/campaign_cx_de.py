@@ -57,15 +57,15 @@ from pathlib import Path
 
 import numpy as np
 
-from maneuvers.schedule import Maneuver
-from planner.campaign import DRAW_SEED, _left_out, _point_experiment, fly_point
-from planner.evaluate import evaluate, fly
-from sid.model.terms import parse_term, regressor_matrix
-from sid.structure.equation_error import record_variables
-from sid.truth import make_truth
-from sid.truth.probe import probe_derivatives
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # run as a script: the project root, for benchmarks.*
+# Measure this checkout's code, not whichever one an editable install elsewhere points at.
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from maneuvers.schedule import Maneuver  # noqa: E402
+from planner.campaign import DRAW_SEED, _left_out, _point_experiment, fly_point  # noqa: E402
+from planner.evaluate import evaluate, fly  # noqa: E402
+from sid.model.terms import parse_term, regressor_matrix  # noqa: E402
+from sid.structure.equation_error import record_variables  # noqa: E402
+from sid.truth import make_truth  # noqa: E402
+from sid.truth.probe import probe_derivatives  # noqa: E402
 from benchmarks.campaign import FAMILIES, config  # noqa: E402
 
 ALPHAS = (5.0, 10.0, 15.0, 20.0, 25.0, 30.0)

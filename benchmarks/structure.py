@@ -180,8 +180,9 @@ times in 30 s / four times in 40 s (without the re-test, whose fits there take m
 - least squares on the probe's terms on the noise-free records 101 of 101 (worst 9 %) / 98 of 101
   (20 %) / 101 of 101 (9 %) / 100 of 102 (26 %) / 102 of 102 (9 %);
 - CPU 3.6 / 2.6 / 3.4 / 3.6 / 3.6 ms median per coefficient, 13.2 / 13.2 / 7.8 / 11.8 / 13.2 ms at most
-  (the twice-flown figure re-measured on the same tree, 3.1 ms in the paragraph above; four in 20 s
-  run again as the default, 3.2 and 12.0 ms, every other figure the same: the machine's load).
+  (each run's own, on a shared machine; four in 20 s run again as the default gave 3.2 and 12.0 ms,
+  and 2.8 and 12.0 ms in the paragraph "Separate records" below, every other figure the same: the
+  machine's load, not the selection).
 
 The randomised family is not flown: its F1 stays 0.996 (default rule, 200 cases, seed 0).
 
@@ -189,7 +190,8 @@ Four in 20 s is better than twice in every column (the noise-free check equal), 
 one dominant term. The longer records fail output error on the statically unstable trims (12.5 and
 27.5 deg): three times over 30 s, the regression's start values depart on both records (``identify``:
 "the model diverges ... already at the start values"); four times over 40 s, on the 27.5 deg record,
-and on the 12.5 deg one the fit stops at its 40 iterations unconverged, 170 s of CPU a fit, its bounds
+and on the 12.5 deg one the fit stops at its 40 iterations unconverged, 170 to 216 s of CPU a fit
+(154 s since output error restarts Newton from its own flight), its bounds
 not finite and five of its estimates 19-106 % off the probe. Three in 20 s leaves the 3-2-1-1s'
 mirroring odd (two of one sign, one of the other), and its noise-free check falls to 98 of 101.
 
@@ -265,8 +267,10 @@ overall, the fraction of cases recovered exactly, and the CPU time per selection
 
     OPENBLAS_NUM_THREADS=1 python benchmarks/structure.py [--cases 200 (0: the F-16 alone)] [--seed 0] [--weak] [--no-f16] [--no-stlsq] [--f16-lateral-repeats 2] [--f16-lateral-s 24] [--f16-longitudinal-repeats 4] [--f16-longitudinal-s 20] [--f16-records 3] [--f16-method output-error] [--f16-retest]
 
-About four minutes of CPU, most of it STLSQ's cross-validation (``--no-stlsq`` leaves it out: 34 s); the F-16's
-records are flown afresh, their inputs sized by flying them first (about 20 s).
+The F-16 family alone (``--no-stlsq --cases 0``), its local records flown three times each, takes about
+six minutes of CPU on the shared machine; STLSQ's cross-validation over the randomised family takes most
+of the rest (``--no-stlsq`` leaves it out). The F-16's records are flown afresh, their inputs sized by
+flying them first (about 20 s).
 """
 from __future__ import annotations
 

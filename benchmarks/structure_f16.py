@@ -30,8 +30,7 @@ fixed 3 deg the sweep from 20 deg reached 0.9 deg of sideslip and 7 deg/s of rol
 the card's 2 deg and 20 deg/s, and CY's ``da`` stood at a partial F of 12.5 against 10.7 with the
 truth's own terms."""
 REPEATS = 2
-LATERAL_S, LATERAL_DA_S, LATERAL_DR_S = 12.0, 1.0, 5.0
-LONGITUDINAL_DE_S = 1.0
+LATERAL_S, LATERAL_DA_S, LATERAL_DR_S, LONGITUDINAL_DE_S = 12.0, 1.0, 5.0, 1.0
 """A lateral record's length per repeat and its pulses' start times in the first, s (the ``k``-th
 repeat's start ``k`` lengths later), and the first elevator 3-2-1-1's (the longitudinal record's
 repeats are :data:`LONGITUDINAL_REPEATS`'): the lateral maneuver flown :data:`REPEATS`
@@ -80,7 +79,7 @@ unstable trims and ``identify`` says so ("the model diverges ... already at the 
 at 27.5 deg; at 12.5 deg they stay in the envelope, but Newton's method on the RK4 recursion does not
 converge from the measured states, each iteration flies its 41 perturbed parameter sets in the time
 loop (about 5 s of CPU, against 0.1 s on a 20 s record), and the fit stops at its 40 iterations
-unconverged (170 to 207 s a fit, three fits a record, several more with the re-test). That was the
+unconverged (170 to 216 s a fit, three fits a record, several more with the re-test). That was the
 stall once reported on the 40 s records (6 minutes of CPU, placed at 27.5 deg): not the flight, the
 trim, the probe, the truth's design nor the selection (the 27.5 deg case flown so, alone, takes 18 s
 of CPU with its chain, its elevator within -12.0..+0.7 deg, 0.9 % past zero; at 12.5 deg within
@@ -381,7 +380,7 @@ def f16_family(rules, repeats=REPEATS, method="output-error", retest=False, long
                           lateral_s=lateral_s, records=records, **which):
         coefficients = {"lateral": LATERAL_COEFFICIENTS, "longitudinal": LONGITUDINAL_COEFFICIENTS}.get(
             case.kind, LATERAL_COEFFICIENTS + LONGITUDINAL_COEFFICIENTS)
-        reference = decide_reference(None, None, None, case.records)  # the first record's mean, as sidplan's default
+        reference = decide_reference(None, None, None, case.records)  # as sidplan's default: alpha, beta the first record's mean, V all records'
         clean_variables = record_variables(case.clean, reference)
         # sidplan's excitation guard on the measured records, as determine_structure applies it.
         moving = excitation(case.records)

@@ -49,7 +49,7 @@ def structure_section(structure: StructureResult | None, *, id: str = "structure
     sidak = next(iter(structure.steps.values())).multiplicity == "sidak"
     blocks: list[Block] = [
         Paragraph(
-            "Stepwise regression of each coefficient the record implies (equation error) on the model's terms, "
+            "Stepwise regression of each coefficient the records imply (equation error) on the model's terms, "
             "which are forced in, and its candidates: a candidate enters on the largest partial F-ratio above F-in, "
             + ("set for the largest of the candidates offered (Šidák), not for one test, " if sidak else "")
             + "a term leaves when its F-ratio falls below F-out. The model kept is chosen by the criterion "

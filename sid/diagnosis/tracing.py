@@ -145,7 +145,7 @@ def diagnose(
     spec : the declared model.
     confidence : of the significance tests (and of structure determination when ``start`` is None).
     start : start values of the first fit (by name, or in ``spec.parameter_names`` order); None runs
-        structure determination on the first record for them and for the candidates' selection.
+        structure determination on all the records for them and for the candidates' selection.
     holdout : records kept out of the fit that judge each addition (else PSE does).
     detectors : default :func:`sid.diagnosis.effects.default_detectors`.
     max_effects : most effects added.

@@ -108,8 +108,10 @@ def _inverse(A: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         scale = np.where(d > 0.0, 1.0 / d, 0.0)
     scaled = A * np.outer(scale, scale)
     values, vectors = np.linalg.eigh(scaled)
-    # A negative eigenvalue is no information, whatever its size: an information (or covariance) has
-    # none but by round-off, and inverted it made the diagonal negative, floored to a bound of 0.
+    # A negative eigenvalue is no information, whatever its size: an information has none but by
+    # round-off, and inverted it made the diagonal negative, floored to a bound of 0. (Filter error's
+    # information is a difference of blocks, whose round-off can turn a direction known to 1e-9 of
+    # the largest negative: that direction's bounds are then infinite, where they were 0 before.)
     singular = values <= _SINGULAR * np.max(np.abs(values), initial=0.0)
     if not singular.any():
         try:

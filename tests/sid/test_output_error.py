@@ -95,15 +95,19 @@ def test_model_error_converges_and_coloured_bounds_exceed_plain():
     assert np.all(ratio >= 1.0) and np.median(ratio) > 1.3
 
 
-def test_unexcited_parameter_gives_a_clear_message():
+def _record_without_aileron():
+    """The known truth flown with the elevator and rudder of :func:`maneuver` and the aileron held."""
+    from tests.known_truth import polynomial_truth
+
     t = np.arange(0.0, 8.0 + 1e-9, 0.04)
     inputs = maneuver(t)
     inputs["da"] = np.zeros_like(t)
-    from tests.known_truth import polynomial_truth
-
     truth = polynomial_truth()
-    record = truth.fly(inputs, truth.trim(Condition(4572.0, alpha_rad=np.radians(6.0))), seed=1)
-    spec = _spec()
+    return truth.fly(inputs, truth.trim(Condition(4572.0, alpha_rad=np.radians(6.0))), seed=1)
+
+
+def test_unexcited_parameter_gives_a_clear_message():
+    record, spec = _record_without_aileron(), _spec()
     with pytest.raises(EstimationError, match=r"cannot separate.*\[CY: da\]"):
         OutputError(spec).fit(record, _truth(spec))
 
@@ -178,18 +182,12 @@ def test_after_newton_fails_from_the_record_the_fit_restarts_from_its_own_flight
 
 def test_a_fit_its_information_cannot_determine_says_which_bounds_are_infinite():
     # Without the identifiability check, a record without aileron still fits; the aileron terms'
-    # bounds are infinite, never a finite (or zero) number, and the message says so and why.
-    t = np.arange(0.0, 8.0 + 1e-9, 0.04)
-    inputs = maneuver(t)
-    inputs["da"] = np.zeros_like(t)
-    from tests.known_truth import polynomial_truth
-
-    truth = polynomial_truth()
-    record = truth.fly(inputs, truth.trim(Condition(4572.0, alpha_rad=np.radians(6.0))), seed=1)
-    spec = _spec()
+    # (and the constants') bounds are infinite, never a finite (or zero) number, and the message says so and why.
+    record, spec = _record_without_aileron(), _spec()
     result = OutputError(spec, check_identifiable=False, max_iter=3).fit(record, _truth(spec)).result_
     unknown = [name for name, bound in zip(result.names, result.crb) if np.isinf(bound)]
-    assert {"CY: da", "Cl: da", "Cn: da"} <= set(unknown)
+    # The held aileron is its trim value throughout: its terms and the constants are one column.
+    assert set(unknown) == {"CY: 1", "CY: da", "Cl: 1", "Cl: da", "Cn: 1", "Cn: da"}
     assert np.all(np.isinf(result.crb_coloured[[result.names.index(n) for n in unknown]]))
     assert np.all(np.isfinite(result.crb[[i for i, n in enumerate(result.names) if n not in unknown]]))
     assert f"the information at the estimate is singular, so the bounds of {', '.join(unknown)} are infinite" in result.message
