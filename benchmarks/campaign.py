@@ -274,11 +274,12 @@ FAMILIES = {
 }
 
 
-def config(family: Family, alphas: list[float], scratch: Path, duration: float | None = None) -> CampaignConfig:
+def config(family: Family, alphas: list[float], scratch: Path, duration: float | None = None, records: int = 1) -> CampaignConfig:
     """The family's experiment at ``alphas``; its model's candidate pools without powers of beta
     (a longitudinal flight holds beta near zero, and a beta term picked from noise would ask the
     design for an input the elevator cannot give), with the family's ``offered`` candidates besides,
-    and every point's longest maneuver ``duration`` s where given (None: the file's ``[limits]``)."""
+    and every point's longest maneuver ``duration`` s where given (None: the file's ``[limits]``),
+    flown as ``records`` separate records (``[campaign] records``)."""
     path = family.experiment
     data = dict(read_toml(path, "experiment file", ConfigError))
     if duration is not None:
@@ -292,7 +293,7 @@ def config(family: Family, alphas: list[float], scratch: Path, duration: float |
     data["model"] = {**data["model"], "file": str(scratch)}
     if family.aircraft is not None:
         data["truth"] = {**data.get("truth", {}), "aircraft": family.aircraft}
-    data["campaign"] = {"alpha_deg": alphas}
+    data["campaign"] = {"alpha_deg": alphas, "records": records}
     return CampaignConfig.from_dict(data, source=str(path), base=path.parent)
 
 
@@ -328,18 +329,22 @@ def main() -> None:
     parser.add_argument("--out", type=Path, help="write each family's campaign.json, global.json and report into OUT/FAMILY")
     parser.add_argument("--duration", type=float,
                         help="every point's longest maneuver, s, in place of the experiment files' [limits] duration")
+    parser.add_argument("--records", type=int, default=1,
+                        help="records of each point's designed maneuver, flown from its trim and identified together (default 1)")
     args = parser.parse_args()
     if args.draws < 1:
         parser.error("--draws must be at least 1")
     if args.duration is not None and args.duration <= 0.0:
         parser.error("--duration must be positive (s)")
+    if args.records < 1:
+        parser.error("--records must be at least 1")
     alphas = sorted(args.alpha_deg)
     between = [0.5 * (a + b) for a, b in zip(alphas, alphas[1:])]
     scratch = Path(tempfile.mkdtemp(prefix="campaign-benchmark-"))
     totals, times = {}, []
     for key in args.families:
         family = FAMILIES[key]
-        cfg = config(family, alphas, scratch / f"{key}-model.toml", args.duration)
+        cfg = config(family, alphas, scratch / f"{key}-model.toml", args.duration, args.records)
         campaign, two = timed(cfg, workers=2)
         print(f"\n== {family.label}: {campaign.summary()}")
         if args.out is not None and campaign.global_model is not None:

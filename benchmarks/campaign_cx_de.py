@@ -85,7 +85,7 @@ def trace(cfg, alpha_deg: float) -> None:
     truth = make_truth(experiment.truth, pitch_hold=point.pitch_hold)
     probe = probe_derivatives(truth, trim)
     flight = evaluate(maneuver, experiment, truth=truth, trim=trim, seed=experiment.seed + DRAW_SEED)
-    freed = _left_out(flight)[1]
+    freed = _left_out([flight.record], flight)[1]
     terms = [str(t) for t in (freed or flight.estimate).spec.coefficients["CX"].terms]
     reference = flight.estimate.reference
     clean, _ = fly(dataclasses.replace(experiment, sensors=experiment.sensors.noiseless()), maneuver, truth=truth, trim=trim)

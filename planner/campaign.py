@@ -5,7 +5,8 @@ in alpha. At each trim alpha of ``[campaign] alpha_deg`` (at the condition's alt
 designs that point's maneuver with the loop of :mod:`planner.loop` (the experiment's limits, its
 excursion limits keeping the flight from departing), flies the final maneuver once more on the truth
 with a fresh noise draw and identifies it (structure determination, then maximum likelihood, as
-:func:`planner.evaluate.evaluate` does). The local estimates and their bounds are joined per
+:func:`planner.evaluate.evaluate` does); with ``[campaign] records = N`` it flies it N times from
+the trim, N records each with its own noise draw, and identifies them together. The local estimates and their bounds are joined per
 parameter by :func:`sid.estimation.global_model.fit_global`.
 
 A point that cannot be trimmed, departs, leaves its excursion limits on every design, or cannot
@@ -34,7 +35,7 @@ import numpy as np
 
 from maneuvers.schedule import Maneuver
 from planner.config import Experiment
-from planner.evaluate import FIT_ITERATIONS, evaluate, fly
+from planner.evaluate import FIT_ITERATIONS, fly
 from planner.loop import baseline, design, peak_excursions
 from planner.parallel import dask_client, default_workers
 from sid.flight.condition import Condition, TrimPoint
@@ -44,7 +45,9 @@ from sid.data.files import atomic_write, read_toml
 from sid.estimation.base import EstimationResult
 from sid.estimation.global_model import PARTIAL_VARIABLES, GlobalModel, TrimValues, fit_global, trim_values
 from sid.estimation.output_error import OutputError
+from sid.data.record import FlightRecord
 from sid.flight.aircraft import Aircraft
+from sid.identification import Identification, identify
 from sid.structure.determine import inseparable_terms
 from sid.structure.equation_error import trim_coefficients
 from sid.model.terms import ABSOLUTE, AeroEffect, Term, aero_variables, parse_term
@@ -61,7 +64,13 @@ SEED_STRIDE = 1000
 
 DRAW_SEED = SEED_STRIDE // 2
 """The campaign flight of draw d at a point flies with that point's seed + DRAW_SEED + d: apart from
-the design's flights (the point's seed + their iteration) and from every other point's."""
+the design's flights (the point's seed + their iteration) and from every other point's. With N
+records a draw, record r of draw d flies with the point's seed + DRAW_SEED + N d + r (one record:
+the seeds above), so no two records of a campaign's draws share their noise."""
+
+
+CAMPAIGN_KEYS = frozenset({"alpha_deg", "records"})
+"""The keys a ``[campaign]`` table may hold."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -74,11 +83,14 @@ class CampaignConfig:
     alpha_deg : the trim angles of attack, deg.
     auto_pitch_hold : the file leaves ``[truth] pitch_hold`` unset and the design may use the
         elevator: the hold is decided per point (module docstring).
+    records : ``[campaign] records``: how many times each point's designed maneuver is flown from its
+        trim, as separate records with their own noise, identified together (default 1).
     """
 
     experiment: Experiment
     alpha_deg: tuple[float, ...]
     auto_pitch_hold: bool
+    records: int = 1
 
     @classmethod
     def read(cls, path: str | os.PathLike[str]) -> CampaignConfig:
@@ -91,8 +103,12 @@ class CampaignConfig:
         table = data.pop("campaign", None)
         if not isinstance(table, Mapping) or "alpha_deg" not in table:
             raise ConfigError(f"{source}: the [campaign] table with alpha_deg = [...] (trim angles of attack, deg) is missing")
-        if set(table) - {"alpha_deg"}:
-            raise ConfigError(f"{source}: [campaign] has unknown key(s) {', '.join(sorted(set(table) - {'alpha_deg'}))}")
+        if set(table) - CAMPAIGN_KEYS:
+            raise ConfigError(f"{source}: [campaign] has unknown key(s) {', '.join(sorted(set(table) - CAMPAIGN_KEYS))}")
+        records = table.get("records", 1)
+        if not isinstance(records, int) or isinstance(records, bool) or records < 1:
+            raise ConfigError(f"{source}: [campaign] records must be a whole number of at least 1 (how many times each "
+                              f"point's designed maneuver is flown from its trim, identified together), got {records!r}")
         alphas = table["alpha_deg"]
         if (not isinstance(alphas, list) or not alphas
                 or not all(isinstance(a, (int, float)) and not isinstance(a, bool) and math.isfinite(a) for a in alphas)):
@@ -103,7 +119,7 @@ class CampaignConfig:
         if experiment.limits is None:
             raise ConfigError(f"{source}: a campaign designs every point's maneuver and needs a [limits] table")
         auto = "pitch_hold" not in data.get("truth", {}) and "de" in experiment.limits.amplitude and experiment.truth != "table"
-        return cls(experiment, tuple(float(a) for a in sorted(alphas)), auto)
+        return cls(experiment, tuple(float(a) for a in sorted(alphas)), auto, records)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -128,6 +144,7 @@ class CampaignPoint:
         the same flight with it freed (:func:`_left_out`); not part of the local model.
     flown : the designed maneuver was flown for identification (whatever became of that flight):
         :func:`redraw` flies it again.
+    records : how many records of it were flown and identified together (0: none was flown).
     """
 
     alpha_deg: float
@@ -144,6 +161,7 @@ class CampaignPoint:
     at_trim: Mapping[str, TrimValues] = dataclasses.field(default_factory=dict)
     left_out: Mapping[str, tuple[float, float]] = dataclasses.field(default_factory=dict)
     flown: bool = False
+    records: int = 0
 
     @property
     def alpha(self) -> float:
@@ -158,7 +176,7 @@ class CampaignPoint:
         return {
             "alpha_deg": self.alpha_deg, "status": self.status, "reason": self.reason,
             "condition": self.trim.to_dict() if self.trim is not None else None,
-            "pitch_hold": self.pitch_hold,
+            "pitch_hold": self.pitch_hold, "records": self.records,
             "maneuver": {"duration": self.duration, "toml": self.maneuver} if self.maneuver else None,
             "design": dict(self.design), "coefficients": coefficients, "peaks": dict(self.peaks), "probe": self.probe,
             "at_trim": {c: v.to_json() for c, v in self.at_trim.items()},
@@ -198,7 +216,7 @@ class Campaign(Summarised):
         experiment = self.config.experiment
         return {
             "truth": experiment.truth, "model": experiment.model.name, "altitude_m": experiment.condition.altitude_m,
-            "alpha_deg": list(self.config.alpha_deg), "points": [p.to_json() for p in self.points],
+            "alpha_deg": list(self.config.alpha_deg), "records": self.config.records, "points": [p.to_json() for p in self.points],
             "not_identified": [{"alpha_deg": p.alpha_deg, "status": p.status, "reason": p.reason} for p in self.reported],
             "wall_time_s": self.wall_time_s, "workers": self.workers,
         }
@@ -215,7 +233,8 @@ class Campaign(Summarised):
         lines = [f"campaign on {self.config.experiment.truth}, model '{self.config.experiment.model.name}': "
                  f"{len(self.identified)} of {len(self.points)} points identified in {self.wall_time_s:.1f} s"]
         for p in self.points:
-            detail = (f"{len(p.estimates)} parameters, {p.duration:.1f} s maneuver" + (", pitch hold" if p.pitch_hold else "")
+            detail = (f"{len(p.estimates)} parameters, {p.duration:.1f} s maneuver" + (f" x {p.records}" if p.records > 1 else "")
+                      + (", pitch hold" if p.pitch_hold else "")
                       if p.status == "identified" else p.reason)
             lines.append(f"  alpha {p.alpha_deg:5.1f} deg: {p.status}: {detail}")
         return "\n".join(lines)
@@ -253,8 +272,13 @@ def _needs_hold(experiment: Experiment, trim: TrimPoint) -> bool:
     except SimulationError:
         return True
     limits = experiment.limits.excursion
-    peaks = {c: float(np.max(np.abs(record[c] - trim.state.get(c, 0.0)))) for c in limits if c in record}
-    return bool(_within(peaks, limits))
+    return bool(_within(_peaks([record], trim, limits), limits))
+
+
+def _peaks(records: Sequence[FlightRecord], trim: TrimPoint, channels) -> dict[str, float]:
+    """Largest |channel - trim value| over ``records``, for the channels with an excursion limit."""
+    return {c: max(float(np.max(np.abs(r[c] - trim.state.get(c, 0.0)))) for r in records)
+            for c in channels if c in records[0]}
 
 
 def fly_point(config: CampaignConfig, index: int) -> CampaignPoint:
@@ -287,35 +311,38 @@ def fly_point(config: CampaignConfig, index: int) -> CampaignPoint:
         worst = max(over, key=over.get)
         return CampaignPoint(alpha_deg, "outside limits", f"no design stayed within the excursion limits: the best overshoots "
                              f"{worst} by {100 * (over[worst] - 1):.0f} %", **common)
-    return _fly_designed(experiment, maneuver, 0, common | {"alpha_deg": alpha_deg})
+    return _fly_designed(experiment, maneuver, 0, config.records, common | {"alpha_deg": alpha_deg})
 
 
-def _fly_designed(experiment: Experiment, maneuver: Maneuver, draw: int, common: Mapping[str, Any],
+def _fly_designed(experiment: Experiment, maneuver: Maneuver, draw: int, records: int, common: Mapping[str, Any],
                   probe: Mapping[str, Mapping[str, float]] | None = None) -> CampaignPoint:
     """The campaign flight of a designed ``maneuver`` with the sensor noise of ``draw`` (0: the
-    campaign's own), identified; ``common`` holds the point's fields up to its design, ``probe`` the
-    truth's derivatives at the trim where already known (they do not depend on the noise)."""
+    campaign's own), flown ``records`` times from the trim (:data:`DRAW_SEED`) and identified
+    together; ``common`` holds the point's fields up to its design, ``probe`` the truth's derivatives
+    at the trim where already known (they do not depend on the noise)."""
     trim, hold, limits = common["trim"], common["pitch_hold"], experiment.limits.excursion
-    common = {**common, "flown": True}
+    common = {**common, "flown": True, "records": records}
     truth = make_truth(experiment.truth, pitch_hold=hold)
     try:
-        flight = evaluate(maneuver, experiment, truth=truth, trim=trim, seed=experiment.seed + DRAW_SEED + draw)
+        flown = [fly(experiment, maneuver, truth=truth, trim=trim, seed=experiment.seed + DRAW_SEED + records * draw + r)[0]
+                 for r in range(records)]
+        found = identify(flown, experiment.model, max_iter=FIT_ITERATIONS)
     except SimulationError as err:
         return CampaignPoint(status="departed", reason=f"the campaign flight departed: {err}", **common)
     except SidplanError as err:
         return CampaignPoint(status="not identified", reason=f"the campaign flight could not be identified: {err}", **common)
-    peaks = peak_excursions(flight, trim, limits)
+    peaks = _peaks(flown, trim, limits)
     over = _within(peaks, limits)
     if over:
         worst = max(over, key=over.get)
         return CampaignPoint(status="outside limits", reason=f"the campaign flight overshot {worst} by {100 * (over[worst] - 1):.0f} %",
                              peaks=peaks, **common)
-    estimate = flight.estimate
+    estimate = found.estimate
     estimates = {n: (float(v), float(s)) for n, v, s in zip(estimate.names[: estimate.n_aero], estimate.values, estimate.crb_coloured)}
-    left_out, freed = _left_out(flight)
+    left_out, freed = _left_out(flown, found)
     return CampaignPoint(status="identified", estimates=estimates, peaks=peaks,
                          probe=_probe(truth, trim) if probe is None else probe,
-                         at_trim=_at_trim(estimate, trim, left_out, flight.record.aircraft, freed),
+                         at_trim=_at_trim(estimate, trim, left_out, flown[0].aircraft, freed),
                          left_out={e.name: v for e, v in left_out.items()}, **common)
 
 
@@ -329,7 +356,7 @@ def refly_point(config: CampaignConfig, point: CampaignPoint, draw: int) -> Camp
     experiment = dataclasses.replace(_point_experiment(config.experiment, point.alpha_deg, index), pitch_hold=point.pitch_hold)
     common = dict(alpha_deg=point.alpha_deg, trim=point.trim, pitch_hold=point.pitch_hold, maneuver=point.maneuver,
                   duration=point.duration, design=point.design)
-    return _fly_designed(experiment, Maneuver.from_toml(point.maneuver), draw, common, point.probe)
+    return _fly_designed(experiment, Maneuver.from_toml(point.maneuver), draw, config.records, common, point.probe)
 
 
 BESIDE_A_PARTIAL: frozenset[Term] = frozenset(parse_term(a) for a in ABSOLUTE)
@@ -356,10 +383,11 @@ moves from -0.021 to -0.009 against -0.032, and on the benchmark's three draws t
 campaign passed one cell-draw fewer (131 of 135 against 132)."""
 
 
-def _left_out(flight) -> tuple[dict[AeroEffect, tuple[float, float]], EstimationResult | None]:
+def _left_out(records: Sequence[FlightRecord], found: Identification
+              ) -> tuple[dict[AeroEffect, tuple[float, float]], EstimationResult | None]:
     """Each derivative (a candidate of degree one in a variable of
     :data:`~sid.estimation.global_model.PARTIAL_VARIABLES`) the structure step left out of the point's
-    local model -> (value, coloured bound) of maximum likelihood on the same flight with them all
+    local model -> (value, coloured bound) of maximum likelihood on the same ``records`` with them all
     freed, from the local estimate (none where that fit fails, or a bound is not finite); and that
     freed fit (None where there is none), whose partials at the trim :func:`_at_trim` takes.
 
@@ -373,7 +401,7 @@ def _left_out(flight) -> tuple[dict[AeroEffect, tuple[float, float]], Estimation
     separate them (:func:`sid.structure.determine.inseparable_terms`), the terms of
     :data:`BESIDE_A_PARTIAL`: a surface's derivative is freed beside the other half of its slope
     at the trim."""
-    spec, estimate = flight.structure.spec, flight.estimate
+    spec, estimate = found.structure.spec, found.estimate
     dropped = {c: tuple(t for t in s.candidates if t.degree == 1 and t.factors[0][0] in PARTIAL_VARIABLES)
                for c, s in spec.coefficients.items()}
     dropped = {c: ts for c, ts in dropped.items() if ts}
@@ -383,11 +411,11 @@ def _left_out(flight) -> tuple[dict[AeroEffect, tuple[float, float]], Estimation
                        if t in BESIDE_A_PARTIAL and any(d.factors[0][0] == ABSOLUTE[t.factors[0][0]] for d in ts))
               for c, ts in dropped.items()}
     terms = {c: spec.coefficients[c].terms + ts + beside[c] for c, ts in dropped.items()}
-    held = inseparable_terms(flight.record, spec.with_terms(terms), beside)
+    held = inseparable_terms(records, spec.with_terms(terms), beside)
     wider = spec.with_terms({c: tuple(t for t in ts if t not in held.get(c, ())) for c, ts in terms.items()})
     try:
         freed = OutputError(wider, max_iter=FIT_ITERATIONS, check_identifiable=False).fit(
-            flight.record, dict(zip(estimate.names, estimate.values))).result_
+            records, dict(zip(estimate.names, estimate.values))).result_
     except SidplanError:
         return {}, None
     found = {n: (float(v), float(s)) for n, v, s in zip(freed.names, freed.values, freed.crb_coloured)}

@@ -171,17 +171,19 @@ def determine_structure(
                            {name: tuple(t.name for t in terms) for name, terms in unexcited.items() if terms})
 
 
-def inseparable_terms(record: FlightRecord, spec: ModelSpec, free: Mapping[str, Sequence[Term]]
+def inseparable_terms(records: FlightRecord | Sequence[FlightRecord], spec: ModelSpec, free: Mapping[str, Sequence[Term]]
                       ) -> dict[str, tuple[Term, ...]]:
-    """Coefficient -> those of its ``free`` terms that ``record`` cannot tell from the others: the
+    """Coefficient -> those of its ``free`` terms that ``records`` (one, or several fitted together,
+    their samples stacked) cannot tell from the others: the
     regressor is numerically zero (the variable does not move) or a linear combination of the
     coefficient's other terms, at the tolerance of :func:`sid.structure.least_squares.least_squares`,
     which would refuse the fit. The terms not in ``free`` are taken first, then the free ones in their
     order, each kept when it adds a dimension; only coefficients with such a term are listed. A
     surface's absolute deflection on a record whose surface keeps one sign is the surface's own
     regressor up to sign (:data:`~sid.model.terms.ABSOLUTE`)."""
-    reference = spec.reference_for([record])
-    variables = record_variables(record, reference, rate_speed=spec.rate_speed_for(reference.V))
+    records = [records] if isinstance(records, FlightRecord) else list(records)
+    reference = spec.reference_for(records)
+    variables = _stacked([record_variables(r, reference, rate_speed=spec.rate_speed_for(reference.V)) for r in records])
     out = {}
     for name, coef in spec.coefficients.items():
         own = set(free.get(name, ()))

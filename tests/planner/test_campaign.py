@@ -12,7 +12,8 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from planner.campaign import CampaignConfig, derivatives_at, redraw, run_campaign, write_outputs
+import planner.campaign
+from planner.campaign import CampaignConfig, derivatives_at, redraw, refly_point, run_campaign, write_outputs
 from planner.cli import app
 from reports.document import Figure
 from sid.errors import ConfigError
@@ -228,6 +229,46 @@ def test_a_campaign_file_without_trims_is_refused_by_name(tmp_path):
         CampaignConfig.read(path)
 
 
+def test_a_campaign_files_records_must_be_a_whole_number_of_at_least_one(tmp_path):
+    path = campaign_file(tmp_path / "c.toml")
+    assert CampaignConfig.read(path).records == 1
+    for bad in ("0", "2.5", "true", '"3"'):
+        path.write_text(campaign_file(path).read_text() + f"records = {bad}\n")
+        with pytest.raises(ConfigError, match=r"c.toml: \[campaign\] records must be a whole number of at least 1"):
+            CampaignConfig.read(path)
+    path.write_text(campaign_file(path).read_text() + "records = 3\n")
+    assert CampaignConfig.read(path).records == 3
+
+
+def test_a_point_flown_as_two_records_flies_the_same_maneuver_with_other_noise_and_fits_both(flown, monkeypatch):
+    # The structure benchmark's lesson: the same maneuver flown again from the trim, fitted together,
+    # tightens every bound without the longer record's divergence on an unstable trim.
+    path, campaign = flown
+    config = dataclasses.replace(campaign.config, records=2)
+    one = next(p for p in campaign.identified if p.alpha_deg == ALPHAS[2])
+    flights = []
+    real_fly = planner.campaign.fly
+
+    def spy(*args, **kwargs):
+        flights.append(real_fly(*args, **kwargs))
+        return flights[-1]
+
+    monkeypatch.setattr(planner.campaign, "fly", spy)
+    two = refly_point(config, one, 0)
+    assert two.status == "identified" and two.records == 2 and one.records == 1
+    assert two.to_json()["records"] == 2
+    (first, _), (second, _) = flights
+    np.testing.assert_array_equal(first["de"] - first["de"][0], second["de"] - second["de"][0])  # one maneuver
+    assert not np.allclose(first["q"], second["q"])  # each record its own noise draw
+    shared = sorted(set(one.estimates) & set(two.estimates))
+    assert len(shared) >= 5
+    ratios = [two.estimates[n][1] / one.estimates[n][1] for n in shared]
+    # Two records halve the information's inverse: bounds near 1/sqrt(2) of one record's (the first
+    # record is the one-record point's own flight). The coloured bounds also follow each fit's
+    # residuals, so one of them may not shrink.
+    assert np.median(ratios) < 0.85 and np.mean(np.array(ratios) < 1.0) >= 0.75, dict(zip(shared, ratios))
+
+
 def test_a_left_out_derivatives_partial_at_the_trim_is_its_freed_fits_own():
     # Freed beside the kept CX: abs_de, CX: de is the freed fit's de given the freed fit's abs_de:
     # the partial at the trim (elevator below zero, abs_de = -de) is their difference in that fit,
@@ -298,7 +339,7 @@ def test_a_left_out_control_derivative_is_freed_beside_what_makes_its_slope_at_t
     assert np.any(record["de"] > 0.0) and np.any(record["de"] < 0.0)
     model = model_spec(HELD_MODEL)
     estimate = OutputError(model, max_iter=FIT_ITERATIONS).fit(record, {n: VALUES.get(n, 0.0) for n in model.parameter_names}).result_
-    left_out, freed = _left_out(SimpleNamespace(structure=SimpleNamespace(spec=model), estimate=estimate, record=record))
+    left_out, freed = _left_out([record], SimpleNamespace(structure=SimpleNamespace(spec=model), estimate=estimate))
     assert {e.name for e in left_out} == {"CX: qhat", "CX: de"}  # abs_de is carried, not joined
     cx = _at_trim(estimate, trim, left_out, FIGHTER, freed)["CX"]
     k = cx.index("d/de")
