@@ -197,6 +197,32 @@ duration. The longer card moves the 20 deg point's noise-free CX: de to +0.025 (
 +0.006 +- 0.034 (20 s; 10 s: -0.020 +- 0.030) against -0.032, its structure noise-free -0.035 and
 -0.050, and the six points still do not carry the slope. Not adopted: the card stays the file's 10
 s.
+
+**Each point's maneuver flown as several records** (``--records N``, ``[campaign] records``, added
+2026-12-21): the designed maneuver flown N times from the point's trim, each record its own noise
+draw, identified together (as the structure benchmark flies its local maneuvers; the card stays
+10 s, so no record is longer). ``--no-speedup --draws 3``, load 3.7-5.1:
+
+============  ===========  ============  ==============  ==============  ==============
+family        records      campaign's    over the draws  in every draw   wall, 2 workers
+============  ===========  ============  ==============  ==============  ==============
+longitudinal  1            44 of 45      132 of 135      43 of 45        62.4 s + 40.0 s
+longitudinal  3            44 of 45      130 of 135      42 of 45        64.1 s + 26.0 s
+lateral       3            73 of 75      219 of 225      72 of 75        107.6 s + 16.4 s
+table         3            44 of 44      130 of 132      42 of 44        87.4 s + 28.3 s
+============  ===========  ============  ==============  ==============  ==============
+
+(one record: lateral 75 of 75, 221 of 225; table 42 of 44, 130 of 132, as measured above.)
+Longitudinal, three records: CX: de at 27.5 deg now passes in the campaign's draw (-0.018 +- 0.014
+against -0.034; 2 of 3 draws, was 1), the global CX: de a line in it, and CX: de at 7.5 deg 2 of 3
+(was 3); but CX: alpha at 7.5 deg misses in every draw (0.565 +- 0.048 against 0.406; one record:
+0.4044 +- 0.0053, the cell slope from the trims' values), the global CX: alpha no longer the cell
+slopes there (12.5 deg 0.665 +- 0.050, was 0.7295 +- 0.0087). Presumably the points' partials,
+three times as informative, now outweigh the cells in the join (the local partial at a table's row
+averages two cells); not traced. Lateral,
+three records: CY: rhat at 27.5 deg misses (0.900 +- 0.091 against 0.537; 1 of 3) and Cn: phat at
+27.5 deg in every draw (-0.047 +- 0.030 against -0.143; was 1 of 3). Not adopted: the default
+stays one record.
 """
 from __future__ import annotations
 
