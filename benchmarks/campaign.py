@@ -197,6 +197,32 @@ duration. The longer card moves the 20 deg point's noise-free CX: de to +0.025 (
 +0.006 +- 0.034 (20 s; 10 s: -0.020 +- 0.030) against -0.032, its structure noise-free -0.035 and
 -0.050, and the six points still do not carry the slope. Not adopted: the card stays the file's 10
 s.
+
+**Each point's maneuver flown as several records** (``--records N``, ``[campaign] records``, added
+2026-12-21): the designed maneuver flown N times from the point's trim, each record its own noise
+draw, identified together (as the structure benchmark flies its local maneuvers; the card stays
+10 s, so no record is longer). ``--no-speedup --draws 3``, load 3.7-5.1:
+
+============  ===========  ============  ==============  ==============  ==============
+family        records      campaign's    over the draws  in every draw   wall, 2 workers
+============  ===========  ============  ==============  ==============  ==============
+longitudinal  1            44 of 45      132 of 135      43 of 45        62.4 s + 40.0 s
+longitudinal  3            44 of 45      130 of 135      42 of 45        64.1 s + 26.0 s
+lateral       3            73 of 75      219 of 225      72 of 75        107.6 s + 16.4 s
+table         3            44 of 44      130 of 132      42 of 44        87.4 s + 28.3 s
+============  ===========  ============  ==============  ==============  ==============
+
+(one record: lateral 75 of 75, 221 of 225; table 42 of 44, 130 of 132, as measured above.)
+Longitudinal, three records: CX: de at 27.5 deg now passes in the campaign's draw (-0.018 +- 0.014
+against -0.034; 2 of 3 draws, was 1), the global CX: de a line in it, and CX: de at 7.5 deg 2 of 3
+(was 3); but CX: alpha at 7.5 deg misses in every draw (0.565 +- 0.048 against 0.406; one record:
+0.4044 +- 0.0053, the cell slope from the trims' values), the global CX: alpha no longer the cell
+slopes there (12.5 deg 0.665 +- 0.050, was 0.7295 +- 0.0087). Presumably the points' partials,
+three times as informative, now outweigh the cells in the join (the local partial at a table's row
+averages two cells); not traced. Lateral,
+three records: CY: rhat at 27.5 deg misses (0.900 +- 0.091 against 0.537; 1 of 3) and Cn: phat at
+27.5 deg in every draw (-0.047 +- 0.030 against -0.143; was 1 of 3). Not adopted: the default
+stays one record.
 """
 from __future__ import annotations
 
@@ -274,11 +300,12 @@ FAMILIES = {
 }
 
 
-def config(family: Family, alphas: list[float], scratch: Path, duration: float | None = None) -> CampaignConfig:
+def config(family: Family, alphas: list[float], scratch: Path, duration: float | None = None, records: int = 1) -> CampaignConfig:
     """The family's experiment at ``alphas``; its model's candidate pools without powers of beta
     (a longitudinal flight holds beta near zero, and a beta term picked from noise would ask the
     design for an input the elevator cannot give), with the family's ``offered`` candidates besides,
-    and every point's longest maneuver ``duration`` s where given (None: the file's ``[limits]``)."""
+    and every point's longest maneuver ``duration`` s where given (None: the file's ``[limits]``),
+    flown as ``records`` separate records (``[campaign] records``)."""
     path = family.experiment
     data = dict(read_toml(path, "experiment file", ConfigError))
     if duration is not None:
@@ -292,7 +319,7 @@ def config(family: Family, alphas: list[float], scratch: Path, duration: float |
     data["model"] = {**data["model"], "file": str(scratch)}
     if family.aircraft is not None:
         data["truth"] = {**data.get("truth", {}), "aircraft": family.aircraft}
-    data["campaign"] = {"alpha_deg": alphas}
+    data["campaign"] = {"alpha_deg": alphas, "records": records}
     return CampaignConfig.from_dict(data, source=str(path), base=path.parent)
 
 
@@ -328,18 +355,22 @@ def main() -> None:
     parser.add_argument("--out", type=Path, help="write each family's campaign.json, global.json and report into OUT/FAMILY")
     parser.add_argument("--duration", type=float,
                         help="every point's longest maneuver, s, in place of the experiment files' [limits] duration")
+    parser.add_argument("--records", type=int, default=1,
+                        help="records of each point's designed maneuver, flown from its trim and identified together (default 1)")
     args = parser.parse_args()
     if args.draws < 1:
         parser.error("--draws must be at least 1")
     if args.duration is not None and args.duration <= 0.0:
         parser.error("--duration must be positive (s)")
+    if args.records < 1:
+        parser.error("--records must be at least 1")
     alphas = sorted(args.alpha_deg)
     between = [0.5 * (a + b) for a, b in zip(alphas, alphas[1:])]
     scratch = Path(tempfile.mkdtemp(prefix="campaign-benchmark-"))
     totals, times = {}, []
     for key in args.families:
         family = FAMILIES[key]
-        cfg = config(family, alphas, scratch / f"{key}-model.toml", args.duration)
+        cfg = config(family, alphas, scratch / f"{key}-model.toml", args.duration, args.records)
         campaign, two = timed(cfg, workers=2)
         print(f"\n== {family.label}: {campaign.summary()}")
         if args.out is not None and campaign.global_model is not None:
