@@ -239,16 +239,17 @@ from pathlib import Path
 
 import tomli_w
 
-from planner.campaign import Campaign, CampaignConfig, redraw, run_campaign, write_outputs
-from planner.reporting.campaign import PROBED
-from sid.flight.condition import Condition
-from sid.errors import ConfigError
-from sid.data.files import read_toml
-from sid.truth.jsbsim import JSBSimTruth
-from sid.truth.probe import probe_derivatives
-
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))  # the table aircraft's known derivatives live with the tests
+# This checkout's code, not whichever one an editable install elsewhere points at; and the table
+# aircraft's known derivatives, which live with the tests.
+sys.path.insert(0, str(ROOT))
+from planner.campaign import Campaign, CampaignConfig, redraw, run_campaign, write_outputs  # noqa: E402
+from planner.reporting.campaign import PROBED  # noqa: E402
+from sid.flight.condition import Condition  # noqa: E402
+from sid.errors import ConfigError  # noqa: E402
+from sid.data.files import read_toml  # noqa: E402
+from sid.truth.jsbsim import JSBSimTruth  # noqa: E402
+from sid.truth.probe import probe_derivatives  # noqa: E402
 from tests.known_truth import FIGHTER_LATERAL_DERIVATIVES  # noqa: E402
 REL_TOLERANCE = 0.20
 BOUNDS_TOLERANCE = 3.0
