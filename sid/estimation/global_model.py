@@ -41,18 +41,11 @@ nested tests' family level is 4.1 %, not 5 % (the exact 5 % bars 13.6, 18.2 and 
 and 58.2). The price is power: the probe's CX_de (0.080 at 5 deg to -0.036 at 30) got its slope in
 54 % of draws at the bounds, 8 % at 3 times.
 
-What that costs the F-16 campaign's CX_de (``benchmarks/campaign.py``, longitudinal, three noise
-draws, 2026-12-21): the global curve is a constant in two draws (slope F 11.4 and 6.9 against 15.5)
-and a line in one (20.4). The test is not what hides it: at the points' bounds (0.015-0.037, 5 to 30
-deg) the probe's own values give F 23 and a line through -0.028 +- 0.015 at 27.5 deg (probe -0.034),
-and the points' ten-draw means (30 deg: the three draws'), biased by up to 1.5 of their bounds by
-their local models (20 deg +0.03, 10 deg -0.016), 19. What is left is the points' noise, which their
-bounds do measure (ten draws' scatter 0.032, 0.020, 0.017, 0.017 at 5-20 deg against bounds 0.037,
-0.019, 0.015, 0.024): about the probe's values with errors at the bounds the slope enters 56 % of
-the time and the curve holds the probe at 27.5 deg within 20 % or 3 bounds in 85 %; about the biased
-means 43 % and 67 %. No test that keeps its level however far the bounds understate the errors does
-much better on six points: in that limit the F is the uniformly most powerful invariant test of one
-added power, and the exact bar above would change none of the three draws.
+On the F-16 campaign's CX_de the test is not what keeps the curve a constant: with the probe's own
+values at the points' bounds the slope's F is 23 against 15.5; the points' noise and their local models'
+bias are (``benchmarks/campaign.py``'s docstring has the figures). On six points no test that keeps its
+level however far the bounds understate the errors does much better: in that limit the F is the
+uniformly most powerful invariant test of one added power.
 
 **The values at the trims** (``fit_global`` with each point's :class:`TrimValues`). A term of degree
 one in a variable is joined as the local model's partial derivative by it at the trim, cross terms
