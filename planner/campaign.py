@@ -383,7 +383,7 @@ moves from -0.021 to -0.009 against -0.032, and on the benchmark's three draws t
 campaign passed one cell-draw fewer (131 of 135 against 132)."""
 
 
-def _left_out(records: Sequence[FlightRecord], found: Identification
+def _left_out(records: Sequence[FlightRecord], local: Identification
               ) -> tuple[dict[AeroEffect, tuple[float, float]], EstimationResult | None]:
     """Each derivative (a candidate of degree one in a variable of
     :data:`~sid.estimation.global_model.PARTIAL_VARIABLES`) the structure step left out of the point's
@@ -401,7 +401,7 @@ def _left_out(records: Sequence[FlightRecord], found: Identification
     separate them (:func:`sid.structure.determine.inseparable_terms`), the terms of
     :data:`BESIDE_A_PARTIAL`: a surface's derivative is freed beside the other half of its slope
     at the trim."""
-    spec, estimate = found.structure.spec, found.estimate
+    spec, estimate = local.structure.spec, local.estimate
     dropped = {c: tuple(t for t in s.candidates if t.degree == 1 and t.factors[0][0] in PARTIAL_VARIABLES)
                for c, s in spec.coefficients.items()}
     dropped = {c: ts for c, ts in dropped.items() if ts}
