@@ -336,16 +336,17 @@ def stacked(pool, variables):
     """The regressors of ``pool`` on each of ``variables`` (one mapping per record), one record's
     rows after another's, as the structure step regresses several records."""
     from sid.model.terms import regressor_matrix
+    from sid.structure.determine import stacked_series
 
-    return np.vstack([regressor_matrix(pool, v) for v in variables])
+    return regressor_matrix(pool, stacked_series(variables))
 
 
 def stacked_coefficients(records, coefficients):
     """The measured ``coefficients`` of ``records``, one record's samples after another's."""
+    from sid.structure.determine import stacked_series
     from sid.structure.equation_error import measured_coefficients
 
-    per = [measured_coefficients(r, coefficients) for r in records]
-    return {coef: np.concatenate([p[coef] for p in per]) for coef in coefficients}
+    return stacked_series([measured_coefficients(r, coefficients) for r in records])
 
 
 def inflation(X, names, terms):

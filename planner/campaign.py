@@ -36,7 +36,7 @@ import numpy as np
 from maneuvers.schedule import Maneuver
 from planner.config import Experiment
 from planner.evaluate import FIT_ITERATIONS, fly
-from planner.loop import baseline, design, peak_excursions
+from planner.loop import baseline, design, peak_excursions, record_excursions
 from planner.parallel import dask_client, default_workers
 from sid.flight.condition import Condition, TrimPoint
 from sid.display import Summarised
@@ -272,13 +272,7 @@ def _needs_hold(experiment: Experiment, trim: TrimPoint) -> bool:
     except SimulationError:
         return True
     limits = experiment.limits.excursion
-    return bool(_within(_peaks([record], trim, limits), limits))
-
-
-def _peaks(records: Sequence[FlightRecord], trim: TrimPoint, channels) -> dict[str, float]:
-    """Largest |channel - trim value| over ``records``, for the channels with an excursion limit."""
-    return {c: max(float(np.max(np.abs(r[c] - trim.state.get(c, 0.0)))) for r in records)
-            for c in channels if c in records[0]}
+    return bool(_within(record_excursions([record], trim, limits), limits))
 
 
 def fly_point(config: CampaignConfig, index: int) -> CampaignPoint:
@@ -331,7 +325,7 @@ def _fly_designed(experiment: Experiment, maneuver: Maneuver, draw: int, records
         return CampaignPoint(status="departed", reason=f"the campaign flight departed: {err}", **common)
     except SidplanError as err:
         return CampaignPoint(status="not identified", reason=f"the campaign flight could not be identified: {err}", **common)
-    peaks = _peaks(flown, trim, limits)
+    peaks = record_excursions(flown, trim, limits)
     over = _within(peaks, limits)
     if over:
         worst = max(over, key=over.get)

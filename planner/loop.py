@@ -115,8 +115,14 @@ near the trim)."""
 
 def peak_excursions(evaluation: Evaluation, trim: TrimPoint, channels) -> dict[str, float]:
     """Largest |channel - trim value| of the flown record, for the channels with an excursion limit."""
-    record = evaluation.record
-    return {c: float(np.max(np.abs(record[c] - trim.state.get(c, 0.0)))) for c in channels if c in record}
+    return record_excursions([evaluation.record], trim, channels)
+
+
+def record_excursions(records, trim: TrimPoint, channels) -> dict[str, float]:
+    """Largest |channel - trim value| over ``records`` (flight records from ``trim``), for the
+    channels with an excursion limit."""
+    return {c: max(float(np.max(np.abs(r[c] - trim.state.get(c, 0.0)))) for r in records)
+            for c in channels if c in records[0]}
 
 
 def baseline(experiment: Experiment) -> Maneuver:

@@ -137,11 +137,11 @@ def determine_structure(
     if not records:
         raise ModelError(f"model '{spec.name}': structure determination needs at least one record")
     reference = spec.reference_for(records)
-    variables = _stacked([record_variables(r, reference, rate_speed=spec.rate_speed_for(reference.V), smooth=smooth)
+    variables = stacked_series([record_variables(r, reference, rate_speed=spec.rate_speed_for(reference.V), smooth=smooth)
                           for r in records])
     moving = excitation(records)
     one_sided = {v for v, surface in ABSOLUTE.items() if not np.min(variables[surface]) < 0.0 < np.max(variables[surface])}
-    measured = _stacked([measured_coefficients(r, spec.coefficients) for r in records])
+    measured = stacked_series([measured_coefficients(r, spec.coefficients) for r in records])
     sources = ", ".join(r.source for r in records)
     steps: dict[str, StepwiseResult] = {}
     chosen, unexcited = {}, {}
@@ -183,7 +183,7 @@ def inseparable_terms(records: FlightRecord | Sequence[FlightRecord], spec: Mode
     regressor up to sign (:data:`~sid.model.terms.ABSOLUTE`)."""
     records = [records] if isinstance(records, FlightRecord) else list(records)
     reference = spec.reference_for(records)
-    variables = _stacked([record_variables(r, reference, rate_speed=spec.rate_speed_for(reference.V)) for r in records])
+    variables = stacked_series([record_variables(r, reference, rate_speed=spec.rate_speed_for(reference.V)) for r in records])
     out = {}
     for name, coef in spec.coefficients.items():
         own = set(free.get(name, ()))
@@ -211,8 +211,9 @@ def _one_sided_copy(term: Term, one_sided: set[str]) -> Term:
     return out
 
 
-def _stacked(per_record: Sequence[Mapping[str, np.ndarray]]) -> dict[str, np.ndarray]:
-    """The records' series of each name, one after the other; a scalar (the reference angles that
+def stacked_series(per_record: Sequence[Mapping[str, np.ndarray]]) -> dict[str, np.ndarray]:
+    """The records' series of each name, one after the other, as the structure step regresses several
+    records (their variables or measured coefficients, one mapping per record); a scalar (the reference angles that
     ride along, :data:`sid.model.terms.REFERENCE_OFFSETS`) is the records' common one."""
     first = per_record[0]
     return {name: np.concatenate([values[name] for values in per_record]) if np.ndim(first[name]) else first[name]
