@@ -241,7 +241,8 @@ leave: two dominant terms, CX's ``alpha`` and ``de`` at 22.5 deg (partial F with
 terms 0.8 and 1.9 against an F-in of 7.4, kept by the rule on the noise-free record and in 80 and
 25 % of fresh noise draws). ``de``'s partial F there is 1.1 / 3.1 / 1.9 / 5.5 from one record to
 four (kept in 5 / 10 / 25 / 40 % of the draws): about 1.1 a record, as the information alone
-would give, and so at the F-in near seven records (extrapolated, not flown). ``alpha`` was found
+would give, and so at the F-in near seven records (extrapolated from this draw; flown, and over
+fresh draws, in the paragraph "More records" below). ``alpha`` was found
 with one and two records; with three and four its partial F is 0.8 and 1.4 (variance inflation 8.8
 among the dominant terms, least squares on them 18 % off without noise: the record hardly tells it
 from them) and the rule keeps it in 80 and 75 % of the draws: this draw's. Local estimates off by more than 15 %: the
@@ -252,6 +253,52 @@ re-test's that one and ``CY: phat`` at 22.5 deg (14.2 -> 15.0 %, 2.0 bounds, aft
 entered: the one estimate the re-test moves out of 15 %). ``CY: da`` at 7.5 deg, output error's
 structure miss of one record (80 %, ``Cn: phat`` left out), is 16 % off with two records (``Cn:
 phat`` kept; 3.2 bounds) and within 15 % with three.
+
+**Lateral repeats** (moved from :data:`benchmarks.structure_f16.REPEATS`). The lateral maneuvers flown four times (48 s, ``benchmarks/structure.py
+--f16-lateral-repeats 4``), the regression's local estimates within 15 % go from 87 to 90 of 98 and
+the output error's from 88 to 92 (CY's misses from four to one, ``phat`` at 17.5 deg, 19 % with a
+spread of 13 % over noise draws), but the 7.5 deg record's ``CY: da`` then has a mean 16 % off the
+probe over noise draws with a spread of 3 % (flown twice: 1 % and 7 %), a bias the longer record
+brings with it: its structure's, not the record's. With the probe's linear terms the rule left out
+added to each coefficient (the completed structure of :func:`benchmarks.structure_f16.completed`; at 7.5 deg on the twice-flown
+record the term that matters is Cn's ``phat``, ``benchmarks/f16_lateral_bias.py``) it is 7 % off, and output error's 21 %
+becomes 6 % (re-measured with the option: regression 90 and output error 92 of 98 within 15 %). The lateral records stay flown twice, the benchmark's figures comparable
+with those before; the four-times figures are the option's, and those of four times in the same
+24 s (``--f16-lateral-s 24``) are in the paragraph "Longitudinal repeats" above.
+
+**More records** (issue 12's follow-up: what flight-test practice closes the two dominant misses
+of three records, CX's ``alpha`` and ``de`` at 22.5 deg, and the 15 % misses). Measured
+(``--no-stlsq --f16-retest --cases 0``), ``--f16-records`` 3 (the default) / 5 / 7:
+
+- dominant terms found 147 / 148 / 148 of 149 (all of them in 41 of 42 coefficients throughout);
+  missed: CX's ``alpha`` and ``de`` at 22.5 deg / ``alpha`` / ``alpha`` (``alpha`` kept in 80 / 80 /
+  70 % of 20 fresh noise draws, partial F 0.8 / 0.6 / 1.8 against F-ins of 7.2-7.4; ``de`` with
+  three records in 25 %, partial F 1.9);
+- local estimates within 15 %: the regression's 97 of 99 / 97 of 100 / 99 of 100, output error's
+  98 of 99 / 99 of 100 / 100 of 100, with the re-test 97 of 99 / 99 of 100 / 100 of 100 (terms
+  entered 7 / 7 / 9); the estimate count grows by ``CX: de`` at 22.5 deg, found from five records
+  on and 18 % off there (bound 28 %: information);
+- misses: ``CX: qhat`` at 7.5 deg (the regression's 25 / 22 / 18 %, 1.8 / 2.0 / 1.9 bounds; output
+  error's 19 % / within / within), ``CZ: de`` at 27.5 deg (the regression's 16 % / within / within),
+  ``CX: qhat`` at 27.5 deg (the regression's, with five records: 16 %, 0.9 bounds), ``CX: de`` at
+  22.5 deg (five records, 18 %, both estimators), ``CY: phat`` at 22.5 deg (the re-test's, three);
+- least squares on the probe's terms on the measured records 98 / 98 / 100 of 101;
+- CPU 4.2 / 6.6 / 7.4 ms median per coefficient, 10.0 / 12.0 / 22.6 ms at most; the run about 6 /
+  11 / 16 minutes on the shared machine.
+
+Seven records leave one 15 % miss, the regression's ``CX: qhat`` at 7.5 deg (18 %, 1.9 bounds:
+information; output error's 11 %), but no number of records closes ``CX: alpha`` at 22.5 deg: over 40 fresh draws
+(``benchmarks/structure_f16_draws.py``, whose docstring has the figures) the rule keeps all five of
+CX's dominant terms there in none at one, three, five or seven records, ``alpha`` and ``alpha*de``
+standing in for each other (the pitch hold ties ``de`` to ``alpha``), while ``de``'s median
+partial F grows as the information (2.3 / 6.9 / 12.6 / 17.9 from one record to seven). So the
+benchmark's 148 is one draw's, as its 147 is, and no setting of records closes every miss: the
+default stays three. A larger elevator input keeps the elevator on its side of zero at 22.5 deg only
+(the draws module's paragraph), and the accelerometers' noise is realistic: the benchmark's 0.05 m/s^2
+at 50 Hz (a density of 0.010 m/s^2 per root hertz) is about twice the HFB-320 flight record's own
+``ax`` noise (0.010 m/s^2 at 10 Hz by second differences, 0.0046 per root hertz, ``../shared/data``),
+and at 22.5 deg the longitudinal maneuver moves ``ax`` by 0.019 m/s^2 RMS, below one sample's noise:
+CX there is a small force measured over many samples.
 
 **Randomised family.** Each case builds a candidate pool of polynomial terms (up to degree 3) in a
 few flight-like signals (sums of low-frequency sines, mixed so that they are correlated, around a

@@ -44,17 +44,7 @@ was a matter of luck; and CY's ``rhat`` at 7.5 deg stood at a partial F of 6.8 a
 the tables' 5 deg cells about the trim, where no local derivative describes the truth. Mirrored, the
 repeat brings the aircraft back about the trim (bank and heading do not run away), and the odd
 terms' regressors change sign between the two while the even terms' (``beta^2``) do not, which
-keeps them apart. The lateral maneuvers flown four times (48 s, ``benchmarks/structure.py
---f16-lateral-repeats 4``), the regression's local estimates within 15 % go from 87 to 90 of 98 and
-the output error's from 88 to 92 (CY's misses from four to one, ``phat`` at 17.5 deg, 19 % with a
-spread of 13 % over noise draws), but the 7.5 deg record's ``CY: da`` then has a mean 16 % off the
-probe over noise draws with a spread of 3 % (flown twice: 1 % and 7 %), a bias the longer record
-brings with it: its structure's, not the record's. With the probe's linear terms the rule left out
-added to each coefficient (the completed structure of :func:`completed`; at 7.5 deg on the twice-flown
-record the term that matters is Cn's ``phat``, ``benchmarks/f16_lateral_bias.py``) it is 7 % off, and output error's 21 %
-becomes 6 % (re-measured with the option: regression 90 and output error 92 of 98 within 15 %). The lateral records stay flown twice, the benchmark's figures comparable
-with those before; the four-times figures are the option's, and those of four times in the same
-24 s (``--f16-lateral-s 24``) are in :mod:`benchmarks.structure`'s paragraph "Longitudinal repeats".
+keeps them apart. Flown four times: :mod:`benchmarks.structure`'s paragraph "Lateral repeats".
 The longitudinal record's repeats are :data:`LONGITUDINAL_REPEATS`'."""
 LONGITUDINAL_REPEATS, LONGITUDINAL_RECORD_S = 4, 20.0
 """The longitudinal record: four elevator 3-2-1-1s (0.5 s unit, every other one mirrored, sized as
@@ -361,6 +351,22 @@ def inflation(X, names, terms):
     return out
 
 
+def case_variables(case):
+    """sidplan's default reference on ``case``'s records, the Eq. (1) pool they move (:func:`offered`, and the excitation
+    guard as ``determine_structure`` applies it), and the variables of the noise-free record and the truth's design."""
+    from sid.model.reference import decide_reference
+    from sid.model.terms import CONSTANT, aero_variables
+    from sid.structure.determine import EXCITATION_FLOOR
+    from sid.structure.equation_error import excitation, record_variables
+
+    reference = decide_reference(None, None, None, case.records)
+    clean_variables, moving, d = record_variables(case.clean, reference), excitation(case.records), case.design
+    pool = [CONSTANT] + [t for t in offered(eq1_pool(), clean_variables) if all(moving[v] >= EXCITATION_FLOOR for v in t.variables)]
+    design = aero_variables(alpha=d["alpha"], beta=d["beta"], p=d["p"], q=d["q"], r=d["r"], V=d["V"], de=d["de"], da=d["da"],
+                            dr=d["dr"], b=case.record.aircraft.b, cbar=case.record.aircraft.cbar, reference=reference)
+    return reference, pool, clean_variables, design
+
+
 def f16_family(rules, repeats=REPEATS, method="output-error", retest=False, longitudinal_repeats=LONGITUDINAL_REPEATS,
                longitudinal_s=LONGITUDINAL_RECORD_S, lateral_s=None, records=RECORDS, **which):
     """Per record and coefficient: the dominant terms, and per rule what it selected and how long it
@@ -370,10 +376,8 @@ def f16_family(rules, repeats=REPEATS, method="output-error", retest=False, long
     structure, and with ``retest`` what ``identify --retest`` makes of it (the left-out candidates
     offered: :func:`chain_estimate`). ``which``: :func:`f16_cases`' ``trims`` and ``sweeps``, all of
     them unless given."""
-    from sid.structure.determine import EXCITATION_FLOOR
-    from sid.structure.equation_error import excitation, measured_coefficients, record_variables
-    from sid.model.reference import decide_reference
-    from sid.model.terms import CONSTANT, aero_variables, parse_term, regressor_matrix
+    from sid.structure.equation_error import measured_coefficients, record_variables
+    from sid.model.terms import parse_term, regressor_matrix
 
     default = next(iter(rules))
     rows = []
@@ -381,11 +385,7 @@ def f16_family(rules, repeats=REPEATS, method="output-error", retest=False, long
                           lateral_s=lateral_s, records=records, **which):
         coefficients = {"lateral": LATERAL_COEFFICIENTS, "longitudinal": LONGITUDINAL_COEFFICIENTS}.get(
             case.kind, LATERAL_COEFFICIENTS + LONGITUDINAL_COEFFICIENTS)
-        reference = decide_reference(None, None, None, case.records)  # as sidplan's default: alpha, beta the first record's mean, V all records'
-        clean_variables = record_variables(case.clean, reference)
-        # sidplan's excitation guard on the measured records, as determine_structure applies it.
-        moving = excitation(case.records)
-        pool = [CONSTANT] + [t for t in offered(eq1_pool(), clean_variables) if all(moving[v] >= EXCITATION_FLOOR for v in t.variables)]
+        reference, pool, clean_variables, design_variables = case_variables(case)
         names = [t.name for t in pool]
         # The measured records stacked, as the structure step regresses several; the noise-free
         # record once (its repeats are the same flight) except beside the measured rows (X_clean_rows).
@@ -394,10 +394,6 @@ def f16_family(rules, repeats=REPEATS, method="output-error", retest=False, long
         X_clean_rows = np.tile(X_clean, (len(case.records), 1))
         X_smooth = stacked(pool, [record_variables(r, reference, smooth=True) for r in case.records])
         y, y_clean = stacked_coefficients(case.records, coefficients), measured_coefficients(case.clean, coefficients)
-        d = case.design
-        design_variables = aero_variables(alpha=d["alpha"], beta=d["beta"], p=d["p"], q=d["q"], r=d["r"], V=d["V"],
-                                          de=d["de"], da=d["da"], dr=d["dr"], b=case.record.aircraft.b,
-                                          cbar=case.record.aircraft.cbar, reference=reference)
         X_design = regressor_matrix(pool, design_variables)
         # How far each measured regressor stands above what the sensors' noise adds to it: an
         # equation-error estimate on a regressor at a signal-to-noise of 2 is biased low by about 20 %
