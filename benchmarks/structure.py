@@ -291,7 +291,8 @@ information; output error's 11 %), but no number of records closes ``CX: alpha``
 (``benchmarks/structure_f16_draws.py``, whose docstring has the figures) the rule keeps all five of
 CX's dominant terms there in none at one, three, five or seven records, ``alpha`` and ``alpha*de``
 standing in for each other (the pitch hold ties ``de`` to ``alpha``), while ``de``'s median
-partial F grows as the information (2.3 / 6.9 / 12.6 / 17.9 from one record to seven). So the
+partial F grows as the information (2.3 / 6.9 / 12.6 / 17.9 from one record to seven: about 2.4
+a record, not the 1.1 that one draw per record suggested above, and kept in 5 / 22 / 55 / 62 %). So the
 benchmark's 148 is one draw's, as its 147 is, and no setting of records closes every miss: the
 default stays three. A larger elevator input keeps the elevator on its side of zero at 22.5 deg only
 (the draws module's paragraph), and the accelerometers' noise is realistic: the benchmark's 0.05 m/s^2

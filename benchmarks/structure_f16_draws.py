@@ -18,13 +18,14 @@ terms in brackets, F-in about 7.4):
 
 - 22.5 deg (dominant ``alpha``, ``alpha*de``, ``alpha^2``, ``de``, ``qhat``): all five kept in none
   of the draws at any ``N``. ``de`` 5 / 22 / 55 / 62 % (2.3 / 6.9 / 12.6 / 17.9: about 2.4 a record,
-  the F-in reached at three in the median draw, where the benchmark's draw had 1.9), ``alpha`` 65 /
+  the F-in reached between three and four records in the median draw; the benchmark's draw had 1.9
+  at three), ``alpha`` 65 /
   70 / 70 / 68 % (1.0 / 2.6 / 4.8 / 5.2), ``alpha*de`` 8 / 25 / 28 / 30 % (0.5 / 1.1 / 1.3 / 1.6).
   With five and seven records the commonest misses are ``alpha*de`` alone and ``alpha`` alone: they
   stand in for each other. ``de`` is a control, not a deviation, in the expansion, so ``alpha*de``
   is ``de_trim * alpha`` plus ``alpha * (de - de_trim)``, and the pitch hold moves ``de - de_trim``
   with ``alpha``, which ties the rest to ``alpha^2``: least squares on the five alone is 18 % off
-  on ``alpha`` without noise (variance inflation 8.8). More records give ``de`` its information,
+  on ``alpha`` without noise (variance inflation 8.8; the benchmark's miss list). More records give ``de`` its information,
   not what separates ``alpha`` from ``alpha*de``.
 - 27.5 deg: ``alpha^2`` kept in 12 / 40 / 60 / 78 % (10.6 / 37 / 58 / 79: the record shows it, and
   the rule keeps a stand-in from the pool instead); all four kept in 5 / 40 / 60 / 78 %, the
