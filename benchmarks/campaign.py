@@ -217,12 +217,31 @@ Longitudinal, three records: CX: de at 27.5 deg now passes in the campaign's dra
 against -0.034; 2 of 3 draws, was 1), the global CX: de a line in it, and CX: de at 7.5 deg 2 of 3
 (was 3); but CX: alpha at 7.5 deg misses in every draw (0.565 +- 0.048 against 0.406; one record:
 0.4044 +- 0.0053, the cell slope from the trims' values), the global CX: alpha no longer the cell
-slopes there (12.5 deg 0.665 +- 0.050, was 0.7295 +- 0.0087). Presumably the points' partials,
-three times as informative, now outweigh the cells in the join (the local partial at a table's row
-averages two cells); not traced. Lateral,
+slopes there (12.5 deg 0.665 +- 0.050, was 0.7295 +- 0.0087). Traced (2026-12-21,
+``benchmarks/campaign_records.py``, which has the figures per point): one point's structure, not the
+stacking or the reference. The 30 deg trim sits on the top edge of its flight (alpha 24.5-30.2 deg,
+mean 27.2, 1 % of it above the trim), and JSBSim's CX slope in alpha is a sawtooth that drops at each
+table row (0.495 half a degree below 30 deg, -0.042 half a degree above; probe 0.245). With three
+records the structure admits ``alpha^4`` there (partial F 28, in every draw), whose slope 2.8 deg
+above its expansion point makes the point's CX_alpha 0.916 +- 0.144 (0.80 and 0.99 in the other
+draws; the truth's own CX on those terms noise-free 0.882; one record, ``1 alpha`` only, 0.315 +-
+0.036). That datum lifts the points' scatter beyond their bounds from 0.043 to 0.088, the cells get
+the same, and the steps at the flown alphas fail their joint test (F 7.3 against 9.1): the curve is
+a cubic. With that point's linear term (its slope at its flight's mean) in its place the steps
+return in every draw (0.407, 0.393, 0.402 at 7.5 deg); not adopted (measured on the stored points
+only; the join's structure choice also flips when that datum moves within its cell). Lateral,
 three records: CY: rhat at 27.5 deg misses (0.900 +- 0.091 against 0.537; 1 of 3) and Cn: phat at
-27.5 deg in every draw (-0.047 +- 0.030 against -0.143; was 1 of 3). Not adopted: the default
-stays one record.
+27.5 deg in every draw (-0.047 +- 0.030 against -0.143; was 1 of 3). Traced on the campaign's draw
+(the points of one and three records side by side): the points are as good with three or better,
+the joins are not. Cn: phat: every point within 0.01 of the probe with one record and three (bounds
+0.002-0.008 and 0.001-0.005), but the order test's slope F falls from 17.5 to 14.8 against its
+15.5 (the truth is near 0.01 to 15 deg and -0.05 to -0.15 past it, no low power of alpha; the
+points' scatter beyond their bounds 0.074), so the curve is a constant,
+-0.047 +- 0.030 at 27.5 deg against -0.143 (one record: a line, -0.123 +- 0.023). CY: rhat: a
+constant with one record and three (0.864 +- 0.116 and 0.900 +- 0.091 against 0.536 at 27.5 deg:
+the 25 and 30 deg points freed it at 0.03 +- 0.78 and 0.72 +- 0.42, with three 0.20 +- 0.47 and 0.91
++- 0.25, the 20 deg point 1.44 and 1.31 against 0.82, and no power of alpha enters, F 0.1); the
+narrower band of three records no longer covers the miss. Not adopted: the default stays one record.
 """
 from __future__ import annotations
 
