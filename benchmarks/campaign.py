@@ -238,7 +238,7 @@ the joins are not. Cn: phat: every point within 0.01 of the probe with one recor
 15.5 (the truth is near 0.01 to 15 deg and -0.05 to -0.15 past it, no low power of alpha; the
 points' scatter beyond their bounds 0.074), so the curve is a constant,
 -0.047 +- 0.030 at 27.5 deg against -0.143 (one record: a line, -0.123 +- 0.023). CY: rhat: a
-constant with one record and three (0.864 +- 0.116 and 0.900 +- 0.091 against 0.536 at 27.5 deg:
+constant with one record and three (0.864 +- 0.116 and 0.900 +- 0.091 against 0.537 at 27.5 deg:
 the 25 and 30 deg points freed it at 0.03 +- 0.78 and 0.72 +- 0.42, with three 0.20 +- 0.47 and 0.91
 +- 0.25, the 20 deg point 1.44 and 1.31 against 0.82, and no power of alpha enters, F 0.1); the
 narrower band of three records no longer covers the miss. Not adopted: the default stays one record.

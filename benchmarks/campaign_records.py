@@ -27,8 +27,8 @@ and drops at each row (0.5 deg either side of the trims: 0.453 and 0.155 at 5 de
 10, 0.981 and 0.150 at 15, 0.676 and -0.171 at 20, 0.301 and 0.054 at 25, 0.495 and -0.042 at 30),
 and the probe's central difference at 30 deg is 0.245, while the flight sees the lower side only.
 With one record the structure keeps ``1 alpha`` there and its slope, the flight's mean, is 0.315 +-
-0.036; with three ``alpha^4`` enters (partial F 28; on the three records alone, measured beside it:
-nothing, ``alpha^2`` at 9.0, ``alpha^4`` at 15.9), and its slope at the trim, 2.8 deg above its
+0.036; with three ``alpha^4`` enters (measured beside it: partial F 28, and on each of the three
+records alone nothing, ``alpha^2`` at 9.0, ``alpha^4`` at 15.9), and its slope at the trim, 2.8 deg above its
 expansion point, is the linear term 0.236 plus ``4 c (2.8 deg)^3``: 0.916 +- 0.144. The truth's own
 CX along the noise-free flight on those terms gives 0.882 (on ``1 alpha`` 0.247): the lever is the
 structure's, not the noise's. In the two further noise draws of ``benchmarks/campaign.py`` (measured
@@ -46,7 +46,8 @@ Without the point, or without both end points, the steps still fail and the curv
 (7.5 deg 0.550 and 0.459).
 Expanded about the trim instead of the flight's mean (``[model] reference``), the 30 deg point's
 slope is 0.543 +- 0.062 (``1 alpha alpha^2 de qhat``) and the 10 deg point's 0.681 +- 0.037 (was 0.622
-+- 0.008, probe 0.568): not a fix.
++- 0.008, probe 0.568): not a fix. A flight on both sides of the 30 deg trim would measure its slope
+there; with the pitch hold (measured) that point's design fails (the model diverges at its start values).
 """
 from __future__ import annotations
 
