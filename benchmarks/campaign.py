@@ -228,8 +228,15 @@ draws; the truth's own CX on those terms noise-free 0.882; one record, ``1 alpha
 0.036). That datum lifts the points' scatter beyond their bounds from 0.043 to 0.088, the cells get
 the same, and the steps at the flown alphas fail their joint test (F 7.3 against 9.1): the curve is
 a cubic. With that point's linear term (its slope at its flight's mean) in its place the steps
-return in every draw (0.407, 0.393, 0.402 at 7.5 deg); not adopted (measured on the stored points
-only; the join's structure choice also flips when that datum moves within its cell). Lateral,
+return in every draw (0.407, 0.393, 0.402 at 7.5 deg, measured on the stored points; the join's
+structure choice also flips when that datum is moved to the flight's mean alpha, so it stays at the
+trim). Adopted (2026-12-21, :data:`planner.campaign.EDGE_SHARE`): a trim with fewer than 5 % of its
+flight's alpha samples on one side takes its partials by alpha at the local model's reference. Measured
+(``--no-speedup --draws 3 --families longitudinal``, load 2): three records 45 of 45, over the draws
+133 of 135, 43 of 45 cells in every draw (were 44, 130, 42; CX: alpha at 7.5 deg 0.4069 +- 0.0058, 3
+of 3; short of every draw CX: de at 7.5 and 27.5 deg, 2 of 3 each); one record 44 of 45, 132 of 135, 43
+of 45, the same cells (the 30 deg point's Cm: alpha moves by 0.001). The lateral and table families
+(three records) have no trim on its flight's edge: the same figures as in the table below. Lateral,
 three records: CY: rhat at 27.5 deg misses (0.900 +- 0.091 against 0.537; 1 of 3) and Cn: phat at
 27.5 deg in every draw (-0.047 +- 0.030 against -0.143; was 1 of 3). Traced on the campaign's draw
 (the points of one and three records side by side): the points are as good with three or better,

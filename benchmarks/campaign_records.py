@@ -17,7 +17,10 @@ and printed per point, side by side for the numbers of records:
 Then the global CX: alpha: its structure (steps at the flown alphas, order, the points' and the
 cells' scatter) and its values at the unflown alphas against the probe.
 
-Measured (2026-12-21, 2.5 min at load 2). One record and three are the same flight plus two (the
+Measured (2026-12-21, 2.5 min at load 2), before :func:`planner.campaign._at_trim` took a trim on
+its flight's edge at the reference (:data:`planner.campaign.EDGE_SHARE`): since, the 30 deg point's
+partial at the trim is its linear term, 0.236 +- 0.025, and the three records' global CX: alpha has
+its steps again (0.4069 +- 0.0058 at 7.5 deg). One record and three are the same flight plus two (the
 first record's noise is the one record's), and the references agree to 0.01 deg: no defect of the
 stacking or of the reference (every record's terms, and the freed fit's, expand about the first
 record's mean). The 30 deg trim sits on the top edge of its flight: alpha 24.5-30.2 deg, mean

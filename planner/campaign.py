@@ -336,7 +336,8 @@ def _fly_designed(experiment: Experiment, maneuver: Maneuver, draw: int, records
     left_out, freed = _left_out(flown, found)
     return CampaignPoint(status="identified", estimates=estimates, peaks=peaks,
                          probe=_probe(truth, trim) if probe is None else probe,
-                         at_trim=_at_trim(estimate, trim, left_out, flown[0].aircraft, freed),
+                         at_trim=_at_trim(estimate, trim, left_out, flown[0].aircraft, freed,
+                                          np.concatenate([r["alpha"] for r in flown]) if all("alpha" in r for r in flown) else None),
                          left_out={e.name: v for e, v in left_out.items()}, **common)
 
 
@@ -418,8 +419,14 @@ def _left_out(records: Sequence[FlightRecord], local: Identification
             if np.isfinite(found[e.name][1]) and found[e.name][1] > 0.0}, freed
 
 
+EDGE_SHARE = 0.05
+"""A trim with less than this share of its flight's alpha samples on one side of it lies on the
+flight's edge, where :func:`_at_trim` takes the partials by alpha at the local model's reference."""
+
+
 def _at_trim(estimate, trim: TrimPoint, left_out: Mapping[AeroEffect, tuple[float, float]],
-             aircraft: Aircraft, freed: EstimationResult | None = None) -> dict[str, TrimValues]:
+             aircraft: Aircraft, freed: EstimationResult | None = None,
+             alpha_flown: np.ndarray | None = None) -> dict[str, TrimValues]:
     """The local model at its trim; the covariance is the plain bounds' correlation scaled to the
     coloured bounds (the ones every point states). The partial by the variable of a derivative
     ``left_out`` is the ``freed`` fit's (:func:`_left_out`), taken as uncorrelated with the rest: that
@@ -440,7 +447,24 @@ def _at_trim(estimate, trim: TrimPoint, left_out: Mapping[AeroEffect, tuple[floa
     forces, 0.1275), and the 0.0064 put the global CX: alpha at 22.5 deg at 0.124 against the
     probe's 0.063 (with the equilibrium's values, 0.059: ``benchmarks/campaign.py``).
     The value keeps the local estimate's variance, uncorrelated with its partials: the equilibrium
-    rests on the thrust and mass, known to the identification no better than the fit assumes them."""
+    rests on the thrust and mass, known to the identification no better than the fit assumes them.
+
+    A trim on the edge of its flight in alpha (``alpha_flown``, rad, every record's samples; fewer
+    than :data:`EDGE_SHARE` of them on one side): there the partial by alpha would be the local
+    polynomial's beyond its data, each power ``(alpha - alpha_ref)^k`` adding ``k c (alpha_trim -
+    alpha_ref)^(k-1)`` that the flight did not measure. It is taken at the reference (the flight's
+    mean, where the powers add nothing; the trim's other variables), uncorrelated with the rest as a
+    left-out derivative's. JSBSim's F-16 at 30 deg (``benchmarks/campaign_records.py``): the flight
+    spans 24.5-30.2 deg, 1 % of it above the trim, and the truth's slope rises through the cell below
+    (0.495 half a degree below the trim, -0.042 above; probe 0.245). With three records the structure
+    keeps ``alpha^4`` there, 2.8 deg below the trim, and the slope at the trim was 0.916 +- 0.144
+    (noise-free 0.88; 0.80 and 0.99 in the other draws), which took the global CX: alpha off its
+    cell steps (0.565 +- 0.048 at 7.5 deg against the probe's 0.406); at the reference it is 0.236 +-
+    0.025, and the steps return (0.4069 +- 0.0058 at 7.5 deg). ``benchmarks/campaign.py --records 3
+    --draws 3``: longitudinal 45 of 45, over the draws 133 of 135 (were 44 and 130); with one record
+    44 and 132 as before (the 30 deg point's slope there is its ``1 alpha``'s either way). No trim
+    of the lateral and table campaigns lies on its flight's edge (measured), nor another of the
+    longitudinal's (the next, 15 deg: 20 % above its trim)."""
     out = _trim_values(estimate, trim)
     steady = trim_coefficients(trim, aircraft, out)
     for coefficient, values in out.items():
@@ -451,6 +475,15 @@ def _at_trim(estimate, trim: TrimPoint, left_out: Mapping[AeroEffect, tuple[floa
         values, freed_values, partial = out[effect.coefficient], wider[effect.coefficient], f"d/{effect.term.factors[0][0]}"
         j = freed_values.index(partial)
         out[effect.coefficient] = _uncorrelated(values, values.index(partial), freed_values.mean[j], freed_values.covariance[j, j])
+    at = float(trim.state["alpha"])
+    if alpha_flown is not None and min(np.mean(alpha_flown > at), np.mean(alpha_flown < at)) < EDGE_SHARE:
+        freed_alpha = {e.coefficient for e in left_out if e.term.factors[0][0] == "alpha"}
+        local = _trim_values(estimate, trim, estimate.reference.alpha)
+        wider = _trim_values(freed, trim, freed.reference.alpha) if freed_alpha else {}
+        for coefficient, values in out.items():
+            source = (wider if coefficient in freed_alpha else local)[coefficient]
+            j = source.index("d/alpha")
+            out[coefficient] = _uncorrelated(values, values.index("d/alpha"), source.mean[j], source.covariance[j, j])
     return out
 
 
@@ -463,16 +496,16 @@ def _uncorrelated(values: TrimValues, k: int, mean: float, variance: float) -> T
     return dataclasses.replace(values, mean=means, covariance=cov)
 
 
-def _trim_values(estimate: EstimationResult, trim: TrimPoint) -> dict[str, TrimValues]:
-    """``estimate``'s coefficients and partials at ``trim``, their covariance the plain bounds'
-    correlation scaled to the coloured bounds."""
+def _trim_values(estimate: EstimationResult, trim: TrimPoint, alpha: float | None = None) -> dict[str, TrimValues]:
+    """``estimate``'s coefficients and partials at ``trim`` (at ``alpha`` instead of the trim's, rad,
+    where given), their covariance the plain bounds' correlation scaled to the coloured bounds."""
     n = estimate.n_aero
     std = estimate.crb_coloured[:n]
     covariance = np.nan_to_num(estimate.information.correlation[:n, :n]) * np.outer(std, std)
     np.fill_diagonal(covariance, std**2)
     s, c = trim.state, trim.controls
     # The rates are zero at a trim, so the span and chord the nondimensional rates need do not matter.
-    variables = aero_variables(alpha=s["alpha"], beta=s["beta"], p=s["p"], q=s["q"], r=s["r"], V=s["V"], de=c["de"],
+    variables = aero_variables(alpha=s["alpha"] if alpha is None else alpha, beta=s["beta"], p=s["p"], q=s["q"], r=s["r"], V=s["V"], de=c["de"],
                                da=c["da"], dr=c["dr"], b=1.0, cbar=1.0, reference=estimate.reference)
     return trim_values(estimate.spec.parameters, estimate.values[:n], covariance, variables)
 

@@ -346,3 +346,45 @@ def test_a_left_out_control_derivative_is_freed_beside_what_makes_its_slope_at_t
     slope, std = cx.mean[k], math.sqrt(cx.covariance[k, k])
     true = VALUES["CX: de"] - extra["CX: abs_de"]  # the slope on the trim's side of zero
     assert abs(slope - true) <= 3.0 * std and abs(slope - true) <= 0.2 * abs(true), (slope, std, true)
+
+
+def test_a_trim_on_its_flights_edge_joins_the_slope_in_alpha_where_the_flight_measured_it():
+    # A known CX, slope 0.3 through the flight but for a kink near its lowest alpha, flown all but
+    # 1 % below the trim (JSBSim's F-16 at 30 deg). Fitted on 1, alpha and alpha^4 about the flight's
+    # mean, the quartic takes up the kink and its lever at the trim, 2 deg above the mean, doubled
+    # the slope there (planner.campaign._at_trim).
+    from types import SimpleNamespace
+
+    from planner.campaign import _at_trim
+    from sid.flight.condition import Condition
+    from sid.model.reference import Reference
+    from sid.model.terms import AeroEffect, parse_term
+    from sid.truth import make_truth
+
+    truth = make_truth("table")
+    trim = truth.trim(Condition(3000.0, alpha_rad=math.radians(10.0)))
+    at = trim.state["alpha"]
+    t = np.linspace(0.0, 10.0, 251)
+    alpha = np.minimum(at - math.radians(2.6) * (1.0 - np.cos(2.0 * np.pi * t / 2.5)) * (0.6 + 0.4 * np.sin(t)), at - 1e-4)
+    alpha[::100] = at + math.radians(0.1)
+    slope = 0.3
+    cx = -0.05 + slope * alpha + 1.5 * np.maximum(0.0, at - math.radians(4.0) - alpha)
+    cx += np.random.default_rng(0).normal(0.0, 1e-3, len(t))
+    reference = float(np.mean(alpha))
+    X = np.column_stack([np.ones_like(alpha), alpha, (alpha - reference) ** 4])
+    theta = np.linalg.lstsq(X, cx, rcond=None)[0]
+    covariance = np.linalg.inv(X.T @ X) * np.var(cx - X @ theta)
+    std = np.sqrt(np.diag(covariance))
+    local = SimpleNamespace(n_aero=3, values=theta, crb_coloured=std,
+                            information=SimpleNamespace(correlation=covariance / np.outer(std, std)),
+                            spec=SimpleNamespace(parameters=tuple(AeroEffect("CX", parse_term(n)) for n in ("1", "alpha", "alpha^4"))),
+                            reference=Reference(reference, 0.0, trim.state["V"]))
+    lever = _at_trim(local, trim, {}, truth.aircraft)["CX"]
+    k = lever.index("d/alpha")
+    assert lever.mean[k] > 1.5 * slope  # what the polynomial says beyond its data
+    edge = _at_trim(local, trim, {}, truth.aircraft, alpha_flown=alpha)["CX"]
+    found, bound = edge.mean[k], math.sqrt(edge.covariance[k, k])
+    assert abs(found - slope) <= max(3.0 * bound, 0.1 * slope), (found, bound)
+    assert not np.any(np.delete(edge.covariance[k], k))
+    spanned = _at_trim(local, trim, {}, truth.aircraft, alpha_flown=np.concatenate([alpha, 2.0 * at - alpha]))["CX"]
+    assert spanned.mean[k] == pytest.approx(lever.mean[k])  # a flight on both sides: the trim's own slope
