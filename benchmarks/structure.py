@@ -3,7 +3,8 @@
 The rules measured (:data:`RULES`): :func:`sid.structure.stepwise.stepwise` at 95 % confidence, the
 constant forced: the F-in/F-out procedure run to its end with the Sidak thresholds (the default),
 the same with Eq. (1)'s hierarchy (``hierarchy=True``: a derivative's significant lower-order
-parents, ``da`` for ``alpha^2*da``, enter before it),
+parents, ``da`` for ``alpha^2*da``, enter before it), the same refined by swaps (``exchange=True``:
+a selected term replaced by a candidate while that lowers the residual, :mod:`sid.structure.exchange`),
 Hall, Gupta and Tyler's total-F maximum with the Sidak F-in (the old default) and with its own per-test F-in,
 and the minimum predicted square error with sigma_max^2 the pool's residual variance or Klein &
 Morelli's variance of y. STLSQ (PySINDy, sequentially thresholded least squares, threshold by 5-fold
@@ -444,6 +445,7 @@ def scores(selections, truths):
 RULES = {
     "to the end, Sidak (default)": lambda X, y, names: stepwise(X, y, names, criterion="none"),
     "to the end, Sidak, hierarchy": lambda X, y, names: stepwise(X, y, names, criterion="none", hierarchy=True),
+    "to the end, Sidak, exchange": lambda X, y, names: stepwise(X, y, names, criterion="none", exchange=True),
     "total F, Sidak (old default)": lambda X, y, names: stepwise(X, y, names, criterion="total_f"),
     "total F, per-test (Hall, Gupta and Tyler)": lambda X, y, names: stepwise(X, y, names, criterion="total_f", multiplicity="none"),
     "min PSE, pool variance": lambda X, y, names: stepwise(X, y, names, criterion="pse"),

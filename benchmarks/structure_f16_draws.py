@@ -47,7 +47,7 @@ rule's finding them.
 
 Usage::
 
-    OPENBLAS_NUM_THREADS=1 python benchmarks/structure_f16_draws.py [--trim 22.5] [--records 1 3 5 7] [--draws 40] [--coefficients CX] [--peak-deg 2.0]
+    OPENBLAS_NUM_THREADS=1 python benchmarks/structure_f16_draws.py [--trim 22.5] [--records 1 3 5 7] [--draws 40] [--coefficients CX] [--peak-deg 2.0] [--rule "to the end, Sidak, exchange"]
 """
 from __future__ import annotations
 
@@ -64,18 +64,18 @@ from benchmarks import structure_f16 as f16  # noqa: E402
 from benchmarks.structure import RULES  # noqa: E402
 
 
-def kept_over_draws(trim_deg, records, draws, coefficients):
+def kept_over_draws(trim_deg, records, draws, coefficients, rule="to the end, Sidak (default)"):
     """Per coefficient of the benchmark's longitudinal record at ``trim_deg`` flown ``records``
     times: (dominant terms, those the benchmark's draw misses, term -> (fraction of ``draws`` fresh
     draws keeping it, its median partial F with the truth's terms, :func:`~benchmarks.structure_f16.evidence`),
-    Counter of the sets missed per draw)."""
+    Counter of the sets missed per draw), the selection by ``rule`` of :data:`benchmarks.structure.RULES`."""
     from sid.data.record import FlightRecord
     from sid.flight.sensors import SensorModel
     from sid.model.candidates import TABLE_1
     from sid.model.terms import regressor_matrix
     from sid.structure.equation_error import measured_coefficients, record_variables
 
-    select = RULES["to the end, Sidak (default)"]
+    select = RULES[rule]
     trims = f16.F16_TRIMS_DEG[:f16.F16_TRIMS_DEG.index(trim_deg) + 1]
     case = f16.f16_cases(trims=trims, sweeps=(), records=records)[-1]  # the trim's longitudinal record, flown as in the family
     reference, pool, clean_variables, design_variables = f16.case_variables(case)
@@ -113,12 +113,14 @@ def main():
     parser.add_argument("--coefficients", nargs="+", default=["CX"], choices=f16.LONGITUDINAL_COEFFICIENTS)
     parser.add_argument("--peak-deg", type=float, default=np.degrees(f16.LOCAL_PEAKS["de"]["alpha"]),
                         help="alpha peak the elevator 3-2-1-1s are sized for, deg (2)")
+    parser.add_argument("--rule", default="to the end, Sidak (default)", choices=list(RULES),
+                        help="the selection rule of benchmarks/structure.py's RULES (the default rule)")
     args = parser.parse_args()
     f16.LOCAL_PEAKS["de"] = {"alpha": np.radians(args.peak_deg)}  # read by the family's sizing when it flies
     for n in args.records:
-        case, per = kept_over_draws(args.trim, n, args.draws, args.coefficients)
+        case, per = kept_over_draws(args.trim, n, args.draws, args.coefficients, args.rule)
         de, trim_de = np.degrees(case.clean["de"]), np.degrees(case.clean["de"][0])
-        print(f"{case.label}, flown {n} times, elevator sized for {args.peak_deg:g} deg of alpha: de {de.min():.1f}..{de.max():.1f} deg "
+        print(f"{case.label}, flown {n} times, rule {args.rule!r}, elevator sized for {args.peak_deg:g} deg of alpha: de {de.min():.1f}..{de.max():.1f} deg "
               f"({100 * np.mean(np.sign(de) != np.sign(trim_de)):.1f} % of the record past zero), "
               f"alpha {np.degrees(case.clean['alpha']).min():.1f}..{np.degrees(case.clean['alpha']).max():.1f} deg")
         for coef, (dominant, this, kept, missed) in per.items():

@@ -16,6 +16,7 @@ import scipy.linalg
 
 from sid.display import Summarised
 from sid.errors import ModelError
+from sid.structure.exchange import best_swap
 from sid.structure.hierarchy import entering_parent, term_parents
 from sid.structure.least_squares import (
     _COLLINEAR_TOL,
@@ -32,6 +33,8 @@ __all__ = ["StepwiseResult", "stepwise"]
 
 _CRITERIA = ("total_f", "pse", "none")
 _MULTIPLICITY = ("none", "sidak")
+# A swap lowers the SSE but the F-in/F-out steps after it may raise it again: the bound ends the rounds.
+_EXCHANGE_ROUNDS = 20
 
 
 @dataclass(frozen=True, repr=False)
@@ -135,6 +138,7 @@ def stepwise(
     sigma2_max=None,
     multiplicity="sidak",
     hierarchy=False,
+    exchange=False,
 ) -> StepwiseResult:
     """Stepwise (subset) regression: choose which candidate regressors belong in the model.
 
@@ -213,6 +217,14 @@ def stepwise(
     columns, updated when a term enters and downdated by Givens rotations when one leaves, with every
     column of X and y kept orthogonalised against it. One matrix-vector product then gives the partial
     correlations of all candidates at once, and a step costs O(m n), not a refit per candidate.
+    With ``exchange=True`` (sequential replacement, Miller's "Subset Selection in Regression"; needs
+    ``criterion="none"``), the final model is then refined: the swap of a selected term for a
+    candidate outside it that lowers the residual sum of squares most, among those after which every
+    selected term still passes F-out, is made, and the F-in/F-out steps run again from the new model,
+    until no swap lowers it (:mod:`sid.structure.exchange`). The swaps and the steps after them
+    follow in ``history`` (a swap as a ``"remove"`` then an ``"enter"``). It undoes a stand-in that
+    entered first and kept the better term out, which the search itself never does.
+
     Candidates whose part orthogonal to the model is below 1e-10 of their norm (numerically collinear
     with the model), or that are zero throughout, are never entered.
 
@@ -247,6 +259,8 @@ def stepwise(
         ``np.var(y)``, raises the bar to about the signal-to-noise power ratio.
     hierarchy : bool
         Let a candidate's significant lower-order parents enter before it (above).
+    exchange : bool
+        Refine the final model by swaps (above); default off.
     multiplicity : {"none", "sidak"}
         How the thresholds derived from ``confidence`` allow for the entry test picking the best of
         many candidates (above): ``"sidak"`` (default) tests the best of the k candidates at
@@ -267,6 +281,10 @@ def stepwise(
     m = X.shape[0]
     index = {name: j for j, name in enumerate(names)}
     _check_options(names, index, forced, criterion, multiplicity, prune, f_in, f_out, confidence, max_steps)
+    if exchange and criterion != "none":
+        raise ModelError(
+            f"exchange=True refines the procedure's final model, so it needs criterion='none', not {criterion!r}."
+        )
     forced_idx = list(dict.fromkeys(index[name] for name in forced))
     if len(forced_idx) >= m:
         raise ModelError(
@@ -285,6 +303,11 @@ def stepwise(
     start = scorer.stats(basis.model, basis.sse())
     parents = term_parents(names) if hierarchy else None
     history = _search(basis, names, set(forced_idx), scorer, f_in, f_out, max_steps, parents)
+    for _ in range(_EXCHANGE_ROUNDS if exchange else 0):
+        swap = best_swap(basis, names, set(forced_idx), scorer, f_out)
+        if not swap:
+            break
+        history += swap + _search(basis, names, set(forced_idx), scorer, f_in, f_out, max_steps, parents)
 
     best_step = _best_step(start, history, criterion)
     selected = [names[j] for j in forced_idx]

@@ -1,0 +1,76 @@
+"""Exchange (sequential replacement) refinement of a stepwise model.
+
+The F-in/F-out procedure is path dependent: a term that enters early as a stand-in for a better one
+(correlated with it over the record) is never swapped out, since leaving would cost more than the
+F-out and the better term, once the stand-in is in, adds too little to pass F-in. Sequential
+replacement (Miller, "Subset Selection in Regression") tries replacing each selected term by each
+candidate outside the model, and keeps the replacement that lowers the residual sum of squares most,
+provided every term of the new model still passes F-out. :func:`sid.structure.stepwise.stepwise`
+calls it with ``exchange=True`` and lets the F-in/F-out steps run again after every swap.
+"""
+from __future__ import annotations
+
+import numpy as np
+import scipy.linalg
+
+from sid.structure.least_squares import _COLLINEAR_TOL
+
+__all__ = ["best_swap"]
+
+# A swap must lower the SSE by more than round-off, or two equivalent models could swap forever.
+_RELATIVE_GAIN = 1e-9
+
+
+def best_swap(basis, names, forced_set: set[int], scorer, f_out) -> list[dict]:
+    """Make on ``basis`` (a :class:`sid.structure.stepwise._Basis`, changed in place) the swap of a
+    non-forced term for a candidate that lowers the SSE most while every non-forced term of the new
+    model passes F-out; its history entries (a ``"remove"`` then an ``"enter"``, in the format of
+    :attr:`sid.structure.stepwise.StepwiseResult.history`), or ``[]`` when no swap does."""
+    sse = basis.sse()
+    swaps = _swap_sse(basis, forced_set)
+    order = np.argsort(swaps, axis=None)
+    for flat in order:
+        pos, j = np.unravel_index(flat, swaps.shape)
+        if not swaps[pos, j] < sse * (1.0 - _RELATIVE_GAIN):
+            break
+        i = basis.model[pos]
+        f_leaving = float(basis.model_f()[pos])
+        basis.remove(pos)
+        between = scorer.stats(basis.model, basis.sse())
+        basis.enter(j)
+        removable = [p for p, t in enumerate(basis.model) if t not in forced_set]
+        f_model = basis.model_f()[removable]
+        if f_model.min() >= scorer.threshold(f_out, len(basis.model), basis, 1):
+            return [{"action": "remove", "term": names[i], "partial_f": f_leaving, **between},
+                    {"action": "enter", "term": names[j], "partial_f": float(f_model[-1]),
+                     **scorer.stats(basis.model, basis.sse())}]
+        basis.remove(len(basis.model) - 1)
+        basis.enter(i)
+    return []
+
+
+def _swap_sse(basis, forced_set: set[int]) -> np.ndarray:
+    """SSE of the model with its term at position ``pos`` replaced by column ``j``, shape
+    (model size, columns); +inf where the swap is not allowed (forced term, ``j`` in the model or
+    collinear with the rest).
+
+    Removing term i adds to the span's complement the direction ``u_i = X (X^T X)^-1 e_i``
+    (normalised; ``Q R^-T e_i``), orthogonal to the other terms. With ``a_i = u_i . y`` and
+    ``b_ij = u_i . x_j``, the residual and the candidates' orthogonalised columns grow by ``a_i u_i``
+    and ``b_ij u_i``, both orthogonal to what they were, so every swap is O(1) from the basis's
+    statistics: ``SSE = e.e + a_i^2 - (xt_j.e + a_i b_ij)^2 / (xt_j.xt_j + b_ij^2)``.
+    """
+    k = len(basis.model)
+    U = basis.Q @ scipy.linalg.solve_triangular(basis.R, np.eye(k), trans="T")
+    U /= np.linalg.norm(U, axis=0)
+    a = U.T @ basis.y
+    B = U.T @ basis.X
+    xx = np.einsum("ij,ij->j", basis.Xt, basis.Xt)
+    xe = basis.Xt.T @ basis.e
+    xx_swap = xx[None, :] + B**2
+    with np.errstate(divide="ignore", invalid="ignore"):
+        sse = basis.sse() + a[:, None] ** 2 - (xe[None, :] + a[:, None] * B) ** 2 / xx_swap
+    sse[xx_swap < _COLLINEAR_TOL**2] = np.inf
+    sse[:, basis.model] = np.inf
+    sse[[pos for pos, t in enumerate(basis.model) if t in forced_set], :] = np.inf
+    return sse
