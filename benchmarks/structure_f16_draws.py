@@ -33,6 +33,19 @@ terms in brackets, F-in about 7.4):
   (``de`` 8.2 / 23 / 39 / 56). 7.5 and 12.5 deg: 92-100 % from one record on.
 - CZ and Cm at 22.5 deg: all kept in every draw from one record on.
 
+The exchange (``--rule "to the end, Sidak, exchange"``, :mod:`sid.structure.exchange`: a selected
+term swapped for a candidate while that lowers the residual and every term keeps F-out), same draws:
+
+- 27.5 deg: ``alpha^2`` kept in 20 / 72 / 90 / 92 % (default 12 / 40 / 60 / 78 %), all four in
+  5 / 70 / 90 / 92 % (5 / 40 / 60 / 78 %). The stand-in is ``alpha^2*de`` (``de`` a control, not a
+  deviation, so it is mostly ``de_trim * alpha^2``); at three records every draw the exchange
+  leaves it in (10 of 40) is one where it fits the draw better than ``alpha^2`` (SSE 0.02 to 0.6 %
+  lower with the same other terms): information, not path.
+- 22.5 deg: all five in none of the draws, as the default; ``alpha`` 45 / 65 / 65 / 72 % (default
+  65 / 70 / 70 / 68), ``alpha*de`` 28 / 22 / 32 / 25 % (8 / 25 / 28 / 30), ``alpha^2`` 60 / 60 / 72
+  / 70 % (72 / 57 / 72 / 70): the swaps trade ``alpha`` and ``alpha*de`` for each other, which the
+  record does not separate.
+
 A larger elevator input (``--peak-deg 2.4``) at 22.5 deg keeps alpha within 20.1-24.9 deg (the
 cell's edges are 20 and 25) and ``de`` within -9.2..0.0 deg; it raises ``de``'s partial F by 40-45 %
 (9.9 / 18.0 / 25.4 with three, five and seven records) and keeps ``de`` in 55 / 92 / 92 % of the

@@ -223,7 +223,13 @@ def stepwise(
     selected term still passes F-out, is made, and the F-in/F-out steps run again from the new model,
     until no swap lowers it (:mod:`sid.structure.exchange`). The swaps and the steps after them
     follow in ``history`` (a swap as a ``"remove"`` then an ``"enter"``). It undoes a stand-in that
-    entered first and kept the better term out, which the search itself never does.
+    entered first and kept the better term out, which the search itself never does. Not the
+    default (measured, ``benchmarks/structure.py`` and ``benchmarks/structure_f16_draws.py``): on the
+    F-16's records it finds the same 147 of 149 dominant terms in the benchmark's draw; over 40 fresh
+    noise draws of the 27.5 deg longitudinal record flown 1 / 3 / 5 / 7 times it keeps CX's
+    ``alpha^2`` in 20 / 72 / 90 / 92 % of them against 12 / 40 / 60 / 78 %, and at 22.5 deg it
+    changes nothing that matters (``alpha`` and ``alpha*de`` trade places); on 200 randomised known
+    truths its F1 is 0.995 against 0.996, at 5.0 ms a selection against 4.8.
 
     Candidates whose part orthogonal to the model is below 1e-10 of their norm (numerically collinear
     with the model), or that are zero throughout, are never entered.
