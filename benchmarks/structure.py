@@ -302,16 +302,17 @@ at 50 Hz (a density of 0.010 m/s^2 per root hertz) is about twice the HFB-320 fl
 and at 22.5 deg the longitudinal maneuver moves ``ax`` by 0.019 m/s^2 RMS, below one sample's noise:
 CX there is a small force measured over many samples.
 
-**Exchange.** The default rule keeps a stand-in that entered first (issue 12: at 27.5 deg CX keeps
-``alpha^2*de`` for ``alpha^2`` in most draws at one record); ``exchange=True`` swaps it out when the
-swap lowers the residual (:mod:`sid.structure.exchange`). Measured with three records (the rules
-table, ``--no-stlsq --cases 0``): 147 of 149 dominant terms, all in 41 of 42 coefficients, 97 of 99
-local within 15 %, as the default (the same two misses at 22.5 deg), CPU 5.3 ms median and 16.0 ms
-at most per coefficient (default 5.1 and 10.2, same run). Over 40 fresh draws
-(``benchmarks/structure_f16_draws.py --rule``) it keeps CX's ``alpha^2`` at 27.5 deg in 20 / 72 /
-90 / 92 % at 1 / 3 / 5 / 7 records (default 12 / 40 / 60 / 78 %) and leaves 22.5 deg where it was
-(all five in no draw). Randomised family: F1 0.995 (default 0.996), 4.97 ms a selection (4.75). Not
-the default: that choice is the issue's (the figures are the default's beside it).
+**Exchange.** The default rule keeps a stand-in that entered first (issue 12: at 27.5 deg, over 40
+fresh draws of three records, CX misses ``alpha^2`` in 24, with ``alpha^2*de`` in its place in 22);
+``exchange=True`` swaps it out when the swap lowers the residual (:mod:`sid.structure.exchange`).
+Measured with three records (the rules table, ``--no-stlsq --cases 0``): 147 of 149 dominant terms,
+all in 41 of 42 coefficients, 97 of 99 local within 15 %, the default's counts (the table lists the
+default's misses only), CPU 5.3 ms median and 16.0 ms at most per coefficient (default 5.1 and 10.2,
+same run). Over 40 fresh draws (``benchmarks/structure_f16_draws.py --rule``) it keeps CX's
+``alpha^2`` at 27.5 deg in 20 / 72 / 90 / 92 % at 1 / 3 / 5 / 7 records (default 12 / 40 / 60 / 78
+%) and leaves 22.5 deg where it was (all five in no draw). Randomised family: F1 0.995 (default
+0.996), 4.97 ms a selection (4.75). Not the default: that choice is the issue's (the figures are the
+default's beside it).
 
 **Randomised family.** Each case builds a candidate pool of polynomial terms (up to degree 3) in a
 few flight-like signals (sums of low-frequency sines, mixed so that they are correlated, around a
