@@ -3,7 +3,8 @@
 The rules measured (:data:`RULES`): :func:`sid.structure.stepwise.stepwise` at 95 % confidence, the
 constant forced: the F-in/F-out procedure run to its end with the Sidak thresholds (the default),
 the same with Eq. (1)'s hierarchy (``hierarchy=True``: a derivative's significant lower-order
-parents, ``da`` for ``alpha^2*da``, enter before it),
+parents, ``da`` for ``alpha^2*da``, enter before it), the same refined by swaps (``exchange=True``:
+a selected term replaced by a candidate while that lowers the residual, :mod:`sid.structure.exchange`),
 Hall, Gupta and Tyler's total-F maximum with the Sidak F-in (the old default) and with its own per-test F-in,
 and the minimum predicted square error with sigma_max^2 the pool's residual variance or Klein &
 Morelli's variance of y. STLSQ (PySINDy, sequentially thresholded least squares, threshold by 5-fold
@@ -301,6 +302,18 @@ at 50 Hz (a density of 0.010 m/s^2 per root hertz) is about twice the HFB-320 fl
 and at 22.5 deg the longitudinal maneuver moves ``ax`` by 0.019 m/s^2 RMS, below one sample's noise:
 CX there is a small force measured over many samples.
 
+**Exchange.** The default rule keeps a stand-in that entered first (issue 12: at 27.5 deg, over 40
+fresh draws of three records, CX misses ``alpha^2`` in 24, with ``alpha^2*de`` in its place in 22);
+``exchange=True`` swaps it out when the swap lowers the residual (:mod:`sid.structure.exchange`).
+Measured with three records (the rules table, ``--no-stlsq --cases 0``): 147 of 149 dominant terms,
+all in 41 of 42 coefficients, 97 of 99 local within 15 %, the default's counts (the table lists the
+default's misses only), CPU 5.3 ms median and 16.0 ms at most per coefficient (default 5.1 and 10.2,
+same run). Over 40 fresh draws (``benchmarks/structure_f16_draws.py --rule``) it keeps CX's
+``alpha^2`` at 27.5 deg in 20 / 72 / 90 / 92 % at 1 / 3 / 5 / 7 records (default 12 / 40 / 60 / 78
+%) and leaves 22.5 deg where it was (all five in no draw). Randomised family: F1 0.995 (default
+0.996), 4.97 ms a selection (4.75). Not the default: that choice is the issue's (the figures are the
+default's beside it).
+
 **Randomised family.** Each case builds a candidate pool of polynomial terms (up to degree 3) in a
 few flight-like signals (sums of low-frequency sines, mixed so that they are correlated, around a
 non-zero operating point), draws a sparse truth among the candidates, adds white noise at a given
@@ -444,6 +457,7 @@ def scores(selections, truths):
 RULES = {
     "to the end, Sidak (default)": lambda X, y, names: stepwise(X, y, names, criterion="none"),
     "to the end, Sidak, hierarchy": lambda X, y, names: stepwise(X, y, names, criterion="none", hierarchy=True),
+    "to the end, Sidak, exchange": lambda X, y, names: stepwise(X, y, names, criterion="none", exchange=True),
     "total F, Sidak (old default)": lambda X, y, names: stepwise(X, y, names, criterion="total_f"),
     "total F, per-test (Hall, Gupta and Tyler)": lambda X, y, names: stepwise(X, y, names, criterion="total_f", multiplicity="none"),
     "min PSE, pool variance": lambda X, y, names: stepwise(X, y, names, criterion="pse"),

@@ -33,6 +33,19 @@ terms in brackets, F-in about 7.4):
   (``de`` 8.2 / 23 / 39 / 56). 7.5 and 12.5 deg: 92-100 % from one record on.
 - CZ and Cm at 22.5 deg: all kept in every draw from one record on.
 
+The exchange (``--rule "to the end, Sidak, exchange"``, :mod:`sid.structure.exchange`: a selected
+term swapped for a candidate while that lowers the residual and every term keeps F-out), same draws:
+
+- 27.5 deg: ``alpha^2`` kept in 20 / 72 / 90 / 92 % (default 12 / 40 / 60 / 78 %), all four in
+  5 / 70 / 90 / 92 % (5 / 40 / 60 / 78 %). The stand-in is ``alpha^2*de`` (``de`` a control, not a
+  deviation, so it is mostly ``de_trim * alpha^2``); at three records every draw the exchange
+  leaves it in (10 of 40) is one where it fits the draw better than ``alpha^2`` (SSE 0.02 to 0.6 %
+  lower with the same other terms): information, not path.
+- 22.5 deg: all five in none of the draws, as the default; ``alpha`` 45 / 65 / 65 / 72 % (default
+  65 / 70 / 70 / 68), ``alpha*de`` 28 / 22 / 32 / 25 % (8 / 25 / 28 / 30), ``alpha^2`` 60 / 60 / 72
+  / 70 % (72 / 57 / 72 / 70): the swaps trade ``alpha`` and ``alpha*de`` for each other, which the
+  record does not separate.
+
 A larger elevator input (``--peak-deg 2.4``) at 22.5 deg keeps alpha within 20.1-24.9 deg (the
 cell's edges are 20 and 25) and ``de`` within -9.2..0.0 deg; it raises ``de``'s partial F by 40-45 %
 (9.9 / 18.0 / 25.4 with three, five and seven records) and keeps ``de`` in 55 / 92 / 92 % of the
@@ -47,7 +60,7 @@ rule's finding them.
 
 Usage::
 
-    OPENBLAS_NUM_THREADS=1 python benchmarks/structure_f16_draws.py [--trim 22.5] [--records 1 3 5 7] [--draws 40] [--coefficients CX] [--peak-deg 2.0]
+    OPENBLAS_NUM_THREADS=1 python benchmarks/structure_f16_draws.py [--trim 22.5] [--records 1 3 5 7] [--draws 40] [--coefficients CX] [--peak-deg 2.0] [--rule "to the end, Sidak, exchange"]
 """
 from __future__ import annotations
 
@@ -64,18 +77,18 @@ from benchmarks import structure_f16 as f16  # noqa: E402
 from benchmarks.structure import RULES  # noqa: E402
 
 
-def kept_over_draws(trim_deg, records, draws, coefficients):
+def kept_over_draws(trim_deg, records, draws, coefficients, rule="to the end, Sidak (default)"):
     """Per coefficient of the benchmark's longitudinal record at ``trim_deg`` flown ``records``
     times: (dominant terms, those the benchmark's draw misses, term -> (fraction of ``draws`` fresh
     draws keeping it, its median partial F with the truth's terms, :func:`~benchmarks.structure_f16.evidence`),
-    Counter of the sets missed per draw)."""
+    Counter of the sets missed per draw), the selection by ``rule`` of :data:`benchmarks.structure.RULES`."""
     from sid.data.record import FlightRecord
     from sid.flight.sensors import SensorModel
     from sid.model.candidates import TABLE_1
     from sid.model.terms import regressor_matrix
     from sid.structure.equation_error import measured_coefficients, record_variables
 
-    select = RULES["to the end, Sidak (default)"]
+    select = RULES[rule]
     trims = f16.F16_TRIMS_DEG[:f16.F16_TRIMS_DEG.index(trim_deg) + 1]
     case = f16.f16_cases(trims=trims, sweeps=(), records=records)[-1]  # the trim's longitudinal record, flown as in the family
     reference, pool, clean_variables, design_variables = f16.case_variables(case)
@@ -113,12 +126,14 @@ def main():
     parser.add_argument("--coefficients", nargs="+", default=["CX"], choices=f16.LONGITUDINAL_COEFFICIENTS)
     parser.add_argument("--peak-deg", type=float, default=np.degrees(f16.LOCAL_PEAKS["de"]["alpha"]),
                         help="alpha peak the elevator 3-2-1-1s are sized for, deg (2)")
+    parser.add_argument("--rule", default="to the end, Sidak (default)", choices=list(RULES),
+                        help="the selection rule of benchmarks/structure.py's RULES (the default rule)")
     args = parser.parse_args()
     f16.LOCAL_PEAKS["de"] = {"alpha": np.radians(args.peak_deg)}  # read by the family's sizing when it flies
     for n in args.records:
-        case, per = kept_over_draws(args.trim, n, args.draws, args.coefficients)
+        case, per = kept_over_draws(args.trim, n, args.draws, args.coefficients, args.rule)
         de, trim_de = np.degrees(case.clean["de"]), np.degrees(case.clean["de"][0])
-        print(f"{case.label}, flown {n} times, elevator sized for {args.peak_deg:g} deg of alpha: de {de.min():.1f}..{de.max():.1f} deg "
+        print(f"{case.label}, flown {n} times, rule {args.rule!r}, elevator sized for {args.peak_deg:g} deg of alpha: de {de.min():.1f}..{de.max():.1f} deg "
               f"({100 * np.mean(np.sign(de) != np.sign(trim_de)):.1f} % of the record past zero), "
               f"alpha {np.degrees(case.clean['alpha']).min():.1f}..{np.degrees(case.clean['alpha']).max():.1f} deg")
         for coef, (dominant, this, kept, missed) in per.items():
