@@ -173,10 +173,9 @@ def stepwise(
     140 and all of them in 39, and on 200 randomised known truths its F1 is 0.996 (the total-F rule
     0.994). Morelli's PSE with his bound ``sigma_max^2 = var(y)`` is as strict as the total F on the
     randomised truths (F1 0.994) and found 140 on the F-16 too; the PSE with the pool's residual
-    variance found 140 but lets noise in on the randomised truths (F1 0.975). The 5 dominant terms
-    the default misses are all CX's at 17.5 to 27.5 deg, where the elevator and alpha cross
-    breakpoints of CX's tables: the pool represents that truth to R^2 0.81 to 0.96 only, and least
-    squares on the truth's own terms is off by 27 to 109 % on the record even without noise.
+    variance found 140 but lets noise in on the randomised truths (F1 0.975). Those figures are of
+    the records of then; what the default finds and misses on today's, and why, is
+    ``benchmarks/structure.py``'s.
 
     With ``prune=True`` (not in Hall, Gupta and Tyler), the chosen model is then searched backwards on the same
     criterion: the term with the smallest partial F is deleted while that raises the total F-ratio
@@ -224,12 +223,8 @@ def stepwise(
     until no swap lowers it (:mod:`sid.structure.exchange`). The swaps and the steps after them
     follow in ``history`` (a swap as a ``"remove"`` then an ``"enter"``). It undoes a stand-in that
     entered first and kept the better term out, which the search itself never does. Not the
-    default (measured, ``benchmarks/structure.py`` and ``benchmarks/structure_f16_draws.py``): on the
-    F-16's records it finds the same 147 of 149 dominant terms in the benchmark's draw; over 40 fresh
-    noise draws of the 27.5 deg longitudinal record flown 1 / 3 / 5 / 7 times it keeps CX's
-    ``alpha^2`` in 20 / 72 / 90 / 92 % of them against 12 / 40 / 60 / 78 %, and at 22.5 deg it
-    changes nothing that matters (``alpha`` and ``alpha*de`` trade places); on 200 randomised known
-    truths its F1 is 0.995 against 0.996, at 5.0 ms a selection against 4.8.
+    default: on the F-16's records it found the same dominant terms in the benchmark's draw and more
+    of them over fresh draws (the figures: ``benchmarks/structure.py``, paragraph "Exchange").
 
     Candidates whose part orthogonal to the model is below 1e-10 of their norm (numerically collinear
     with the model), or that are zero throughout, are never entered.
