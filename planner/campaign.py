@@ -421,7 +421,7 @@ def _left_out(records: Sequence[FlightRecord], local: Identification
 
 EDGE_SHARE = 0.05
 """A trim with less than this share of its flight's alpha samples on one side of it lies on the
-flight's edge, where :func:`_at_trim` takes the partials by alpha at the local model's reference."""
+flight's edge, where :func:`_at_trim` takes the partials by alpha at the flight's mean alpha."""
 
 
 def _at_trim(estimate, trim: TrimPoint, left_out: Mapping[AeroEffect, tuple[float, float]],
@@ -452,9 +452,9 @@ def _at_trim(estimate, trim: TrimPoint, left_out: Mapping[AeroEffect, tuple[floa
     A trim on the edge of its flight in alpha (``alpha_flown``, rad, every record's samples; fewer
     than :data:`EDGE_SHARE` of them on one side): there the partial by alpha would be the local
     polynomial's beyond its data, each power ``(alpha - alpha_ref)^k`` adding ``k c (alpha_trim -
-    alpha_ref)^(k-1)`` that the flight did not measure. It is taken at the reference (the flight's
-    mean, where the powers add nothing; the trim's other variables), uncorrelated with the rest as a
-    left-out derivative's. JSBSim's F-16 at 30 deg (``benchmarks/campaign_records.py``): the flight
+    alpha_ref)^(k-1)`` that the flight did not measure. It is taken at the flight's mean alpha (by
+    default the reference, where the powers add nothing; the trim's other variables), uncorrelated
+    with the rest as a left-out derivative's. JSBSim's F-16 at 30 deg (``benchmarks/campaign_records.py``): the flight
     spans 24.5-30.2 deg, 1 % of it above the trim, and the truth's slope rises through the cell below
     (0.495 half a degree below the trim, -0.042 above; probe 0.245). With three records the structure
     keeps ``alpha^4`` there, 2.8 deg below the trim, and the slope at the trim was 0.916 +- 0.144
@@ -476,14 +476,17 @@ def _at_trim(estimate, trim: TrimPoint, left_out: Mapping[AeroEffect, tuple[floa
         j = freed_values.index(partial)
         out[effect.coefficient] = _uncorrelated(values, values.index(partial), freed_values.mean[j], freed_values.covariance[j, j])
     at = float(trim.state["alpha"])
-    if alpha_flown is not None and min(np.mean(alpha_flown > at), np.mean(alpha_flown < at)) < EDGE_SHARE:
+    # A sample at the trim itself lies on both sides of it.
+    if alpha_flown is not None and min(np.mean(alpha_flown >= at), np.mean(alpha_flown <= at)) < EDGE_SHARE:
+        centre = float(np.mean(alpha_flown))
         freed_alpha = {e.coefficient for e in left_out if e.term.factors[0][0] == "alpha"}
-        local = _trim_values(estimate, trim, estimate.reference.alpha)
-        wider = _trim_values(freed, trim, freed.reference.alpha) if freed_alpha else {}
+        local = _trim_values(estimate, trim, centre)
+        wider = _trim_values(freed, trim, centre) if freed_alpha else {}
         for coefficient, values in out.items():
-            source = (wider if coefficient in freed_alpha else local)[coefficient]
+            source, k = (wider if coefficient in freed_alpha else local)[coefficient], values.index("d/alpha")
             j = source.index("d/alpha")
-            out[coefficient] = _uncorrelated(values, values.index("d/alpha"), source.mean[j], source.covariance[j, j])
+            if source.mean[j] != values.mean[k]:  # a slope without powers of alpha keeps its correlations
+                out[coefficient] = _uncorrelated(values, k, source.mean[j], source.covariance[j, j])
     return out
 
 

@@ -28,14 +28,17 @@ def best_swap(basis, names, forced_set: set[int], scorer, f_out) -> list[dict]:
     :attr:`sid.structure.stepwise.StepwiseResult.history`), or ``[]`` when no swap does."""
     sse = basis.sse()
     swaps = _swap_sse(basis, forced_set)
-    order = np.argsort(swaps, axis=None)
-    for flat in order:
+    # The scores are by position in this model; a rejected trial's undo puts its term back at the
+    # end, so the term a score belongs to is found by name, not by its position now.
+    scored = list(basis.model)
+    for flat in np.argsort(swaps, axis=None):
         pos, j = np.unravel_index(flat, swaps.shape)
         if not swaps[pos, j] < sse * (1.0 - _RELATIVE_GAIN):
             break
-        i = basis.model[pos]
-        f_leaving = float(basis.model_f()[pos])
-        basis.remove(pos)
+        i = scored[pos]
+        where = basis.model.index(i)
+        f_leaving = float(basis.model_f()[where])
+        basis.remove(where)
         between = scorer.stats(basis.model, basis.sse())
         basis.enter(j)
         removable = [p for p, t in enumerate(basis.model) if t not in forced_set]

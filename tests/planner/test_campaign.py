@@ -353,12 +353,8 @@ def test_a_trim_on_its_flights_edge_joins_the_slope_in_alpha_where_the_flight_me
     # 1 % below the trim (JSBSim's F-16 at 30 deg). Fitted on 1, alpha and alpha^4 about the flight's
     # mean, the quartic takes up the kink and its lever at the trim, 2 deg above the mean, doubled
     # the slope there (planner.campaign._at_trim).
-    from types import SimpleNamespace
-
     from planner.campaign import _at_trim
     from sid.flight.condition import Condition
-    from sid.model.reference import Reference
-    from sid.model.terms import AeroEffect, parse_term
     from sid.truth import make_truth
 
     truth = make_truth("table")
@@ -370,21 +366,41 @@ def test_a_trim_on_its_flights_edge_joins_the_slope_in_alpha_where_the_flight_me
     slope = 0.3
     cx = -0.05 + slope * alpha + 1.5 * np.maximum(0.0, at - math.radians(4.0) - alpha)
     cx += np.random.default_rng(0).normal(0.0, 1e-3, len(t))
-    reference = float(np.mean(alpha))
+    lever, edge = _edge_slopes(truth, trim, alpha, cx, reference=float(np.mean(alpha)))
+    k = lever.index("d/alpha")
+    assert lever.mean[k] > 1.5 * slope  # what the polynomial says beyond its data
+    found, bound = edge.mean[k], math.sqrt(edge.covariance[k, k])
+    assert abs(found - slope) <= max(3.0 * bound, 0.1 * slope), (found, bound)
+    assert not np.any(np.delete(edge.covariance[k], k))
+    # A reference the model file fixes beyond the flight (2 deg above the trim) is no place to take it either.
+    edge = _edge_slopes(truth, trim, alpha, cx, reference=at + math.radians(2.0))[1]
+    assert abs(edge.mean[k] - slope) <= max(3.0 * math.sqrt(edge.covariance[k, k]), 0.1 * slope), edge.mean[k]
+    spanned = _at_trim(_local_fit(trim, alpha, cx, float(np.mean(alpha))), trim, {}, truth.aircraft,
+                       alpha_flown=np.concatenate([alpha, 2.0 * at - alpha]))["CX"]
+    assert spanned.mean[k] == pytest.approx(lever.mean[k])  # a flight on both sides: the trim's own slope
+
+
+def _local_fit(trim, alpha, cx, reference):
+    """A local CX model on ``1, alpha, alpha^4`` about ``reference`` (rad), least squares on ``cx``, with the
+    fields of an estimate that :func:`planner.campaign._at_trim` reads."""
+    from types import SimpleNamespace
+
+    from sid.model.reference import Reference
+    from sid.model.terms import AeroEffect, parse_term
+
     X = np.column_stack([np.ones_like(alpha), alpha, (alpha - reference) ** 4])
     theta = np.linalg.lstsq(X, cx, rcond=None)[0]
     covariance = np.linalg.inv(X.T @ X) * np.var(cx - X @ theta)
     std = np.sqrt(np.diag(covariance))
-    local = SimpleNamespace(n_aero=3, values=theta, crb_coloured=std,
-                            information=SimpleNamespace(correlation=covariance / np.outer(std, std)),
-                            spec=SimpleNamespace(parameters=tuple(AeroEffect("CX", parse_term(n)) for n in ("1", "alpha", "alpha^4"))),
-                            reference=Reference(reference, 0.0, trim.state["V"]))
-    lever = _at_trim(local, trim, {}, truth.aircraft)["CX"]
-    k = lever.index("d/alpha")
-    assert lever.mean[k] > 1.5 * slope  # what the polynomial says beyond its data
-    edge = _at_trim(local, trim, {}, truth.aircraft, alpha_flown=alpha)["CX"]
-    found, bound = edge.mean[k], math.sqrt(edge.covariance[k, k])
-    assert abs(found - slope) <= max(3.0 * bound, 0.1 * slope), (found, bound)
-    assert not np.any(np.delete(edge.covariance[k], k))
-    spanned = _at_trim(local, trim, {}, truth.aircraft, alpha_flown=np.concatenate([alpha, 2.0 * at - alpha]))["CX"]
-    assert spanned.mean[k] == pytest.approx(lever.mean[k])  # a flight on both sides: the trim's own slope
+    return SimpleNamespace(n_aero=3, values=theta, crb_coloured=std,
+                           information=SimpleNamespace(correlation=covariance / np.outer(std, std)),
+                           spec=SimpleNamespace(parameters=tuple(AeroEffect("CX", parse_term(n)) for n in ("1", "alpha", "alpha^4"))),
+                           reference=Reference(reference, 0.0, trim.state["V"]))
+
+
+def _edge_slopes(truth, trim, alpha, cx, reference):
+    """CX's values at ``trim`` from :func:`_local_fit`: without the flight's alpha, and with it."""
+    from planner.campaign import _at_trim
+
+    local = _local_fit(trim, alpha, cx, reference)
+    return _at_trim(local, trim, {}, truth.aircraft)["CX"], _at_trim(local, trim, {}, truth.aircraft, alpha_flown=alpha)["CX"]

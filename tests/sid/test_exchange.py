@@ -84,3 +84,49 @@ def test_exchange_needs_the_final_model():
     X, y, names = stand_in_case(0)
     with pytest.raises(ModelError, match="criterion='none'"):
         stepwise(X, y, names, criterion="total_f", exchange=True)
+
+
+def test_the_swap_made_is_the_best_one_after_which_every_term_passes_f_out():
+    # Brute force over random correlated designs: of the swaps that leave every non-forced term above
+    # F-out, the one made has the smallest SSE. A rejected trial's undo reorders the model, so a swap
+    # scored by position could remove another term than the one scored (and raise the SSE).
+    from sid.structure.exchange import best_swap
+    from sid.structure.stepwise import _Scorer
+
+    f_out, checked, rejected_first = 2.74, 0, 0
+    for seed in range(40):
+        rng = np.random.default_rng(seed)
+        m, n = 60, 8
+        X = np.column_stack([np.ones(m), rng.standard_normal((m, n - 1)) @ rng.uniform(-1, 1, (n - 1, n - 1))])
+        X /= np.linalg.norm(X, axis=0)
+        y = X[:, 1:4] @ rng.uniform(-2, 2, 3) + 0.3 * rng.standard_normal(m)
+        model = [0, *rng.choice(np.arange(1, n), 4, replace=False).tolist()]
+        names = [f"x{j}" for j in range(n)]
+        scorer = _Scorer(y, 0, 1.0, 0.95, "sidak")
+        feasible = {}
+        for pos in range(1, len(model)):
+            for j in set(range(1, n)) - set(model):
+                trial = _Basis(X, y, [c for c in model if c != model[pos]] + [j])
+                if np.all(trial.model_f()[1:] >= f_out):
+                    feasible[(model[pos], j)] = trial.sse()
+        basis = _Basis(X, y, model)
+        swaps = _swap_sse(basis, {0})
+        best_unchecked = np.unravel_index(np.argmin(swaps), swaps.shape)
+        swap = best_swap(basis, names, {0}, scorer, f_out)
+        wanted = min(feasible, key=feasible.get) if feasible else None
+        if wanted is None or feasible[wanted] >= _Basis(X, y, model).sse() * (1 - 1e-9):
+            assert swap == []
+            continue
+        made = (names.index(swap[0]["term"]), names.index(swap[1]["term"]))
+        assert made == wanted, (seed, made, wanted)
+        assert basis.sse() == pytest.approx(feasible[wanted], rel=1e-9)
+        checked += 1
+        rejected_first += (model[best_unchecked[0]], int(best_unchecked[1])) != wanted
+    assert checked >= 10 and rejected_first >= 3, (checked, rejected_first)
+
+
+def test_the_swaps_count_against_max_steps():
+    X, y, names = stand_in_case(2)
+    full = stepwise(X, y, names, exchange=True)
+    for budget in range(len(full.history)):
+        assert len(stepwise(X, y, names, exchange=True, max_steps=budget).history) <= budget
