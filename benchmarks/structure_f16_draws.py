@@ -46,6 +46,38 @@ term swapped for a candidate while that lowers the residual and every term keeps
   / 70 % (72 / 57 / 72 / 70): the swaps trade ``alpha`` and ``alpha*de`` for each other, which the
   record does not separate.
 
+Controls as deviations too (``--control-deviations mean``, an experiment for a decision, not what
+the model's terms do: the contract's reference point shifts only alpha and beta): in every product
+``de`` is ``de - de_ref``, the first record's mean elevator (``trim``: the trim's gives the same
+figures to the draw), so ``alpha*de`` loses its ``de_trim * alpha`` and ``alpha^2*de`` its
+``de_trim * alpha^2``; degree-one ``de`` unchanged; the dominant terms from the same shifted pool.
+The dominant sets do not change (with the constant and ``alpha`` among them the shifted terms span
+what the contract's do), and among the dominant terms' partial F and noise-free errors only
+``alpha``'s change (the term the old products copied); CX, same draws, ``N`` = 1 / 3 / 5 / 7,
+contract -> shifted:
+
+- 22.5 deg: ``alpha`` kept 65 / 70 / 70 / 68 -> 70 / 98 / 98 / 98 %, its partial F 1.0 / 2.6 / 4.8 /
+  5.2 -> 14.6 / 44 / 70 / 97, its noise-free least-squares error 18 -> 0 %, its variance inflation
+  among the five 8.8 -> 1.2 (``alpha*de`` 9.1 -> 1.8); ``alpha^2`` 72 / 57 / 72 / 70 -> 88 / 100 /
+  100 / 100 %, ``de`` 5 / 22 / 55 / 62 -> 5 / 38 / 75 / 88 %. But all five kept in 0 / 0 / 0 / 0 ->
+  0 / 0 / 2 / 2 %: ``alpha*de`` is kept 8 / 25 / 28 / 30 -> 0 / 0 / 2 / 2 %, its partial F 0.5 / 1.1 /
+  1.3 / 1.6 and noise-free error 17 % unchanged (the same column span): what the contract's pool kept
+  under that name was mostly the copy of ``alpha``, and the elevator's own cross term is below any
+  F-in in these records. The benchmark's draw misses ``alpha`` and ``de`` at three records, ``alpha``
+  at five -> ``alpha*de`` and ``de`` at three, none at five. Other terms kept a draw 0.3 / 0.5 /
+  0.3 / 0.4 -> 0.1 / 0.1 / 0.1 / 0.3.
+- 27.5 deg: all four kept 5 / 40 / 60 / 78 -> 20 / 92 / 100 / 100 % (``alpha^2`` 12 / 40 / 60 / 78 ->
+  65 / 98 / 100 / 100 %, partial F unchanged, 10.6 / 37 / 58 / 79): the stand-in ``alpha^2*de`` is
+  no longer a copy of ``alpha^2``, more than the exchange gives (above). Other terms kept a draw 0.8
+  / 0.6 / 0.5 / 0.4 -> 0.2 / 0.1 / 0.1 / 0.1.
+- 17.5 deg: all four 45 / 92 / 100 / 100 -> 48 / 95 / 100 / 100 %. CZ and Cm at 17.5, 22.5 and 27.5
+  deg: all kept in every draw from three records on, either way.
+
+Not measured: the structure benchmark's full F-16 family with the shifted pool (its local estimates
+go through ``identify``, which evaluates the terms as the contract does), the alpha sweeps (where
+``de`` moves far from any one reference) and the lateral records (``da`` and ``dr`` trim at zero
+there, so the shift hardly moves them).
+
 A larger elevator input (``--peak-deg 2.4``) at 22.5 deg keeps alpha within 20.1-24.9 deg (the
 cell's edges are 20 and 25) and ``de`` within -9.2..0.0 deg; it raises ``de``'s partial F by 40-45 %
 (9.9 / 18.0 / 25.4 with three, five and seven records) and keeps ``de`` in 55 / 92 / 92 % of the
@@ -60,7 +92,7 @@ rule's finding them.
 
 Usage::
 
-    OPENBLAS_NUM_THREADS=1 python benchmarks/structure_f16_draws.py [--trim 22.5] [--records 1 3 5 7] [--draws 40] [--coefficients CX] [--peak-deg 2.0] [--rule "to the end, Sidak, exchange"]
+    OPENBLAS_NUM_THREADS=1 python benchmarks/structure_f16_draws.py [--trim 22.5] [--records 1 3 5 7] [--draws 40] [--coefficients CX] [--peak-deg 2.0] [--rule "to the end, Sidak, exchange"] [--control-deviations mean]
 """
 from __future__ import annotations
 
@@ -77,15 +109,32 @@ from benchmarks import structure_f16 as f16  # noqa: E402
 from benchmarks.structure import RULES  # noqa: E402
 
 
-def kept_over_draws(trim_deg, records, draws, coefficients, rule="to the end, Sidak (default)"):
+def about_controls(pool, variables, shift):
+    """The regressors of ``pool`` on ``variables``, its products (degree two or more) with a control
+    of ``shift`` (control -> reference value, rad) taking the control's deviation from it, as the
+    contract takes alpha's and beta's; degree-one controls, and ``abs_de``'s spline, unchanged."""
+    from sid.model.terms import regressor_matrix
+
+    X = regressor_matrix(pool, variables)
+    if shift:
+        moved = regressor_matrix(pool, {**variables, **{c: variables[c] - ref for c, ref in shift.items()}})
+        products = [j for j, t in enumerate(pool) if t.degree >= 2 and set(t.variables) & set(shift)]
+        X[:, products] = moved[:, products]
+    return X
+
+
+def kept_over_draws(trim_deg, records, draws, coefficients, rule="to the end, Sidak (default)", control_deviations=None):
     """Per coefficient of the benchmark's longitudinal record at ``trim_deg`` flown ``records``
     times: (dominant terms, those the benchmark's draw misses, term -> (fraction of ``draws`` fresh
-    draws keeping it, its median partial F with the truth's terms, :func:`~benchmarks.structure_f16.evidence`),
-    Counter of the sets missed per draw), the selection by ``rule`` of :data:`benchmarks.structure.RULES`."""
+    draws keeping it, its median partial F with the truth's terms, :func:`~benchmarks.structure_f16.evidence`,
+    the noise-free least squares' relative error, its variance inflation among the dominant terms on the noise-free rows),
+    Counter of the sets missed per draw, the mean count of other terms kept), the selection by ``rule`` of :data:`benchmarks.structure.RULES`.
+    ``control_deviations`` ``"mean"`` or ``"trim"``: the controls in products are deviations from the
+    first record's mean or the trim's (:func:`about_controls`), for the pool, the dominant terms and the selection alike."""
     from sid.data.record import FlightRecord
     from sid.flight.sensors import SensorModel
     from sid.model.candidates import TABLE_1
-    from sid.model.terms import regressor_matrix
+    from sid.structure.determine import stacked_series
     from sid.structure.equation_error import measured_coefficients, record_variables
 
     select = RULES[rule]
@@ -93,8 +142,11 @@ def kept_over_draws(trim_deg, records, draws, coefficients, rule="to the end, Si
     case = f16.f16_cases(trims=trims, sweeps=(), records=records)[-1]  # the trim's longitudinal record, flown as in the family
     reference, pool, clean_variables, design_variables = f16.case_variables(case)
     names = [t.name for t in pool]
-    X_clean, X_design = regressor_matrix(pool, clean_variables), regressor_matrix(pool, design_variables)
-    X, y = f16.stacked(pool, [record_variables(r, reference) for r in case.records]), f16.stacked_coefficients(case.records, coefficients)
+    at = {"mean": lambda c: float(np.mean(case.records[0][c])), "trim": lambda c: float(case.clean[c][0]), None: None}[control_deviations]
+    shift = {c: at(c) for c in sorted(f16.CONTROLS) if c in case.records[0]} if at else {}
+    flown = lambda recs: about_controls(pool, stacked_series([record_variables(r, reference) for r in recs]), shift)  # noqa: E731
+    X_clean, X_design = about_controls(pool, clean_variables, shift), about_controls(pool, design_variables, shift)
+    X, y = flown(case.records), f16.stacked_coefficients(case.records, coefficients)
     rng = np.random.default_rng([f16.NOISE_DRAWS, case.record.meta["seed"]])
     fresh = [[FlightRecord(SensorModel().apply(case.clean.data, rng), case.record.aircraft_data, case.record.rho) for _ in case.records]
              for _ in range(draws)]
@@ -105,16 +157,18 @@ def kept_over_draws(trim_deg, records, draws, coefficients, rule="to the end, Si
         shares = f16.dominant_terms(X_design[:, keep], case.design[coef], X_clean[:, keep], case.design["along"][coef], names_c)[0]
         dominant, theta = set(shares), {n: share[0] for n, share in shares.items()}
         clean_rows, y_clean = np.tile(X_clean[:, keep], (records, 1)), np.tile(measured_coefficients(case.clean, [coef])[coef], records)
-        kept, missed, f = Counter(), Counter(), {n: [] for n in dominant}
+        kept, missed, f, error, extra = Counter(), Counter(), {n: [] for n in dominant}, {}, []
         for again in fresh:
-            Xd, yd = f16.stacked(pool, [record_variables(r, reference) for r in again])[:, keep], f16.stacked_coefficients(again, [coef])[coef]
+            Xd, yd = flown(again)[:, keep], f16.stacked_coefficients(again, [coef])[coef]
             chosen = set(select(Xd, yd, names_c).selected)
             kept.update(dominant & chosen)
             missed[tuple(sorted(dominant - chosen))] += 1
-            for n, (partial_f, _) in f16.evidence(Xd, clean_rows, yd, y_clean, names_c, theta).items():
+            extra.append(len(chosen - dominant - {"1"}))
+            for n, (partial_f, error[n]) in f16.evidence(Xd, clean_rows, yd, y_clean, names_c, theta).items():
                 f[n].append(partial_f)
         this = dominant - set(select(X[:, keep], y[coef], names_c).selected)
-        out[coef] = (dominant, this, {n: (kept[n] / draws, float(np.median(f[n]))) for n in dominant}, missed)
+        vif = f16.inflation(clean_rows, names_c, sorted(dominant))
+        out[coef] = (dominant, this, {n: (kept[n] / draws, float(np.median(f[n])), error[n], vif[n]) for n in dominant}, missed, float(np.mean(extra)))
     return case, out
 
 
@@ -128,19 +182,23 @@ def main():
                         help="alpha peak the elevator 3-2-1-1s are sized for, deg (2)")
     parser.add_argument("--rule", default="to the end, Sidak (default)", choices=list(RULES),
                         help="the selection rule of benchmarks/structure.py's RULES (the default rule)")
+    parser.add_argument("--control-deviations", choices=("mean", "trim"), default=None,
+                        help="controls in products as deviations from the record's mean or the trim's, as alpha and beta are "
+                             "(an experiment; the model's terms take controls as they are)")
     args = parser.parse_args()
     f16.LOCAL_PEAKS["de"] = {"alpha": np.radians(args.peak_deg)}  # read by the family's sizing when it flies
     for n in args.records:
-        case, per = kept_over_draws(args.trim, n, args.draws, args.coefficients, args.rule)
+        case, per = kept_over_draws(args.trim, n, args.draws, args.coefficients, args.rule, args.control_deviations)
         de, trim_de = np.degrees(case.clean["de"]), np.degrees(case.clean["de"][0])
-        print(f"{case.label}, flown {n} times, rule {args.rule!r}, elevator sized for {args.peak_deg:g} deg of alpha: de {de.min():.1f}..{de.max():.1f} deg "
+        print(f"{case.label}, flown {n} times, rule {args.rule!r}{f', controls in products about the {args.control_deviations}' * bool(args.control_deviations)}, elevator sized for {args.peak_deg:g} deg of alpha: de {de.min():.1f}..{de.max():.1f} deg "
               f"({100 * np.mean(np.sign(de) != np.sign(trim_de)):.1f} % of the record past zero), "
               f"alpha {np.degrees(case.clean['alpha']).min():.1f}..{np.degrees(case.clean['alpha']).max():.1f} deg")
-        for coef, (dominant, this, kept, missed) in per.items():
+        for coef, (dominant, this, kept, missed, extra) in per.items():
             print(f"  {coef}: dominant {', '.join(sorted(dominant))}; the benchmark's draw misses {', '.join(sorted(this)) or '-'}; "
-                  f"kept over {args.draws} fresh draws (median partial F): " + ", ".join(f"{t} {100 * kept[t][0]:.0f} % ({kept[t][1]:.1f})" for t in sorted(dominant))
+                  f"kept over {args.draws} fresh draws (median partial F; noise-free error, variance inflation): "
+                  + ", ".join(f"{t} {100 * kept[t][0]:.0f} % ({kept[t][1]:.1f}; {100 * kept[t][2]:.0f} %, {kept[t][3]:.1f})" for t in sorted(dominant))
                   + f"; all {100 * missed[()] / args.draws:.0f} %; missed most often: "
-                  + "; ".join(f"{' + '.join(k) or 'none'} ({v})" for k, v in missed.most_common(4)), flush=True)
+                  + "; ".join(f"{' + '.join(k) or 'none'} ({v})" for k, v in missed.most_common(4)) + f"; {extra:.1f} other terms kept a draw", flush=True)
 
 
 if __name__ == "__main__":
