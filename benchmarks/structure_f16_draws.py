@@ -74,7 +74,8 @@ contract -> shifted:
   deg: all kept in every draw from three records on, either way.
 
 Not measured: the structure benchmark's full F-16 family with the shifted pool (its local estimates
-go through ``identify``, which evaluates the terms as the contract does), the alpha sweeps (where
+go through ``identify`` and the probe's model derivatives, which evaluate the terms as the contract
+does, so the option would need sid's terms, or a copy of them, to take it), the alpha sweeps (where
 ``de`` moves far from any one reference) and the lateral records (``da`` and ``dr`` trim at zero
 there, so the shift hardly moves them).
 
