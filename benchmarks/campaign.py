@@ -231,8 +231,9 @@ a cubic. With that point's linear term (its slope at its flight's mean) in its p
 return in every draw (0.407, 0.393, 0.402 at 7.5 deg, measured on the stored points; the join's
 structure choice also flips when that datum is moved to the flight's mean alpha, so it stays at the
 trim). Adopted (2026-12-21, :data:`planner.campaign.EDGE_SHARE`): a trim with fewer than 5 % of its
-flight's alpha samples on one side takes its partials by alpha at the local model's reference. Measured
-(``--no-speedup --draws 3 --families longitudinal``, load 2): three records 45 of 45, over the draws
+flight's alpha samples on one side takes its partials by alpha at its flight's mean alpha (the local
+model's reference by default). Measured (``--no-speedup --draws 3 --families longitudinal``, load 2;
+again after the review's mend, load 6, the same): three records 45 of 45, over the draws
 133 of 135, 43 of 45 cells in every draw (were 44, 130, 42; CX: alpha at 7.5 deg 0.4069 +- 0.0058, 3
 of 3; short of every draw CX: de at 7.5 and 27.5 deg, 2 of 3 each); one record 44 of 45, 132 of 135, 43
 of 45, the same cells (the 30 deg point's Cm: alpha moves by 0.001). The lateral and table families

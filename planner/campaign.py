@@ -454,17 +454,10 @@ def _at_trim(estimate, trim: TrimPoint, left_out: Mapping[AeroEffect, tuple[floa
     polynomial's beyond its data, each power ``(alpha - alpha_ref)^k`` adding ``k c (alpha_trim -
     alpha_ref)^(k-1)`` that the flight did not measure. It is taken at the flight's mean alpha (by
     default the reference, where the powers add nothing; the trim's other variables), uncorrelated
-    with the rest as a left-out derivative's. JSBSim's F-16 at 30 deg (``benchmarks/campaign_records.py``): the flight
-    spans 24.5-30.2 deg, 1 % of it above the trim, and the truth's slope rises through the cell below
-    (0.495 half a degree below the trim, -0.042 above; probe 0.245). With three records the structure
-    keeps ``alpha^4`` there, 2.8 deg below the trim, and the slope at the trim was 0.916 +- 0.144
-    (noise-free 0.88; 0.80 and 0.99 in the other draws), which took the global CX: alpha off its
-    cell steps (0.565 +- 0.048 at 7.5 deg against the probe's 0.406); at the reference it is 0.236 +-
-    0.025, and the steps return (0.4069 +- 0.0058 at 7.5 deg). ``benchmarks/campaign.py --records 3
-    --draws 3``: longitudinal 45 of 45, over the draws 133 of 135 (were 44 and 130); with one record
-    44 and 132 as before (the 30 deg point's slope there is its ``1 alpha``'s either way). No trim
-    of the lateral and table campaigns lies on its flight's edge (measured), nor another of the
-    longitudinal's (the next, 15 deg: 20 % above its trim)."""
+    with the rest as a left-out derivative's. JSBSim's F-16 at 30 deg, flown three times, is such a
+    trim: its flight lies 1 % above it, and the quartic in alpha those records admit put its slope at
+    0.92 against the probe's 0.245, which took the global CX: alpha off its cell steps
+    (``benchmarks/campaign.py``'s docstring has the figures, ``benchmarks/campaign_records.py`` the points)."""
     out = _trim_values(estimate, trim)
     steady = trim_coefficients(trim, aircraft, out)
     for coefficient, values in out.items():

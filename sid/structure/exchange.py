@@ -15,10 +15,32 @@ import scipy.linalg
 
 from sid.structure.least_squares import _COLLINEAR_TOL
 
-__all__ = ["best_swap"]
+__all__ = ["best_swap", "refine"]
 
 # A swap must lower the SSE by more than round-off, or two equivalent models could swap forever.
 _RELATIVE_GAIN = 1e-9
+ROUNDS = 20
+
+
+def refine(basis, names, forced_set: set[int], scorer, f_out, steps_left: int | None, search) -> list[dict]:
+    """The rounds of ``stepwise(exchange=True)`` on ``basis`` (changed in place): :func:`best_swap`,
+    then ``search(budget)`` (the F-in/F-out steps from the new model, at most ``budget`` of them, or
+    without limit for ``None``), until no swap lowers the SSE, a round ends on a model reached before,
+    ``steps_left`` history entries are used or :data:`ROUNDS` rounds are made; the history entries."""
+    # A swap lowers the SSE, but the steps after it may raise it again, so a round can return to a
+    # model reached before.
+    history: list[dict] = []
+    reached = {frozenset(basis.model)}
+    for _ in range(ROUNDS):
+        left = None if steps_left is None else steps_left - len(history)
+        swap = best_swap(basis, names, forced_set, scorer, f_out) if left is None or left >= 2 else []
+        if not swap:
+            break
+        history += swap + search(None if left is None else left - 2)
+        if frozenset(basis.model) in reached:
+            break
+        reached.add(frozenset(basis.model))
+    return history
 
 
 def best_swap(basis, names, forced_set: set[int], scorer, f_out) -> list[dict]:

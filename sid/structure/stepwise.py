@@ -16,7 +16,7 @@ import scipy.linalg
 
 from sid.display import Summarised
 from sid.errors import ModelError
-from sid.structure.exchange import best_swap
+from sid.structure.exchange import refine
 from sid.structure.hierarchy import entering_parent, term_parents
 from sid.structure.least_squares import (
     _COLLINEAR_TOL,
@@ -33,7 +33,6 @@ __all__ = ["StepwiseResult", "stepwise"]
 
 _CRITERIA = ("total_f", "pse", "none")
 _MULTIPLICITY = ("none", "sidak")
-_EXCHANGE_ROUNDS = 20
 
 
 @dataclass(frozen=True, repr=False)
@@ -220,7 +219,7 @@ def stepwise(
     candidate outside it that lowers the residual sum of squares most, among those after which every
     selected term still passes F-out, is made, and the F-in/F-out steps run again from the new model,
     until no swap lowers it, a round ends on a model reached before, ``max_steps`` steps (the swaps'
-    included) are taken or 20 rounds are made (:mod:`sid.structure.exchange`). The swaps and the steps after them
+    included) are taken or 20 rounds are made (:func:`sid.structure.exchange.refine`). The swaps and the steps after them
     follow in ``history`` (a swap as a ``"remove"`` then an ``"enter"``). It undoes a stand-in that
     entered first and kept the better term out, which the search itself never does. Not the
     default: on the F-16's records it found the same dominant terms in the benchmark's draw and more
@@ -304,19 +303,9 @@ def stepwise(
     start = scorer.stats(basis.model, basis.sse())
     parents = term_parents(names) if hierarchy else None
     history = _search(basis, names, set(forced_idx), scorer, f_in, f_out, max_steps, parents)
-    # A swap lowers the SSE, but the steps after it may raise it again, so a round can return to a
-    # model reached before: that, the step budget or the rounds' bound ends the refinement.
-    reached = {frozenset(basis.model)}
-    for _ in range(_EXCHANGE_ROUNDS if exchange else 0):
-        left = None if max_steps is None else max_steps - len(history)
-        swap = best_swap(basis, names, set(forced_idx), scorer, f_out) if left is None or left >= 2 else []
-        if not swap:
-            break
-        history += swap + _search(basis, names, set(forced_idx), scorer, f_in, f_out,
-                                  None if left is None else left - 2, parents)
-        if frozenset(basis.model) in reached:
-            break
-        reached.add(frozenset(basis.model))
+    if exchange:
+        history += refine(basis, names, set(forced_idx), scorer, f_out, None if max_steps is None else max_steps - len(history),
+                          lambda budget: _search(basis, names, set(forced_idx), scorer, f_in, f_out, budget, parents))
 
     best_step = _best_step(start, history, criterion)
     selected = [names[j] for j in forced_idx]
