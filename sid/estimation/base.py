@@ -183,6 +183,9 @@ class EstimationResult(Summarised):
             f"{'parameter':<{width}}  {'estimate':>12}  {'CRB':>10}  {'CRB col.':>10}  {'rel %':>7}",
         ]
         for name, value, crb, col in zip(self.names, self.values, self.crb, self.crb_coloured):
+            if not np.isfinite(col):  # the record's information leaves it undetermined (the message says which)
+                lines.append(f"{name:<{width}}  {value:>12.5g}  {'not determined by the record':>31}")
+                continue
             rel = 100.0 * col / abs(value) if value != 0.0 else np.inf
             lines.append(f"{name:<{width}}  {value:>12.5g}  {crb:>10.3g}  {col:>10.3g}  {rel:>7.2f}")
         lines.append(f"cost det(R) = {self.cost:.4e}; fit nrmse = {self.nrmse:.4f}")

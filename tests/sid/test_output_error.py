@@ -193,3 +193,6 @@ def test_a_fit_its_information_cannot_determine_says_which_bounds_are_infinite()
     assert f"the information at the estimate is singular, so the bounds of {', '.join(unknown)} are infinite" in result.message
     weakest = result.message.split("(weakest: ")[1]
     assert any(f"[{name}]" in weakest for name in ("CY: da", "Cl: da", "Cn: da"))
+    rows = {line.split("  ")[0].strip(): line for line in result.summary().splitlines()[2:2 + len(result.names)]}
+    assert {n for n, line in rows.items() if "not determined by the record" in line} == set(unknown)
+    assert not any("inf" in line for line in rows.values())
