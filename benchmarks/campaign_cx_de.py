@@ -74,6 +74,16 @@ TABLE_ROW_DEG = 5.0
 STEP = math.radians(0.5)
 
 
+def noise_free_flight(experiment, maneuver, truth, trim):
+    """The point's maneuver flown on ``truth`` without sensor noise: the record, and the states and
+    controls along it (zero where the record has none) that the truth's ``aero_coefficients`` takes."""
+    clean, _ = fly(dataclasses.replace(experiment, sensors=experiment.sensors.noiseless()), maneuver, truth=truth, trim=trim)
+    zero = np.zeros(clean.n)
+    states = {k: clean[k] if k in clean else zero for k in ("V", "alpha", "beta", "p", "q", "r")}
+    controls = {k: clean[k] if k in clean else zero for k in ("de", "da", "dr")}
+    return clean, states, controls
+
+
 def trace(cfg, alpha_deg: float) -> None:
     index = ALPHAS.index(alpha_deg)
     point = fly_point(cfg, index)
@@ -88,10 +98,8 @@ def trace(cfg, alpha_deg: float) -> None:
     freed = _left_out([flight.record], flight)[1]
     terms = [str(t) for t in (freed or flight.estimate).spec.coefficients["CX"].terms]
     reference = flight.estimate.reference
-    clean, _ = fly(dataclasses.replace(experiment, sensors=experiment.sensors.noiseless()), maneuver, truth=truth, trim=trim)
+    clean, states, controls = noise_free_flight(experiment, maneuver, truth, trim)
     zero = np.zeros(clean.n)
-    states = {k: clean[k] if k in clean else zero for k in ("V", "alpha", "beta", "p", "q", "r")}
-    controls = {k: clean[k] if k in clean else zero for k in ("de", "da", "dr")}
     de, de_trim = clean["de"], float(trim.controls["de"])
 
     def cx(states=states, **moved):

@@ -73,6 +73,7 @@ from sid.structure.equation_error import record_variables  # noqa: E402
 from sid.truth import make_truth  # noqa: E402
 from sid.truth.probe import probe_derivatives  # noqa: E402
 from benchmarks.campaign import FAMILIES, config, probed  # noqa: E402
+from benchmarks.campaign_cx_de import noise_free_flight  # noqa: E402
 
 ALPHAS = [5.0, 10.0, 15.0, 20.0, 25.0, 30.0]
 SIDE = math.radians(0.5)
@@ -100,10 +101,7 @@ def trace_point(cfg, point: CampaignPoint) -> str:
     cx = point.at_trim["CX"]
     k = cx.index("d/alpha")
     terms = [n.split(": ", 1)[1] for n in point.estimates if n.startswith("CX: ")]
-    clean, _ = fly(dataclasses.replace(experiment, sensors=experiment.sensors.noiseless()), maneuver, truth=truth, trim=trim)
-    zero = np.zeros(clean.n)
-    states = {v: clean[v] if v in clean else zero for v in ("V", "alpha", "beta", "p", "q", "r")}
-    controls = {v: clean[v] if v in clean else zero for v in ("de", "da", "dr")}
+    clean, states, controls = noise_free_flight(experiment, maneuver, truth, trim)
     own = truth.aero_coefficients(trim, states, controls)["CX"]
     reference = experiment.model.reference_for(flown)
     theta = np.linalg.lstsq(regressor_matrix([parse_term(t) for t in terms], record_variables(clean, reference)), own, rcond=None)[0]

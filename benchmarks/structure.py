@@ -298,7 +298,8 @@ benchmark's 148 is one draw's, as its 147 is, and no setting of records closes e
 default stays three. A larger elevator input keeps the elevator on its side of zero at 22.5 deg only
 (the draws module's paragraph), and the accelerometers' noise is realistic: the benchmark's 0.05 m/s^2
 at 50 Hz (a density of 0.010 m/s^2 per root hertz) is about twice the HFB-320 flight record's own
-``ax`` noise (0.010 m/s^2 at 10 Hz by second differences, 0.0046 per root hertz, ``../shared/data``),
+``ax`` noise (0.010 m/s^2 at 10 Hz by second differences, 0.0046 per root hertz; the record
+:mod:`benchmarks.hfb320` reads),
 and at 22.5 deg the longitudinal maneuver moves ``ax`` by 0.019 m/s^2 RMS, below one sample's noise:
 CX there is a small force measured over many samples.
 

@@ -493,6 +493,15 @@ NOISE_DRAWS = 20
 """Fresh draws of the sensors' noise on a local record's noise-free flight, for :func:`noise_draws`."""
 
 
+def fresh_records(case, rng):
+    """``case``'s records with the sensors' noise drawn afresh from ``rng`` on its noise-free flight."""
+    from sid.data.record import FlightRecord
+    from sid.flight.sensors import SensorModel
+
+    return [FlightRecord(SensorModel().apply(case.clean.data, rng), case.record.aircraft_data, case.record.rho, source=case.label)
+            for _ in case.records]
+
+
 def noise_draws(case, pool, selected, reference, select, missed):
     """The regression's local derivatives with the structure held (``selected``: coefficient ->
     terms) over :data:`NOISE_DRAWS` fresh draws of the sensors' noise on the same noise-free flight:
@@ -502,8 +511,6 @@ def noise_draws(case, pool, selected, reference, select, missed):
     coefficient and dominant term the record's selection missed (``missed``: coefficient -> (the
     terms offered, the missed ones)), the fraction of draws in which ``select`` keeps it: a term
     the rule keeps in most draws was lost to this draw's noise, one it keeps in none to the record."""
-    from sid.data.record import FlightRecord
-    from sid.flight.sensors import SensorModel
     from sid.structure.equation_error import record_variables
 
     rng = np.random.default_rng([NOISE_DRAWS, case.record.meta["seed"]])
@@ -511,8 +518,7 @@ def noise_draws(case, pool, selected, reference, select, missed):
     estimates = {coef: {v: [] for v in LOCAL_TERMS[coef]} for coef in selected}
     kept = {coef: dict.fromkeys(terms, 0.0) for coef, (_, terms) in missed.items()}
     for _ in range(NOISE_DRAWS):
-        records = [FlightRecord(SensorModel().apply(case.clean.data, rng), case.record.aircraft_data, case.record.rho, source=case.label)
-                   for _ in case.records]
+        records = fresh_records(case, rng)
         X = stacked(pool, [record_variables(r, reference) for r in records])
         y = stacked_coefficients(records, list(selected))
         for coef, terms in selected.items():

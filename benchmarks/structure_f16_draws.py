@@ -132,8 +132,6 @@ def kept_over_draws(trim_deg, records, draws, coefficients, rule="to the end, Si
     Counter of the sets missed per draw, the mean count of other terms kept), the selection by ``rule`` of :data:`benchmarks.structure.RULES`.
     ``control_deviations`` ``"mean"`` or ``"trim"``: the controls in products are deviations from the
     first record's mean or the trim's (:func:`about_controls`), for the pool, the dominant terms and the selection alike."""
-    from sid.data.record import FlightRecord
-    from sid.flight.sensors import SensorModel
     from sid.model.candidates import TABLE_1
     from sid.structure.determine import stacked_series
     from sid.structure.equation_error import measured_coefficients, record_variables
@@ -149,8 +147,7 @@ def kept_over_draws(trim_deg, records, draws, coefficients, rule="to the end, Si
     X_clean, X_design = about_controls(pool, clean_variables, shift), about_controls(pool, design_variables, shift)
     X, y = flown(case.records), f16.stacked_coefficients(case.records, coefficients)
     rng = np.random.default_rng([f16.NOISE_DRAWS, case.record.meta["seed"]])
-    fresh = [[FlightRecord(SensorModel().apply(case.clean.data, rng), case.record.aircraft_data, case.record.rho) for _ in case.records]
-             for _ in range(draws)]
+    fresh = [f16.fresh_records(case, rng) for _ in range(draws)]
     out = {}
     for coef in coefficients:
         keep = [j for j, t in enumerate(pool) if set(t.variables) <= {"alpha", "beta", *TABLE_1[coef]}]
