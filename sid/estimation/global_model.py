@@ -30,16 +30,18 @@ null distribution depends on how far the bounds understate the points' errors, w
 Where they are right (``tau`` zero, the floor binding) it is a chi-square over its degrees of
 freedom; where the scatter beyond them dominates it is the unweighted partial F, F(added, n - k - 1)
 exactly (``tau`` rescales the weights so the residual mean square is one, and that scale carries its
-degrees of freedom); in between it lies below the F. The F is the least favourable case, so the test
-keeps its level however optimistic the bounds. Measured over 600 constant truths at six alphas with
-the bounds of the F-16 longitudinal campaign's CX_de (0.014-0.057): a power of alpha entered 0 % of the
-time with the errors at their bounds, 1.7 % at 3 times, 3.8 % at 5 times and 4.5 % with one scatter
-of 5-20 times the bounds (Sidak's 5 % is a bound for these nested, positively correlated tests);
-with the chi-square's bar instead, 2.5 %, 37 % (3 times) and 31 % (one scatter). Sidak's count is
-the higher orders tried; for six evenly spaced points in the F's limit (equal weights) the three
-nested tests' family level is 4.1 %, not 5 % (the exact 5 % bars 13.6, 18.2 and 46.9 for 15.5, 21.2
-and 58.2). The price is power: the probe's CX_de (0.080 at 5 deg to -0.036 at 30) got its slope in
-54 % of draws at the bounds, 8 % at 3 times.
+degrees of freedom); in between it lies below the F. For a scatter common to the points the F is
+the least favourable case, so the test keeps its level however large that scatter; errors that are a
+large multiple of bounds differing from point to point are not covered (the weights become equal
+while the errors are not). Measured (``benchmarks/global_order.py``) over 600 constant truths at six
+alphas with the bounds of the F-16 longitudinal campaign's CX_de (0.014-0.057): a power of alpha
+entered 0 % of the time with the errors at their bounds, 1.7 % at 3 times, 2.8 % at 5 times, 4.2 %
+with one common scatter of 5-20 times the bounds besides, but 6.7 % at 30 times and 8.3 % at 10 000
+times the bounds themselves; with the chi-square's bar instead, 2.5 %, 37 % (3 times) and 31 % (one
+scatter). Sidak's count is the higher orders tried; in the F's limit the three nested tests' family
+level is 4.1 %, not 5 % (the common level that makes it 5 % was tried: the benchmark has its
+figures). The price is power: the probe's CX_de (0.080 at 5 deg to -0.036 at 30) got its slope in
+53 % of draws at the bounds, 9 % at 3 times.
 
 On the F-16 campaign's CX_de the test is not what keeps the curve a constant: with the probe's own
 values at the points' bounds the slope's F is 23 against 15.5; the points' noise and their local models'

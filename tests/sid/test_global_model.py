@@ -102,7 +102,7 @@ def test_the_probes_cx_de_slope_is_found_from_its_own_values_at_the_campaigns_bo
     # JSBSim's F-16 CX_de (the probe's at the longitudinal campaign's trims) falls from 0.080 at 5 deg
     # to -0.036 at 30; the campaign's points bound it by 0.015-0.037 (benchmarks/campaign.py, the mean
     # over three noise draws). With the truth's values at those bounds the slope's partial F is 23
-    # against F(1, 4) at Sidak's 0.983, 15.5: the order test can show the slope, and a campaign whose
+    # against its bar of 13.6: the order test can show the slope, and a campaign whose
     # curve stays a constant lost it to its points' errors (the module docstring), not to the test.
     alpha = np.radians(np.arange(5.0, 31.0, 5.0))
     probe = np.array([0.0800, 0.0736, 0.0480, 0.0035, -0.0318, -0.0362])
@@ -306,3 +306,24 @@ def test_a_weak_step_between_strong_ones_is_kept_by_its_own_test():
         error = np.abs(value - CX_SLOPES)
         followed += bool(np.all((error <= 0.2 * CX_SLOPES) | (error <= 3.0 * band)))
     assert followed >= 12, followed
+
+
+def test_the_order_tests_hold_their_level_where_the_scatter_beyond_the_bounds_dominates():
+    # The tests' least favourable case for a scatter common to the points (the module docstring):
+    # errors far beyond their bounds, equal weights, every partial F exactly an F. Pure noise about a
+    # constant at six alphas, its nested fits by ordinary least squares on the powers of alpha (not the
+    # module's code), tested at the bars the global fit holds orders 1-3 against a constant to: a power
+    # enters at most 5 % of the time (Sidak's bars: 4.1 %). Each test at its own 5 % let in 11 %.
+    alpha = np.radians(np.arange(5.0, 31.0, 5.0))
+    bars = {s.order: s.f_in for s in fit_term("CX: de", alpha, np.full(6, 0.02), np.full(6, 0.01)).steps if s.lower == 0}
+    assert sorted(bars) == [1, 2, 3]
+    x = (alpha - alpha.mean()) / (0.5 * np.ptp(alpha))
+    noise = np.random.default_rng(3).standard_normal((40_000, alpha.size))
+    rss = []
+    for order in range(4):
+        q, _ = np.linalg.qr(np.vander(x, order + 1))
+        rss.append(np.sum((noise - noise @ q @ q.T) ** 2, axis=1))
+    entered = np.zeros(len(noise), dtype=bool)
+    for order in (1, 2, 3):
+        entered |= (rss[0] - rss[order]) / order / (rss[order] / (alpha.size - order - 1)) > bars[order]
+    assert 0.035 < np.mean(entered) <= 0.05, np.mean(entered)  # the standard error of 40 000 draws is 0.001
