@@ -7,7 +7,7 @@ excursion limits keeping the flight from departing), flies the final maneuver on
 with a fresh noise draw and identifies it (structure determination, then maximum likelihood, as
 :func:`planner.evaluate.evaluate` does); with ``[campaign] records = N`` it flies it N times from
 the trim, N records each with its own noise draw, and identifies them together. The local estimates and their bounds are joined per
-parameter by :func:`sid.estimation.global_model.fit_global`.
+parameter by :func:`sid.estimation.global_model.fit_global` (``[campaign] join``: every order weighted, the default, or the selected one).
 
 A point that cannot be trimmed, departs, leaves its excursion limits on every design, or cannot
 be identified is kept with its status and the reason; only identified points enter the global
@@ -43,7 +43,7 @@ from sid.display import Summarised
 from sid.errors import ConfigError, SidplanError, SimulationError
 from sid.data.files import atomic_write, read_toml
 from sid.estimation.base import EstimationResult
-from sid.estimation.global_model import PARTIAL_VARIABLES, GlobalModel, TrimValues, fit_global, trim_values
+from sid.estimation.global_model import JOINS, PARTIAL_VARIABLES, GlobalModel, TrimValues, fit_global, trim_values
 from sid.estimation.output_error import OutputError
 from sid.data.record import FlightRecord
 from sid.flight.aircraft import Aircraft
@@ -69,7 +69,7 @@ records a draw, record r of draw d flies with the point's seed + DRAW_SEED + N d
 the seeds above), so no two records of a campaign's draws share their noise."""
 
 
-CAMPAIGN_KEYS = frozenset({"alpha_deg", "records"})
+CAMPAIGN_KEYS = frozenset({"alpha_deg", "records", "join"})
 """The keys a ``[campaign]`` table may hold."""
 
 
@@ -85,12 +85,15 @@ class CampaignConfig:
         elevator: the hold is decided per point (module docstring).
     records : ``[campaign] records``: how many times each point's designed maneuver is flown from its
         trim, as separate records with their own noise, identified together (default 1).
+    join : ``[campaign] join``: how the points' estimates of a parameter make its curve in alpha,
+        ``average`` (default) or ``select`` (:data:`sid.estimation.global_model.JOINS`).
     """
 
     experiment: Experiment
     alpha_deg: tuple[float, ...]
     auto_pitch_hold: bool
     records: int = 1
+    join: str = "average"
 
     @classmethod
     def read(cls, path: str | os.PathLike[str]) -> CampaignConfig:
@@ -109,6 +112,10 @@ class CampaignConfig:
         if not isinstance(records, int) or isinstance(records, bool) or records < 1:
             raise ConfigError(f"{source}: [campaign] records must be a whole number of at least 1 (how many times each "
                               f"point's designed maneuver is flown from its trim, identified together), got {records!r}")
+        join = table.get("join", "average")
+        if join not in JOINS:
+            raise ConfigError(f"{source}: [campaign] join must be one of {', '.join(JOINS)} (how the points make each "
+                              f"parameter's curve in alpha: every order weighted, or the order the tests choose), got {join!r}")
         alphas = table["alpha_deg"]
         if (not isinstance(alphas, list) or not alphas
                 or not all(isinstance(a, (int, float)) and not isinstance(a, bool) and math.isfinite(a) for a in alphas)):
@@ -119,7 +126,7 @@ class CampaignConfig:
         if experiment.limits is None:
             raise ConfigError(f"{source}: a campaign designs every point's maneuver and needs a [limits] table")
         auto = "pitch_hold" not in data.get("truth", {}) and "de" in experiment.limits.amplitude and experiment.truth != "table"
-        return cls(experiment, tuple(float(a) for a in sorted(alphas)), auto, records)
+        return cls(experiment, tuple(float(a) for a in sorted(alphas)), auto, records, join)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -216,7 +223,8 @@ class Campaign(Summarised):
         experiment = self.config.experiment
         return {
             "truth": experiment.truth, "model": experiment.model.name, "altitude_m": experiment.condition.altitude_m,
-            "alpha_deg": list(self.config.alpha_deg), "records": self.config.records, "points": [p.to_json() for p in self.points],
+            "alpha_deg": list(self.config.alpha_deg), "records": self.config.records, "join": self.config.join,
+            "points": [p.to_json() for p in self.points],
             "not_identified": [{"alpha_deg": p.alpha_deg, "status": p.status, "reason": p.reason} for p in self.reported],
             "wall_time_s": self.wall_time_s, "workers": self.workers,
         }
@@ -562,7 +570,8 @@ def _map(work: Callable[..., CampaignPoint], config: CampaignConfig, items: Sequ
 def _joined(config: CampaignConfig, points: Sequence[CampaignPoint], clock: float, workers: int) -> Campaign:
     """The campaign of ``points``, its global model joined from the identified ones; wall time since ``clock``."""
     identified = [p for p in points if p.status == "identified"]
-    model = fit_global([(p.alpha, p.joined) for p in identified], [p.at_trim for p in identified]) if identified else None
+    model = (fit_global([(p.alpha, p.joined) for p in identified], [p.at_trim for p in identified], join=config.join)
+             if identified else None)
     return Campaign(config, tuple(points), model, time.perf_counter() - clock, workers)
 
 

@@ -47,6 +47,13 @@ def _points_section(campaign: Campaign) -> Section:
     return Section("points", "Trim points", tuple(blocks))
 
 
+def _order_text(fit) -> str:
+    """The curve's structure in words: its order, or the orders it averages with their weights."""
+    if fit.weights:
+        return f"orders 0-{fit.order} weighted " + "/".join(f"{w:.2f}" for w in fit.weights)
+    return f"order {fit.order}"
+
+
 def _term_panel(campaign: Campaign, name: str) -> Panel:
     fit = campaign.global_model.terms[name]
     grid = np.linspace(*fit.alpha_range, 61)  # not beyond the parameter's own points: the curve is not extrapolated
@@ -55,7 +62,7 @@ def _term_panel(campaign: Campaign, name: str) -> Panel:
     for a, v, s in zip(fit.alpha, fit.value, fit.std):
         bars_x += [a * DEG, a * DEG, None]
         bars_y += [v - 2.0 * s, v + 2.0 * s, None]
-    structure = f"order {fit.order}" + (f", steps at {', '.join(f'{k * DEG:.1f}' for k in fit.knots)} deg" if fit.knots else "")
+    structure = _order_text(fit) + (f", steps at {', '.join(f'{k * DEG:.1f}' for k in fit.knots)} deg" if fit.knots else "")
     series = [
         Series("band", floats(grid * DEG), floats(value - 2.0 * std), floats(value + 2.0 * std),
                label="global model ± 2σ", color=BLUE, alpha=0.22),
@@ -93,10 +100,13 @@ def _coefficient_sections(campaign: Campaign) -> list[Section]:
         rows = math.ceil(len(panels) / cols)
         fits = campaign.global_model.terms
         table = Table(("parameter", "points", "cells", "order", "steps at (deg)", "scatter beyond bounds", "value at middle"),
-                      tuple((n, str(len(fits[n].alpha)), str(len(fits[n].cells)), str(fits[n].order),
+                      tuple((n, str(len(fits[n].alpha)), str(len(fits[n].cells)), _order_text(fits[n]).split(" ", 1)[1],
                              ", ".join(f"{k * DEG:.1f}" for k in fits[n].knots) or "–", num(fits[n].scatter, 3),
                              num(float(fits[n].evaluate(fits[n].center)[0][0]))) for n in names),
-                      "Polynomial order: the lowest that no higher power of alpha improves significantly (partial "
+                      "Polynomial order: each from 0 to the highest the points allow, weighted by its approximate "
+                      "posterior probability (Schwarz's criterion), the curve and its band their mixture's (where a "
+                      "parameter's structure is selected instead, and for a derivative by alpha with cell slopes: "
+                      "the lowest order that no higher power of alpha improves significantly, by the partial "
                       "F-ratio). The points are weighted by their bounds and the scatter beyond them (the standard "
                       "deviation the points show besides their bounds), which the band includes. A derivative by "
                       "alpha is fitted to the cell slopes besides, each the mean of the derivative between two "

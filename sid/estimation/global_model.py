@@ -15,7 +15,8 @@ bounds, whose misfit then hides every power of alpha from the order test (measur
 whose Cn_beta falls from 0.22 to 0.06 between 10 and 30 deg with bounds of 0.0003-0.005: it kept
 order zero).
 
-The order is chosen on the points: the lowest order that no higher one (up to :data:`MAX_ORDER`,
+With the join ``select`` the order is chosen on the points (the default, ``average``, weighs every
+order instead: below): the lowest order that no higher one (up to :data:`MAX_ORDER`,
 always leaving :data:`MIN_DOF` residual degrees of freedom) improves significantly, by the partial
 F-ratio of the powers it adds, both weighted with the higher order's ``tau`` and against its
 residual mean square, never less than the bounds' (points that agree better than their bounds do so
@@ -48,6 +49,21 @@ values at the points' bounds the slope's F is 23 against 15.5; the points' noise
 bias are (``benchmarks/campaign.py``'s docstring has the figures). On six points no test that keeps its
 level however far the bounds understate the errors does much better: in that limit the F is the
 uniformly most powerful invariant test of one added power.
+
+**The join ``average``** (``fit_global(..., join="average")``, ``[campaign] join``). A test that cannot
+show a power of alpha does not show that it is absent, and the band of the order it keeps is the band
+of that order taken as the truth's. On six points that band can be far too narrow where the
+precise points are on one side: JSBSim's F-16 CY_rhat is 0.96 to 15 deg and falls to 0.48 at 25,
+and with the probe's own values at the lateral campaign's bounds (0.06-0.10 at 5-15 deg, 0.2-0.43
+beyond) the slope's F is 1.8, the curve a constant, 0.941 +- 0.043 at 27.5 deg against 0.537: 9.5
+of its bands. So the join ``average`` keeps every order, 0 to the highest the points allow, each
+weighted by its approximate posterior probability ``exp(-BIC / 2)`` (Schwarz's criterion: the
+likelihood with that order's ``tau``, its unknowns counted, ``tau`` among them where it is not
+zero), and the curve is the mixture: its coefficients the weighted mean, its covariance ``sum w (P +
+d d^T)`` with ``d`` each order's coefficients less the mean (Burnham and Anderson's unconditional
+variance), so an order the points can neither show nor exclude widens the band where it differs. The
+same CY_rhat: 0.731 +- 0.235 at 27.5 deg, 0.8 of its band. A derivative by alpha with cell slopes
+keeps its selected order and steps.
 
 **The values at the trims** (``fit_global`` with each point's :class:`TrimValues`). A term of degree
 one in a variable is joined as the local model's partial derivative by it at the trim, cross terms
@@ -96,6 +112,11 @@ MAX_ORDER = 3
 CONFIDENCE = 0.95
 """Confidence of the partial-F tests that admit a higher power of alpha."""
 
+JOINS = ("average", "select")
+"""How a parameter's curve is made from its points: ``average`` (the default) every order's polynomial
+weighted by its approximate posterior probability, ``select`` the polynomial of the order the tests
+choose (module docstring; a derivative by alpha with cell slopes is always selected, its steps with it)."""
+
 MIN_DOF = 2
 """Residual degrees of freedom a global polynomial always leaves: with one, ``tau`` and the order
 test rest on a single residual, and a cubic through five points chased one estimate 1.5 of its bounds
@@ -137,6 +158,8 @@ class TermFit:
     knots : rad; the curve steps up by its step coefficient at each (half of it at the knot itself).
     cells : the cell slopes it was fitted to besides: ``(low, high, value, std)``, the mean of the
         curve over ``[low, high]`` (rad) from the coefficient's values at two neighbouring trims.
+    weights : the join ``average``: each order's weight, 0 to the highest (the coefficients are
+        their mixture, of the highest order); empty where the order was selected.
     """
 
     name: str
@@ -152,6 +175,7 @@ class TermFit:
     knots: tuple[float, ...] = ()
     cells: tuple[tuple[float, float, float, float], ...] = ()
     cell_scatter: float = 0.0
+    weights: tuple[float, ...] = ()
 
     @property
     def order(self) -> int:
@@ -188,6 +212,7 @@ class TermFit:
             "cells": [{"low_rad": c[0], "high_rad": c[1], "value": c[2], "std": c[3]} for c in self.cells],
             "order_tests": [{"lower": s.lower, "order": s.order, "knots_rad": list(s.knots), "partial_f": s.partial_f,
                              "f_in": s.f_in, "entered": s.entered} for s in self.steps],
+            "order_weights": [float(w) for w in self.weights],
         }
 
     @classmethod
@@ -201,7 +226,7 @@ class TermFit:
                    np.asarray(points["std"], float), float(data["center_rad"]), float(data["scale_rad"]),
                    np.asarray(data["coefficients"], float), np.asarray(data["covariance"], float),
                    float(data["scatter"]), steps, tuple(float(k) for k in data.get("knots_rad", ())), cells,
-                   float(data.get("cell_scatter", 0.0)))
+                   float(data.get("cell_scatter", 0.0)), tuple(float(w) for w in data.get("order_weights", ())))
 
 
 def _interval_basis(low: NDArray, high: NDArray, center: float, scale: float, order: int,
@@ -376,14 +401,43 @@ def _select_knots(low: NDArray, high: NDArray, value: NDArray, C: NDArray, cente
     return 0, sorted(knots), steps
 
 
+def _averaged(name: str, alpha: NDArray, value: NDArray, C: NDArray, center: float, scale: float, top: int) -> TermFit:
+    """The join ``average`` (module docstring): every order's fit, 0 to ``top``, weighted by
+    ``exp(-BIC / 2)`` with the likelihood's covariance ``C + tau^2 I`` of that order (its ``tau``
+    counted among the parameters where it is not zero), and the mixture's covariance."""
+    basis = _interval_basis(alpha, alpha, center, scale, top, ())
+    eye = np.zeros(len(value), dtype=bool)
+    criteria, coefficients, covariances, taus = [], [], [], []
+    for order in range(top + 1):
+        A = basis[:, : order + 1]
+        V, tau, _ = _inflated(A, value, C, eye)
+        c, P = _weighted_fit(A, value, V)
+        L = np.linalg.cholesky(V)
+        residual = solve_triangular(L, value - A @ c, lower=True)
+        unknowns = order + 1 + (tau > 0.0)
+        criteria.append(2.0 * np.sum(np.log(np.diag(L))) + residual @ residual + unknowns * math.log(len(value)))
+        coefficients.append(np.pad(c, (0, top - order)))
+        covariances.append(np.pad(P, (0, top - order)))
+        taus.append(tau)
+    weights = np.exp(-0.5 * (np.array(criteria) - min(criteria)))
+    weights /= weights.sum()
+    mean = sum(w * c for w, c in zip(weights, coefficients))
+    covariance = sum(w * (P + np.outer(c - mean, c - mean)) for w, c, P in zip(weights, coefficients, covariances))
+    return TermFit(name, alpha, value, np.sqrt(np.diag(C)), center, scale, mean, covariance, float(weights @ np.array(taus)),
+                   weights=tuple(float(w) for w in weights))
+
+
 def fit_intervals(name: str, low: ArrayLike, high: ArrayLike, value: ArrayLike, covariance: ArrayLike, *,
-                  max_order: int = MAX_ORDER, confidence: float = CONFIDENCE) -> TermFit:
+                  max_order: int = MAX_ORDER, confidence: float = CONFIDENCE, join: str = "average") -> TermFit:
     """The global curve of one parameter from data that are its mean over intervals of alpha (rad):
     a local estimate is its value at a trim (``low == high``), a cell slope its mean between two.
 
-    ``covariance`` is the data's (positive definite). The polynomial's order is chosen first; where
-    there are cell slopes, steps at the flown alphas inside the span are then offered (module docstring).
+    ``covariance`` is the data's (positive definite). The polynomial's order is chosen first (or, with
+    ``join="average"`` and no cell slopes, every order weighted); where there are cell slopes, steps at
+    the flown alphas inside the span are then offered (module docstring).
     """
+    if join not in JOINS:
+        raise ModelError(f"{name}: the global fit's join must be one of {', '.join(JOINS)}, got {join!r}")
     low, high, value = (np.asarray(v, dtype=float).ravel() for v in (low, high, value))
     C = np.atleast_2d(np.asarray(covariance, dtype=float))
     n = len(value)
@@ -398,8 +452,11 @@ def fit_intervals(name: str, low: ArrayLike, high: ArrayLike, value: ArrayLike, 
     scale = 0.5 * (span_high - span_low) if span_high > span_low else 1.0
     distinct = len({(round(a, 9), round(b, 9)) for a, b in zip(low, high)})
     most = min(distinct, n) - MIN_DOF
-    order, steps = _select_order(low, high, value, C, center, scale, max(min(max_order, most - 1), 0), confidence)
+    top = max(min(max_order, most - 1), 0)
     wide = high > low
+    if join == "average" and not np.any(wide):
+        return _averaged(name, low, value, C, center, scale, top)
+    order, steps = _select_order(low, high, value, C, center, scale, top, confidence)
     knots: list[float] = []
     if np.any(wide):
         inside = sorted({round(float(a), 12) for a in np.concatenate([low[wide], high[wide]])} - {round(span_low, 12), round(span_high, 12)})
@@ -415,7 +472,7 @@ def fit_intervals(name: str, low: ArrayLike, high: ArrayLike, value: ArrayLike, 
 
 
 def fit_term(name: str, alpha: ArrayLike, value: ArrayLike, std: ArrayLike, *, max_order: int = MAX_ORDER,
-             confidence: float = CONFIDENCE) -> TermFit:
+             confidence: float = CONFIDENCE, join: str = "average") -> TermFit:
     """The global polynomial of one parameter from its independent local estimates (see the module docstring).
 
     ``alpha`` in rad, ``value`` and ``std`` (positive) in the parameter's units, one entry per point.
@@ -426,7 +483,7 @@ def fit_term(name: str, alpha: ArrayLike, value: ArrayLike, std: ArrayLike, *, m
                          f"{len(alpha)}, {len(value)}, {len(std)})")
     if not np.all(np.isfinite(std)) or np.any(std <= 0.0):
         raise ModelError(f"{name}: every local estimate needs a finite value and a positive finite bound")
-    return fit_intervals(name, alpha, alpha, value, np.diag(std**2), max_order=max_order, confidence=confidence)
+    return fit_intervals(name, alpha, alpha, value, np.diag(std**2), max_order=max_order, confidence=confidence, join=join)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -462,14 +519,14 @@ class GlobalModel:
         width = max([9] + [len(n) for n in self.terms])
         lines = [f"global model over alpha {low:.1f}-{high:.1f} deg: {len(self.terms)} parameters",
                  f"{'parameter':<{width}}  points  cells  order  scatter beyond bounds  steps at (deg)"]
-        lines += [f"{n:<{width}}  {len(f.alpha):>6}  {len(f.cells):>5}  {f.order:>5}  {f.scatter:>21.3g}  "
+        lines += [f"{n:<{width}}  {len(f.alpha):>6}  {len(f.cells):>5}  {f'0-{f.order}' if f.weights else f.order:>5}  {f.scatter:>21.3g}  "
                   + (", ".join(f"{math.degrees(k):.1f}" for k in f.knots) or "-") for n, f in self.terms.items()]
         return "\n".join(lines)
 
 
 def fit_global(estimates: Sequence[tuple[float, Mapping[str, tuple[float, float]]]],
                at_trim: Sequence[Mapping[str, TrimValues]] | None = None, *, max_order: int = MAX_ORDER,
-               confidence: float = CONFIDENCE) -> GlobalModel:
+               confidence: float = CONFIDENCE, join: str = "average") -> GlobalModel:
     """Join local estimates: ``[(alpha_rad, {parameter: (value, std)}), ...]``, one entry per point.
 
     A parameter is fitted on the points that estimated it (structure determination may keep a
@@ -489,11 +546,11 @@ def fit_global(estimates: Sequence[tuple[float, Mapping[str, tuple[float, float]
         coefficient, term = name.split(": ", 1)
         if at_trim is not None and term in PARTIAL_VARIABLES and all(coefficient in t for t in at_trim):
             data = _partial_data(term, [(a, t[coefficient], name in local) for (a, local), t in zip(estimates, at_trim)])
-            terms[name] = fit_intervals(name, *data, max_order=max_order, confidence=confidence)
+            terms[name] = fit_intervals(name, *data, max_order=max_order, confidence=confidence, join=join)
             continue
         rows = [(a, *local[name]) for a, local in estimates if name in local]
         a, v, s = (np.array(c) for c in zip(*rows))
-        terms[name] = fit_term(name, a, v, s, max_order=max_order, confidence=confidence)
+        terms[name] = fit_term(name, a, v, s, max_order=max_order, confidence=confidence, join=join)
     alphas = [a for a, _ in estimates]
     return GlobalModel(terms, (float(min(alphas)), float(max(alphas))))
 

@@ -63,7 +63,7 @@ def test_the_global_model_recovers_the_known_polynomials_between_the_trims(flown
     # The band is not so wide that anything passes: 20 % of Cn_beta's change over the span; and its curve is found.
     cn_beta = FIGHTER_LATERAL_DERIVATIVES["Cn: beta"]
     assert at["Cn: beta"][1] < 0.2 * abs(cn_beta(math.radians(ALPHAS[-1])) - cn_beta(math.radians(ALPHAS[0])))
-    assert model.terms["Cn: beta"].order == 2
+    assert sum(model.terms["Cn: beta"].weights[2:]) > 0.9  # the table aircraft's Cn_beta is a quadratic in alpha
 
 
 def test_a_derivative_left_out_at_a_point_is_estimated_from_its_flight_and_joined(flown):
@@ -238,6 +238,16 @@ def test_a_campaign_files_records_must_be_a_whole_number_of_at_least_one(tmp_pat
             CampaignConfig.read(path)
     path.write_text(campaign_file(path).read_text() + "records = 3\n")
     assert CampaignConfig.read(path).records == 3
+
+
+def test_a_campaign_files_join_is_average_or_select(tmp_path):
+    path = campaign_file(tmp_path / "c.toml")
+    assert CampaignConfig.read(path).join == "average"
+    path.write_text(campaign_file(path).read_text() + 'join = "select"\n')
+    assert CampaignConfig.read(path).join == "select"
+    path.write_text(campaign_file(path).read_text() + 'join = "spline"\n')
+    with pytest.raises(ConfigError, match=r"c.toml: \[campaign\] join must be one of average, select .*got 'spline'"):
+        CampaignConfig.read(path)
 
 
 def test_a_point_flown_as_two_records_flies_the_same_maneuver_with_other_noise_and_fits_both(flown, monkeypatch):

@@ -29,7 +29,7 @@ def test_a_known_quadratic_is_recovered_within_its_band_and_its_order_chosen():
     grid = np.linspace(ALPHA[0], ALPHA[-1], 41)
     orders, worst = [], []
     for seed in range(40):
-        fit = fit_term("Cn: beta", ALPHA, _points(seed, std), std)
+        fit = fit_term("Cn: beta", ALPHA, _points(seed, std), std, join="select")
         orders.append(fit.order)
         value, band = fit.evaluate(grid)
         worst.append(np.max(np.abs(value - truth(grid)) / band))
@@ -45,20 +45,20 @@ def test_the_weights_are_the_bounds():
     value = truth(ALPHA)
     value[[2, 7]] += 0.5
     std[[2, 7]] = 50.0
-    fit = fit_term("Cl: beta", ALPHA, value, std, max_order=2)
+    fit = fit_term("Cl: beta", ALPHA, value, std, max_order=2, join="select")
     assert np.max(np.abs(fit.evaluate(ALPHA)[0] - truth(ALPHA))) < 1e-3
-    equal = fit_term("Cl: beta", ALPHA, value, np.full(ALPHA.size, 0.001), max_order=2)
+    equal = fit_term("Cl: beta", ALPHA, value, np.full(ALPHA.size, 0.001), max_order=2, join="select")
     assert np.max(np.abs(equal.evaluate(ALPHA)[0] - truth(ALPHA))) > 0.05
 
 
 def test_scatter_beyond_the_bounds_widens_the_band():
     std = np.full(ALPHA.size, 0.001)
     scattered = truth(ALPHA) + 0.02 * np.random.default_rng(1).standard_normal(ALPHA.size)  # 20 x the bounds
-    fit = fit_term("Cm: alpha", ALPHA, scattered, std, max_order=2)
+    fit = fit_term("Cm: alpha", ALPHA, scattered, std, max_order=2, join="select")
     assert 0.012 < fit.scatter < 0.03  # the scatter drawn, beyond bounds 20 times smaller
     assert fit.evaluate(np.array([0.3]))[1][0] > 5 * 0.001 / math.sqrt(ALPHA.size)
     within = fit_term("Cm: alpha", ALPHA, truth(ALPHA) + 0.5 * std * np.random.default_rng(1).standard_normal(ALPHA.size),
-                      std, max_order=2)
+                      std, max_order=2, join="select")
     assert within.scatter == 0.0
 
 
@@ -70,7 +70,7 @@ def test_a_curve_is_found_where_the_bounds_are_optimistic_and_uneven():
     value = [0.2242, 0.2281, 0.2193, 0.1641, 0.1071, 0.0554]
     std = [0.00051, 0.00034, 0.0015, 0.0027, 0.003, 0.0053]
     probe = {7.5: 0.2265, 12.5: 0.2212, 17.5: 0.1876, 22.5: 0.1255, 27.5: 0.0755}  # JSBSim's own derivatives there
-    fit = fit_term("Cn: beta", alpha, value, std)
+    fit = fit_term("Cn: beta", alpha, value, std, join="select")
     assert fit.order >= 1 and fit.scatter > 0.003
     for alpha_deg, truth_there in probe.items():
         at, band = (float(v[0]) for v in fit.evaluate(math.radians(alpha_deg)))
@@ -79,10 +79,10 @@ def test_a_curve_is_found_where_the_bounds_are_optimistic_and_uneven():
 
 def test_a_constant_truth_keeps_order_zero_and_the_weighted_mean():
     std = np.full(ALPHA.size, 0.01)
-    exact = fit_term("CY: beta", ALPHA, np.full(ALPHA.size, -0.3), std)
+    exact = fit_term("CY: beta", ALPHA, np.full(ALPHA.size, -0.3), std, join="select")
     assert exact.order == 0 and exact.evaluate(np.array([0.1]))[0][0] == pytest.approx(-0.3, abs=1e-12)
     rng = np.random.default_rng(5)
-    orders = [fit_term("CY: beta", ALPHA, -0.3 + std * rng.standard_normal(ALPHA.size), std).order for _ in range(40)]
+    orders = [fit_term("CY: beta", ALPHA, -0.3 + std * rng.standard_normal(ALPHA.size), std, join="select").order for _ in range(40)]
     assert orders.count(0) >= 34, orders  # a false entry at the 95 % test about one time in twenty
 
 
@@ -94,7 +94,7 @@ def test_bounds_that_understate_the_errors_do_not_let_a_constant_gain_a_power_of
     std = np.array([0.057, 0.017, 0.014, 0.024, 0.030, 0.023])  # the F-16 campaign's CX_de
     rng = np.random.default_rng(11)
     for factor in (3.0, 10.0):
-        orders = [fit_term("CX: de", alpha, 0.02 + factor * std * rng.standard_normal(alpha.size), std).order for _ in range(200)]
+        orders = [fit_term("CX: de", alpha, 0.02 + factor * std * rng.standard_normal(alpha.size), std, join="select").order for _ in range(200)]
         assert np.mean(np.array(orders) > 0) <= 0.10, (factor, np.bincount(orders))  # the test's level is 5 %
 
 
@@ -107,7 +107,7 @@ def test_the_probes_cx_de_slope_is_found_from_its_own_values_at_the_campaigns_bo
     alpha = np.radians(np.arange(5.0, 31.0, 5.0))
     probe = np.array([0.0800, 0.0736, 0.0480, 0.0035, -0.0318, -0.0362])
     std = np.array([0.0368, 0.0186, 0.0151, 0.0237, 0.0297, 0.0208])
-    fit = fit_term("CX: de", alpha, probe, std)
+    fit = fit_term("CX: de", alpha, probe, std, join="select")
     slope = fit.steps[0]
     assert (slope.lower, slope.order) == (0, 1) and slope.entered, fit.steps
     assert fit.order == 1, fit.steps
@@ -121,7 +121,7 @@ def test_points_that_agree_better_than_their_bounds_get_no_power_of_alpha_and_th
     # F was infinite; on JSBSim's F-16 CY_da, whose line left a third of the bounds' mean square, 21 for 6.4.
     std = np.full(ALPHA.size, 0.004)
     value = -0.0226 + 0.5 * std * np.linspace(-1.0, 1.0, ALPHA.size)
-    fit = fit_term("CY: da", ALPHA, value, std)
+    fit = fit_term("CY: da", ALPHA, value, std, join="select")
     assert fit.scatter == 0.0
     assert fit.order == 0, fit.steps
     at, band = fit.evaluate(ALPHA)
@@ -136,7 +136,7 @@ def test_the_global_model_joins_each_parameter_on_its_points_and_round_trips_jso
     std = 0.005
     estimates = [(a, {"Cn: beta": (float(truth(a)), std), **({"Cn: alpha*beta": (1.0, 0.1)} if a > 0.3 else {})})
                  for a in ALPHA]
-    model = fit_global(estimates)
+    model = fit_global(estimates, join="select")
     assert len(model.terms["Cn: beta"].alpha) == ALPHA.size
     assert len(model.terms["Cn: alpha*beta"].alpha) == int(np.sum(ALPHA > 0.3))
     assert model.alpha_range == (ALPHA[0], ALPHA[-1])
@@ -214,13 +214,13 @@ def test_a_table_like_truth_is_followed_between_the_trims_from_the_values_there(
     truth = CELL_SLOPES + 0.3 * _trim_de(middles)
     for seed in range(6):
         estimates, at_trim = _table_points(seed)
-        fit = fit_global(estimates, at_trim).terms["Cm: alpha"]
+        fit = fit_global(estimates, at_trim, join="select").terms["Cm: alpha"]
         value, band = fit.evaluate(middles)
         assert np.all(np.abs(value - truth) < 0.1 * np.abs(truth)), (seed, np.round(value, 3), np.round(truth, 3))
         assert len(fit.knots) >= 3 and len(fit.cells) == len(middles)
         assert fit.cell_scatter < fit.scatter  # the points' structure error is theirs
     # The local derivatives alone cannot follow it: the same points without their values.
-    alone = fit_global(estimates).terms["Cm: alpha"].evaluate(middles)[0]
+    alone = fit_global(estimates, join="select").terms["Cm: alpha"].evaluate(middles)[0]
     assert np.max(np.abs(alone - truth) / np.abs(truth)) > 0.5
 
 
@@ -245,7 +245,7 @@ def test_a_smooth_truth_gains_no_steps_from_the_values():
             at_trim.append({"CZ": TrimValues(names, mean, np.diag([5e-4**2, 0.01**2] + [1e-6] * (len(names) - 2)),
                                              {v: 0.0 for v in PARTIAL_VARIABLES} | {"alpha": alpha})})
             estimates.append((alpha, {"CZ: alpha": (s, 0.01)}))
-        fit = fit_global(estimates, at_trim).terms["CZ: alpha"]
+        fit = fit_global(estimates, at_trim, join="select").terms["CZ: alpha"]
         kinked += bool(fit.knots)
         got, band = fit.evaluate(middles)
         within += bool(np.all(np.abs(got - slope(middles)) < 3 * band))
@@ -255,7 +255,7 @@ def test_a_smooth_truth_gains_no_steps_from_the_values():
 
 def test_a_global_model_with_steps_round_trips_json():
     estimates, at_trim = _table_points(0)
-    model = fit_global(estimates, at_trim)
+    model = fit_global(estimates, at_trim, join="select")
     again = GlobalModel.from_json(model.to_json())
     assert again.terms["Cm: alpha"].knots == model.terms["Cm: alpha"].knots
     assert again.at(0.2) == model.at(0.2)
@@ -302,7 +302,7 @@ def test_a_weak_step_between_strong_ones_is_kept_by_its_own_test():
     middles = 0.5 * (KNOTS[1:] + KNOTS[:-1])
     followed = 0
     for seed in range(20):
-        value, band = fit_global(*_cx_points(seed)).terms["CX: alpha"].evaluate(middles)
+        value, band = fit_global(*_cx_points(seed), join="select").terms["CX: alpha"].evaluate(middles)
         error = np.abs(value - CX_SLOPES)
         followed += bool(np.all((error <= 0.2 * CX_SLOPES) | (error <= 3.0 * band)))
     assert followed >= 12, followed
@@ -315,7 +315,7 @@ def test_the_order_tests_hold_their_level_where_the_scatter_beyond_the_bounds_do
     # module's code), tested at the bars the global fit holds orders 1-3 against a constant to: a power
     # enters at most 5 % of the time (Sidak's bars: 4.1 %). Each test at its own 5 % let in 11 %.
     alpha = np.radians(np.arange(5.0, 31.0, 5.0))
-    bars = {s.order: s.f_in for s in fit_term("CX: de", alpha, np.full(6, 0.02), np.full(6, 0.01)).steps if s.lower == 0}
+    bars = {s.order: s.f_in for s in fit_term("CX: de", alpha, np.full(6, 0.02), np.full(6, 0.01), join="select").steps if s.lower == 0}
     assert sorted(bars) == [1, 2, 3]
     x = (alpha - alpha.mean()) / (0.5 * np.ptp(alpha))
     noise = np.random.default_rng(3).standard_normal((40_000, alpha.size))
@@ -327,3 +327,67 @@ def test_the_order_tests_hold_their_level_where_the_scatter_beyond_the_bounds_do
     for order in (1, 2, 3):
         entered |= (rss[0] - rss[order]) / order / (rss[order] / (alpha.size - order - 1)) > bars[order]
     assert 0.035 < np.mean(entered) <= 0.05, np.mean(entered)  # the standard error of 40 000 draws is 0.001
+
+
+# JSBSim's F-16 CY_rhat at the lateral campaign's trims (the probe's, 5-30 deg) and at 22.5 and 27.5
+# deg, with the bounds of that campaign's points with three records: precise where the curve is flat,
+# weak past 20 deg where it falls.
+CY_RHAT_ALPHA = np.radians(np.arange(5.0, 31.0, 5.0))
+CY_RHAT = np.array([0.958, 0.962, 0.974, 0.8187, 0.4834, 0.5895])
+CY_RHAT_STD = np.array([0.082, 0.062, 0.101, 0.195, 0.278, 0.431])
+CY_RHAT_BETWEEN = {22.5: 0.650, 27.5: 0.5365}
+
+
+def test_a_selected_constant_claims_a_band_the_points_do_not_give_and_the_average_does_not():
+    # With the truth's own values the slope's F is 1.8: the selected curve is a constant whose band,
+    # set by the precise points below 20 deg, puts the truth at 27.5 deg 9.5 bands off.
+    selected = fit_term("CY: rhat", CY_RHAT_ALPHA, CY_RHAT, CY_RHAT_STD, join="select")
+    assert selected.order == 0 and not selected.weights
+    value, band = (float(v[0]) for v in selected.evaluate(math.radians(27.5)))
+    assert abs(value - CY_RHAT_BETWEEN[27.5]) > 9.0 * band
+    averaged = fit_term("CY: rhat", CY_RHAT_ALPHA, CY_RHAT, CY_RHAT_STD, join="average")
+    assert len(averaged.weights) == 4 and sum(averaged.weights) == pytest.approx(1.0) and averaged.weights[0] < 0.9
+    for alpha_deg, truth_there in CY_RHAT_BETWEEN.items():
+        value, band = (float(v[0]) for v in averaged.evaluate(math.radians(alpha_deg)))
+        assert abs(value - truth_there) < 1.5 * band, (alpha_deg, value, band)
+
+
+def test_the_average_join_recovers_a_known_quadratic_within_its_band():
+    std = np.linspace(0.004, 0.012, ALPHA.size)
+    grid = np.linspace(ALPHA[0], ALPHA[-1], 41)
+    covered, quadratic = [], []
+    for seed in range(40):
+        fit = fit_term("Cn: beta", ALPHA, _points(seed, std), std, join="average")
+        value, band = fit.evaluate(grid)
+        covered.append(np.max(np.abs(value - truth(grid)) / band) < 3.0)
+        quadratic.append(sum(fit.weights[2:]))
+    assert np.mean(covered) >= 0.9
+    assert np.min(quadratic) > 0.99  # the linear and constant fits miss by far more than the bounds
+
+
+def test_the_average_join_of_a_constant_truth_is_that_constant_and_covers_it():
+    std = np.full(ALPHA.size, 0.01)
+    exact = fit_term("CY: beta", ALPHA, np.full(ALPHA.size, -0.3), std, join="average")
+    assert np.allclose(exact.evaluate(ALPHA)[0], -0.3, rtol=0.0, atol=1e-12)
+    assert np.all(np.diff(exact.weights) < 0.0), exact.weights  # every order fits it exactly: the fewer unknowns, the more weight
+    # The band is no narrower than the constant's: a slope of a bound's size the points cannot exclude.
+    assert np.all(exact.evaluate(ALPHA)[1] >= 0.01 / math.sqrt(ALPHA.size) - 1e-12)
+    rng = np.random.default_rng(5)
+    grid = np.linspace(ALPHA[0], ALPHA[-1], 41)
+    covered = [np.max(np.abs(f.evaluate(grid)[0] + 0.3) / f.evaluate(grid)[1]) < 3.0
+               for f in (fit_term("CY: beta", ALPHA, -0.3 + std * rng.standard_normal(ALPHA.size), std, join="average")
+                         for _ in range(40))]
+    assert np.mean(covered) >= 0.9
+
+
+def test_an_averaged_global_model_round_trips_json_and_an_unknown_join_is_refused():
+    estimates = [(a, {"CY: rhat": (float(v), float(s))}) for a, v, s in zip(CY_RHAT_ALPHA, CY_RHAT, CY_RHAT_STD)]
+    model = fit_global(estimates, join="average")
+    data = model.to_json()
+    assert len(data["terms"]["CY: rhat"]["order_weights"]) == 4
+    again = GlobalModel.from_json(data)
+    assert again.terms["CY: rhat"].weights == model.terms["CY: rhat"].weights
+    assert again.at(math.radians(27.5)) == model.at(math.radians(27.5))
+    assert "0-3" in model.summary()
+    with pytest.raises(ModelError, match=r"CY: rhat: the global fit's join must be one of average, select, got 'mean'"):
+        fit_global(estimates, join="mean")
