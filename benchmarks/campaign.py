@@ -2,9 +2,10 @@
 
 Run as ``OPENBLAS_NUM_THREADS=1 .venv/bin/python benchmarks/campaign.py`` (``--alpha-deg 5 15 25
 --no-speedup --draws 1`` for a quick run; ``--out DIR`` writes every campaign's outputs and report;
-``--duration S`` flies every point's card for at most S s, below). Three families, each the example experiment with ``[campaign]
-alpha_deg`` at 5-30 deg in 5 deg steps, designed, flown, identified and joined by ``sidplan
-campaign``'s :func:`planner.campaign.run_campaign`:
+``--duration S`` flies every point's card for at most S s, ``--records N`` (default 3) and ``--join
+average|select`` (default average), below). Three families, each the example experiment with ``[campaign]
+alpha_deg`` at 5-30 deg in 5 deg steps, each point's maneuver flown as three records, designed,
+flown, identified and joined by ``sidplan campaign``'s :func:`planner.campaign.run_campaign`:
 
 * ``lateral`` and ``longitudinal``: ``examples/f16-campaign.toml`` and ``examples/f16-longitudinal.toml``
   on ``jsbsim:f16`` (their models' candidate pools without powers of beta), the third-party truth.
@@ -250,6 +251,46 @@ constant with one record and three (0.864 +- 0.116 and 0.900 +- 0.091 against 0.
 the 25 and 30 deg points freed it at 0.03 +- 0.78 and 0.72 +- 0.42, with three 0.20 +- 0.47 and 0.91
 +- 0.25, the 20 deg point 1.44 and 1.31 against 0.82, and no power of alpha enters, F 0.1); the
 narrower band of three records no longer covers the miss. Not adopted: the default stays one record.
+
+**The join ``average`` and three records, the card since 2026-12-21** (:mod:`sid.estimation.global_model`'s
+docstring has the method). Measured on a fresh install (numpy 2.4.6, scipy 1.17.1, cvxpy 1.9.4,
+JSBSim 1.3.3), whose flights differ from those above in the marginal cells: with the join
+``select`` it gave longitudinal 44 of 45 with one record (CX: de at 27.5 deg, 1 of 3 draws) and with
+three (CX: qhat at 17.5 deg, 1.947 +- 0.308 against 2.9: 3.1 of its bands; 2 of 3), lateral 74 of 75
+with one (CY: phat at 27.5 deg, 0.268 +- 0.057 against 0.486, its slope's F 11.2 against 15.5) and 75
+of 75 with three. Every cell that misses is a curve the order test keeps a constant or a line on
+six points because it cannot show more, with the band of that structure alone. The CY: rhat cells
+pass by their points' noise: with the probe's own values at the lateral campaign's bounds the
+selected curve is a constant 9.5 of its bands off the truth at 27.5 deg (its 20 deg point's high
+value, 1.10 +- 0.20 with three records, is the noise of the campaign's draw: over 40 draws of the
+same maneuver its mean is 0.80 against the probe's 0.82, its scatter 0.210 against its bound 0.200).
+The same flights re-joined (the designs, flights and local estimates unchanged; the campaign's draw
+and two more, records 1, 3 and 5):
+
+============  =======  ===================  ==============================
+family        records  select               average
+============  =======  ===================  ==============================
+longitudinal  1        44/45, 132/135, 43   **45/45, 135/135, 45**
+longitudinal  3        44/45, 133/135, 43   **45/45, 135/135, 45**
+longitudinal  5        44/45, 134/135, 44   45/45, 135/135, 45
+lateral       1        74/75, 222/225, 72   74/75, 224/225, 74 (CY: da at 7.5 deg)
+lateral       3        75/75, 222/225, 73   **75/75, 225/225, 75**
+lateral       5        75/75, 221/225, 73   75/75, 225/225, 75
+table         1, 3, 5  44/44, 132/132, 44   44/44, 132/132, 44
+============  =======  ===================  ==============================
+
+(the campaign's draw; over the three draws; cells passing in every draw.) With one record the
+averaged CY: da at 7.5 deg misses in one draw: the truth is -0.0226 at every alpha, and the 5 deg
+point at -0.0142 +- 0.0024 (3.5 of its bounds off) gives a line weight, 0.0164 +- 0.0019 at 7.5 deg
+(the selected constant: -0.0194 +- 0.0018). The averaged bands at the unflown alphas, against the
+selected ones on the same points (every averaged parameter, three families, three draws): median
+1.07 times, 90th percentile 1.47, wider by more than half in 8-9 % of them, narrower in some (to 0.27
+times, where the selection had kept a higher order). Schwarz's weights were compared with Akaike's
+(the same figures in every row) and with the corrected Akaike criterion (longitudinal one record
+45/45, 134/135; lateral one record 74/75, 221/225; three records the same as Schwarz's); the
+common level of :mod:`benchmarks.global_order` in place of Sidak's changed no cell. Measured again
+through this benchmark (``--no-speedup --draws 3``, the card: three records, ``average``): lateral 75
+of 75, over the draws 225 of 225; longitudinal 45 of 45, 135 of 135; table 44 of 44, 132 of 132.
 """
 from __future__ import annotations
 
@@ -272,6 +313,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 from planner.campaign import Campaign, CampaignConfig, redraw, run_campaign, write_outputs  # noqa: E402
 from planner.reporting.campaign import PROBED  # noqa: E402
+from sid.estimation.global_model import JOINS  # noqa: E402
 from sid.flight.condition import Condition  # noqa: E402
 from sid.errors import ConfigError  # noqa: E402
 from sid.data.files import read_toml  # noqa: E402
@@ -328,12 +370,13 @@ FAMILIES = {
 }
 
 
-def config(family: Family, alphas: list[float], scratch: Path, duration: float | None = None, records: int = 1) -> CampaignConfig:
+def config(family: Family, alphas: list[float], scratch: Path, duration: float | None = None, records: int = 1,
+           join: str = "average") -> CampaignConfig:
     """The family's experiment at ``alphas``; its model's candidate pools without powers of beta
     (a longitudinal flight holds beta near zero, and a beta term picked from noise would ask the
     design for an input the elevator cannot give), with the family's ``offered`` candidates besides,
     and every point's longest maneuver ``duration`` s where given (None: the file's ``[limits]``),
-    flown as ``records`` separate records (``[campaign] records``)."""
+    flown as ``records`` separate records (``[campaign] records``) and joined by ``join`` (``[campaign] join``)."""
     path = family.experiment
     data = dict(read_toml(path, "experiment file", ConfigError))
     if duration is not None:
@@ -347,7 +390,7 @@ def config(family: Family, alphas: list[float], scratch: Path, duration: float |
     data["model"] = {**data["model"], "file": str(scratch)}
     if family.aircraft is not None:
         data["truth"] = {**data.get("truth", {}), "aircraft": family.aircraft}
-    data["campaign"] = {"alpha_deg": alphas, "records": records}
+    data["campaign"] = {"alpha_deg": alphas, "records": records, "join": join}
     return CampaignConfig.from_dict(data, source=str(path), base=path.parent)
 
 
@@ -383,8 +426,10 @@ def main() -> None:
     parser.add_argument("--out", type=Path, help="write each family's campaign.json, global.json and report into OUT/FAMILY")
     parser.add_argument("--duration", type=float,
                         help="every point's longest maneuver, s, in place of the experiment files' [limits] duration")
-    parser.add_argument("--records", type=int, default=1,
-                        help="records of each point's designed maneuver, flown from its trim and identified together (default 1)")
+    parser.add_argument("--records", type=int, default=3,
+                        help="records of each point's designed maneuver, flown from its trim and identified together (default 3)")
+    parser.add_argument("--join", default="average", choices=JOINS,
+                        help="how the points make each parameter's curve in alpha ([campaign] join; default average)")
     args = parser.parse_args()
     if args.draws < 1:
         parser.error("--draws must be at least 1")
@@ -398,7 +443,7 @@ def main() -> None:
     totals, times = {}, []
     for key in args.families:
         family = FAMILIES[key]
-        cfg = config(family, alphas, scratch / f"{key}-model.toml", args.duration, args.records)
+        cfg = config(family, alphas, scratch / f"{key}-model.toml", args.duration, args.records, args.join)
         campaign, two = timed(cfg, workers=2)
         print(f"\n== {family.label}: {campaign.summary()}")
         if args.out is not None and campaign.global_model is not None:
