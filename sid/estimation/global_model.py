@@ -406,11 +406,11 @@ def _averaged(name: str, alpha: NDArray, value: NDArray, C: NDArray, center: flo
     ``exp(-BIC / 2)`` with the likelihood's covariance ``C + tau^2 I`` of that order (its ``tau``
     counted among the parameters where it is not zero), and the mixture's covariance."""
     basis = _interval_basis(alpha, alpha, center, scale, top, ())
-    eye = np.zeros(len(value), dtype=bool)
+    no_cells = np.zeros(len(value), dtype=bool)
     criteria, coefficients, covariances, taus = [], [], [], []
     for order in range(top + 1):
         A = basis[:, : order + 1]
-        V, tau, _ = _inflated(A, value, C, eye)
+        V, tau, _ = _inflated(A, value, C, no_cells)
         c, P = _weighted_fit(A, value, V)
         L = np.linalg.cholesky(V)
         residual = solve_triangular(L, value - A @ c, lower=True)
@@ -519,7 +519,7 @@ class GlobalModel:
         width = max([9] + [len(n) for n in self.terms])
         lines = [f"global model over alpha {low:.1f}-{high:.1f} deg: {len(self.terms)} parameters",
                  f"{'parameter':<{width}}  points  cells  order  scatter beyond bounds  steps at (deg)"]
-        lines += [f"{n:<{width}}  {len(f.alpha):>6}  {len(f.cells):>5}  {f'0-{f.order}' if f.weights else f.order:>5}  {f.scatter:>21.3g}  "
+        lines += [f"{n:<{width}}  {len(f.alpha):>6}  {len(f.cells):>5}  {f'0-{f.order}' if f.order and f.weights else f.order:>5}  {f.scatter:>21.3g}  "
                   + (", ".join(f"{math.degrees(k):.1f}" for k in f.knots) or "-") for n, f in self.terms.items()]
         return "\n".join(lines)
 
