@@ -281,7 +281,7 @@ table         1, 3, 5  44/44, 132/132, 44   44/44, 132/132, 44
 
 (the campaign's draw; over the three draws; cells passing in every draw.) With one record the
 averaged CY: da at 7.5 deg misses in one draw: the truth is -0.0226 at every alpha, and the 5 deg
-point at -0.0142 +- 0.0024 (3.5 of its bounds off) gives a line weight, 0.0164 +- 0.0019 at 7.5 deg
+point at -0.0142 +- 0.0024 (3.5 of its bounds off) gives a line weight, -0.0164 +- 0.0019 at 7.5 deg
 (the selected constant: -0.0194 +- 0.0018). The averaged bands at the unflown alphas, against the
 selected ones on the same points (every averaged parameter, three families, three draws): median
 1.07 times, 90th percentile 1.47, wider by more than half in 8-9 % of them, narrower in some (to 0.27

@@ -43,7 +43,8 @@ from sid.display import Summarised
 from sid.errors import ConfigError, SidplanError, SimulationError
 from sid.data.files import atomic_write, read_toml
 from sid.estimation.base import EstimationResult
-from sid.estimation.global_model import JOINS, PARTIAL_VARIABLES, GlobalModel, TrimValues, fit_global, trim_values
+from sid.estimation.global_model import JOINS, GlobalModel, fit_global
+from sid.estimation.trim_values import PARTIAL_VARIABLES, TrimValues, trim_values
 from sid.estimation.output_error import OutputError
 from sid.data.record import FlightRecord
 from sid.flight.aircraft import Aircraft
@@ -146,7 +147,7 @@ class CampaignPoint:
     peaks : response channel -> largest excursion from trim on the campaign flight (rad, rad/s).
     probe : where the truth is JSBSim, its local derivatives at the trim (coefficient -> variable -> value).
     at_trim : coefficient -> the local model's value and partial derivatives at the trim, with their
-        covariance (:class:`~sid.estimation.global_model.TrimValues`): the global model's cell slopes.
+        covariance (:class:`~sid.estimation.trim_values.TrimValues`): the global model's cell slopes.
     left_out : parameter -> (value, std) of a derivative the structure step left out, estimated from
         the same flight with it freed (:func:`_left_out`); not part of the local model.
     flown : the designed maneuver was flown for identification (whatever became of that flight):
@@ -389,7 +390,7 @@ campaign passed one cell-draw fewer (131 of 135 against 132)."""
 def _left_out(records: Sequence[FlightRecord], local: Identification
               ) -> tuple[dict[AeroEffect, tuple[float, float]], EstimationResult | None]:
     """Each derivative (a candidate of degree one in a variable of
-    :data:`~sid.estimation.global_model.PARTIAL_VARIABLES`) the structure step left out of the point's
+    :data:`~sid.estimation.trim_values.PARTIAL_VARIABLES`) the structure step left out of the point's
     local model -> (value, coloured bound) of maximum likelihood on the same ``records`` with them all
     freed, from the local estimate (none where that fit fails, or a bound is not finite); and that
     freed fit (None where there is none), whose partials at the trim :func:`_at_trim` takes.

@@ -47,11 +47,11 @@ def _points_section(campaign: Campaign) -> Section:
     return Section("points", "Trim points", tuple(blocks))
 
 
-def _order_text(fit) -> str:
-    """The curve's structure in words: its order, or the orders it averages with their weights."""
+def _orders(fit) -> str:
+    """The curve's polynomial order, or the orders it averages with their weights."""
     if fit.weights:
-        return f"orders 0-{fit.order} weighted " + "/".join(f"{w:.2f}" for w in fit.weights)
-    return f"order {fit.order}"
+        return f"0-{fit.order} weighted " + "/".join(f"{w:.2f}" for w in fit.weights)
+    return str(fit.order)
 
 
 def _term_panel(campaign: Campaign, name: str) -> Panel:
@@ -62,7 +62,7 @@ def _term_panel(campaign: Campaign, name: str) -> Panel:
     for a, v, s in zip(fit.alpha, fit.value, fit.std):
         bars_x += [a * DEG, a * DEG, None]
         bars_y += [v - 2.0 * s, v + 2.0 * s, None]
-    structure = _order_text(fit) + (f", steps at {', '.join(f'{k * DEG:.1f}' for k in fit.knots)} deg" if fit.knots else "")
+    structure = f"order{'s' if fit.weights else ''} {_orders(fit)}" + (f", steps at {', '.join(f'{k * DEG:.1f}' for k in fit.knots)} deg" if fit.knots else "")
     series = [
         Series("band", floats(grid * DEG), floats(value - 2.0 * std), floats(value + 2.0 * std),
                label="global model ± 2σ", color=BLUE, alpha=0.22),
@@ -100,7 +100,7 @@ def _coefficient_sections(campaign: Campaign) -> list[Section]:
         rows = math.ceil(len(panels) / cols)
         fits = campaign.global_model.terms
         table = Table(("parameter", "points", "cells", "order", "steps at (deg)", "scatter beyond bounds", "value at middle"),
-                      tuple((n, str(len(fits[n].alpha)), str(len(fits[n].cells)), _order_text(fits[n]).split(" ", 1)[1],
+                      tuple((n, str(len(fits[n].alpha)), str(len(fits[n].cells)), _orders(fits[n]),
                              ", ".join(f"{k * DEG:.1f}" for k in fits[n].knots) or "–", num(fits[n].scatter, 3),
                              num(float(fits[n].evaluate(fits[n].center)[0][0]))) for n in names),
                       "Polynomial order: each from 0 to the highest the points allow, weighted by its approximate "

@@ -98,7 +98,7 @@ class TruthDerivatives(Summarised):
         value with it). Each term's share is a central difference of its value at the trim over
         :data:`STEPS` (exact to cubic order; across zero, the secant of the two sides, as the probe's own
         difference of the truth takes there, so that the two compare like for like; a campaign's
-        slope at the trim, :func:`sid.estimation.global_model.trim_values`, takes the trim's side)."""
+        slope at the trim, :func:`sid.estimation.trim_values.trim_values`, takes the trim's side)."""
         terms = [parse_term(n) for n in names]
         theta = np.asarray(theta, dtype=float)
         at = self._trim_variables()

@@ -17,7 +17,7 @@ from planner.campaign import CampaignConfig, derivatives_at, redraw, refly_point
 from planner.cli import app
 from reports.document import Figure
 from sid.errors import ConfigError
-from sid.estimation.global_model import PARTIAL_VARIABLES
+from sid.estimation.trim_values import PARTIAL_VARIABLES
 from tests.known_truth import FIGHTER_LATERAL_DERIVATIVES, LONGITUDINAL_MODEL
 from tests.planner.conftest import write_experiment
 

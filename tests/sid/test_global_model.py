@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from sid.errors import ModelError
-from sid.estimation.global_model import PARTIAL_VARIABLES, GlobalModel, TrimValues, fit_global, fit_term, trim_values
+from sid.estimation.global_model import GlobalModel, fit_global, fit_term
+from sid.estimation.trim_values import PARTIAL_VARIABLES, TrimValues, trim_values
 from sid.model.terms import AeroEffect, parse_term
 
 ALPHA = np.radians(np.arange(5.0, 31.0, 2.5))  # 11 trims, rad
