@@ -213,8 +213,13 @@ def levenberg_marquardt_step(M: np.ndarray, g: np.ndarray, damping: float) -> np
     ``M`` is scaled to a unit diagonal first, so the conditioning, and the meaning of the
     dimensionless ``damping`` (0: Gauss-Newton; large: a short steepest-descent step), do not depend
     on the parameters' units; a least-squares solve gives the minimum-norm step when ``M`` is
-    singular.
+    singular. A parameter without information (a zero diagonal: an input the record holds at zero)
+    does not move: scaled by a floor of its zero diagonal, the solve's round-off in its component
+    had moved it to 1e140 in three steps.
     """
-    d = np.sqrt(np.maximum(np.diag(M), 1e-300))
-    A = M / np.outer(d, d) + damping * np.eye(len(g))
-    return np.linalg.lstsq(A, g / d, rcond=1e-12)[0] / d
+    informed = np.diag(M) > 0.0
+    d = np.sqrt(np.diag(M)[informed])
+    A = M[np.ix_(informed, informed)] / np.outer(d, d) + damping * np.eye(len(d))
+    step = np.zeros(len(g))
+    step[informed] = np.linalg.lstsq(A, g[informed] / d, rcond=1e-12)[0] / d
+    return step

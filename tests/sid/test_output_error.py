@@ -182,12 +182,16 @@ def test_after_newton_fails_from_the_record_the_fit_restarts_from_its_own_flight
 
 def test_a_fit_its_information_cannot_determine_says_which_bounds_are_infinite():
     # Without the identifiability check, a record without aileron still fits; the aileron terms'
-    # (and the constants') bounds are infinite, never a finite (or zero) number, and the message says so and why.
+    # bounds are infinite, never a finite (or zero) number, and the message says so and why.
     record, spec = _record_without_aileron(), _spec()
-    result = OutputError(spec, check_identifiable=False, max_iter=3).fit(record, _truth(spec)).result_
+    start = _truth(spec)
+    result = OutputError(spec, check_identifiable=False, max_iter=3).fit(record, start).result_
     unknown = [name for name, bound in zip(result.names, result.crb) if np.isinf(bound)]
-    # The held aileron is its trim value throughout: its terms and the constants are one column.
-    assert set(unknown) == {"CY: 1", "CY: da", "Cl: 1", "Cl: da", "Cn: 1", "Cn: da"}
+    # The aileron is exactly zero throughout: its terms have no information and the constants still
+    # have theirs (a trim aileron of round-off had made them one column with the constants).
+    assert set(unknown) == {"CY: da", "Cl: da", "Cn: da"}
+    # Without information a parameter stays where it started (it had gone to 1e140 in three steps).
+    assert all(result.values[result.names.index(n)] == start[n] for n in unknown)
     assert np.all(np.isinf(result.crb_coloured[[result.names.index(n) for n in unknown]]))
     assert np.all(np.isfinite(result.crb[[i for i, n in enumerate(result.names) if n not in unknown]]))
     assert f"the information at the estimate is singular, so the bounds of {', '.join(unknown)} are infinite" in result.message
