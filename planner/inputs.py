@@ -104,7 +104,8 @@ def multisine_input(request: InputRequest) -> DesignedInput:
     tasks = [(problem, request.band_hz, request.criterion, request.targets, a, seeds, request.index, request.rate, gains)
              for a in assignments]
     driven, binding = max(spread(request.pool, _best_of_assignment, tasks), key=lambda c: c[0].score)
-    form = "multisine" if driven.gain == 1.0 else f"multisine, overdriven x{driven.gain:g} and clipped at the limits"
+    form = ("multisine" if driven.gain == 1.0 else f"multisine, scaled x{driven.gain:.3g} to the limits" if driven.gain < 1.0
+            else f"multisine, overdriven x{driven.gain:g} and clipped at the limits")
     return _designed(request, problem.parameters, driven.crb, binding, driven.maneuver, form)
 
 

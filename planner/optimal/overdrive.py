@@ -53,7 +53,8 @@ class Overdriven:
     Attributes
     ----------
     maneuver : the input flown (the design itself where ``gain`` is 1, else tabulated at the record's rate).
-    gain : the factor applied before clipping (dimensionless).
+    gain : the factor applied before clipping (dimensionless; below 1 where the design as it is passes
+        an excursion or rate limit, scaled down to it).
     crb : predicted Cramér-Rao bounds of the problem's parameters (their units), on the linear model.
     score : the criterion's score of that input on the linear model, flown from rest (larger is
         better; :func:`planner.optimal.allocation.score`).
@@ -69,24 +70,30 @@ def overdrive(problem: DesignProblem, maneuver: Maneuver, criterion: str, target
               rate: Mapping[str, float] | None = None, gains: Sequence[float] = GAINS) -> Overdriven:
     """The gain of :data:`GAINS` whose clipped ``maneuver`` scores best for ``criterion`` (on
     ``targets``) on the problem's linear model, within its excursion limits and the channels'
-    ``rate`` limits (rad/s), at most :data:`HELD_GAIN` where a control law flies with a channel; gain 1
-    (the design as it is) where no other keeps them."""
+    ``rate`` limits (rad/s), at most :data:`HELD_GAIN` where a control law flies with a channel.
+
+    Where none keeps them, not even the design as it is, the gain is the largest below 1 that does:
+    a multisine's excursion limits assume a response peak factor
+    (:func:`planner.optimal.design_multisine`'s ``response_rpf``) that another phase set can pass. On
+    the table aircraft's lateral case one phase set of a worst-bound design peaked at beta 0.0539 rad
+    against a limit of 0.0524, and was flown so, where its information scored best."""
     if problem.feedback:
         gains = [g for g in gains if g <= HELD_GAIN]
     samples = maneuver.sample(1.0 / problem.dt)
     t = samples.t
     u = np.stack([getattr(samples, c) for c in problem.channels], axis=-1)
     limit = np.array([problem.amplitude[c] for c in problem.channels])
-    g = np.asarray(gains, dtype=float)[:, None, None]
-    clipped = np.clip(g * u[None], -limit, limit)
+    clipped = np.clip(np.asarray(gains, dtype=float)[:, None, None] * u[None], -limit, limit)
     outputs, informations = flown_information(problem, clipped)
-    keep = np.ones(len(gains), dtype=bool)
-    for output, bound in problem.excursion.items():
-        keep &= np.max(np.abs(outputs[..., problem.linear.outputs.index(output)]), axis=-1) <= bound
-    for j, channel in enumerate(problem.channels):
-        if channel in (rate or {}):
-            keep &= np.max(np.abs(np.diff(clipped[..., j], axis=-1)), axis=-1) / problem.dt <= rate[channel]
-    keep[0] |= not np.any(keep)
+    keep = _limit_use(problem, outputs, clipped, rate) <= 1.0
+    if not np.any(keep):
+        # below 1 nothing clips, so the responses and slopes scale with the gain; the margin covers
+        # the simulation's round-off
+        at_one = _limit_use(problem, flown_information(problem, u[None])[0], u[None], rate)[0]
+        gains = [(1.0 - 1e-9) / float(at_one)]
+        clipped = gains[0] * u[None]
+        outputs, informations = flown_information(problem, clipped)
+        keep = np.ones(1, dtype=bool)
     index = target_index(problem, targets) if criterion != "D" else []
     scores = np.where(keep, score(problem, informations, criterion, index), -np.inf)
     best = int(np.argmax(scores))
@@ -98,3 +105,15 @@ def overdrive(problem: DesignProblem, maneuver: Maneuver, criterion: str, target
                           duration=maneuver.duration, name=maneuver.name)
     return Overdriven(chosen, float(gains[best]), Information.from_matrix(informations[best], problem.parameters).crb,
                       float(scores[best]))
+
+
+def _limit_use(problem: DesignProblem, outputs: np.ndarray, inputs: np.ndarray, rate: Mapping[str, float] | None) -> np.ndarray:
+    """The largest use of an excursion or rate limit (1: at it) of each of the records ``inputs``
+    ``(n, n_t, n_ch)``, whose linear responses are ``outputs``."""
+    use = np.zeros(len(inputs))
+    for output, bound in problem.excursion.items():
+        use = np.maximum(use, np.max(np.abs(outputs[..., problem.linear.outputs.index(output)]), axis=-1) / bound)
+    for j, channel in enumerate(problem.channels):
+        if channel in (rate or {}):
+            use = np.maximum(use, np.max(np.abs(np.diff(inputs[..., j], axis=-1)), axis=-1) / problem.dt / rate[channel])
+    return use

@@ -1,5 +1,6 @@
 """planner.optimal.overdrive (more power within the amplitude limits) and planner.optimal.reach (the
 smallest worst bound any input within the limits can give), on the table aircraft's lateral case."""
+import dataclasses
 import sys
 
 import numpy as np
@@ -9,6 +10,7 @@ from planner import optimal
 from planner.optimal.allocation import score
 from planner.optimal.floor import _largest, _toeplitz
 from planner.optimal.reach import reach
+from sid.estimation.information import Information
 from tests.planner.test_optimal import AMPLITUDE, EXCURSION, band, problem, setup  # noqa: F401 (fixtures)
 
 SHORT = {"duration": 10.0, "dt": 0.05}  # 100 harmonics below the Nyquist frequency keep the bound's program small
@@ -51,6 +53,19 @@ def test_overdrive_keeps_the_limits_and_lowers_the_worst_bound(free, limited, de
     driven = optimal.overdrive(limited, designs["limited"], "worst")
     for output, peak in optimal.record_peaks(limited, driven.maneuver).items():
         assert peak <= limited.excursion[output], output
+
+
+def test_a_design_past_its_excursion_limits_is_scaled_down_to_them(free, designs):
+    # a phase set can pass the response peak factor the design assumed: with limits at 0.9 of the
+    # design's own peaks no gain of 1 or more keeps them, so the largest gain below 1 that does is flown
+    designed = designs["free"]
+    peaks = optimal.record_peaks(limited := dataclasses.replace(free, excursion=EXCURSION), designed)
+    tight = dataclasses.replace(limited, excursion={y: 0.9 * p for y, p in peaks.items()})
+    driven = optimal.overdrive(tight, designed, "worst")
+    assert 0.89 < driven.gain < 0.9
+    assert all(peak <= tight.excursion[y] for y, peak in optimal.record_peaks(tight, driven.maneuver).items())
+    np.testing.assert_allclose(driven.crb, Information.from_matrix(optimal.record_information(tight, driven.maneuver),
+                                                                   tight.parameters).crb, rtol=1e-6)
 
 
 def test_overdrive_keeps_the_rate_limit(free, designs):
