@@ -399,16 +399,19 @@ def design(
         best = _refine(session, session.iterations[0], experiment.limits.duration, objective)
         searched = objective == "time" and session.admissible(best) and not session.rank(
             [it for it in session.iterations if session.admissible(it)], objective)[best.index][0]
+        # the search's candidates are the table's shorter rows; its longest is the first flight that met the
+        # targets, designed to meet them, not for the smallest worst bound (on the table aircraft a 4 s
+        # candidate had a smaller one than the 8 s D-optimal flight, leaving the table one row), so a
+        # flight for that is flown at the full duration too: before the search, whose flights are then
+        # judged on the terms its structure selects (:func:`_shortest`)
+        durations = ([experiment.limits.duration] if searched
+                     else [fraction * best.evaluation.duration for fraction in TRADE_FRACTIONS])
         if searched:
+            session.fly(best, durations[0], "worst", None, " (trade table)")
             best = _shortest(session, best)
         timings["design iterations"] = time.perf_counter() - clock
         clock = time.perf_counter()
-        # the search's candidates are the table's shorter rows; its longest is the first flight that met the
-        # targets, designed to meet them, not for the smallest worst bound (on the table aircraft a 4 s
-        # candidate had a smaller one than the 8 s D-optimal flight, leaving the table one row)
-        durations = ([experiment.limits.duration] if searched
-                     else [fraction * best.evaluation.duration for fraction in TRADE_FRACTIONS])
-        for duration in durations:
+        for duration in durations if not searched else ():
             session.fly(best, duration, "worst", None, " (trade table)")
         flights = on_one_model(session)
         best = chosen(session, best, flights, objective)
@@ -500,6 +503,14 @@ def _shortest(session: _Session, longest: Iteration) -> Iteration:
     of the shortest duration met and the longest not met (or too short to design for), until they
     are within :data:`SEARCH_TOLERANCE`. Each candidate starts from the estimate of the shortest
     flight met; it is designed for each of :data:`SEARCH_CRITERIA` in turn until one meets the targets.
+
+    Met is met on the model of every flight kept so far (:meth:`planner.loop._Session.rank`), as the
+    plan is chosen (:func:`planner.verdict.chosen`), and it is judged again after each candidate: on
+    its own structure a shorter flight that selects fewer terms meets targets it would miss on the
+    terms the longer ones found, and a later candidate's structure can add a term on which an earlier
+    one misses. On the table aircraft a 4 s flight met the targets on the model of the 8 s flight and
+    itself, and missed Cn: rhat (16.3 % of 15) once the shorter candidates had added Cl: alpha*da and
+    CY: phat; the search, which had taken it as met, had not tried between 4 and 8 s.
     """
     met, lower = longest, None
     shortest = 4.0 / session.experiment.rate_hz
@@ -513,16 +524,25 @@ def _shortest(session: _Session, longest: Iteration) -> Iteration:
             duration = float(np.sqrt(upper * lower))
         duration = max(duration, shortest)
         for criterion in SEARCH_CRITERIA:
-            # met on the model of both (:meth:`planner.loop._Session.rank`): on its own structure a shorter flight
-            # that selects fewer terms meets targets it would miss on the terms the longer one found
             current = session.fly(met, duration, criterion, None, " (shortest-time search)")
-            if (current is not None and session.admissible(current)
-                    and not session.rank([met, current], "time")[current.index][0]):
-                met = current
+            if current is None or not session.admissible(current):
+                continue
+            meeting = _meeting(session)
+            if not meeting:  # not even the longest meets them on every term flown: nothing to shorten
+                return met
+            met = meeting[0]
+            if met is current:
                 break
         else:
-            lower = duration
+            lower = duration if lower is None else max(lower, duration)
     return met
+
+
+def _meeting(session: _Session) -> list[Iteration]:
+    """The flights kept that meet every target on the model of all of them, shortest (then tightest) first."""
+    kept = [it for it in session.iterations if session.admissible(it)]
+    ranks = session.rank(kept, "time")
+    return sorted((it for it in kept if not ranks[it.index][0]), key=lambda it: (it.evaluation.duration, ranks[it.index]))
 
 
 def pitch_hold_feedback(experiment: Experiment, truth: TruthSimulator, trim: TrimPoint) -> dict[str, dict[str, float]]:
