@@ -3,6 +3,7 @@ D-, A- or worst-case criterion, solved with cvxpy."""
 from __future__ import annotations
 
 import dataclasses
+import warnings
 from collections.abc import Mapping, Sequence
 
 import cvxpy as cp
@@ -16,7 +17,12 @@ CRITERIA: tuple[str, ...] = ("D", "A", "worst")
 """``D``: maximise ``log det M``. ``A``: minimise the sum of the targets' relative variances
 ``[M^-1]_ii / theta_i^2``. ``worst``: minimise the largest of them."""
 
-_SOLVERS = ("CLARABEL", "SCS")
+_SOLVERS: tuple[tuple[str, dict], ...] = (("CLARABEL", {}), ("CLARABEL", {"static_regularization_constant": 1e-7}), ("SCS", {}))
+"""Solvers (and settings) tried in turn. Clarabel 0.11 stops some worst-bound programs of the table
+aircraft's lateral case as "optimal_inaccurate" after 26 iterations; ten times its default static
+regularisation takes them to "optimal" at the same design (worst relative variance 69.87 and 102.6,
+against 69.87 and 103.4 inaccurate, evaluated from the weights). SCS, the last resort, called the
+same programs optimal at a worse design (78.1 and 150.9): its default accuracy is lower."""
 _BINDING = 1e-3  # relative slack below which a constraint counts as binding
 _UNEXCITED = 1e-12  # relative information (of the best excited parameter's) that is round-off
 
@@ -113,15 +119,22 @@ def _check_separable(problem: DesignProblem, total: np.ndarray) -> None:
 
 
 def _solve(design: cp.Problem, what: str, limits: Mapping[str, np.ndarray]) -> None:
-    """Solve with the first of :data:`_SOLVERS` that reaches an optimum; a :class:`ConfigError` if none does."""
+    """Solve with the first of :data:`_SOLVERS` that reaches an optimum, or else with Clarabel's
+    inaccurate one where it gave one (nearer the optimum than SCS's, :data:`_SOLVERS`); a
+    :class:`ConfigError` if none does."""
     status = "not solved"
-    for solver in _SOLVERS:
+    for solver, settings in _SOLVERS:
+        if solver == "SCS" and status == cp.OPTIMAL_INACCURATE:
+            return
         try:
-            design.solve(solver=solver)
+            with warnings.catch_warnings():
+                # cvxpy warns of an inaccurate solution; its status says so, and is acted on here
+                warnings.simplefilter("ignore", UserWarning)
+                design.solve(solver=solver, **settings)
         except cp.SolverError:
             continue
         status = design.status
-        if status in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE):
+        if status == cp.OPTIMAL or (status == cp.OPTIMAL_INACCURATE and solver == "SCS"):
             return
     raise ConfigError(f"{what} found no solution ({status}) under the constraints {', '.join(limits)}; relax the "
                       "tightest of them")

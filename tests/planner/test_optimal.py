@@ -1,8 +1,12 @@
 """planner.optimal on the table aircraft with a lateral model: DCP, limits kept, sensible designs."""
+import warnings
+
+import cvxpy as cp
 import numpy as np
 import pytest
 
 from planner import linear, optimal
+from planner.optimal.allocation import _solve
 from sid.errors import ConfigError
 from sid.truth.tables import TableTruth
 from tests.planner.test_linear import CONDITION, lateral_spec, table_prior
@@ -195,3 +199,37 @@ def test_solver_assignment_gives_each_harmonic_one_channel(free, band, single_si
     assert design.program.is_dcp()
     assert not set(design.harmonics["da"]) & set(design.harmonics["dr"])
     assert design.log_det() > single_sines + 50.0
+
+
+class _Program:
+    """A stand-in for a cvxpy problem whose solvers answer with given statuses, warning of an
+    inaccurate one as cvxpy does; ``answers`` maps (solver, with settings) to a status."""
+
+    def __init__(self, answers):
+        self.answers, self.calls, self.status = answers, [], None
+
+    def solve(self, solver, **settings):
+        self.calls.append(solver)
+        self.status = self.answers[solver, bool(settings)]
+        if self.status == cp.OPTIMAL_INACCURATE:
+            warnings.warn("Solution may be inaccurate.", UserWarning)
+
+
+def test_an_inaccurate_optimum_is_solved_again_and_never_handed_to_scs():
+    # Clarabel left some worst-bound programs inaccurate; with more regularisation it reaches their
+    # optimum, and SCS, which called them optimal at worse designs, is not asked (_SOLVERS)
+    program = _Program({("CLARABEL", False): cp.OPTIMAL_INACCURATE, ("CLARABEL", True): cp.OPTIMAL, ("SCS", False): cp.OPTIMAL})
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # nothing of cvxpy's reaches the user
+        _solve(program, "the design", {})
+    assert program.calls == ["CLARABEL", "CLARABEL"] and program.status == cp.OPTIMAL
+    program = _Program({("CLARABEL", False): cp.OPTIMAL_INACCURATE, ("CLARABEL", True): cp.OPTIMAL_INACCURATE, ("SCS", False): cp.OPTIMAL})
+    _solve(program, "the design", {})
+    assert program.calls == ["CLARABEL", "CLARABEL"]
+    # where Clarabel finds nothing, SCS is still tried, and a program none solves is refused by name
+    program = _Program({("CLARABEL", False): cp.INFEASIBLE, ("CLARABEL", True): cp.INFEASIBLE, ("SCS", False): cp.OPTIMAL})
+    _solve(program, "the design", {})
+    assert program.calls == ["CLARABEL", "CLARABEL", "SCS"]
+    program = _Program({("CLARABEL", False): cp.INFEASIBLE, ("CLARABEL", True): cp.INFEASIBLE, ("SCS", False): cp.INFEASIBLE})
+    with pytest.raises(ConfigError, match=r"the design found no solution \(infeasible\) under the constraints amplitude da"):
+        _solve(program, "the design", {"amplitude da": None})
