@@ -399,20 +399,18 @@ def design(
         best = _refine(session, session.iterations[0], experiment.limits.duration, objective)
         searched = objective == "time" and session.admissible(best) and not session.rank(
             [it for it in session.iterations if session.admissible(it)], objective)[best.index][0]
-        # the search's candidates are the table's shorter rows; its longest is the first flight that met the
-        # targets, designed to meet them, not for the smallest worst bound (on the table aircraft a 4 s
-        # candidate had a smaller one than the 8 s D-optimal flight, leaving the table one row), so a
-        # flight for that is flown at the full duration too: before the search, whose flights are then
-        # judged on the terms its structure selects (:func:`_shortest`)
-        durations = ([experiment.limits.duration] if searched
-                     else [fraction * best.evaluation.duration for fraction in TRADE_FRACTIONS])
         if searched:
-            session.fly(best, durations[0], "worst", None, " (trade table)")
+            # the search's candidates are the table's shorter rows; its longest is the first flight that met
+            # the targets, designed to meet them, not for the smallest worst bound (on the table aircraft a
+            # 4 s candidate had a smaller one than the 8 s D-optimal flight, leaving the table one row). The
+            # flight for that is flown first, so that the search judges its candidates on its terms too.
+            session.fly(best, experiment.limits.duration, "worst", None, " (trade table)")
             best = _shortest(session, best)
         timings["design iterations"] = time.perf_counter() - clock
         clock = time.perf_counter()
-        for duration in durations if not searched else ():
-            session.fly(best, duration, "worst", None, " (trade table)")
+        if not searched:
+            for fraction in TRADE_FRACTIONS:
+                session.fly(best, fraction * best.evaluation.duration, "worst", None, " (trade table)")
         flights = on_one_model(session)
         best = chosen(session, best, flights, objective)
         trade = trade_table(flights)
@@ -504,9 +502,9 @@ def _shortest(session: _Session, longest: Iteration) -> Iteration:
     are within :data:`SEARCH_TOLERANCE`. Each candidate starts from the estimate of the shortest
     flight met; it is designed for each of :data:`SEARCH_CRITERIA` in turn until one meets the targets.
 
-    Met is met on the model of every flight kept so far (:meth:`planner.loop._Session.rank`), as the
-    plan is chosen (:func:`planner.verdict.chosen`), and it is judged again after each candidate: on
-    its own structure a shorter flight that selects fewer terms meets targets it would miss on the
+    A flight meets the targets when it meets them on the model of every flight kept so far
+    (:meth:`planner.loop._Session.rank`), as the plan is chosen (:func:`planner.verdict.chosen`), and the
+    flights are judged again after each candidate: on its own structure a shorter flight that selects fewer terms meets targets it would miss on the
     terms the longer ones found, and a later candidate's structure can add a term on which an earlier
     one misses. On the table aircraft a 4 s flight met the targets on the model of the 8 s flight and
     itself, and missed Cn: rhat (16.3 % of 15) once the shorter candidates had added Cl: alpha*da and
