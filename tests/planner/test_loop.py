@@ -2,6 +2,7 @@
 and predicted bounds against the Monte Carlo scatter of maximum likelihood."""
 import dataclasses
 import re
+import types
 
 import numpy as np
 import pytest
@@ -10,7 +11,7 @@ from maneuvers import Doublet, Maneuver
 from planner.config import Experiment
 from planner.evaluate import evaluate, outside_blanket_target, parameter_target
 from planner.inputs import multisine_input
-from planner.loop import _Session, design, peak_excursions
+from planner.loop import _Session, _shortest, design, peak_excursions
 from planner.parallel import monte_carlo
 from planner.plan import Iteration
 from sid.model.terms import parse_term
@@ -250,3 +251,46 @@ def test_a_bound_the_flight_cannot_give_is_said_so_not_as_inf_percent():
 
     assert why_missed("CY: da", ParameterBound(0.1, float("inf"), float("inf"), 0.1, False)) == \
         "CY: da (no finite bound, against 10 %)"
+
+
+@dataclasses.dataclass
+class _Flight:
+    index: int
+    evaluation: object
+
+
+class _GrowingStructure:
+    """A stand-in for the loop's session in the ``time`` search: a flight meets the targets on the model
+    of a set of flights when it is at least :attr:`need` s long, and a flight shorter than 3 s selects a
+    term that raises that to 5 s (as the table aircraft's short candidates added Cl: alpha*da and CY: phat)."""
+
+    def __init__(self, longest_s):
+        self.experiment = types.SimpleNamespace(rate_hz=25.0)
+        self.iterations = []
+        self.fly(None, longest_s, "D", None)
+
+    @staticmethod
+    def need(flights):
+        return 5.0 if any(f.evaluation.duration < 3.0 for f in flights) else 3.5
+
+    def fly(self, prior, duration, criterion, targets, why=""):
+        evaluation = types.SimpleNamespace(duration=duration, worst=("Cn: rhat", 0.67))  # the first candidate at half
+        self.iterations.append(_Flight(len(self.iterations), evaluation))
+        return self.iterations[-1]
+
+    def admissible(self, iteration):
+        return True
+
+    def rank(self, flights, objective):
+        need = self.need(flights)
+        return {f.index: (f.evaluation.duration < need, 1.0 / f.evaluation.duration, 0.0) for f in flights}
+
+
+def test_the_time_search_returns_a_flight_that_meets_the_targets_on_the_model_of_every_flight():
+    # 8 s meets; the first candidate (4 s) meets on the model of itself and 8 s; the next (2 s) selects a
+    # term on which 4 s misses. The search must go on between 4 and 8 s, not stop at the 4 s flight.
+    session = _GrowingStructure(8.0)
+    found = _shortest(session, session.iterations[0])
+    assert [round(f.evaluation.duration, 2) for f in session.iterations][:3] == [8.0, 4.0, 2.0]
+    assert found.evaluation.duration >= session.need(session.iterations)
+    assert found.evaluation.duration < 8.0

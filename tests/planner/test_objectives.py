@@ -8,7 +8,7 @@ import pytest
 
 from planner.compare import compare
 from planner.config import Experiment
-from planner.loop import SEARCH_TOLERANCE, design, peak_excursions
+from planner.loop import design, peak_excursions
 from planner.plan import MonteCarlo
 from tests.planner.conftest import REACHABLE, write_experiment
 
@@ -41,10 +41,9 @@ def test_every_objective_keeps_the_limits(plans, objective):
 def test_time_flies_a_shorter_maneuver_that_meets_the_targets(plans):
     _, plans = plans
     assert plans["targets"].met and plans["time"].met
-    # shorter by more than the search's resolution: 6.73 s against 8 s with numpy 2.4.6, scipy 1.17.1 and
-    # clarabel 0.11.1 (5.66 s with earlier ones, where a 5.66 s flight still met Cn: rhat's target on the
-    # model of every flight; here it is at 16.3 % of 15)
-    assert plans["time"].final.evaluation.duration < plans["targets"].final.evaluation.duration / (1.0 + SEARCH_TOLERANCE)
+    # 5.19 s against 8 s (measured 2026-12-21 with numpy 2.4.6, scipy 1.17.1, clarabel 0.11.1; 5.66 s with
+    # earlier releases)
+    assert plans["time"].final.evaluation.duration < 0.8 * plans["targets"].final.evaluation.duration
 
 
 @pytest.mark.slow

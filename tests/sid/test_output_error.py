@@ -188,7 +188,7 @@ def test_a_fit_its_information_cannot_determine_says_which_bounds_are_infinite()
     result = OutputError(spec, check_identifiable=False, max_iter=3).fit(record, start).result_
     unknown = [name for name, bound in zip(result.names, result.crb) if np.isinf(bound)]
     # The aileron is exactly zero throughout: its terms have no information and the constants still
-    # have theirs (a trim aileron of round-off had made them one column with the constants).
+    # have theirs (only a held aileron that is not zero would make its terms one column with them).
     assert set(unknown) == {"CY: da", "Cl: da", "Cn: da"}
     # Without information a parameter stays where it started (it had gone to 1e140 in three steps).
     assert all(result.values[result.names.index(n)] == start[n] for n in unknown)
