@@ -407,11 +407,11 @@ def _averaged(name: str, alpha: NDArray, value: NDArray, C: NDArray, center: flo
     ``exp(-BIC / 2)`` with the likelihood's covariance ``C + tau^2 I`` of that order (its ``tau``
     counted among the parameters where it is not zero), and the mixture's covariance."""
     basis = _interval_basis(alpha, alpha, center, scale, top, ())
-    no_cells = np.zeros(len(value), dtype=bool)
     criteria, coefficients, covariances, taus = [], [], [], []
     for order in range(top + 1):
         A = basis[:, : order + 1]
-        V, tau, _ = _inflated(A, value, C, no_cells)
+        tau = _scatter(A, value, C)
+        V = C + tau**2 * np.eye(len(value))
         c, P = _weighted_fit(A, value, V)
         L = np.linalg.cholesky(V)
         residual = solve_triangular(L, value - A @ c, lower=True)
