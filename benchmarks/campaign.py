@@ -66,7 +66,7 @@ by their 5 deg, so a value 0.006 off moves it by 0.07: with each point's local m
 polynomial in alpha rounding the table's row at the trim: 0.1211 at 20 deg against the probe's
 0.1275) the 20-25 deg cell put CX: alpha at 22.5 deg at 0.124 +- 0.017 against 0.063 (44 of 45, and
 17.5 deg at 0.370 against 0.412). The values are now the trims' equilibrium
-(:func:`planner.campaign._at_trim`; 0.1278 at 20 deg): 0.059 +- 0.016 at 22.5 deg, 0.416 at 17.5 deg.
+(:func:`planner.point_model.values_at_trim`; 0.1278 at 20 deg): 0.059 +- 0.016 at 22.5 deg, 0.416 at 17.5 deg.
 
 Those figures are the campaign branch's. On the merged tree, whose designs also count the fit's
 unknowns (:class:`planner.unknowns.Unknowns`) and take their inverses through ``scaled_inverse``
@@ -96,14 +96,14 @@ correlations of de with alpha and qhat are 0.37 and -0.28 (de on alpha and qhat:
 and CX: de's correlations in the freed fit are 0.69 (CX: 1), -0.57 (CX: alpha), 0.54 (CX: qhat).
 The low CX: de is the local model's, without noise too: fitted to the flight without sensor noise,
 CX with ``1, alpha`` and ``de`` freed gives 0.008, with ``qhat`` freed besides (as
-:func:`planner.campaign._left_out` does) 0.043 +- 0.005, and with ``alpha^2`` besides 0.069 against
+:func:`planner.point_model.freed_derivatives` does) 0.043 +- 0.005, and with ``alpha^2`` besides 0.069 against
 the probe's 0.074: the structure leaves out CX: qhat (the probe's 2.09) and CX's bend in alpha at the
 table's 10 deg row (one-sided slopes 0.449 and 0.688), and through the hold both lean on de. Over ten
 noise draws the freed de scatters about that 0.043 (0.016 to 0.074, bound 0.018). Over the elevator
 the flight spans (-5.6 to +1.2 deg; the table's slope is 0.074 to zero and -0.057 past it) the secant
 is 0.058. Half the draws keep CX: abs_de, and there the point's partial at the trim was the freed de
 added to the local model's abs_de (-0.045 +- 0.059 in the third draw); it is now the freed fit's own
-(+0.059 +- 0.018; :func:`planner.campaign._at_trim`). Measured (``--families longitudinal
+(+0.059 +- 0.018; :func:`planner.point_model.values_at_trim`). Measured (``--families longitudinal
 --no-speedup --draws 3``, load 3.1): 45 of 45, over the draws 130 of 135 (was 128), 41 of 45 cells
 in every draw; CX: de at 7.5 deg 1 of 3 (was 0), at 12.5 deg 2 of 3 (was 1), 27.5 deg 2 of 3, CX:
 qhat at 17.5 deg 2 of 3. The campaign's own draw passes CX: de at 7.5 deg on its band only (0.0215
@@ -114,7 +114,7 @@ to 0.103 +- 0.036 against 0.080).
 Lateral and table with it (``--families lateral table --no-speedup --draws 3``, load 5): as above,
 75 of 75 and 221 of 225, 42 of 44 and 130 of 132, the same cells.
 
-The freed fit beside the absolute deflections (2026-12-21, :data:`planner.campaign.BESIDE_A_PARTIAL`).
+The freed fit beside the absolute deflections (2026-12-21, :data:`planner.point_model.BESIDE_A_PARTIAL`).
 A left-out derivative is now freed beside the coefficient's offered ``abs_de`` (where the flight
 separates them): ``de`` alone estimated the secant across the drag table's break at zero elevator
 where the structure left ``abs_de`` out (15 deg, draws 2 and 3: 0.004 +- 0.010 and -0.001 +- 0.009
@@ -231,7 +231,7 @@ the same, and the steps at the flown alphas fail their joint test (F 7.3 against
 a cubic. With that point's linear term (its slope at its flight's mean) in its place the steps
 return in every draw (0.407, 0.393, 0.402 at 7.5 deg, measured on the stored points; the join's
 structure choice also flips when that datum is moved to the flight's mean alpha, so it stays at the
-trim). Adopted (2026-12-21, :data:`planner.campaign.EDGE_SHARE`): a trim with fewer than 5 % of its
+trim). Adopted (2026-12-21, :data:`planner.point_model.EDGE_SHARE`): a trim with fewer than 5 % of its
 flight's alpha samples on one side takes its partials by alpha at its flight's mean alpha (the local
 model's reference by default). Measured (``--no-speedup --draws 3 --families longitudinal``, load 2;
 again after the review's mend, load 6, the same): three records 45 of 45, over the draws

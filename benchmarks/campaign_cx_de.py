@@ -12,7 +12,7 @@ same index, seeds and design: :func:`planner.campaign.fly_point`), and printed p
   zero; the point's estimate (the campaign's own noise draw) and its bound;
 * least squares of the truth's CX along the noise-free flight (:meth:`JSBSimTruth.aero_coefficients`,
   as :mod:`benchmarks.structure_f16` does) on the campaign flight's CX terms (the local model's with
-  the left-out derivatives and ``abs_de`` freed, :func:`planner.campaign._left_out`), its partial by
+  the left-out derivatives and ``abs_de`` freed, :func:`planner.point_model.freed_derivatives`), its partial by
   ``de`` at the trim split into the truth's parts it comes from: alpha alone (the trim's elevator, no
   rate), the elevator's (at the flight's alpha, no rate) and the rate's. Least squares is linear, so
   the parts add up to the whole. Then with ``alpha*de`` added, and with the tables' alpha rows the
@@ -60,7 +60,8 @@ import numpy as np
 # Measure this checkout's code, not whichever one an editable install elsewhere points at.
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from maneuvers.schedule import Maneuver  # noqa: E402
-from planner.campaign import DRAW_SEED, _left_out, _point_experiment, fly_point  # noqa: E402
+from planner.campaign import DRAW_SEED, _point_experiment, fly_point  # noqa: E402
+from planner.point_model import freed_derivatives  # noqa: E402
 from planner.evaluate import evaluate, fly  # noqa: E402
 from sid.model.terms import parse_term, regressor_matrix  # noqa: E402
 from sid.structure.equation_error import record_variables  # noqa: E402
@@ -95,7 +96,7 @@ def trace(cfg, alpha_deg: float) -> None:
     truth = make_truth(experiment.truth, pitch_hold=point.pitch_hold)
     probe = probe_derivatives(truth, trim)
     flight = evaluate(maneuver, experiment, truth=truth, trim=trim, seed=experiment.seed + DRAW_SEED)
-    freed = _left_out([flight.record], flight)[1]
+    freed = freed_derivatives([flight.record], flight)[1]
     terms = [str(t) for t in (freed or flight.estimate).spec.coefficients["CX"].terms]
     reference = flight.estimate.reference
     clean, states, controls = noise_free_flight(experiment, maneuver, truth, trim)

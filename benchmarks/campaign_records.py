@@ -8,7 +8,7 @@ and printed per point, side by side for the numbers of records:
 * the flights' alpha: span, mean (the reference the local model's powers of alpha expand about,
   :mod:`sid.model.reference`) and the share of samples above the trim;
 * CX's terms, its partial by alpha at the trim with its bound (the datum the global model joins,
-  :func:`planner.campaign._at_trim`) and the linear term (the slope at the reference);
+  :func:`planner.point_model.values_at_trim`) and the linear term (the slope at the reference);
 * the truth's slope in alpha at the trim's speed and elevator 0.5 deg below and above the trim
   (JSBSim's aerodynamics, :meth:`JSBSimTruth.aero_coefficients`) and the probe's central difference;
 * least squares of the truth's CX along the point's noise-free flight on the local model's CX
@@ -17,8 +17,8 @@ and printed per point, side by side for the numbers of records:
 Then the global CX: alpha: its structure (steps at the flown alphas, order, the points' and the
 cells' scatter) and its values at the unflown alphas against the probe.
 
-Measured (2026-12-21, 2.5 min at load 2), before :func:`planner.campaign._at_trim` took a trim on
-its flight's edge at the reference (:data:`planner.campaign.EDGE_SHARE`): since, the 30 deg point's
+Measured (2026-12-21, 2.5 min at load 2), before :func:`planner.point_model.values_at_trim` took a trim on
+its flight's edge at the reference (:data:`planner.point_model.EDGE_SHARE`): since, the 30 deg point's
 partial at the trim is its linear term, 0.236 +- 0.025, and the three records' global CX: alpha has
 its steps again (0.4069 +- 0.0058 at 7.5 deg). One record and three are the same flight plus two (the
 first record's noise is the one record's), and the references agree to 0.01 deg: no defect of the

@@ -113,7 +113,7 @@ def test_a_derivative_left_out_at_a_point_is_estimated_from_its_flight_and_joine
 
 def test_each_points_value_at_its_trim_is_the_truths_there(flown):
     # the cell slopes divide the values' change by the trims' spacing: the local model's value there
-    # carries its polynomial's rounding of the truth (planner.campaign._at_trim); the trim's equilibrium
+    # carries its polynomial's rounding of the truth (planner.point_model.values_at_trim); the trim's equilibrium
     # is the table aircraft's own coefficient there, within the trim's tolerance
     from sid.model.terms import aero_variables
     from sid.truth import make_truth
@@ -309,10 +309,10 @@ def test_a_point_flown_as_two_records_flies_the_same_maneuver_with_other_noise_a
 def test_a_left_out_derivatives_partial_at_the_trim_is_its_freed_fits_own():
     # Freed beside the kept CX: abs_de, CX: de is the freed fit's de given the freed fit's abs_de:
     # the partial at the trim (elevator below zero, abs_de = -de) is their difference in that fit,
-    # not the freed de added to the local model's abs_de (planner.campaign._at_trim).
+    # not the freed de added to the local model's abs_de (planner.point_model.values_at_trim).
     from types import SimpleNamespace
 
-    from planner.campaign import _at_trim
+    from planner.point_model import values_at_trim
     from sid.flight.condition import Condition
     from sid.model.reference import Reference
     from sid.model.terms import AeroEffect, parse_term
@@ -332,7 +332,7 @@ def test_a_left_out_derivatives_partial_at_the_trim_is_its_freed_fits_own():
     rho = 0.956
     freed = estimate(("1", "alpha", "abs_de", "de"), (-0.075, 0.6, -0.141, -0.082), (0.004, 0.019, 0.061, 0.057),
                      [[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, rho], [0, 0, rho, 1]])
-    out = _at_trim(local, trim, {AeroEffect("CX", parse_term("de")): (-0.082, 0.057)}, truth.aircraft, freed)["CX"]
+    out = values_at_trim(local, trim, {AeroEffect("CX", parse_term("de")): (-0.082, 0.057)}, truth.aircraft, freed)["CX"]
     k = out.index("d/de")
     assert out.mean[k] == pytest.approx(-0.082 + 0.141)
     assert out.covariance[k, k] == pytest.approx(0.057**2 + 0.061**2 - 2 * rho * 0.057 * 0.061)
@@ -349,10 +349,10 @@ def test_a_left_out_control_derivative_is_freed_beside_what_makes_its_slope_at_t
     # deflection (abs_de); the elevator crosses zero from a trim at -1.7 deg and, as under the pitch
     # hold, follows alpha and q besides its 3-2-1-1. The structure left out every CX term but alpha:
     # freed beside only the derivatives, CX: de came out +0.09 +- 0.07 against the trim side's -0.17,
-    # near the far side's +0.13 (planner.campaign.BESIDE_A_PARTIAL).
+    # near the far side's +0.13 (planner.point_model.BESIDE_A_PARTIAL).
     from types import SimpleNamespace
 
-    from planner.campaign import _at_trim, _left_out
+    from planner.point_model import freed_derivatives, values_at_trim
     from planner.evaluate import FIT_ITERATIONS
     from sid.estimation.output_error import OutputError
     from sid.flight.condition import Condition
@@ -376,9 +376,9 @@ def test_a_left_out_control_derivative_is_freed_beside_what_makes_its_slope_at_t
     assert np.any(record["de"] > 0.0) and np.any(record["de"] < 0.0)
     model = model_spec(HELD_MODEL)
     estimate = OutputError(model, max_iter=FIT_ITERATIONS).fit(record, {n: VALUES.get(n, 0.0) for n in model.parameter_names}).result_
-    left_out, freed = _left_out([record], SimpleNamespace(structure=SimpleNamespace(spec=model), estimate=estimate))
+    left_out, freed = freed_derivatives([record], SimpleNamespace(structure=SimpleNamespace(spec=model), estimate=estimate))
     assert {e.name for e in left_out} == {"CX: qhat", "CX: de"}  # abs_de is carried, not joined
-    cx = _at_trim(estimate, trim, left_out, FIGHTER, freed)["CX"]
+    cx = values_at_trim(estimate, trim, left_out, FIGHTER, freed)["CX"]
     k = cx.index("d/de")
     slope, std = cx.mean[k], math.sqrt(cx.covariance[k, k])
     true = VALUES["CX: de"] - extra["CX: abs_de"]  # the slope on the trim's side of zero
@@ -389,8 +389,8 @@ def test_a_trim_on_its_flights_edge_joins_the_slope_in_alpha_where_the_flight_me
     # A known CX, slope 0.3 through the flight but for a kink near its lowest alpha, flown all but
     # 1 % below the trim (JSBSim's F-16 at 30 deg). Fitted on 1, alpha and alpha^4 about the flight's
     # mean, the quartic takes up the kink and its lever at the trim, 2 deg above the mean, doubled
-    # the slope there (planner.campaign._at_trim).
-    from planner.campaign import _at_trim
+    # the slope there (planner.point_model.values_at_trim).
+    from planner.point_model import values_at_trim
     from sid.flight.condition import Condition
     from sid.truth import make_truth
 
@@ -412,14 +412,14 @@ def test_a_trim_on_its_flights_edge_joins_the_slope_in_alpha_where_the_flight_me
     # A reference the model file fixes beyond the flight (2 deg above the trim) is no place to take it either.
     edge = _edge_slopes(truth, trim, alpha, cx, reference=at + math.radians(2.0))[1]
     assert abs(edge.mean[k] - slope) <= max(3.0 * math.sqrt(edge.covariance[k, k]), 0.1 * slope), edge.mean[k]
-    spanned = _at_trim(_local_fit(trim, alpha, cx, float(np.mean(alpha))), trim, {}, truth.aircraft,
+    spanned = values_at_trim(_local_fit(trim, alpha, cx, float(np.mean(alpha))), trim, {}, truth.aircraft,
                        alpha_flown=np.concatenate([alpha, 2.0 * at - alpha]))["CX"]
     assert spanned.mean[k] == pytest.approx(lever.mean[k])  # a flight on both sides: the trim's own slope
 
 
 def _local_fit(trim, alpha, cx, reference):
     """A local CX model on ``1, alpha, alpha^4`` about ``reference`` (rad), least squares on ``cx``, with the
-    fields of an estimate that :func:`planner.campaign._at_trim` reads."""
+    fields of an estimate that :func:`planner.point_model.values_at_trim` reads."""
     from types import SimpleNamespace
 
     from sid.model.reference import Reference
@@ -437,7 +437,7 @@ def _local_fit(trim, alpha, cx, reference):
 
 def _edge_slopes(truth, trim, alpha, cx, reference):
     """CX's values at ``trim`` from :func:`_local_fit`: without the flight's alpha, and with it."""
-    from planner.campaign import _at_trim
+    from planner.point_model import values_at_trim
 
     local = _local_fit(trim, alpha, cx, reference)
-    return _at_trim(local, trim, {}, truth.aircraft)["CX"], _at_trim(local, trim, {}, truth.aircraft, alpha_flown=alpha)["CX"]
+    return values_at_trim(local, trim, {}, truth.aircraft)["CX"], values_at_trim(local, trim, {}, truth.aircraft, alpha_flown=alpha)["CX"]
