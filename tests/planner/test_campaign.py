@@ -1,7 +1,17 @@
 """A campaign on the table aircraft: its lateral derivatives are known functions of alpha, most of
 them polynomials (``tests.known_truth.FIGHTER_LATERAL_DERIVATIVES``), so the global model must
 recover them between the flown trims; a point that
-cannot be trimmed is reported; ``derivatives`` marks extrapolation; Dask gives what the serial path gives."""
+cannot be trimmed is reported; ``derivatives`` marks extrapolation; Dask gives what the serial path gives.
+
+The campaign flies the campaign's model (``examples/models/lateral-envelope.toml``, as
+``examples/f16-campaign.toml`` and ``benchmarks/campaign.py``'s table campaign do), not the single-trim
+one (``models/lateral.toml``, which lacks its ``beta^2*dr`` candidates). Measured (2026-12-21, the
+fixture's designs flown with five noise draws, :func:`planner.campaign.redraw`): with the campaign's
+model the global model passes :func:`test_the_global_model_recovers_the_known_polynomials_between_the_trims`
+in all five; with the single-trim model it misses in four, Cl: rhat at 15.25 deg in three of them
+(0.129 to 0.138 against 0.180), Cn: phat in the fourth. Neither model takes away the bias of the
+16.5 deg point's own Cl: rhat, 27 % low (4.2 of its bounds) in the first draw with either: with the
+campaign's model the 14 deg point's is 6 % high where it was 19 % low, and the curve between them passes."""
 from __future__ import annotations
 
 import dataclasses
@@ -30,7 +40,7 @@ terms hold at every point; the others enter where structure determination picks 
 
 
 def campaign_file(path, alphas=(*ALPHAS, UNTRIMMABLE), iterations=2):
-    write_experiment(path, design=f"rate_hz = 25.0\niterations = {iterations}\nmonte_carlo = 0")
+    write_experiment(path, design=f"rate_hz = 25.0\niterations = {iterations}\nmonte_carlo = 0", model="lateral-envelope")
     path.write_text(path.read_text() + f"[campaign]\nalpha_deg = {list(alphas)}\n")
     return path
 
@@ -48,10 +58,6 @@ lie within 3 of its bounds or, where the local bounds are that optimistic, withi
 The join itself is held to its bounds on exact polynomials in tests/sid/test_global_model.py."""
 
 
-KNOWN_MISS = (15.25, "Cl: rhat")
-"""Between the two highest trims the global model misses Cl: rhat (:func:`test_cl_rhat_between_the_highest_trims`)."""
-
-
 def _misses(model, alpha_deg, name, truth):
     """What the global model gives for ``name`` at ``alpha_deg`` where it is neither within 3 of its
     bounds nor within :data:`REL_TOLERANCE` of ``truth`` (None where it is)."""
@@ -66,19 +72,8 @@ def test_the_global_model_recovers_the_known_polynomials_between_the_trims(flown
         at = model.at(math.radians(alpha_deg))
         assert set(FIXED) <= set(at)
         for name, truth in FIGHTER_LATERAL_DERIVATIVES.items():
-            if name in at and (alpha_deg, name) != KNOWN_MISS:
+            if name in at:
                 assert _misses(model, alpha_deg, name, truth) is None, (alpha_deg, name)
-
-
-@pytest.mark.xfail(strict=True, raises=AssertionError, reason=(
-    "on a fresh install (numpy 2.4.6, scipy 1.17.1, cvxpy 1.9.4, clarabel 0.11.1; measured 2026-12-21) the points "
-    "at 14 and 16.5 deg fly an opening D-optimal flight that leaves Cl: rhat 19 and 27 % low, 3.8 and 4.3 of its "
-    "bounds (the same flight fitted without noise 9 and 15 % low, with CY: rhat and Cn: rhat off too: the flight "
-    "does not separate the yaw-rate derivatives from what the model lacks), and the global model at 15.25 deg "
-    "is 0.138 +- 0.007 against 0.180; it passed with the earlier releases: open in issue 19"))
-def test_cl_rhat_between_the_highest_trims(flown):
-    alpha_deg, name = KNOWN_MISS
-    assert _misses(flown[1].global_model, alpha_deg, name, FIGHTER_LATERAL_DERIVATIVES[name]) is None
 
 
 def test_the_global_model_finds_cn_beta_s_curve_with_a_band_that_does_not_pass_anything(flown):
