@@ -291,6 +291,9 @@ times, where the selection had kept a higher order). Schwarz's weights were comp
 common level of :mod:`benchmarks.global_order` in place of Sidak's changed no cell. Measured again
 through this benchmark (``--no-speedup --draws 3``, the card: three records, ``average``): lateral 75
 of 75, over the draws 225 of 225; longitudinal 45 of 45, 135 of 135; table 44 of 44, 132 of 132.
+Again on the tree of e84d882 (2026-12-21): the same cells; wall time with 2 workers 74.9, 36.1 and
+64.8 s at load 1.9-2.1; with the speed-up (``--draws 1``, load 1.2-1.3) 71.6 s against 115.5 s with
+1 worker (1.61), 34.4 against 49.3 s (1.43), 63.9 against 104.8 s (1.64).
 """
 from __future__ import annotations
 

@@ -64,7 +64,11 @@ at 25 deg (the same plan as before), against 5.26x, 5.06x and 2.87x. On the merg
 Monte Carlo medians 0.82, 0.94, 0.97): 5.58x, 3.74x and 2.87x. The 17.5 deg plan changed with
 nothing but the information inverses taken through ``scaled_inverse`` (the change alone, flown on
 the tree above, gives 3.74x; the bounds it gives differ by about 1e-13): the loop's path there turns on a
-near tie, so the figure at 17.5 deg is one of at least two the same design gives, 3.7-4.9x.
+near tie, so the figure at 17.5 deg is one of at least two the same design gives, 3.7-4.9x. On the
+tree with overdrive scaling a design down to its excursion limits, the ``time`` search judged on the
+model of every flight and the solver's retry of an inaccurate program (e419607, 2026-12-21, ``--truth
+jsbsim:f16 --objective bounds --no-classical --draws 5``): 5.58x, 4.76x and 2.87x (designs 15.0, 12.3
+and 14.3 s; Monte Carlo medians 0.85, 1.08 and 0.91), 17.5 deg at the upper figure of that tie.
 
 The objective rows' designs run as ``sidplan design`` runs them, over one process per core
 (``design(..., workers=...)``, :func:`planner.parallel.design_pool`): the plan is the same bit for bit

@@ -216,8 +216,9 @@ class _Session:
         flight found held every other one to it: on the table aircraft (tests/planner/test_objectives.py)
         the truth's CY: rhat (0.5), which one 8 s flight selected, was at 53 % on the 5.66 s candidate
         that met every one of the user's targets, and at 65 % where the experiment allowed 12 s; the
-        ``time`` search kept the 8 s flight, and with 12 s met nothing. Judged so, it flies 5.66 s
-        (measured 2026-12-21). The plan names each term so left out and the flight that identifies it
+        ``time`` search kept the 8 s flight, and with 12 s met nothing. Judged so, it flew 5.66 s, and
+        5.19 s since the search judges on the model of every flight and the solver retries an
+        inaccurate program (measured 2026-12-21). The plan names each term so left out and the flight that identifies it
         (:class:`planner.plan.WeakTerm`). A term held out of the fit (:func:`_fit_or_none`) is not among its
         parameters and is never excused: a flight that cannot estimate it at all counts it at an
         infinite bound.
