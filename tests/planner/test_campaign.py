@@ -6,12 +6,13 @@ cannot be trimmed is reported; ``derivatives`` marks extrapolation; Dask gives w
 The campaign flies the campaign's model (``examples/models/lateral-envelope.toml``, as
 ``examples/f16-campaign.toml`` and ``benchmarks/campaign.py``'s table campaign do), not the single-trim
 one (``models/lateral.toml``, which lacks its ``beta^2*dr`` candidates). Measured (2026-12-21, the
-fixture's designs flown with five noise draws, :func:`planner.campaign.redraw`): with the campaign's
+fixture's designs flown with five noise draws, ``benchmarks/campaign_test_models.py``): with the campaign's
 model the global model passes :func:`test_the_global_model_recovers_the_known_polynomials_between_the_trims`
 in all five; with the single-trim model it misses in four, Cl: rhat at 15.25 deg in three of them
-(0.129 to 0.138 against 0.180), Cn: phat in the fourth. Neither model takes away the bias of the
-16.5 deg point's own Cl: rhat, 27 % low (4.2 of its bounds) in the first draw with either: with the
-campaign's model the 14 deg point's is 6 % high where it was 19 % low, and the curve between them passes."""
+(0.129 to 0.138 against 0.180), Cn: phat in the fourth. The difference is the 14 deg point's Cl: rhat:
+18-24 % low in every draw with the single-trim model, within 7 % with the campaign's. Neither takes
+away the bias of the 16.5 deg point's own Cl: rhat, the same with either (27-34 % low, 4.2-5.0 of its
+bounds, in three draws of five): the curve between the trims passes on the 14 deg point."""
 from __future__ import annotations
 
 import dataclasses
@@ -39,8 +40,8 @@ FIXED = ("CY: beta", "CY: dr", "Cl: rhat", "Cl: dr", "Cn: beta", "Cn: rhat", "Cn
 terms hold at every point; the others enter where structure determination picks them."""
 
 
-def campaign_file(path, alphas=(*ALPHAS, UNTRIMMABLE), iterations=2):
-    write_experiment(path, design=f"rate_hz = 25.0\niterations = {iterations}\nmonte_carlo = 0", model="lateral-envelope")
+def campaign_file(path, alphas=(*ALPHAS, UNTRIMMABLE), iterations=2, model="lateral-envelope"):
+    write_experiment(path, design=f"rate_hz = 25.0\niterations = {iterations}\nmonte_carlo = 0", model=model)
     path.write_text(path.read_text() + f"[campaign]\nalpha_deg = {list(alphas)}\n")
     return path
 
