@@ -145,7 +145,13 @@ model, ``time`` now plans the flight nearest them there (``planner.verdict.chose
 (same command): 12 deg 10 s, shared 1.08x; 17.5 deg 7.07 s, 2.45x; 25 deg 9.41 s, 1.45x; Monte Carlo
 median 0.87, 1.02, 1.10. Nearest is judged over the targets with the rule for terms without one, as the
 loop ranks; the shared column is the worst first-order bound against the baseline's, so the two can
-disagree (at 12 deg the nearer flight is the less tight one there).
+disagree (at 12 deg the nearer flight is the less tight one there). Measured again on the tree of
+bfa4ebd (2026-12-21, ``--truth jsbsim:f16 table --objective time --no-classical --draws 5``): on the
+F-16 no 10 s flight meets the targets, and ``time`` flies the ``bounds`` plans, 5.58x, 4.76x and 2.87x
+(Monte Carlo median 0.85, 1.08, 0.91); on the table aircraft 12 deg 10 s, shared 2.60x; 17.5 deg
+7.07 s, 2.26x; 25 deg 10 s, 1.50x (median 0.90, 1.17, 1.00). At 25 deg there the linear model at the
+plan's fit predicts Cn: beta at 11473 % against 11.3 % flown (1.6 % on the terms of degree one): not
+traced.
 
 Shared-model rows (``shared_model_row``, :mod:`planner.compare`): the baseline and the designed
 input fitted on one model, every term either record's structure determination selected, with the
