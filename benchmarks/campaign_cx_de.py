@@ -96,7 +96,7 @@ def trace(cfg, alpha_deg: float) -> None:
     truth = make_truth(experiment.truth, pitch_hold=point.pitch_hold)
     probe = probe_derivatives(truth, trim)
     flight = evaluate(maneuver, experiment, truth=truth, trim=trim, seed=experiment.seed + DRAW_SEED)
-    freed = freed_derivatives([flight.record], flight)[1]
+    freed = freed_derivatives([flight.record], flight.structure.spec, flight.estimate)[1]
     terms = [str(t) for t in (freed or flight.estimate).spec.coefficients["CX"].terms]
     reference = flight.estimate.reference
     clean, states, controls = noise_free_flight(experiment, maneuver, truth, trim)

@@ -336,11 +336,11 @@ def _fly_designed(experiment: Experiment, maneuver: Maneuver, draw: int, records
                              peaks=peaks, **common)
     estimate = found.estimate
     estimates = {n: (float(v), float(s)) for n, v, s in zip(estimate.names[: estimate.n_aero], estimate.values, estimate.crb_coloured)}
-    left_out, freed = freed_derivatives(flown, found)
+    left_out, freed = freed_derivatives(flown, found.structure.spec, estimate)
     return CampaignPoint(status="identified", estimates=estimates, peaks=peaks,
                          probe=_probe(truth, trim) if probe is None else probe,
                          at_trim=values_at_trim(estimate, trim, left_out, flown[0].aircraft, freed,
-                                          np.concatenate([r["alpha"] for r in flown]) if all("alpha" in r for r in flown) else None),
+                                                np.concatenate([r["alpha"] for r in flown]) if all("alpha" in r for r in flown) else None),
                          left_out={e.name: v for e, v in left_out.items()}, **common)
 
 

@@ -218,8 +218,8 @@ class _Session:
         that met every one of the user's targets, and at 65 % where the experiment allowed 12 s; the
         ``time`` search kept the 8 s flight, and with 12 s met nothing. Judged so, it flew 5.66 s, and
         5.19 s since the search judges on the model of every flight and the solver retries an
-        inaccurate program (measured 2026-12-21). The plan names each term so left out and the flight that identifies it
-        (:class:`planner.plan.WeakTerm`). A term held out of the fit (:func:`_fit_or_none`) is not among its
+        inaccurate program (measured 2026-12-21). The plan names each term so left out and the flight
+        that identifies it (:class:`planner.plan.WeakTerm`). A term held out of the fit (:func:`_fit_or_none`) is not among its
         parameters and is never excused: a flight that cannot estimate it at all counts it at an
         infinite bound.
         """
@@ -505,8 +505,8 @@ def _shortest(session: _Session, longest: Iteration) -> Iteration:
 
     A flight meets the targets when it meets them on the model of every flight kept so far
     (:meth:`planner.loop._Session.rank`), as the plan is chosen (:func:`planner.verdict.chosen`), and the
-    flights are judged again after each candidate: on its own structure a shorter flight that selects fewer terms meets targets it would miss on the
-    terms the longer ones found, and a later candidate's structure can add a term on which an earlier
+    flights are judged again after each candidate: on its own structure a shorter flight that selects
+    fewer terms meets targets it would miss on the terms the longer ones found, and a later candidate's structure can add a term on which an earlier
     one misses. On the table aircraft a 4 s flight met the targets on the model of the 8 s flight and
     itself, and missed Cn: rhat (16.3 % of 15) once the shorter candidates had added Cl: alpha*da and
     CY: phat; the search, which had taken it as met, had not tried between 4 and 8 s.

@@ -20,7 +20,7 @@ from sid.estimation.output_error import OutputError
 from sid.estimation.trim_values import PARTIAL_VARIABLES, TrimValues, trim_values
 from sid.flight.aircraft import Aircraft
 from sid.flight.condition import TrimPoint
-from sid.identification import Identification
+from sid.model.spec import ModelSpec
 from sid.model.terms import ABSOLUTE, AeroEffect, Term, aero_variables, parse_term
 from sid.structure.determine import inseparable_terms
 from sid.structure.equation_error import trim_coefficients
@@ -49,11 +49,11 @@ moves from -0.021 to -0.009 against -0.032, and on the benchmark's three draws t
 campaign passed one cell-draw fewer (131 of 135 against 132)."""
 
 
-def freed_derivatives(records: Sequence[FlightRecord], local: Identification
-              ) -> tuple[dict[AeroEffect, tuple[float, float]], EstimationResult | None]:
+def freed_derivatives(records: Sequence[FlightRecord], spec: ModelSpec, estimate: EstimationResult
+                      ) -> tuple[dict[AeroEffect, tuple[float, float]], EstimationResult | None]:
     """Each derivative (a candidate of degree one in a variable of
     :data:`~sid.estimation.trim_values.PARTIAL_VARIABLES`) the structure step left out of the point's
-    local model -> (value, coloured bound) of maximum likelihood on the same ``records`` with them all
+    local model (``spec``, with the candidates it left; ``estimate``, its fit) -> (value, coloured bound) of maximum likelihood on the same ``records`` with them all
     freed, from the local estimate (none where that fit fails, or a bound is not finite); and that
     freed fit (None where there is none), whose partials at the trim :func:`values_at_trim` takes.
 
@@ -67,7 +67,6 @@ def freed_derivatives(records: Sequence[FlightRecord], local: Identification
     separate them (:func:`sid.structure.determine.inseparable_terms`), the terms of
     :data:`BESIDE_A_PARTIAL`: a surface's derivative is freed beside the other half of its slope
     at the trim."""
-    spec, estimate = local.structure.spec, local.estimate
     dropped = {c: tuple(t for t in s.candidates if t.degree == 1 and t.factors[0][0] in PARTIAL_VARIABLES)
                for c, s in spec.coefficients.items()}
     dropped = {c: ts for c, ts in dropped.items() if ts}

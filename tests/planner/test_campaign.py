@@ -346,8 +346,6 @@ def test_a_left_out_control_derivative_is_freed_beside_what_makes_its_slope_at_t
     # hold, follows alpha and q besides its 3-2-1-1. The structure left out every CX term but alpha:
     # freed beside only the derivatives, CX: de came out +0.09 +- 0.07 against the trim side's -0.17,
     # near the far side's +0.13 (planner.point_model.BESIDE_A_PARTIAL).
-    from types import SimpleNamespace
-
     from planner.point_model import freed_derivatives, values_at_trim
     from planner.evaluate import FIT_ITERATIONS
     from sid.estimation.output_error import OutputError
@@ -372,7 +370,7 @@ def test_a_left_out_control_derivative_is_freed_beside_what_makes_its_slope_at_t
     assert np.any(record["de"] > 0.0) and np.any(record["de"] < 0.0)
     model = model_spec(HELD_MODEL)
     estimate = OutputError(model, max_iter=FIT_ITERATIONS).fit(record, {n: VALUES.get(n, 0.0) for n in model.parameter_names}).result_
-    left_out, freed = freed_derivatives([record], SimpleNamespace(structure=SimpleNamespace(spec=model), estimate=estimate))
+    left_out, freed = freed_derivatives([record], model, estimate)
     assert {e.name for e in left_out} == {"CX: qhat", "CX: de"}  # abs_de is carried, not joined
     cx = values_at_trim(estimate, trim, left_out, FIGHTER, freed)["CX"]
     k = cx.index("d/de")
@@ -409,7 +407,7 @@ def test_a_trim_on_its_flights_edge_joins_the_slope_in_alpha_where_the_flight_me
     edge = _edge_slopes(truth, trim, alpha, cx, reference=at + math.radians(2.0))[1]
     assert abs(edge.mean[k] - slope) <= max(3.0 * math.sqrt(edge.covariance[k, k]), 0.1 * slope), edge.mean[k]
     spanned = values_at_trim(_local_fit(trim, alpha, cx, float(np.mean(alpha))), trim, {}, truth.aircraft,
-                       alpha_flown=np.concatenate([alpha, 2.0 * at - alpha]))["CX"]
+                             alpha_flown=np.concatenate([alpha, 2.0 * at - alpha]))["CX"]
     assert spanned.mean[k] == pytest.approx(lever.mean[k])  # a flight on both sides: the trim's own slope
 
 
